@@ -1,0 +1,59 @@
+#include "app/cli.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <iostream>
+
+namespace seqalloc::cli {
+
+std::string& command_line() {
+    static std::string line;
+    return line;
+}
+
+double now_seconds() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+bool parse_or_help(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm,
+                   const char* usage, const char* details) {
+    for (const auto& a : args)
+        if (a == "--help" || a == "-h") {
+            std::cout << "usage: " << usage << "\n\n";
+            if (details) std::cout << details << "\n\n";
+            std::cout << desc << "\n";
+            return true;
+        }
+    po::store(po::command_line_parser(args).options(desc).run(), vm);
+    po::notify(vm);
+    return false;
+}
+
+Progress::Progress(const char* what, std::size_t total, bool enabled)
+    : what_(what), total_(total), enabled_(enabled), tty_(isatty(STDERR_FILENO) != 0), start_(now_seconds()) {}
+
+void Progress::update(std::size_t done) {
+    if (!enabled_ || total_ == 0) return;
+    const double t = now_seconds();
+    if (tty_) {
+        if (done != total_ && t - last_ < 0.2) return;
+        last_ = t;
+        const double rate = done / std::max(1e-9, t - start_);
+        const double eta = rate > 0 ? (total_ - done) / rate : 0;
+        std::fprintf(stderr, "\r%s %zu/%zu  %.0f/s  ETA %.0fs   ", what_, done, total_, rate, eta);
+        std::fflush(stderr);
+    } else {
+        const std::size_t decile = done * 10 / total_;
+        if (decile == last_decile_ || t - start_ < 2.0) return;
+        last_decile_ = decile;
+        std::fprintf(stderr, "%s %zu/%zu (%.0f%%) after %.1fs\n", what_, done, total_, 100.0 * done / total_, t - start_);
+    }
+}
+
+void Progress::finish() {
+    if (enabled_ && tty_ && last_ >= 0) std::fprintf(stderr, "\n");
+}
+
+}  // namespace seqalloc::cli

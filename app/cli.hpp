@@ -1,0 +1,51 @@
+// app/cli.hpp — shared pieces of the seqalloc commands.
+#pragma once
+#include <boost/program_options.hpp>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace seqalloc::cli {
+
+namespace po = boost::program_options;
+
+// Exit codes: 0 success, 1 internal failure, 2 bad input (named field, nothing written).
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitInput = 2;
+
+struct Command {
+    const char* name;
+    const char* summary;
+    int (*main)(const std::vector<std::string>& args);
+};
+
+// Parses args against desc; prints --help and returns true when help was asked for.
+bool parse_or_help(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm,
+                   const char* usage, const char* details = nullptr);
+
+// The whole command line, for provenance.
+std::string& command_line();
+
+// A progress line on stderr when it is a terminal; plain lines every 10% otherwise.
+class Progress {
+public:
+    Progress(const char* what, std::size_t total, bool enabled);
+    void update(std::size_t done);
+    void finish();
+
+private:
+    const char* what_;
+    std::size_t total_;
+    bool enabled_, tty_;
+    double start_, last_ = -1;
+    std::size_t last_decile_ = 0;
+};
+
+double now_seconds();
+
+int cmd_run(const std::vector<std::string>& args);
+int cmd_bounds(const std::vector<std::string>& args);
+int cmd_policies(const std::vector<std::string>& args);
+
+}  // namespace seqalloc::cli

@@ -1,0 +1,68 @@
+// seqalloc — the command-line front end. `seqalloc --help` lists the commands.
+#include <fmt/format.h>
+
+#include <boost/program_options.hpp>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "app/cli.hpp"
+#include "core/plugin_loader.hpp"
+#include "core/scenario.hpp"
+
+using namespace seqalloc;
+using namespace seqalloc::cli;
+
+namespace {
+const Command kCommands[] = {
+    {"run", "Monte Carlo runs of one policy on one scenario, stored in SQLite", &cmd_run},
+    {"bounds", "the lower bounds of eqs. (2), (3), (13) for a scenario", &cmd_bounds},
+    {"policies", "list the policy plugins found, with their versions", &cmd_policies},
+};
+
+void usage(std::ostream& out) {
+    out << "seqalloc — sequential task allocation in connectivity-constrained robot networks\n\n"
+           "usage: seqalloc <command> [options]    (seqalloc <command> --help for its options)\n\ncommands:\n";
+    for (const auto& c : kCommands) out << fmt::format("  {:<10} {}\n", c.name, c.summary);
+    out << "\nexit codes: 0 ok, 1 internal failure, 2 bad input (nothing is written)\n";
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+    for (int i = 0; i < argc; ++i) command_line() += (i ? " " : "") + std::string(argv[i]);
+    if (argc < 2) {
+        usage(std::cerr);
+        return kExitInput;
+    }
+    const std::string name = argv[1];
+    if (name == "--help" || name == "-h" || name == "help") {
+        if (argc > 2)
+            for (const auto& c : kCommands)
+                if (argv[2] == std::string(c.name)) return c.main({"--help"});
+        usage(std::cout);
+        return kExitOk;
+    }
+    if (name == "--version") {
+        std::cout << "seqalloc " << SEQALLOC_VERSION_STRING << "\n";
+        return kExitOk;
+    }
+    std::vector<std::string> args(argv + 2, argv + argc);
+    for (const auto& c : kCommands) {
+        if (name != c.name) continue;
+        try {
+            return c.main(args);
+        } catch (const InputError& e) {
+            std::cerr << "seqalloc " << name << ": " << e.what() << "\n";
+        } catch (const PluginError& e) {
+            std::cerr << "seqalloc " << name << ": " << e.what() << "\n";
+        } catch (const boost::program_options::error& e) {
+            std::cerr << "seqalloc " << name << ": " << e.what() << " (see seqalloc " << name << " --help)\n";
+        } catch (const std::exception& e) {
+            std::cerr << "seqalloc " << name << ": internal failure: " << e.what() << "\n";
+            return kExitFailure;
+        }
+        return kExitInput;
+    }
+    std::cerr << "seqalloc: unknown command '" << name << "' (commands: run, bounds, policies; see seqalloc --help)\n";
+    return kExitInput;
+}

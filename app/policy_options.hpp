@@ -1,0 +1,28 @@
+// app/policy_options.hpp — --policy, --policy-opt and --model, shared by every command.
+#pragma once
+#include <boost/program_options.hpp>
+#include <memory>
+
+#include "core/batch_runner.hpp"
+#include "core/plugin_loader.hpp"
+
+namespace seqalloc {
+class ResultStore;
+namespace cli {
+
+void add_policy_options(boost::program_options::options_description& desc);
+
+struct LoadedPolicy {
+    std::unique_ptr<PolicyLibrary> library;
+    PolicySpec spec;
+};
+
+// Loads the plugin and creates one instance to check the options now, before any
+// database is touched. Throws PluginError / InputError.
+LoadedPolicy load_policy(const boost::program_options::variables_map& vm, const char* key = "policy");
+PolicyConfig parse_policy_opts(const std::vector<std::string>& opts);
+
+std::unique_ptr<ResultStore> open_store(const std::string& path);
+
+}  // namespace cli
+}  // namespace seqalloc

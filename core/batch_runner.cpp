@@ -1,0 +1,167 @@
+#include "core/batch_runner.hpp"
+
+#include <fmt/format.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+namespace seqalloc {
+
+namespace {
+
+// The per-thread state: a simulation per scenario and a policy instance per policy,
+// created on first use and reused for every later run.
+class Worker {
+public:
+    Worker(const std::vector<ScenarioDef>& scenarios, const std::vector<PolicySpec>& policies)
+        : scenarios_(scenarios), policies_(policies), sims_(scenarios.size()), instances_(policies.size()) {}
+
+    JobResult run(const Job& job) {
+        const ScenarioDef& def = scenarios_[static_cast<std::size_t>(job.scenario)];
+        auto& sim = sims_[static_cast<std::size_t>(job.scenario)];
+        if (!sim) {
+            infos_.resize(scenarios_.size());
+            infos_[static_cast<std::size_t>(job.scenario)] = def.info();
+            sim = std::make_unique<Simulation>(infos_[static_cast<std::size_t>(job.scenario)]);
+        }
+        auto& pol = instances_[static_cast<std::size_t>(job.policy)];
+        if (!pol) {
+            const PolicySpec& spec = policies_[static_cast<std::size_t>(job.policy)];
+            pol = spec.library->create(spec.config);
+        }
+        const auto t0 = std::chrono::steady_clock::now();
+        field_.generate(sim->info(), def.seed, job.run_number);
+        sim->reset(field_);
+        RunContext ctx;
+        ctx.scenario = &sim->info();
+        ctx.seed = def.seed;
+        ctx.run_number = job.run_number;
+        ctx.rng = Rng::stream(def.seed, job.run_number, Purpose::policy);
+        JobResult out;
+        out.job = job;
+        try {
+            out.result = sim->run(*pol, ctx);
+        } catch (const std::exception& e) {
+            throw PluginError(fmt::format("policy '{}' failed in run {}: {}",
+                                          policies_[static_cast<std::size_t>(job.policy)].library->name(),
+                                          job.run_number, e.what()));
+        }
+        out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        return out;
+    }
+
+private:
+    const std::vector<ScenarioDef>& scenarios_;
+    const std::vector<PolicySpec>& policies_;
+    std::vector<ScenarioInfo> infos_;
+    std::vector<std::unique_ptr<Simulation>> sims_;
+    std::vector<PolicyPtr> instances_;
+    TaskField field_;
+};
+
+}  // namespace
+
+BatchRunner::BatchRunner(std::vector<ScenarioDef> scenarios, std::vector<PolicySpec> policies, int threads)
+    : scenarios_(std::move(scenarios)), policies_(std::move(policies)), threads_(threads < 1 ? 1 : threads) {}
+
+void BatchRunner::run(const std::vector<Job>& jobs, const std::function<void(const JobResult&)>& sink,
+                      const std::function<void(std::size_t, std::size_t)>& progress) {
+    const std::size_t n = jobs.size();
+    if (threads_ == 1) {
+        Worker w(scenarios_, policies_);
+        for (std::size_t i = 0; i < n; ++i) {
+            sink(w.run(jobs[i]));
+            if (progress) progress(i + 1, n);
+        }
+        return;
+    }
+
+    // A window of slots: worker may claim job i only while i < delivered + window, so
+    // memory stays bounded however many jobs there are.
+    const std::size_t window = 4096;
+    std::vector<std::optional<JobResult>> slots(window);
+    std::mutex mu;
+    std::condition_variable slot_ready, slot_free;
+    std::size_t next_claim = 0, delivered = 0;
+    bool stop = false;
+    std::exception_ptr failure;
+
+    auto work = [&] {
+        try {
+            Worker w(scenarios_, policies_);
+            for (;;) {
+                std::size_t i;
+                {
+                    std::unique_lock lock(mu);
+                    slot_free.wait(lock, [&] { return stop || next_claim >= n || next_claim < delivered + window; });
+                    if (stop || next_claim >= n) return;
+                    i = next_claim++;
+                }
+                JobResult r = w.run(jobs[i]);
+                {
+                    std::lock_guard lock(mu);
+                    slots[i % window] = std::move(r);
+                }
+                slot_ready.notify_all();
+            }
+        } catch (...) {
+            std::lock_guard lock(mu);
+            if (!failure) failure = std::current_exception();
+            stop = true;
+            slot_ready.notify_all();
+            slot_free.notify_all();
+        }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads_; ++t) pool.emplace_back(work);
+
+    std::exception_ptr sink_failure;
+    try {
+        while (delivered < n) {
+            JobResult r;
+            {
+                std::unique_lock lock(mu);
+                slot_ready.wait(lock, [&] { return stop || slots[delivered % window].has_value(); });
+                if (!slots[delivered % window].has_value()) break;  // stopped by a failure
+                r = std::move(*slots[delivered % window]);
+                slots[delivered % window].reset();
+                ++delivered;
+            }
+            slot_free.notify_all();
+            sink(r);
+            if (progress) progress(delivered, n);
+        }
+    } catch (...) {
+        sink_failure = std::current_exception();
+    }
+    {
+        std::lock_guard lock(mu);
+        stop = true;
+    }
+    slot_free.notify_all();
+    for (auto& t : pool) t.join();
+    if (failure) std::rethrow_exception(failure);
+    if (sink_failure) std::rethrow_exception(sink_failure);
+}
+
+RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run_number, EventObserver* observer) {
+    const ScenarioInfo info = def.info();
+    Simulation sim(info);
+    TaskField field;
+    field.generate(info, def.seed, run_number);
+    sim.reset(field);
+    RunContext ctx;
+    ctx.scenario = &sim.info();
+    ctx.seed = def.seed;
+    ctx.run_number = run_number;
+    ctx.rng = Rng::stream(def.seed, run_number, Purpose::policy);
+    return sim.run(policy, ctx, observer);
+}
+
+}  // namespace seqalloc

@@ -1,0 +1,62 @@
+// core/batch_runner.hpp — runs many numbered runs on worker threads, delivers them in order.
+//
+// Run r of a job list is simulated with the streams of (scenario seed, r) by whichever
+// worker takes it; results reach the sink on the calling thread in job order, so the
+// sink (the one database writer) never races and output is independent of the thread
+// count. Workers never touch SQLite.
+//
+//   BatchRunner runner(scenarios, policies, threads);
+//   runner.run(jobs, [&](const JobResult& r) { store.add_run(...); });
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/plugin_loader.hpp"
+#include "core/scenario.hpp"
+#include "core/simulation.hpp"
+
+namespace seqalloc {
+
+struct PolicySpec {
+    const PolicyLibrary* library = nullptr;
+    PolicyConfig config;
+    std::string config_text;  // canonical "k=v;k=v", stored with each run
+};
+
+struct Job {
+    int scenario = 0;  // index into the runner's scenarios
+    int policy = 0;    // index into the runner's policies
+    std::uint64_t run_number = 0;
+};
+
+struct JobResult {
+    Job job;
+    RunResult result;
+    double wall_time_s = 0;
+};
+
+class BatchRunner {
+public:
+    BatchRunner(std::vector<ScenarioDef> scenarios, std::vector<PolicySpec> policies, int threads);
+
+    // Simulates every job; calls `sink` in job order on this thread. A policy exception
+    // stops the batch and is rethrown here (after the workers have stopped).
+    void run(const std::vector<Job>& jobs, const std::function<void(const JobResult&)>& sink,
+             const std::function<void(std::size_t done, std::size_t total)>& progress = {});
+
+    const std::vector<ScenarioDef>& scenarios() const noexcept { return scenarios_; }
+    int threads() const noexcept { return threads_; }
+
+private:
+    std::vector<ScenarioDef> scenarios_;
+    std::vector<PolicySpec> policies_;
+    int threads_;
+};
+
+// One run outside any batch: the building block of the runner, tests and benchmarks.
+RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run_number,
+                       EventObserver* observer = nullptr);
+
+}  // namespace seqalloc

@@ -1,0 +1,86 @@
+// seqalloc/observation.hpp — everything a policy is allowed to see at a decision.
+//
+// An Observation holds the robots' positions and activities and, per segment, the
+// task status and its prior. It has no field for the realised load of an unfinished
+// task: the kernel keeps those in memory that no Observation points to (§II: a robot
+// learns a task's load only when it completes it).
+//
+//   for (int s = obs.position(); s <= obs.position() + obs.reach(); ++s)
+//       if (obs.status(s) == TaskStatus::free) ...
+#pragma once
+#include <span>
+
+#include "seqalloc/action.hpp"
+#include "seqalloc/types.hpp"
+
+namespace seqalloc {
+
+struct RobotView {
+    int id = 0;
+    int position = 0;       // segment the robot stands on (0 = the start, before segment 1)
+    int hop_target = 0;     // segment it is committed to: position + 1 while a hop is under way
+    int action_target = 0;  // where its current action ends
+    int task_segment = -1;  // segment of the task it holds, -1 when none
+    Activity activity = Activity::deciding;
+    Tick work_started = 0;  // when it started its current task (the elapsed part is known)
+};
+
+struct TaskView {
+    TaskStatus status = TaskStatus::free;
+    int holder = -1;            // robot that holds or did the task, -1 when free
+    float done_load = 0.0f;     // the realised load, known only once done (0 before)
+};
+
+struct Observation {
+    const ScenarioInfo* scenario = nullptr;
+    Tick now = 0;
+    int self = 0;                       // index of the deciding robot in `robots`
+    std::span<const RobotView> robots;  // every robot the decider knows of, by id
+    std::span<const TaskView> tasks;    // index = segment, 0..n_s (segment 0 holds no task)
+    std::span<const Action> earlier;    // actions already chosen in this decision round
+    int round_index = 0;                // how many robots decided before this one in the round
+
+    const RobotView& me() const noexcept { return robots[static_cast<std::size_t>(self)]; }
+    int position() const noexcept { return me().position; }
+    int reach() const noexcept { return scenario->reach; }
+    int segments() const noexcept { return scenario->segments; }
+    double now_steps() const noexcept { return to_steps(now); }
+
+    TaskStatus status(int segment) const noexcept {
+        if (segment <= 0 || segment > segments()) return TaskStatus::done;  // no task there
+        return tasks[static_cast<std::size_t>(segment)].status;
+    }
+    // Prior expected load of an unfinished task, 0 once done (the encoding of Fig. 7).
+    double expected_load(int segment) const noexcept {
+        return status(segment) == TaskStatus::done ? 0.0 : scenario->expected_load(segment);
+    }
+
+    // The n-th nearest robot behind (n = 1, 2, ...) by committed position, or nullptr.
+    // Robots on the same segment count as behind when their id is lower.
+    const RobotView* nearest_behind(int n) const noexcept { return nearest(n, false); }
+    const RobotView* nearest_ahead(int n) const noexcept { return nearest(n, true); }
+
+private:
+    const RobotView* nearest(int n, bool ahead) const noexcept {
+        // Few robots: select the n-th closest by repeated scans (no allocation).
+        const RobotView& m = me();
+        auto key = [](const RobotView& r) { return static_cast<long>(r.hop_target) * 4096 + r.id; };
+        const long mine = key(m);
+        long bound = mine;
+        const RobotView* found = nullptr;
+        for (int i = 0; i < n; ++i) {
+            found = nullptr;
+            for (const RobotView& r : robots) {
+                const long kr = key(r);
+                if (ahead ? (kr > bound && (!found || kr < key(*found)))
+                          : (kr < bound && (!found || kr > key(*found))))
+                    found = &r;
+            }
+            if (!found) return nullptr;
+            bound = key(*found);
+        }
+        return found;
+    }
+};
+
+}  // namespace seqalloc

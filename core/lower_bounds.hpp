@@ -1,0 +1,25 @@
+// core/lower_bounds.hpp — the paper's lower bounds on the completion time (§III, §IV-A).
+//
+//   LowerBounds b = lower_bounds(def.info());
+//   b.ideal   // eq. (2): loads shared equally, connectivity relaxed
+//   b.greedy  // eq. (3) with ξ from eq. (4)
+//   b.dqn     // eq. (13) with ξ from eq. (14)
+#pragma once
+#include "seqalloc/types.hpp"
+
+namespace seqalloc {
+
+struct LowerBounds {
+    double expected_load = 0;  // E(Σ m_i), eq. (2) numerator
+    double xi_greedy = 0;      // ξ^greedy of eq. (4), clipped at 0
+    double xi_dqn = 0;         // ξ^dqn of eq. (14), clipped at 0
+    double ideal = 0;
+    double greedy = 0;
+    double dqn = 0;
+    int high_tasks = 0;        // n_sh
+    int low_tasks = 0;         // n_sl
+};
+
+LowerBounds lower_bounds(const ScenarioInfo& info);
+
+}  // namespace seqalloc

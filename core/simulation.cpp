@@ -1,0 +1,305 @@
+#include "core/simulation.hpp"
+
+#include <algorithm>
+#include <limits>
+
+namespace seqalloc {
+
+const char* to_string(RunStatus s) noexcept {
+    switch (s) {
+        case RunStatus::ok: return "ok";
+        case RunStatus::timeout: return "timeout";
+        case RunStatus::stalled: return "stalled";
+    }
+    return "unknown";
+}
+
+Simulation::Simulation(const ScenarioInfo& info) : info_(info) {}
+
+void Simulation::reset(const TaskField& field) {
+    field_ = field;
+    const auto n = static_cast<std::size_t>(info_.robots);
+    robots_.assign(n, RobotView{});
+    for (std::size_t i = 0; i < n; ++i) robots_[i].id = static_cast<int>(i);
+    tasks_.assign(static_cast<std::size_t>(info_.segments) + 1, TaskView{});
+    tasks_[0].status = TaskStatus::done;  // segment 0 is the start: no task
+    pause_since_.assign(n, 0);
+    resume_pending_.assign(n, 0);
+    queue_.clear();
+    now_ = 0;
+    round_at_ = -1;
+    wait_ticks_ = hold_ticks_ = 0;
+    lowest_free_ = 1;
+    paused_count_ = finished_count_ = 0;
+    ended_ = false;
+    result_ = RunResult{};
+    result_.total_load = field_.total();
+    result_.trace_hash = 0xcbf29ce484222325ULL;
+    // A generous cap: ten times one robot doing every task and walking the whole line.
+    time_cap_ = 10 * (result_.total_load + static_cast<long long>(info_.segments) * info_.move_steps + 100) * kTicksPerStep;
+    for (std::size_t i = 0; i < n; ++i) become_free(static_cast<int>(i));
+}
+
+RunResult Simulation::run(Policy& policy, const RunContext& ctx, EventObserver* observer) {
+    policy.begin_run(ctx);
+    advance(policy, std::numeric_limits<Tick>::max(), observer);
+    return result_;
+}
+
+bool Simulation::advance(Policy& policy, Tick until, EventObserver* observer) {
+    while (!ended_) {
+        if (queue_.empty()) {
+            // Every robot holds or waits on another that waits: no event can change that.
+            ended_ = true;
+            result_.status = RunStatus::stalled;
+            result_.completion_steps = to_steps(now_);
+            break;
+        }
+        if (queue_.top().time > until) return true;
+        const Event e = queue_.pop();
+        if (e.time > time_cap_) {
+            ended_ = true;
+            result_.status = RunStatus::timeout;
+            result_.completion_steps = to_steps(now_);
+            break;
+        }
+        now_ = e.time;
+        ++result_.events;
+        trace(static_cast<std::uint64_t>(e.time), (static_cast<std::uint64_t>(e.type) << 40) ^
+                                                      (static_cast<std::uint64_t>(static_cast<std::uint32_t>(e.robot)) << 20) ^
+                                                      static_cast<std::uint64_t>(static_cast<std::uint32_t>(e.arg)));
+        handle(e, policy, observer);
+        if (observer) observer->on_event(*this, e);
+        finish_if_done();
+    }
+    result_.wait_steps = to_steps(wait_ticks_);
+    result_.hold_steps = to_steps(hold_ticks_);
+    return false;
+}
+
+void Simulation::finish_if_done() noexcept {
+    if (finished_count_ == info_.robots && result_.tasks_done == info_.segments && !ended_) {
+        ended_ = true;
+        result_.status = RunStatus::ok;
+        result_.completion_steps = to_steps(now_);
+    }
+}
+
+void Simulation::trace(std::uint64_t a, std::uint64_t b) noexcept {
+    result_.trace_hash = mix64(result_.trace_hash ^ (a * 0x9e3779b97f4a7c15ULL) ^ b);
+}
+
+void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer) {
+    const int r = e.robot;
+    auto& rv = robots_[static_cast<std::size_t>(r < 0 ? 0 : r)];
+    switch (e.type) {
+        case EventType::task_complete: {
+            auto& t = tasks_[static_cast<std::size_t>(e.arg)];
+            t.status = TaskStatus::done;
+            t.done_load = static_cast<float>(field_.load[static_cast<std::size_t>(e.arg)]);
+            ++result_.tasks_done;
+            rv.task_segment = -1;
+            become_free(r);
+            break;
+        }
+        case EventType::hop_arrive:
+            rv.position = rv.hop_target;
+            if (rv.position < rv.action_target) {
+                try_hop(r);
+            } else if (rv.task_segment == rv.position) {
+                start_task(r);
+            } else {
+                become_free(r);
+            }
+            break;
+        case EventType::hold_end:
+            become_free(r);
+            break;
+        case EventType::resume:
+            resume_pending_[static_cast<std::size_t>(r)] = 0;
+            if (rv.activity == Activity::paused && can_stand(r, rv.position + 1)) {
+                wait_ticks_ += now_ - pause_since_[static_cast<std::size_t>(r)];
+                --paused_count_;
+                commit_hop(r);
+            }
+            break;
+        case EventType::decision_round:
+            round_at_ = -1;
+            decision_round(policy, observer);
+            break;
+        case EventType::message_deliver:
+        case EventType::protocol_timer:
+            break;  // handled by the protocol layer when one is attached
+    }
+}
+
+bool Simulation::can_stand(int r, int x) const noexcept {
+    // Only the gap behind the moving robot can grow: find the nearest other robot at or
+    // behind x - 1 (its previous segment).
+    int behind = std::numeric_limits<int>::min();
+    for (const RobotView& o : robots_) {
+        if (o.id == r) continue;
+        if (o.hop_target <= x - 1 && o.hop_target > behind) behind = o.hop_target;
+    }
+    return behind == std::numeric_limits<int>::min() || x - behind <= info_.reach;
+}
+
+Rejection Simulation::check(int r, const Action& a) const noexcept {
+    const RobotView& me = robots_[static_cast<std::size_t>(r)];
+    const int target = me.position + a.forward;
+    if (a.forward < 0 || a.forward > info_.reach || target > info_.segments) return Rejection::out_of_range;
+    if (a.take_task) {
+        if (target == 0) return Rejection::no_task_here;
+        if (tasks_[static_cast<std::size_t>(target)].status != TaskStatus::free) return Rejection::task_not_free;
+    }
+    // A task nobody holds must stay at or ahead of some robot's destination, or no robot
+    // (moving forward only) could ever do it and the run could never end.
+    int lowest = lowest_free_;
+    if (a.take_task && target == lowest) {
+        ++lowest;
+        while (lowest <= info_.segments && tasks_[static_cast<std::size_t>(lowest)].status != TaskStatus::free) ++lowest;
+    }
+    if (lowest <= info_.segments && target > lowest) {
+        bool someone_behind = false;
+        for (const RobotView& o : robots_)
+            if (o.id != r && o.action_target <= lowest) {
+                someone_behind = true;
+                break;
+            }
+        if (!someone_behind) return Rejection::abandons_task;
+    }
+    return Rejection::none;
+}
+
+void Simulation::schedule_round() {
+    if (round_at_ == now_) return;
+    round_at_ = now_;
+    queue_.push(now_, EventType::decision_round);
+}
+
+void Simulation::become_free(int r) {
+    RobotView& rv = robots_[static_cast<std::size_t>(r)];
+    rv.action_target = rv.position;
+    if (rv.position == info_.segments &&
+        tasks_[static_cast<std::size_t>(info_.segments)].status != TaskStatus::free) {
+        if (rv.activity != Activity::finished) ++finished_count_;
+        rv.activity = Activity::finished;
+        return;
+    }
+    rv.activity = Activity::deciding;
+    schedule_round();
+}
+
+void Simulation::decision_round(Policy& policy, EventObserver* observer) {
+    deciders_.clear();
+    for (const RobotView& rv : robots_)
+        if (rv.activity == Activity::deciding) deciders_.push_back(rv.id);
+    if (deciders_.empty()) return;
+    ++result_.rounds;
+    // The rear robot first (Fig. 3), ties by id: a fixed order, so runs are reproducible.
+    std::sort(deciders_.begin(), deciders_.end(), [this](int a, int b) {
+        const auto& ra = robots_[static_cast<std::size_t>(a)];
+        const auto& rb = robots_[static_cast<std::size_t>(b)];
+        return ra.position != rb.position ? ra.position < rb.position : a < b;
+    });
+    round_actions_.clear();
+    Observation obs;
+    obs.scenario = &info_;
+    obs.now = now_;
+    obs.robots = robots_;
+    obs.tasks = tasks_;
+    for (int r : deciders_) {
+        // A robot that became finished or busy earlier in this round no longer decides.
+        if (robots_[static_cast<std::size_t>(r)].activity != Activity::deciding) continue;
+        obs.self = r;
+        obs.earlier = round_actions_;
+        obs.round_index = static_cast<int>(round_actions_.size());
+        proposals_.clear();
+        policy.rank(obs, proposals_);
+        const Action* chosen = nullptr;
+        for (const Action& a : proposals_) {
+            const Rejection why = check(r, a);
+            if (why == Rejection::none) {
+                chosen = &a;
+                break;
+            }
+            ++result_.invalid_actions;
+            ++result_.rejections[static_cast<std::size_t>(why)];
+        }
+        const Action act = chosen ? *chosen : Action{0, false};
+        trace(0xdecull ^ static_cast<std::uint64_t>(r), static_cast<std::uint64_t>(act.index()));
+        ++result_.decisions;
+        round_actions_.push_back(act);
+        apply(r, act);
+        if (observer) observer->on_decision(*this, r, act);
+    }
+}
+
+void Simulation::apply(int r, const Action& a) {
+    RobotView& rv = robots_[static_cast<std::size_t>(r)];
+    const int target = rv.position + a.forward;
+    rv.action_target = target;
+    if (a.take_task) {
+        TaskView& t = tasks_[static_cast<std::size_t>(target)];
+        t.status = TaskStatus::assigned;
+        t.holder = r;
+        rv.task_segment = target;
+        while (lowest_free_ <= info_.segments &&
+               tasks_[static_cast<std::size_t>(lowest_free_)].status != TaskStatus::free)
+            ++lowest_free_;
+    }
+    if (a.forward > 0) {
+        try_hop(r);
+    } else if (a.take_task) {
+        start_task(r);
+    } else {
+        hold(r);
+    }
+}
+
+void Simulation::try_hop(int r) {
+    RobotView& rv = robots_[static_cast<std::size_t>(r)];
+    if (can_stand(r, rv.position + 1)) {
+        commit_hop(r);
+    } else {
+        rv.activity = Activity::paused;  // §IV-C: "its current action is paused"
+        pause_since_[static_cast<std::size_t>(r)] = now_;
+        ++paused_count_;
+    }
+}
+
+void Simulation::commit_hop(int r) {
+    RobotView& rv = robots_[static_cast<std::size_t>(r)];
+    rv.activity = Activity::moving;
+    rv.hop_target = rv.position + 1;
+    queue_.push(now_ + static_cast<Tick>(info_.move_steps) * kTicksPerStep, EventType::hop_arrive, r);
+    wake_paused();  // a committed position moved forward: a robot ahead may now go on
+}
+
+void Simulation::wake_paused() {
+    if (paused_count_ == 0) return;
+    for (const RobotView& o : robots_) {
+        const auto j = static_cast<std::size_t>(o.id);
+        if (o.activity == Activity::paused && !resume_pending_[j] && can_stand(o.id, o.position + 1)) {
+            resume_pending_[j] = 1;
+            queue_.push(now_, EventType::resume, o.id);
+        }
+    }
+}
+
+void Simulation::start_task(int r) {
+    RobotView& rv = robots_[static_cast<std::size_t>(r)];
+    rv.activity = Activity::working;
+    rv.work_started = now_;
+    const Tick load = static_cast<Tick>(field_.load[static_cast<std::size_t>(rv.position)]) * kTicksPerStep;
+    queue_.push(now_ + load, EventType::task_complete, r, rv.position);
+}
+
+void Simulation::hold(int r) {
+    RobotView& rv = robots_[static_cast<std::size_t>(r)];
+    rv.activity = Activity::holding;
+    hold_ticks_ += kTicksPerStep;
+    queue_.push(now_ + kTicksPerStep, EventType::hold_end, r);
+}
+
+}  // namespace seqalloc

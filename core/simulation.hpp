@@ -1,0 +1,130 @@
+// core/simulation.hpp — the discrete-event kernel: one run of robots, tasks and a policy.
+//
+//   Simulation sim(def.info());
+//   TaskField field; field.generate(def.info(), seed, run);
+//   sim.reset(field);
+//   RunResult r = sim.run(policy, ctx);     // events until every task is done and
+//                                           // every robot stands on segment n_s
+//
+// Events (events/event_queue.hpp): a robot reaches a segment, a task completes, a hold
+// ends, a paused move resumes, a decision round. Nothing polls: a paused robot is woken
+// by the move of the robot that blocks it; idle time is skipped.
+//
+// The state is plain values (vectors and PODs), so a Simulation copies cheaply: the
+// rollout policy clones one as its lookahead model (docs/rollout.md).
+#pragma once
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/task_field.hpp"
+#include "events/event_queue.hpp"
+#include "seqalloc/observation.hpp"
+#include "seqalloc/policy.hpp"
+
+namespace seqalloc {
+
+enum class RunStatus : std::uint8_t { ok = 0, timeout = 1, stalled = 2 };
+const char* to_string(RunStatus s) noexcept;
+
+struct RunResult {
+    RunStatus status = RunStatus::ok;
+    double completion_steps = 0;  // time at which the last task was done and every robot reached n_s
+    double wait_steps = 0;        // robot-steps spent paused by the connectivity rule (measured ξ)
+    double hold_steps = 0;        // robot-steps spent holding (η1 = 0, η2 = 0, or no valid action)
+    std::uint64_t events = 0;
+    std::uint64_t decisions = 0;        // actions applied
+    std::uint64_t rounds = 0;           // decision rounds
+    std::uint64_t invalid_actions = 0;  // proposals the engine refused
+    std::array<std::uint64_t, 5> rejections{};  // by seqalloc::Rejection
+    std::uint64_t trace_hash = 0;       // hash of every event and decision, in order
+    int tasks_done = 0;
+    long long total_load = 0;           // Σ m_i of the realised field
+};
+
+class Simulation;
+
+// Called after every event; tests use it to check invariants on every event.
+class EventObserver {
+public:
+    virtual ~EventObserver() = default;
+    virtual void on_event(const Simulation& sim, const Event& event) = 0;
+    virtual void on_decision(const Simulation& sim, int robot, const Action& action) {
+        (void)sim, (void)robot, (void)action;
+    }
+};
+
+class Simulation {
+public:
+    explicit Simulation(const ScenarioInfo& info);
+
+    // Place every robot at segment 0 with every task free, using the loads of `field`.
+    void reset(const TaskField& field);
+
+    // Run to the end (or the time cap). `ctx` is handed to policy.begin_run first.
+    RunResult run(Policy& policy, const RunContext& ctx, EventObserver* observer = nullptr);
+
+    // Process events until the queue is empty, the run ended, or the next event lies
+    // after `until`. Returns true while the run goes on. (Used by lookahead sandboxes.)
+    bool advance(Policy& policy, Tick until, EventObserver* observer = nullptr);
+    bool ended() const noexcept { return ended_; }
+    const RunResult& result() const noexcept { return result_; }
+
+    // Read access for observers, tests and the result store.
+    const ScenarioInfo& info() const noexcept { return info_; }
+    Tick now() const noexcept { return now_; }
+    const std::vector<RobotView>& robots() const noexcept { return robots_; }
+    const std::vector<TaskView>& tasks() const noexcept { return tasks_; }
+    const TaskField& field() const noexcept { return field_; }
+    int lowest_free_task() const noexcept { return lowest_free_; }
+
+    // The connectivity rule: could robot r stand on segment x (its next hop) without
+    // opening a gap of more than k segments behind it, given the others' committed
+    // positions? Robots mid-hop count at their destination.
+    bool can_stand(int r, int x) const noexcept;
+
+    // Why `a` would be refused for robot r now (Rejection::none when valid).
+    Rejection check(int r, const Action& a) const noexcept;
+
+    Tick time_cap() const noexcept { return time_cap_; }
+    void set_time_cap(Tick cap) noexcept { time_cap_ = cap; }
+
+private:
+    void handle(const Event& e, Policy& policy, EventObserver* observer);
+    void decision_round(Policy& policy, EventObserver* observer);
+    void apply(int r, const Action& a);
+    void try_hop(int r);
+    void commit_hop(int r);
+    void start_task(int r);
+    void become_free(int r);
+    void hold(int r);
+    void wake_paused();
+    void schedule_round();
+    void trace(std::uint64_t a, std::uint64_t b) noexcept;
+    void finish_if_done() noexcept;
+
+    ScenarioInfo info_;
+    TaskField field_;
+    std::vector<RobotView> robots_;
+    std::vector<TaskView> tasks_;
+    std::vector<Tick> pause_since_;
+    std::vector<std::uint8_t> resume_pending_;
+    EventQueue queue_;
+    Tick now_ = 0;
+    Tick round_at_ = -1;   // tick of the scheduled decision round, -1 when none
+    Tick time_cap_ = 0;
+    Tick wait_ticks_ = 0;
+    Tick hold_ticks_ = 0;
+    int lowest_free_ = 1;  // lowest segment whose task nobody holds; n_s + 1 when none
+    int paused_count_ = 0;
+    int finished_count_ = 0;
+    bool ended_ = false;
+    RunResult result_;
+    // Scratch reused across rounds (no allocation in the steady state).
+    std::vector<int> deciders_;
+    std::vector<Action> round_actions_;
+    ActionList proposals_;
+};
+
+}  // namespace seqalloc

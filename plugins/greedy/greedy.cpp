@@ -1,0 +1,31 @@
+// plugins/greedy — Algorithm 1 of the paper (§III), the baseline.
+//
+// A free robot takes the first free task within reach, from its own segment up to k
+// ahead; when there is none it moves forward k segments (fewer at the end of the line).
+// Connectivity is the engine's business: a hop that would break the chain is paused
+// until the robot behind catches up, which is Algorithm 1's "stop and wait".
+#include <algorithm>
+#include <seqalloc/policy.hpp>
+
+namespace {
+
+class Greedy final : public seqalloc::Policy {
+public:
+    explicit Greedy(const seqalloc::PolicyConfig&) {}
+
+    void rank(const seqalloc::Observation& obs, seqalloc::ActionList& out) override {
+        const int p = obs.position();
+        const int last = std::min(p + obs.reach(), obs.segments());
+        for (int s = std::max(p, 1); s <= last; ++s) {
+            if (obs.status(s) == seqalloc::TaskStatus::free) {
+                out.push_back({s - p, true});
+                return;
+            }
+        }
+        if (p < obs.segments()) out.push_back({last - p, false});
+    }
+};
+
+}  // namespace
+
+SEQALLOC_POLICY_PLUGIN(Greedy, "greedy", "1.0.0")

@@ -1,0 +1,146 @@
+#include "results/result_store.hpp"
+
+#include <fmt/format.h>
+
+#include <SQLiteCpp/SQLiteCpp.h>
+#include <chrono>
+#include <ctime>
+#include <stdexcept>
+
+#include "results/build_info.hpp"
+#include "results/schema_sql.hpp"
+
+namespace seqalloc {
+
+const char* BuildInfo::git_commit() { return SEQALLOC_GIT_COMMIT; }
+bool BuildInfo::git_dirty() { return SEQALLOC_GIT_DIRTY != 0; }
+const char* BuildInfo::compiler() { return SEQALLOC_COMPILER; }
+const char* BuildInfo::build_type() { return SEQALLOC_BUILD_TYPE; }
+const char* BuildInfo::version() { return SEQALLOC_VERSION; }
+
+namespace {
+std::string utc_now() {
+    const std::time_t t = std::time(nullptr);
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    return buf;
+}
+}  // namespace
+
+ResultStore::ResultStore(const std::string& path) : path_(path) {
+    try {
+        db_ = std::make_unique<SQLite::Database>(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+        db_->setBusyTimeout(10000);
+        db_->exec("PRAGMA journal_mode = WAL");
+        db_->exec("PRAGMA synchronous = NORMAL");
+        db_->exec("PRAGMA foreign_keys = ON");
+        const int version = db_->execAndGet("PRAGMA user_version").getInt();
+        if (version == 0) {
+            const int tables = db_->execAndGet("SELECT count(*) FROM sqlite_master").getInt();
+            if (tables != 0 && !db_->tableExists("run"))
+                throw std::runtime_error(fmt::format("{}: not a seqalloc results database", path));
+            SQLite::Transaction tx(*db_);
+            db_->exec(kSchemaSql);
+            db_->exec(fmt::format("PRAGMA user_version = {}", kSchemaVersion));
+            tx.commit();
+        } else if (version != kSchemaVersion) {
+            throw std::runtime_error(fmt::format("{}: schema version {}, this seqalloc writes version {}", path, version,
+                                                 kSchemaVersion));
+        }
+    } catch (const SQLite::Exception& e) {
+        throw std::runtime_error(fmt::format("{}: {}", path, e.what()));
+    }
+    prepare();
+}
+
+ResultStore::~ResultStore() = default;
+
+void ResultStore::prepare() {
+    ins_run_ = std::make_unique<SQLite::Statement>(
+        *db_,
+        "INSERT INTO run (campaign_id, run_number, seed, scenario, scenario_hash, robots, policy, policy_version, "
+        "policy_sha256, policy_config, status, completion_time, wait_steps, events, decisions, invalid_actions, "
+        "trace_hash, wall_time) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+    ins_param_ = std::make_unique<SQLite::Statement>(*db_, "INSERT INTO run_param (run_id, name, value) VALUES (?,?,?)");
+    ins_bound_ = std::make_unique<SQLite::Statement>(*db_, "INSERT INTO lower_bound (run_id, name, value) VALUES (?,?,?)");
+    ins_scalar_ = std::make_unique<SQLite::Statement>(*db_, "INSERT INTO scalar (run_id, name, value) VALUES (?,?,?)");
+}
+
+ResultStore::Tx::Tx(SQLite::Database& db) : tx_(std::make_unique<SQLite::Transaction>(db)) {}
+ResultStore::Tx::~Tx() = default;
+ResultStore::Tx::Tx(Tx&&) noexcept = default;
+void ResultStore::Tx::commit() { tx_->commit(); }
+
+ResultStore::Tx ResultStore::begin() { return Tx(*db_); }
+
+std::int64_t ResultStore::add_campaign(const CampaignInfo& info) {
+    SQLite::Statement st(*db_,
+                         "INSERT INTO campaign (name, kind, created_at, git_commit, git_dirty, compiler, build_type, "
+                         "seqalloc_version, command_line, source_text) VALUES (?,?,?,?,?,?,?,?,?,?)");
+    st.bind(1, info.name);
+    st.bind(2, info.kind);
+    st.bind(3, utc_now());
+    st.bind(4, BuildInfo::git_commit());
+    st.bind(5, BuildInfo::git_dirty() ? 1 : 0);
+    st.bind(6, BuildInfo::compiler());
+    st.bind(7, BuildInfo::build_type());
+    st.bind(8, BuildInfo::version());
+    st.bind(9, info.command_line);
+    st.bind(10, info.source_text);
+    st.exec();
+    return db_->getLastInsertRowid();
+}
+
+std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec) {
+    const ScenarioDef& s = *rec.scenario;
+    const RunResult& r = rec.result;
+    auto& st = *ins_run_;
+    st.bind(1, static_cast<std::int64_t>(campaign_id));
+    st.bind(2, static_cast<std::int64_t>(rec.run_number));
+    st.bind(3, static_cast<std::int64_t>(s.seed));
+    st.bindNoCopy(4, s.name);
+    st.bindNoCopy(5, rec.scenario_hash);
+    st.bind(6, s.robots);
+    st.bindNoCopy(7, rec.policy);
+    st.bindNoCopy(8, rec.policy_version);
+    st.bindNoCopy(9, rec.policy_sha256);
+    st.bindNoCopy(10, rec.policy_config);
+    st.bind(11, to_string(r.status));
+    st.bind(12, r.completion_steps);
+    st.bind(13, r.wait_steps);
+    st.bind(14, static_cast<std::int64_t>(r.events));
+    st.bind(15, static_cast<std::int64_t>(r.decisions));
+    st.bind(16, static_cast<std::int64_t>(r.invalid_actions));
+    char hash[17];
+    fmt::format_to_n(hash, sizeof hash, "{:016x}", r.trace_hash);
+    hash[16] = '\0';
+    st.bind(17, hash);
+    st.bind(18, rec.wall_time_s);
+    st.exec();
+    st.reset();
+    const std::int64_t run_id = db_->getLastInsertRowid();
+
+    auto put = [run_id](SQLite::Statement& q, const char* name, auto value) {
+        q.bind(1, static_cast<std::int64_t>(run_id));
+        q.bind(2, name);
+        q.bind(3, value);
+        q.exec();
+        q.reset();
+    };
+    for (const auto& [k, v] : s.params()) put(*ins_param_, k.c_str(), v);
+    put(*ins_bound_, "ideal", rec.bounds.ideal);
+    put(*ins_bound_, "greedy", rec.bounds.greedy);
+    put(*ins_bound_, "dqn", rec.bounds.dqn);
+    put(*ins_scalar_, "hold_steps", r.hold_steps);
+    put(*ins_scalar_, "rounds", static_cast<double>(r.rounds));
+    put(*ins_scalar_, "total_load", static_cast<double>(r.total_load));
+    put(*ins_scalar_, "rejected_out_of_range", static_cast<double>(r.rejections[1]));
+    put(*ins_scalar_, "rejected_task_not_free", static_cast<double>(r.rejections[2] + r.rejections[3]));
+    put(*ins_scalar_, "rejected_abandons_task", static_cast<double>(r.rejections[4]));
+    for (const auto& [k, v] : rec.extra_scalars) put(*ins_scalar_, k.c_str(), v);
+    return run_id;
+}
+
+}  // namespace seqalloc
