@@ -29,7 +29,10 @@ void usage(std::ostream& out) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    for (int i = 0; i < argc; ++i) command_line() += (i ? " " : "") + std::string(argv[i]);
+    for (int i = 0; i < argc; ++i) {
+        if (i) command_line() += ' ';
+        command_line() += argv[i];
+    }
     if (argc < 2) {
         usage(std::cerr);
         return kExitInput;

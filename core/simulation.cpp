@@ -23,6 +23,7 @@ void Simulation::reset(const TaskField& field) {
     for (std::size_t i = 0; i < n; ++i) robots_[i].id = static_cast<int>(i);
     tasks_.assign(static_cast<std::size_t>(info_.segments) + 1, TaskView{});
     tasks_[0].status = TaskStatus::done;  // segment 0 is the start: no task
+    committed_.assign(n, 0);
     pause_since_.assign(n, 0);
     resume_pending_.assign(n, 0);
     queue_.clear();
@@ -86,7 +87,10 @@ void Simulation::finish_if_done() noexcept {
 }
 
 void Simulation::trace(std::uint64_t a, std::uint64_t b) noexcept {
-    result_.trace_hash = mix64(result_.trace_hash ^ (a * 0x9e3779b97f4a7c15ULL) ^ b);
+    // One multiply and a shift per record: order-sensitive, cheap on the hot path.
+    std::uint64_t h = (result_.trace_hash ^ a) * 0x9e3779b97f4a7c15ULL;
+    h = (h ^ (h >> 29) ^ b) * 0xbf58476d1ce4e5b9ULL;
+    result_.trace_hash = h ^ (h >> 32);
 }
 
 void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer) {
@@ -136,12 +140,13 @@ void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer)
 bool Simulation::can_stand(int r, int x) const noexcept {
     // Only the gap behind the moving robot can grow: find the nearest other robot at or
     // behind x - 1 (its previous segment).
-    int behind = std::numeric_limits<int>::min();
-    for (const RobotView& o : robots_) {
-        if (o.id == r) continue;
-        if (o.hop_target <= x - 1 && o.hop_target > behind) behind = o.hop_target;
+    int behind = -1;  // positions are >= 0: -1 means nobody is behind (r is the rear robot)
+    const int n = static_cast<int>(committed_.size());
+    for (int j = 0; j < n; ++j) {
+        const int c = committed_[static_cast<std::size_t>(j)];
+        if (j != r && c <= x - 1 && c > behind) behind = c;
     }
-    return behind == std::numeric_limits<int>::min() || x - behind <= info_.reach;
+    return behind < 0 || x - behind <= info_.reach;
 }
 
 Rejection Simulation::check(int r, const Action& a) const noexcept {
@@ -272,6 +277,7 @@ void Simulation::commit_hop(int r) {
     RobotView& rv = robots_[static_cast<std::size_t>(r)];
     rv.activity = Activity::moving;
     rv.hop_target = rv.position + 1;
+    committed_[static_cast<std::size_t>(r)] = rv.hop_target;
     queue_.push(now_ + static_cast<Tick>(info_.move_steps) * kTicksPerStep, EventType::hop_arrive, r);
     wake_paused();  // a committed position moved forward: a robot ahead may now go on
 }

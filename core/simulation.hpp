@@ -108,6 +108,7 @@ private:
     TaskField field_;
     std::vector<RobotView> robots_;
     std::vector<TaskView> tasks_;
+    std::vector<int> committed_;  // hop_target of every robot, packed for can_stand
     std::vector<Tick> pause_since_;
     std::vector<std::uint8_t> resume_pending_;
     EventQueue queue_;

@@ -34,44 +34,49 @@ constexpr std::uint8_t priority_of(EventType t) noexcept { return static_cast<st
 
 struct Event {
     Tick time = 0;
-    std::uint64_t seq = 0;
-    std::uint8_t priority = 0;
+    std::uint64_t order = 0;  // priority << 48 | sequence: ties at one tick, totally ordered
     EventType type = EventType::decision_round;
     std::int32_t robot = -1;
     std::int32_t arg = 0;
+
+    std::uint8_t priority() const noexcept { return static_cast<std::uint8_t>(order >> 48); }
+    std::uint64_t seq() const noexcept { return order & ((1ULL << 48) - 1); }
 };
 
 constexpr bool runs_before(const Event& a, const Event& b) noexcept {
-    if (a.time != b.time) return a.time < b.time;
-    if (a.priority != b.priority) return a.priority < b.priority;
-    return a.seq < b.seq;
+    return a.time < b.time || (a.time == b.time && a.order < b.order);
 }
 
+// The pending events are kept sorted, latest first, so the next event is popped from
+// the back. The list holds O(n_r) events (each robot has at most one pending action
+// event, plus rounds and messages in flight), where a sorted insert by binary search
+// and a short memmove beats a binary heap's sift-down; both give the same order.
 class EventQueue {
 public:
     void clear() noexcept {
-        heap_.clear();
+        pending_.clear();
         next_seq_ = 0;
     }
-    bool empty() const noexcept { return heap_.empty(); }
-    std::size_t size() const noexcept { return heap_.size(); }
-    const Event& top() const noexcept { return heap_.front(); }
+    bool empty() const noexcept { return pending_.empty(); }
+    std::size_t size() const noexcept { return pending_.size(); }
+    const Event& top() const noexcept { return pending_.back(); }
 
     void push(Tick time, EventType type, std::int32_t robot = -1, std::int32_t arg = 0) {
-        heap_.push_back(Event{time, next_seq_++, priority_of(type), type, robot, arg});
-        std::push_heap(heap_.begin(), heap_.end(), later);
+        const Event e{time, (static_cast<std::uint64_t>(priority_of(type)) << 48) | next_seq_++, type, robot, arg};
+        // First position whose event runs before e: e goes just before it (latest first).
+        auto it = std::upper_bound(pending_.begin(), pending_.end(), e,
+                                   [](const Event& x, const Event& y) { return runs_before(y, x); });
+        pending_.insert(it, e);
     }
 
     Event pop() {
-        std::pop_heap(heap_.begin(), heap_.end(), later);
-        Event e = heap_.back();
-        heap_.pop_back();
+        const Event e = pending_.back();
+        pending_.pop_back();
         return e;
     }
 
 private:
-    static bool later(const Event& a, const Event& b) noexcept { return runs_before(b, a); }
-    std::vector<Event> heap_;
+    std::vector<Event> pending_;
     std::uint64_t next_seq_ = 0;
 };
 

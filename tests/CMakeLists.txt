@@ -3,3 +3,27 @@ target_link_libraries(seqalloc_test_main PUBLIC Catch2::Catch2 seqalloc_core seq
 target_include_directories(seqalloc_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 seqalloc_add_test(test_random SOURCES test_random.cpp)
+target_compile_definitions(seqalloc_test_main PUBLIC SEQALLOC_TEST_PLUGIN_DIR="${SEQALLOC_PLUGIN_OUTPUT_DIR}")
+add_dependencies(seqalloc_test_main seqalloc_greedy)
+
+# Broken plugins for the loader's error paths (never installed; kept out of the plugin folder).
+add_library(test_plugin_no_entry MODULE plugins/no_entry.cpp)
+add_library(test_plugin_bad_version MODULE plugins/bad_version.cpp)
+target_link_libraries(test_plugin_bad_version PRIVATE seqalloc_api)
+seqalloc_add_policy(throws SOURCES plugins/throws.cpp)
+set(_test_plugin_dir ${CMAKE_BINARY_DIR}/test-plugins)
+set_target_properties(test_plugin_no_entry test_plugin_bad_version seqalloc_throws PROPERTIES
+                      LIBRARY_OUTPUT_DIRECTORY ${_test_plugin_dir})
+
+seqalloc_add_test(test_bounds SOURCES test_bounds.cpp)
+seqalloc_add_test(test_simulation SOURCES test_simulation.cpp)
+seqalloc_add_test(test_determinism SOURCES test_determinism.cpp)
+seqalloc_add_test(test_cli SOURCES test_cli.cpp LIBS SQLiteCpp SQLite::SQLite3 nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli PRIVATE SEQALLOC_TEST_BROKEN_PLUGIN_DIR="${_test_plugin_dir}"
+                           SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_cli seqalloc test_plugin_no_entry test_plugin_bad_version seqalloc_throws)
+
+# The out-of-tree example policy: configure and build it as a user would, then run it.
+add_test(NAME example_policy_out_of_tree
+         COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DWORK=${CMAKE_BINARY_DIR}/example-policy
+                 -DCLI=$<TARGET_FILE:seqalloc> -P ${CMAKE_CURRENT_SOURCE_DIR}/example_policy.cmake)

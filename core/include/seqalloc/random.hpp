@@ -55,6 +55,16 @@ public:
         return Rng(k);
     }
 
+    // Raw state, for known-value tests against the reference implementation.
+    static constexpr Rng from_state(std::uint64_t a, std::uint64_t b, std::uint64_t c, std::uint64_t d) noexcept {
+        Rng r;
+        r.s_[0] = a;
+        r.s_[1] = b;
+        r.s_[2] = c;
+        r.s_[3] = d;
+        return r;
+    }
+
     constexpr void reseed(std::uint64_t seed) noexcept {
         std::uint64_t sm = seed;
         for (auto& w : s_) w = splitmix64(sm);

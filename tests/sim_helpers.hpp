@@ -1,0 +1,101 @@
+// tests/sim_helpers.hpp — policies and checks shared by the kernel tests.
+#pragma once
+#include <boost/graph/adjacency_list.hpp>
+#include <boost/graph/connected_components.hpp>
+#include <catch2/catch.hpp>
+#include <seqalloc/policy.hpp>
+#include <vector>
+
+#include "core/plugin_loader.hpp"
+#include "core/simulation.hpp"
+
+namespace seqalloc::test {
+
+// Proposes a few random actions, many of them invalid, to exercise the engine's checks.
+class RandomPolicy final : public Policy {
+public:
+    void begin_run(const RunContext& ctx) override { rng_ = ctx.rng; }
+    void rank(const Observation& obs, ActionList& out) override {
+        const int n = 1 + static_cast<int>(rng_.below(3));
+        for (int i = 0; i < n; ++i)
+            out.push_back({static_cast<int>(rng_.below(static_cast<std::uint64_t>(obs.reach()) + 2)), rng_.bernoulli(0.6)});
+    }
+
+private:
+    Rng rng_;
+};
+
+inline PolicyLibrary& greedy_library() {
+    static PolicyLibrary lib = PolicyLibrary::open(std::string(SEQALLOC_TEST_PLUGIN_DIR) + "/seqalloc_greedy.so");
+    return lib;
+}
+
+// Are these positions one connected chain when robots within k segments are linked?
+// Checked with Boost.Graph, independently of the kernel's own sorted-gap rule.
+inline bool connected_within(const std::vector<int>& pos, int k) {
+    using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS>;
+    Graph g(pos.size());
+    for (std::size_t i = 0; i < pos.size(); ++i)
+        for (std::size_t j = i + 1; j < pos.size(); ++j)
+            if (std::abs(pos[i] - pos[j]) <= k) boost::add_edge(i, j, g);
+    std::vector<int> comp(pos.size());
+    return boost::connected_components(g, comp.data()) == 1;
+}
+
+// Checks the kernel's invariants after every event.
+class InvariantChecker final : public EventObserver {
+public:
+    void on_event(const Simulation& sim, const Event& e) override {
+        ++events;
+        REQUIRE(e.time >= last_time_);
+        last_time_ = e.time;
+        const auto& robots = sim.robots();
+        if (last_pos_.empty()) {
+            last_pos_.assign(robots.size(), 0);
+            last_commit_.assign(robots.size(), 0);
+            completions.assign(static_cast<std::size_t>(sim.info().segments) + 1, 0);
+        }
+        std::vector<int> pos, commit;
+        for (const auto& r : robots) {
+            const auto i = static_cast<std::size_t>(r.id);
+            REQUIRE(r.position >= last_pos_[i]);      // forward only
+            REQUIRE(r.hop_target >= last_commit_[i]);
+            REQUIRE(r.hop_target >= r.position);
+            REQUIRE(r.hop_target <= r.position + 1);  // one hop at a time
+            REQUIRE(r.position <= sim.info().segments);
+            last_pos_[i] = r.position;
+            last_commit_[i] = r.hop_target;
+            pos.push_back(r.position);
+            commit.push_back(r.hop_target);
+            if (r.activity == Activity::paused) REQUIRE_FALSE(sim.can_stand(r.id, r.position + 1));
+        }
+        REQUIRE(connected_within(pos, sim.info().reach));
+        REQUIRE(connected_within(commit, sim.info().reach));
+        if (e.type == EventType::task_complete) {
+            const auto seg = static_cast<std::size_t>(e.arg);
+            const auto& t = sim.tasks()[seg];
+            REQUIRE(t.status == TaskStatus::done);
+            REQUIRE(t.holder == e.robot);
+            REQUIRE(robots[static_cast<std::size_t>(e.robot)].position == e.arg);  // done on its own segment
+            REQUIRE(completions[seg] == 0);  // exactly once
+            ++completions[seg];
+        }
+    }
+    void on_decision(const Simulation& sim, int robot, const Action& a) override {
+        (void)sim, (void)robot, (void)a;
+        ++decisions;
+    }
+    void finish(const Simulation& sim) const {
+        for (int s = 1; s <= sim.info().segments; ++s) REQUIRE(completions[static_cast<std::size_t>(s)] == 1);
+        for (const auto& r : sim.robots()) REQUIRE(r.position == sim.info().segments);
+    }
+
+    std::vector<int> completions;
+    long events = 0, decisions = 0;
+
+private:
+    Tick last_time_ = 0;
+    std::vector<int> last_pos_, last_commit_;
+};
+
+}  // namespace seqalloc::test

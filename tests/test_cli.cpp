@@ -1,0 +1,178 @@
+// The CLI as a user meets it: documented errors (one line, exit 2, nothing written),
+// the JSON summary, the stored rows, and determinism across two processes.
+#include <SQLiteCpp/SQLiteCpp.h>
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+struct Outcome {
+    int code = -1;
+    std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+const fs::path& scratch() {
+    static const fs::path dir = [] {
+        fs::path d = fs::temp_directory_path() / ("seqalloc-cli-test-" + std::to_string(::getpid()));
+        fs::create_directories(d);
+        return d;
+    }();
+    return dir;
+}
+
+Outcome cli(const std::string& args) {
+    const std::string exe = std::string(std::getenv("SEQALLOC_BUILD_DIR")) + "/seqalloc";
+    const fs::path out = scratch() / "out.txt", err = scratch() / "err.txt";
+    const std::string cmd = "cd " + std::string(SEQALLOC_SOURCE_DIR) + " && " + exe + " " + args + " >" + out.string() +
+                            " 2>" + err.string();
+    const int status = std::system(cmd.c_str());
+    Outcome o;
+    o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    o.out = slurp(out);
+    o.err = slurp(err);
+    return o;
+}
+
+long count_rows(const fs::path& db, const char* table) {
+    if (!fs::exists(db)) return 0;
+    SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
+    if (!d.tableExists(table)) return 0;
+    return d.execAndGet(std::string("SELECT count(*) FROM ") + table).getInt64();
+}
+
+int lines(const std::string& s) {
+    int n = 0;
+    for (char c : s) n += c == '\n';
+    return n;
+}
+
+const std::string kBroken = SEQALLOC_TEST_BROKEN_PLUGIN_DIR;
+}  // namespace
+
+TEST_CASE("bad input: one line naming the field, exit 2, nothing in the database") {
+    struct Case { std::string args, must_name; };
+    const Case cases[] = {
+        {"--robots 1", "robots"},
+        {"--robots -3", "robots"},
+        {"--p_leak 1.5", "p_leak"},
+        {"--alpha nan", "alpha"},
+        {"--mu_low -1", "mu_low"},
+        {"--segments 0", "segments"},
+        {"--comm_range 10", "comm_range / segment_length"},
+        {"--seed abc", "seed"},
+        {"--runs 0", "runs"},
+        {"--threads 0", "threads"},
+        {"--scenario /nonexistent/x.ini", "--scenario"},
+        {"--policy nosuch", "not found"},
+        {"--policy /nonexistent/libx.so", "no such file"},
+        {"--policy " + kBroken + "/test_plugin_no_entry.so", "no symbol"},
+        {"--policy " + kBroken + "/test_plugin_bad_version.so", "API version"},
+        {"--policy " + kBroken + "/seqalloc_throws.so --policy-opt fail_create=1", "cannot create"},
+        {"--policy " + kBroken + "/seqalloc_throws.so", "failed in run"},
+        {"--policy-opt nokey", "KEY=VALUE"},
+        {"--frobnicate 3", "frobnicate"},
+    };
+    for (const auto& c : cases) {
+        const fs::path db = scratch() / "bad.db";
+        fs::remove(db);
+        std::string args = c.args;
+        if (args.find("--policy ") == std::string::npos) args += " --policy greedy";
+        if (args.find("--scenario") == std::string::npos) args += " --scenario scenarios/case1.ini";
+        const Outcome o = cli("run " + args + " --runs 2 --db " + db.string());
+        INFO("args: " << args << "\nstderr: " << o.err);
+        CHECK(o.code == 2);
+        CHECK(lines(o.err) == 1);
+        CHECK(o.err.find(c.must_name) != std::string::npos);
+        CHECK(o.out.empty());
+        CHECK(count_rows(db, "run") == 0);
+        CHECK(count_rows(db, "campaign") == 0);
+    }
+}
+
+TEST_CASE("scenario files: unknown keys and bad values are named with the file") {
+    const fs::path f = scratch() / "bad.ini";
+    std::ofstream(f) << "segments = 100\nrobotz = 5\n";
+    Outcome o = cli("bounds --scenario " + f.string());
+    CHECK(o.code == 2);
+    CHECK(o.err.find("robotz") != std::string::npos);
+    std::ofstream(f) << "segments = 100\np_leak = 2\n";
+    o = cli("bounds --scenario " + f.string());
+    CHECK(o.code == 2);
+    CHECK(o.err.find("p_leak") != std::string::npos);
+    CHECK(o.err.find("[0, 1]") != std::string::npos);
+    std::ofstream(f) << "robots = 3\nrobots = 4\n";
+    o = cli("bounds --scenario " + f.string());
+    CHECK(o.code == 2);
+    CHECK(o.err.find("twice") != std::string::npos);
+}
+
+TEST_CASE("a flag on the command line overrides the scenario file") {
+    const Outcome o = cli("bounds --scenario scenarios/case1.ini --robots 7 --json");
+    REQUIRE(o.code == 0);
+    const auto j = nlohmann::json::parse(o.out);
+    CHECK(j["robots"] == 7);
+    CHECK(j["greedy"].get<double>() == Approx(729.3).margin(0.05));
+}
+
+TEST_CASE("run --json prints the summary with the three bounds and stores every run") {
+    const fs::path db = scratch() / "good.db";
+    fs::remove(db);
+    const Outcome o = cli("run --scenario scenarios/case1.ini --policy greedy --runs 20 --json --db " + db.string());
+    REQUIRE(o.code == 0);
+    const auto j = nlohmann::json::parse(o.out);
+    for (const char* k : {"policy", "robots", "runs", "mean", "sd", "min", "max", "bounds", "runs_per_second"})
+        CHECK(j.contains(k));
+    CHECK(j["policy"] == "greedy");
+    CHECK(j["runs"] == 20);
+    CHECK(j["bounds"]["greedy"].get<double>() == Approx(889.02));
+    CHECK(j["bounds"]["dqn"].get<double>() == Approx(853.02));
+    CHECK(j["min"].get<double>() <= j["mean"].get<double>());
+    CHECK(count_rows(db, "run") == 20);
+    CHECK(count_rows(db, "lower_bound") == 60);
+    CHECK(count_rows(db, "run_param") == 20 * 13);
+    SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
+    CHECK(d.execAndGet("PRAGMA user_version").getInt() == 1);
+    CHECK(d.execAndGet("SELECT n FROM summary").getInt() == 20);
+    CHECK(d.execAndGet("SELECT mean FROM summary").getDouble() == Approx(j["mean"].get<double>()));
+    CHECK(d.execAndGet("SELECT count(*) FROM run_vs_bound WHERE bound = 'ideal' AND ratio > 1").getInt() == 20);
+}
+
+TEST_CASE("two processes with 1 and 2 threads store identical runs") {
+    const fs::path a = scratch() / "a.db", b = scratch() / "b.db";
+    fs::remove(a);
+    fs::remove(b);
+    REQUIRE(cli("run --scenario scenarios/case2.ini --policy greedy --runs 60 --threads 1 -q --db " + a.string()).code == 0);
+    REQUIRE(cli("run --scenario scenarios/case2.ini --policy greedy --runs 60 --threads 2 -q --db " + b.string()).code == 0);
+    SQLite::Database d(a.string(), SQLite::OPEN_READWRITE);
+    d.exec("ATTACH DATABASE '" + b.string() + "' AS other");
+    const char* diff =
+        "SELECT count(*) FROM run x JOIN other.run y USING (run_number) "
+        "WHERE x.trace_hash != y.trace_hash OR x.completion_time != y.completion_time OR x.wait_steps != y.wait_steps";
+    CHECK(d.execAndGet(diff).getInt() == 0);
+    CHECK(d.execAndGet("SELECT count(*) FROM run x JOIN other.run y USING (run_number)").getInt() == 60);
+}
+
+TEST_CASE("every command has --help and policies lists greedy") {
+    for (const char* c : {"run", "bounds", "policies"}) {
+        const Outcome o = cli(std::string(c) + " --help");
+        CHECK(o.code == 0);
+        CHECK(o.out.find("usage: seqalloc") != std::string::npos);
+    }
+    CHECK(cli("--help").code == 0);
+    CHECK(cli("nonsense").code == 2);
+    const Outcome p = cli("policies");
+    CHECK(p.code == 0);
+    CHECK(p.out.find("greedy") != std::string::npos);
+}

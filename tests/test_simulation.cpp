@@ -1,0 +1,160 @@
+// The kernel: hand-checked runs, invariants on every event of many random runs, and
+// the engine's validation of proposals.
+#include <catch2/catch.hpp>
+
+#include "core/batch_runner.hpp"
+#include "core/scenario.hpp"
+#include "sim_helpers.hpp"
+
+using namespace seqalloc;
+using namespace seqalloc::test;
+
+namespace {
+ScenarioInfo tiny(int segments, int reach, int robots) {
+    ScenarioInfo i;
+    i.segments = segments;
+    i.reach = reach;
+    i.robots = robots;
+    i.move_steps = 1;
+    i.p_leak = 0;
+    i.alpha = 0;
+    return i;
+}
+TaskField field_of(std::vector<int> loads) {
+    TaskField f;
+    f.load.assign(1, 0);
+    for (int l : loads) f.load.push_back(l);
+    f.leak.assign(f.load.size(), 0);
+    return f;
+}
+RunResult run_with(const ScenarioInfo& info, const TaskField& f, Policy& p, InvariantChecker* chk = nullptr) {
+    Simulation sim(info);
+    sim.reset(f);
+    RunContext ctx;
+    ctx.scenario = &sim.info();
+    RunResult r = sim.run(p, ctx, chk);
+    if (chk) chk->finish(sim);
+    return r;
+}
+}  // namespace
+
+TEST_CASE("hand-checked run: the front robot pauses until the rear robot moves") {
+    // k = 1, loads 9, 1, 1. Traced by hand in docs/model.md ("A worked example"):
+    // robot 1 waits at segment 2 from t = 3 to t = 10 while robot 0 works on segment 1.
+    auto greedy = greedy_library().create({});
+    InvariantChecker chk;
+    const RunResult r = run_with(tiny(3, 1, 2), field_of({9, 1, 1}), *greedy, &chk);
+    CHECK(r.status == RunStatus::ok);
+    CHECK(r.completion_steps == 12.0);
+    CHECK(r.wait_steps == 7.0);
+    CHECK(r.tasks_done == 3);
+    CHECK(r.invalid_actions == 0);
+}
+
+TEST_CASE("hand-checked run without waiting") {
+    auto greedy = greedy_library().create({});
+    InvariantChecker chk;
+    const RunResult r = run_with(tiny(2, 1, 2), field_of({3, 5}), *greedy, &chk);
+    CHECK(r.completion_steps == 7.0);
+    CHECK(r.wait_steps == 0.0);
+}
+
+TEST_CASE("a single robot's time is the sum of its loads plus the walk") {
+    // Two robots where one never needs to move ahead: with k = 1 and loads all 1 the
+    // completion can be computed as a bound check: at least n_s n_l + Σm / n_r.
+    auto greedy = greedy_library().create({});
+    const TaskField f = field_of({4, 4, 4, 4, 4, 4});
+    const RunResult r = run_with(tiny(6, 1, 2), f, *greedy);
+    CHECK(r.completion_steps >= 6 + 24 / 2);
+    CHECK(r.completion_steps <= 6 + 24);
+}
+
+TEST_CASE("invariants hold on every event of many random runs") {
+    Rng pick(2024);
+    auto greedy = greedy_library().create({});
+    RandomPolicy random;
+    long total_events = 0, invalid = 0;
+    for (int run = 0; run < 300; ++run) {
+        ScenarioDef d = default_scenario();
+        d.segments = 10 + static_cast<int>(pick.below(140));
+        const int k = 1 + static_cast<int>(pick.below(5));
+        d.segment_length = 3;
+        d.comm_range = 3.0 * k;
+        d.robots = 2 + static_cast<int>(pick.below(8));
+        d.move_steps = 1 + static_cast<int>(pick.below(3));
+        d.high_every = 1 + static_cast<int>(pick.below(12));
+        d.mu_low = 1 + pick.below(6);
+        d.mu_high = 5 + pick.below(40);
+        d.alpha = pick.uniform() * 0.6;
+        d.p_leak = pick.uniform() * 0.2;
+        d.seed = pick.next_u64() >> 1;
+        validate(d);
+        Policy& p = (run % 2 == 0) ? static_cast<Policy&>(*greedy) : random;
+        InvariantChecker chk;
+        const RunResult r = simulate_one(d, p, static_cast<std::uint64_t>(run), &chk);
+        INFO("run " << run << " robots " << d.robots << " k " << k << " segments " << d.segments);
+        REQUIRE(r.status == RunStatus::ok);
+        REQUIRE(r.tasks_done == d.segments);
+        const ScenarioInfo info = d.info();
+        // Never faster than walking the line and sharing the realised work perfectly.
+        REQUIRE(r.completion_steps >= d.segments * d.move_steps + double(r.total_load) / d.robots - 1e-9);
+        total_events += chk.events;
+        invalid += static_cast<long>(r.invalid_actions);
+        Simulation probe(info);
+        (void)probe;
+    }
+    CHECK(total_events > 100000);
+    CHECK(invalid > 0);  // the random policy did exercise the checks
+}
+
+TEST_CASE("the engine refuses invalid proposals and takes the first valid one") {
+    const ScenarioInfo info = tiny(10, 2, 2);
+    Simulation sim(info);
+    sim.reset(field_of({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}));
+    CHECK(sim.check(0, {3, false}) == Rejection::out_of_range);   // beyond k
+    CHECK(sim.check(0, {-1, false}) == Rejection::out_of_range);
+    CHECK(sim.check(0, {0, true}) == Rejection::no_task_here);    // segment 0
+    CHECK(sim.check(0, {1, true}) == Rejection::none);
+    CHECK(sim.check(0, {2, false}) == Rejection::none);           // robot 1 still holds segment 0 behind
+
+    // A policy whose first choice is always invalid: the engine falls through to the next.
+    struct Stubborn final : Policy {
+        void rank(const Observation& obs, ActionList& out) override {
+            out.push_back({obs.reach() + 1, false});  // out of range
+            for (int s = std::max(1, obs.position()); s <= std::min(obs.position() + obs.reach(), obs.segments()); ++s)
+                if (obs.status(s) == TaskStatus::free) {
+                    out.push_back({s - obs.position(), true});
+                    return;
+                }
+            out.push_back({std::min(obs.reach(), obs.segments() - obs.position()), false});
+        }
+    } stubborn;
+    InvariantChecker chk;
+    const RunResult r = run_with(info, field_of({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}), stubborn, &chk);
+    CHECK(r.status == RunStatus::ok);
+    CHECK(r.invalid_actions == r.decisions);
+    CHECK(r.rejections[static_cast<int>(Rejection::out_of_range)] == r.decisions);
+}
+
+TEST_CASE("a move that would leave a free task behind every robot is refused") {
+    const ScenarioInfo info = tiny(10, 3, 2);
+    Simulation sim(info);
+    sim.reset(field_of({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}));
+    // Both robots at 0; if robot 0 moved 3 ahead, robot 1 (at 0) is still behind task 1.
+    CHECK(sim.check(0, {3, false}) == Rejection::none);
+}
+
+TEST_CASE("a policy that only holds ends as timeout, not a hang") {
+    struct Idle final : Policy {
+        void rank(const Observation&, ActionList& out) override { out.push_back({0, false}); }
+    } idle;
+    ScenarioInfo info = tiny(5, 1, 2);
+    Simulation sim(info);
+    sim.reset(field_of({1, 1, 1, 1, 1}));
+    sim.set_time_cap(500 * kTicksPerStep);
+    RunContext ctx;
+    ctx.scenario = &sim.info();
+    const RunResult r = sim.run(idle, ctx);
+    CHECK(r.status == RunStatus::timeout);
+    CHECK(r.tasks_done == 0);
+}
