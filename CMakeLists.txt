@@ -42,6 +42,7 @@ set(SEQALLOC_PLUGIN_OUTPUT_DIR ${CMAKE_BINARY_DIR}/plugins)
 add_subdirectory(core)
 add_subdirectory(results)
 add_subdirectory(plugins/greedy)
+add_subdirectory(plugins/dqn)
 add_subdirectory(app)
 
 if(SEQALLOC_BUILD_TESTS)

@@ -47,5 +47,6 @@ double now_seconds();
 int cmd_run(const std::vector<std::string>& args);
 int cmd_bounds(const std::vector<std::string>& args);
 int cmd_policies(const std::vector<std::string>& args);
+int cmd_train(const std::vector<std::string>& args);
 
 }  // namespace seqalloc::cli

@@ -12,7 +12,7 @@ add_custom_target(seqalloc_build_info
   BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/results/build_info.hpp
   COMMENT "Recording git commit for provenance")
 
-add_library(seqalloc_results STATIC result_store.cpp)
+add_library(seqalloc_results STATIC result_store.cpp experience_store.cpp)
 add_dependencies(seqalloc_results seqalloc_build_info)
 target_include_directories(seqalloc_results PUBLIC ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(seqalloc_results PUBLIC seqalloc_core PRIVATE SQLiteCpp SQLite::SQLite3 fmt::fmt)

@@ -1,0 +1,49 @@
+// core/experience.hpp — host side of training: simulate with a behaviour policy and
+// turn every decision into an SMDP transition (seqalloc/trainer.hpp, docs/dqn.md).
+//
+//   ExperienceCollector c(def, train_seed);
+//   std::vector<Transition> out;
+//   c.collect(greedy, encoder, 10000, 0.25, out);   // training runs 2^63, 2^63+1, ...
+//
+// Rewards (§IV-C) per time step: 1 per segment moved (credited in the step the hop
+// ends) and 1 per task unit worked (one unit per step of work, credited in the steps
+// the robot worked — known to the host, never to the policy). Waiting, paused or
+// holding steps earn 0. A transition of robot i runs from its decision to its next
+// decision; the realised load enters only through those rewards.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/scenario.hpp"
+#include "seqalloc/trainer.hpp"
+
+namespace seqalloc {
+
+inline constexpr std::uint64_t kEvalRunBase = kTrainingRunBase + (1ULL << 62);
+
+class ExperienceCollector {
+public:
+    // Training runs are (train_seed, kTrainingRunBase + i), i = 0, 1, ...
+    ExperienceCollector(const ScenarioDef& def, std::uint64_t train_seed);
+
+    CollectStats collect(Policy& behaviour, const StateEncoder& encoder, std::size_t tuples, double gamma,
+                         std::vector<Transition>& out);
+    // Runs only (no transitions), always the same `runs` runs kEvalRunBase + i (common
+    // random numbers between calls), a range no collection run and no `seqalloc run` uses.
+    CollectStats evaluate(Policy& behaviour, int runs);
+
+    // One run, appending its transitions; returns the run's completion (steps), or -1.
+    double run_one(Policy& behaviour, const StateEncoder& encoder, std::uint64_t run, double gamma,
+                   std::vector<Transition>& out);
+
+    std::uint64_t next_run() const noexcept { return next_run_; }
+    const ScenarioDef& scenario() const noexcept { return def_; }
+    std::uint64_t seed() const noexcept { return seed_; }
+
+private:
+    ScenarioDef def_;
+    std::uint64_t seed_;
+    std::uint64_t next_run_ = kTrainingRunBase;
+};
+
+}  // namespace seqalloc

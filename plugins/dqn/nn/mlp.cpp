@@ -1,0 +1,126 @@
+#include "nn/mlp.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace seqalloc::dqn {
+
+Mlp::Mlp(std::vector<int> sizes, float leak) : sizes_(std::move(sizes)), leak_(leak) {
+    if (sizes_.size() < 2) throw std::invalid_argument("an MLP needs at least an input and an output layer");
+    Eigen::Index off = 0;
+    for (std::size_t l = 0; l + 1 < sizes_.size(); ++l) {
+        if (sizes_[l] <= 0 || sizes_[l + 1] <= 0) throw std::invalid_argument("MLP layer sizes must be positive");
+        w_off_.push_back(off);
+        off += static_cast<Eigen::Index>(sizes_[l]) * sizes_[l + 1];
+        b_off_.push_back(off);
+        off += sizes_[l + 1];
+    }
+    theta_ = Vec::Zero(off);
+    grad_ = Vec::Zero(off);
+    a1_.resize(sizes_.size());
+    for (std::size_t l = 0; l < sizes_.size(); ++l) a1_[l] = Vec::Zero(sizes_[l]);
+    z_.resize(sizes_.size());
+    a_.resize(sizes_.size());
+}
+
+void Mlp::init(Rng& rng) {
+    for (int l = 0; l < layers(); ++l) {
+        const float bound = 1.0f / std::sqrt(static_cast<float>(sizes_[static_cast<std::size_t>(l)]));
+        auto w = W(l);
+        for (Eigen::Index j = 0; j < w.cols(); ++j)
+            for (Eigen::Index i = 0; i < w.rows(); ++i) w(i, j) = bound * static_cast<float>(2.0 * rng.uniform() - 1.0);
+        auto bb = b(l);
+        for (Eigen::Index i = 0; i < bb.size(); ++i) bb(i) = bound * static_cast<float>(2.0 * rng.uniform() - 1.0);
+    }
+}
+
+const Vec& Mlp::forward1(const Eigen::Ref<const Vec>& x) {
+    a1_[0] = x;
+    const int L = layers();
+    for (int l = 0; l < L; ++l) {
+        Vec& out = a1_[static_cast<std::size_t>(l + 1)];
+        out.noalias() = W(l) * a1_[static_cast<std::size_t>(l)];
+        out += b(l);
+        if (l + 1 < L) out = out.cwiseMax(leak_ * out);  // LeakyReLU (0 < leak < 1)
+    }
+    return a1_.back();
+}
+
+const Mat& Mlp::forward(const Eigen::Ref<const Mat>& X) {
+    a_[0] = X;
+    const int L = layers();
+    for (int l = 0; l < L; ++l) {
+        const auto ul = static_cast<std::size_t>(l);
+        Mat& z = z_[ul + 1];
+        z.noalias() = W(l) * a_[ul];
+        z.colwise() += b(l);
+        if (l + 1 < L)
+            a_[ul + 1] = z.cwiseMax(leak_ * z);
+        else
+            a_[ul + 1] = z;
+    }
+    return a_.back();
+}
+
+void Mlp::backward(const Eigen::Ref<const Mat>& dout) {
+    const int L = layers();
+    delta_ = dout;  // dLoss/dz of the last (linear) layer
+    for (int l = L - 1; l >= 0; --l) {
+        const auto ul = static_cast<std::size_t>(l);
+        dW(l).noalias() = delta_ * a_[ul].transpose();
+        db(l) = delta_.rowwise().sum();
+        if (l > 0) {
+            Mat prev = W(l).transpose() * delta_;
+            // LeakyReLU'(z) = 1 for z > 0, leak otherwise
+            delta_ = (z_[ul].array() > 0.0f).select(prev.array(), leak_ * prev.array()).matrix();
+        }
+    }
+}
+
+void Adam::step(Vec& theta, const Vec& g) {
+    ++t_;
+    m_ = cfg_.beta1 * m_ + (1.0f - cfg_.beta1) * g;
+    v_ = cfg_.beta2 * v_ + (1.0f - cfg_.beta2) * g.cwiseProduct(g);
+    const float bc1 = 1.0f - std::pow(cfg_.beta1, static_cast<float>(t_));
+    const float bc2 = 1.0f - std::pow(cfg_.beta2, static_cast<float>(t_));
+    theta.array() -= cfg_.lr * (m_.array() / bc1) / ((v_.array() / bc2).sqrt() + cfg_.eps);
+}
+
+DoubleDqn::DoubleDqn(Mlp policy, AdamConfig adam, int target_every)
+    : policy_(std::move(policy)), target_(policy_), adam_(policy_.parameter_count(), adam),
+      target_every_(target_every) {}
+
+float DoubleDqn::update(const Batch& batch) {
+    const auto B = batch.s.cols();
+    // Double Q: the policy network picks a', the target network values it.
+    const Mat& q_next_policy = policy_.forward(batch.s2);
+    std::vector<int> best(static_cast<std::size_t>(B));
+    for (Eigen::Index j = 0; j < B; ++j) {
+        Eigen::Index arg = 0;
+        q_next_policy.col(j).maxCoeff(&arg);
+        best[static_cast<std::size_t>(j)] = static_cast<int>(arg);
+    }
+    const Mat& q_next_target = target_.forward(batch.s2);
+    std::vector<float> y(static_cast<std::size_t>(B));
+    for (Eigen::Index j = 0; j < B; ++j) {
+        const auto uj = static_cast<std::size_t>(j);
+        y[uj] = batch.r[uj] + batch.disc[uj] * q_next_target(best[uj], j);
+    }
+    const Mat& q = policy_.forward(batch.s);
+    dout_.setZero(q.rows(), B);
+    float loss = 0;
+    const float invB = 1.0f / static_cast<float>(B);
+    for (Eigen::Index j = 0; j < B; ++j) {
+        const auto uj = static_cast<std::size_t>(j);
+        const float d = q(batch.a[uj], j) - y[uj];
+        loss += huber(d);
+        dout_(batch.a[uj], j) = huber_grad(d) * invB;
+    }
+    policy_.backward(dout_);
+    adam_.step(policy_.theta(), policy_.grad());
+    ++updates_;
+    if (target_every_ > 0 && updates_ % target_every_ == 0) target_.theta() = policy_.theta();
+    return loss * invB;
+}
+
+}  // namespace seqalloc::dqn
