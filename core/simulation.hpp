@@ -87,6 +87,8 @@ public:
     // Why `a` would be refused for robot r now (Rejection::none when valid).
     Rejection check(int r, const Action& a) const noexcept;
 
+    bool resume_pending(int r) const noexcept { return resume_pending_[static_cast<std::size_t>(r)] != 0; }
+
     Tick time_cap() const noexcept { return time_cap_; }
     void set_time_cap(Tick cap) noexcept { time_cap_ = cap; }
 

@@ -3,7 +3,8 @@ target_link_libraries(seqalloc_test_main PUBLIC Catch2::Catch2 seqalloc_core seq
 target_include_directories(seqalloc_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 seqalloc_add_test(test_random SOURCES test_random.cpp)
-target_compile_definitions(seqalloc_test_main PUBLIC SEQALLOC_TEST_PLUGIN_DIR="${SEQALLOC_PLUGIN_OUTPUT_DIR}")
+target_compile_definitions(seqalloc_test_main PUBLIC SEQALLOC_TEST_PLUGIN_DIR="${SEQALLOC_PLUGIN_OUTPUT_DIR}"
+                           SEQALLOC_TEST_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(seqalloc_test_main seqalloc_greedy)
 
 # Broken plugins for the loader's error paths (never installed; kept out of the plugin folder).
@@ -13,7 +14,7 @@ target_link_libraries(test_plugin_bad_version PRIVATE seqalloc_api)
 seqalloc_add_policy(throws SOURCES plugins/throws.cpp)
 set(_test_plugin_dir ${CMAKE_BINARY_DIR}/test-plugins)
 set_target_properties(test_plugin_no_entry test_plugin_bad_version seqalloc_throws PROPERTIES
-                      LIBRARY_OUTPUT_DIRECTORY ${_test_plugin_dir})
+                      PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${_test_plugin_dir})
 
 seqalloc_add_test(test_bounds SOURCES test_bounds.cpp)
 seqalloc_add_test(test_simulation SOURCES test_simulation.cpp)
@@ -27,3 +28,9 @@ add_dependencies(test_cli seqalloc test_plugin_no_entry test_plugin_bad_version 
 add_test(NAME example_policy_out_of_tree
          COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DWORK=${CMAKE_BINARY_DIR}/example-policy
                  -DCLI=$<TARGET_FILE:seqalloc> -P ${CMAKE_CURRENT_SOURCE_DIR}/example_policy.cmake)
+
+# Communication models (issue 5): self-contained, on seqalloc_comm only.
+seqalloc_add_test(test_comm_links SOURCES test_comm_links.cpp LIBS seqalloc_comm LABELS comm)
+seqalloc_add_test(test_comm_graph SOURCES test_comm_graph.cpp LIBS seqalloc_comm LABELS comm)
+seqalloc_add_test(test_comm_chain SOURCES test_comm_chain.cpp LIBS seqalloc_comm LABELS comm)
+seqalloc_add_test(test_comm_aloha SOURCES test_comm_aloha.cpp LIBS seqalloc_comm LABELS comm)

@@ -67,7 +67,9 @@ public:
             last_commit_[i] = r.hop_target;
             pos.push_back(r.position);
             commit.push_back(r.hop_target);
-            if (r.activity == Activity::paused) REQUIRE_FALSE(sim.can_stand(r.id, r.position + 1));
+            // A paused robot is blocked unless its wake-up is already queued for this tick.
+            if (r.activity == Activity::paused && !sim.resume_pending(r.id))
+                REQUIRE_FALSE(sim.can_stand(r.id, r.position + 1));
         }
         REQUIRE(connected_within(pos, sim.info().reach));
         REQUIRE(connected_within(commit, sim.info().reach));

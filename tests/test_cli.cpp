@@ -33,7 +33,8 @@ const fs::path& scratch() {
 }
 
 Outcome cli(const std::string& args) {
-    const std::string exe = std::string(std::getenv("SEQALLOC_BUILD_DIR")) + "/seqalloc";
+    const char* env = std::getenv("SEQALLOC_BUILD_DIR");
+    const std::string exe = std::string(env ? env : SEQALLOC_TEST_BUILD_DIR) + "/seqalloc";
     const fs::path out = scratch() / "out.txt", err = scratch() / "err.txt";
     const std::string cmd = "cd " + std::string(SEQALLOC_SOURCE_DIR) + " && " + exe + " " + args + " >" + out.string() +
                             " 2>" + err.string();

@@ -11,8 +11,8 @@ using namespace seqalloc::test;
 
 namespace {
 // Pinned: see the test below.
-constexpr double kGoldenCompletion = 0;
-constexpr std::uint64_t kGoldenTrace = 0;
+constexpr double kGoldenCompletion = 847.0;
+constexpr std::uint64_t kGoldenTrace = 0x2b5785cf9a18f891ULL;
 
 std::vector<JobResult> run_batch(int threads, const std::vector<Job>& jobs) {
     PolicySpec spec;
