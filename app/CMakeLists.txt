@@ -5,3 +5,14 @@ set_target_properties(seqalloc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINAR
 seqalloc_warnings(seqalloc)
 # The CLI loads plugins at run time; build them with it.
 add_dependencies(seqalloc seqalloc_greedy seqalloc_dqn)
+# Campaigns, merge, report (issue 6); the MPI launcher only when MPI is found.
+target_sources(seqalloc PRIVATE campaign_exec.cpp cmd_campaign.cpp cmd_merge.cpp)
+target_link_libraries(seqalloc PRIVATE SQLiteCpp)
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND)
+  message(STATUS "MPI found: seqalloc campaign --mpi is built")
+  target_sources(seqalloc PRIVATE campaign_mpi.cpp)
+  target_link_libraries(seqalloc PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(seqalloc PRIVATE SEQALLOC_HAVE_MPI=1)
+endif()

@@ -48,5 +48,7 @@ int cmd_run(const std::vector<std::string>& args);
 int cmd_bounds(const std::vector<std::string>& args);
 int cmd_policies(const std::vector<std::string>& args);
 int cmd_train(const std::vector<std::string>& args);
+int cmd_campaign(const std::vector<std::string>& args);
+int cmd_merge(const std::vector<std::string>& args);
 
 }  // namespace seqalloc::cli

@@ -19,6 +19,8 @@ const Command kCommands[] = {
     {"bounds", "the lower bounds of eqs. (2), (3), (13) for a scenario", &cmd_bounds},
     {"policies", "list the policy plugins found, with their versions", &cmd_policies},
     {"train", "collect experience and train a learning policy (dqn) offline", &cmd_train},
+    {"campaign", "expand a campaign file into runs and run the missing ones (resumable, shardable)", &cmd_campaign},
+    {"merge", "combine result databases (e.g. campaign shards) into one", &cmd_merge},
 };
 
 void usage(std::ostream& out) {

@@ -8,3 +8,5 @@ target_include_directories(seqalloc_core PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_
 target_link_libraries(seqalloc_core PUBLIC seqalloc_api Boost::program_options fmt::fmt
                       PRIVATE OpenSSL::Crypto ${CMAKE_DL_LIBS} Threads::Threads)
 seqalloc_warnings(seqalloc_core)
+# Campaign files (issue 6).
+target_sources(seqalloc_core PRIVATE campaign.cpp)

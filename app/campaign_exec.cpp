@@ -1,0 +1,157 @@
+#include "app/campaign_exec.hpp"
+
+#include <fmt/format.h>
+
+#include <SQLiteCpp/SQLiteCpp.h>
+#include <fstream>
+#include <sstream>
+
+#include "app/cli.hpp"
+#include "app/policy_options.hpp"
+
+namespace seqalloc::cli {
+
+std::string read_text_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+Job PreparedCampaign::job_of(std::size_t run_index) const {
+    const CampaignRun& r = campaign.runs[run_index];
+    return Job{point_scenario[r.point], point_policy[r.point], r.run_number};
+}
+
+PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
+    PreparedCampaign p;
+    p.campaign = load_campaign(file);
+    p.shard = shard;
+    const Campaign& c = p.campaign;
+
+    std::map<std::string, int> lib_index;  // policy as written -> index, -1 when missing
+    std::map<std::string, int> scen_index;  // params text -> index
+    std::map<std::pair<int, std::string>, int> spec_index;
+    for (const CampaignPoint& pt : c.points) {
+        // Scenario.
+        std::string stext;
+        for (const auto& [k, v] : pt.scenario.params()) stext += k + "=" + v + "\n";
+        auto [sit, snew] = scen_index.emplace(stext, static_cast<int>(p.scenarios.size()));
+        if (snew) {
+            p.scenarios.push_back(pt.scenario);
+            p.scenario_hashes.push_back(pt.scenario.hash());
+            p.bounds.push_back(lower_bounds(pt.scenario.info()));
+        }
+        p.point_scenario.push_back(sit->second);
+
+        // Plugin.
+        auto lit = lib_index.find(pt.policy);
+        if (lit == lib_index.end()) {
+            int idx = -1;
+            try {
+                p.libraries.push_back(std::make_unique<PolicyLibrary>(PolicyLibrary::open(pt.policy)));
+                idx = static_cast<int>(p.libraries.size()) - 1;
+            } catch (const PluginError& e) {
+                if (!pt.policy_optional)
+                    throw PluginError(fmt::format("campaign file {}: policy {}: {} (mark it optional as '{}?' to skip it "
+                                                  "when missing)",
+                                                  file, pt.policy, e.what(), pt.policy));
+                p.missing_policies.push_back(fmt::format("{} ({})", pt.policy, e.what()));
+            }
+            lit = lib_index.emplace(pt.policy, idx).first;
+        }
+        if (lit->second < 0) {
+            p.point_policy.push_back(-1);
+            continue;
+        }
+        // Policy spec (plugin + options); -1 when an optional policy cannot be created.
+        const auto skey = std::make_pair(lit->second, pt.policy_config_text);
+        auto pit = spec_index.find(skey);
+        if (pit == spec_index.end()) {
+            PolicySpec spec;
+            spec.library = p.libraries[static_cast<std::size_t>(lit->second)].get();
+            for (const auto& [k, v] : pt.policy_options_resolved) spec.config.values[k] = v;
+            spec.config_text = pt.policy_config_text;
+            int idx = static_cast<int>(p.policies.size());
+            try {
+                spec.library->create(spec.config);  // fail now, not in a worker
+                p.policies.push_back(std::move(spec));
+                p.policy_config_text.push_back(pt.policy_config_text);
+            } catch (const std::exception& e) {
+                if (!pt.policy_optional)
+                    throw PluginError(fmt::format("campaign file {}, [{}]: policy {} with options '{}': {}", file,
+                                                  pt.experiment, pt.policy, pt.policy_config_text, e.what()));
+                p.missing_policies.push_back(fmt::format("{} with options '{}' ({})", pt.policy, pt.policy_config_text,
+                                                         e.what()));
+                idx = -1;
+            }
+            pit = spec_index.emplace(skey, idx).first;
+        }
+        p.point_policy.push_back(pit->second);
+    }
+    for (std::size_t i : shard_runs(c, shard)) {
+        if (p.point_policy[c.runs[i].point] < 0) ++p.runs_unavailable;
+        else p.in_scope.push_back(i);
+    }
+    return p;
+}
+
+CampaignWriter::CampaignWriter(const PreparedCampaign& prep, ResultStore& store, const std::string& command_line)
+    : prep_(prep), store_(store), links_((ensure_campaign_schema(store.db()), store.db())) {
+    const auto done = stored_run_keys(store.db(), prep.campaign.name);
+    for (std::size_t i : prep.in_scope) {
+        if (done.count(prep.campaign.runs[i].key)) ++skipped_;
+        else todo_.push_back(i);
+    }
+    auto tx = store.begin();
+    CampaignInfo info;
+    info.name = prep.campaign.name;
+    info.kind = "campaign";
+    info.command_line = command_line;
+    info.source_text = prep.campaign.text;
+    campaign_id_ = store.add_campaign(info);
+    tx.commit();
+}
+
+CampaignWriter::~CampaignWriter() {
+    try {
+        flush();
+    } catch (...) {
+    }
+}
+
+void CampaignWriter::add(std::size_t run_index, const RunResult& result, double wall_time_s) {
+    const CampaignRun& run = prep_.campaign.runs[run_index];
+    const CampaignPoint& pt = prep_.campaign.points[run.point];
+    const auto s = static_cast<std::size_t>(prep_.point_scenario[run.point]);
+    const auto p = static_cast<std::size_t>(prep_.point_policy[run.point]);
+    if (!tx_) {
+        tx_.emplace(store_.begin());
+        tx_started_ = now_seconds();
+    }
+    rec_.scenario = &prep_.scenarios[s];
+    rec_.scenario_hash = prep_.scenario_hashes[s];
+    rec_.run_number = run.run_number;
+    const PolicyLibrary& lib = *prep_.policies[p].library;
+    rec_.policy = lib.name();
+    rec_.policy_version = lib.version();
+    rec_.policy_sha256 = lib.sha256();
+    rec_.policy_config = prep_.policy_config_text[p];
+    rec_.result = result;
+    rec_.bounds = prep_.bounds[s];
+    rec_.wall_time_s = wall_time_s;
+    const std::int64_t run_id = store_.add_run(campaign_id_, rec_);
+    links_.add(prep_.campaign.name, run.key, run_id, run.index, pt.experiment);
+    ++written_;
+    if (++pending_ >= commit_runs || now_seconds() - tx_started_ >= commit_seconds) flush();
+}
+
+void CampaignWriter::flush() {
+    if (tx_) {
+        tx_->commit();
+        tx_.reset();
+    }
+    pending_ = 0;
+}
+
+}  // namespace seqalloc::cli

@@ -1,0 +1,74 @@
+// app/campaign_exec.hpp — a campaign made ready to run: plugins loaded, scenarios and
+// policies deduplicated for the BatchRunner, and the one database writer that commits
+// finished runs in batches (each run's rows and its campaign_run row together).
+//
+// Shared by the threaded runner (cmd_campaign.cpp) and the MPI launcher (campaign_mpi.cpp).
+#pragma once
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <unordered_set>
+#include <vector>
+
+#include "core/batch_runner.hpp"
+#include "core/campaign.hpp"
+#include "core/lower_bounds.hpp"
+#include "results/campaign_store.hpp"
+#include "results/result_store.hpp"
+
+namespace seqalloc::cli {
+
+struct PreparedCampaign {
+    Campaign campaign;
+    Shard shard;
+    std::vector<std::unique_ptr<PolicyLibrary>> libraries;
+    std::vector<ScenarioDef> scenarios;        // distinct scenarios
+    std::vector<std::string> scenario_hashes;  // ScenarioDef::hash() of each
+    std::vector<LowerBounds> bounds;           // of each scenario
+    std::vector<PolicySpec> policies;          // distinct (plugin, options)
+    std::vector<std::string> policy_config_text;  // as written, per policy spec
+    std::vector<int> point_scenario, point_policy;  // per point; point_policy = -1 when unavailable
+    std::vector<std::string> missing_policies;  // optional policies whose plugin was not found
+    std::vector<std::size_t> in_scope;          // run indices of this shard with an available policy
+    std::size_t runs_unavailable = 0;           // runs of this shard skipped for a missing optional plugin
+
+    Job job_of(std::size_t run_index) const;
+};
+
+// Loads the file, the plugins (creating one instance per spec to check its options) and
+// computes the bounds. Throws InputError / PluginError; touches no database.
+PreparedCampaign prepare_campaign(const std::string& file, Shard shard);
+
+// The single writer. Commits at least every `commit_seconds` or `commit_runs` runs.
+class CampaignWriter {
+public:
+    CampaignWriter(const PreparedCampaign& prep, ResultStore& store, const std::string& command_line);
+    ~CampaignWriter();
+    // The runs of `prep.in_scope` that are not stored yet, in campaign order.
+    const std::vector<std::size_t>& todo() const noexcept { return todo_; }
+    std::size_t skipped() const noexcept { return skipped_; }
+    std::int64_t campaign_id() const noexcept { return campaign_id_; }
+    void add(std::size_t run_index, const RunResult& result, double wall_time_s);
+    void flush();  // commit what is pending
+    std::size_t written() const noexcept { return written_; }
+
+    double commit_seconds = 0.5;
+    std::size_t commit_runs = 2000;
+
+private:
+    const PreparedCampaign& prep_;
+    ResultStore& store_;
+    CampaignRunWriter links_;
+    std::optional<ResultStore::Tx> tx_;
+    std::vector<std::size_t> todo_;
+    std::size_t skipped_ = 0, written_ = 0, pending_ = 0;
+    std::int64_t campaign_id_ = 0;
+    double tx_started_ = 0;
+    RunRecord rec_;
+};
+
+std::string read_text_file(const std::string& path);
+
+}  // namespace seqalloc::cli

@@ -1,0 +1,175 @@
+// seqalloc campaign --mpi — rank 0 writes the database, the other ranks take runs dynamically.
+//
+// Every rank reads the campaign file and loads the plugins itself (the expansion is
+// deterministic, so all ranks agree on run numbers). Rank 0 finds the missing runs, then
+// answers each worker's message — the results of its last chunk — with the next chunk of
+// run indices, or an empty chunk to stop. A worker simulates its chunk with a local
+// BatchRunner (--threads threads). Results travel as raw bytes: ranks must share the
+// binary and the architecture (as in any one Slurm job). With one rank, rank 0 runs alone.
+#include <fmt/format.h>
+#include <mpi.h>
+
+#include <algorithm>
+#include <cstring>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <type_traits>
+
+#include "app/campaign_exec.hpp"
+#include "app/cli.hpp"
+#include "app/policy_options.hpp"
+
+namespace seqalloc::cli {
+
+namespace {
+constexpr int kTagResults = 1;  // worker -> 0: results of the last chunk (may be none) = ask for more
+constexpr int kTagChunk = 2;    // 0 -> worker: run indices (none = stop)
+
+static_assert(std::is_trivially_copyable_v<RunResult>);
+struct Packed {
+    std::uint64_t run_index;
+    double wall_time_s;
+    RunResult result;
+};
+static_assert(std::is_trivially_copyable_v<Packed>);
+
+struct MpiSession {
+    MpiSession() {
+        int inited = 0;
+        MPI_Initialized(&inited);
+        if (!inited) MPI_Init(nullptr, nullptr);
+    }
+    ~MpiSession() {
+        int fin = 0;
+        MPI_Finalized(&fin);
+        if (!fin) MPI_Finalize();
+    }
+};
+
+void worker(const PreparedCampaign& prep, int threads) {
+    BatchRunner runner(prep.scenarios, prep.policies, threads);
+    std::vector<Packed> out;
+    for (;;) {
+        MPI_Send(out.data(), static_cast<int>(out.size() * sizeof(Packed)), MPI_BYTE, 0, kTagResults, MPI_COMM_WORLD);
+        MPI_Status st;
+        MPI_Probe(0, kTagChunk, MPI_COMM_WORLD, &st);
+        int n = 0;
+        MPI_Get_count(&st, MPI_UINT64_T, &n);
+        std::vector<std::uint64_t> chunk(static_cast<std::size_t>(n));
+        MPI_Recv(chunk.data(), n, MPI_UINT64_T, 0, kTagChunk, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        if (chunk.empty()) return;
+        std::vector<Job> jobs;
+        for (auto i : chunk) jobs.push_back(prep.job_of(i));
+        out.clear();
+        std::size_t k = 0;
+        runner.run(jobs, [&](const JobResult& r) { out.push_back(Packed{chunk[k++], r.wall_time_s, r.result}); });
+    }
+}
+}  // namespace
+
+int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard, int threads, bool json, bool quiet) {
+    MpiSession session;
+    int rank = 0, size = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+
+    // Every rank prepares; a bad file fails identically everywhere (status is agreed anyway).
+    std::optional<PreparedCampaign> prep;
+    std::string error;
+    int ok = 1;
+    try {
+        prep.emplace(prepare_campaign(file, shard));
+    } catch (const std::exception& e) {
+        error = e.what();
+        ok = 0;
+    }
+    int all_ok = 0;
+    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (!all_ok) {
+        if (!ok && rank == 0) throw InputError(error);
+        return kExitInput;
+    }
+
+    if (rank != 0) {
+        int go = 0;
+        MPI_Bcast(&go, 1, MPI_INT, 0, MPI_COMM_WORLD);
+        if (go) worker(*prep, threads);
+        return go ? kExitOk : kExitInput;
+    }
+
+    // Rank 0: the writer.
+    std::unique_ptr<ResultStore> store;
+    std::unique_ptr<CampaignWriter> writer;
+    int go = 1;
+    try {
+        store = open_store(db);
+        writer = std::make_unique<CampaignWriter>(*prep, *store, command_line());
+    } catch (...) {
+        go = 0;
+        MPI_Bcast(&go, 1, MPI_INT, 0, MPI_COMM_WORLD);
+        throw;
+    }
+    MPI_Bcast(&go, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    for (const auto& m : prep->missing_policies)
+        std::cerr << fmt::format("seqalloc campaign: note: optional policy skipped: {}\n", m);
+
+    const auto& todo = writer->todo();
+    const double t0 = now_seconds();
+    Progress progress("campaign", todo.size(), !quiet);
+    if (size == 1) {
+        std::vector<Job> jobs;
+        for (std::size_t i : todo) jobs.push_back(prep->job_of(i));
+        BatchRunner runner(prep->scenarios, prep->policies, threads);
+        std::size_t k = 0;
+        if (!jobs.empty())
+            runner.run(jobs, [&](const JobResult& r) { writer->add(todo[k++], r.result, r.wall_time_s); },
+                       [&](std::size_t d, std::size_t) { progress.update(d); });
+    } else {
+        const int workers = size - 1;
+        std::size_t next = 0, done = 0;
+        int stopped = 0;
+        std::vector<Packed> in;
+        while (stopped < workers) {
+            MPI_Status st;
+            MPI_Probe(MPI_ANY_SOURCE, kTagResults, MPI_COMM_WORLD, &st);
+            int bytes = 0;
+            MPI_Get_count(&st, MPI_BYTE, &bytes);
+            in.resize(static_cast<std::size_t>(bytes) / sizeof(Packed));
+            MPI_Recv(in.data(), bytes, MPI_BYTE, st.MPI_SOURCE, kTagResults, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+            // Hand out the next chunk first, so the worker simulates while we write.
+            const std::size_t left = todo.size() - next;
+            const std::size_t n = std::min<std::size_t>(
+                left, std::clamp<std::size_t>(left / (4 * static_cast<std::size_t>(workers)), 1,
+                                              64 * static_cast<std::size_t>(threads)));
+            std::vector<std::uint64_t> chunk(todo.begin() + static_cast<std::ptrdiff_t>(next),
+                                             todo.begin() + static_cast<std::ptrdiff_t>(next + n));
+            next += n;
+            MPI_Send(chunk.data(), static_cast<int>(chunk.size()), MPI_UINT64_T, st.MPI_SOURCE, kTagChunk,
+                     MPI_COMM_WORLD);
+            if (chunk.empty()) ++stopped;
+            for (const Packed& p : in) writer->add(p.run_index, p.result, p.wall_time_s);
+            done += in.size();
+            progress.update(done);
+        }
+    }
+    writer->flush();
+    progress.finish();
+    const double wall = now_seconds() - t0;
+    if (json) {
+        std::cout << nlohmann::json{{"campaign", prep->campaign.name}, {"runs_total", prep->in_scope.size()},
+                                    {"runs_done", writer->written()},  {"runs_skipped", writer->skipped()},
+                                    {"runs_unavailable", prep->runs_unavailable},
+                                    {"ranks", size},                   {"threads", threads},
+                                    {"db", store->path()},             {"wall_s", wall}}
+                         .dump()
+                  << "\n";
+    } else {
+        std::cout << fmt::format("campaign {} (MPI, {} ranks): {} runs in scope, {} run now, {} already stored; {:.1f} s; "
+                                 "stored in {}\n",
+                                 prep->campaign.name, size, prep->in_scope.size(), writer->written(), writer->skipped(),
+                                 wall, store->path());
+    }
+    return kExitOk;
+}
+
+}  // namespace seqalloc::cli

@@ -1,0 +1,145 @@
+// seqalloc campaign — expand a campaign file into numbered runs, run the missing ones, store them.
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <filesystem>
+
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "app/campaign_exec.hpp"
+#include "app/cli.hpp"
+#include "app/policy_options.hpp"
+#include "core/scenario_io.hpp"
+
+namespace seqalloc::cli {
+
+#ifdef SEQALLOC_HAVE_MPI
+int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard, int threads, bool json, bool quiet);
+#endif
+
+int cmd_campaign(const std::vector<std::string>& args) {
+    po::options_description desc("campaign options");
+    desc.add_options()
+        ("db", po::value<std::string>()->default_value("results/seqalloc.db"), "SQLite results database")
+        ("threads", po::value<std::string>(), "worker threads (default: all cores; results do not depend on it)")
+        ("shard", po::value<std::string>()->default_value("0/1"), "run only part i of N (0-based): run k is in part k mod N")
+        ("mpi", "run under mpirun: rank 0 writes the database, the other ranks take runs dynamically")
+        ("dry-run", "print the expansion (points and run counts) and what is already stored; write nothing")
+        ("json", "print one JSON object at the end instead of the text summary")
+        ("quiet,q", "no progress");
+    po::options_description hidden;
+    hidden.add_options()("file", po::value<std::string>());
+    po::options_description all;
+    all.add(desc).add(hidden);
+    po::positional_options_description pos;
+    pos.add("file", 1);
+    for (const auto& a : args)
+        if (a == "--help" || a == "-h") {
+            std::cout << "usage: seqalloc campaign FILE [--db F] [--threads N] [--shard i/N] [--mpi] [--json]\n\n"
+                         "Expands the campaign file (docs/campaigns.md) into numbered runs and runs those that the\n"
+                         "database does not hold yet: running it again resumes, a kill loses at most the runs of the\n"
+                         "last ~0.5 s, and no run is ever stored twice. Run r of a point gives the same result\n"
+                         "whatever --threads, --shard or --mpi. Merge shard databases with seqalloc merge.\n\n"
+                      << desc << "\n";
+            return kExitOk;
+        }
+    po::variables_map vm;
+    po::store(po::command_line_parser(args).options(all).positional(pos).run(), vm);
+    po::notify(vm);
+    if (!vm.count("file")) throw InputError("FILE: the campaign file is required (seqalloc campaign FILE)");
+    const std::string file = vm["file"].as<std::string>();
+    const Shard shard = parse_shard(vm["shard"].as<std::string>());
+    const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int threads = vm.count("threads") ? static_cast<int>(parse_integer("threads", vm["threads"].as<std::string>(), 1, 256)) : hw;
+    const bool json = vm.count("json") != 0;
+    const bool quiet = json || vm.count("quiet") != 0;
+    const std::string db = vm["db"].as<std::string>();
+
+    if (vm.count("mpi")) {
+#ifdef SEQALLOC_HAVE_MPI
+        return run_campaign_mpi(file, db, shard, threads, json, quiet);
+#else
+        throw InputError("--mpi: this seqalloc was built without MPI (install libopenmpi-dev and reconfigure)");
+#endif
+    }
+
+    PreparedCampaign prep = prepare_campaign(file, shard);
+    const Campaign& c = prep.campaign;
+    for (const auto& m : prep.missing_policies)
+        std::cerr << fmt::format("seqalloc campaign: note: optional policy skipped: {}\n", m);
+
+    if (vm.count("dry-run")) {
+        std::map<std::string, std::size_t> per_exp;
+        for (std::size_t i : prep.in_scope) ++per_exp[c.points[c.runs[i].point].experiment];
+        std::size_t stored = 0;
+        if (std::filesystem::exists(db)) {
+            auto store = open_store(db);
+            ensure_campaign_schema(store->db());
+            const auto keys = stored_run_keys(store->db(), c.name);
+            for (std::size_t i : prep.in_scope) stored += keys.count(c.runs[i].key);
+        }
+        if (json) {
+            std::cout << nlohmann::json{{"campaign", c.name}, {"runs_total", prep.in_scope.size()},
+                                        {"runs_stored", stored}, {"points", c.points.size()},
+                                        {"runs_unavailable", prep.runs_unavailable}, {"experiments", per_exp}}
+                             .dump()
+                      << "\n";
+            return kExitOk;
+        }
+        std::cout << fmt::format("campaign {}: {} points, {} runs in shard {}/{} ({} already stored in {}), {} skipped "
+                                 "(missing optional plugins), {} duplicates dropped\n",
+                                 c.name, c.points.size(), prep.in_scope.size(), shard.index, shard.count, stored, db,
+                                 prep.runs_unavailable, c.duplicates_dropped);
+        for (const auto& [e, n] : per_exp) std::cout << fmt::format("  [{}] {} runs\n", e, n);
+        return kExitOk;
+    }
+
+    auto store = open_store(db);
+    CampaignWriter writer(prep, *store, command_line());
+    const auto& todo = writer.todo();
+    std::vector<Job> jobs;
+    jobs.reserve(todo.size());
+    for (std::size_t i : todo) jobs.push_back(prep.job_of(i));
+
+    const double t0 = now_seconds();
+    Progress progress("campaign", todo.size(), !quiet);
+    std::size_t k = 0;
+    if (!jobs.empty()) {
+        BatchRunner runner(prep.scenarios, prep.policies, threads);
+        runner.run(
+            jobs, [&](const JobResult& r) { writer.add(todo[k++], r.result, r.wall_time_s); },
+            [&](std::size_t done, std::size_t) { progress.update(done); });
+    }
+    writer.flush();
+    progress.finish();
+    const double wall = now_seconds() - t0;
+    if (json) {
+        std::cout << nlohmann::json{{"campaign", c.name},
+                                    {"runs_total", prep.in_scope.size()},
+                                    {"runs_done", writer.written()},
+                                    {"runs_skipped", writer.skipped()},
+                                    {"runs_unavailable", prep.runs_unavailable},
+                                    {"missing_policies", prep.missing_policies},
+                                    {"shard", fmt::format("{}/{}", shard.index, shard.count)},
+                                    {"threads", threads},
+                                    {"db", store->path()},
+                                    {"wall_s", wall}}
+                         .dump()
+                  << "\n";
+        return kExitOk;
+    }
+    std::cout << fmt::format("campaign {}: {} runs in scope (shard {}/{}), {} run now, {} already stored; {:.1f} s, "
+                             "{:.0f} runs/s, {} thread{}; stored in {}\n",
+                             c.name, prep.in_scope.size(), shard.index, shard.count, writer.written(), writer.skipped(),
+                             wall, writer.written() / std::max(wall, 1e-9), threads, threads == 1 ? "" : "s",
+                             store->path());
+    if (prep.runs_unavailable)
+        std::cout << fmt::format("  {} runs skipped: optional policies not found: {}\n", prep.runs_unavailable,
+                                 fmt::join(prep.missing_policies, ", "));
+    return kExitOk;
+}
+
+}  // namespace seqalloc::cli

@@ -1,0 +1,66 @@
+// seqalloc merge — combine result databases (the shards of a campaign) into one.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "app/cli.hpp"
+#include "app/policy_options.hpp"
+#include "results/merge.hpp"
+#include "results/result_store.hpp"
+
+namespace seqalloc::cli {
+
+int cmd_merge(const std::vector<std::string>& args) {
+    std::vector<std::string> files;
+    bool json = false;
+    for (const auto& a : args) {
+        if (a == "--help" || a == "-h") {
+            std::cout << "usage: seqalloc merge OUT.db IN1.db [IN2.db ...] [--json]\n\n"
+                         "Copies into OUT.db (created when missing) every run of the inputs that it does not hold.\n"
+                         "A campaign run is identified by its campaign name and run key, so merging the shard\n"
+                         "databases of `seqalloc campaign --shard i/N` gives the database of a single-machine run\n"
+                         "(same runs, same results), and merging a database twice adds nothing.\n";
+            return kExitOk;
+        }
+        if (a == "--json") json = true;
+        else if (!a.empty() && a[0] == '-') throw InputError(fmt::format("{}: unknown option (see seqalloc merge --help)", a));
+        else files.push_back(a);
+    }
+    if (files.size() < 2) throw InputError("OUT.db IN.db...: need an output and at least one input database");
+    const std::string out_path = files[0];
+    std::vector<std::string> ins(files.begin() + 1, files.end());
+    // Check every input before writing anything.
+    for (const auto& in : ins) {
+        if (!std::filesystem::exists(in)) throw InputError(fmt::format("{}: no such file", in));
+        std::error_code ec;
+        if (std::filesystem::exists(out_path) && std::filesystem::equivalent(in, out_path, ec))
+            throw InputError(fmt::format("{}: an input cannot be the output", in));
+        try {
+            check_result_db(in);
+        } catch (const std::runtime_error& e) {
+            throw InputError(e.what());
+        }
+    }
+    auto out = open_store(out_path);
+    nlohmann::json per_input = nlohmann::json::array();
+    std::size_t added = 0, skipped = 0;
+    for (const auto& in : ins) {
+        const MergeStats s = merge_into(*out, in);
+        added += s.runs_added;
+        skipped += s.runs_skipped;
+        per_input.push_back({{"db", in}, {"runs_added", s.runs_added}, {"runs_skipped", s.runs_skipped},
+                             {"campaigns_added", s.campaigns_added}});
+        if (!json) std::cout << fmt::format("{}: {} runs added, {} already there\n", in, s.runs_added, s.runs_skipped);
+    }
+    if (json)
+        std::cout << nlohmann::json{{"out", out_path}, {"runs_added", added}, {"runs_skipped", skipped}, {"inputs", per_input}}
+                         .dump()
+                  << "\n";
+    else
+        std::cout << fmt::format("{}: {} runs added in all\n", out_path, added);
+    return kExitOk;
+}
+
+}  // namespace seqalloc::cli

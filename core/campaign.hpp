@@ -1,0 +1,86 @@
+// core/campaign.hpp — campaign files: fixed keys plus sweeps, expanded into numbered runs.
+//
+// A campaign file is INI (docs/campaigns.md):
+//
+//   [campaign]
+//   name = smoke
+//   scenario = case1.ini          # relative to the campaign file; a list sweeps over files
+//   policy = greedy, dqn?         # '?' = optional: skipped (with a note) when the plugin is missing
+//   robots = 3..6                 # any scenario key: a value, a list `a, b, c` or a range `lo..hi`
+//   replications = 50             # runs 0..49 of every point
+//   seed = 1
+//   dqn.model = ../models/case1.bin   # an option for one policy (paths relative to the file)
+//   policy_opt.verbose = 0            # an option for every policy
+//
+// Further sections ([fig11], ...) are experiments: each inherits the [campaign] keys and
+// overrides or adds its own. Without such sections [campaign] itself is the one experiment.
+//
+// Expansion is deterministic: experiments in file order, then the cartesian product of the
+// swept keys (the first key outermost), then the policy's own options, then replications
+// (innermost). A run's identity (its key) is its scenario parameters, policy, policy options
+// as written and run number; two experiments asking for the same run get it once.
+//
+//   Campaign c = load_campaign("scenarios/paper.ini");
+//   for (std::size_t i : shard_runs(c, parse_shard("0/4"))) { const CampaignRun& r = c.runs[i]; ... }
+#pragma once
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/scenario.hpp"
+
+namespace seqalloc {
+
+using KeyValues = std::vector<std::pair<std::string, std::string>>;
+
+struct CampaignPoint {
+    std::string experiment;        // section name ("campaign" when there is only one)
+    ScenarioDef scenario;          // validated
+    std::string scenario_file;     // as written in the campaign file ("" when none)
+    std::string policy;            // plugin name or path, as written (without '?')
+    bool policy_optional = false;  // written with a trailing '?'
+    KeyValues policy_options;      // sorted by key; values as written
+    KeyValues policy_options_resolved;  // same keys; file-like values resolved against the campaign folder
+    std::string policy_config_text;     // canonical "k=v;k=v" of policy_options (stored with every run)
+    KeyValues sweep;               // the swept keys and their values at this point (for display)
+};
+
+struct CampaignRun {
+    std::size_t index = 0;         // position in the expansion, 0-based
+    std::size_t point = 0;         // index into Campaign::points
+    std::uint64_t run_number = 0;  // replication number r: the task field comes from (seed, r)
+    std::string key;               // SHA-256 (hex) of the run identity; unique within a campaign
+};
+
+struct Campaign {
+    std::string name;
+    std::string path;              // the campaign file ("" when parsed from text)
+    std::string text;              // the file verbatim
+    std::vector<CampaignPoint> points;
+    std::vector<CampaignRun> runs;
+    std::size_t duplicates_dropped = 0;  // runs asked for twice (by two experiments)
+};
+
+// Reads and expands a campaign file; throws InputError naming the file, line and key.
+Campaign load_campaign(const std::string& path);
+// Same from text; relative paths are taken from base_dir; `origin` names the text in errors.
+Campaign parse_campaign(const std::string& text, const std::string& base_dir, const std::string& origin);
+
+// One value of a campaign key into its list: "a, b, c", "lo..hi" (integers, inclusive) or
+// a mix ("3..5, 9"). Throws InputError naming the key.
+std::vector<std::string> expand_values(const std::string& key, const std::string& text);
+
+// The canonical identity text of a run (hashed into CampaignRun::key).
+std::string run_identity(const CampaignPoint& point, std::uint64_t run_number);
+
+// --shard i/N: part i (0-based, 0 <= i < N) of N. Run k belongs to part k mod N.
+struct Shard {
+    int index = 0;
+    int count = 1;
+};
+Shard parse_shard(const std::string& text);  // throws InputError naming --shard
+bool in_shard(std::size_t run_index, Shard s) noexcept;
+std::vector<std::size_t> shard_runs(const Campaign& c, Shard s);
+
+}  // namespace seqalloc

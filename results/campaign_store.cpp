@@ -1,0 +1,45 @@
+#include "results/campaign_store.hpp"
+
+#include <SQLiteCpp/SQLiteCpp.h>
+
+namespace seqalloc {
+
+const char* const kCampaignSchemaSql = R"sql(
+CREATE TABLE IF NOT EXISTS campaign_run (
+    campaign_name TEXT NOT NULL,          -- the campaign file's name key
+    run_key       TEXT NOT NULL,          -- SHA-256 of the run identity (core/campaign.hpp)
+    run_id        INTEGER NOT NULL UNIQUE REFERENCES run(run_id),
+    run_index     INTEGER NOT NULL,       -- position in the campaign's expansion
+    experiment    TEXT NOT NULL,          -- the section that asked for the run
+    PRIMARY KEY (campaign_name, run_key)
+) WITHOUT ROWID;
+CREATE INDEX IF NOT EXISTS campaign_run_by_index ON campaign_run(campaign_name, run_index);
+)sql";
+
+void ensure_campaign_schema(SQLite::Database& db) { db.exec(kCampaignSchemaSql); }
+
+std::unordered_set<std::string> stored_run_keys(SQLite::Database& db, const std::string& campaign_name) {
+    std::unordered_set<std::string> keys;
+    SQLite::Statement q(db, "SELECT run_key FROM campaign_run WHERE campaign_name = ?");
+    q.bind(1, campaign_name);
+    while (q.executeStep()) keys.insert(q.getColumn(0).getString());
+    return keys;
+}
+
+CampaignRunWriter::CampaignRunWriter(SQLite::Database& db)
+    : ins_(std::make_unique<SQLite::Statement>(
+          db, "INSERT INTO campaign_run (campaign_name, run_key, run_id, run_index, experiment) VALUES (?,?,?,?,?)")) {}
+CampaignRunWriter::~CampaignRunWriter() = default;
+
+void CampaignRunWriter::add(const std::string& campaign_name, const std::string& run_key, std::int64_t run_id,
+                            std::size_t run_index, const std::string& experiment) {
+    ins_->bind(1, campaign_name);
+    ins_->bind(2, run_key);
+    ins_->bind(3, static_cast<std::int64_t>(run_id));
+    ins_->bind(4, static_cast<std::int64_t>(run_index));
+    ins_->bind(5, experiment);
+    ins_->exec();
+    ins_->reset();
+}
+
+}  // namespace seqalloc
