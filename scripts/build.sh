@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Configures and builds seqalloc (the canonical Release build) into build/.
+#   scripts/build.sh [extra cmake args...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+cmake --build build -j"$(nproc)"
