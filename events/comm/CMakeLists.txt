@@ -1,0 +1,9 @@
+# seqalloc_comm: the self-contained communication models of issue 5 (links, loss, delay,
+# communication graph, chain protocols, slotted ALOHA). Depends only on the public API
+# headers (seqalloc/types.hpp, random.hpp, observation.hpp) and header-only Boost.Graph,
+# so the kernel can link it without a cycle.
+add_library(seqalloc_comm STATIC
+  comm_config.cpp channel.cpp comm_graph.cpp chain_protocol.cpp aloha.cpp)
+target_include_directories(seqalloc_comm PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(seqalloc_comm PUBLIC seqalloc_api Boost::headers)
+seqalloc_warnings(seqalloc_comm)

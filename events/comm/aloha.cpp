@@ -1,0 +1,238 @@
+// events/comm/aloha.cpp — slotted ALOHA, beacon estimation, local state exchange.
+#include "events/comm/aloha.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace seqalloc::comm {
+namespace aloha {
+
+double finite_throughput(int contenders, double p) noexcept {
+    if (contenders <= 0) return 0.0;
+    return contenders * p * std::pow(1.0 - p, contenders - 1);
+}
+
+namespace {
+
+// Failures before the first success of Bernoulli(p) trials, by inversion; a double so
+// that enormous skips (tiny p) cannot overflow.
+double geometric_skip(double log1m_p, Rng& rng) noexcept {
+    const double u = 1.0 - rng.uniform();  // (0, 1]
+    return std::floor(std::log(u) / log1m_p);
+}
+
+}  // namespace
+
+SlotOutcome slot(std::uint64_t contenders, double p, Rng& rng) noexcept {
+    if (contenders == 0 || p <= 0) return SlotOutcome::idle;
+    if (p >= 1) return contenders == 1 ? SlotOutcome::success : SlotOutcome::collision;
+    const double n = static_cast<double>(contenders);
+    const double l = std::log1p(-p);
+    const double first = geometric_skip(l, rng);
+    if (first >= n) return SlotOutcome::idle;
+    const double second = first + 1.0 + geometric_skip(l, rng);
+    return second >= n ? SlotOutcome::success : SlotOutcome::collision;
+}
+
+AlohaCounts simulate(std::uint64_t contenders, double p, std::uint64_t slots, Rng& rng) noexcept {
+    AlohaCounts c;
+    c.slots = slots;
+    for (std::uint64_t i = 0; i < slots; ++i) {
+        switch (slot(contenders, p, rng)) {
+            case SlotOutcome::idle: ++c.idle; break;
+            case SlotOutcome::success: ++c.success; break;
+            case SlotOutcome::collision: ++c.collision; break;
+        }
+    }
+    return c;
+}
+
+double ml_contenders(const std::vector<int>& idle, int slots_per_frame, int n_max) {
+    // log L(n) = Σ_f idle_f·n·ln(1−q_f) + (L − idle_f)·ln(1 − (1−q_f)^n): a sum of concave
+    // functions of n, so an integer ternary search finds the maximum.
+    auto loglik = [&](int n) {
+        double ll = 0;
+        double q = 1.0;
+        for (int i : idle) {
+            q *= 0.5;
+            const double lq = std::log1p(-q);
+            const int busy = slots_per_frame - i;
+            ll += i * n * lq;
+            if (busy > 0) {
+                const double pb = -std::expm1(n * lq);  // 1 − (1−q)^n
+                ll += busy * (pb > 0 ? std::log(pb) : -1e300);
+            }
+        }
+        return ll;
+    };
+    int lo = 1, hi = std::max(1, n_max);
+    while (hi - lo > 2) {
+        const int m1 = lo + (hi - lo) / 3, m2 = hi - (hi - lo) / 3;
+        if (loglik(m1) < loglik(m2)) lo = m1 + 1;
+        else hi = m2;  // ties keep the smaller n (plateau when every slot was idle)
+    }
+    int best = lo;
+    for (int n = lo + 1; n <= hi; ++n)
+        if (loglik(n) > loglik(best)) best = n;
+    return best;
+}
+
+BeaconEstimate estimate_contenders(int n, const CommConfig& cfg, Rng& rng) {
+    BeaconEstimate e;
+    e.idle.assign(static_cast<std::size_t>(cfg.beacon_frames), 0);
+    bool heard_other = false;
+    double q = 1.0;
+    for (int f = 0; f < cfg.beacon_frames; ++f) {
+        q *= 0.5;
+        for (int s = 0; s < cfg.beacon_slots; ++s) {
+            // Station 0 is the estimator. Every station draws, so the stream use does not
+            // depend on the outcome.
+            const bool self = n > 0 && rng.bernoulli(q);
+            int others = 0;
+            for (int i = 1; i < n; ++i) others += rng.bernoulli(q) ? 1 : 0;
+            if (!self && others == 0) ++e.idle[static_cast<std::size_t>(f)];
+            if (!self && others == 1) heard_other = true;
+        }
+    }
+    e.slots = cfg.beacon_frames * cfg.beacon_slots;
+    // As in exchange(): having decoded another's beacon, the station knows n ≥ 2.
+    e.n_hat = std::max(ml_contenders(e.idle, cfg.beacon_slots), heard_other ? 2.0 : 1.0);
+    e.p = std::min(1.0, 1.0 / e.n_hat);
+    return e;
+}
+
+AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel, Tick start) {
+    AlohaExchange x;
+    const int n = graph.size();
+    const auto N = static_cast<std::size_t>(n);
+    x.start = x.end = start;
+    x.p.assign(N, 1.0);
+    x.n_hat.assign(N, 1.0);
+    x.heard_all_slot.assign(N, 0);
+    x.state_known.assign(N * N, 0);
+    x.neighbour.assign(N * N, 0);
+    auto at = [N](int r, int s) { return static_cast<std::size_t>(r) * N + static_cast<std::size_t>(s); };
+    std::vector<std::vector<int>> nb(N);
+    for (int r = 0; r < n; ++r) {
+        nb[static_cast<std::size_t>(r)] = graph.neighbors(r);
+        x.state_known[at(r, r)] = 1;
+        x.neighbour[at(r, r)] = 1;
+        for (int s : nb[static_cast<std::size_t>(r)]) x.neighbour[at(r, s)] = 1;
+    }
+    const int beacon_bytes = cfg.header_bytes;
+    const int state_bytes = cfg.header_bytes + cfg.state_bytes;
+
+    // Beacon phase: all robots in the same slots; robot r counts a slot idle when nobody
+    // in its closed neighbourhood beaconed.
+    std::vector<std::vector<int>> idle(N, std::vector<int>(static_cast<std::size_t>(cfg.beacon_frames), 0));
+    std::vector<std::uint8_t> tx(N, 0);
+    std::vector<std::uint8_t> heard_other(N, 0);  // decoded some neighbour's beacon
+    double q = 1.0;
+    for (int f = 0; f < cfg.beacon_frames; ++f) {
+        q *= 0.5;
+        for (int s = 0; s < cfg.beacon_slots; ++s) {
+            for (std::size_t r = 0; r < N; ++r) {
+                tx[r] = rng.bernoulli(q) ? 1 : 0;
+                if (tx[r]) {
+                    ++x.counters.transmissions;
+                    x.counters.bytes += static_cast<std::uint64_t>(beacon_bytes);
+                }
+            }
+            for (std::size_t r = 0; r < N; ++r) {
+                int others = 0;
+                for (int o : nb[r]) others += tx[static_cast<std::size_t>(o)];
+                if (!tx[r] && others == 0) ++idle[r][static_cast<std::size_t>(f)];
+                if (!tx[r] && others == 1) heard_other[r] = 1;
+            }
+        }
+    }
+    x.beacon_slots = cfg.beacon_frames * cfg.beacon_slots;
+    for (std::size_t r = 0; r < N; ++r) {
+        // A robot that decoded another's beacon knows it is not alone: n̂ ≥ 2, so p ≤ 1/2.
+        // Without this a robot estimating n̂ = 1 would send in every slot and, being half
+        // duplex, never hear its neighbours.
+        x.n_hat[r] = std::max(ml_contenders(idle[r], cfg.beacon_slots), heard_other[r] ? 2.0 : 1.0);
+        x.p[r] = std::min(1.0, 1.0 / x.n_hat[r]);
+    }
+
+    // Data phase. pending[r]: neighbours still missing r's state; missing[r]: neighbours
+    // whose state r still lacks.
+    std::vector<int> pending(N), missing(N);
+    int open = 0;  // robots still missing some neighbour's state
+    for (std::size_t r = 0; r < N; ++r) {
+        pending[r] = missing[r] = static_cast<int>(nb[r].size());
+        open += missing[r] > 0;
+        x.counters.messages += nb[r].size();
+    }
+    int slot_no = 0;
+    while (open > 0 && slot_no < cfg.max_slots) {
+        ++slot_no;
+        for (std::size_t r = 0; r < N; ++r) {
+            // Only robots with something left to deliver draw, so finished robots stop
+            // consuming numbers (and airtime).
+            tx[r] = pending[r] > 0 && rng.bernoulli(x.p[r]) ? 1 : 0;
+            if (tx[r]) {
+                ++x.counters.transmissions;
+                x.counters.bytes += static_cast<std::uint64_t>(state_bytes);
+            }
+        }
+        for (int j = 0; j < n; ++j) {
+            const auto J = static_cast<std::size_t>(j);
+            if (tx[J] || missing[J] == 0) continue;  // half duplex; or nothing left to hear
+            int senders = 0, from = -1;
+            bool wanted = false;
+            for (int o : nb[J]) {
+                if (!tx[static_cast<std::size_t>(o)]) continue;
+                ++senders;
+                from = o;
+                wanted = wanted || !x.state_known[at(j, o)];
+            }
+            if (senders >= 2) {
+                if (wanted) ++x.counters.collisions;
+                continue;
+            }
+            if (senders == 0 || x.state_known[at(j, from)]) continue;
+            if (channel && !channel->try_link(from, j, state_bytes)) {
+                ++x.counters.lost_tries;
+                continue;
+            }
+            x.state_known[at(j, from)] = 1;
+            ++x.counters.messages_delivered;
+            --pending[static_cast<std::size_t>(from)];
+            if (--missing[J] == 0) {
+                x.heard_all_slot[J] = slot_no;
+                --open;
+            }
+        }
+    }
+    x.data_slots = slot_no;
+    x.complete = open == 0;
+    x.counters.messages_lost = x.counters.messages - x.counters.messages_delivered;
+    x.end = start + static_cast<Tick>(x.beacon_slots + x.data_slots) * steps_to_ticks(cfg.slot_time);
+    return x;
+}
+
+}  // namespace aloha
+
+AlohaRound run_aloha_round(const ChainRequest& req, const CommGraph& graph, Channel& channel, Rng& access) {
+    AlohaRound out;
+    out.exchange = aloha::exchange(graph, channel.config(), access, &channel, req.start);
+    ChainRequest after = req;
+    after.start = out.exchange.end;
+    out.round = run_action_passing(after, graph, channel, out.exchange.state_known, out.exchange.neighbour);
+    out.round.start = req.start;
+    if (out.round.decide_order.empty()) out.round.end = out.exchange.end;
+    RoundCounters& c = out.round.counters;
+    const RoundCounters& e = out.exchange.counters;
+    c.messages += e.messages;
+    c.messages_delivered += e.messages_delivered;
+    c.messages_lost += e.messages_lost;
+    c.transmissions += e.transmissions;
+    c.lost_tries += e.lost_tries;
+    c.collisions += e.collisions;
+    c.bytes += e.bytes;
+    return out;
+}
+
+}  // namespace seqalloc::comm

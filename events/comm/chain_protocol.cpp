@@ -1,0 +1,208 @@
+// events/comm/chain_protocol.cpp — state aggregation (Fig. 6) and action passing (Fig. 3).
+#include "events/comm/chain_protocol.hpp"
+
+#include <algorithm>
+
+namespace seqalloc::comm {
+
+const char* to_string(MessageKind k) noexcept {
+    switch (k) {
+        case MessageKind::state: return "state";
+        case MessageKind::action: return "action";
+        case MessageKind::beacon: return "beacon";
+        case MessageKind::aloha_state: return "aloha_state";
+    }
+    return "?";
+}
+
+int ChainRound::stale_decisions() const noexcept {
+    int stale = 0;
+    for (std::size_t i = 0; i < decide_order.size(); ++i) {
+        const int r = decide_order[i];
+        bool ok = true;
+        for (int s = 0; s < robots && ok; ++s)
+            if (s != r && state_expected[idx(r, s)] && !state_known[idx(r, s)]) ok = false;
+        for (std::size_t j = 0; j < i && ok; ++j)
+            if (!action_known[idx(r, decide_order[j])]) ok = false;
+        stale += ok ? 0 : 1;
+    }
+    return stale;
+}
+
+namespace {
+
+using Matrix = std::vector<std::uint8_t>;
+
+struct Builder {
+    const CommGraph& graph;
+    Channel& channel;
+    ChainRound& round;
+    int n;
+
+    std::size_t at(int r, int s) const {
+        return static_cast<std::size_t>(r) * static_cast<std::size_t>(n) + static_cast<std::size_t>(s);
+    }
+
+    int bytes(int states, int actions) const {
+        const CommConfig& c = channel.config();
+        return c.header_bytes + states * c.state_bytes + actions * c.action_bytes;
+    }
+
+    // Send one logical message src → dst at tick t over the fewest-hop route. Returns
+    // whether it arrived and writes the tick the receiver proceeds at to `done`.
+    bool send(MessageKind kind, int src, int dst, Tick t, int states, int actions, Tick& done) {
+        const int id = static_cast<int>(round.counters.messages++);
+        const int b = bytes(states, actions);
+        const std::vector<int> path = graph.route(src, dst);
+        if (path.size() < 2) {
+            // No route (the graph is split): nothing is sent; the receiver waits out the
+            // retry budget, as for a hop that gave up.
+            MessageHop h{kind, id, src, dst, src, dst, t, t + channel.config().max_tries * channel.timeout_ticks(),
+                         b, 0, states, actions, false};
+            round.messages.push_back(h);
+            ++round.counters.messages_lost;
+            done = h.deliver;
+            return false;
+        }
+        for (std::size_t k = 0; k + 1 < path.size(); ++k) {
+            const HopOutcome o = channel.send_hop(path[k], path[k + 1], t, b);
+            round.messages.push_back(
+                MessageHop{kind, id, src, dst, path[k], path[k + 1], o.start, o.done, b, o.tries, states, actions, o.delivered});
+            ++round.counters.hops;
+            round.counters.transmissions += static_cast<std::uint64_t>(o.tries);
+            round.counters.lost_tries += static_cast<std::uint64_t>(o.delivered ? o.tries - 1 : o.tries);
+            round.counters.bytes += static_cast<std::uint64_t>(o.tries) * static_cast<std::uint64_t>(b);
+            t = o.done;
+            if (!o.delivered) {
+                ++round.counters.messages_lost;
+                done = t;
+                return false;
+            }
+        }
+        ++round.counters.messages_delivered;
+        done = t;
+        return true;
+    }
+};
+
+void init_round(ChainRound& r, int n, Tick start) {
+    r.robots = n;
+    r.start = r.aggregation_done = r.end = start;
+    r.decide_at.assign(static_cast<std::size_t>(n), -1);
+    r.state_known.assign(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0);
+    r.action_known.assign(r.state_known.size(), 0);
+}
+
+// Phase 2 over `chain` (robot ids, rear to front), head ready at `t`.
+void pass_actions(Builder& b, const std::vector<int>& chain, const std::vector<std::uint8_t>& decides,
+                  const std::vector<int>& rank, Matrix& K, Tick t, Tick decide_ticks) {
+    ChainRound& round = b.round;
+    const int n = b.n;
+    Matrix A(K.size(), 0);
+    for (std::size_t j = 0; j < chain.size(); ++j) {
+        const int r = chain[j];
+        if (decides[static_cast<std::size_t>(r)]) {
+            t += decide_ticks;
+            round.decide_at[static_cast<std::size_t>(r)] = t;
+            round.decide_order.push_back(r);
+            // What r knew when it decided: nothing reaches it later in the round.
+            for (int s = 0; s < n; ++s) {
+                round.state_known[b.at(r, s)] = K[b.at(r, s)];
+                round.action_known[b.at(r, s)] = A[b.at(r, s)];
+            }
+            A[b.at(r, r)] = 1;
+            round.end = t;
+        }
+        if (j + 1 == chain.size()) break;
+        const int to = chain[j + 1];
+        // The receiver has the states ahead of it from the aggregation; carry those behind it.
+        int states = 0, actions = 0;
+        for (int s = 0; s < n; ++s) {
+            if (K[b.at(r, s)] && rank[static_cast<std::size_t>(s)] < rank[static_cast<std::size_t>(to)]) ++states;
+            if (A[b.at(r, s)]) ++actions;
+        }
+        Tick done = t;
+        if (b.send(MessageKind::action, r, to, t, states, actions, done)) {
+            for (int s = 0; s < n; ++s) {
+                if (K[b.at(r, s)] && rank[static_cast<std::size_t>(s)] < rank[static_cast<std::size_t>(to)]) K[b.at(to, s)] = 1;
+                if (A[b.at(r, s)]) A[b.at(to, s)] = 1;
+            }
+        }
+        t = done;
+    }
+}
+
+std::vector<std::uint8_t> decider_mask(const ChainRequest& req, int n) {
+    std::vector<std::uint8_t> d(static_cast<std::size_t>(n), req.deciders.empty() ? 1 : 0);
+    for (int r : req.deciders)
+        if (r >= 0 && r < n) d[static_cast<std::size_t>(r)] = 1;
+    return d;
+}
+
+std::vector<int> ranks(const std::vector<int>& order) {
+    std::vector<int> rank(order.size());
+    for (std::size_t i = 0; i < order.size(); ++i) rank[static_cast<std::size_t>(order[i])] = static_cast<int>(i);
+    return rank;
+}
+
+}  // namespace
+
+ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Channel& channel) {
+    ChainRound round;
+    const int n = static_cast<int>(req.positions.size());
+    init_round(round, n, req.start);
+    if (n == 0) return round;
+    round.state_expected.assign(round.state_known.size(), 1);
+    Builder b{graph, channel, round, n};
+    const std::vector<int> order = rear_to_front(req.positions);
+    const std::vector<int> rank = ranks(order);
+    Matrix K(round.state_known.size(), 0);
+    for (int r = 0; r < n; ++r) K[b.at(r, r)] = 1;
+
+    // Phase 1: front → rear, each forwarding every state it holds.
+    Tick t = req.start;
+    for (int j = n - 1; j >= 1; --j) {
+        const int from = order[static_cast<std::size_t>(j)], to = order[static_cast<std::size_t>(j - 1)];
+        int states = 0;
+        for (int s = 0; s < n; ++s) states += K[b.at(from, s)];
+        Tick done = t;
+        if (b.send(MessageKind::state, from, to, t, states, 0, done))
+            for (int s = 0; s < n; ++s) K[b.at(to, s)] |= K[b.at(from, s)];
+        t = done;
+    }
+    round.aggregation_done = t;
+    round.end = t;
+
+    // Phase 2: the rear robot heads the chain even when it does not decide (it holds the
+    // aggregate); then every decider, rear to front.
+    const std::vector<std::uint8_t> decides = decider_mask(req, n);
+    std::vector<int> chain{order[0]};
+    for (std::size_t i = 1; i < order.size(); ++i)
+        if (decides[static_cast<std::size_t>(order[i])]) chain.push_back(order[i]);
+    pass_actions(b, chain, decides, rank, K, t, req.decide_ticks);
+    return round;
+}
+
+ChainRound run_action_passing(const ChainRequest& req, const CommGraph& graph, Channel& channel,
+                              std::vector<std::uint8_t> state_known, std::vector<std::uint8_t> state_expected) {
+    ChainRound round;
+    const int n = static_cast<int>(req.positions.size());
+    init_round(round, n, req.start);
+    if (n == 0) return round;
+    const std::size_t nn = round.state_known.size();
+    round.state_expected = state_expected.size() == nn ? std::move(state_expected) : Matrix(nn, 1);
+    if (state_known.size() != nn) state_known.assign(nn, 0);
+    for (int r = 0; r < n; ++r) state_known[static_cast<std::size_t>(r) * static_cast<std::size_t>(n) + static_cast<std::size_t>(r)] = 1;
+    Builder b{graph, channel, round, n};
+    const std::vector<int> order = rear_to_front(req.positions);
+    const std::vector<int> rank = ranks(order);
+    const std::vector<std::uint8_t> decides = decider_mask(req, n);
+    std::vector<int> chain;
+    for (int r : order)
+        if (decides[static_cast<std::size_t>(r)]) chain.push_back(r);
+    if (chain.empty()) return round;
+    pass_actions(b, chain, decides, rank, state_known, req.start, req.decide_ticks);
+    return round;
+}
+
+}  // namespace seqalloc::comm

@@ -1,0 +1,66 @@
+// events/comm/comm_graph.hpp — the communication graph: robots are vertices, a link joins
+// two robots within l_wc (k segments); shortest-hop routes and connected components.
+//
+// Built on Boost.Graph (adjacency_list, breadth_first_search, connected_components),
+// header-only. Rebuild it from positions whenever robots move: `rebuild` reuses storage.
+//
+//   CommGraph g;
+//   g.rebuild(std::vector<int>{0, 3, 5, 12}, /*reach=*/4);   // segments, k
+//   g.connected();                // false: 5 → 12 is 7 > 4 segments
+//   g.route(0, 2);                // {0, 1, 2}: fewest hops
+//   g.components();               // {0, 0, 0, 1}
+#pragma once
+#include <span>
+#include <vector>
+
+#include <boost/graph/adjacency_list.hpp>
+
+#include "seqalloc/observation.hpp"
+
+namespace seqalloc::comm {
+
+class CommGraph {
+public:
+    using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS>;
+
+    CommGraph() = default;
+    CommGraph(std::span<const int> positions, int reach) { rebuild(positions, reach); }
+
+    // Link i–j iff |x_i − x_j| ≤ reach (positions and reach in segments).
+    void rebuild(std::span<const int> positions, int reach);
+
+    int size() const noexcept { return static_cast<int>(positions_.size()); }
+    int reach() const noexcept { return reach_; }
+    int position(int v) const noexcept { return positions_[static_cast<std::size_t>(v)]; }
+    bool linked(int a, int b) const noexcept;
+    std::vector<int> neighbors(int v) const;
+    int degree(int v) const noexcept;
+    std::size_t edges() const noexcept { return boost::num_edges(g_); }
+
+    // Vertices from `from` to `to` inclusive along a fewest-hop path (BFS; ties broken by
+    // the lower vertex id, so routes are reproducible); empty when unreachable.
+    std::vector<int> route(int from, int to) const;
+    // Hop distance from `from` to every vertex, -1 when unreachable.
+    std::vector<int> hops_from(int from) const;
+
+    // Component label per vertex (0-based, labels in order of the lowest vertex).
+    std::vector<int> components() const;
+    int component_count() const;
+    bool connected() const { return size() <= 1 || component_count() == 1; }
+
+    const Graph& graph() const noexcept { return g_; }
+
+private:
+    Graph g_;
+    std::vector<int> positions_;
+    int reach_ = 0;
+};
+
+// Positions of the kernel's robots by id. `committed` = true takes hop_target (where a
+// robot mid-hop will stand, the kernel's connectivity view); false takes position.
+std::vector<int> positions_of(std::span<const RobotView> robots, bool committed = true);
+
+// Robot ids ordered rear to front (position, then id): the kernel's decision order (Fig. 3).
+std::vector<int> rear_to_front(std::span<const int> positions);
+
+}  // namespace seqalloc::comm
