@@ -68,12 +68,12 @@ private:
 }  // namespace
 
 BatchRunner::BatchRunner(std::vector<ScenarioDef> scenarios, std::vector<PolicySpec> policies, int threads)
-    : scenarios_(std::move(scenarios)), policies_(std::move(policies)), threads_(threads < 1 ? 1 : threads) {}
+    : scenarios_(std::move(scenarios)), policies_(std::move(policies)), threads_(threads < 0 ? 0 : threads) {}
 
 void BatchRunner::run(const std::vector<Job>& jobs, const std::function<void(const JobResult&)>& sink,
                       const std::function<void(std::size_t, std::size_t)>& progress) {
     const std::size_t n = jobs.size();
-    if (threads_ == 1) {
+    if (threads_ == 0) {
         Worker w(scenarios_, policies_);
         for (std::size_t i = 0; i < n; ++i) {
             sink(w.run(jobs[i]));

@@ -39,6 +39,9 @@ struct JobResult {
 
 class BatchRunner {
 public:
+    // `threads` worker threads simulate while the calling thread consumes results, so
+    // with one worker the sink (SQLite) and the simulation overlap; 0 simulates on the
+    // calling thread itself. Results are identical for every value.
     BatchRunner(std::vector<ScenarioDef> scenarios, std::vector<PolicySpec> policies, int threads);
 
     // Simulates every job; calls `sink` in job order on this thread. A policy exception

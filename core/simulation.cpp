@@ -279,14 +279,17 @@ void Simulation::commit_hop(int r) {
     rv.hop_target = rv.position + 1;
     committed_[static_cast<std::size_t>(r)] = rv.hop_target;
     queue_.push(now_ + static_cast<Tick>(info_.move_steps) * kTicksPerStep, EventType::hop_arrive, r);
-    wake_paused();  // a committed position moved forward: a robot ahead may now go on
+    wake_paused(rv.hop_target);  // a committed position moved forward: a robot ahead may now go on
 }
 
-void Simulation::wake_paused() {
+void Simulation::wake_paused(int c) {
     if (paused_count_ == 0) return;
     for (const RobotView& o : robots_) {
         const auto j = static_cast<std::size_t>(o.id);
-        if (o.activity == Activity::paused && !resume_pending_[j] && can_stand(o.id, o.position + 1)) {
+        // Only a robot paused on p with p + 1 - k <= c <= p can be unblocked by a robot
+        // newly committed to c: it must land behind the paused robot and within reach.
+        if (o.activity != Activity::paused || c > o.position || c < o.position + 1 - info_.reach) continue;
+        if (!resume_pending_[j] && can_stand(o.id, o.position + 1)) {
             resume_pending_[j] = 1;
             queue_.push(now_, EventType::resume, o.id);
         }

@@ -101,7 +101,7 @@ private:
     void start_task(int r);
     void become_free(int r);
     void hold(int r);
-    void wake_paused();
+    void wake_paused(int committed_to);
     void schedule_round();
     void trace(std::uint64_t a, std::uint64_t b) noexcept;
     void finish_if_done() noexcept;

@@ -19,6 +19,8 @@ const char* BuildInfo::build_type() { return SEQALLOC_BUILD_TYPE; }
 const char* BuildInfo::version() { return SEQALLOC_VERSION; }
 
 namespace {
+constexpr std::size_t kFixedScalars = 6;
+
 std::string utc_now() {
     const std::time_t t = std::time(nullptr);
     std::tm tm{};
@@ -63,9 +65,14 @@ void ResultStore::prepare() {
         "INSERT INTO run (campaign_id, run_number, seed, scenario, scenario_hash, robots, policy, policy_version, "
         "policy_sha256, policy_config, status, completion_time, wait_steps, events, decisions, invalid_actions, "
         "trace_hash, wall_time) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
-    ins_param_ = std::make_unique<SQLite::Statement>(*db_, "INSERT INTO run_param (run_id, name, value) VALUES (?,?,?)");
-    ins_bound_ = std::make_unique<SQLite::Statement>(*db_, "INSERT INTO lower_bound (run_id, name, value) VALUES (?,?,?)");
-    ins_scalar_ = std::make_unique<SQLite::Statement>(*db_, "INSERT INTO scalar (run_id, name, value) VALUES (?,?,?)");
+    auto rows = [](const char* table, std::size_t n) {
+        std::string sql = fmt::format("INSERT INTO {} (run_id, name, value) VALUES ", table);
+        for (std::size_t i = 0; i < n; ++i) sql += i ? ",(?,?,?)" : "(?,?,?)";
+        return sql;
+    };
+    ins_param_ = std::make_unique<SQLite::Statement>(*db_, rows("run_param", ScenarioDef{}.params().size()));
+    ins_bound_ = std::make_unique<SQLite::Statement>(*db_, rows("lower_bound", 3));
+    ins_scalar_ = std::make_unique<SQLite::Statement>(*db_, rows("scalar", kFixedScalars));
 }
 
 ResultStore::Tx::Tx(SQLite::Database& db) : tx_(std::make_unique<SQLite::Transaction>(db)) {}
@@ -122,24 +129,53 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
     st.reset();
     const std::int64_t run_id = db_->getLastInsertRowid();
 
-    auto put = [run_id](SQLite::Statement& q, const char* name, auto value) {
-        q.bind(1, static_cast<std::int64_t>(run_id));
-        q.bind(2, name);
-        q.bind(3, value);
-        q.exec();
-        q.reset();
+    // One multi-row INSERT per table and run: a third of the statement executions of
+    // row-by-row inserts (the bulk of the storage cost at tens of thousands of runs/s).
+    const auto params = s.params();
+    int i = 1;
+    for (const auto& [k, v] : params) {
+        ins_param_->bind(i++, static_cast<std::int64_t>(run_id));
+        ins_param_->bindNoCopy(i++, k);
+        ins_param_->bindNoCopy(i++, v);
+    }
+    ins_param_->exec();
+    ins_param_->reset();
+    const double bounds[3] = {rec.bounds.ideal, rec.bounds.greedy, rec.bounds.dqn};
+    static const char* const bound_names[3] = {"ideal", "greedy", "dqn"};
+    i = 1;
+    for (int b = 0; b < 3; ++b) {
+        ins_bound_->bind(i++, static_cast<std::int64_t>(run_id));
+        ins_bound_->bindNoCopy(i++, bound_names[b]);
+        ins_bound_->bind(i++, bounds[b]);
+    }
+    ins_bound_->exec();
+    ins_bound_->reset();
+    const std::pair<const char*, double> scalars[kFixedScalars] = {
+        {"hold_steps", r.hold_steps},
+        {"rounds", static_cast<double>(r.rounds)},
+        {"total_load", static_cast<double>(r.total_load)},
+        {"rejected_out_of_range", static_cast<double>(r.rejections[1])},
+        {"rejected_task_not_free", static_cast<double>(r.rejections[2] + r.rejections[3])},
+        {"rejected_abandons_task", static_cast<double>(r.rejections[4])},
     };
-    for (const auto& [k, v] : s.params()) put(*ins_param_, k.c_str(), v);
-    put(*ins_bound_, "ideal", rec.bounds.ideal);
-    put(*ins_bound_, "greedy", rec.bounds.greedy);
-    put(*ins_bound_, "dqn", rec.bounds.dqn);
-    put(*ins_scalar_, "hold_steps", r.hold_steps);
-    put(*ins_scalar_, "rounds", static_cast<double>(r.rounds));
-    put(*ins_scalar_, "total_load", static_cast<double>(r.total_load));
-    put(*ins_scalar_, "rejected_out_of_range", static_cast<double>(r.rejections[1]));
-    put(*ins_scalar_, "rejected_task_not_free", static_cast<double>(r.rejections[2] + r.rejections[3]));
-    put(*ins_scalar_, "rejected_abandons_task", static_cast<double>(r.rejections[4]));
-    for (const auto& [k, v] : rec.extra_scalars) put(*ins_scalar_, k.c_str(), v);
+    i = 1;
+    for (const auto& [k, v] : scalars) {
+        ins_scalar_->bind(i++, static_cast<std::int64_t>(run_id));
+        ins_scalar_->bindNoCopy(i++, k);
+        ins_scalar_->bind(i++, v);
+    }
+    ins_scalar_->exec();
+    ins_scalar_->reset();
+    if (!rec.extra_scalars.empty()) {
+        SQLite::Statement one(*db_, "INSERT INTO scalar (run_id, name, value) VALUES (?,?,?)");
+        for (const auto& [k, v] : rec.extra_scalars) {
+            one.bind(1, static_cast<std::int64_t>(run_id));
+            one.bind(2, k);
+            one.bind(3, v);
+            one.exec();
+            one.reset();
+        }
+    }
     return run_id;
 }
 

@@ -29,11 +29,14 @@ std::vector<JobResult> run_batch(int threads, const std::vector<Job>& jobs) {
 }
 }  // namespace
 
-TEST_CASE("same seed, same results and trace hashes with 1 and 2 threads") {
+TEST_CASE("same seed, same results and trace hashes with 0 (inline), 1 and 2 worker threads") {
     std::vector<Job> jobs;
     for (std::uint64_t r = 0; r < 300; ++r) jobs.push_back(Job{static_cast<int>(r % 2), 0, r / 2});
+    const auto inline_ = run_batch(0, jobs);
     const auto one = run_batch(1, jobs);
     const auto two = run_batch(2, jobs);
+    REQUIRE(inline_.size() == jobs.size());
+    for (std::size_t i = 0; i < jobs.size(); ++i) REQUIRE(inline_[i].result.trace_hash == one[i].result.trace_hash);
     REQUIRE(one.size() == jobs.size());
     REQUIRE(two.size() == jobs.size());
     for (std::size_t i = 0; i < jobs.size(); ++i) {
