@@ -51,12 +51,17 @@ AlohaCounts simulate(std::uint64_t contenders, double p, std::uint64_t slots, Rn
 double ml_contenders(const std::vector<int>& idle, int slots_per_frame, int n_max) {
     // log L(n) = Σ_f idle_f·n·ln(1−q_f) + (L − idle_f)·ln(1 − (1−q_f)^n): a sum of concave
     // functions of n, so an integer ternary search finds the maximum.
+    std::vector<double> lqs;
+    double q = 1.0;
+    for (std::size_t f = 0; f < idle.size(); ++f) {
+        q *= 0.5;
+        lqs.push_back(std::log1p(-q));
+    }
     auto loglik = [&](int n) {
         double ll = 0;
-        double q = 1.0;
-        for (int i : idle) {
-            q *= 0.5;
-            const double lq = std::log1p(-q);
+        for (std::size_t f = 0; f < idle.size(); ++f) {
+            const int i = idle[f];
+            const double lq = lqs[f];
             const int busy = slots_per_frame - i;
             ll += i * n * lq;
             if (busy > 0) {

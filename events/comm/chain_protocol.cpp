@@ -53,7 +53,8 @@ struct Builder {
     bool send(MessageKind kind, int src, int dst, Tick t, int states, int actions, Tick& done) {
         const int id = static_cast<int>(round.counters.messages++);
         const int b = bytes(states, actions);
-        const std::vector<int> path = graph.route(src, dst);
+        // Direct link (the usual case: chain neighbours) without a BFS; else fewest hops.
+        const std::vector<int> path = graph.linked(src, dst) ? std::vector<int>{src, dst} : graph.route(src, dst);
         if (path.size() < 2) {
             // No route (the graph is split): nothing is sent; the receiver waits out the
             // retry budget, as for a hop that gave up.
