@@ -11,6 +11,8 @@
 #include <optional>
 #include <thread>
 
+#include "core/host_impl.hpp"
+
 namespace seqalloc {
 
 namespace {
@@ -43,6 +45,7 @@ public:
         ctx.seed = def.seed;
         ctx.run_number = job.run_number;
         ctx.rng = Rng::stream(def.seed, job.run_number, Purpose::policy);
+        ctx.host = &host_;
         JobResult out;
         out.job = job;
         try {
@@ -63,6 +66,7 @@ private:
     std::vector<std::unique_ptr<Simulation>> sims_;
     std::vector<PolicyPtr> instances_;
     TaskField field_;
+    KernelHost host_;
 };
 
 }  // namespace
@@ -161,6 +165,8 @@ RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run
     ctx.seed = def.seed;
     ctx.run_number = run_number;
     ctx.rng = Rng::stream(def.seed, run_number, Purpose::policy);
+    const KernelHost host;
+    ctx.host = &host;
     return sim.run(policy, ctx, observer);
 }
 

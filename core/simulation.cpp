@@ -32,6 +32,8 @@ void Simulation::reset(const TaskField& field) {
     wait_ticks_ = hold_ticks_ = 0;
     lowest_free_ = 1;
     paused_count_ = finished_count_ = 0;
+    hops_done_ = 0;
+    work_ticks_done_ = 0;
     ended_ = false;
     result_ = RunResult{};
     result_.total_load = field_.total();
@@ -39,6 +41,85 @@ void Simulation::reset(const TaskField& field) {
     // A generous cap: ten times one robot doing every task and walking the whole line.
     time_cap_ = 10 * (result_.total_load + static_cast<long long>(info_.segments) * info_.move_steps + 100) * kTicksPerStep;
     for (std::size_t i = 0; i < n; ++i) become_free(static_cast<int>(i));
+}
+
+void Simulation::restore(const Observation& obs, const TaskField& field) {
+    field_ = field;
+    const auto n = obs.robots.size();
+    robots_.assign(obs.robots.begin(), obs.robots.end());
+    tasks_.assign(obs.tasks.begin(), obs.tasks.end());
+    committed_.resize(n);
+    pause_since_.assign(n, 0);
+    resume_pending_.assign(n, 0);
+    queue_.clear();
+    now_ = obs.now;
+    round_at_ = -1;
+    wait_ticks_ = hold_ticks_ = 0;
+    paused_count_ = finished_count_ = 0;
+    hops_done_ = 0;
+    work_ticks_done_ = 0;
+    ended_ = false;
+    result_ = RunResult{};
+    result_.total_load = field_.total();
+    result_.trace_hash = 0xcbf29ce484222325ULL;
+    result_.tasks_done = 0;
+    for (std::size_t s = 1; s < tasks_.size(); ++s) result_.tasks_done += tasks_[s].status == TaskStatus::done;
+    lowest_free_ = 1;
+    while (lowest_free_ <= info_.segments && tasks_[static_cast<std::size_t>(lowest_free_)].status != TaskStatus::free)
+        ++lowest_free_;
+    time_cap_ = now_ + 10 * (result_.total_load + static_cast<long long>(info_.segments) * info_.move_steps + 100) * kTicksPerStep;
+    const Tick hop = static_cast<Tick>(info_.move_steps) * kTicksPerStep;
+    for (std::size_t i = 0; i < n; ++i) {
+        RobotView& rv = robots_[i];
+        const int r = static_cast<int>(i);
+        committed_[i] = rv.hop_target;
+        switch (rv.activity) {
+            case Activity::moving:
+                queue_.push(std::max(now_, rv.since + hop), EventType::hop_arrive, r);
+                break;
+            case Activity::working: {
+                const Tick load = static_cast<Tick>(field_.load[static_cast<std::size_t>(rv.task_segment)]) * kTicksPerStep;
+                queue_.push(std::max(now_ + 1, rv.work_started + load), EventType::task_complete, r, rv.task_segment);
+                break;
+            }
+            case Activity::paused:
+                pause_since_[i] = now_;  // waiting is counted from the copy's start
+                ++paused_count_;
+                break;
+            case Activity::holding:
+                queue_.push(std::max(now_, rv.since + kTicksPerStep), EventType::hold_end, r);
+                break;
+            case Activity::deciding:
+                schedule_round();
+                break;
+            case Activity::finished:
+                ++finished_count_;
+                break;
+        }
+    }
+    // A paused robot the observer saw may already be free to go.
+    for (std::size_t i = 0; i < n; ++i)
+        if (robots_[i].activity == Activity::paused && can_stand(static_cast<int>(i), robots_[i].position + 1)) {
+            resume_pending_[i] = 1;
+            queue_.push(now_, EventType::resume, static_cast<int>(i));
+        }
+}
+
+Rejection Simulation::force(int r, const Action& a) {
+    if (robots_[static_cast<std::size_t>(r)].activity != Activity::deciding) return Rejection::out_of_range;
+    const Rejection why = check(r, a);
+    if (why != Rejection::none) return why;
+    trace(0xdecull ^ static_cast<std::uint64_t>(r), static_cast<std::uint64_t>(a.index()));
+    ++result_.decisions;
+    apply(r, a);
+    return Rejection::none;
+}
+
+double Simulation::progress_at(Tick t) const noexcept {
+    Tick work = work_ticks_done_;
+    for (const RobotView& rv : robots_)
+        if (rv.activity == Activity::working) work += std::max<Tick>(0, t - rv.work_started);
+    return static_cast<double>(hops_done_) + to_steps(work);
 }
 
 RunResult Simulation::run(Policy& policy, const RunContext& ctx, EventObserver* observer) {
@@ -101,6 +182,7 @@ void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer)
             auto& t = tasks_[static_cast<std::size_t>(e.arg)];
             t.status = TaskStatus::done;
             t.done_load = static_cast<float>(field_.load[static_cast<std::size_t>(e.arg)]);
+            work_ticks_done_ += static_cast<Tick>(field_.load[static_cast<std::size_t>(e.arg)]) * kTicksPerStep;
             ++result_.tasks_done;
             rv.task_segment = -1;
             become_free(r);
@@ -108,6 +190,7 @@ void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer)
         }
         case EventType::hop_arrive:
             rv.position = rv.hop_target;
+            ++hops_done_;
             if (rv.position < rv.action_target) {
                 try_hop(r);
             } else if (rv.task_segment == rv.position) {
@@ -192,6 +275,7 @@ void Simulation::become_free(int r) {
         return;
     }
     rv.activity = Activity::deciding;
+    rv.since = now_;
     schedule_round();
 }
 
@@ -268,6 +352,7 @@ void Simulation::try_hop(int r) {
         commit_hop(r);
     } else {
         rv.activity = Activity::paused;  // §IV-C: "its current action is paused"
+        rv.since = now_;
         pause_since_[static_cast<std::size_t>(r)] = now_;
         ++paused_count_;
     }
@@ -276,6 +361,7 @@ void Simulation::try_hop(int r) {
 void Simulation::commit_hop(int r) {
     RobotView& rv = robots_[static_cast<std::size_t>(r)];
     rv.activity = Activity::moving;
+    rv.since = now_;
     rv.hop_target = rv.position + 1;
     committed_[static_cast<std::size_t>(r)] = rv.hop_target;
     queue_.push(now_ + static_cast<Tick>(info_.move_steps) * kTicksPerStep, EventType::hop_arrive, r);
@@ -299,7 +385,7 @@ void Simulation::wake_paused(int c) {
 void Simulation::start_task(int r) {
     RobotView& rv = robots_[static_cast<std::size_t>(r)];
     rv.activity = Activity::working;
-    rv.work_started = now_;
+    rv.work_started = rv.since = now_;
     const Tick load = static_cast<Tick>(field_.load[static_cast<std::size_t>(rv.position)]) * kTicksPerStep;
     queue_.push(now_ + load, EventType::task_complete, r, rv.position);
 }
@@ -307,6 +393,7 @@ void Simulation::start_task(int r) {
 void Simulation::hold(int r) {
     RobotView& rv = robots_[static_cast<std::size_t>(r)];
     rv.activity = Activity::holding;
+    rv.since = now_;
     hold_ticks_ += kTicksPerStep;
     queue_.push(now_ + kTicksPerStep, EventType::hold_end, r);
 }

@@ -62,6 +62,18 @@ public:
     // Place every robot at segment 0 with every task free, using the loads of `field`.
     void reset(const TaskField& field);
 
+    // Rebuild the state an Observation describes (a lookahead model): robots, task
+    // status and time from `obs`, loads from `field` (sampled by the caller), pending
+    // events re-created from each robot's activity and phase start. Counters start at 0.
+    void restore(const Observation& obs, const TaskField& field);
+
+    // Apply an action for a robot that is deciding now, as a decision round would.
+    Rejection force(int r, const Action& a);
+
+    // Reward progress so far (§IV-C), all robots: segments moved plus task units done,
+    // with work under way counted up to time t (>= now()).
+    double progress_at(Tick t) const noexcept;
+
     // Run to the end (or the time cap). `ctx` is handed to policy.begin_run first.
     RunResult run(Policy& policy, const RunContext& ctx, EventObserver* observer = nullptr);
 
@@ -121,6 +133,8 @@ private:
     Tick hold_ticks_ = 0;
     int lowest_free_ = 1;  // lowest segment whose task nobody holds; n_s + 1 when none
     int paused_count_ = 0;
+    long long hops_done_ = 0;
+    Tick work_ticks_done_ = 0;
     int finished_count_ = 0;
     bool ended_ = false;
     RunResult result_;

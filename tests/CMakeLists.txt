@@ -34,3 +34,4 @@ seqalloc_add_test(test_comm_links SOURCES test_comm_links.cpp LIBS seqalloc_comm
 seqalloc_add_test(test_comm_graph SOURCES test_comm_graph.cpp LIBS seqalloc_comm LABELS comm)
 seqalloc_add_test(test_comm_chain SOURCES test_comm_chain.cpp LIBS seqalloc_comm LABELS comm)
 seqalloc_add_test(test_comm_aloha SOURCES test_comm_aloha.cpp LIBS seqalloc_comm LABELS comm)
+seqalloc_add_test(test_sandbox SOURCES test_sandbox.cpp)

@@ -1,8 +1,18 @@
 // seqalloc/host.hpp — services the kernel offers to policies through RunContext::host.
 //
 // A policy never reaches into the world; when it needs more than its Observation (a
-// lookahead model, another policy to use as a base) it asks the host. The host is
-// versioned with the plugin API: new services are appended as new virtual functions.
+// lookahead model, another policy to use as a base) it asks the host:
+//
+//   const seqalloc::Host& host = *ctx.host;
+//   auto base = host.create_policy("greedy", {});          // any plugin, by name or path
+//   auto model = host.make_sandbox(obs, rng);              // the world as obs knows it
+//   auto trial = model->clone();                           // cheap copy: same sampled loads
+//   trial->force(obs.self, candidate);                     // my candidate action
+//   double reward = trial->advance(*base, 4.0);            // 4 steps, everyone on `base`
+//
+// A sandbox runs the same kernel as real runs. It is built from the Observation only:
+// loads of unfinished tasks and leaks are drawn from the priors, never read from the
+// real run; a task under way lasts at least past the time already spent on it.
 #pragma once
 #include <memory>
 #include <string>
@@ -11,9 +21,29 @@
 
 namespace seqalloc {
 
+class Sandbox {
+public:
+    virtual ~Sandbox() = default;
+    virtual std::unique_ptr<Sandbox> clone() const = 0;
+    // Apply `a` now for `robot`, which must be deciding; returns why it was refused.
+    virtual Rejection force(int robot, const Action& a) = 0;
+    // Advance `steps` time steps (or to the end of the run) with every robot that
+    // decides following `base`. Returns the reward gathered meanwhile by all robots,
+    // §IV-C: task units completed plus segments moved (partial work counts).
+    virtual double advance(Policy& base, double steps) = 0;
+    virtual bool ended() const = 0;
+    virtual double now_steps() const = 0;  // the completion time once ended()
+};
+
+using HostedPolicy = std::unique_ptr<Policy, void (*)(Policy*)>;
+
 class Host {
 public:
     virtual ~Host() = default;
+    virtual std::unique_ptr<Sandbox> make_sandbox(const Observation& obs, Rng& rng) const = 0;
+    // Creates another policy (a name from `seqalloc policies`, or a path to a .so).
+    // Throws std::runtime_error with a one-line reason when it cannot.
+    virtual HostedPolicy create_policy(const std::string& spec, const PolicyConfig& config) const = 0;
 };
 
 }  // namespace seqalloc

@@ -23,6 +23,7 @@ struct RobotView {
     int task_segment = -1;  // segment of the task it holds, -1 when none
     Activity activity = Activity::deciding;
     Tick work_started = 0;  // when it started its current task (the elapsed part is known)
+    Tick since = 0;         // when its current phase (hop, work, pause, hold) began
 };
 
 struct TaskView {

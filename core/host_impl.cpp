@@ -1,0 +1,92 @@
+#include "core/host_impl.hpp"
+
+#include <cmath>
+#include <map>
+#include <mutex>
+
+#include "core/plugin_loader.hpp"
+
+namespace seqalloc {
+
+namespace {
+
+class KernelSandbox final : public Sandbox {
+public:
+    explicit KernelSandbox(const ScenarioInfo& info) : sim_(info) {}
+    KernelSandbox(const KernelSandbox&) = default;
+
+    Simulation& sim() { return sim_; }
+
+    std::unique_ptr<Sandbox> clone() const override { return std::make_unique<KernelSandbox>(*this); }
+    Rejection force(int robot, const Action& a) override { return sim_.force(robot, a); }
+    double advance(Policy& base, double steps) override {
+        const Tick start = sim_.now();
+        const Tick until = start + static_cast<Tick>(std::llround(steps * kTicksPerStep));
+        const double before = sim_.progress_at(start);
+        sim_.advance(base, until);
+        return sim_.progress_at(sim_.ended() ? sim_.now() : until) - before;
+    }
+    bool ended() const override { return sim_.ended(); }
+    double now_steps() const override { return to_steps(sim_.now()); }
+
+private:
+    Simulation sim_;
+};
+
+// Libraries stay loaded for the process; loading (dlopen + SHA-256) happens once per spec.
+const PolicyLibrary& cached_library(const std::string& spec) {
+    static std::mutex mu;
+    static std::map<std::string, std::unique_ptr<PolicyLibrary>> libs;
+    std::lock_guard lock(mu);
+    auto& slot = libs[spec];
+    if (!slot) slot = std::make_unique<PolicyLibrary>(PolicyLibrary::open(spec));
+    return *slot;
+}
+
+}  // namespace
+
+void sample_field(const Observation& obs, Rng& rng, TaskField& out) {
+    const ScenarioInfo& info = *obs.scenario;
+    const auto n = static_cast<std::size_t>(info.segments) + 1;
+    out.load.assign(n, 0);
+    out.leak.assign(n, 0);
+    for (int s = 1; s <= info.segments; ++s) {
+        const TaskView& t = obs.tasks[static_cast<std::size_t>(s)];
+        if (t.status == TaskStatus::done) {
+            out.load[static_cast<std::size_t>(s)] = static_cast<std::int32_t>(t.done_load);
+            continue;
+        }
+        // Work already spent on this task, if someone is on it (then it lasts longer).
+        Tick elapsed = -1;
+        if (t.holder >= 0) {
+            const RobotView& h = obs.robots[static_cast<std::size_t>(t.holder)];
+            if (h.activity == Activity::working && h.task_segment == s) elapsed = obs.now - h.work_started;
+        }
+        std::int32_t load = 0;
+        for (int attempt = 0; attempt < 64; ++attempt) {
+            const bool leaks = rng.uniform() < info.p_leak;
+            load = TaskField::draw_load(leaks ? info.mu_leak : info.base_mean(s), info.alpha, rng);
+            if (static_cast<Tick>(load) * kTicksPerStep > elapsed) break;
+        }
+        if (static_cast<Tick>(load) * kTicksPerStep <= elapsed)
+            load = static_cast<std::int32_t>(elapsed / kTicksPerStep + 1);  // the prior's tail is exhausted
+        out.load[static_cast<std::size_t>(s)] = load;
+    }
+}
+
+std::unique_ptr<Sandbox> KernelHost::make_sandbox(const Observation& obs, Rng& rng) const {
+    auto box = std::make_unique<KernelSandbox>(*obs.scenario);
+    TaskField field;
+    sample_field(obs, rng, field);
+    box->sim().restore(obs, field);
+    return box;
+}
+
+HostedPolicy KernelHost::create_policy(const std::string& spec, const PolicyConfig& config) const {
+    const PolicyLibrary& lib = cached_library(spec);
+    PolicyPtr p = lib.create(config);
+    void (*destroy)(Policy*) = p.get_deleter().destroy;
+    return HostedPolicy(p.release(), destroy);
+}
+
+}  // namespace seqalloc

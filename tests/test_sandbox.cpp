@@ -1,0 +1,109 @@
+// Sandboxes (seqalloc/host.hpp): a copy of the world built from an Observation must
+// behave like the real run when the priors are exact (α = 0, p_lek = 0), and must not
+// depend on the hidden loads of unfinished tasks.
+#include <catch2/catch.hpp>
+#include <seqalloc/host.hpp>
+
+#include "core/batch_runner.hpp"
+#include "core/host_impl.hpp"
+#include "core/scenario.hpp"
+#include "sim_helpers.hpp"
+
+using namespace seqalloc;
+using namespace seqalloc::test;
+
+namespace {
+// Greedy, but at every decision also plays the rest of the run in a sandbox.
+class Forecaster final : public Policy {
+public:
+    explicit Forecaster(Policy& base) : base_(base) {}
+    void begin_run(const RunContext& ctx) override {
+        host_ = ctx.host;
+        rng_ = ctx.rng;
+    }
+    void rank(const Observation& obs, ActionList& out) override {
+        base_.rank(obs, out);
+        if (out.empty() || forecasts.size() > 400) return;
+        auto box = host_->make_sandbox(obs, rng_);
+        auto copy = box->clone();
+        REQUIRE(copy->force(obs.self, out.front()) == Rejection::none);
+        copy->advance(base_, 1e9);
+        REQUIRE(copy->ended());
+        forecasts.push_back(copy->now_steps());
+    }
+    std::vector<double> forecasts;
+
+private:
+    Policy& base_;
+    const Host* host_ = nullptr;
+    Rng rng_;
+};
+}  // namespace
+
+TEST_CASE("with exact priors a sandbox forecasts the real completion time at every decision") {
+    auto greedy = greedy_library().create({});
+    for (int robots : {2, 5, 8}) {
+        ScenarioDef d = default_scenario();
+        d.segments = 120;
+        d.alpha = 0;
+        d.p_leak = 0;
+        d.robots = robots;
+        Forecaster f(*greedy);
+        const RunResult real = simulate_one(d, f, 3);
+        REQUIRE(real.status == RunStatus::ok);
+        REQUIRE(f.forecasts.size() > 50);
+        for (double c : f.forecasts) REQUIRE(c == real.completion_steps);
+    }
+}
+
+TEST_CASE("sandbox reward counts segments moved and task units done") {
+    auto greedy = greedy_library().create({});
+    ScenarioDef d = default_scenario();
+    d.segments = 60;
+    d.alpha = 0;
+    d.p_leak = 0;
+    const ScenarioInfo info = d.info();
+    Simulation sim(info);
+    TaskField field;
+    field.generate(info, d.seed, 0);
+    sim.reset(field);
+    Observation obs;
+    obs.scenario = &sim.info();
+    obs.now = sim.now();
+    obs.robots = sim.robots();
+    obs.tasks = sim.tasks();
+    const KernelHost host;
+    Rng rng(1);
+    auto box = host.make_sandbox(obs, rng);
+    const double reward = box->advance(*greedy, 1e9);
+    // Over a whole run every segment is walked by every robot and every unit of work is done.
+    CHECK(reward == Approx(d.segments * d.robots + static_cast<double>(field.total())));
+}
+
+TEST_CASE("a sandbox never reads the hidden loads of unfinished tasks") {
+    ScenarioDef d = default_scenario();
+    d.segments = 50;
+    const ScenarioInfo info = d.info();
+    TaskField a, b;
+    a.generate(info, 1, 0);
+    b = a;
+    for (std::size_t s = 1; s < b.load.size(); ++s) b.load[s] += 17;  // different truth, nothing done yet
+    Simulation sa(info), sb(info);
+    sa.reset(a);
+    sb.reset(b);
+    auto observe = [&](const Simulation& s) {
+        Observation o;
+        o.scenario = &s.info();
+        o.now = s.now();
+        o.robots = s.robots();
+        o.tasks = s.tasks();
+        return o;
+    };
+    const KernelHost host;
+    Rng ra(9), rb(9);
+    auto greedy = greedy_library().create({});
+    auto xa = host.make_sandbox(observe(sa), ra);
+    auto xb = host.make_sandbox(observe(sb), rb);
+    CHECK(xa->advance(*greedy, 1e9) == xb->advance(*greedy, 1e9));
+    CHECK(xa->now_steps() == xb->now_steps());
+}
