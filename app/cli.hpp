@@ -50,5 +50,6 @@ int cmd_policies(const std::vector<std::string>& args);
 int cmd_train(const std::vector<std::string>& args);
 int cmd_campaign(const std::vector<std::string>& args);
 int cmd_merge(const std::vector<std::string>& args);
+int cmd_report(const std::vector<std::string>& args);
 
 }  // namespace seqalloc::cli

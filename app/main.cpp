@@ -21,6 +21,7 @@ const Command kCommands[] = {
     {"train", "collect experience and train a learning policy (dqn) offline", &cmd_train},
     {"campaign", "expand a campaign file into runs and run the missing ones (resumable, shardable)", &cmd_campaign},
     {"merge", "combine result databases (e.g. campaign shards) into one", &cmd_merge},
+    {"report", "the paper's figures (gnuplot SVG/PNG) and a Markdown table from a database", &cmd_report},
 };
 
 void usage(std::ostream& out) {

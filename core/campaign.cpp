@@ -72,7 +72,13 @@ std::vector<std::string> expand_values(const std::string& key, const std::string
     for (const auto& item : split_list(text)) {
         if (item.empty()) throw InputError(fmt::format("{} = {}: empty item in the list (form: a, b, c)", key, text));
         const auto dots = item.find("..");
-        if (dots == std::string::npos) {
+        auto integer_like = [](const std::string& t) {
+            const std::size_t b = (!t.empty() && (t[0] == '-' || t[0] == '+')) ? 1 : 0;
+            return t.size() > b && t.find_first_not_of("0123456789", b) == std::string::npos;
+        };
+        // "lo..hi" with integers is a range; anything else with ".." (a path like ../m.bin) is a value.
+        if (dots == std::string::npos || dots == 0 || !integer_like(trim(item.substr(dots + 2))) ||
+            !integer_like(trim(item.substr(0, dots)))) {
             out.push_back(item);
             continue;
         }
@@ -191,6 +197,15 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir, co
     }
 
     // 3. Expansion.
+    // Policies named anywhere: "<policy>.KEY" of a policy another experiment uses is not an error.
+    std::set<std::string> all_policies;
+    for (const auto& ex : experiments)
+        for (const auto& e : ex.second)
+            if (e.key == "policy")
+                for (auto v : expand_values("policy", e.value)) {
+                    if (!v.empty() && v.back() == '?') v.pop_back();
+                    all_policies.insert(v);
+                }
     std::set<std::string> seen_keys;
     for (const auto& [exp_name, entries] : experiments) {
         std::uint64_t replications = 1;
@@ -227,6 +242,9 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir, co
                            dot != std::string::npos && dot > 0 && dot + 1 < e.key.size() &&
                            policies_named.count(e.key.substr(0, dot))) {
                     own[e.key.substr(0, dot)].push_back({e.key.substr(dot + 1), expand_values(e.key, e.value), e.line});
+                } else if (const auto dot2 = e.key.find('.');
+                           dot2 != std::string::npos && all_policies.count(e.key.substr(0, dot2))) {
+                    // an option of a policy this experiment does not run
                 } else {
                     std::string known = "name, scenario, policy, replications, seed, first_run, scenario_name, "
                                         "policy_opt.KEY, <policy>.KEY";
