@@ -35,3 +35,13 @@ seqalloc_add_test(test_comm_graph SOURCES test_comm_graph.cpp LIBS seqalloc_comm
 seqalloc_add_test(test_comm_chain SOURCES test_comm_chain.cpp LIBS seqalloc_comm LABELS comm)
 seqalloc_add_test(test_comm_aloha SOURCES test_comm_aloha.cpp LIBS seqalloc_comm LABELS comm)
 seqalloc_add_test(test_sandbox SOURCES test_sandbox.cpp)
+# Campaigns, merge, resume, report (issue 6). The CLI tests run build/seqalloc.
+seqalloc_add_test(test_campaign SOURCES test_campaign.cpp LIBS SQLiteCpp)
+target_compile_definitions(test_campaign PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_campaign seqalloc)
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+  add_test(NAME campaign_mpi COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/campaign_mpi_test.sh ${MPIEXEC_EXECUTABLE}
+           $<TARGET_FILE:seqalloc> ${PROJECT_SOURCE_DIR}/scenarios/case1.ini)
+endif()

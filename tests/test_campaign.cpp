@@ -1,0 +1,255 @@
+// Campaigns (issue 6): sweep expansion, shard partition, and — through the real CLI —
+// merge equality, resume after SIGKILL, and the report's figures.
+#include <SQLiteCpp/SQLiteCpp.h>
+#include <fmt/format.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "core/campaign.hpp"
+
+using namespace seqalloc;
+namespace fs = std::filesystem;
+
+namespace {
+std::string cli() {
+    const char* b = std::getenv("SEQALLOC_BUILD_DIR");
+    REQUIRE(b != nullptr);
+    return std::string(b) + "/seqalloc";
+}
+std::string case_file(const char* name) { return std::string(SEQALLOC_SOURCE_DIR) + "/scenarios/" + name; }
+
+fs::path temp_dir(const std::string& tag) {
+    const fs::path d = fs::temp_directory_path() / fmt::format("seqalloc_camp_{}_{}", tag, getpid());
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+}
+void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+int sh(const std::string& cmd) {
+    const int rc = std::system((cmd + " >/dev/null 2>&1").c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+// run_key -> (completion, wait, trace hash, events) of every campaign run in a database.
+using Rows = std::map<std::string, std::tuple<double, double, std::string, long long>>;
+Rows rows(const fs::path& db, std::size_t* count = nullptr) {
+    SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
+    SQLite::Statement q(d, "SELECT l.run_key, r.completion_time, r.wait_steps, r.trace_hash, r.events FROM campaign_run l "
+                           "JOIN run r USING (run_id)");
+    Rows out;
+    std::size_t n = 0;
+    while (q.executeStep()) {
+        ++n;
+        out[q.getColumn(0).getString()] = {q.getColumn(1).getDouble(), q.getColumn(2).getDouble(),
+                                           q.getColumn(3).getString(), q.getColumn(4).getInt64()};
+    }
+    if (count) *count = n;
+    return out;
+}
+long long scalar(const fs::path& db, const std::string& sql) {
+    SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
+    return d.execAndGet(sql).getInt64();
+}
+}  // namespace
+
+TEST_CASE("campaign: lists and ranges expand in file order, replications innermost") {
+    const Campaign c = parse_campaign("[campaign]\nname = t\npolicy = greedy\nrobots = 3..5\nalpha = 0.2, 0.02\n"
+                                      "replications = 2\nseed = 7\n",
+                                      "", "t.ini");
+    CHECK(c.name == "t");
+    REQUIRE(c.points.size() == 6);
+    REQUIRE(c.runs.size() == 12);
+    CHECK(c.points[0].scenario.robots == 3);
+    CHECK(c.points[0].scenario.alpha == 0.2);
+    CHECK(c.points[1].scenario.alpha == 0.02);
+    CHECK(c.points[5].scenario.robots == 5);
+    CHECK(c.points[0].scenario.seed == 7);
+    CHECK(c.runs[0].run_number == 0);
+    CHECK(c.runs[1].run_number == 1);
+    CHECK(c.runs[1].point == 0);
+    CHECK(c.runs[2].point == 1);
+    std::set<std::string> keys;
+    for (const auto& r : c.runs) keys.insert(r.key);
+    CHECK(keys.size() == 12);
+    // Same text, same expansion.
+    const Campaign again = parse_campaign(c.text, "", "t.ini");
+    for (std::size_t i = 0; i < c.runs.size(); ++i) CHECK(again.runs[i].key == c.runs[i].key);
+    CHECK(expand_values("robots", "3..5, 9") == std::vector<std::string>{"3", "4", "5", "9"});
+    CHECK(expand_values("m", "../a.bin") == std::vector<std::string>{"../a.bin"});
+}
+
+TEST_CASE("campaign: experiments inherit [campaign], shared runs are stored once, errors name the line") {
+    const Campaign c = parse_campaign("[campaign]\nname = e\npolicy = greedy, dqn?\ndqn.model = m.bin\nreplications = 3\n"
+                                      "[a]\nrobots = 5\n[b]\nrobots = 5, 6\npolicy = greedy\n",
+                                      "/base", "e.ini");
+    // a: greedy@5, dqn@5 (3 runs each); b: greedy@5 (same as a's: dropped), greedy@6.
+    CHECK(c.runs.size() == 9);
+    CHECK(c.duplicates_dropped == 3);
+    REQUIRE(c.points.size() == 3);
+    CHECK(c.points[1].policy == "dqn");
+    CHECK(c.points[1].policy_optional);
+    CHECK(c.points[1].policy_config_text == "model=m.bin");
+    CHECK(c.points[1].policy_options_resolved[0].second == "/base/m.bin");
+    CHECK(c.points[0].policy_config_text.empty());
+    CHECK(c.points[2].experiment == "b");
+    REQUIRE_THROWS_WITH(parse_campaign("policy = greedy\nrobts = 5\n", "", "x.ini"),
+                        Catch::Contains("line 2") && Catch::Contains("robts"));
+    REQUIRE_THROWS_WITH(parse_campaign("policy = greedy\nrobots = 1\n", "", "x.ini"), Catch::Contains("robots"));
+    REQUIRE_THROWS_WITH(parse_campaign("policy = greedy\nrobots = 5..3\n", "", "x.ini"), Catch::Contains("lo..hi"));
+    REQUIRE_THROWS_WITH(parse_campaign("robots = 5\n", "", "x.ini"), Catch::Contains("policy"));
+}
+
+TEST_CASE("campaign: every run is in exactly one shard") {
+    const Campaign c = parse_campaign("policy = greedy\nrobots = 2..8\nreplications = 5\n", "", "s.ini");
+    REQUIRE(c.runs.size() == 35);
+    for (int n = 1; n <= 6; ++n) {
+        std::vector<int> hits(c.runs.size(), 0);
+        for (int i = 0; i < n; ++i)
+            for (std::size_t k : shard_runs(c, Shard{i, n})) ++hits[k];
+        for (int h : hits) CHECK(h == 1);
+    }
+    CHECK(parse_shard("2/4").index == 2);
+    CHECK_THROWS_WITH(parse_shard("4/4"), Catch::Contains("--shard"));
+    CHECK_THROWS_WITH(parse_shard("x"), Catch::Contains("--shard"));
+}
+
+TEST_CASE("campaign: merged shard databases equal a single-machine run") {
+    const fs::path d = temp_dir("merge");
+    write(d / "m.ini", fmt::format("[campaign]\nname = m\nscenario = {}, {}\npolicy = greedy\nrobots = 3..5\n"
+                                   "replications = 10\n",
+                                   case_file("case1.ini"), case_file("case2.ini")));
+    const std::string b = cli();
+    REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 2 -q", b, (d / "m.ini").string(), (d / "one.db").string())) == 0);
+    for (int i = 0; i < 3; ++i)
+        REQUIRE(sh(fmt::format("{} campaign {} --db {} --shard {}/3 --threads 1 -q", b, (d / "m.ini").string(),
+                               (d / fmt::format("s{}.db", i)).string(), i)) == 0);
+    REQUIRE(sh(fmt::format("{} merge {} {} {} {}", b, (d / "all.db").string(), (d / "s0.db").string(),
+                           (d / "s1.db").string(), (d / "s2.db").string())) == 0);
+    // Merging again adds nothing.
+    REQUIRE(sh(fmt::format("{} merge {} {}", b, (d / "all.db").string(), (d / "s1.db").string())) == 0);
+    std::size_t n_one = 0, n_all = 0;
+    const Rows one = rows(d / "one.db", &n_one), all = rows(d / "all.db", &n_all);
+    CHECK(n_one == 60);
+    CHECK(n_all == 60);
+    CHECK(one == all);
+    const char* per_table = "SELECT (SELECT count(*) FROM run) * 1000000 + (SELECT count(*) FROM lower_bound) * 1000 + "
+                            "(SELECT count(*) FROM run_param) / 13";
+    CHECK(scalar(d / "one.db", per_table) == scalar(d / "all.db", per_table));
+    // Bad input: nothing written, exit 2.
+    CHECK(sh(fmt::format("{} merge {} {}", b, (d / "x.db").string(), (d / "missing.db").string())) == 2);
+    CHECK(!fs::exists(d / "x.db"));
+    fs::remove_all(d);
+}
+
+TEST_CASE("campaign: SIGKILL mid-way, rerun: no run missing, none twice, results as uninterrupted") {
+    const fs::path d = temp_dir("kill");
+    write(d / "k.ini", fmt::format("[campaign]\nname = k\nscenario = {}\npolicy = greedy\nrobots = 3..6\n"
+                                   "replications = 2500\n",
+                                   case_file("case1.ini")));
+    const std::string b = cli();
+    const std::string db = (d / "k.db").string();
+    const pid_t pid = fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+        const int null = ::open("/dev/null", O_WRONLY);
+        dup2(null, 1);
+        dup2(null, 2);
+        execl(b.c_str(), b.c_str(), "campaign", (d / "k.ini").c_str(), "--db", db.c_str(), "--threads", "2", "-q",
+              static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    // Kill once some runs are committed (but, with 10000 runs, long before the end).
+    long long stored = 0;
+    for (int i = 0; i < 400 && stored == 0; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(25));
+        try {
+            if (fs::exists(db)) stored = scalar(d / "k.db", "SELECT count(*) FROM campaign_run");
+        } catch (const std::exception&) {
+        }
+    }
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    REQUIRE(WIFSIGNALED(status));
+    std::size_t n_killed = 0;
+    rows(d / "k.db", &n_killed);
+    INFO("runs stored before the kill: " << n_killed);
+    CHECK(n_killed > 0);
+    CHECK(n_killed < 10000);
+    // No half-written run: every run has its 13 parameters and 3 bounds.
+    CHECK(scalar(d / "k.db", "SELECT count(*) FROM run WHERE run_id NOT IN (SELECT run_id FROM campaign_run)") == 0);
+    CHECK(scalar(d / "k.db", "SELECT count(*) FROM lower_bound") == 3 * static_cast<long long>(n_killed));
+
+    REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 2 -q", b, (d / "k.ini").string(), db)) == 0);
+    REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 1 -q", b, (d / "k.ini").string(), (d / "ref.db").string())) ==
+            0);
+    std::size_t n_resumed = 0, n_ref = 0;
+    const Rows resumed = rows(d / "k.db", &n_resumed), ref = rows(d / "ref.db", &n_ref);
+    CHECK(n_resumed == 10000);  // none twice
+    CHECK(resumed.size() == 10000);  // none missing
+    CHECK(scalar(d / "k.db", "SELECT count(*) FROM run") == 10000);
+    CHECK(resumed == ref);
+    fs::remove_all(d);
+}
+
+TEST_CASE("campaign: report draws the figures and holds the database's numbers") {
+    const fs::path d = temp_dir("report");
+    write(d / "r.ini", fmt::format("[campaign]\nname = r\npolicy = greedy\nreplications = 4\n"
+                                   "[bars]\nscenario = {}\nrobots = 5, 7, 9\n[bounds]\nscenario = {}, {}\nrobots = 2..4\n",
+                                   case_file("case1.ini"), case_file("case1.ini"), case_file("case2.ini")));
+    const std::string b = cli();
+    REQUIRE(sh(fmt::format("{} campaign {} --db {} -q", b, (d / "r.ini").string(), (d / "r.db").string())) == 0);
+    REQUIRE(sh(fmt::format("{} report --db {} --out {}", b, (d / "r.db").string(), (d / "fig").string())) == 0);
+    for (const char* f : {"fig9a", "fig11", "fig12", "fig13"})
+        for (const char* ext : {".svg", ".png"}) {
+            INFO(f << ext);
+            REQUIRE(fs::exists(d / "fig" / (std::string(f) + ext)));
+            CHECK(fs::file_size(d / "fig" / (std::string(f) + ext)) > 1000);
+        }
+    CHECK(!fs::exists(d / "fig" / "fig9b.svg"));  // no case 2 at 5 robots
+    std::ifstream in(d / "fig" / "report.md");
+    std::stringstream md;
+    md << in.rdbuf();
+    std::ifstream in9(d / "fig" / "fig9a.dat");
+    std::stringstream dat9;
+    dat9 << in9.rdbuf();
+    std::ifstream in12(d / "fig" / "fig12.dat");
+    std::stringstream dat12;
+    dat12 << in12.rdbuf();
+    SQLite::Database db((d / "r.db").string(), SQLite::OPEN_READONLY);
+    SQLite::Statement q(db, "SELECT scenario, robots, mean, sd FROM summary WHERE policy = 'greedy'");
+    int groups = 0;
+    while (q.executeStep()) {
+        ++groups;
+        const std::string mean = fmt::format("{:.1f}", q.getColumn(2).getDouble());
+        const std::string sd = fmt::format("{:.1f}", q.getColumn(3).getDouble());
+        INFO(q.getColumn(0).getString() << " robots " << q.getColumn(1).getInt() << " mean " << mean);
+        CHECK(md.str().find("| " + mean + " | " + sd + " |") != std::string::npos);
+        if (q.getColumn(0).getString() == "case1" && q.getColumn(1).getInt() == 5)
+            CHECK(dat9.str().find(mean + " " + sd) != std::string::npos);
+    }
+    CHECK(groups == 3 + 3 + 3);
+    // The bounds the paper prints, beside ours (case 1, 5 robots: 889.0 / 853.0).
+    CHECK(md.str().find("| 889.0 | 853.0 | 889.0 | 853.0 |") != std::string::npos);
+    SQLite::Statement b3(db, "SELECT value FROM lower_bound JOIN run USING (run_id) WHERE scenario = 'case2' AND "
+                             "robots = 3 AND name = 'greedy' LIMIT 1");
+    REQUIRE(b3.executeStep());
+    CHECK(dat12.str().find(fmt::format("3 ", 0)) != std::string::npos);
+    CHECK(dat12.str().find(fmt::format("{:.1f}", b3.getColumn(0).getDouble())) != std::string::npos);
+    std::ifstream svg(d / "fig" / "fig11.svg");
+    std::stringstream svgs;
+    svgs << svg.rdbuf();
+    CHECK(svgs.str().find("Fig. 11") != std::string::npos);
+    fs::remove_all(d);
+}
