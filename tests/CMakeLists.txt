@@ -45,3 +45,11 @@ if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
   add_test(NAME campaign_mpi COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/campaign_mpi_test.sh ${MPIEXEC_EXECUTABLE}
            $<TARGET_FILE:seqalloc> ${PROJECT_SOURCE_DIR}/scenarios/case1.ini)
 endif()
+
+# DQN plugin (issue 3).
+foreach(_t test_dqn_nn test_dqn_policy)
+  seqalloc_add_test(${_t} SOURCES ${_t}.cpp LIBS seqalloc_dqn_nn)
+  target_compile_definitions(${_t} PRIVATE SEQALLOC_DQN_PLUGIN="$<TARGET_FILE:seqalloc_dqn>"
+                             SEQALLOC_GREEDY_PLUGIN="$<TARGET_FILE:seqalloc_greedy>")
+  add_dependencies(${_t} seqalloc_dqn seqalloc_greedy)
+endforeach()

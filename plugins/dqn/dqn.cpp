@@ -54,7 +54,17 @@ public:
         } else {
             std::stable_sort(order_.begin(), order_.begin() + n, [&q](int a, int b) { return q(a) > q(b); });
         }
-        for (int i = 0; i < n; ++i) out.push_back(Action::from_index(order_[static_cast<std::size_t>(i)]));
+        // End of the pipeline (docs/dqn.md): a move past the last segment stops at the last
+        // segment, so "go forward" keeps its meaning where fewer than k segments remain.
+        const int room = obs.segments() - obs.position();
+        for (int i = 0; i < n; ++i) {
+            Action a = Action::from_index(order_[static_cast<std::size_t>(i)]);
+            if (a.forward > room) a.forward = room;
+            // (0, 0) "stay without a task" is not an action of its own in §IV-C (relaying is
+            // implied by connectivity); when nothing else is valid the engine holds anyway.
+            if (a.forward == 0 && !a.take_task) continue;
+            if (std::find(out.begin(), out.end(), a) == out.end()) out.push_back(a);
+        }
     }
 
     Model& model() noexcept { return model_; }
@@ -123,7 +133,6 @@ TrainConfig config_from(const PolicyConfig& c) {
         t.round_tuples = 10000;
         t.updates = 40000;
         t.eval_runs = 10;
-        t.discount = "smdp";
     } else {
         throw std::invalid_argument("preset '" + t.preset + "': known presets are paper, iterated");
     }

@@ -1,0 +1,257 @@
+// The DQN plugin end to end: loading, no peeking at hidden loads, more robots than it
+// was trained with, deterministic training through the trainer entry point.
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/batch_runner.hpp"
+#include "core/experience.hpp"
+#include "core/plugin_loader.hpp"
+#include "core/scenario.hpp"
+#include "core/sha256.hpp"
+#include "core/simulation.hpp"
+#include "core/task_field.hpp"
+#include "encoder.hpp"
+#include "model.hpp"
+#include "seqalloc/trainer.hpp"
+
+using namespace seqalloc;
+
+namespace {
+namespace fs = std::filesystem;
+
+std::string temp_path(const std::string& name) {
+    const fs::path dir = fs::temp_directory_path() / ("seqalloc_test_dqn_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    return (dir / name).string();
+}
+
+std::string write_random_model(const std::string& name, std::uint64_t seed, int k = 4) {
+    dqn::Model m;
+    m.header = {{"state", dqn::kStateDef}, {"actions", dqn::kActionDef}, {"k", std::to_string(k)},
+                {"load_scale", "25"}, {"leak", "0.01"}};
+    m.net = dqn::Mlp({3 * k + 4, 128, 64, 32, 32, 2 * (k + 1)}, 0.01f);
+    Rng rng(seed);
+    m.net.init(rng);
+    const std::string path = temp_path(name);
+    dqn::save_model(m, path);
+    return path;
+}
+
+PolicyPtr dqn_policy(const std::string& model) {
+    static const PolicyLibrary lib = PolicyLibrary::open(SEQALLOC_DQN_PLUGIN);
+    PolicyConfig c;
+    c.values["model"] = model;
+    return lib.create(c);
+}
+
+struct Decision {
+    Tick time;
+    int robot;
+    int action;
+    bool operator==(const Decision&) const = default;
+};
+
+// Records decisions and the first completion of a task whose load differs between fields.
+struct Recorder final : EventObserver {
+    const std::vector<int>* changed = nullptr;
+    std::vector<Decision> decisions;
+    Tick first_changed_done = -1;
+    void on_event(const Simulation& sim, const Event& e) override {
+        if (e.type == EventType::task_complete && first_changed_done < 0 && (*changed)[static_cast<std::size_t>(e.arg)])
+            first_changed_done = sim.now();
+    }
+    void on_decision(const Simulation& sim, int robot, const Action& a) override {
+        decisions.push_back({sim.now(), robot, a.index()});
+    }
+};
+
+class TestHost final : public TrainerHost {
+public:
+    TestHost(const ScenarioDef& def) : c_(def, def.seed), info_(def.info()) {
+        static const PolicyLibrary greedy = PolicyLibrary::open(SEQALLOC_GREEDY_PLUGIN);
+        baseline_ = greedy.create({});
+    }
+    const ScenarioInfo& scenario() const override { return info_; }
+    std::uint64_t seed() const override { return c_.seed(); }
+    Policy& baseline() override { return *baseline_; }
+    CollectStats collect(Policy& b, const StateEncoder& e, std::size_t n, double g, std::vector<Transition>& out) override {
+        return c_.collect(b, e, n, g, out);
+    }
+    CollectStats evaluate(Policy& b, int runs) override { return c_.evaluate(b, runs); }
+    void progress(std::int64_t, std::int64_t, double) override {}
+    void log(const std::string&) override {}
+    void model_info(const std::string& t) override { header = t; }
+    std::string header;
+
+private:
+    ExperienceCollector c_;
+    ScenarioInfo info_;
+    PolicyPtr baseline_;
+};
+
+std::string train_once(const std::string& out, std::uint64_t seed, const char* preset = "paper",
+                       const char* experiences = "600", const char* updates = "300") {
+    ScenarioDef def = default_scenario();
+    def.seed = seed;
+    TestHost host(def);
+    const PolicyLibrary lib = PolicyLibrary::open(SEQALLOC_DQN_PLUGIN);
+    REQUIRE(lib.plugin().trainer != nullptr);
+    PolicyConfig cfg;
+    cfg.values = {{"experiences", experiences}, {"updates", updates}, {"preset", preset}};
+    if (std::string(preset) == "iterated")
+        cfg.values.insert({{"rounds", "1"}, {"round_tuples", "600"}, {"eval_runs", "1"}});
+    char err[256] = {0};
+    const int rc = lib.plugin().trainer->train(&host, &cfg, out.c_str(), err, sizeof err);
+    INFO(err);
+    REQUIRE(rc == 0);
+    CHECK(host.header.find("tuples=") != std::string::npos);
+    return sha256_file_hex(out);
+}
+}  // namespace
+
+TEST_CASE("the DQN never sees hidden loads: fields differing only in unfinished loads give the same choices",
+          "[dqn][policy]") {
+    const std::string model = write_random_model("peek.dqn", 42);
+    const ScenarioDef def = default_scenario();
+    const ScenarioInfo info = def.info();
+    TaskField a;
+    a.generate(info, def.seed, 3);
+    TaskField b = a;
+    std::vector<int> changed(a.load.size(), 0);
+    for (std::size_t s = 20; s < b.load.size(); ++s) {
+        b.load[s] += static_cast<std::int32_t>(1 + s % 7);  // every task from segment 20 on
+        changed[s] = 1;
+    }
+    auto run = [&](const TaskField& f) {
+        PolicyPtr p = dqn_policy(model);
+        Simulation sim(info);
+        sim.reset(f);
+        RunContext ctx;
+        ctx.scenario = &sim.info();
+        ctx.rng = Rng::stream(def.seed, 3, Purpose::policy);
+        Recorder rec;
+        rec.changed = &changed;
+        sim.run(*p, ctx, &rec);
+        return rec;
+    };
+    const Recorder ra = run(a), rb = run(b);
+    REQUIRE(ra.first_changed_done > 0);
+    const Tick until = std::min(ra.first_changed_done, rb.first_changed_done);
+    auto before = [until](const std::vector<Decision>& d) {
+        std::vector<Decision> out;
+        for (const auto& x : d)
+            if (x.time < until) out.push_back(x);
+        return out;
+    };
+    const auto da = before(ra.decisions), db = before(rb.decisions);
+    INFO("decisions before the first changed task completes: " << da.size());
+    CHECK(da.size() >= 20);
+    CHECK(da == db);
+    CHECK(ra.decisions != rb.decisions);  // afterwards the loads do matter (they are observed when done)
+}
+
+TEST_CASE("the encoder follows Fig. 7: 3k+4 values, missing neighbours, assigned tasks, end of pipeline",
+          "[dqn][policy]") {
+    ScenarioInfo info;
+    info.segments = 10;
+    info.reach = 2;
+    std::vector<RobotView> robots(2);
+    robots[0] = {0, 9, 9, 9, -1, Activity::deciding, 0};
+    robots[1] = {1, 7, 7, 7, 8, Activity::working, 0};
+    std::vector<TaskView> tasks(11);
+    tasks[0].status = TaskStatus::done;
+    tasks[8].status = TaskStatus::assigned;
+    tasks[7].status = TaskStatus::done;
+    Observation obs;
+    obs.scenario = &info;
+    obs.self = 0;
+    obs.robots = robots;
+    obs.tasks = tasks;
+    dqn::Fig7Encoder enc(2, 25.0);
+    REQUIRE(enc.size() == 10);
+    float x[10];
+    enc.encode(obs, x);
+    CHECK(x[0] == Approx(-2.5));            // no second robot behind: -(2k+1)/k
+    CHECK(x[1] == Approx(-1.0));            // robot 1 two segments behind
+    CHECK(x[2] == Approx(2.5));             // nobody ahead
+    CHECK(x[3] == Approx(2.5));
+    CHECK(x[4] == Approx(0.0));             // segment 7: done
+    CHECK(x[5] == Approx(-info.expected_load(8) / 25.0));  // segment 8: assigned, unfinished
+    CHECK(x[6] == Approx(info.expected_load(9) / 25.0));   // my own segment: free
+    CHECK(x[7] == Approx(info.expected_load(10) / 25.0));  // segment 10 (high load)
+    CHECK(x[8] == Approx(-2.0));            // beyond the end
+    CHECK(x[9] == Approx(-2.0));
+}
+
+TEST_CASE("a 5-robot model runs with 7 and 9 robots; a model for another k is refused", "[dqn][policy]") {
+    // A short training (about a second) on case 1 with 5 robots.
+    const std::string model = temp_path("robots.dqn");
+    train_once(model, 1, "paper", "3000", "3000");
+    for (int robots : {5, 7, 9}) {
+        ScenarioDef def = default_scenario();
+        def.robots = robots;
+        PolicyPtr p = dqn_policy(model);
+        const RunResult r = simulate_one(def, *p, 0);
+        INFO(robots << " robots, status " << to_string(r.status));
+        CHECK(r.status == RunStatus::ok);
+        CHECK(r.tasks_done == def.segments);
+    }
+    ScenarioDef other = default_scenario();
+    other.comm_range = 18;  // k = 6
+    PolicyPtr p = dqn_policy(model);
+    CHECK_THROWS_WITH(simulate_one(other, *p, 0), Catch::Contains("trained for k"));
+    std::string bytes;
+    {
+        std::ifstream in(model, std::ios::binary);
+        std::ostringstream ss;
+        ss << in.rdbuf();
+        bytes = ss.str();
+    }
+    const std::string corrupt = temp_path("corrupt.dqn");
+    {
+        std::ofstream out(corrupt, std::ios::binary);
+        out << bytes.substr(0, bytes.size() / 2);
+    }
+    CHECK_THROWS_AS(dqn_policy(corrupt), PluginError);
+    CHECK_THROWS_WITH(dqn_policy(corrupt), Catch::Contains("corrupt or truncated"));
+    CHECK_THROWS_WITH(dqn_policy(temp_path("missing.dqn")), Catch::Contains("cannot open"));
+}
+
+TEST_CASE("training with a fixed seed is deterministic", "[dqn][train]") {
+    const std::string h1 = train_once(temp_path("t1.dqn"), 5);
+    const std::string h2 = train_once(temp_path("t2.dqn"), 5);
+    CHECK(h1 == h2);
+    const std::string h3 = train_once(temp_path("t3.dqn"), 6);
+    CHECK(h3 != h1);
+    const std::string i1 = train_once(temp_path("i1.dqn"), 5, "iterated");
+    const std::string i2 = train_once(temp_path("i2.dqn"), 5, "iterated");
+    CHECK(i1 == i2);
+}
+
+TEST_CASE("collected transitions carry the reward of section IV-C", "[dqn][train]") {
+    ScenarioDef def = default_scenario();
+    ExperienceCollector c(def, 1);
+    const PolicyLibrary greedy = PolicyLibrary::open(SEQALLOC_GREEDY_PLUGIN);
+    PolicyPtr g = greedy.create({});
+    dqn::Fig7Encoder enc(def.reach(), 25.0);
+    std::vector<Transition> ts;
+    const double completion = c.run_one(*g, enc, kTrainingRunBase, 0.25, ts);
+    REQUIRE(completion > 0);
+    TaskField f;
+    f.generate(def.info(), 1, kTrainingRunBase);
+    double total = 0;
+    int terminal = 0;
+    for (const auto& t : ts) {
+        total += t.reward;
+        terminal += t.terminal;
+        CHECK(t.reward <= t.duration + 1e-9);     // at most one unit per step
+        CHECK(t.reward_disc <= t.reward + 1e-9);
+        CHECK(t.run == kTrainingRunBase);
+        CHECK(t.state.size() == 16);
+    }
+    // Every task unit and every segment of every robot is rewarded exactly once.
+    CHECK(total == Approx(static_cast<double>(f.total()) + def.robots * def.segments));
+    CHECK(terminal == def.robots);
+}
