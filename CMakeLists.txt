@@ -44,6 +44,7 @@ add_subdirectory(events/comm)
 add_subdirectory(results)
 add_subdirectory(plugins/greedy)
 add_subdirectory(plugins/dqn)
+add_subdirectory(plugins/rollout)
 add_subdirectory(app)
 
 if(SEQALLOC_BUILD_TESTS)

@@ -53,3 +53,7 @@ foreach(_t test_dqn_nn test_dqn_policy)
                              SEQALLOC_GREEDY_PLUGIN="$<TARGET_FILE:seqalloc_greedy>")
   add_dependencies(${_t} seqalloc_dqn seqalloc_greedy)
 endforeach()
+
+# Rollout plugin (issue 4).
+seqalloc_add_test(test_rollout SOURCES test_rollout.cpp)
+add_dependencies(test_rollout seqalloc_rollout seqalloc_greedy)

@@ -1,0 +1,1 @@
+seqalloc_add_policy(rollout SOURCES rollout.cpp)

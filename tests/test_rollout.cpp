@@ -1,0 +1,202 @@
+// The rollout policy (plugins/rollout, docs/rollout.md): never worse than its base when the
+// lookahead is exact, blind to hidden loads, deterministic whatever the thread count.
+#include <catch2/catch.hpp>
+#include <seqalloc/host.hpp>
+
+#include <cstdlib>
+#include <string>
+
+#include "core/batch_runner.hpp"
+#include "core/host_impl.hpp"
+#include "core/scenario.hpp"
+#include "sim_helpers.hpp"
+
+using namespace seqalloc;
+using namespace seqalloc::test;
+
+namespace {
+
+PolicyLibrary& rollout_library() {
+    // The rollout loads its base by name through the host: look in the build's plugin folder first.
+    static const bool env = [] {
+        std::string path = SEQALLOC_TEST_PLUGIN_DIR;
+        if (const char* old = std::getenv("SEQALLOC_PLUGIN_PATH")) path += std::string(":") + old;
+        return setenv("SEQALLOC_PLUGIN_PATH", path.c_str(), 1) == 0;
+    }();
+    (void)env;
+    static PolicyLibrary lib = PolicyLibrary::open(std::string(SEQALLOC_TEST_PLUGIN_DIR) + "/seqalloc_rollout.so");
+    return lib;
+}
+
+PolicyConfig opts(std::initializer_list<std::pair<const std::string, std::string>> kv) {
+    PolicyConfig c;
+    c.values = kv;
+    return c;
+}
+
+// Records every decision of a run, and the first time a task in [from, ∞) completes.
+class DecisionLog final : public EventObserver {
+public:
+    explicit DecisionLog(int from) : from_(from) {}
+    struct Rec {
+        Tick t;
+        int robot;
+        Action a;
+        bool operator==(const Rec&) const = default;
+    };
+    void on_event(const Simulation& sim, const Event& e) override {
+        if (e.type == EventType::task_complete && e.arg >= from_ && first_changed < 0) first_changed = sim.now();
+    }
+    void on_decision(const Simulation& sim, int robot, const Action& a) override { recs.push_back({sim.now(), robot, a}); }
+    std::vector<Rec> recs;
+    Tick first_changed = -1;
+
+private:
+    int from_;
+};
+
+RunResult run_with(const ScenarioInfo& info, const TaskField& field, Policy& policy, std::uint64_t seed,
+                   std::uint64_t run, EventObserver* obs) {
+    Simulation sim(info);
+    sim.reset(field);
+    const KernelHost host;
+    RunContext ctx;
+    ctx.scenario = &sim.info();
+    ctx.seed = seed;
+    ctx.run_number = run;
+    ctx.rng = Rng::stream(seed, run, Purpose::policy);
+    ctx.host = &host;
+    return sim.run(policy, ctx, obs);
+}
+
+}  // namespace
+
+TEST_CASE("options: bad values are refused, unknown ones go to the base policy") {
+    CHECK_THROWS(rollout_library().create(opts({{"score", "fast"}})));
+    CHECK_THROWS(rollout_library().create(opts({{"candidates", "0"}})));
+    CHECK_THROWS(rollout_library().create(opts({{"gamma", "1.5"}})));
+    CHECK_THROWS(rollout_library().create(opts({{"preset", "nope"}})));
+    CHECK_THROWS(rollout_library().create(opts({{"base", "rollout"}})));
+    // The base is loaded at begin_run through the host: a missing base fails there.
+    auto bad = rollout_library().create(opts({{"base", "no_such_policy"}}));
+    CHECK_THROWS(simulate_one(default_scenario(), *bad, 0));
+    auto ok = rollout_library().create(opts({{"horizon", "2"}, {"whatever", "1"}}));
+    ScenarioDef d = default_scenario();
+    d.segments = 40;
+    CHECK(simulate_one(d, *ok, 0).status == RunStatus::ok);
+}
+
+TEST_CASE("with an exact model and completion scoring the rollout is never worse than greedy") {
+    auto greedy = greedy_library().create({});
+    auto roll = rollout_library().create(opts({{"score", "completion"}}));
+    int better = 0, runs = 0;
+    double sum_base = 0, sum_roll = 0;
+    for (int robots : {2, 3, 5}) {
+        for (int high_every : {3, 5}) {
+            ScenarioDef d = default_scenario();
+            d.segments = 45;
+            d.alpha = 0;
+            d.p_leak = 0;
+            d.robots = robots;
+            d.high_every = high_every;
+            for (std::uint64_t run = 0; run < 12; ++run) {
+                const RunResult b = simulate_one(d, *greedy, run);
+                const RunResult r = simulate_one(d, *roll, run);
+                INFO("robots " << robots << " l_sens " << high_every << " run " << run);
+                REQUIRE(b.status == RunStatus::ok);
+                REQUIRE(r.status == RunStatus::ok);
+                REQUIRE(r.completion_steps <= b.completion_steps);
+                better += r.completion_steps < b.completion_steps;
+                sum_base += b.completion_steps;
+                sum_roll += r.completion_steps;
+                ++runs;
+            }
+        }
+    }
+    WARN("rollout better than greedy on " << better << "/" << runs << " runs; mean " << sum_roll / runs << " vs "
+                                          << sum_base / runs);
+    CHECK(better > 0);  // the candidates do matter
+}
+
+TEST_CASE("the same holds with several samples (all equal under an exact model) and a wider list") {
+    auto greedy = greedy_library().create({});
+    auto roll = rollout_library().create(opts({{"score", "completion"}, {"samples", "2"}, {"candidates", "6"}}));
+    ScenarioDef d = default_scenario();
+    d.segments = 35;
+    d.alpha = 0;
+    d.p_leak = 0;
+    d.robots = 4;
+    for (std::uint64_t run = 0; run < 8; ++run) {
+        const RunResult b = simulate_one(d, *greedy, run);
+        const RunResult r = simulate_one(d, *roll, run);
+        INFO("run " << run);
+        REQUIRE(r.completion_steps <= b.completion_steps);
+    }
+}
+
+TEST_CASE("the rollout never reads hidden loads: choices match until a changed task completes") {
+    for (const char* score : {"reward", "completion"}) {
+        ScenarioDef d = default_scenario();
+        d.segments = 80;
+        const ScenarioInfo info = d.info();
+        const int from = 16;  // loads of segments >= from differ between the two truths
+        for (std::uint64_t run : {0ULL, 1ULL, 2ULL}) {
+            TaskField a, b;
+            a.generate(info, d.seed, run);
+            b = a;
+            for (int s = from; s <= info.segments; ++s) b.load[static_cast<std::size_t>(s)] += 1 + (s * 7) % 13;
+            auto pa = rollout_library().create(opts({{"score", score}, {"samples", "2"}}));
+            auto pb = rollout_library().create(opts({{"score", score}, {"samples", "2"}}));
+            DecisionLog la(from), lb(from);
+            const RunResult ra = run_with(info, a, *pa, d.seed, run, &la);
+            const RunResult rb = run_with(info, b, *pb, d.seed, run, &lb);
+            REQUIRE(ra.status == RunStatus::ok);
+            REQUIRE(rb.status == RunStatus::ok);
+            REQUIRE(la.first_changed > 0);
+            REQUIRE(lb.first_changed > 0);
+            const Tick until = std::min(la.first_changed, lb.first_changed);
+            std::vector<DecisionLog::Rec> pre_a, pre_b;
+            for (const auto& r : la.recs)
+                if (r.t < until) pre_a.push_back(r);
+            for (const auto& r : lb.recs)
+                if (r.t < until) pre_b.push_back(r);
+            INFO("score " << score << " run " << run << ": " << pre_a.size() << " decisions before t = " << until);
+            REQUIRE(pre_a.size() > 20);  // a long common prefix: the test is not vacuous
+            REQUIRE(pre_a == pre_b);
+            CHECK(ra.trace_hash != rb.trace_hash);  // the truths do differ later
+        }
+    }
+}
+
+TEST_CASE("the rollout is deterministic across thread counts and equals a run alone") {
+    PolicySpec spec;
+    spec.library = &rollout_library();
+    spec.config = opts({{"samples", "2"}});
+    ScenarioDef a = default_scenario();
+    a.segments = 90;
+    ScenarioDef b = a;
+    b.name = "case4-ish";
+    b.alpha = 0.02;
+    b.robots = 6;
+    std::vector<Job> jobs;
+    for (std::uint64_t r = 0; r < 12; ++r) jobs.push_back(Job{static_cast<int>(r % 2), 0, r / 2});
+    auto run_batch = [&](int threads) {
+        BatchRunner runner({a, b}, {spec}, threads);
+        std::vector<JobResult> out;
+        runner.run(jobs, [&](const JobResult& r) { out.push_back(r); });
+        return out;
+    };
+    const auto one = run_batch(1);
+    const auto two = run_batch(2);
+    REQUIRE(one.size() == jobs.size());
+    REQUIRE(two.size() == jobs.size());
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+        INFO("job " << i);
+        REQUIRE(one[i].result.status == RunStatus::ok);
+        REQUIRE(one[i].result.trace_hash == two[i].result.trace_hash);
+        REQUIRE(one[i].result.completion_steps == two[i].result.completion_steps);
+    }
+    auto alone = rollout_library().create(spec.config);
+    const RunResult r3 = simulate_one(a, *alone, 3);
+    CHECK(r3.trace_hash == one[6].result.trace_hash);  // job 6 = scenario a, run 3
+}
