@@ -16,6 +16,7 @@
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
 #include "core/experience.hpp"
+#include "core/host_impl.hpp"
 #include "core/scenario_io.hpp"
 #include "core/sha256.hpp"
 #include "results/experience_store.hpp"
@@ -103,6 +104,25 @@ private:
     std::uint64_t runs_ = 0;
 };
 
+// --from-policy (policy iteration, Fig. 8; docs/rollout.md): the behaviour policy that
+// collects the experience in place of greedy. Training runs offer no host, so this wrapper
+// gives the policy one (the rollout builds its lookahead sandboxes through it).
+class WithHost final : public Policy {
+public:
+    explicit WithHost(PolicyPtr inner) : inner_(std::move(inner)) {}
+    void begin_run(const RunContext& ctx) override {
+        RunContext c = ctx;
+        if (!c.host) c.host = &host_;
+        inner_->begin_run(c);
+    }
+    void rank(const Observation& obs, ActionList& out) override { inner_->rank(obs, out); }
+    static void destroy(Policy* p) noexcept { delete static_cast<WithHost*>(p); }
+
+private:
+    PolicyPtr inner_;
+    KernelHost host_;
+};
+
 std::string slurp(const std::string& path) {
     std::ifstream in(path);
     std::ostringstream ss;
@@ -119,6 +139,9 @@ int cmd_train(const std::vector<std::string>& args) {
         ("experiences", po::value<std::string>()->value_name("N"), "greedy experience tuples to collect (dqn default 10000)")
         ("updates", po::value<std::string>()->value_name("N"), "minibatch updates (dqn default 20000)")
         ("preset", po::value<std::string>()->value_name("P"), "training preset of the plugin (dqn: paper | iterated)")
+        ("from-policy", po::value<std::string>()->value_name("P"), "collect the experience with policy P instead of greedy (policy iteration: rollout)")
+        ("base-model", po::value<std::string>()->value_name("MODEL"), "with --from-policy rollout: the DQN model of its base (base=dqn model=MODEL)")
+        ("from-opt", po::value<std::vector<std::string>>()->value_name("K=V")->composing(), "an option for --from-policy, repeatable")
         ("db", po::value<std::string>()->default_value("results/seqalloc.db"), "SQLite database: the model row and every experience tuple")
         ("no-store", "train only; write nothing but the model file")
         ("json", "print one JSON object instead of the text summary")
@@ -161,7 +184,19 @@ int cmd_train(const std::vector<std::string>& args) {
     cfg.values["scenario_name"] = def.name;
     cfg.values["scenario_hash"] = def.hash();
 
-    const PolicyLibrary greedy_lib = PolicyLibrary::open("greedy");
+    const PolicyLibrary greedy_lib = PolicyLibrary::open(vm.count("from-policy") ? vm["from-policy"].as<std::string>() : "greedy");
+    PolicyConfig from_cfg;
+    if (vm.count("from-opt")) from_cfg = parse_policy_opts(vm["from-opt"].as<std::vector<std::string>>());
+    if (vm.count("base-model")) {
+        if (!vm.count("from-policy")) throw InputError("--base-model needs --from-policy (e.g. rollout)");
+        from_cfg.values["model"] = vm["base-model"].as<std::string>();
+        if (!from_cfg.has("base")) from_cfg.values["base"] = "dqn";
+    }
+    PolicyPtr behaviour = greedy_lib.create(from_cfg);
+    if (vm.count("from-policy"))
+        behaviour = PolicyPtr(new WithHost(std::move(behaviour)), PolicyDeleter{&WithHost::destroy});
+    for (const auto& [k, v] : from_cfg.values) config_text += ";from." + k + "=" + v;
+    if (vm.count("from-policy")) config_text += ";from=" + greedy_lib.name();
     std::unique_ptr<ResultStore> store;
     if (!vm.count("no-store")) store = open_store(vm["db"].as<std::string>());
     {
@@ -169,7 +204,7 @@ int cmd_train(const std::vector<std::string>& args) {
         if (!parent.empty()) std::filesystem::create_directories(parent);
     }
 
-    CliHost host(def, greedy_lib.create({}), !json && !vm.count("quiet"));
+    CliHost host(def, std::move(behaviour), !json && !vm.count("quiet"));
     char err[512] = {0};
     const double t0 = now_seconds();
     const int rc = trainer.train(&host, &cfg, out.c_str(), err, sizeof err);

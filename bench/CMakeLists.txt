@@ -8,3 +8,10 @@ seqalloc_warnings(bench_kernel)
 add_executable(bench_comm bench_comm.cpp)
 target_link_libraries(bench_comm PRIVATE seqalloc_comm benchmark::benchmark)
 seqalloc_warnings(bench_comm)
+
+# Rollout policy (issue 4): sandbox/clone cost, decision time vs n_r and k.
+add_executable(bench_rollout bench_rollout.cpp)
+target_link_libraries(bench_rollout PRIVATE seqalloc_core benchmark::benchmark)
+target_compile_definitions(bench_rollout PRIVATE SEQALLOC_BENCH_PLUGIN_DIR="${SEQALLOC_PLUGIN_OUTPUT_DIR}")
+add_dependencies(bench_rollout seqalloc_greedy seqalloc_rollout)
+seqalloc_warnings(bench_rollout)

@@ -1,0 +1,159 @@
+// bench_rollout — cost of the rollout policy (plugins/rollout, docs/rollout.md).
+//
+// * BM_Sandbox / BM_Clone: building a lookahead sandbox from an Observation, and cloning it.
+// * BM_RolloutRun/<n_r>/<k>: one whole case-1 run with the rollout; counters give the time per
+//   decision (us/decision) and per decision round. §V predicts O(n_r^2 n_n k) per round:
+//   n_r deciders, each simulating `candidates` futures of m = k steps in which n_r robots act.
+// * BM_RolloutRunDqn/<n_r>: the same with the DQN base (k = 4: the model's k), when
+//   SEQALLOC_BENCH_DQN_MODEL names a model file.
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <seqalloc/host.hpp>
+#include <string>
+
+#include "core/host_impl.hpp"
+#include "core/plugin_loader.hpp"
+#include "core/scenario.hpp"
+#include "core/simulation.hpp"
+#include "core/task_field.hpp"
+
+using namespace seqalloc;
+
+namespace {
+
+PolicyLibrary& library(const char* name) {
+    static const bool env = [] {
+        return setenv("SEQALLOC_PLUGIN_PATH", SEQALLOC_BENCH_PLUGIN_DIR, 0) == 0;  // the base is found by name
+    }();
+    (void)env;
+    return *new PolicyLibrary(PolicyLibrary::open(std::string(SEQALLOC_BENCH_PLUGIN_DIR) + "/seqalloc_" + name + ".so"));
+}
+PolicyLibrary& greedy() {
+    static PolicyLibrary& lib = library("greedy");
+    return lib;
+}
+PolicyLibrary& rollout() {
+    static PolicyLibrary& lib = library("rollout");
+    return lib;
+}
+
+ScenarioDef scenario(int robots, int k) {
+    ScenarioDef d = default_scenario();
+    d.robots = robots;
+    d.comm_range = d.segment_length * k;
+    return d;
+}
+
+// A case-1 simulation advanced with greedy to mid-run, and its Observation.
+struct MidRun {
+    explicit MidRun(const ScenarioDef& d) : sim(d.info()) {
+        TaskField f;
+        f.generate(sim.info(), d.seed, 0);
+        sim.reset(f);
+        auto g = greedy().create({});
+        sim.advance(*g, 400 * kTicksPerStep);
+        obs.scenario = &sim.info();
+        obs.now = sim.now();
+        obs.robots = sim.robots();
+        obs.tasks = sim.tasks();
+    }
+    Simulation sim;
+    Observation obs;
+};
+
+void BM_Sandbox(benchmark::State& state) {
+    MidRun m(scenario(static_cast<int>(state.range(0)), 4));
+    const KernelHost host;
+    Rng rng(1);
+    for (auto _ : state) {
+        auto box = host.make_sandbox(m.obs, rng);
+        benchmark::DoNotOptimize(box.get());
+    }
+}
+BENCHMARK(BM_Sandbox)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
+
+void BM_Clone(benchmark::State& state) {
+    MidRun m(scenario(static_cast<int>(state.range(0)), 4));
+    const KernelHost host;
+    Rng rng(1);
+    auto box = host.make_sandbox(m.obs, rng);
+    for (auto _ : state) {
+        auto copy = box->clone();
+        benchmark::DoNotOptimize(copy.get());
+    }
+}
+BENCHMARK(BM_Clone)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
+
+// Advancing a clone m steps with greedy: the unit of work of a candidate's evaluation.
+void BM_CloneAdvance(benchmark::State& state) {
+    MidRun m(scenario(5, 4));
+    const KernelHost host;
+    Rng rng(1);
+    auto box = host.make_sandbox(m.obs, rng);
+    auto g = greedy().create({});
+    const double steps = static_cast<double>(state.range(0));
+    for (auto _ : state) {
+        auto copy = box->clone();
+        benchmark::DoNotOptimize(copy->advance(*g, steps));
+    }
+}
+BENCHMARK(BM_CloneAdvance)->Arg(4)->Arg(16)->Arg(1000000)->Unit(benchmark::kMicrosecond);
+
+void run_rollout(benchmark::State& state, const ScenarioDef& def, const PolicyConfig& cfg) {
+    auto policy = rollout().create(cfg);
+    const KernelHost host;
+    const ScenarioInfo info = def.info();
+    Simulation sim(info);
+    TaskField field;
+    std::uint64_t run = 0, decisions = 0, rounds = 0;
+    double completion = 0;
+    for (auto _ : state) {
+        field.generate(info, def.seed, run);
+        sim.reset(field);
+        RunContext ctx;
+        ctx.scenario = &sim.info();
+        ctx.seed = def.seed;
+        ctx.run_number = run++;
+        ctx.rng = Rng::stream(def.seed, ctx.run_number, Purpose::policy);
+        ctx.host = &host;
+        const RunResult r = sim.run(*policy, ctx);
+        decisions += r.decisions;
+        rounds += r.rounds;
+        completion += r.completion_steps;
+    }
+    const auto n = static_cast<double>(state.iterations());
+    state.counters["us/decision"] =
+        benchmark::Counter(static_cast<double>(decisions) * 1e-6, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+    state.counters["us/round"] =
+        benchmark::Counter(static_cast<double>(rounds) * 1e-6, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+    state.counters["decisions/run"] = static_cast<double>(decisions) / n;
+    state.counters["completion"] = completion / n;
+}
+
+void BM_RolloutRun(benchmark::State& state) {
+    run_rollout(state, scenario(static_cast<int>(state.range(0)), static_cast<int>(state.range(1))), PolicyConfig{});
+}
+BENCHMARK(BM_RolloutRun)
+    ->ArgsProduct({{2, 3, 5, 7, 9, 12, 15}, {4}})
+    ->ArgsProduct({{5}, {2, 3, 6, 8, 12}})
+    ->ArgNames({"n_r", "k"})
+    ->Unit(benchmark::kMillisecond);
+
+void BM_RolloutRunDqn(benchmark::State& state) {
+    const char* model = std::getenv("SEQALLOC_BENCH_DQN_MODEL");
+    if (!model) {
+        state.SkipWithError("set SEQALLOC_BENCH_DQN_MODEL=FILE (a k = 4 DQN model)");
+        for (auto _ : state) {
+        }
+        return;
+    }
+    PolicyConfig cfg;
+    cfg.values = {{"base", "dqn"}, {"model", model}};
+    run_rollout(state, scenario(static_cast<int>(state.range(0)), 4), cfg);
+}
+BENCHMARK(BM_RolloutRunDqn)->Arg(2)->Arg(5)->Arg(9)->Arg(15)->ArgNames({"n_r"})->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
