@@ -57,3 +57,4 @@ endforeach()
 # Rollout plugin (issue 4).
 seqalloc_add_test(test_rollout SOURCES test_rollout.cpp)
 add_dependencies(test_rollout seqalloc_rollout seqalloc_greedy)
+seqalloc_add_test(test_protocol SOURCES test_protocol.cpp)
