@@ -40,6 +40,7 @@ public:
         const auto t0 = std::chrono::steady_clock::now();
         field_.generate(sim->info(), def.seed, job.run_number);
         sim->reset(field_);
+        sim->set_protocol(def.comm, def.seed, job.run_number);
         RunContext ctx;
         ctx.scenario = &sim->info();
         ctx.seed = def.seed;
@@ -160,6 +161,7 @@ RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run
     TaskField field;
     field.generate(info, def.seed, run_number);
     sim.reset(field);
+    sim.set_protocol(def.comm, def.seed, run_number);
     RunContext ctx;
     ctx.scenario = &sim.info();
     ctx.seed = def.seed;

@@ -57,10 +57,15 @@ void validate(const ScenarioDef& d) {
     check_real("mu_leak", d.mu_leak, 0.0, 1e9);
     check_real("p_leak", d.p_leak, 0.0, 1.0);
     check_real("alpha", d.alpha, 0.0, 100.0);
+    try {
+        comm::validate(d.comm);
+    } catch (const comm::ConfigError& e) {
+        throw InputError(e.what());
+    }
 }
 
 std::vector<std::pair<std::string, std::string>> ScenarioDef::params() const {
-    return {
+    std::vector<std::pair<std::string, std::string>> out = {
         {"name", name},
         {"segments", std::to_string(segments)},
         {"segment_length", num(segment_length)},
@@ -75,6 +80,9 @@ std::vector<std::pair<std::string, std::string>> ScenarioDef::params() const {
         {"alpha", num(alpha)},
         {"seed", std::to_string(seed)},
     };
+    if (comm.mode != comm::CommMode::ideal)
+        for (auto& kv : comm::params(comm)) out.push_back(std::move(kv));
+    return out;
 }
 
 std::string ScenarioDef::hash() const {

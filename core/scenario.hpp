@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "events/comm/comm_config.hpp"
 #include "seqalloc/types.hpp"
 
 namespace seqalloc {
@@ -35,11 +36,14 @@ struct ScenarioDef {
     double p_leak = 0.005;         // p_lek
     double alpha = 0.2;            // σ = α μ
     std::uint64_t seed = 1;        // campaign seed: run r uses streams of (seed, r)
+    comm::CommConfig comm;         // how information travels (issue 5); default ideal: it just arrives
 
     int reach() const;             // k = l_wc / l_seg (validated whole ≥ 1)
     ScenarioInfo info() const;
 
     // Every value as (key, text) in a fixed order: stored as run_param, hashed for identity.
+    // The communication keys are included only when comm != ideal, so ideal scenarios keep
+    // the identity they had before the protocol layer existed.
     std::vector<std::pair<std::string, std::string>> params() const;
     // SHA-256 (hex) of the model parameters (everything but name and seed).
     std::string hash() const;

@@ -38,6 +38,7 @@ const std::vector<std::string>& scenario_keys() {
     static const std::vector<std::string> keys = [] {
         std::vector<std::string> k;
         for (const auto& d : kKeys) k.emplace_back(d.key);
+        for (const auto& [key, help] : comm::key_help()) k.push_back(key);
         return k;
     }();
     return keys;
@@ -47,6 +48,10 @@ void add_scenario_options(po::options_description& desc) {
     desc.add_options()("scenario", po::value<std::string>()->value_name("FILE"),
                        "INI scenario file (keys as below; command-line flags override it)");
     for (const auto& d : kKeys) desc.add_options()(d.key, po::value<std::string>()->value_name("V"), d.help);
+    // Communication (issue 5, docs/protocols.md): comm = ideal | chain | aloha and its models.
+    static const auto comm_help = comm::key_help();
+    for (const auto& [key, help] : comm_help)
+        desc.add_options()(key.c_str(), po::value<std::string>()->value_name("V"), help.c_str());
 }
 
 long long parse_integer(const std::string& field, const std::string& text, long long lo, long long hi) {
@@ -83,7 +88,15 @@ void set_scenario_key(ScenarioDef& d, const std::string& key, const std::string&
     else if (key == "p_leak") d.p_leak = parse_real(key, v);
     else if (key == "alpha") d.alpha = parse_real(key, v);
     else if (key == "seed") d.seed = static_cast<std::uint64_t>(parse_integer(key, v, 0, std::numeric_limits<long long>::max()));
-    else throw InputError(fmt::format("unknown scenario key '{}'", key));
+    else {
+        bool known = false;
+        try {
+            known = comm::set_key(d.comm, key, v);
+        } catch (const comm::ConfigError& e) {
+            throw InputError(e.what());
+        }
+        if (!known) throw InputError(fmt::format("unknown scenario key '{}'", key));
+    }
 }
 
 ScenarioDef scenario_from(const po::variables_map& cli) {
@@ -97,7 +110,7 @@ ScenarioDef scenario_from(const po::variables_map& cli) {
         std::ifstream in(file);
         if (!in) throw InputError(fmt::format("--scenario {}: no such file or not readable", file));
         po::options_description keys;
-        for (const auto& d : kKeys) keys.add_options()(d.key, po::value<std::string>());
+        for (const auto& k : scenario_keys()) keys.add_options()(k.c_str(), po::value<std::string>());
         po::parsed_options parsed(nullptr);
         try {
             parsed = po::parse_config_file(in, keys, false);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <limits>
 
+#include "core/protocol_state.hpp"
+
 namespace seqalloc {
 
 const char* to_string(RunStatus s) noexcept {
@@ -17,6 +19,7 @@ const char* to_string(RunStatus s) noexcept {
 Simulation::Simulation(const ScenarioInfo& info) : info_(info) {}
 
 void Simulation::reset(const TaskField& field) {
+    protocol_.reset();  // set_protocol() after reset() switches it on for this run
     field_ = field;
     const auto n = static_cast<std::size_t>(info_.robots);
     robots_.assign(n, RobotView{});
@@ -44,6 +47,7 @@ void Simulation::reset(const TaskField& field) {
 }
 
 void Simulation::restore(const Observation& obs, const TaskField& field) {
+    protocol_.reset();  // a lookahead model assumes ideal communication
     field_ = field;
     const auto n = obs.robots.size();
     robots_.assign(obs.robots.begin(), obs.robots.end());
@@ -147,6 +151,9 @@ bool Simulation::advance(Policy& policy, Tick until, EventObserver* observer) {
         }
         now_ = e.time;
         ++result_.events;
+        // The trace covers the physical run (moves, tasks, rounds, decisions), not the
+        // protocol's messages: zero-delay, lossless protocols then trace like ideal mode.
+        if (e.type != EventType::message_deliver && e.type != EventType::protocol_timer)
         trace(static_cast<std::uint64_t>(e.time), (static_cast<std::uint64_t>(e.type) << 40) ^
                                                       (static_cast<std::uint64_t>(static_cast<std::uint32_t>(e.robot)) << 20) ^
                                                       static_cast<std::uint64_t>(static_cast<std::uint32_t>(e.arg)));
@@ -156,6 +163,7 @@ bool Simulation::advance(Policy& policy, Tick until, EventObserver* observer) {
     }
     result_.wait_steps = to_steps(wait_ticks_);
     result_.hold_steps = to_steps(hold_ticks_);
+    if (protocol_) finish_protocol_stats();
     return false;
 }
 
@@ -215,8 +223,10 @@ void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer)
             decision_round(policy, observer);
             break;
         case EventType::message_deliver:
+            break;  // the round's knowledge was computed with its schedule; the event marks the delivery
         case EventType::protocol_timer:
-            break;  // handled by the protocol layer when one is attached
+            protocol_decisions(policy, observer);
+            break;
     }
 }
 
@@ -260,9 +270,12 @@ Rejection Simulation::check(int r, const Action& a) const noexcept {
 }
 
 void Simulation::schedule_round() {
-    if (round_at_ == now_) return;
-    round_at_ = now_;
-    queue_.push(now_, EventType::decision_round);
+    // With a protocol, rounds do not overlap: robots freed during one join the next, which
+    // starts one tick after the last decision of the current one.
+    const Tick at = protocol_ && protocol_->pending > 0 ? std::max(now_, protocol_->busy_until + 1) : now_;
+    if (round_at_ == at) return;
+    round_at_ = at;
+    queue_.push(at, EventType::decision_round);
 }
 
 void Simulation::become_free(int r) {
@@ -280,6 +293,10 @@ void Simulation::become_free(int r) {
 }
 
 void Simulation::decision_round(Policy& policy, EventObserver* observer) {
+    if (protocol_) {
+        start_protocol_round();  // decisions follow when the information has arrived
+        return;
+    }
     deciders_.clear();
     for (const RobotView& rv : robots_)
         if (rv.activity == Activity::deciding) deciders_.push_back(rv.id);
@@ -303,25 +320,29 @@ void Simulation::decision_round(Policy& policy, EventObserver* observer) {
         obs.self = r;
         obs.earlier = round_actions_;
         obs.round_index = static_cast<int>(round_actions_.size());
-        proposals_.clear();
-        policy.rank(obs, proposals_);
-        const Action* chosen = nullptr;
-        for (const Action& a : proposals_) {
-            const Rejection why = check(r, a);
-            if (why == Rejection::none) {
-                chosen = &a;
-                break;
-            }
-            ++result_.invalid_actions;
-            ++result_.rejections[static_cast<std::size_t>(why)];
-        }
-        const Action act = chosen ? *chosen : Action{0, false};
-        trace(0xdecull ^ static_cast<std::uint64_t>(r), static_cast<std::uint64_t>(act.index()));
-        ++result_.decisions;
-        round_actions_.push_back(act);
-        apply(r, act);
-        if (observer) observer->on_decision(*this, r, act);
+        decide(r, obs, policy, observer);
     }
+}
+
+void Simulation::decide(int r, const Observation& obs, Policy& policy, EventObserver* observer) {
+    proposals_.clear();
+    policy.rank(obs, proposals_);
+    const Action* chosen = nullptr;
+    for (const Action& a : proposals_) {
+        const Rejection why = check(r, a);  // always against the true state
+        if (why == Rejection::none) {
+            chosen = &a;
+            break;
+        }
+        ++result_.invalid_actions;
+        ++result_.rejections[static_cast<std::size_t>(why)];
+    }
+    const Action act = chosen ? *chosen : Action{0, false};
+    trace(0xdecull ^ static_cast<std::uint64_t>(r), static_cast<std::uint64_t>(act.index()));
+    ++result_.decisions;
+    round_actions_.push_back(act);
+    apply(r, act);
+    if (observer) observer->on_decision(*this, r, act);
 }
 
 void Simulation::apply(int r, const Action& a) {

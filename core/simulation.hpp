@@ -14,11 +14,13 @@
 // rollout policy clones one as its lookahead model (docs/rollout.md).
 #pragma once
 #include <array>
+#include <memory>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "core/task_field.hpp"
+#include "events/comm/comm_config.hpp"
 #include "events/event_queue.hpp"
 #include "seqalloc/observation.hpp"
 #include "seqalloc/policy.hpp"
@@ -27,6 +29,21 @@ namespace seqalloc {
 
 enum class RunStatus : std::uint8_t { ok = 0, timeout = 1, stalled = 2 };
 const char* to_string(RunStatus s) noexcept;
+
+// Communication figures of a run (comm = chain | aloha; all zero in ideal mode).
+struct CommStats {
+    std::uint64_t rounds = 0;               // protocol decision rounds
+    std::uint64_t messages = 0;             // logical messages sent
+    std::uint64_t messages_delivered = 0;
+    std::uint64_t messages_lost = 0;        // a hop gave up, or no route
+    std::uint64_t transmissions = 0;        // every try on every hop
+    std::uint64_t collisions = 0;           // ALOHA receptions destroyed by a collision
+    std::uint64_t bytes = 0;
+    double latency_mean_steps = 0;          // decision round latency
+    double latency_p95_steps = 0;
+    double protocol_wait_steps = 0;         // robot-steps free but waiting for the protocol
+    std::uint64_t stale_decisions = 0;      // decided without some expected state or earlier action
+};
 
 struct RunResult {
     RunStatus status = RunStatus::ok;
@@ -41,7 +58,10 @@ struct RunResult {
     std::uint64_t trace_hash = 0;       // hash of every event and decision, in order
     int tasks_done = 0;
     long long total_load = 0;           // Σ m_i of the realised field
+    CommStats comm;
 };
+
+struct ProtocolState;  // core/protocol_layer.cpp
 
 class Simulation;
 
@@ -66,6 +86,12 @@ public:
     // status and time from `obs`, loads from `field` (sampled by the caller), pending
     // events re-created from each robot's activity and phase start. Counters start at 0.
     void restore(const Observation& obs, const TaskField& field);
+
+    // Make information travel as messages (issue 5, docs/protocols.md): decision rounds
+    // run the chain or ALOHA protocol and each robot decides, when its information has
+    // arrived, on what it has received. comm = ideal (the default) switches it off.
+    void set_protocol(const comm::CommConfig& config, std::uint64_t seed, std::uint64_t run);
+    bool protocol_on() const noexcept { return protocol_ != nullptr; }
 
     // Apply an action for a robot that is deciding now, as a decision round would.
     Rejection force(int r, const Action& a);
@@ -107,6 +133,10 @@ public:
 private:
     void handle(const Event& e, Policy& policy, EventObserver* observer);
     void decision_round(Policy& policy, EventObserver* observer);
+    void decide(int r, const Observation& obs, Policy& policy, EventObserver* observer);
+    void start_protocol_round();
+    void protocol_decisions(Policy& policy, EventObserver* observer);
+    void finish_protocol_stats();
     void apply(int r, const Action& a);
     void try_hop(int r);
     void commit_hop(int r);
@@ -138,6 +168,7 @@ private:
     int finished_count_ = 0;
     bool ended_ = false;
     RunResult result_;
+    std::shared_ptr<ProtocolState> protocol_;  // null in ideal mode; a copy (sandbox) drops it
     // Scratch reused across rounds (no allocation in the steady state).
     std::vector<int> deciders_;
     std::vector<Action> round_actions_;

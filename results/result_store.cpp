@@ -21,6 +21,12 @@ const char* BuildInfo::version() { return SEQALLOC_VERSION; }
 namespace {
 constexpr std::size_t kFixedScalars = 6;
 
+std::string rows_sql(const char* table, std::size_t n) {
+    std::string sql = fmt::format("INSERT INTO {} (run_id, name, value) VALUES ", table);
+    for (std::size_t i = 0; i < n; ++i) sql += i ? ",(?,?,?)" : "(?,?,?)";
+    return sql;
+}
+
 std::string utc_now() {
     const std::time_t t = std::time(nullptr);
     std::tm tm{};
@@ -65,14 +71,10 @@ void ResultStore::prepare() {
         "INSERT INTO run (campaign_id, run_number, seed, scenario, scenario_hash, robots, policy, policy_version, "
         "policy_sha256, policy_config, status, completion_time, wait_steps, events, decisions, invalid_actions, "
         "trace_hash, wall_time) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
-    auto rows = [](const char* table, std::size_t n) {
-        std::string sql = fmt::format("INSERT INTO {} (run_id, name, value) VALUES ", table);
-        for (std::size_t i = 0; i < n; ++i) sql += i ? ",(?,?,?)" : "(?,?,?)";
-        return sql;
-    };
-    ins_param_ = std::make_unique<SQLite::Statement>(*db_, rows("run_param", ScenarioDef{}.params().size()));
-    ins_bound_ = std::make_unique<SQLite::Statement>(*db_, rows("lower_bound", 3));
-    ins_scalar_ = std::make_unique<SQLite::Statement>(*db_, rows("scalar", kFixedScalars));
+    params_rows_ = ScenarioDef{}.params().size();
+    ins_param_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("run_param", params_rows_));
+    ins_bound_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("lower_bound", 3));
+    ins_scalar_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", kFixedScalars));
 }
 
 ResultStore::Tx::Tx(SQLite::Database& db) : tx_(std::make_unique<SQLite::Transaction>(db)) {}
@@ -132,6 +134,10 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
     // One multi-row INSERT per table and run: a third of the statement executions of
     // row-by-row inserts (the bulk of the storage cost at tens of thousands of runs/s).
     const auto params = s.params();
+    if (params_rows_ != params.size()) {  // comm keys add rows when comm != ideal
+        params_rows_ = params.size();
+        ins_param_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("run_param", params_rows_));
+    }
     int i = 1;
     for (const auto& [k, v] : params) {
         ins_param_->bind(i++, static_cast<std::int64_t>(run_id));
@@ -166,9 +172,25 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
     }
     ins_scalar_->exec();
     ins_scalar_->reset();
-    if (!rec.extra_scalars.empty()) {
-        SQLite::Statement one(*db_, "INSERT INTO scalar (run_id, name, value) VALUES (?,?,?)");
-        for (const auto& [k, v] : rec.extra_scalars) {
+    std::vector<std::pair<std::string, double>> more = rec.extra_scalars;
+    if (s.comm.mode != comm::CommMode::ideal) {
+        const CommStats& c = r.comm;
+        more.insert(more.end(), {{"comm_rounds", double(c.rounds)},
+                                 {"messages_sent", double(c.messages)},
+                                 {"messages_delivered", double(c.messages_delivered)},
+                                 {"messages_lost", double(c.messages_lost)},
+                                 {"transmissions", double(c.transmissions)},
+                                 {"collisions", double(c.collisions)},
+                                 {"bytes", double(c.bytes)},
+                                 {"round_latency_mean", c.latency_mean_steps},
+                                 {"round_latency_p95", c.latency_p95_steps},
+                                 {"protocol_wait_steps", c.protocol_wait_steps},
+                                 {"stale_decisions", double(c.stale_decisions)}});
+    }
+    if (!more.empty()) {
+        if (!ins_extra_) ins_extra_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", 1));
+        SQLite::Statement& one = *ins_extra_;
+        for (const auto& [k, v] : more) {
             one.bind(1, static_cast<std::int64_t>(run_id));
             one.bind(2, k);
             one.bind(3, v);

@@ -80,7 +80,8 @@ private:
     void prepare();
     std::string path_;
     std::unique_ptr<SQLite::Database> db_;
-    std::unique_ptr<SQLite::Statement> ins_run_, ins_param_, ins_bound_, ins_scalar_;
+    std::unique_ptr<SQLite::Statement> ins_run_, ins_param_, ins_bound_, ins_scalar_, ins_extra_;
+    std::size_t params_rows_ = 0;
 };
 
 // Build provenance recorded with every campaign.

@@ -1,0 +1,105 @@
+// The protocol layer in the kernel (issue 5): decisions on what arrived.
+#include <catch2/catch.hpp>
+
+#include "core/batch_runner.hpp"
+#include "core/scenario.hpp"
+#include "core/scenario_io.hpp"
+#include "sim_helpers.hpp"
+
+using namespace seqalloc;
+using namespace seqalloc::test;
+
+namespace {
+ScenarioDef with_comm(ScenarioDef d, std::initializer_list<std::pair<const char*, const char*>> keys) {
+    for (const auto& [k, v] : keys) set_scenario_key(d, k, v);
+    validate(d);
+    return d;
+}
+}  // namespace
+
+TEST_CASE("zero loss and zero delay give exactly the ideal run (same trace hash)") {
+    auto greedy = greedy_library().create({});
+    RandomPolicy random;
+    for (const char* mode : {"chain", "aloha"}) {
+        for (int robots : {2, 5, 9}) {
+            ScenarioDef ideal = default_scenario();
+            ideal.segments = 80;
+            ideal.robots = robots;
+            const ScenarioDef proto = with_comm(ideal, {{"comm", mode}});
+            for (std::uint64_t run = 0; run < 6; ++run) {
+                Policy& p = run % 2 ? static_cast<Policy&>(random) : *greedy;
+                const RunResult a = simulate_one(ideal, p, run);
+                const RunResult b = simulate_one(proto, p, run);
+                INFO(mode << " robots " << robots << " run " << run);
+                REQUIRE(b.status == RunStatus::ok);
+                CHECK(a.trace_hash == b.trace_hash);
+                CHECK(a.completion_steps == b.completion_steps);
+                CHECK(b.comm.rounds > 0);
+                CHECK(b.comm.messages > 0);
+                CHECK(b.comm.messages_lost == 0);
+                CHECK(b.comm.stale_decisions == 0);
+                CHECK(b.comm.protocol_wait_steps == 0.0);
+            }
+        }
+    }
+}
+
+TEST_CASE("heavy loss and delay: connectivity holds, no task is done twice, every run ends") {
+    Rng pick(77);
+    auto greedy = greedy_library().create({});
+    RandomPolicy random;
+    std::uint64_t lost = 0, stale = 0;
+    for (int run = 0; run < 60; ++run) {
+        ScenarioDef d = default_scenario();
+        d.segments = 20 + static_cast<int>(pick.below(80));
+        const int k = 1 + static_cast<int>(pick.below(4));
+        d.comm_range = 3.0 * k;
+        d.robots = 2 + static_cast<int>(pick.below(8));
+        d.seed = pick.next_u64() >> 1;
+        const bool aloha = run % 4 == 3;
+        const std::string loss = std::to_string(0.2 + 0.5 * pick.uniform());
+        const ScenarioDef p = with_comm(d, {{"comm", aloha ? "aloha" : "chain"},
+                                            {"loss_model", run % 2 ? "gilbert" : "bernoulli"},
+                                            {"loss_rate", loss.c_str()},
+                                            {"hop_delay", "0.2"},
+                                            {"max_tries", "2"}});
+        InvariantChecker chk;
+        Policy& pol = run % 3 == 0 ? static_cast<Policy&>(random) : *greedy;
+        const RunResult r = simulate_one(p, pol, static_cast<std::uint64_t>(run), &chk);
+        INFO("run " << run << " robots " << d.robots << " k " << k << " loss " << loss);
+        REQUIRE(r.status == RunStatus::ok);
+        REQUIRE(r.tasks_done == d.segments);
+        lost += r.comm.messages_lost;
+        stale += r.comm.stale_decisions;
+    }
+    CHECK(lost > 0);
+    CHECK(stale > 0);
+}
+
+TEST_CASE("delays make robots wait for the protocol, and that waiting is counted") {
+    auto greedy = greedy_library().create({});
+    const ScenarioDef ideal = default_scenario();
+    const ScenarioDef slow = with_comm(ideal, {{"comm", "chain"}, {"hop_delay", "0.25"}, {"delay_dist", "constant"}});
+    double ideal_sum = 0, slow_sum = 0;
+    for (std::uint64_t run = 0; run < 10; ++run) {
+        const RunResult a = simulate_one(ideal, *greedy, run);
+        const RunResult b = simulate_one(slow, *greedy, run);
+        CHECK(b.comm.protocol_wait_steps > 0);
+        CHECK(b.comm.latency_mean_steps > 0);
+        CHECK(b.comm.latency_p95_steps >= b.comm.latency_mean_steps * 0.5);
+        ideal_sum += a.completion_steps;
+        slow_sum += b.completion_steps;
+    }
+    CHECK(slow_sum > ideal_sum);
+}
+
+TEST_CASE("communication keys are scenario keys with checked ranges") {
+    ScenarioDef d = default_scenario();
+    CHECK_THROWS_AS(set_scenario_key(d, "comm", "smoke-signals"), InputError);
+    set_scenario_key(d, "loss_rate", "1.5");
+    CHECK_THROWS_AS(validate(d), InputError);
+    ScenarioDef ideal = default_scenario();
+    ScenarioDef chain = with_comm(ideal, {{"comm", "chain"}});
+    CHECK(ideal.hash() != chain.hash());
+    CHECK(chain.params().size() > ideal.params().size());
+}
