@@ -2,21 +2,13 @@
 
 #include <SQLiteCpp/SQLiteCpp.h>
 
+#include "results/schema_sql.hpp"
+
 namespace seqalloc {
 
-const char* const kCampaignSchemaSql = R"sql(
-CREATE TABLE IF NOT EXISTS campaign_run (
-    campaign_name TEXT NOT NULL,          -- the campaign file's name key
-    run_key       TEXT NOT NULL,          -- SHA-256 of the run identity (core/campaign.hpp)
-    run_id        INTEGER NOT NULL UNIQUE REFERENCES run(run_id),
-    run_index     INTEGER NOT NULL,       -- position in the campaign's expansion
-    experiment    TEXT NOT NULL,          -- the section that asked for the run
-    PRIMARY KEY (campaign_name, run_key)
-) WITHOUT ROWID;
-CREATE INDEX IF NOT EXISTS campaign_run_by_index ON campaign_run(campaign_name, run_index);
-)sql";
-
-void ensure_campaign_schema(SQLite::Database& db) { db.exec(kCampaignSchemaSql); }
+// Every statement of the schema is CREATE ... IF NOT EXISTS: re-running it adds what an
+// older file lacks (campaign_run) and changes nothing else.
+void ensure_campaign_schema(SQLite::Database& db) { db.exec(kSchemaSql); }
 
 std::unordered_set<std::string> stored_run_keys(SQLite::Database& db, const std::string& campaign_name) {
     std::unordered_set<std::string> keys;

@@ -22,7 +22,6 @@ class Statement;
 
 namespace seqalloc {
 
-extern const char* const kCampaignSchemaSql;
 
 void ensure_campaign_schema(SQLite::Database& db);
 std::unordered_set<std::string> stored_run_keys(SQLite::Database& db, const std::string& campaign_name);

@@ -53,6 +53,17 @@ CREATE TABLE IF NOT EXISTS scalar (
     value  REAL NOT NULL,
     PRIMARY KEY (run_id, name)
 ) WITHOUT ROWID;
+-- Campaign bookkeeping (issue 6): which stored run answers which run of a campaign. The
+-- primary key makes storing a run twice impossible; resuming fills in the missing keys.
+CREATE TABLE IF NOT EXISTS campaign_run (
+    campaign_name TEXT NOT NULL,          -- the campaign file's name key
+    run_key       TEXT NOT NULL,          -- SHA-256 of the run identity (core/campaign.hpp)
+    run_id        INTEGER NOT NULL UNIQUE REFERENCES run(run_id),
+    run_index     INTEGER NOT NULL,       -- position in the campaign's expansion
+    experiment    TEXT NOT NULL,          -- the section that asked for the run
+    PRIMARY KEY (campaign_name, run_key)
+) WITHOUT ROWID;
+CREATE INDEX IF NOT EXISTS campaign_run_by_index ON campaign_run(campaign_name, run_index);
 CREATE VIEW IF NOT EXISTS run_vs_bound AS
     SELECT r.run_id, r.campaign_id, r.scenario, r.scenario_hash, r.policy, r.robots, r.seed, r.run_number,
            r.completion_time, b.name AS bound, b.value AS bound_value,
