@@ -177,7 +177,7 @@ TEST_CASE("a corrupt, truncated or mismatched model is refused", "[dqn][model]")
     SECTION("not a model") { CHECK_THROWS_WITH(deserialize("hello world, not a model file", "m"), Catch::Contains("magic")); }
     SECTION("layer shapes that do not fit k") {
         Model m = small_model(4, 3);
-        m.header["k"] = "5";
+        m.header.insert_or_assign("k", std::string(1, '5'));
         CHECK_THROWS_WITH(deserialize(serialize(m), "m"), Catch::Contains("do not fit k=5"));
     }
     SECTION("another state definition") {

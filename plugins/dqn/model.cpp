@@ -53,7 +53,10 @@ std::uint64_t fnv1a64(const void* data, std::size_t n, std::uint64_t h) noexcept
 
 std::string layers_text(const std::vector<int>& sizes) {
     std::string s;
-    for (std::size_t i = 0; i < sizes.size(); ++i) s += (i ? "," : "") + std::to_string(sizes[i]);
+    for (std::size_t i = 0; i < sizes.size(); ++i) {
+        if (i) s.push_back(',');
+        s.append(std::to_string(sizes[i]));
+    }
     return s;
 }
 
