@@ -9,6 +9,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
+#include <ctime>
 #include <seqalloc/host.hpp>
 #include <string>
 
@@ -107,7 +108,7 @@ void run_rollout(benchmark::State& state, const ScenarioDef& def, const PolicyCo
     Simulation sim(info);
     TaskField field;
     std::uint64_t run = 0, decisions = 0, rounds = 0;
-    double completion = 0;
+    double completion = 0, cpu_us = 0;
     for (auto _ : state) {
         field.generate(info, def.seed, run);
         sim.reset(field);
@@ -117,16 +118,17 @@ void run_rollout(benchmark::State& state, const ScenarioDef& def, const PolicyCo
         ctx.run_number = run++;
         ctx.rng = Rng::stream(def.seed, ctx.run_number, Purpose::policy);
         ctx.host = &host;
+        const std::clock_t c0 = std::clock();
         const RunResult r = sim.run(*policy, ctx);
+        cpu_us += 1e6 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
         decisions += r.decisions;
         rounds += r.rounds;
         completion += r.completion_steps;
     }
     const auto n = static_cast<double>(state.iterations());
-    state.counters["us/decision"] =
-        benchmark::Counter(static_cast<double>(decisions) * 1e-6, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-    state.counters["us/round"] =
-        benchmark::Counter(static_cast<double>(rounds) * 1e-6, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+    // CPU time of this thread (the machine is shared): microseconds per decision and per round.
+    state.counters["cpu_us/decision"] = cpu_us / static_cast<double>(decisions);
+    state.counters["cpu_us/round"] = cpu_us / static_cast<double>(rounds);
     state.counters["decisions/run"] = static_cast<double>(decisions) / n;
     state.counters["completion"] = completion / n;
 }

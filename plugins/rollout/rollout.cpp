@@ -64,8 +64,11 @@ public:
         if (horizon_ < 0) throw std::invalid_argument("rollout: horizon must be >= 0 (0 = k)");
         if (!(gamma_ > 0 && gamma_ <= 1)) throw std::invalid_argument("rollout: gamma must be in (0, 1]");
         if (base_spec_ == "rollout") throw std::invalid_argument("rollout: base=rollout would recurse");
+        // Other keys go to the base; `base.K=V` passes K even when the rollout uses K itself.
         for (const auto& [k, v] : cfg.values)
-            if (!own_key(k)) base_cfg_.values[k] = v;
+            if (!own_key(k) && k.rfind("base.", 0) != 0) base_cfg_.values[k] = v;
+        for (const auto& [k, v] : cfg.values)
+            if (k.rfind("base.", 0) == 0 && k.size() > 5) base_cfg_.values[k.substr(5)] = v;
     }
 
     void begin_run(const RunContext& ctx) override {
