@@ -18,65 +18,52 @@ const char* to_string(RunStatus s) noexcept {
 
 Simulation::Simulation(const ScenarioInfo& info) : info_(info) {}
 
-void Simulation::reset(const TaskField& field) {
-    protocol_.reset();  // set_protocol() after reset() switches it on for this run
+void Simulation::clear_run(const TaskField& field, Tick start) {
+    protocol_.reset();  // set_protocol() after reset() switches it on; sandboxes stay ideal
     field_ = field;
+    const auto n = robots_.size();
+    committed_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) committed_[i] = robots_[i].hop_target;
+    pause_since_.assign(n, 0);
+    resume_pending_.assign(n, 0);
+    queue_.clear();
+    now_ = start;
+    round_at_ = -1;
+    wait_ticks_ = hold_ticks_ = 0;
+    paused_count_ = finished_count_ = 0;
+    hops_done_ = 0;
+    work_ticks_done_ = 0;
+    ended_ = false;
+    result_ = RunResult{};
+    result_.total_load = field_.total();
+    result_.trace_hash = 0xcbf29ce484222325ULL;
+    for (std::size_t s = 1; s < tasks_.size(); ++s) result_.tasks_done += tasks_[s].status == TaskStatus::done;
+    lowest_free_ = 1;
+    while (lowest_free_ <= info_.segments && tasks_[static_cast<std::size_t>(lowest_free_)].status != TaskStatus::free)
+        ++lowest_free_;
+    // A generous cap: ten times one robot doing every task and walking the whole line.
+    time_cap_ = start + 10 * (result_.total_load + static_cast<long long>(info_.segments) * info_.move_steps + 100) * kTicksPerStep;
+}
+
+void Simulation::reset(const TaskField& field) {
     const auto n = static_cast<std::size_t>(info_.robots);
     robots_.assign(n, RobotView{});
     for (std::size_t i = 0; i < n; ++i) robots_[i].id = static_cast<int>(i);
     tasks_.assign(static_cast<std::size_t>(info_.segments) + 1, TaskView{});
     tasks_[0].status = TaskStatus::done;  // segment 0 is the start: no task
-    committed_.assign(n, 0);
-    pause_since_.assign(n, 0);
-    resume_pending_.assign(n, 0);
-    queue_.clear();
-    now_ = 0;
-    round_at_ = -1;
-    wait_ticks_ = hold_ticks_ = 0;
-    lowest_free_ = 1;
-    paused_count_ = finished_count_ = 0;
-    hops_done_ = 0;
-    work_ticks_done_ = 0;
-    ended_ = false;
-    result_ = RunResult{};
-    result_.total_load = field_.total();
-    result_.trace_hash = 0xcbf29ce484222325ULL;
-    // A generous cap: ten times one robot doing every task and walking the whole line.
-    time_cap_ = 10 * (result_.total_load + static_cast<long long>(info_.segments) * info_.move_steps + 100) * kTicksPerStep;
+    clear_run(field, 0);
     for (std::size_t i = 0; i < n; ++i) become_free(static_cast<int>(i));
 }
 
 void Simulation::restore(const Observation& obs, const TaskField& field) {
-    protocol_.reset();  // a lookahead model assumes ideal communication
-    field_ = field;
-    const auto n = obs.robots.size();
     robots_.assign(obs.robots.begin(), obs.robots.end());
     tasks_.assign(obs.tasks.begin(), obs.tasks.end());
-    committed_.resize(n);
-    pause_since_.assign(n, 0);
-    resume_pending_.assign(n, 0);
-    queue_.clear();
-    now_ = obs.now;
-    round_at_ = -1;
-    wait_ticks_ = hold_ticks_ = 0;
-    paused_count_ = finished_count_ = 0;
-    hops_done_ = 0;
-    work_ticks_done_ = 0;
-    ended_ = false;
-    result_ = RunResult{};
-    result_.total_load = field_.total();
-    result_.trace_hash = 0xcbf29ce484222325ULL;
-    result_.tasks_done = 0;
-    for (std::size_t s = 1; s < tasks_.size(); ++s) result_.tasks_done += tasks_[s].status == TaskStatus::done;
-    lowest_free_ = 1;
-    while (lowest_free_ <= info_.segments && tasks_[static_cast<std::size_t>(lowest_free_)].status != TaskStatus::free)
-        ++lowest_free_;
-    time_cap_ = now_ + 10 * (result_.total_load + static_cast<long long>(info_.segments) * info_.move_steps + 100) * kTicksPerStep;
+    clear_run(field, obs.now);
+    const auto n = robots_.size();
     const Tick hop = static_cast<Tick>(info_.move_steps) * kTicksPerStep;
     for (std::size_t i = 0; i < n; ++i) {
         RobotView& rv = robots_[i];
         const int r = static_cast<int>(i);
-        committed_[i] = rv.hop_target;
         switch (rv.activity) {
             case Activity::moving:
                 queue_.push(std::max(now_, rv.since + hop), EventType::hop_arrive, r);

@@ -131,6 +131,7 @@ public:
     void set_time_cap(Tick cap) noexcept { time_cap_ = cap; }
 
 private:
+    void clear_run(const TaskField& field, Tick start);  // counters, queue, derived state
     void handle(const Event& e, Policy& policy, EventObserver* observer);
     void decision_round(Policy& policy, EventObserver* observer);
     void decide(int r, const Observation& obs, Policy& policy, EventObserver* observer);
