@@ -13,7 +13,8 @@ void add_policy_options(po::options_description& desc) {
         ("policy", po::value<std::string>()->value_name("P"), "policy plugin: a name (seqalloc policies) or a path to a .so")
         ("policy-opt", po::value<std::vector<std::string>>()->value_name("K=V")->composing(),
          "an option for the policy, repeatable (e.g. --policy-opt model=m.bin)")
-        ("model", po::value<std::string>()->value_name("FILE"), "shorthand for --policy-opt model=FILE");
+        ("model", po::value<std::string>()->value_name("FILE"), "shorthand for --policy-opt model=FILE")
+        ("base", po::value<std::string>()->value_name("P"), "shorthand for --policy-opt base=P (the rollout's base policy)");
 }
 
 PolicyConfig parse_policy_opts(const std::vector<std::string>& opts) {
@@ -35,6 +36,7 @@ LoadedPolicy load_policy(const po::variables_map& vm, const char* key) {
     if (vm.count("policy-opt")) opts = vm["policy-opt"].as<std::vector<std::string>>();
     out.spec.config = parse_policy_opts(opts);
     if (vm.count("model")) out.spec.config.values["model"] = vm["model"].as<std::string>();
+    if (vm.count("base")) out.spec.config.values["base"] = vm["base"].as<std::string>();
     for (const auto& [k, v] : out.spec.config.values)
         out.spec.config_text += (out.spec.config_text.empty() ? "" : ";") + k + "=" + v;
     out.spec.library = out.library.get();
