@@ -1,0 +1,24 @@
+-- Greedy, DQN, DQN + rollout, greedy + rollout per scenario and robot count, with the gap to
+-- the three lower bounds (issues 3 and 4). One row per policy configuration; the label names
+-- the base and the preset. Run: sqlite3 -markdown results/policies/policies.db < results/queries/policy_table.sql
+WITH labelled AS (
+    SELECT r.*,
+           CASE
+             WHEN r.policy = 'rollout' AND r.policy_config LIKE '%base=dqn%' THEN
+                  'dqn ' || CASE WHEN r.policy_config LIKE '%preset=iterated%' THEN 'iterated' ELSE 'paper' END || ' + rollout'
+             WHEN r.policy = 'rollout' THEN 'greedy + rollout'
+             WHEN r.policy = 'dqn' THEN 'dqn ' || CASE WHEN r.policy_config LIKE '%preset=iterated%' THEN 'iterated' ELSE 'paper' END
+             ELSE r.policy
+           END || CASE WHEN r.policy_config LIKE '%horizon=32%' THEN ' (m=32, s=4)' ELSE '' END AS label
+    FROM run r WHERE r.status = 'ok'
+)
+SELECT scenario, robots, label AS policy, count(*) AS n,
+       round(avg(completion_time), 1) AS mean,
+       round(sqrt((sum(completion_time * completion_time) - sum(completion_time) * sum(completion_time) / count(*)) / (count(*) - 1)), 1) AS sd,
+       round(avg(completion_time) - avg((SELECT value FROM lower_bound b WHERE b.run_id = l.run_id AND b.name = 'ideal')), 1) AS gap_ideal,
+       round(avg(completion_time) - avg((SELECT value FROM lower_bound b WHERE b.run_id = l.run_id AND b.name = 'greedy')), 1) AS gap_greedy_lb,
+       round(avg(completion_time) - avg((SELECT value FROM lower_bound b WHERE b.run_id = l.run_id AND b.name = 'dqn')), 1) AS gap_dqn_lb,
+       round(avg(wait_steps), 1) AS wait
+FROM labelled l
+GROUP BY scenario_hash, scenario, robots, label
+ORDER BY robots, scenario, min(run_id);
