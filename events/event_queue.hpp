@@ -47,36 +47,49 @@ constexpr bool runs_before(const Event& a, const Event& b) noexcept {
     return a.time < b.time || (a.time == b.time && a.order < b.order);
 }
 
-// The pending events are kept sorted, latest first, so the next event is popped from
-// the back. The list holds O(n_r) events (each robot has at most one pending action
-// event, plus rounds and messages in flight), where a sorted insert by binary search
-// and a short memmove beats a binary heap's sift-down; both give the same order.
+// The pending events are kept sorted, earliest first, in a buffer read from `head_`:
+// pop takes the front, push walks back from the end. A new event is usually the latest
+// (a hop or a task ends after everything already queued), so it moves past few others,
+// and the list holds O(n_r) events (one pending action event per robot, plus rounds and
+// messages in flight). Cheaper than a binary heap's sift at these sizes; same order.
 class EventQueue {
 public:
     void clear() noexcept {
-        pending_.clear();
+        buf_.clear();
+        head_ = 0;
         next_seq_ = 0;
     }
-    bool empty() const noexcept { return pending_.empty(); }
-    std::size_t size() const noexcept { return pending_.size(); }
-    const Event& top() const noexcept { return pending_.back(); }
+    bool empty() const noexcept { return head_ == buf_.size(); }
+    std::size_t size() const noexcept { return buf_.size() - head_; }
+    const Event& top() const noexcept { return buf_[head_]; }
 
     void push(Tick time, EventType type, std::int32_t robot = -1, std::int32_t arg = 0) {
         const Event e{time, (static_cast<std::uint64_t>(priority_of(type)) << 48) | next_seq_++, type, robot, arg};
-        // First position whose event runs before e: e goes just before it (latest first).
-        auto it = std::upper_bound(pending_.begin(), pending_.end(), e,
-                                   [](const Event& x, const Event& y) { return runs_before(y, x); });
-        pending_.insert(it, e);
+        if (head_ > 32 && head_ * 2 > buf_.size()) {  // drop the consumed prefix now and then
+            buf_.erase(buf_.begin(), buf_.begin() + static_cast<std::ptrdiff_t>(head_));
+            head_ = 0;
+        }
+        buf_.push_back(e);
+        std::size_t i = buf_.size() - 1;
+        while (i > head_ && runs_before(e, buf_[i - 1])) {
+            buf_[i] = buf_[i - 1];
+            --i;
+        }
+        buf_[i] = e;
     }
 
-    Event pop() {
-        const Event e = pending_.back();
-        pending_.pop_back();
+    Event pop() noexcept {
+        const Event e = buf_[head_++];
+        if (head_ == buf_.size()) {
+            buf_.clear();
+            head_ = 0;
+        }
         return e;
     }
 
 private:
-    std::vector<Event> pending_;
+    std::vector<Event> buf_;
+    std::size_t head_ = 0;
     std::uint64_t next_seq_ = 0;
 };
 
