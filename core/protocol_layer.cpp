@@ -125,7 +125,10 @@ void Simulation::protocol_decisions(Policy& policy, EventObserver* observer) {
             const auto si = static_cast<std::size_t>(s);
             if (!p.decided[si]) continue;
             if (!round.knows_action(d, s)) {
+                // The action did not arrive: estimate it with the policy itself, from what d
+                // knows (§IV-B: robot i estimates the others' actions with the base policy).
                 stale = true;
+                estimate_action(s, obs, policy);
                 continue;
             }
             p.obs_robots[si] = p.decided_view[si];
@@ -149,6 +152,36 @@ void Simulation::protocol_decisions(Policy& policy, EventObserver* observer) {
         p.decided[di] = 1;
         p.decided_view[di] = robots_[di];
     }
+}
+
+void Simulation::estimate_action(int s, const Observation& base, Policy& policy) {
+    ProtocolState& p = *protocol_;
+    const auto si = static_cast<std::size_t>(s);
+    Observation est = base;
+    est.robots = p.obs_robots;
+    est.tasks = p.obs_tasks;
+    est.self = s;
+    est.earlier = {};
+    est.round_index = 0;
+    RobotView& view = p.obs_robots[si];
+    view.activity = Activity::deciding;  // as d last knew it, about to decide
+    view.action_target = view.position;
+    ActionList guesses;
+    policy.rank(est, guesses);
+    for (const Action& a : guesses) {
+        const int target = view.position + a.forward;
+        if (a.forward < 0 || a.forward > info_.reach || target > info_.segments) continue;
+        if (a.take_task && (target == 0 || p.obs_tasks[static_cast<std::size_t>(target)].status != TaskStatus::free))
+            continue;
+        view.action_target = target;
+        if (a.take_task) {
+            view.task_segment = target;
+            p.obs_tasks[static_cast<std::size_t>(target)].status = TaskStatus::assigned;
+            p.obs_tasks[static_cast<std::size_t>(target)].holder = s;
+        }
+        break;
+    }
+    ++result_.comm.estimated_actions;
 }
 
 void Simulation::finish_protocol_stats() {

@@ -43,6 +43,7 @@ struct CommStats {
     double latency_p95_steps = 0;
     double protocol_wait_steps = 0;         // robot-steps free but waiting for the protocol
     std::uint64_t stale_decisions = 0;      // decided without some expected state or earlier action
+    std::uint64_t estimated_actions = 0;    // earlier robots' actions that did not arrive, estimated by the policy
 };
 
 struct RunResult {
@@ -138,6 +139,7 @@ private:
     void start_protocol_round();
     void protocol_decisions(Policy& policy, EventObserver* observer);
     void finish_protocol_stats();
+    void estimate_action(int s, const Observation& base, Policy& policy);
     void apply(int r, const Action& a);
     void try_hop(int r);
     void commit_hop(int r);

@@ -185,7 +185,8 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
                                  {"round_latency_mean", c.latency_mean_steps},
                                  {"round_latency_p95", c.latency_p95_steps},
                                  {"protocol_wait_steps", c.protocol_wait_steps},
-                                 {"stale_decisions", double(c.stale_decisions)}});
+                                 {"stale_decisions", double(c.stale_decisions)},
+                                 {"estimated_actions", double(c.estimated_actions)}});
     }
     if (!more.empty()) {
         if (!ins_extra_) ins_extra_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", 1));

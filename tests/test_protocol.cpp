@@ -48,7 +48,7 @@ TEST_CASE("heavy loss and delay: connectivity holds, no task is done twice, ever
     Rng pick(77);
     auto greedy = greedy_library().create({});
     RandomPolicy random;
-    std::uint64_t lost = 0, stale = 0;
+    std::uint64_t lost = 0, stale = 0, estimated = 0;
     for (int run = 0; run < 60; ++run) {
         ScenarioDef d = default_scenario();
         d.segments = 20 + static_cast<int>(pick.below(80));
@@ -71,9 +71,11 @@ TEST_CASE("heavy loss and delay: connectivity holds, no task is done twice, ever
         REQUIRE(r.tasks_done == d.segments);
         lost += r.comm.messages_lost;
         stale += r.comm.stale_decisions;
+        estimated += r.comm.estimated_actions;
     }
     CHECK(lost > 0);
     CHECK(stale > 0);
+    CHECK(estimated > 0);  // missing actions of earlier robots were estimated with the policy
 }
 
 TEST_CASE("delays make robots wait for the protocol, and that waiting is counted") {
