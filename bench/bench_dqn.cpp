@@ -45,34 +45,12 @@ void BM_Update64(benchmark::State& state) {
 }
 BENCHMARK(BM_Update64);
 
-class BenchHost final : public TrainerHost {
-public:
-    explicit BenchHost(const ScenarioDef& def) : c_(def, def.seed), info_(def.info()) {
-        static const PolicyLibrary greedy = PolicyLibrary::open(SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_greedy.so");
-        baseline_ = greedy.create({});
-    }
-    const ScenarioInfo& scenario() const override { return info_; }
-    std::uint64_t seed() const override { return c_.seed(); }
-    Policy& baseline() override { return *baseline_; }
-    CollectStats collect(Policy& b, const StateEncoder& e, std::size_t n, double g, std::vector<Transition>& out) override {
-        return c_.collect(b, e, n, g, out);
-    }
-    CollectStats evaluate(Policy& b, int runs) override { return c_.evaluate(b, runs); }
-    void progress(std::int64_t, std::int64_t, double) override {}
-    void log(const std::string&) override {}
-    void model_info(const std::string&) override {}
-
-private:
-    ExperienceCollector c_;
-    ScenarioInfo info_;
-    PolicyPtr baseline_;
-};
 
 // The paper preset: 10,000 greedy tuples collected, 20,000 updates, model written.
 void BM_TrainPaper(benchmark::State& state) {
     static const PolicyLibrary lib = PolicyLibrary::open(SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_dqn.so");
     for (auto _ : state) {
-        BenchHost host(default_scenario());
+        LocalTrainerHost host(default_scenario(), SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_greedy.so");
         PolicyConfig cfg;
         cfg.values = {{"preset", "paper"}};
         char err[256] = {0};

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/host_impl.hpp"
 #include "core/simulation.hpp"
 #include "core/task_field.hpp"
 
@@ -161,5 +162,13 @@ CollectStats ExperienceCollector::evaluate(Policy& behaviour, int runs) {
     if (st.runs > st.runs_not_ok) st.mean_completion = sum / static_cast<double>(st.runs - st.runs_not_ok);
     return st;
 }
+
+LocalTrainerHost::LocalTrainerHost(const ScenarioDef& def, const std::string& baseline_plugin)
+    : collector_(def, def.seed), info_(def.info()), baseline_(nullptr, nullptr) {
+    static KernelHost host;  // caches the plugin library for the process
+    baseline_ = host.create_policy(baseline_plugin, {});
+}
+
+LocalTrainerHost::~LocalTrainerHost() = default;
 
 }  // namespace seqalloc

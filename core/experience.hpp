@@ -12,6 +12,8 @@
 // decision; the realised load enters only through those rewards.
 #pragma once
 #include <cstdint>
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "core/scenario.hpp"
@@ -44,6 +46,33 @@ private:
     ScenarioDef def_;
     std::uint64_t seed_;
     std::uint64_t next_run_ = kTrainingRunBase;
+};
+
+// A TrainerHost without a database or a terminal: collects with ExperienceCollector,
+// uses the plugin at `baseline_plugin` (e.g. greedy) as the baseline, keeps the model
+// header it is told, prints nothing. For tests, benchmarks and embedding.
+class LocalTrainerHost final : public TrainerHost {
+public:
+    LocalTrainerHost(const ScenarioDef& def, const std::string& baseline_plugin);
+    ~LocalTrainerHost() override;
+
+    const ScenarioInfo& scenario() const override { return info_; }
+    std::uint64_t seed() const override { return collector_.seed(); }
+    Policy& baseline() override { return *baseline_; }
+    CollectStats collect(Policy& b, const StateEncoder& e, std::size_t n, double g, std::vector<Transition>& out) override {
+        return collector_.collect(b, e, n, g, out);
+    }
+    CollectStats evaluate(Policy& b, int runs) override { return collector_.evaluate(b, runs); }
+    void progress(std::int64_t, std::int64_t, double) override {}
+    void log(const std::string&) override {}
+    void model_info(const std::string& header) override { header_ = header; }
+    const std::string& model_header() const noexcept { return header_; }
+
+private:
+    ExperienceCollector collector_;
+    ScenarioInfo info_;
+    std::unique_ptr<Policy, void (*)(Policy*)> baseline_;
+    std::string header_;
 };
 
 }  // namespace seqalloc

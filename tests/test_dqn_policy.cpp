@@ -67,35 +67,12 @@ struct Recorder final : EventObserver {
     }
 };
 
-class TestHost final : public TrainerHost {
-public:
-    TestHost(const ScenarioDef& def) : c_(def, def.seed), info_(def.info()) {
-        static const PolicyLibrary greedy = PolicyLibrary::open(SEQALLOC_GREEDY_PLUGIN);
-        baseline_ = greedy.create({});
-    }
-    const ScenarioInfo& scenario() const override { return info_; }
-    std::uint64_t seed() const override { return c_.seed(); }
-    Policy& baseline() override { return *baseline_; }
-    CollectStats collect(Policy& b, const StateEncoder& e, std::size_t n, double g, std::vector<Transition>& out) override {
-        return c_.collect(b, e, n, g, out);
-    }
-    CollectStats evaluate(Policy& b, int runs) override { return c_.evaluate(b, runs); }
-    void progress(std::int64_t, std::int64_t, double) override {}
-    void log(const std::string&) override {}
-    void model_info(const std::string& t) override { header = t; }
-    std::string header;
-
-private:
-    ExperienceCollector c_;
-    ScenarioInfo info_;
-    PolicyPtr baseline_;
-};
 
 std::string train_once(const std::string& out, std::uint64_t seed, const char* preset = "paper",
                        const char* experiences = "600", const char* updates = "300") {
     ScenarioDef def = default_scenario();
     def.seed = seed;
-    TestHost host(def);
+    LocalTrainerHost host(def, SEQALLOC_GREEDY_PLUGIN);
     const PolicyLibrary lib = PolicyLibrary::open(SEQALLOC_DQN_PLUGIN);
     REQUIRE(lib.plugin().trainer != nullptr);
     PolicyConfig cfg;
@@ -106,7 +83,7 @@ std::string train_once(const std::string& out, std::uint64_t seed, const char* p
     const int rc = lib.plugin().trainer->train(&host, &cfg, out.c_str(), err, sizeof err);
     INFO(err);
     REQUIRE(rc == 0);
-    CHECK(host.header.find("tuples=") != std::string::npos);
+    CHECK(host.model_header().find("tuples=") != std::string::npos);
     return sha256_file_hex(out);
 }
 }  // namespace
