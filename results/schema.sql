@@ -71,7 +71,7 @@ CREATE VIEW IF NOT EXISTS run_vs_bound AS
     FROM run r JOIN lower_bound b ON b.run_id = r.run_id
     WHERE r.status = 'ok';
 CREATE VIEW IF NOT EXISTS summary AS
-    SELECT scenario, scenario_hash, policy, robots,
+    SELECT scenario, scenario_hash, policy, policy_config, robots,
            COUNT(*) AS n,
            AVG(completion_time) AS mean,
            CASE WHEN COUNT(*) > 1 THEN
@@ -81,4 +81,4 @@ CREATE VIEW IF NOT EXISTS summary AS
            MAX(completion_time) AS max,
            AVG(wait_steps) AS mean_wait_steps
     FROM run WHERE status = 'ok'
-    GROUP BY scenario_hash, scenario, policy, robots;
+    GROUP BY scenario_hash, scenario, policy, policy_config, robots;
