@@ -22,7 +22,8 @@ namespace {
 class Worker {
 public:
     Worker(const std::vector<ScenarioDef>& scenarios, const std::vector<PolicySpec>& policies)
-        : scenarios_(scenarios), policies_(policies), sims_(scenarios.size()), instances_(policies.size()) {}
+        : scenarios_(scenarios), policies_(policies), sims_(scenarios.size()), instances_(policies.size()),
+          estimators_(policies.size()) {}
 
     JobResult run(const Job& job) {
         const ScenarioDef& def = scenarios_[static_cast<std::size_t>(job.scenario)];
@@ -40,13 +41,23 @@ public:
         const auto t0 = std::chrono::steady_clock::now();
         field_.generate(sim->info(), def.seed, job.run_number);
         sim->reset(field_);
-        sim->set_protocol(def.comm, def.seed, job.run_number);
         RunContext ctx;
         ctx.scenario = &sim->info();
         ctx.seed = def.seed;
         ctx.run_number = job.run_number;
         ctx.rng = Rng::stream(def.seed, job.run_number, Purpose::policy);
         ctx.host = &host_;
+        Policy* estimator = nullptr;
+        if (def.comm.mode != comm::CommMode::ideal) {
+            // A second instance estimates missing actions, so the live one (and anything
+            // recording its decisions) sees only the decisions of the robot it serves.
+            auto& est = estimators_[static_cast<std::size_t>(job.policy)];
+            if (!est) est = policies_[static_cast<std::size_t>(job.policy)].library->create(
+                            policies_[static_cast<std::size_t>(job.policy)].config);
+            est->begin_run(ctx);
+            estimator = est.get();
+        }
+        sim->set_protocol(def.comm, def.seed, job.run_number, estimator);
         JobResult out;
         out.job = job;
         try {
@@ -66,6 +77,7 @@ private:
     std::vector<ScenarioInfo> infos_;
     std::vector<std::unique_ptr<Simulation>> sims_;
     std::vector<PolicyPtr> instances_;
+    std::vector<PolicyPtr> estimators_;
     TaskField field_;
     KernelHost host_;
 };

@@ -1,5 +1,6 @@
 #include "core/host_impl.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -56,12 +57,11 @@ void sample_field(const Observation& obs, Rng& rng, TaskField& out) {
             out.load[static_cast<std::size_t>(s)] = static_cast<std::int32_t>(t.done_load);
             continue;
         }
-        // Work already spent on this task, if someone is on it (then it lasts longer).
+        // Work already spent on this task, if someone is on it (then it lasts longer). Found
+        // from the robots, not the task's holder: under a protocol the two may disagree.
         Tick elapsed = -1;
-        if (t.holder >= 0) {
-            const RobotView& h = obs.robots[static_cast<std::size_t>(t.holder)];
-            if (h.activity == Activity::working && h.task_segment == s) elapsed = obs.now - h.work_started;
-        }
+        for (const RobotView& h : obs.robots)
+            if (h.activity == Activity::working && h.task_segment == s) elapsed = std::max(elapsed, obs.now - h.work_started);
         std::int32_t load = 0;
         for (int attempt = 0; attempt < 64; ++attempt) {
             const bool leaks = rng.uniform() < info.p_leak;

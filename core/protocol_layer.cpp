@@ -11,13 +11,15 @@
 
 namespace seqalloc {
 
-void Simulation::set_protocol(const comm::CommConfig& config, std::uint64_t seed, std::uint64_t run) {
+void Simulation::set_protocol(const comm::CommConfig& config, std::uint64_t seed, std::uint64_t run,
+                              Policy* estimator) {
     if (config.mode == comm::CommMode::ideal) {
         protocol_.reset();
         return;
     }
-    protocol_ = std::make_shared<ProtocolState>(config, info_.robots, seed, run);
+    protocol_.state = std::make_shared<ProtocolState>(config, info_.robots, seed, run);
     auto& p = *protocol_;
+    p.estimator = estimator;
     const auto n = robots_.size();
     p.known_robots.assign(n, robots_);  // everyone starts knowing the start: all at segment 0
     p.known_tasks.assign(n, tasks_);
@@ -167,7 +169,7 @@ void Simulation::estimate_action(int s, const Observation& base, Policy& policy)
     view.activity = Activity::deciding;  // as d last knew it, about to decide
     view.action_target = view.position;
     ActionList guesses;
-    policy.rank(est, guesses);
+    (p.estimator ? *p.estimator : policy).rank(est, guesses);
     for (const Action& a : guesses) {
         const int target = view.position + a.forward;
         if (a.forward < 0 || a.forward > info_.reach || target > info_.segments) continue;

@@ -17,6 +17,7 @@ struct ProtocolState {
     Rng access;
     Tick busy_until = -1;            // end of the round under way
     int pending = 0;                 // deciders of that round that have not decided yet
+    Policy* estimator = nullptr;     // second policy instance for missing actions (may be null)
     comm::ChainRound round;
     std::vector<RobotView> snap_robots;   // the world when the round started (what states carry)
     std::vector<TaskView> snap_tasks;

@@ -41,8 +41,14 @@ void Simulation::clear_run(const TaskField& field, Tick start) {
     lowest_free_ = 1;
     while (lowest_free_ <= info_.segments && tasks_[static_cast<std::size_t>(lowest_free_)].status != TaskStatus::free)
         ++lowest_free_;
-    // A generous cap: ten times one robot doing every task and walking the whole line.
-    time_cap_ = start + 10 * (result_.total_load + static_cast<long long>(info_.segments) * info_.move_steps + 100) * kTicksPerStep;
+    // A generous cap: ten times one robot doing every task and walking the whole line
+    // (saturated: extreme but valid inputs must not overflow the tick type).
+    const double cap_steps =
+        10.0 * (static_cast<double>(result_.total_load) + static_cast<double>(info_.segments) * info_.move_steps + 100.0);
+    const double max_ticks = static_cast<double>(std::numeric_limits<Tick>::max() / 4);
+    time_cap_ = cap_steps * kTicksPerStep >= max_ticks - static_cast<double>(start)
+                    ? static_cast<Tick>(max_ticks)
+                    : start + static_cast<Tick>(cap_steps) * kTicksPerStep;
 }
 
 void Simulation::reset(const TaskField& field) {
@@ -58,6 +64,23 @@ void Simulation::reset(const TaskField& field) {
 void Simulation::restore(const Observation& obs, const TaskField& field) {
     robots_.assign(obs.robots.begin(), obs.robots.end());
     tasks_.assign(obs.tasks.begin(), obs.tasks.end());
+    // With a protocol the Observation may pair an old robot state with newer task status:
+    // make them agree, so no task is done twice and none is held by nobody.
+    for (RobotView& rv : robots_) {
+        if (rv.task_segment < 1 || rv.task_segment > info_.segments) {
+            rv.task_segment = -1;
+            if (rv.activity == Activity::working) rv.activity = Activity::deciding;
+            continue;
+        }
+        TaskView& t = tasks_[static_cast<std::size_t>(rv.task_segment)];
+        if (t.status == TaskStatus::done) {
+            rv.task_segment = -1;
+            if (rv.activity == Activity::working) rv.activity = Activity::deciding;
+        } else {
+            t.status = TaskStatus::assigned;
+            t.holder = rv.id;
+        }
+    }
     clear_run(field, obs.now);
     const auto n = robots_.size();
     const Tick hop = static_cast<Tick>(info_.move_steps) * kTicksPerStep;
@@ -128,7 +151,10 @@ bool Simulation::advance(Policy& policy, Tick until, EventObserver* observer) {
             result_.completion_steps = to_steps(now_);
             break;
         }
-        if (queue_.top().time > until) return true;
+        if (queue_.top().time > until) {
+            now_ = std::max(now_, until);  // time passes even when nothing happens in it
+            return true;
+        }
         const Event e = queue_.pop();
         if (e.time > time_cap_) {
             ended_ = true;
@@ -175,6 +201,11 @@ void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer)
     switch (e.type) {
         case EventType::task_complete: {
             auto& t = tasks_[static_cast<std::size_t>(e.arg)];
+            if (t.status == TaskStatus::done) {  // only in a sandbox built from stale knowledge
+                rv.task_segment = -1;
+                become_free(r);
+                break;
+            }
             t.status = TaskStatus::done;
             t.done_load = static_cast<float>(field_.load[static_cast<std::size_t>(e.arg)]);
             work_ticks_done_ += static_cast<Tick>(field_.load[static_cast<std::size_t>(e.arg)]) * kTicksPerStep;

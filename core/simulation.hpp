@@ -91,8 +91,11 @@ public:
     // Make information travel as messages (issue 5, docs/protocols.md): decision rounds
     // run the chain or ALOHA protocol and each robot decides, when its information has
     // arrived, on what it has received. comm = ideal (the default) switches it off.
-    void set_protocol(const comm::CommConfig& config, std::uint64_t seed, std::uint64_t run);
-    bool protocol_on() const noexcept { return protocol_ != nullptr; }
+    // `estimator` (optional) is a second instance of the run's policy, used to estimate an
+    // earlier robot's action that did not arrive, so the live policy sees only real decisions.
+    void set_protocol(const comm::CommConfig& config, std::uint64_t seed, std::uint64_t run,
+                      Policy* estimator = nullptr);
+    bool protocol_on() const noexcept { return static_cast<bool>(protocol_); }
 
     // Apply an action for a robot that is deciding now, as a decision round would.
     Rejection force(int r, const Action& a);
@@ -171,7 +174,23 @@ private:
     int finished_count_ = 0;
     bool ended_ = false;
     RunResult result_;
-    std::shared_ptr<ProtocolState> protocol_;  // null in ideal mode; a copy (sandbox) drops it
+    // Null in ideal mode. A copy of a Simulation (a lookahead model) models ideal
+    // communication: copying drops the protocol state instead of sharing it.
+    struct ProtocolHandle {
+        std::shared_ptr<ProtocolState> state;
+        ProtocolHandle() = default;
+        ProtocolHandle(const ProtocolHandle&) noexcept {}
+        ProtocolHandle& operator=(const ProtocolHandle&) noexcept {
+            state.reset();
+            return *this;
+        }
+        ProtocolHandle(ProtocolHandle&&) noexcept = default;
+        ProtocolHandle& operator=(ProtocolHandle&&) noexcept = default;
+        ProtocolState* operator->() const noexcept { return state.get(); }
+        ProtocolState& operator*() const noexcept { return *state; }
+        explicit operator bool() const noexcept { return state != nullptr; }
+        void reset() noexcept { state.reset(); }
+    } protocol_;
     // Scratch reused across rounds (no allocation in the steady state).
     std::vector<int> deciders_;
     std::vector<Action> round_actions_;

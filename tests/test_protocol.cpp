@@ -1,5 +1,6 @@
 // The protocol layer in the kernel (issue 5): decisions on what arrived.
 #include <catch2/catch.hpp>
+#include <cstdlib>
 
 #include "core/batch_runner.hpp"
 #include "core/scenario.hpp"
@@ -41,6 +42,23 @@ TEST_CASE("zero loss and zero delay give exactly the ideal run (same trace hash)
                 CHECK(b.comm.protocol_wait_steps == 0.0);
             }
         }
+    }
+}
+
+TEST_CASE("chain mode with zero loss and delay traces like ideal mode for a lookahead policy too") {
+    // The rollout builds sandboxes from the Observation: in chain mode every robot holds
+    // the whole state, so its Observation (and its choices) equal the ideal ones.
+    setenv("SEQALLOC_PLUGIN_PATH", SEQALLOC_TEST_PLUGIN_DIR, 0);  // the rollout loads its base by name
+    static PolicyLibrary rollout = PolicyLibrary::open(std::string(SEQALLOC_TEST_PLUGIN_DIR) + "/seqalloc_rollout.so");
+    auto policy = rollout.create({});
+    ScenarioDef ideal = default_scenario();
+    ideal.segments = 60;
+    const ScenarioDef chain = with_comm(ideal, {{"comm", "chain"}});
+    for (std::uint64_t run = 0; run < 3; ++run) {
+        const RunResult a = simulate_one(ideal, *policy, run);
+        const RunResult b = simulate_one(chain, *policy, run);
+        CHECK(a.trace_hash == b.trace_hash);
+        CHECK(a.completion_steps == b.completion_steps);
     }
 }
 
