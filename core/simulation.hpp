@@ -95,7 +95,6 @@ public:
     // earlier robot's action that did not arrive, so the live policy sees only real decisions.
     void set_protocol(const comm::CommConfig& config, std::uint64_t seed, std::uint64_t run,
                       Policy* estimator = nullptr);
-    bool protocol_on() const noexcept { return static_cast<bool>(protocol_); }
 
     // Apply an action for a robot that is deciding now, as a decision round would.
     Rejection force(int r, const Action& a);
@@ -111,7 +110,6 @@ public:
     // after `until`. Returns true while the run goes on. (Used by lookahead sandboxes.)
     bool advance(Policy& policy, Tick until, EventObserver* observer = nullptr);
     bool ended() const noexcept { return ended_; }
-    const RunResult& result() const noexcept { return result_; }
 
     // Read access for observers, tests and the result store.
     const ScenarioInfo& info() const noexcept { return info_; }
@@ -119,7 +117,6 @@ public:
     const std::vector<RobotView>& robots() const noexcept { return robots_; }
     const std::vector<TaskView>& tasks() const noexcept { return tasks_; }
     const TaskField& field() const noexcept { return field_; }
-    int lowest_free_task() const noexcept { return lowest_free_; }
 
     // The connectivity rule: could robot r stand on segment x (its next hop) without
     // opening a gap of more than k segments behind it, given the others' committed

@@ -39,8 +39,6 @@ struct Event {
     std::int32_t robot = -1;
     std::int32_t arg = 0;
 
-    std::uint8_t priority() const noexcept { return static_cast<std::uint8_t>(order >> 48); }
-    std::uint64_t seq() const noexcept { return order & ((1ULL << 48) - 1); }
 };
 
 constexpr bool runs_before(const Event& a, const Event& b) noexcept {

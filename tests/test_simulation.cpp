@@ -95,13 +95,10 @@ TEST_CASE("invariants hold on every event of many random runs") {
         INFO("run " << run << " robots " << d.robots << " k " << k << " segments " << d.segments);
         REQUIRE(r.status == RunStatus::ok);
         REQUIRE(r.tasks_done == d.segments);
-        const ScenarioInfo info = d.info();
         // Never faster than walking the line and sharing the realised work perfectly.
         REQUIRE(r.completion_steps >= d.segments * d.move_steps + double(r.total_load) / d.robots - 1e-9);
         total_events += chk.events;
         invalid += static_cast<long>(r.invalid_actions);
-        Simulation probe(info);
-        (void)probe;
     }
     CHECK(total_events > 100000);
     CHECK(invalid > 0);  // the random policy did exercise the checks
