@@ -133,7 +133,16 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
 
     // One multi-row INSERT per table and run: a third of the statement executions of
     // row-by-row inserts (the bulk of the storage cost at tens of thousands of runs/s).
-    const auto params = s.params();
+    // The parameters are the same for every run of a scenario: format them once.
+    if (params_for_ != rec.scenario || params_hash_ != rec.scenario_hash || params_seed_ != s.seed ||
+        params_name_ != s.name) {
+        params_ = s.params();
+        params_for_ = rec.scenario;
+        params_hash_ = rec.scenario_hash;
+        params_seed_ = s.seed;
+        params_name_ = s.name;
+    }
+    const auto& params = params_;
     if (params_rows_ != params.size()) {  // comm keys add rows when comm != ideal
         params_rows_ = params.size();
         ins_param_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("run_param", params_rows_));

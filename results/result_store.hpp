@@ -82,6 +82,11 @@ private:
     std::unique_ptr<SQLite::Database> db_;
     std::unique_ptr<SQLite::Statement> ins_run_, ins_param_, ins_bound_, ins_scalar_, ins_extra_;
     std::size_t params_rows_ = 0;
+    // Cache of the last scenario's run_param rows (the writer formats them once per scenario).
+    const ScenarioDef* params_for_ = nullptr;
+    std::string params_hash_, params_name_;
+    std::uint64_t params_seed_ = 0;
+    std::vector<std::pair<std::string, std::string>> params_;
 };
 
 // Build provenance recorded with every campaign.
