@@ -6,6 +6,7 @@
 #include "core/scenario.hpp"
 #include "core/simulation.hpp"
 #include "core/task_field.hpp"
+#include "events/event_queue.hpp"
 
 using namespace seqalloc;
 
@@ -50,5 +51,51 @@ static void BM_GreedyRun(benchmark::State& state) {
     state.counters["events/run"] = static_cast<double>(events) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_GreedyRun)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
+
+// The floor under a run: what any kernel of this model must do besides its own
+// bookkeeping. A case-1 greedy run draws one task field, asks the policy ~500 times
+// (one decision per action applied) and pops ~2,300 events (1,500 of them hops: 5
+// robots x 300 segments). These three, measured alone, bound the kernel from below.
+
+// One decision: the greedy plugin ranks its actions on a real Observation.
+static void BM_GreedyDecision(benchmark::State& state) {
+    const ScenarioInfo info = default_scenario().info();
+    auto policy = greedy().create(PolicyConfig{});
+    Simulation sim(info);
+    TaskField field;
+    field.generate(info, 1, 0);
+    sim.reset(field);
+    Observation obs;
+    obs.scenario = &sim.info();
+    obs.robots = sim.robots();
+    obs.tasks = sim.tasks();
+    ActionList out;
+    int self = 0;
+    for (auto _ : state) {
+        obs.self = self;
+        self = self == info.robots - 1 ? 0 : self + 1;
+        out.clear();
+        policy->rank(obs, out);
+        benchmark::DoNotOptimize(out.data());
+    }
+}
+BENCHMARK(BM_GreedyDecision);
+
+// One event through the future event list at a run's size (one pending event per robot
+// plus a round): pop the earliest, push the robot's next one to 1-25 steps later.
+static void BM_QueueEvent(benchmark::State& state) {
+    EventQueue q;
+    Rng rng(7);
+    std::vector<Tick> delay(4096);  // drawn beforehand: the loop times the queue alone
+    for (Tick& d : delay) d = static_cast<Tick>(1 + rng.below(25)) * kTicksPerStep;
+    for (int r = 0; r < 6; ++r) q.push(delay[static_cast<std::size_t>(r)], EventType::hop_arrive, r);
+    std::size_t i = 0;
+    for (auto _ : state) {
+        const Event e = q.pop();
+        q.push(e.time + delay[i++ & 4095], e.type, e.robot);
+        benchmark::DoNotOptimize(e.time);
+    }
+}
+BENCHMARK(BM_QueueEvent);
 
 BENCHMARK_MAIN();
