@@ -57,7 +57,8 @@ BENCHMARK(BM_GreedyRun)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
 // (one decision per action applied) and pops ~2,300 events (1,500 of them hops: 5
 // robots x 300 segments). These three, measured alone, bound the kernel from below.
 
-// One decision: the greedy plugin ranks its actions on a real Observation.
+// One decision: the greedy plugin ranks its actions on the start state of case 1 (its
+// cheapest path, every task free: a lower bound on a mid-run decision).
 static void BM_GreedyDecision(benchmark::State& state) {
     const ScenarioInfo info = default_scenario().info();
     auto policy = greedy().create(PolicyConfig{});

@@ -18,6 +18,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Steps the index of a Cartesian product to the next combination, last dimension fastest;
+// false after the last one.
+template <class Dims>
+bool next_combination(std::vector<std::size_t>& idx, const Dims& dims) {
+    for (std::size_t d = dims.size(); d-- > 0;) {
+        if (++idx[d] < dims[d].values.size()) return true;
+        idx[d] = 0;
+    }
+    return false;
+}
+
 std::string trim(const std::string& s) {
     const auto b = s.find_first_not_of(" \t\r");
     if (b == std::string::npos) return "";
@@ -340,25 +351,9 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir, co
                     c.runs.push_back({c.runs.size(), point_index, r, key});
                 }
                 if (any) c.points.push_back(std::move(p));
-                // next policy-option combination
-                pmore = false;
-                for (std::size_t d = pdims.size(); d-- > 0;) {
-                    if (++pidx[d] < pdims[d].values.size()) {
-                        pmore = true;
-                        break;
-                    }
-                    pidx[d] = 0;
-                }
+                pmore = next_combination(pidx, pdims);
             }
-            // next generic combination (last dim fastest)
-            more = false;
-            for (std::size_t d = dims.size(); d-- > 0;) {
-                if (++idx[d] < dims[d].values.size()) {
-                    more = true;
-                    break;
-                }
-                idx[d] = 0;
-            }
+            more = next_combination(idx, dims);
         }
     }
     return c;

@@ -167,9 +167,9 @@ bool Simulation::advance(Policy& policy, Tick until, EventObserver* observer) {
         // The trace covers the physical run (moves, tasks, rounds, decisions), not the
         // protocol's messages: zero-delay, lossless protocols then trace like ideal mode.
         if (e.type != EventType::message_deliver && e.type != EventType::protocol_timer)
-        trace(static_cast<std::uint64_t>(e.time), (static_cast<std::uint64_t>(e.type) << 40) ^
-                                                      (static_cast<std::uint64_t>(static_cast<std::uint32_t>(e.robot)) << 20) ^
-                                                      static_cast<std::uint64_t>(static_cast<std::uint32_t>(e.arg)));
+            trace(static_cast<std::uint64_t>(e.time), (static_cast<std::uint64_t>(e.type) << 40) ^
+                                                          (static_cast<std::uint64_t>(static_cast<std::uint32_t>(e.robot)) << 20) ^
+                                                          static_cast<std::uint64_t>(static_cast<std::uint32_t>(e.arg)));
         handle(e, policy, observer);
         if (observer) observer->on_event(*this, e);
         finish_if_done();
