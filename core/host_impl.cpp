@@ -51,25 +51,29 @@ void sample_field(const Observation& obs, Rng& rng, TaskField& out) {
     const auto n = static_cast<std::size_t>(info.segments) + 1;
     out.load.assign(n, 0);
     out.leak.assign(n, 0);
+    // Work already spent on each task someone is on (then it lasts longer). Found from the
+    // robots, not the task's holder: under a protocol the two may disagree.
+    std::vector<Tick> elapsed(n, -1);
+    for (const RobotView& h : obs.robots)
+        if (h.activity == Activity::working && h.task_segment >= 1 && h.task_segment <= info.segments) {
+            Tick& e = elapsed[static_cast<std::size_t>(h.task_segment)];
+            e = std::max(e, obs.now - h.work_started);
+        }
     for (int s = 1; s <= info.segments; ++s) {
         const TaskView& t = obs.tasks[static_cast<std::size_t>(s)];
         if (t.status == TaskStatus::done) {
             out.load[static_cast<std::size_t>(s)] = static_cast<std::int32_t>(t.done_load);
             continue;
         }
-        // Work already spent on this task, if someone is on it (then it lasts longer). Found
-        // from the robots, not the task's holder: under a protocol the two may disagree.
-        Tick elapsed = -1;
-        for (const RobotView& h : obs.robots)
-            if (h.activity == Activity::working && h.task_segment == s) elapsed = std::max(elapsed, obs.now - h.work_started);
+        const Tick spent = elapsed[static_cast<std::size_t>(s)];
         std::int32_t load = 0;
         for (int attempt = 0; attempt < 64; ++attempt) {
-            const bool leaks = rng.uniform() < info.p_leak;
-            load = TaskField::draw_load(leaks ? info.mu_leak : info.base_mean(s), info.alpha, rng);
-            if (static_cast<Tick>(load) * kTicksPerStep > elapsed) break;
+            bool leaks = false;
+            load = TaskField::draw_prior(info, s, rng, rng, leaks);
+            if (static_cast<Tick>(load) * kTicksPerStep > spent) break;
         }
-        if (static_cast<Tick>(load) * kTicksPerStep <= elapsed)
-            load = static_cast<std::int32_t>(elapsed / kTicksPerStep + 1);  // the prior's tail is exhausted
+        if (static_cast<Tick>(load) * kTicksPerStep <= spent)
+            load = static_cast<std::int32_t>(spent / kTicksPerStep + 1);  // the prior's tail is exhausted
         out.load[static_cast<std::size_t>(s)] = load;
     }
 }

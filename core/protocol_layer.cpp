@@ -24,7 +24,6 @@ void Simulation::set_protocol(const comm::CommConfig& config, std::uint64_t seed
     p.known_robots.assign(n, robots_);  // everyone starts knowing the start: all at segment 0
     p.known_tasks.assign(n, tasks_);
     p.in_round.assign(n, 0);
-    p.decided.assign(n, 0);
     p.decided_view.assign(n, RobotView{});
     p.round_action_of.assign(n, -1);
 }
@@ -37,9 +36,8 @@ void Simulation::start_protocol_round() {
     if (deciders_.empty()) return;
     ++result_.rounds;
     ++result_.comm.rounds;
-    p.positions.assign(committed_.begin(), committed_.end());
-    const comm::CommGraph graph(p.positions, info_.reach);
-    const comm::ChainRequest req{p.positions, deciders_, now_, 0};
+    const comm::CommGraph graph(committed_, info_.reach);
+    const comm::ChainRequest req{committed_, deciders_, now_, 0};
     if (p.cfg.mode == comm::CommMode::chain) {
         p.round = comm::run_chain_round(req, graph, p.channel);
     } else {
@@ -49,7 +47,6 @@ void Simulation::start_protocol_round() {
     const comm::ChainRound& round = p.round;
     p.snap_robots = robots_;
     p.snap_tasks = tasks_;
-    std::fill(p.decided.begin(), p.decided.end(), 0);
     std::fill(p.round_action_of.begin(), p.round_action_of.end(), -1);
     round_actions_.clear();
     for (std::size_t i = 0; i < round.messages.size(); ++i) {
@@ -58,7 +55,8 @@ void Simulation::start_protocol_round() {
     }
     // One timer per distinct decision tick; deciders sharing a tick decide in one go, in
     // chain order, as one ideal round would.
-    std::vector<Tick> ticks;
+    std::vector<Tick>& ticks = p.timer_ticks;
+    ticks.clear();
     for (int d : deciders_) {
         p.in_round[static_cast<std::size_t>(d)] = 1;
         ++p.pending;
@@ -96,6 +94,14 @@ void Simulation::protocol_decisions(Policy& policy, EventObserver* observer) {
         // the actions of earlier deciders whose messages reached it.
         auto& known_r = p.known_robots[di];
         auto& known_t = p.known_tasks[di];
+        // A state message carries the sender's task window [pos - k, pos + 2k] (Fig. 7);
+        // every task behind the rear-most known robot is done. (Every window copies from
+        // the same snapshot, so their order does not matter.)
+        auto copy_window = [&](int pos) {
+            const int lo = std::max(1, pos - k), hi = std::min(info_.segments, pos + 2 * k);
+            for (int seg = lo; seg <= hi; ++seg) known_t[static_cast<std::size_t>(seg)] = p.snap_tasks[static_cast<std::size_t>(seg)];
+        };
+        copy_window(p.snap_robots[di].position);
         int lowest_known = robots_[di].position;
         bool stale = false;
         for (int s = 0; s < n; ++s) {
@@ -104,19 +110,11 @@ void Simulation::protocol_decisions(Policy& policy, EventObserver* observer) {
             if (round.knows_state(d, s)) {
                 known_r[si] = p.snap_robots[si];
                 lowest_known = std::min(lowest_known, p.snap_robots[si].position);
+                copy_window(p.snap_robots[si].position);
             } else if (round.state_expected.empty() || round.state_expected[di * static_cast<std::size_t>(n) + si]) {
                 stale = true;
             }
         }
-        // A state message carries the sender's task window [pos - k, pos + 2k] (Fig. 7);
-        // every task behind the rear-most known robot is done.
-        auto copy_window = [&](int pos) {
-            const int lo = std::max(1, pos - k), hi = std::min(info_.segments, pos + 2 * k);
-            for (int seg = lo; seg <= hi; ++seg) known_t[static_cast<std::size_t>(seg)] = p.snap_tasks[static_cast<std::size_t>(seg)];
-        };
-        copy_window(p.snap_robots[di].position);
-        for (int s = 0; s < n; ++s)
-            if (s != d && round.knows_state(d, s)) copy_window(p.snap_robots[static_cast<std::size_t>(s)].position);
         for (int seg = 1; seg < std::min(lowest_known, info_.segments + 1); ++seg)
             known_t[static_cast<std::size_t>(seg)] = p.snap_tasks[static_cast<std::size_t>(seg)];
         p.obs_robots = known_r;
@@ -125,7 +123,7 @@ void Simulation::protocol_decisions(Policy& policy, EventObserver* observer) {
         p.obs_earlier.clear();
         for (int s : round.decide_order) {
             const auto si = static_cast<std::size_t>(s);
-            if (!p.decided[si]) continue;
+            if (p.round_action_of[si] < 0) continue;  // not decided yet
             if (!round.knows_action(d, s)) {
                 // The action did not arrive: estimate it with the policy itself, from what d
                 // knows (§IV-B: robot i estimates the others' actions with the base policy).
@@ -151,7 +149,6 @@ void Simulation::protocol_decisions(Policy& policy, EventObserver* observer) {
         result_.comm.protocol_wait_steps += to_steps(now_ - robots_[di].since);
         p.round_action_of[di] = static_cast<int>(round_actions_.size());
         decide(d, obs, policy, observer);
-        p.decided[di] = 1;
         p.decided_view[di] = robots_[di];
     }
 }
@@ -168,13 +165,12 @@ void Simulation::estimate_action(int s, const Observation& base, Policy& policy)
     RobotView& view = p.obs_robots[si];
     view.activity = Activity::deciding;  // as d last knew it, about to decide
     view.action_target = view.position;
-    ActionList guesses;
+    ActionList& guesses = proposals_;  // free between decisions
+    guesses.clear();
     (p.estimator ? *p.estimator : policy).rank(est, guesses);
     for (const Action& a : guesses) {
+        if (local_rejection(view.position, a, p.obs_tasks) != Rejection::none) continue;
         const int target = view.position + a.forward;
-        if (a.forward < 0 || a.forward > info_.reach || target > info_.segments) continue;
-        if (a.take_task && (target == 0 || p.obs_tasks[static_cast<std::size_t>(target)].status != TaskStatus::free))
-            continue;
         view.action_target = target;
         if (a.take_task) {
             view.task_segment = target;

@@ -23,11 +23,11 @@ struct ProtocolState {
     std::vector<TaskView> snap_tasks;
     std::vector<std::vector<RobotView>> known_robots;  // per robot: last state received of each robot
     std::vector<std::vector<TaskView>> known_tasks;    // per robot: last task status it received
-    std::vector<std::uint8_t> in_round, decided;
+    std::vector<std::uint8_t> in_round;
     std::vector<RobotView> decided_view;  // a decider right after its decision (what its action message says)
     std::vector<int> round_action_of;     // index into round actions per robot, -1 before deciding
+    std::vector<Tick> timer_ticks;        // scratch: the round's distinct decision ticks
     std::vector<double> latencies;
-    std::vector<int> positions;
     std::vector<RobotView> obs_robots;
     std::vector<TaskView> obs_tasks;
     std::vector<Action> obs_earlier;

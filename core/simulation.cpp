@@ -123,9 +123,7 @@ Rejection Simulation::force(int r, const Action& a) {
     if (robots_[static_cast<std::size_t>(r)].activity != Activity::deciding) return Rejection::out_of_range;
     const Rejection why = check(r, a);
     if (why != Rejection::none) return why;
-    trace(0xdecull ^ static_cast<std::uint64_t>(r), static_cast<std::uint64_t>(a.index()));
-    ++result_.decisions;
-    apply(r, a);
+    commit_decision(r, a);
     return Rejection::none;
 }
 
@@ -260,14 +258,20 @@ bool Simulation::can_stand(int r, int x) const noexcept {
     return behind < 0 || x - behind <= info_.reach;
 }
 
-Rejection Simulation::check(int r, const Action& a) const noexcept {
-    const RobotView& me = robots_[static_cast<std::size_t>(r)];
-    const int target = me.position + a.forward;
+Rejection Simulation::local_rejection(int position, const Action& a, std::span<const TaskView> tasks) const noexcept {
+    const int target = position + a.forward;
     if (a.forward < 0 || a.forward > info_.reach || target > info_.segments) return Rejection::out_of_range;
     if (a.take_task) {
         if (target == 0) return Rejection::no_task_here;
-        if (tasks_[static_cast<std::size_t>(target)].status != TaskStatus::free) return Rejection::task_not_free;
+        if (tasks[static_cast<std::size_t>(target)].status != TaskStatus::free) return Rejection::task_not_free;
     }
+    return Rejection::none;
+}
+
+Rejection Simulation::check(int r, const Action& a) const noexcept {
+    const RobotView& me = robots_[static_cast<std::size_t>(r)];
+    if (const Rejection why = local_rejection(me.position, a, tasks_); why != Rejection::none) return why;
+    const int target = me.position + a.forward;
     // A task nobody holds must stay at or ahead of some robot's destination, or no robot
     // (moving forward only) could ever do it and the run could never end.
     int lowest = lowest_free_;
@@ -356,11 +360,15 @@ void Simulation::decide(int r, const Observation& obs, Policy& policy, EventObse
         ++result_.rejections[static_cast<std::size_t>(why)];
     }
     const Action act = chosen ? *chosen : Action{0, false};
-    trace(0xdecull ^ static_cast<std::uint64_t>(r), static_cast<std::uint64_t>(act.index()));
-    ++result_.decisions;
     round_actions_.push_back(act);
-    apply(r, act);
+    commit_decision(r, act);
     if (observer) observer->on_decision(*this, r, act);
+}
+
+void Simulation::commit_decision(int r, const Action& a) {
+    trace(0xdecull ^ static_cast<std::uint64_t>(r), static_cast<std::uint64_t>(a.index()));
+    ++result_.decisions;
+    apply(r, a);
 }
 
 void Simulation::apply(int r, const Action& a) {

@@ -14,8 +14,9 @@
 // rollout policy clones one as its lookahead model (docs/rollout.md).
 #pragma once
 #include <array>
-#include <memory>
 #include <cstdint>
+#include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -140,7 +141,11 @@ private:
     void protocol_decisions(Policy& policy, EventObserver* observer);
     void finish_protocol_stats();
     void estimate_action(int s, const Observation& base, Policy& policy);
+    void commit_decision(int r, const Action& a);  // trace it, count it, apply it
     void apply(int r, const Action& a);
+    // The rules of check() that need only the decider's position and the task status
+    // (also used on what a robot knows, to estimate a missing action).
+    Rejection local_rejection(int position, const Action& a, std::span<const TaskView> tasks) const noexcept;
     void try_hop(int r);
     void commit_hop(int r);
     void start_task(int r);

@@ -10,6 +10,12 @@ std::int32_t TaskField::draw_load(double mean, double alpha, Rng& rng) noexcept 
     return r < 1.0 ? 1 : (r > 1e9 ? 1000000000 : static_cast<std::int32_t>(r));
 }
 
+std::int32_t TaskField::draw_prior(const ScenarioInfo& info, int segment, Rng& leak_rng, Rng& load_rng,
+                                   bool& leaks) noexcept {
+    leaks = leak_rng.uniform() < info.p_leak;
+    return draw_load(leaks ? info.mu_leak : info.base_mean(segment), info.alpha, load_rng);
+}
+
 void TaskField::generate(const ScenarioInfo& info, std::uint64_t seed, std::uint64_t run) {
     Rng leak_rng = Rng::stream(seed, run, Purpose::leak);
     Rng load_rng = Rng::stream(seed, run, Purpose::task_load);
@@ -21,10 +27,9 @@ void TaskField::generate(const ScenarioInfo& info, Rng& leak_rng, Rng& load_rng)
     load.assign(n, 0);
     leak.assign(n, 0);
     for (int s = 1; s <= info.segments; ++s) {
-        const bool leaks = leak_rng.uniform() < info.p_leak;
+        bool leaks = false;
+        load[static_cast<std::size_t>(s)] = draw_prior(info, s, leak_rng, load_rng, leaks);
         leak[static_cast<std::size_t>(s)] = leaks ? 1 : 0;
-        const double mean = leaks ? info.mu_leak : info.base_mean(s);
-        load[static_cast<std::size_t>(s)] = draw_load(mean, info.alpha, load_rng);
     }
 }
 

@@ -8,7 +8,7 @@
 //   q.push(t, EventType::hop_arrive, robot);
 //   while (!q.empty()) { Event e = q.pop(); ... }
 #pragma once
-#include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -38,7 +38,6 @@ struct Event {
     EventType type = EventType::decision_round;
     std::int32_t robot = -1;
     std::int32_t arg = 0;
-
 };
 
 constexpr bool runs_before(const Event& a, const Event& b) noexcept {
