@@ -46,6 +46,46 @@ TEST_CASE("ALOHA slot outcome matches the finite-N formula", "[comm][aloha]") {
     CHECK(aloha::slot(5, 0.0, rng) == SlotOutcome::idle);
 }
 
+TEST_CASE("ALOHA simulate is slot() repeated on the same stream", "[comm][aloha]") {
+    for (auto [N, p] : {std::pair<std::uint64_t, double>{0, 0.3}, {1, 0.3}, {7, 0.2}, {1000, 1e-3}, {3, 1.0}, {3, 0.0}}) {
+        Rng a(31 + N), b(31 + N);
+        const AlohaCounts c = aloha::simulate(N, p, 2000, a);
+        AlohaCounts d;
+        d.slots = 2000;
+        for (int i = 0; i < 2000; ++i) {
+            switch (aloha::slot(N, p, b)) {
+                case SlotOutcome::idle: ++d.idle; break;
+                case SlotOutcome::success: ++d.success; break;
+                case SlotOutcome::collision: ++d.collision; break;
+            }
+        }
+        INFO("N = " << N << " p = " << p);
+        CHECK(c.idle == d.idle);
+        CHECK(c.success == d.success);
+        CHECK(c.collision == d.collision);
+        CHECK(a.uniform() == b.uniform());  // same draws consumed
+    }
+}
+
+TEST_CASE("Beacon estimate in one collision domain equals the exchange's beacon phase", "[comm][aloha]") {
+    // A clique: every robot hears every other, so robot 0 of exchange() sees what the
+    // estimator of estimate_contenders() sees, from the same draws.
+    CommConfig cfg;
+    for (int n : {1, 2, 5, 9}) {
+        std::vector<int> pos(static_cast<std::size_t>(n), 0);
+        CommGraph g(pos, 4);
+        for (std::uint64_t t = 0; t < 20; ++t) {
+            Rng a = Rng::stream(13, t, Purpose::medium_access), b = a;
+            const BeaconEstimate e = aloha::estimate_contenders(n, cfg, a);
+            const AlohaExchange x = aloha::exchange(g, cfg, b, nullptr, 0);
+            INFO("n = " << n << " t = " << t);
+            CHECK(e.slots == x.beacon_slots);
+            CHECK(e.n_hat == x.n_hat[0]);
+            CHECK(e.p == x.p[0]);
+        }
+    }
+}
+
 TEST_CASE("Beacon estimate picks p near 1/n for n contenders", "[comm][aloha]") {
     CommConfig cfg;  // 6 frames × 16 slots, q = 1/2 ... 1/64
     for (int n : {1, 2, 5, 10, 20, 40}) {

@@ -2,6 +2,8 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include "events/comm/channel.hpp"
 #include "events/comm/comm_config.hpp"
@@ -179,4 +181,23 @@ TEST_CASE("Config keys: parse, reject, validate, list", "[comm][links]") {
         CHECK(set_key(d, p[i].first, p[i].second));  // every key round-trips
     }
     CHECK(steps_to_ticks(0.0125) == 13);
+    // Fixed order and text (run_param storage and scenario hashes depend on them).
+    REQUIRE(p.size() == 19);
+    CHECK(p.front() == std::pair<std::string, std::string>{"comm", "ideal"});
+    CHECK(p[2] == std::pair<std::string, std::string>{"loss_rate", "0"});
+    CHECK(p[11] == std::pair<std::string, std::string>{"timeout", "0.05"});
+    CHECK(p.back() == std::pair<std::string, std::string>{"aloha_max_slots", "100000"});
+    CHECK(key_help().back().second == "aloha: cap on data slots of one exchange (default 100000)");
+    CommConfig e;
+    auto error_of = [&e](const char* key, const char* value) {
+        try {
+            set_key(e, key, value);
+        } catch (const ConfigError& x) {
+            return std::string(x.what());
+        }
+        return std::string();
+    };
+    CHECK(error_of("delay_dist", "gauss") == "delay_dist = gauss: must be one of constant | exponential | uniform");
+    CHECK(error_of("hop_delay", "1x") == "hop_delay = 1x: must be a number");
+    CHECK(error_of("aloha_max_slots", "2.5") == "aloha_max_slots = 2.5: must be an integer");
 }

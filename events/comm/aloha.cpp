@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 namespace seqalloc::comm {
 namespace aloha {
@@ -22,24 +21,33 @@ double geometric_skip(double log1m_p, Rng& rng) noexcept {
     return std::floor(std::log(u) / log1m_p);
 }
 
-}  // namespace
+// log(1 − p) where slot() needs it; for p ≤ 0 or p ≥ 1 it is not used (and not computed,
+// so no pole or domain error is raised).
+double log1m(double p) noexcept { return p <= 0 || p >= 1 ? 0.0 : std::log1p(-p); }
 
-SlotOutcome slot(std::uint64_t contenders, double p, Rng& rng) noexcept {
+// slot() with log1m_p = log1m(p) supplied, so a run of slots at one p computes it once.
+SlotOutcome slot(std::uint64_t contenders, double p, double log1m_p, Rng& rng) noexcept {
     if (contenders == 0 || p <= 0) return SlotOutcome::idle;
     if (p >= 1) return contenders == 1 ? SlotOutcome::success : SlotOutcome::collision;
     const double n = static_cast<double>(contenders);
-    const double l = std::log1p(-p);
-    const double first = geometric_skip(l, rng);
+    const double first = geometric_skip(log1m_p, rng);
     if (first >= n) return SlotOutcome::idle;
-    const double second = first + 1.0 + geometric_skip(l, rng);
+    const double second = first + 1.0 + geometric_skip(log1m_p, rng);
     return second >= n ? SlotOutcome::success : SlotOutcome::collision;
+}
+
+}  // namespace
+
+SlotOutcome slot(std::uint64_t contenders, double p, Rng& rng) noexcept {
+    return slot(contenders, p, log1m(p), rng);
 }
 
 AlohaCounts simulate(std::uint64_t contenders, double p, std::uint64_t slots, Rng& rng) noexcept {
     AlohaCounts c;
     c.slots = slots;
+    const double log1m_p = log1m(p);
     for (std::uint64_t i = 0; i < slots; ++i) {
-        switch (slot(contenders, p, rng)) {
+        switch (slot(contenders, p, log1m_p, rng)) {
             case SlotOutcome::idle: ++c.idle; break;
             case SlotOutcome::success: ++c.success; break;
             case SlotOutcome::collision: ++c.collision; break;
@@ -83,28 +91,64 @@ double ml_contenders(const std::vector<int>& idle, int slots_per_frame, int n_ma
     return best;
 }
 
-BeaconEstimate estimate_contenders(int n, const CommConfig& cfg, Rng& rng) {
-    BeaconEstimate e;
-    e.idle.assign(static_cast<std::size_t>(cfg.beacon_frames), 0);
-    bool heard_other = false;
+namespace {
+
+// The beacon phase's draws: frame f = 0 .. beacon_frames − 1 has beacon_slots slots, in
+// each of which every station beacons with q = 2^(−(f+1)): one draw per station, in
+// station order, whatever happened before (so the stream use does not depend on the
+// outcome). After each slot's draws, heard(f) reads who beaconed from tx (one entry per
+// station).
+template <class Heard>
+void beacon_draws(const CommConfig& cfg, Rng& rng, std::vector<std::uint8_t>& tx, Heard&& heard) {
     double q = 1.0;
     for (int f = 0; f < cfg.beacon_frames; ++f) {
         q *= 0.5;
         for (int s = 0; s < cfg.beacon_slots; ++s) {
-            // Station 0 is the estimator. Every station draws, so the stream use does not
-            // depend on the outcome.
-            const bool self = n > 0 && rng.bernoulli(q);
-            int others = 0;
-            for (int i = 1; i < n; ++i) others += rng.bernoulli(q) ? 1 : 0;
-            if (!self && others == 0) ++e.idle[static_cast<std::size_t>(f)];
-            if (!self && others == 1) heard_other = true;
+            for (std::uint8_t& t : tx) t = rng.bernoulli(q) ? 1 : 0;
+            heard(static_cast<std::size_t>(f));
         }
     }
-    e.slots = cfg.beacon_frames * cfg.beacon_slots;
-    // As in exchange(): having decoded another's beacon, the station knows n ≥ 2.
-    e.n_hat = std::max(ml_contenders(e.idle, cfg.beacon_slots), heard_other ? 2.0 : 1.0);
-    e.p = std::min(1.0, 1.0 / e.n_hat);
-    return e;
+}
+
+// What one station makes of the beacon phase.
+struct BeaconListener {
+    std::vector<int> idle;     // per frame: slots in which neither it nor anyone it hears beaconed
+    bool heard_other = false;  // decoded some other station's beacon
+
+    explicit BeaconListener(const CommConfig& cfg) : idle(static_cast<std::size_t>(cfg.beacon_frames), 0) {}
+
+    // One slot of frame f: `self` = it beaconed, `others` = how many of those it hears did.
+    // Half duplex: a station that beacons hears nothing.
+    void hear(std::size_t f, bool self, int others) noexcept {
+        if (!self && others == 0) ++idle[f];
+        if (!self && others == 1) heard_other = true;
+    }
+
+    BeaconEstimate estimate(const CommConfig& cfg) const {
+        BeaconEstimate e;
+        e.idle = idle;
+        e.slots = cfg.beacon_frames * cfg.beacon_slots;
+        // A station that decoded another's beacon knows it is not alone: n̂ ≥ 2, so p ≤ 1/2.
+        // Without this a robot estimating n̂ = 1 would send in every slot and, being half
+        // duplex, never hear its neighbours.
+        e.n_hat = std::max(ml_contenders(idle, cfg.beacon_slots), heard_other ? 2.0 : 1.0);
+        e.p = std::min(1.0, 1.0 / e.n_hat);
+        return e;
+    }
+};
+
+}  // namespace
+
+BeaconEstimate estimate_contenders(int n, const CommConfig& cfg, Rng& rng) {
+    // Station 0 is the estimator; it hears the n − 1 others.
+    std::vector<std::uint8_t> tx(static_cast<std::size_t>(std::max(n, 0)), 0);
+    BeaconListener self(cfg);
+    beacon_draws(cfg, rng, tx, [&](std::size_t f) {
+        int others = 0;
+        for (std::size_t i = 1; i < tx.size(); ++i) others += tx[i];
+        self.hear(f, !tx.empty() && tx[0], others);
+    });
+    return self.estimate(cfg);
 }
 
 AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel, Tick start) {
@@ -128,37 +172,26 @@ AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, 
     const int beacon_bytes = cfg.header_bytes;
     const int state_bytes = cfg.header_bytes + cfg.state_bytes;
 
-    // Beacon phase: all robots in the same slots; robot r counts a slot idle when nobody
-    // in its closed neighbourhood beaconed.
-    std::vector<std::vector<int>> idle(N, std::vector<int>(static_cast<std::size_t>(cfg.beacon_frames), 0));
+    // Beacon phase: all robots in the same slots; robot r hears its neighbours, so it
+    // counts a slot idle when nobody in its closed neighbourhood beaconed.
     std::vector<std::uint8_t> tx(N, 0);
-    std::vector<std::uint8_t> heard_other(N, 0);  // decoded some neighbour's beacon
-    double q = 1.0;
-    for (int f = 0; f < cfg.beacon_frames; ++f) {
-        q *= 0.5;
-        for (int s = 0; s < cfg.beacon_slots; ++s) {
-            for (std::size_t r = 0; r < N; ++r) {
-                tx[r] = rng.bernoulli(q) ? 1 : 0;
-                if (tx[r]) {
-                    ++x.counters.transmissions;
-                    x.counters.bytes += static_cast<std::uint64_t>(beacon_bytes);
-                }
+    std::vector<BeaconListener> listener(N, BeaconListener(cfg));
+    beacon_draws(cfg, rng, tx, [&](std::size_t f) {
+        for (std::size_t r = 0; r < N; ++r) {
+            if (tx[r]) {
+                ++x.counters.transmissions;
+                x.counters.bytes += static_cast<std::uint64_t>(beacon_bytes);
             }
-            for (std::size_t r = 0; r < N; ++r) {
-                int others = 0;
-                for (int o : nb[r]) others += tx[static_cast<std::size_t>(o)];
-                if (!tx[r] && others == 0) ++idle[r][static_cast<std::size_t>(f)];
-                if (!tx[r] && others == 1) heard_other[r] = 1;
-            }
+            int others = 0;
+            for (int o : nb[r]) others += tx[static_cast<std::size_t>(o)];
+            listener[r].hear(f, tx[r] != 0, others);
         }
-    }
+    });
     x.beacon_slots = cfg.beacon_frames * cfg.beacon_slots;
     for (std::size_t r = 0; r < N; ++r) {
-        // A robot that decoded another's beacon knows it is not alone: n̂ ≥ 2, so p ≤ 1/2.
-        // Without this a robot estimating n̂ = 1 would send in every slot and, being half
-        // duplex, never hear its neighbours.
-        x.n_hat[r] = std::max(ml_contenders(idle[r], cfg.beacon_slots), heard_other[r] ? 2.0 : 1.0);
-        x.p[r] = std::min(1.0, 1.0 / x.n_hat[r]);
+        const BeaconEstimate e = listener[r].estimate(cfg);
+        x.n_hat[r] = e.n_hat;
+        x.p[r] = e.p;
     }
 
     // Data phase. pending[r]: neighbours still missing r's state; missing[r]: neighbours
@@ -228,15 +261,7 @@ AlohaRound run_aloha_round(const ChainRequest& req, const CommGraph& graph, Chan
     out.round = run_action_passing(after, graph, channel, out.exchange.state_known, out.exchange.neighbour);
     out.round.start = req.start;
     if (out.round.decide_order.empty()) out.round.end = out.exchange.end;
-    RoundCounters& c = out.round.counters;
-    const RoundCounters& e = out.exchange.counters;
-    c.messages += e.messages;
-    c.messages_delivered += e.messages_delivered;
-    c.messages_lost += e.messages_lost;
-    c.transmissions += e.transmissions;
-    c.lost_tries += e.lost_tries;
-    c.collisions += e.collisions;
-    c.bytes += e.bytes;
+    out.round.counters += out.exchange.counters;
     return out;
 }
 

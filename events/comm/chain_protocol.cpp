@@ -5,16 +5,6 @@
 
 namespace seqalloc::comm {
 
-const char* to_string(MessageKind k) noexcept {
-    switch (k) {
-        case MessageKind::state: return "state";
-        case MessageKind::action: return "action";
-        case MessageKind::beacon: return "beacon";
-        case MessageKind::aloha_state: return "aloha_state";
-    }
-    return "?";
-}
-
 int ChainRound::stale_decisions() const noexcept {
     int stale = 0;
     for (std::size_t i = 0; i < decide_order.size(); ++i) {
@@ -69,7 +59,6 @@ struct Builder {
             const HopOutcome o = channel.send_hop(path[k], path[k + 1], t, b);
             round.messages.push_back(
                 MessageHop{kind, id, src, dst, path[k], path[k + 1], o.start, o.done, b, o.tries, states, actions, o.delivered});
-            ++round.counters.hops;
             round.counters.transmissions += static_cast<std::uint64_t>(o.tries);
             round.counters.lost_tries += static_cast<std::uint64_t>(o.delivered ? o.tries - 1 : o.tries);
             round.counters.bytes += static_cast<std::uint64_t>(o.tries) * static_cast<std::uint64_t>(b);

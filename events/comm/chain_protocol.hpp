@@ -41,8 +41,7 @@
 
 namespace seqalloc::comm {
 
-enum class MessageKind : std::uint8_t { state = 0, action = 1, beacon = 2, aloha_state = 3 };
-const char* to_string(MessageKind k) noexcept;
+enum class MessageKind : std::uint8_t { state = 0, action = 1 };
 
 // One hop of one message. A multi-hop message is several records with the same `message`.
 struct MessageHop {
@@ -63,11 +62,21 @@ struct RoundCounters {
     std::uint64_t messages = 0;            // logical messages
     std::uint64_t messages_delivered = 0;
     std::uint64_t messages_lost = 0;       // a hop gave up, or no route
-    std::uint64_t hops = 0;
     std::uint64_t transmissions = 0;       // every try on every hop (plus ALOHA slots sent)
     std::uint64_t lost_tries = 0;          // tries lost on the link (chain) / receptions lost (ALOHA)
     std::uint64_t collisions = 0;          // ALOHA: receptions destroyed by a collision
     std::uint64_t bytes = 0;               // every try counted
+
+    RoundCounters& operator+=(const RoundCounters& o) noexcept {
+        messages += o.messages;
+        messages_delivered += o.messages_delivered;
+        messages_lost += o.messages_lost;
+        transmissions += o.transmissions;
+        lost_tries += o.lost_tries;
+        collisions += o.collisions;
+        bytes += o.bytes;
+        return *this;
+    }
 };
 
 struct ChainRound {

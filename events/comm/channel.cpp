@@ -88,7 +88,6 @@ bool Channel::try_link(int from, int to, int bytes) {
 HopOutcome Channel::send_hop(int from, int to, Tick at, int bytes) {
     HopOutcome h;
     h.start = at;
-    h.bytes = bytes;
     const Tick air = airtime(bytes);
     for (int k = 0; k < cfg_.max_tries; ++k) {
         const Tick t = at + static_cast<Tick>(k) * timeout_;

@@ -48,7 +48,6 @@ class LinkLoss {
 public:
     // True when this transmission is lost; steps the link's Markov chain.
     bool lost(LossModel model, double loss_rate, const GilbertParams& ge, Rng& rng) noexcept;
-    bool bad() const noexcept { return state_ == 2; }
 
 private:
     std::uint8_t state_ = 0;  // 0 = not started, 1 = good, 2 = bad
@@ -58,7 +57,6 @@ struct HopOutcome {
     Tick start = 0;       // first try
     Tick done = 0;        // delivery tick if delivered, else the give-up tick
     int tries = 0;        // transmissions made (1..max_tries)
-    int bytes = 0;        // bytes of one transmission
     bool delivered = false;
 };
 
@@ -90,9 +88,7 @@ public:
 
     const CommConfig& config() const noexcept { return cfg_; }
     const ChannelStats& stats() const noexcept { return stats_; }
-    const GilbertParams& gilbert() const noexcept { return ge_; }
     LinkLoss& link(int a, int b) noexcept;
-    int robots() const noexcept { return n_; }
 
 private:
     CommConfig cfg_;

@@ -3,7 +3,8 @@
 
 #include <charconv>
 #include <cmath>
-#include <cstdio>
+#include <span>
+#include <type_traits>
 
 #include "events/comm/channel.hpp"
 
@@ -64,94 +65,102 @@ std::string num(double x) {
     return ec == std::errc{} ? std::string(buf, p) : std::string("nan");
 }
 
-template <class E, std::size_t N>
-E to_enum(std::string_view key, std::string_view v, const E (&all)[N]) {
-    for (E e : all)
+constexpr CommMode kModes[] = {CommMode::ideal, CommMode::chain, CommMode::aloha};
+constexpr LossModel kLossModels[] = {LossModel::none, LossModel::bernoulli, LossModel::gilbert};
+constexpr DelayDist kDelayDists[] = {DelayDist::constant, DelayDist::exponential, DelayDist::uniform};
+constexpr std::span<const CommMode> all_values(CommMode) noexcept { return kModes; }
+constexpr std::span<const LossModel> all_values(LossModel) noexcept { return kLossModels; }
+constexpr std::span<const DelayDist> all_values(DelayDist) noexcept { return kDelayDists; }
+
+template <class E>
+E to_enum(std::string_view key, std::string_view v) {
+    for (E e : all_values(E{}))
         if (v == to_string(e)) return e;
     std::string allowed;
-    for (E e : all) allowed += (allowed.empty() ? "" : " | ") + std::string(to_string(e));
+    for (E e : all_values(E{})) allowed += (allowed.empty() ? "" : " | ") + std::string(to_string(e));
     throw ConfigError(str(key) + " = " + str(v) + ": must be one of " + allowed);
+}
+
+// Text of one field's value, both ways: doubles, ints and the enums above.
+template <class T>
+T parse(std::string_view key, std::string_view v) {
+    if constexpr (std::is_same_v<T, double>) return to_double(key, v);
+    else if constexpr (std::is_same_v<T, int>) return to_int(key, v);
+    else return to_enum<T>(key, v);
+}
+
+template <class T>
+std::string print(T x) {
+    if constexpr (std::is_same_v<T, double>) return num(x);
+    else if constexpr (std::is_same_v<T, int>) return std::to_string(x);
+    else return to_string(x);
 }
 
 void check(bool ok, const char* key, double v, const char* range) {
     if (!ok) throw ConfigError(std::string(key) + " = " + num(v) + ": must be " + range);
 }
 
+// One scenario key: its name, its help line and the CommConfig field it sets.
+struct Key {
+    std::string_view name;
+    std::string_view help;
+    void (*set)(CommConfig&, std::string_view key, std::string_view value);
+    std::string (*get)(const CommConfig&);
+};
+
+template <auto Field>
+constexpr Key field(std::string_view name, std::string_view help) {
+    using T = std::remove_cvref_t<decltype(std::declval<CommConfig&>().*Field)>;
+    return {name, help, [](CommConfig& c, std::string_view k, std::string_view v) { c.*Field = parse<T>(k, v); },
+            [](const CommConfig& c) { return print(c.*Field); }};
+}
+
+// Every comm key, in the order of params() and key_help().
+constexpr Key kKeys[] = {
+    field<&CommConfig::mode>("comm", "ideal | chain | aloha: how decision information travels (default ideal)"),
+    field<&CommConfig::loss_model>("loss_model", "none | bernoulli | gilbert: per-transmission link loss (default none)"),
+    field<&CommConfig::loss_rate>("loss_rate", "mean loss probability per transmission, [0, 1) (default 0)"),
+    field<&CommConfig::burst_length>("burst_length", "gilbert: mean bad-state sojourn in transmissions, >= 1 (default 4)"),
+    field<&CommConfig::bad_loss>("gilbert_bad_loss", "gilbert: loss probability in the bad state (default 1)"),
+    field<&CommConfig::good_loss>("gilbert_good_loss", "gilbert: loss probability in the good state (default 0)"),
+    field<&CommConfig::hop_delay>("hop_delay", "mean per-hop delay in time steps, >= 0 (default 0)"),
+    field<&CommConfig::delay_dist>("delay_dist", "constant | exponential | uniform (on [0, 2 hop_delay]) (default exponential)"),
+    field<&CommConfig::bitrate>("bitrate", "bit/s for size-dependent airtime; 0 = no airtime (default 0)"),
+    field<&CommConfig::step_seconds>("step_seconds", "seconds per time step, converts airtime to steps (default 1)"),
+    field<&CommConfig::max_tries>("max_tries", "transmissions per hop before giving up, >= 1 (default 4)"),
+    field<&CommConfig::timeout>("timeout", "time steps between retransmissions on a hop, > 0 (default 0.05)"),
+    field<&CommConfig::header_bytes>("header_bytes", "bytes per message header (default 8)"),
+    field<&CommConfig::state_bytes>("state_bytes", "bytes of one robot's local state (default 16)"),
+    field<&CommConfig::action_bytes>("action_bytes", "bytes of one action (default 2)"),
+    field<&CommConfig::slot_time>("slot_time", "aloha: time steps per slot, >= 0 (default 0)"),
+    field<&CommConfig::beacon_frames>("beacon_frames", "aloha: beacon frames to estimate contenders, >= 1 (default 6)"),
+    field<&CommConfig::beacon_slots>("beacon_slots", "aloha: slots per beacon frame, >= 1 (default 16)"),
+    field<&CommConfig::max_slots>("aloha_max_slots", "aloha: cap on data slots of one exchange (default 100000)"),
+};
+
 }  // namespace
 
 bool set_key(CommConfig& c, std::string_view key, std::string_view v) {
-    static constexpr CommMode modes[] = {CommMode::ideal, CommMode::chain, CommMode::aloha};
-    static constexpr LossModel losses[] = {LossModel::none, LossModel::bernoulli, LossModel::gilbert};
-    static constexpr DelayDist dists[] = {DelayDist::constant, DelayDist::exponential, DelayDist::uniform};
-    if (key == "comm") c.mode = to_enum(key, v, modes);
-    else if (key == "loss_model") c.loss_model = to_enum(key, v, losses);
-    else if (key == "loss_rate") c.loss_rate = to_double(key, v);
-    else if (key == "burst_length") c.burst_length = to_double(key, v);
-    else if (key == "gilbert_bad_loss") c.bad_loss = to_double(key, v);
-    else if (key == "gilbert_good_loss") c.good_loss = to_double(key, v);
-    else if (key == "hop_delay") c.hop_delay = to_double(key, v);
-    else if (key == "delay_dist") c.delay_dist = to_enum(key, v, dists);
-    else if (key == "bitrate") c.bitrate = to_double(key, v);
-    else if (key == "step_seconds") c.step_seconds = to_double(key, v);
-    else if (key == "max_tries") c.max_tries = to_int(key, v);
-    else if (key == "timeout") c.timeout = to_double(key, v);
-    else if (key == "header_bytes") c.header_bytes = to_int(key, v);
-    else if (key == "state_bytes") c.state_bytes = to_int(key, v);
-    else if (key == "action_bytes") c.action_bytes = to_int(key, v);
-    else if (key == "slot_time") c.slot_time = to_double(key, v);
-    else if (key == "beacon_frames") c.beacon_frames = to_int(key, v);
-    else if (key == "beacon_slots") c.beacon_slots = to_int(key, v);
-    else if (key == "aloha_max_slots") c.max_slots = to_int(key, v);
-    else return false;
-    return true;
+    for (const Key& k : kKeys)
+        if (key == k.name) {
+            k.set(c, key, v);
+            return true;
+        }
+    return false;
 }
 
 std::vector<std::pair<std::string, std::string>> params(const CommConfig& c) {
-    return {
-        {"comm", to_string(c.mode)},
-        {"loss_model", to_string(c.loss_model)},
-        {"loss_rate", num(c.loss_rate)},
-        {"burst_length", num(c.burst_length)},
-        {"gilbert_bad_loss", num(c.bad_loss)},
-        {"gilbert_good_loss", num(c.good_loss)},
-        {"hop_delay", num(c.hop_delay)},
-        {"delay_dist", to_string(c.delay_dist)},
-        {"bitrate", num(c.bitrate)},
-        {"step_seconds", num(c.step_seconds)},
-        {"max_tries", std::to_string(c.max_tries)},
-        {"timeout", num(c.timeout)},
-        {"header_bytes", std::to_string(c.header_bytes)},
-        {"state_bytes", std::to_string(c.state_bytes)},
-        {"action_bytes", std::to_string(c.action_bytes)},
-        {"slot_time", num(c.slot_time)},
-        {"beacon_frames", std::to_string(c.beacon_frames)},
-        {"beacon_slots", std::to_string(c.beacon_slots)},
-        {"aloha_max_slots", std::to_string(c.max_slots)},
-    };
+    std::vector<std::pair<std::string, std::string>> out;
+    out.reserve(std::size(kKeys));
+    for (const Key& k : kKeys) out.emplace_back(k.name, k.get(c));
+    return out;
 }
 
 std::vector<std::pair<std::string, std::string>> key_help() {
-    return {
-        {"comm", "ideal | chain | aloha: how decision information travels (default ideal)"},
-        {"loss_model", "none | bernoulli | gilbert: per-transmission link loss (default none)"},
-        {"loss_rate", "mean loss probability per transmission, [0, 1) (default 0)"},
-        {"burst_length", "gilbert: mean bad-state sojourn in transmissions, >= 1 (default 4)"},
-        {"gilbert_bad_loss", "gilbert: loss probability in the bad state (default 1)"},
-        {"gilbert_good_loss", "gilbert: loss probability in the good state (default 0)"},
-        {"hop_delay", "mean per-hop delay in time steps, >= 0 (default 0)"},
-        {"delay_dist", "constant | exponential | uniform (on [0, 2 hop_delay]) (default exponential)"},
-        {"bitrate", "bit/s for size-dependent airtime; 0 = no airtime (default 0)"},
-        {"step_seconds", "seconds per time step, converts airtime to steps (default 1)"},
-        {"max_tries", "transmissions per hop before giving up, >= 1 (default 4)"},
-        {"timeout", "time steps between retransmissions on a hop, > 0 (default 0.05)"},
-        {"header_bytes", "bytes per message header (default 8)"},
-        {"state_bytes", "bytes of one robot's local state (default 16)"},
-        {"action_bytes", "bytes of one action (default 2)"},
-        {"slot_time", "aloha: time steps per slot, >= 0 (default 0)"},
-        {"beacon_frames", "aloha: beacon frames to estimate contenders, >= 1 (default 6)"},
-        {"beacon_slots", "aloha: slots per beacon frame, >= 1 (default 16)"},
-        {"aloha_max_slots", "aloha: cap on data slots of one exchange (default 100000)"},
-    };
+    std::vector<std::pair<std::string, std::string>> out;
+    out.reserve(std::size(kKeys));
+    for (const Key& k : kKeys) out.emplace_back(k.name, k.help);
+    return out;
 }
 
 void validate(const CommConfig& c) {

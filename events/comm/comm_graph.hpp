@@ -48,8 +48,6 @@ public:
     int component_count() const;
     bool connected() const { return size() <= 1 || component_count() == 1; }
 
-    const Graph& graph() const noexcept { return g_; }
-
 private:
     Graph g_;
     std::vector<int> positions_;
