@@ -3,20 +3,12 @@
 #include <fmt/format.h>
 
 #include <SQLiteCpp/SQLiteCpp.h>
-#include <fstream>
-#include <sstream>
+#include <iostream>
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
 
 namespace seqalloc::cli {
-
-std::string read_text_file(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
 
 Job PreparedCampaign::job_of(std::size_t run_index) const {
     const CampaignRun& r = campaign.runs[run_index];
@@ -34,12 +26,14 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
     std::map<std::pair<int, std::string>, int> spec_index;
     for (const CampaignPoint& pt : c.points) {
         // Scenario.
+        auto params = pt.scenario.params();
         std::string stext;
-        for (const auto& [k, v] : pt.scenario.params()) stext += k + "=" + v + "\n";
+        for (const auto& [k, v] : params) stext += k + "=" + v + "\n";
         auto [sit, snew] = scen_index.emplace(stext, static_cast<int>(p.scenarios.size()));
         if (snew) {
             p.scenarios.push_back(pt.scenario);
             p.scenario_hashes.push_back(pt.scenario.hash());
+            p.scenario_params.push_back(std::move(params));
             p.bounds.push_back(lower_bounds(pt.scenario.info()));
         }
         p.point_scenario.push_back(sit->second);
@@ -76,7 +70,6 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
             try {
                 spec.library->create(spec.config);  // fail now, not in a worker
                 p.policies.push_back(std::move(spec));
-                p.policy_config_text.push_back(pt.policy_config_text);
             } catch (const std::exception& e) {
                 if (!pt.policy_optional)
                     throw PluginError(fmt::format("campaign file {}, [{}]: policy {} with options '{}': {}", file,
@@ -131,12 +124,13 @@ void CampaignWriter::add(std::size_t run_index, const RunResult& result, double 
     }
     rec_.scenario = &prep_.scenarios[s];
     rec_.scenario_hash = prep_.scenario_hashes[s];
+    rec_.scenario_params = &prep_.scenario_params[s];
     rec_.run_number = run.run_number;
     const PolicyLibrary& lib = *prep_.policies[p].library;
     rec_.policy = lib.name();
     rec_.policy_version = lib.version();
     rec_.policy_sha256 = lib.sha256();
-    rec_.policy_config = prep_.policy_config_text[p];
+    rec_.policy_config = prep_.policies[p].config_text;
     rec_.result = result;
     rec_.bounds = prep_.bounds[s];
     rec_.wall_time_s = wall_time_s;
@@ -152,6 +146,24 @@ void CampaignWriter::flush() {
         tx_.reset();
     }
     pending_ = 0;
+}
+
+void note_missing_policies(const PreparedCampaign& prep) {
+    for (const auto& m : prep.missing_policies)
+        std::cerr << fmt::format("seqalloc campaign: note: optional policy skipped: {}\n", m);
+}
+
+void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads, Progress& progress) {
+    const auto& todo = writer.todo();
+    if (todo.empty()) return;
+    std::vector<Job> jobs;
+    jobs.reserve(todo.size());
+    for (std::size_t i : todo) jobs.push_back(prep.job_of(i));
+    BatchRunner runner(prep.scenarios, prep.policies, threads);
+    std::size_t k = 0;
+    runner.run(
+        jobs, [&](const JobResult& r) { writer.add(todo[k++], r.result, r.wall_time_s); },
+        [&](std::size_t done, std::size_t) { progress.update(done); });
 }
 
 }  // namespace seqalloc::cli

@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 #include <unordered_set>
+#include <utility>
 #include <vector>
 
 #include "core/batch_runner.hpp"
@@ -26,9 +27,9 @@ struct PreparedCampaign {
     std::vector<std::unique_ptr<PolicyLibrary>> libraries;
     std::vector<ScenarioDef> scenarios;        // distinct scenarios
     std::vector<std::string> scenario_hashes;  // ScenarioDef::hash() of each
+    std::vector<std::vector<std::pair<std::string, std::string>>> scenario_params;  // ScenarioDef::params() of each
     std::vector<LowerBounds> bounds;           // of each scenario
-    std::vector<PolicySpec> policies;          // distinct (plugin, options)
-    std::vector<std::string> policy_config_text;  // as written, per policy spec
+    std::vector<PolicySpec> policies;          // distinct (plugin, options); config_text as written
     std::vector<int> point_scenario, point_policy;  // per point; point_policy = -1 when unavailable
     std::vector<std::string> missing_policies;  // optional policies whose plugin was not found
     std::vector<std::size_t> in_scope;          // run indices of this shard with an available policy
@@ -69,6 +70,13 @@ private:
     RunRecord rec_;
 };
 
-std::string read_text_file(const std::string& path);
+class Progress;
+
+// On stderr, one note per optional policy skipped (prep.missing_policies).
+void note_missing_policies(const PreparedCampaign& prep);
+
+// Simulates writer.todo() in this process (a BatchRunner of `threads` threads) and hands
+// every result to the writer in campaign order. Does not flush the writer.
+void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads, Progress& progress);
 
 }  // namespace seqalloc::cli

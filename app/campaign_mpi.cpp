@@ -110,20 +110,13 @@ int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard
         throw;
     }
     MPI_Bcast(&go, 1, MPI_INT, 0, MPI_COMM_WORLD);
-    for (const auto& m : prep->missing_policies)
-        std::cerr << fmt::format("seqalloc campaign: note: optional policy skipped: {}\n", m);
+    note_missing_policies(*prep);
 
     const auto& todo = writer->todo();
     const double t0 = now_seconds();
     Progress progress("campaign", todo.size(), !quiet);
     if (size == 1) {
-        std::vector<Job> jobs;
-        for (std::size_t i : todo) jobs.push_back(prep->job_of(i));
-        BatchRunner runner(prep->scenarios, prep->policies, threads);
-        std::size_t k = 0;
-        if (!jobs.empty())
-            runner.run(jobs, [&](const JobResult& r) { writer->add(todo[k++], r.result, r.wall_time_s); },
-                       [&](std::size_t d, std::size_t) { progress.update(d); });
+        run_local(*prep, *writer, threads, progress);
     } else {
         const int workers = size - 1;
         std::size_t next = 0, done = 0;

@@ -4,7 +4,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 
 namespace seqalloc::cli {
 
@@ -18,7 +20,8 @@ double now_seconds() {
 }
 
 bool parse_or_help(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm,
-                   const char* usage, const char* details) {
+                   const char* usage, const char* details, const po::options_description* hidden,
+                   const po::positional_options_description* positional) {
     for (const auto& a : args)
         if (a == "--help" || a == "-h") {
             std::cout << "usage: " << usage << "\n\n";
@@ -26,9 +29,22 @@ bool parse_or_help(const std::vector<std::string>& args, const po::options_descr
             std::cout << desc << "\n";
             return true;
         }
-    po::store(po::command_line_parser(args).options(desc).run(), vm);
+    po::options_description all;
+    all.add(desc);
+    if (hidden) all.add(*hidden);
+    po::command_line_parser parser(args);
+    parser.options(all);
+    if (positional) parser.positional(*positional);
+    po::store(parser.run(), vm);
     po::notify(vm);
     return false;
+}
+
+std::string read_file(const std::string& path) {
+    std::ifstream in(path);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
 }
 
 Progress::Progress(const char* what, std::size_t total, bool enabled)

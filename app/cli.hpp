@@ -21,8 +21,13 @@ struct Command {
 };
 
 // Parses args against desc; prints --help and returns true when help was asked for.
+// `hidden` options are parsed but not shown in --help; `positional` maps bare arguments.
 bool parse_or_help(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm,
-                   const char* usage, const char* details = nullptr);
+                   const char* usage, const char* details = nullptr, const po::options_description* hidden = nullptr,
+                   const po::positional_options_description* positional = nullptr);
+
+// The whole file as text ("" when it cannot be read).
+std::string read_file(const std::string& path);
 
 // The whole command line, for provenance.
 std::string& command_line();

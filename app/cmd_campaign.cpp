@@ -32,23 +32,16 @@ int cmd_campaign(const std::vector<std::string>& args) {
         ("quiet,q", "no progress");
     po::options_description hidden;
     hidden.add_options()("file", po::value<std::string>());
-    po::options_description all;
-    all.add(desc).add(hidden);
     po::positional_options_description pos;
     pos.add("file", 1);
-    for (const auto& a : args)
-        if (a == "--help" || a == "-h") {
-            std::cout << "usage: seqalloc campaign FILE [--db F] [--threads N] [--shard i/N] [--mpi] [--json]\n\n"
-                         "Expands the campaign file (docs/campaigns.md) into numbered runs and runs those that the\n"
-                         "database does not hold yet: running it again resumes, a kill loses at most the runs of the\n"
-                         "last ~0.5 s, and no run is ever stored twice. Run r of a point gives the same result\n"
-                         "whatever --threads, --shard or --mpi. Merge shard databases with seqalloc merge.\n\n"
-                      << desc << "\n";
-            return kExitOk;
-        }
     po::variables_map vm;
-    po::store(po::command_line_parser(args).options(all).positional(pos).run(), vm);
-    po::notify(vm);
+    if (parse_or_help(args, desc, vm, "seqalloc campaign FILE [--db F] [--threads N] [--shard i/N] [--mpi] [--json]",
+                      "Expands the campaign file (docs/campaigns.md) into numbered runs and runs those that the\n"
+                      "database does not hold yet: running it again resumes, a kill loses at most the runs of the\n"
+                      "last ~0.5 s, and no run is ever stored twice. Run r of a point gives the same result\n"
+                      "whatever --threads, --shard or --mpi. Merge shard databases with seqalloc merge.",
+                      &hidden, &pos))
+        return kExitOk;
     if (!vm.count("file")) throw InputError("FILE: the campaign file is required (seqalloc campaign FILE)");
     const std::string file = vm["file"].as<std::string>();
     const Shard shard = parse_shard(vm["shard"].as<std::string>());
@@ -68,8 +61,7 @@ int cmd_campaign(const std::vector<std::string>& args) {
 
     PreparedCampaign prep = prepare_campaign(file, shard);
     const Campaign& c = prep.campaign;
-    for (const auto& m : prep.missing_policies)
-        std::cerr << fmt::format("seqalloc campaign: note: optional policy skipped: {}\n", m);
+    note_missing_policies(prep);
 
     if (vm.count("dry-run")) {
         std::map<std::string, std::size_t> per_exp;
@@ -99,20 +91,9 @@ int cmd_campaign(const std::vector<std::string>& args) {
 
     auto store = open_store(db);
     CampaignWriter writer(prep, *store, command_line());
-    const auto& todo = writer.todo();
-    std::vector<Job> jobs;
-    jobs.reserve(todo.size());
-    for (std::size_t i : todo) jobs.push_back(prep.job_of(i));
-
     const double t0 = now_seconds();
-    Progress progress("campaign", todo.size(), !quiet);
-    std::size_t k = 0;
-    if (!jobs.empty()) {
-        BatchRunner runner(prep.scenarios, prep.policies, threads);
-        runner.run(
-            jobs, [&](const JobResult& r) { writer.add(todo[k++], r.result, r.wall_time_s); },
-            [&](std::size_t done, std::size_t) { progress.update(done); });
-    }
+    Progress progress("campaign", writer.todo().size(), !quiet);
+    run_local(prep, writer, threads, progress);
     writer.flush();
     progress.finish();
     const double wall = now_seconds() - t0;

@@ -116,21 +116,35 @@ bool run_gnuplot(const fs::path& script) {
     return ok;
 }
 
-std::string gp_header(const fs::path& out_base) {
+std::string gp_header() {
     // Written twice: SVG, then PNG (the same plot, replotted).
-    (void)out_base;
     return "set encoding utf8\nset key outside right top\nset grid ytics\n";
 }
 
 void write_gp(const fs::path& gp, const fs::path& base, const std::string& body) {
     std::ofstream s(gp);
-    s << "# seqalloc report: gnuplot " << gp.filename().string() << "\n" << gp_header(base);
+    s << "# seqalloc report: gnuplot " << gp.filename().string() << "\n" << gp_header();
     s << "set terminal svg size 800,500 dynamic enhanced font 'Sans,12'\n";
     s << "set output '" << base.filename().string() << ".svg'\n";
     s << body;
     s << "set terminal pngcairo size 800,500 enhanced font 'Sans,10'\n";
     s << "set output '" << base.filename().string() << ".png'\n";
     s << "replot\nunset output\n";
+}
+
+// Runs DIR/NAME.gp in DIR; records NAME's SVG and PNG as written, or NAME as failed.
+void plot(const fs::path& out, const std::string& name, std::vector<std::string>& written,
+          std::vector<std::string>& failed) {
+    const fs::path cwd = fs::current_path();
+    fs::current_path(out);
+    const bool ok = run_gnuplot(name + ".gp");
+    fs::current_path(cwd);
+    if (ok) {
+        written.push_back((out / name).string() + ".svg");
+        written.push_back((out / name).string() + ".png");
+    } else {
+        failed.push_back(name);
+    }
 }
 }  // namespace
 
@@ -261,18 +275,7 @@ int cmd_report(const std::vector<std::string>& args) {
         body += "\n";
         write_gp(base.string() + ".gp", base, body);
         written.push_back(base.string() + ".dat");
-        if (gnuplot) {
-            const fs::path cwd = fs::current_path();
-            fs::current_path(out);
-            const bool ok = run_gnuplot(fs::path(f.name).string() + ".gp");
-            fs::current_path(cwd);
-            if (ok) {
-                written.push_back(base.string() + ".svg");
-                written.push_back(base.string() + ".png");
-            } else {
-                failed.push_back(f.name);
-            }
-        }
+        if (gnuplot) plot(out, f.name, written, failed);
     }
 
     // ---- Bounds against the robot count (Figs. 12, 13) ----
@@ -336,19 +339,8 @@ int cmd_report(const std::vector<std::string>& args) {
         write_gp(out / "fig12.gp", out / "fig12", b12 + "\n");
         write_gp(out / "fig13.gp", out / "fig13", b13 + "\n");
         written.push_back((out / "fig12.dat").string());
-        if (gnuplot) {
-            const fs::path cwd = fs::current_path();
-            fs::current_path(out);
-            for (const char* n : {"fig12", "fig13"}) {
-                if (run_gnuplot(std::string(n) + ".gp")) {
-                    written.push_back((out / n).string() + ".svg");
-                    written.push_back((out / n).string() + ".png");
-                } else {
-                    failed.push_back(n);
-                }
-            }
-            fs::current_path(cwd);
-        }
+        if (gnuplot)
+            for (const char* n : {"fig12", "fig13"}) plot(out, n, written, failed);
     }
 
     // ---- Everything in the database ----

@@ -3,10 +3,8 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
@@ -31,13 +29,6 @@ struct Stats {
     double mean() const { return n ? sum / n : NAN; }
     double sd() const { return n > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))) : 0.0; }
 };
-
-std::string read_file(const std::string& path) {
-    std::ifstream in(path);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
 }  // namespace
 
 std::unique_ptr<ResultStore> open_store(const std::string& path) {
@@ -99,6 +90,8 @@ int cmd_run(const std::vector<std::string>& args) {
     RunRecord rec;
     rec.scenario = &runner.scenarios()[0];
     rec.scenario_hash = def.hash();
+    const auto scenario_params = def.params();
+    rec.scenario_params = &scenario_params;
     rec.policy = policy.library->name();
     rec.policy_version = policy.library->version();
     rec.policy_sha256 = policy.library->sha256();

@@ -8,15 +8,13 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
+#include "core/campaign.hpp"
 #include "core/experience.hpp"
-#include "core/host_impl.hpp"
 #include "core/scenario_io.hpp"
 #include "core/sha256.hpp"
 #include "results/experience_store.hpp"
@@ -104,32 +102,6 @@ private:
     std::uint64_t runs_ = 0;
 };
 
-// --from-policy (policy iteration, Fig. 8; docs/rollout.md): the behaviour policy that
-// collects the experience in place of greedy. Training runs offer no host, so this wrapper
-// gives the policy one (the rollout builds its lookahead sandboxes through it).
-class WithHost final : public Policy {
-public:
-    explicit WithHost(PolicyPtr inner) : inner_(std::move(inner)) {}
-    void begin_run(const RunContext& ctx) override {
-        RunContext c = ctx;
-        if (!c.host) c.host = &host_;
-        inner_->begin_run(c);
-    }
-    void rank(const Observation& obs, ActionList& out) override { inner_->rank(obs, out); }
-    static void destroy(Policy* p) noexcept { delete static_cast<WithHost*>(p); }
-
-private:
-    PolicyPtr inner_;
-    KernelHost host_;
-};
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
 }  // namespace
 
 int cmd_train(const std::vector<std::string>& args) {
@@ -179,8 +151,7 @@ int cmd_train(const std::vector<std::string>& args) {
     if (vm.count("updates"))
         cfg.values["updates"] = std::to_string(parse_integer("updates", vm["updates"].as<std::string>(), 0, 1'000'000'000));
     if (vm.count("preset")) cfg.values["preset"] = vm["preset"].as<std::string>();
-    std::string config_text;
-    for (const auto& [k, v] : cfg.values) config_text += (config_text.empty() ? "" : ";") + k + "=" + v;
+    std::string config_text = join_options(cfg.values);
     cfg.values["scenario_name"] = def.name;
     cfg.values["scenario_hash"] = def.hash();
 
@@ -192,9 +163,9 @@ int cmd_train(const std::vector<std::string>& args) {
         from_cfg.values["model"] = vm["base-model"].as<std::string>();
         if (!from_cfg.has("base")) from_cfg.values["base"] = "dqn";
     }
+    // --from-policy (policy iteration, Fig. 8; docs/rollout.md): the behaviour policy that collects
+    // the experience in place of greedy (training runs offer a host: the rollout's sandboxes).
     PolicyPtr behaviour = greedy_lib.create(from_cfg);
-    if (vm.count("from-policy"))
-        behaviour = PolicyPtr(new WithHost(std::move(behaviour)), PolicyDeleter{&WithHost::destroy});
     for (const auto& [k, v] : from_cfg.values) config_text += ";from." + k + "=" + v;
     if (vm.count("from-policy")) config_text += ";from=" + greedy_lib.name();
     std::unique_ptr<ResultStore> store;
@@ -223,7 +194,7 @@ int cmd_train(const std::vector<std::string>& args) {
         info.name = fmt::format("train {} {}", lib.name(), def.name);
         info.kind = "train";
         info.command_line = command_line();
-        if (vm.count("scenario")) info.source_text = slurp(vm["scenario"].as<std::string>());
+        if (vm.count("scenario")) info.source_text = read_file(vm["scenario"].as<std::string>());
         campaign_id = store->add_campaign(info);
         ExperienceStore xs(store->db());
         ModelRecord m;

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "core/campaign.hpp"
 #include "core/scenario.hpp"
 
 namespace seqalloc::cli {
@@ -37,8 +38,7 @@ LoadedPolicy load_policy(const po::variables_map& vm, const char* key) {
     out.spec.config = parse_policy_opts(opts);
     if (vm.count("model")) out.spec.config.values["model"] = vm["model"].as<std::string>();
     if (vm.count("base")) out.spec.config.values["base"] = vm["base"].as<std::string>();
-    for (const auto& [k, v] : out.spec.config.values)
-        out.spec.config_text += (out.spec.config_text.empty() ? "" : ";") + k + "=" + v;
+    out.spec.config_text = join_options(out.spec.config.values);
     out.spec.library = out.library.get();
     out.library->create(out.spec.config);  // fail now, not in a worker thread
     return out;

@@ -109,6 +109,12 @@ std::vector<std::string> expand_values(const std::string& key, const std::string
     return out;
 }
 
+std::string join_options(const std::map<std::string, std::string>& options) {
+    std::string text;
+    for (const auto& [k, v] : options) text += (text.empty() ? "" : ";") + k + "=" + v;
+    return text;
+}
+
 std::string run_identity(const CampaignPoint& p, std::uint64_t run_number) {
     std::string id = "seqalloc-run-v1\n";
     for (const auto& [k, v] : p.scenario.params()) id += "scenario." + k + "=" + v + "\n";
@@ -282,7 +288,6 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir, co
             for (std::size_t d = 0; d < dims.size(); ++d) {
                 const auto& dim = dims[d];
                 const std::string& v = dim.values[idx[d]];
-                if (dim.values.size() > 1) base.sweep.emplace_back(dim.key, v);
                 if (dim.key == "scenario") {
                     scenario_file = v;
                     scen_line = dim.line;
@@ -319,7 +324,6 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir, co
                 throw InputError(fmt::format("campaign file {}, [{}]: {}", origin, exp_name, err.what()));
             }
             base.scenario = def;
-            base.scenario_file = scenario_file;
             base.policy_optional = !policy_text.empty() && policy_text.back() == '?';
             if (base.policy_optional) policy_text.pop_back();
             base.policy = policy_text;
@@ -330,15 +334,12 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir, co
             for (bool pmore = true; pmore;) {
                 CampaignPoint p = base;
                 std::map<std::string, std::string> opts(shared_opts.begin(), shared_opts.end());
-                for (std::size_t d = 0; d < pdims.size(); ++d) {
-                    opts[pdims[d].key] = pdims[d].values[pidx[d]];
-                    if (pdims[d].values.size() > 1) p.sweep.emplace_back(policy_text + "." + pdims[d].key, pdims[d].values[pidx[d]]);
-                }
+                for (std::size_t d = 0; d < pdims.size(); ++d) opts[pdims[d].key] = pdims[d].values[pidx[d]];
                 for (const auto& [k, v] : opts) {
                     p.policy_options.emplace_back(k, v);
                     p.policy_options_resolved.emplace_back(k, is_file_option(k) ? resolve(base_dir, v) : v);
-                    p.policy_config_text += (p.policy_config_text.empty() ? "" : ";") + k + "=" + v;
                 }
+                p.policy_config_text = join_options(opts);
                 const std::size_t point_index = c.points.size();
                 bool any = false;
                 for (std::uint64_t r = first_run; r < first_run + replications; ++r) {

@@ -24,6 +24,7 @@
 //   for (std::size_t i : shard_runs(c, parse_shard("0/4"))) { const CampaignRun& r = c.runs[i]; ... }
 #pragma once
 #include <cstdint>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -37,13 +38,11 @@ using KeyValues = std::vector<std::pair<std::string, std::string>>;
 struct CampaignPoint {
     std::string experiment;        // section name ("campaign" when there is only one)
     ScenarioDef scenario;          // validated
-    std::string scenario_file;     // as written in the campaign file ("" when none)
     std::string policy;            // plugin name or path, as written (without '?')
     bool policy_optional = false;  // written with a trailing '?'
     KeyValues policy_options;      // sorted by key; values as written
     KeyValues policy_options_resolved;  // same keys; file-like values resolved against the campaign folder
     std::string policy_config_text;     // canonical "k=v;k=v" of policy_options (stored with every run)
-    KeyValues sweep;               // the swept keys and their values at this point (for display)
 };
 
 struct CampaignRun {
@@ -70,6 +69,10 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir, co
 // One value of a campaign key into its list: "a, b, c", "lo..hi" (integers, inclusive) or
 // a mix ("3..5, 9"). Throws InputError naming the key.
 std::vector<std::string> expand_values(const std::string& key, const std::string& text);
+
+// The canonical "k=v;k=v" text of policy options (in key order; "" when none), as stored
+// in run.policy_config.
+std::string join_options(const std::map<std::string, std::string>& options);
 
 // The canonical identity text of a run (hashed into CampaignRun::key).
 std::string run_identity(const CampaignPoint& point, std::uint64_t run_number);

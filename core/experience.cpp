@@ -103,7 +103,7 @@ private:
     std::vector<std::vector<float>> pending_;
 };
 
-RunResult simulate(const ScenarioDef& def, std::uint64_t seed, std::uint64_t run, Policy& policy,
+RunResult simulate(const ScenarioDef& def, std::uint64_t seed, std::uint64_t run, const Host& host, Policy& policy,
                    EventObserver* observer) {
     const ScenarioInfo info = def.info();
     Simulation sim(info);
@@ -115,6 +115,7 @@ RunResult simulate(const ScenarioDef& def, std::uint64_t seed, std::uint64_t run
     ctx.seed = seed;
     ctx.run_number = run;
     ctx.rng = Rng::stream(seed, run, Purpose::policy);
+    ctx.host = &host;
     return sim.run(policy, ctx, observer);
 }
 
@@ -126,7 +127,7 @@ ExperienceCollector::ExperienceCollector(const ScenarioDef& def, std::uint64_t t
 double ExperienceCollector::run_one(Policy& behaviour, const StateEncoder& encoder, std::uint64_t run, double gamma,
                                     std::vector<Transition>& out) {
     Recorder rec(behaviour, encoder, def_.info(), gamma, run, out);
-    const RunResult res = simulate(def_, seed_, run, rec, &rec);
+    const RunResult res = simulate(def_, seed_, run, host_, rec, &rec);
     rec.finish(res.completion_steps);
     return res.status == RunStatus::ok ? res.completion_steps : -1.0;
 }
@@ -152,7 +153,7 @@ CollectStats ExperienceCollector::evaluate(Policy& behaviour, int runs) {
     CollectStats st;
     double sum = 0;
     for (int i = 0; i < runs; ++i) {
-        const RunResult res = simulate(def_, seed_, kEvalRunBase + static_cast<std::uint64_t>(i), behaviour, nullptr);
+        const RunResult res = simulate(def_, seed_, kEvalRunBase + static_cast<std::uint64_t>(i), host_, behaviour, nullptr);
         ++st.runs;
         if (res.status != RunStatus::ok)
             ++st.runs_not_ok;

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/host_impl.hpp"
 #include "core/scenario.hpp"
 #include "seqalloc/trainer.hpp"
 
@@ -38,14 +39,13 @@ public:
     double run_one(Policy& behaviour, const StateEncoder& encoder, std::uint64_t run, double gamma,
                    std::vector<Transition>& out);
 
-    std::uint64_t next_run() const noexcept { return next_run_; }
-    const ScenarioDef& scenario() const noexcept { return def_; }
     std::uint64_t seed() const noexcept { return seed_; }
 
 private:
     ScenarioDef def_;
     std::uint64_t seed_;
     std::uint64_t next_run_ = kTrainingRunBase;
+    KernelHost host_;  // RunContext::host of every run (the rollout builds its sandboxes through it)
 };
 
 // A TrainerHost without a database or a terminal: collects with ExperienceCollector,

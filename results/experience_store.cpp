@@ -88,11 +88,4 @@ void ExperienceStore::add_experience(std::int64_t model_id, std::uint64_t seed, 
     }
 }
 
-std::int64_t ExperienceStore::count_experience(std::int64_t model_id) {
-    SQLite::Statement st(db_, "SELECT count(*) FROM experience WHERE model_id = ?");
-    st.bind(1, static_cast<std::int64_t>(model_id));
-    st.executeStep();
-    return st.getColumn(0).getInt64();
-}
-
 }  // namespace seqalloc

@@ -25,7 +25,6 @@ void check_result_db(const std::string& path) {
 }
 
 MergeStats merge_into(ResultStore& out, const std::string& in_path) {
-    check_result_db(in_path);
     SQLite::Database& db = out.db();
     ensure_campaign_schema(db);
     MergeStats stats;

@@ -27,7 +27,8 @@ struct MergeStats {
 // naming the file otherwise. Opens it read-only.
 void check_result_db(const std::string& path);
 
-// Copies every run of `in_path` missing from `out`, in one transaction.
+// Copies every run of `in_path` missing from `out`, in one transaction. The caller checks
+// `in_path` with check_result_db first (seqalloc merge checks every input before writing).
 MergeStats merge_into(ResultStore& out, const std::string& in_path);
 
 }  // namespace seqalloc

@@ -20,6 +20,7 @@ const char* BuildInfo::version() { return SEQALLOC_VERSION; }
 
 namespace {
 constexpr std::size_t kFixedScalars = 6;
+constexpr std::size_t kCommScalars = 12;  // stored only when comm != ideal
 
 std::string rows_sql(const char* table, std::size_t n) {
     std::string sql = fmt::format("INSERT INTO {} (run_id, name, value) VALUES ", table);
@@ -71,8 +72,6 @@ void ResultStore::prepare() {
         "INSERT INTO run (campaign_id, run_number, seed, scenario, scenario_hash, robots, policy, policy_version, "
         "policy_sha256, policy_config, status, completion_time, wait_steps, events, decisions, invalid_actions, "
         "trace_hash, wall_time) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
-    params_rows_ = ScenarioDef{}.params().size();
-    ins_param_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("run_param", params_rows_));
     ins_bound_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("lower_bound", 3));
     ins_scalar_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", kFixedScalars));
 }
@@ -133,17 +132,10 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
 
     // One multi-row INSERT per table and run: a third of the statement executions of
     // row-by-row inserts (the bulk of the storage cost at tens of thousands of runs/s).
-    // The parameters are the same for every run of a scenario: format them once.
-    if (params_for_ != rec.scenario || params_hash_ != rec.scenario_hash || params_seed_ != s.seed ||
-        params_name_ != s.name) {
-        params_ = s.params();
-        params_for_ = rec.scenario;
-        params_hash_ = rec.scenario_hash;
-        params_seed_ = s.seed;
-        params_name_ = s.name;
-    }
-    const auto& params = params_;
-    if (params_rows_ != params.size()) {  // comm keys add rows when comm != ideal
+    // The parameters are the same for every run of a scenario: the caller formats them once.
+    std::vector<std::pair<std::string, std::string>> own_params;
+    const auto& params = rec.scenario_params ? *rec.scenario_params : (own_params = s.params());
+    if (!ins_param_ || params_rows_ != params.size()) {  // comm keys add rows when comm != ideal
         params_rows_ = params.size();
         ins_param_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("run_param", params_rows_));
     }
@@ -181,32 +173,31 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
     }
     ins_scalar_->exec();
     ins_scalar_->reset();
-    std::vector<std::pair<std::string, double>> more = rec.extra_scalars;
     if (s.comm.mode != comm::CommMode::ideal) {
         const CommStats& c = r.comm;
-        more.insert(more.end(), {{"comm_rounds", double(c.rounds)},
-                                 {"messages_sent", double(c.messages)},
-                                 {"messages_delivered", double(c.messages_delivered)},
-                                 {"messages_lost", double(c.messages_lost)},
-                                 {"transmissions", double(c.transmissions)},
-                                 {"collisions", double(c.collisions)},
-                                 {"bytes", double(c.bytes)},
-                                 {"round_latency_mean", c.latency_mean_steps},
-                                 {"round_latency_p95", c.latency_p95_steps},
-                                 {"protocol_wait_steps", c.protocol_wait_steps},
-                                 {"stale_decisions", double(c.stale_decisions)},
-                                 {"estimated_actions", double(c.estimated_actions)}});
-    }
-    if (!more.empty()) {
-        if (!ins_extra_) ins_extra_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", 1));
-        SQLite::Statement& one = *ins_extra_;
-        for (const auto& [k, v] : more) {
-            one.bind(1, static_cast<std::int64_t>(run_id));
-            one.bind(2, k);
-            one.bind(3, v);
-            one.exec();
-            one.reset();
+        const std::pair<const char*, double> comm_scalars[kCommScalars] = {
+            {"comm_rounds", double(c.rounds)},
+            {"messages_sent", double(c.messages)},
+            {"messages_delivered", double(c.messages_delivered)},
+            {"messages_lost", double(c.messages_lost)},
+            {"transmissions", double(c.transmissions)},
+            {"collisions", double(c.collisions)},
+            {"bytes", double(c.bytes)},
+            {"round_latency_mean", c.latency_mean_steps},
+            {"round_latency_p95", c.latency_p95_steps},
+            {"protocol_wait_steps", c.protocol_wait_steps},
+            {"stale_decisions", double(c.stale_decisions)},
+            {"estimated_actions", double(c.estimated_actions)},
+        };
+        if (!ins_comm_) ins_comm_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", kCommScalars));
+        i = 1;
+        for (const auto& [k, v] : comm_scalars) {
+            ins_comm_->bind(i++, static_cast<std::int64_t>(run_id));
+            ins_comm_->bindNoCopy(i++, k);
+            ins_comm_->bind(i++, v);
         }
+        ins_comm_->exec();
+        ins_comm_->reset();
     }
     return run_id;
 }

@@ -41,12 +41,14 @@ struct CampaignInfo {
 struct RunRecord {
     const ScenarioDef* scenario = nullptr;
     std::string scenario_hash;    // ScenarioDef::hash(), computed once per scenario
+    // ScenarioDef::params() (the run_param rows), computed once per scenario; when null,
+    // add_run computes them itself.
+    const std::vector<std::pair<std::string, std::string>>* scenario_params = nullptr;
     std::uint64_t run_number = 0;
     std::string policy, policy_version, policy_sha256, policy_config;
     RunResult result;
     LowerBounds bounds;
     double wall_time_s = 0;
-    std::vector<std::pair<std::string, double>> extra_scalars;
 };
 
 class ResultStore {
@@ -80,13 +82,9 @@ private:
     void prepare();
     std::string path_;
     std::unique_ptr<SQLite::Database> db_;
-    std::unique_ptr<SQLite::Statement> ins_run_, ins_param_, ins_bound_, ins_scalar_, ins_extra_;
+    // ins_param_ (prepared for params_rows_ rows) and ins_comm_ are prepared when first needed.
+    std::unique_ptr<SQLite::Statement> ins_run_, ins_param_, ins_bound_, ins_scalar_, ins_comm_;
     std::size_t params_rows_ = 0;
-    // Cache of the last scenario's run_param rows (the writer formats them once per scenario).
-    const ScenarioDef* params_for_ = nullptr;
-    std::string params_hash_, params_name_;
-    std::uint64_t params_seed_ = 0;
-    std::vector<std::pair<std::string, std::string>> params_;
 };
 
 // Build provenance recorded with every campaign.
