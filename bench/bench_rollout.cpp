@@ -23,19 +23,15 @@ using namespace seqalloc;
 
 namespace {
 
-PolicyLibrary& library(const char* name) {
-    static const bool env = [] {
-        return setenv("SEQALLOC_PLUGIN_PATH", SEQALLOC_BENCH_PLUGIN_DIR, 0) == 0;  // the base is found by name
-    }();
-    (void)env;
-    return *new PolicyLibrary(PolicyLibrary::open(std::string(SEQALLOC_BENCH_PLUGIN_DIR) + "/seqalloc_" + name + ".so"));
-}
 PolicyLibrary& greedy() {
-    static PolicyLibrary& lib = library("greedy");
+    static PolicyLibrary lib = PolicyLibrary::open(SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_greedy.so");
     return lib;
 }
 PolicyLibrary& rollout() {
-    static PolicyLibrary& lib = library("rollout");
+    static PolicyLibrary lib = [] {
+        setenv("SEQALLOC_PLUGIN_PATH", SEQALLOC_BENCH_PLUGIN_DIR, 0);  // the rollout finds its base by name
+        return PolicyLibrary::open(SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_rollout.so");
+    }();
     return lib;
 }
 

@@ -1,11 +1,15 @@
-// tests/sim_helpers.hpp — policies and checks shared by the kernel tests.
+// tests/sim_helpers.hpp — policies, runs and checks shared by the kernel tests.
 #pragma once
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/connected_components.hpp>
 #include <catch2/catch.hpp>
+#include <cstdlib>
 #include <seqalloc/policy.hpp>
+#include <string>
 #include <vector>
 
+#include "core/batch_runner.hpp"
+#include "core/host_impl.hpp"
 #include "core/plugin_loader.hpp"
 #include "core/simulation.hpp"
 
@@ -29,6 +33,81 @@ inline PolicyLibrary& greedy_library() {
     static PolicyLibrary lib = PolicyLibrary::open(std::string(SEQALLOC_TEST_PLUGIN_DIR) + "/seqalloc_greedy.so");
     return lib;
 }
+
+inline PolicyLibrary& rollout_library() {
+    // The rollout loads its base by name through the host: look in the build's plugin folder
+    // first (ctest sets SEQALLOC_PLUGIN_PATH to it; a test binary run by hand may not).
+    static const bool env = [] {
+        std::string path = SEQALLOC_TEST_PLUGIN_DIR;
+        if (const char* old = std::getenv("SEQALLOC_PLUGIN_PATH")) path += std::string(":") + old;
+        return setenv("SEQALLOC_PLUGIN_PATH", path.c_str(), 1) == 0;
+    }();
+    (void)env;
+    static PolicyLibrary lib = PolicyLibrary::open(std::string(SEQALLOC_TEST_PLUGIN_DIR) + "/seqalloc_rollout.so");
+    return lib;
+}
+
+// What a robot deciding in `sim` now would see (self = robot 0, nobody decided before it).
+inline Observation observe(const Simulation& sim) {
+    Observation o;
+    o.scenario = &sim.info();
+    o.now = sim.now();
+    o.robots = sim.robots();
+    o.tasks = sim.tasks();
+    return o;
+}
+
+// One run of `policy` on `field` with the context a batch run gets (streams of (seed, run), a host).
+inline RunResult run_with(const ScenarioInfo& info, const TaskField& field, Policy& policy, std::uint64_t seed,
+                          std::uint64_t run, EventObserver* obs) {
+    Simulation sim(info);
+    sim.reset(field);
+    const KernelHost host;
+    RunContext ctx;
+    ctx.scenario = &sim.info();
+    ctx.seed = seed;
+    ctx.run_number = run;
+    ctx.rng = Rng::stream(seed, run, Purpose::policy);
+    ctx.host = &host;
+    return sim.run(policy, ctx, obs);
+}
+
+// Every job of a BatchRunner with `threads` workers, in job order.
+inline std::vector<JobResult> run_jobs(std::vector<ScenarioDef> scenarios, std::vector<PolicySpec> policies,
+                                       int threads, const std::vector<Job>& jobs) {
+    BatchRunner runner(std::move(scenarios), std::move(policies), threads);
+    std::vector<JobResult> out;
+    runner.run(jobs, [&](const JobResult& r) { out.push_back(r); });
+    return out;
+}
+
+// Records every decision of a run, and the first time a task in [from, ∞) completes.
+class DecisionLog final : public EventObserver {
+public:
+    explicit DecisionLog(int from) : from_(from) {}
+    struct Rec {
+        Tick t;
+        int robot;
+        Action a;
+        bool operator==(const Rec&) const = default;
+    };
+    void on_event(const Simulation& sim, const Event& e) override {
+        if (e.type == EventType::task_complete && e.arg >= from_ && first_changed < 0) first_changed = sim.now();
+    }
+    void on_decision(const Simulation& sim, int robot, const Action& a) override { recs.push_back({sim.now(), robot, a}); }
+    // The decisions taken before time `until`.
+    std::vector<Rec> before(Tick until) const {
+        std::vector<Rec> out;
+        for (const auto& r : recs)
+            if (r.t < until) out.push_back(r);
+        return out;
+    }
+    std::vector<Rec> recs;
+    Tick first_changed = -1;
+
+private:
+    int from_;
+};
 
 // Are these positions one connected chain when robots within k segments are linked?
 // Checked with Boost.Graph, independently of the kernel's own sorted-gap rule.

@@ -17,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "cli_helpers.hpp"
 #include "core/campaign.hpp"
 
 using namespace seqalloc;
@@ -24,18 +25,12 @@ namespace fs = std::filesystem;
 
 namespace {
 std::string cli() {
-    const char* b = std::getenv("SEQALLOC_BUILD_DIR");
-    REQUIRE(b != nullptr);
-    return std::string(b) + "/seqalloc";
+    REQUIRE(std::getenv("SEQALLOC_BUILD_DIR") != nullptr);
+    return test::seqalloc_exe();
 }
 std::string case_file(const char* name) { return std::string(SEQALLOC_SOURCE_DIR) + "/scenarios/" + name; }
 
-fs::path temp_dir(const std::string& tag) {
-    const fs::path d = fs::temp_directory_path() / fmt::format("seqalloc_camp_{}_{}", tag, getpid());
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
+fs::path temp_dir(const std::string& tag) { return test::fresh_temp_dir("seqalloc_camp_" + tag); }
 void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 int sh(const std::string& cmd) {
     const int rc = std::system((cmd + " >/dev/null 2>&1").c_str());
@@ -56,10 +51,6 @@ Rows rows(const fs::path& db, std::size_t* count = nullptr) {
     }
     if (count) *count = n;
     return out;
-}
-long long scalar(const fs::path& db, const std::string& sql) {
-    SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
-    return d.execAndGet(sql).getInt64();
 }
 }  // namespace
 
@@ -145,7 +136,7 @@ TEST_CASE("campaign: merged shard databases equal a single-machine run") {
     CHECK(one == all);
     const char* per_table = "SELECT (SELECT count(*) FROM run) * 1000000 + (SELECT count(*) FROM lower_bound) * 1000 + "
                             "(SELECT count(*) FROM run_param) / 13";
-    CHECK(scalar(d / "one.db", per_table) == scalar(d / "all.db", per_table));
+    CHECK(test::sql_scalar(d / "one.db", per_table) == test::sql_scalar(d / "all.db", per_table));
     // Bad input: nothing written, exit 2.
     CHECK(sh(fmt::format("{} merge {} {}", b, (d / "x.db").string(), (d / "missing.db").string())) == 2);
     CHECK(!fs::exists(d / "x.db"));
@@ -174,7 +165,7 @@ TEST_CASE("campaign: SIGKILL mid-way, rerun: no run missing, none twice, results
     for (int i = 0; i < 400 && stored == 0; ++i) {
         std::this_thread::sleep_for(std::chrono::milliseconds(25));
         try {
-            if (fs::exists(db)) stored = scalar(d / "k.db", "SELECT count(*) FROM campaign_run");
+            if (fs::exists(db)) stored = test::sql_scalar(d / "k.db", "SELECT count(*) FROM campaign_run");
         } catch (const std::exception&) {
         }
     }
@@ -188,8 +179,8 @@ TEST_CASE("campaign: SIGKILL mid-way, rerun: no run missing, none twice, results
     CHECK(n_killed > 0);
     CHECK(n_killed < 10000);
     // No half-written run: every run has its 13 parameters and 3 bounds.
-    CHECK(scalar(d / "k.db", "SELECT count(*) FROM run WHERE run_id NOT IN (SELECT run_id FROM campaign_run)") == 0);
-    CHECK(scalar(d / "k.db", "SELECT count(*) FROM lower_bound") == 3 * static_cast<long long>(n_killed));
+    CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM run WHERE run_id NOT IN (SELECT run_id FROM campaign_run)") == 0);
+    CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM lower_bound") == 3 * static_cast<long long>(n_killed));
 
     REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 2 -q", b, (d / "k.ini").string(), db)) == 0);
     REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 1 -q", b, (d / "k.ini").string(), (d / "ref.db").string())) ==
@@ -198,7 +189,7 @@ TEST_CASE("campaign: SIGKILL mid-way, rerun: no run missing, none twice, results
     const Rows resumed = rows(d / "k.db", &n_resumed), ref = rows(d / "ref.db", &n_ref);
     CHECK(n_resumed == 10000);  // none twice
     CHECK(resumed.size() == 10000);  // none missing
-    CHECK(scalar(d / "k.db", "SELECT count(*) FROM run") == 10000);
+    CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM run") == 10000);
     CHECK(resumed == ref);
     fs::remove_all(d);
 }

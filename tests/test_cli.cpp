@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "cli_helpers.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -24,17 +26,12 @@ std::string slurp(const fs::path& p) {
 }
 
 const fs::path& scratch() {
-    static const fs::path dir = [] {
-        fs::path d = fs::temp_directory_path() / ("seqalloc-cli-test-" + std::to_string(::getpid()));
-        fs::create_directories(d);
-        return d;
-    }();
+    static const fs::path dir = seqalloc::test::fresh_temp_dir("seqalloc-cli-test");
     return dir;
 }
 
 Outcome cli(const std::string& args) {
-    const char* env = std::getenv("SEQALLOC_BUILD_DIR");
-    const std::string exe = std::string(env ? env : SEQALLOC_TEST_BUILD_DIR) + "/seqalloc";
+    const std::string exe = seqalloc::test::seqalloc_exe();
     const fs::path out = scratch() / "out.txt", err = scratch() / "err.txt";
     const std::string cmd = "cd " + std::string(SEQALLOC_SOURCE_DIR) + " && " + exe + " " + args + " >" + out.string() +
                             " 2>" + err.string();
@@ -48,9 +45,8 @@ Outcome cli(const std::string& args) {
 
 long count_rows(const fs::path& db, const char* table) {
     if (!fs::exists(db)) return 0;
-    SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
-    if (!d.tableExists(table)) return 0;
-    return d.execAndGet(std::string("SELECT count(*) FROM ") + table).getInt64();
+    if (!SQLite::Database(db.string(), SQLite::OPEN_READONLY).tableExists(table)) return 0;
+    return static_cast<long>(seqalloc::test::sql_scalar(db, std::string("SELECT count(*) FROM ") + table));
 }
 
 int lines(const std::string& s) {

@@ -22,10 +22,7 @@ std::vector<JobResult> run_batch(int threads, const std::vector<Job>& jobs) {
     b.name = "case2";
     b.high_every = 10;
     b.robots = 7;
-    BatchRunner runner({a, b}, {spec}, threads);
-    std::vector<JobResult> out;
-    runner.run(jobs, [&](const JobResult& r) { out.push_back(r); });
-    return out;
+    return run_jobs({a, b}, {spec}, threads, jobs);
 }
 }  // namespace
 

@@ -15,8 +15,10 @@
 #include "encoder.hpp"
 #include "model.hpp"
 #include "seqalloc/trainer.hpp"
+#include "sim_helpers.hpp"
 
 using namespace seqalloc;
+using namespace seqalloc::test;
 
 namespace {
 namespace fs = std::filesystem;
@@ -46,28 +48,6 @@ PolicyPtr dqn_policy(const std::string& model) {
     return lib.create(c);
 }
 
-struct Decision {
-    Tick time;
-    int robot;
-    int action;
-    bool operator==(const Decision&) const = default;
-};
-
-// Records decisions and the first completion of a task whose load differs between fields.
-struct Recorder final : EventObserver {
-    const std::vector<int>* changed = nullptr;
-    std::vector<Decision> decisions;
-    Tick first_changed_done = -1;
-    void on_event(const Simulation& sim, const Event& e) override {
-        if (e.type == EventType::task_complete && first_changed_done < 0 && (*changed)[static_cast<std::size_t>(e.arg)])
-            first_changed_done = sim.now();
-    }
-    void on_decision(const Simulation& sim, int robot, const Action& a) override {
-        decisions.push_back({sim.now(), robot, a.index()});
-    }
-};
-
-
 std::string train_once(const std::string& out, std::uint64_t seed, const char* preset = "paper",
                        const char* experiences = "600", const char* updates = "300") {
     ScenarioDef def = default_scenario();
@@ -96,37 +76,22 @@ TEST_CASE("the DQN never sees hidden loads: fields differing only in unfinished 
     TaskField a;
     a.generate(info, def.seed, 3);
     TaskField b = a;
-    std::vector<int> changed(a.load.size(), 0);
-    for (std::size_t s = 20; s < b.load.size(); ++s) {
-        b.load[s] += static_cast<std::int32_t>(1 + s % 7);  // every task from segment 20 on
-        changed[s] = 1;
-    }
+    const int from = 20;  // every task from segment 20 on
+    for (std::size_t s = from; s < b.load.size(); ++s) b.load[s] += static_cast<std::int32_t>(1 + s % 7);
     auto run = [&](const TaskField& f) {
         PolicyPtr p = dqn_policy(model);
-        Simulation sim(info);
-        sim.reset(f);
-        RunContext ctx;
-        ctx.scenario = &sim.info();
-        ctx.rng = Rng::stream(def.seed, 3, Purpose::policy);
-        Recorder rec;
-        rec.changed = &changed;
-        sim.run(*p, ctx, &rec);
+        DecisionLog rec(from);
+        run_with(info, f, *p, def.seed, 3, &rec);
         return rec;
     };
-    const Recorder ra = run(a), rb = run(b);
-    REQUIRE(ra.first_changed_done > 0);
-    const Tick until = std::min(ra.first_changed_done, rb.first_changed_done);
-    auto before = [until](const std::vector<Decision>& d) {
-        std::vector<Decision> out;
-        for (const auto& x : d)
-            if (x.time < until) out.push_back(x);
-        return out;
-    };
-    const auto da = before(ra.decisions), db = before(rb.decisions);
+    const DecisionLog ra = run(a), rb = run(b);
+    REQUIRE(ra.first_changed > 0);
+    const Tick until = std::min(ra.first_changed, rb.first_changed);
+    const auto da = ra.before(until), db = rb.before(until);
     INFO("decisions before the first changed task completes: " << da.size());
     CHECK(da.size() >= 20);
     CHECK(da == db);
-    CHECK(ra.decisions != rb.decisions);  // afterwards the loads do matter (they are observed when done)
+    CHECK(ra.recs != rb.recs);  // afterwards the loads do matter (they are observed when done)
 }
 
 TEST_CASE("the encoder follows Fig. 7: 3k+4 values, missing neighbours, assigned tasks, end of pipeline",
@@ -210,8 +175,7 @@ TEST_CASE("training with a fixed seed is deterministic", "[dqn][train]") {
 TEST_CASE("collected transitions carry the reward of section IV-C", "[dqn][train]") {
     ScenarioDef def = default_scenario();
     ExperienceCollector c(def, 1);
-    const PolicyLibrary greedy = PolicyLibrary::open(SEQALLOC_GREEDY_PLUGIN);
-    PolicyPtr g = greedy.create({});
+    PolicyPtr g = greedy_library().create({});
     dqn::Fig7Encoder enc(def.reach(), 25.0);
     std::vector<Transition> ts;
     const double completion = c.run_one(*g, enc, kTrainingRunBase, 0.25, ts);

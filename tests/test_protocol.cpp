@@ -1,6 +1,5 @@
 // The protocol layer in the kernel (issue 5): decisions on what arrived.
 #include <catch2/catch.hpp>
-#include <cstdlib>
 
 #include "core/batch_runner.hpp"
 #include "core/scenario.hpp"
@@ -48,9 +47,7 @@ TEST_CASE("zero loss and zero delay give exactly the ideal run (same trace hash)
 TEST_CASE("chain mode with zero loss and delay traces like ideal mode for a lookahead policy too") {
     // The rollout builds sandboxes from the Observation: in chain mode every robot holds
     // the whole state, so its Observation (and its choices) equal the ideal ones.
-    setenv("SEQALLOC_PLUGIN_PATH", SEQALLOC_TEST_PLUGIN_DIR, 0);  // the rollout loads its base by name
-    static PolicyLibrary rollout = PolicyLibrary::open(std::string(SEQALLOC_TEST_PLUGIN_DIR) + "/seqalloc_rollout.so");
-    auto policy = rollout.create({});
+    auto policy = rollout_library().create({});
     ScenarioDef ideal = default_scenario();
     ideal.segments = 60;
     const ScenarioDef chain = with_comm(ideal, {{"comm", "chain"}});

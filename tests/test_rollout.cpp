@@ -1,13 +1,9 @@
 // The rollout policy (plugins/rollout, docs/rollout.md): never worse than its base when the
 // lookahead is exact, blind to hidden loads, deterministic whatever the thread count.
 #include <catch2/catch.hpp>
-#include <seqalloc/host.hpp>
-
-#include <cstdlib>
 #include <string>
 
 #include "core/batch_runner.hpp"
-#include "core/host_impl.hpp"
 #include "core/scenario.hpp"
 #include "sim_helpers.hpp"
 
@@ -16,57 +12,10 @@ using namespace seqalloc::test;
 
 namespace {
 
-PolicyLibrary& rollout_library() {
-    // The rollout loads its base by name through the host: look in the build's plugin folder first.
-    static const bool env = [] {
-        std::string path = SEQALLOC_TEST_PLUGIN_DIR;
-        if (const char* old = std::getenv("SEQALLOC_PLUGIN_PATH")) path += std::string(":") + old;
-        return setenv("SEQALLOC_PLUGIN_PATH", path.c_str(), 1) == 0;
-    }();
-    (void)env;
-    static PolicyLibrary lib = PolicyLibrary::open(std::string(SEQALLOC_TEST_PLUGIN_DIR) + "/seqalloc_rollout.so");
-    return lib;
-}
-
 PolicyConfig opts(std::initializer_list<std::pair<const std::string, std::string>> kv) {
     PolicyConfig c;
     c.values = kv;
     return c;
-}
-
-// Records every decision of a run, and the first time a task in [from, ∞) completes.
-class DecisionLog final : public EventObserver {
-public:
-    explicit DecisionLog(int from) : from_(from) {}
-    struct Rec {
-        Tick t;
-        int robot;
-        Action a;
-        bool operator==(const Rec&) const = default;
-    };
-    void on_event(const Simulation& sim, const Event& e) override {
-        if (e.type == EventType::task_complete && e.arg >= from_ && first_changed < 0) first_changed = sim.now();
-    }
-    void on_decision(const Simulation& sim, int robot, const Action& a) override { recs.push_back({sim.now(), robot, a}); }
-    std::vector<Rec> recs;
-    Tick first_changed = -1;
-
-private:
-    int from_;
-};
-
-RunResult run_with(const ScenarioInfo& info, const TaskField& field, Policy& policy, std::uint64_t seed,
-                   std::uint64_t run, EventObserver* obs) {
-    Simulation sim(info);
-    sim.reset(field);
-    const KernelHost host;
-    RunContext ctx;
-    ctx.scenario = &sim.info();
-    ctx.seed = seed;
-    ctx.run_number = run;
-    ctx.rng = Rng::stream(seed, run, Purpose::policy);
-    ctx.host = &host;
-    return sim.run(policy, ctx, obs);
 }
 
 }  // namespace
@@ -155,11 +104,7 @@ TEST_CASE("the rollout never reads hidden loads: choices match until a changed t
             REQUIRE(la.first_changed > 0);
             REQUIRE(lb.first_changed > 0);
             const Tick until = std::min(la.first_changed, lb.first_changed);
-            std::vector<DecisionLog::Rec> pre_a, pre_b;
-            for (const auto& r : la.recs)
-                if (r.t < until) pre_a.push_back(r);
-            for (const auto& r : lb.recs)
-                if (r.t < until) pre_b.push_back(r);
+            const auto pre_a = la.before(until), pre_b = lb.before(until);
             INFO("score " << score << " run " << run << ": " << pre_a.size() << " decisions before t = " << until);
             REQUIRE(pre_a.size() > 20);  // a long common prefix: the test is not vacuous
             REQUIRE(pre_a == pre_b);
@@ -180,14 +125,8 @@ TEST_CASE("the rollout is deterministic across thread counts and equals a run al
     b.robots = 6;
     std::vector<Job> jobs;
     for (std::uint64_t r = 0; r < 12; ++r) jobs.push_back(Job{static_cast<int>(r % 2), 0, r / 2});
-    auto run_batch = [&](int threads) {
-        BatchRunner runner({a, b}, {spec}, threads);
-        std::vector<JobResult> out;
-        runner.run(jobs, [&](const JobResult& r) { out.push_back(r); });
-        return out;
-    };
-    const auto one = run_batch(1);
-    const auto two = run_batch(2);
+    const auto one = run_jobs({a, b}, {spec}, 1, jobs);
+    const auto two = run_jobs({a, b}, {spec}, 2, jobs);
     REQUIRE(one.size() == jobs.size());
     REQUIRE(two.size() == jobs.size());
     for (std::size_t i = 0; i < jobs.size(); ++i) {

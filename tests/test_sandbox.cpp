@@ -67,14 +67,9 @@ TEST_CASE("sandbox reward counts segments moved and task units done") {
     TaskField field;
     field.generate(info, d.seed, 0);
     sim.reset(field);
-    Observation obs;
-    obs.scenario = &sim.info();
-    obs.now = sim.now();
-    obs.robots = sim.robots();
-    obs.tasks = sim.tasks();
     const KernelHost host;
     Rng rng(1);
-    auto box = host.make_sandbox(obs, rng);
+    auto box = host.make_sandbox(observe(sim), rng);
     const double reward = box->advance(*greedy, 1e9);
     // Over a whole run every segment is walked by every robot and every unit of work is done.
     CHECK(reward == Approx(d.segments * d.robots + static_cast<double>(field.total())));
@@ -91,14 +86,6 @@ TEST_CASE("a sandbox never reads the hidden loads of unfinished tasks") {
     Simulation sa(info), sb(info);
     sa.reset(a);
     sb.reset(b);
-    auto observe = [&](const Simulation& s) {
-        Observation o;
-        o.scenario = &s.info();
-        o.now = s.now();
-        o.robots = s.robots();
-        o.tasks = s.tasks();
-        return o;
-    };
     const KernelHost host;
     Rng ra(9), rb(9);
     auto greedy = greedy_library().create({});

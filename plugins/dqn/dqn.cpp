@@ -191,6 +191,7 @@ private:
 
 void fill_batch(const Replay& replay, const TrainConfig& tc, Rng& rng, Batch& b) {
     const int B = tc.batch;
+    const bool smdp = tc.discount == "smdp";
     for (int j = 0; j < B; ++j) {
         const Transition& t = replay.at(rng.below(replay.size()));
         const auto uj = static_cast<std::size_t>(j);
@@ -199,7 +200,6 @@ void fill_batch(const Replay& replay, const TrainConfig& tc, Rng& rng, Batch& b)
             b.s2(i, j) = t.next_state[static_cast<std::size_t>(i)];
         }
         b.a[uj] = t.action;
-        const bool smdp = tc.discount == "smdp";
         b.r[uj] = static_cast<float>(tc.reward_scale * (smdp ? t.reward_disc : t.reward));
         b.disc[uj] = t.terminal ? 0.0f : static_cast<float>(smdp ? std::pow(tc.gamma, t.duration) : tc.gamma);
     }

@@ -40,6 +40,11 @@ std::vector<int> parse_layers(const std::string& text, const std::string& what) 
     if (out.size() < 2) throw std::runtime_error(what + ": bad layer shape '" + text + "'");
     return out;
 }
+std::string header_text_of(const std::map<std::string, std::string>& header) {
+    std::string h;
+    for (const auto& [k, v] : header) h += k + "=" + v + "\n";
+    return h;
+}
 }  // namespace
 
 std::uint64_t fnv1a64(const void* data, std::size_t n, std::uint64_t h) noexcept {
@@ -60,16 +65,14 @@ std::string layers_text(const std::vector<int>& sizes) {
     return s;
 }
 
-std::string Model::header_text() const {
-    std::string h;
-    for (const auto& [k, v] : header) h += k + "=" + v + "\n";
-    return h;
-}
+std::string Model::header_text() const { return header_text_of(header); }
 
 std::string serialize(const Model& m) {
-    Model copy = m;
-    copy.header["layers"] = layers_text(m.net.sizes());
-    const std::string h = copy.header_text();
+    // `layers` always describes the net (callers other than training may not set it): copy
+    // the header only, not the weights.
+    auto header = m.header;
+    header["layers"] = layers_text(m.net.sizes());
+    const std::string h = header_text_of(header);
     std::string s(kMagic, sizeof kMagic);
     put(s, kModelFormat);
     put(s, static_cast<std::uint32_t>(h.size()));

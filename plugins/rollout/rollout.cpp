@@ -86,14 +86,19 @@ public:
         if (extend_) append_fill(obs);
 
         // The first `candidates_` distinct actions the engine would accept, base order first.
+        // Sample 0's world is `root`: a candidate's accepted probe is its sample-0 trial. A
+        // refused force changes nothing (Simulation::force checks first), so the probe is reused.
         auto root = host_->make_sandbox(obs, rng_);
         cands_.clear();
+        std::vector<std::unique_ptr<Sandbox>> first_trials;  // root with each candidate forced
+        std::unique_ptr<Sandbox> probe;
         for (const Action& a : proposals_) {
             if (static_cast<int>(cands_.size()) == candidates_) break;
             if (std::find(cands_.begin(), cands_.end(), a) != cands_.end()) continue;
-            auto probe = root->clone();
+            if (!probe) probe = root->clone();
             if (probe->force(obs.self, a) != Rejection::none) continue;  // invalid: skip it
             cands_.push_back(a);
+            first_trials.push_back(std::move(probe));
         }
         if (cands_.size() <= 1) {  // nothing to compare (the engine holds when the list is empty)
             out.insert(out.end(), cands_.begin(), cands_.end());
@@ -101,9 +106,10 @@ public:
         }
 
         score_sum_.assign(cands_.size(), 0.0);
-        for (int j = 0; j < samples_; ++j) {
+        for (std::size_t c = 0; c < cands_.size(); ++c) score_sum_[c] += evaluate(*first_trials[c]);
+        for (int j = 1; j < samples_; ++j) {
             // Sample j: one world (loads from the priors) shared by every candidate (CRN).
-            std::unique_ptr<Sandbox> world = j == 0 ? std::move(root) : host_->make_sandbox(obs, rng_);
+            const auto world = host_->make_sandbox(obs, rng_);
             for (std::size_t c = 0; c < cands_.size(); ++c) {
                 auto trial = world->clone();
                 trial->force(obs.self, cands_[c]);
