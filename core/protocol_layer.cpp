@@ -111,7 +111,7 @@ void Simulation::protocol_decisions(Policy& policy, EventObserver* observer) {
                 known_r[si] = p.snap_robots[si];
                 lowest_known = std::min(lowest_known, p.snap_robots[si].position);
                 copy_window(p.snap_robots[si].position);
-            } else if (round.state_expected.empty() || round.state_expected[di * static_cast<std::size_t>(n) + si]) {
+            } else if (round.expects_state(d, s)) {
                 stale = true;
             }
         }

@@ -11,7 +11,7 @@ int ChainRound::stale_decisions() const noexcept {
         const int r = decide_order[i];
         bool ok = true;
         for (int s = 0; s < robots && ok; ++s)
-            if (s != r && state_expected[idx(r, s)] && !state_known[idx(r, s)]) ok = false;
+            if (s != r && expects_state(r, s) && !knows_state(r, s)) ok = false;
         for (std::size_t j = 0; j < i && ok; ++j)
             if (!action_known[idx(r, decide_order[j])]) ok = false;
         stale += ok ? 0 : 1;

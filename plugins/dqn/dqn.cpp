@@ -11,7 +11,6 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <numeric>
 #include <seqalloc/policy.hpp>
 #include <seqalloc/trainer.hpp>
@@ -311,8 +310,7 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
 int train_entry(TrainerHost* host, const PolicyConfig* config, const char* out_path, char* err,
                 std::size_t err_len) noexcept {
     auto fail = [&](const char* what, int code) {
-        std::strncpy(err, what, err_len - 1);
-        err[err_len - 1] = '\0';
+        seqalloc::detail::copy_error(err, err_len, what);
         return code;
     };
     try {

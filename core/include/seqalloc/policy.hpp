@@ -108,16 +108,19 @@ typedef const seqalloc_policy_plugin_v1* (*seqalloc_policy_entry_fn)(void);
 }
 
 namespace seqalloc::detail {
+// Copies an error message into the host's buffer of err_len bytes, always terminated.
+inline void copy_error(char* err, std::size_t err_len, const char* what) noexcept {
+    std::strncpy(err, what, err_len - 1);
+    err[err_len - 1] = '\0';
+}
 template <class P>
 Policy* create_policy(const PolicyConfig* config, char* err, std::size_t err_len) noexcept {
     try {
         return new P(*config);
     } catch (const std::exception& e) {
-        std::strncpy(err, e.what(), err_len - 1);
-        err[err_len - 1] = '\0';
+        copy_error(err, err_len, e.what());
     } catch (...) {
-        std::strncpy(err, "unknown exception", err_len - 1);
-        err[err_len - 1] = '\0';
+        copy_error(err, err_len, "unknown exception");
     }
     return nullptr;
 }
