@@ -108,12 +108,7 @@ void run_rollout(benchmark::State& state, const ScenarioDef& def, const PolicyCo
     for (auto _ : state) {
         field.generate(info, def.seed, run);
         sim.reset(field);
-        RunContext ctx;
-        ctx.scenario = &sim.info();
-        ctx.seed = def.seed;
-        ctx.run_number = run++;
-        ctx.rng = Rng::stream(def.seed, ctx.run_number, Purpose::policy);
-        ctx.host = &host;
+        const RunContext ctx = run_context(sim, def.seed, run++, &host);
         const std::clock_t c0 = std::clock();
         const RunResult r = sim.run(*policy, ctx);
         cpu_us += 1e6 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;

@@ -41,12 +41,7 @@ public:
         const auto t0 = std::chrono::steady_clock::now();
         field_.generate(sim->info(), def.seed, job.run_number);
         sim->reset(field_);
-        RunContext ctx;
-        ctx.scenario = &sim->info();
-        ctx.seed = def.seed;
-        ctx.run_number = job.run_number;
-        ctx.rng = Rng::stream(def.seed, job.run_number, Purpose::policy);
-        ctx.host = &host_;
+        const RunContext ctx = run_context(*sim, def.seed, job.run_number, &host_);
         Policy* estimator = nullptr;
         if (def.comm.mode != comm::CommMode::ideal) {
             // A second instance estimates missing actions, so the live one (and anything
@@ -174,14 +169,8 @@ RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run
     field.generate(info, def.seed, run_number);
     sim.reset(field);
     sim.set_protocol(def.comm, def.seed, run_number);
-    RunContext ctx;
-    ctx.scenario = &sim.info();
-    ctx.seed = def.seed;
-    ctx.run_number = run_number;
-    ctx.rng = Rng::stream(def.seed, run_number, Purpose::policy);
     const KernelHost host;
-    ctx.host = &host;
-    return sim.run(policy, ctx, observer);
+    return sim.run(policy, run_context(sim, def.seed, run_number, &host), observer);
 }
 
 }  // namespace seqalloc

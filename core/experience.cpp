@@ -110,13 +110,7 @@ RunResult simulate(const ScenarioDef& def, std::uint64_t seed, std::uint64_t run
     TaskField field;
     field.generate(info, seed, run);
     sim.reset(field);
-    RunContext ctx;
-    ctx.scenario = &sim.info();
-    ctx.seed = seed;
-    ctx.run_number = run;
-    ctx.rng = Rng::stream(seed, run, Purpose::policy);
-    ctx.host = &host;
-    return sim.run(policy, ctx, observer);
+    return sim.run(policy, run_context(sim, seed, run, &host), observer);
 }
 
 }  // namespace

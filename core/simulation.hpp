@@ -199,4 +199,16 @@ private:
     ActionList proposals_;
 };
 
+// The context of run `run` of seed `seed` on `sim`: the policy's stream is (seed, run, policy),
+// so run r sees the same numbers whoever runs it.
+inline RunContext run_context(const Simulation& sim, std::uint64_t seed, std::uint64_t run, const Host* host) {
+    RunContext ctx;
+    ctx.scenario = &sim.info();
+    ctx.seed = seed;
+    ctx.run_number = run;
+    ctx.rng = Rng::stream(seed, run, Purpose::policy);
+    ctx.host = host;
+    return ctx;
+}
+
 }  // namespace seqalloc

@@ -5,6 +5,7 @@
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <chrono>
 #include <ctime>
+#include <span>
 #include <stdexcept>
 
 #include "results/build_info.hpp"
@@ -21,6 +22,18 @@ const char* BuildInfo::version() { return SEQALLOC_VERSION; }
 namespace {
 constexpr std::size_t kFixedScalars = 6;
 constexpr std::size_t kCommScalars = 12;  // stored only when comm != ideal
+
+// Binds (run_id, name, value) for every row, in order, to a multi-row INSERT and runs it.
+void insert_rows(SQLite::Statement& st, std::int64_t run_id, std::span<const std::pair<const char*, double>> rows) {
+    int i = 1;
+    for (const auto& [k, v] : rows) {
+        st.bind(i++, run_id);
+        st.bindNoCopy(i++, k);
+        st.bind(i++, v);
+    }
+    st.exec();
+    st.reset();
+}
 
 std::string rows_sql(const char* table, std::size_t n) {
     std::string sql = fmt::format("INSERT INTO {} (run_id, name, value) VALUES ", table);
@@ -141,22 +154,15 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
     }
     int i = 1;
     for (const auto& [k, v] : params) {
-        ins_param_->bind(i++, static_cast<std::int64_t>(run_id));
+        ins_param_->bind(i++, run_id);
         ins_param_->bindNoCopy(i++, k);
         ins_param_->bindNoCopy(i++, v);
     }
     ins_param_->exec();
     ins_param_->reset();
-    const double bounds[3] = {rec.bounds.ideal, rec.bounds.greedy, rec.bounds.dqn};
-    static const char* const bound_names[3] = {"ideal", "greedy", "dqn"};
-    i = 1;
-    for (int b = 0; b < 3; ++b) {
-        ins_bound_->bind(i++, static_cast<std::int64_t>(run_id));
-        ins_bound_->bindNoCopy(i++, bound_names[b]);
-        ins_bound_->bind(i++, bounds[b]);
-    }
-    ins_bound_->exec();
-    ins_bound_->reset();
+    const std::pair<const char*, double> bounds[3] = {
+        {"ideal", rec.bounds.ideal}, {"greedy", rec.bounds.greedy}, {"dqn", rec.bounds.dqn}};
+    insert_rows(*ins_bound_, run_id, bounds);
     const std::pair<const char*, double> scalars[kFixedScalars] = {
         {"hold_steps", r.hold_steps},
         {"rounds", static_cast<double>(r.rounds)},
@@ -165,14 +171,7 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
         {"rejected_task_not_free", static_cast<double>(r.rejections[2] + r.rejections[3])},
         {"rejected_abandons_task", static_cast<double>(r.rejections[4])},
     };
-    i = 1;
-    for (const auto& [k, v] : scalars) {
-        ins_scalar_->bind(i++, static_cast<std::int64_t>(run_id));
-        ins_scalar_->bindNoCopy(i++, k);
-        ins_scalar_->bind(i++, v);
-    }
-    ins_scalar_->exec();
-    ins_scalar_->reset();
+    insert_rows(*ins_scalar_, run_id, scalars);
     if (s.comm.mode != comm::CommMode::ideal) {
         const CommStats& c = r.comm;
         const std::pair<const char*, double> comm_scalars[kCommScalars] = {
@@ -190,14 +189,7 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
             {"estimated_actions", double(c.estimated_actions)},
         };
         if (!ins_comm_) ins_comm_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", kCommScalars));
-        i = 1;
-        for (const auto& [k, v] : comm_scalars) {
-            ins_comm_->bind(i++, static_cast<std::int64_t>(run_id));
-            ins_comm_->bindNoCopy(i++, k);
-            ins_comm_->bind(i++, v);
-        }
-        ins_comm_->exec();
-        ins_comm_->reset();
+        insert_rows(*ins_comm_, run_id, comm_scalars);
     }
     return run_id;
 }

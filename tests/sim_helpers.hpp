@@ -63,13 +63,7 @@ inline RunResult run_with(const ScenarioInfo& info, const TaskField& field, Poli
     Simulation sim(info);
     sim.reset(field);
     const KernelHost host;
-    RunContext ctx;
-    ctx.scenario = &sim.info();
-    ctx.seed = seed;
-    ctx.run_number = run;
-    ctx.rng = Rng::stream(seed, run, Purpose::policy);
-    ctx.host = &host;
-    return sim.run(policy, ctx, obs);
+    return sim.run(policy, run_context(sim, seed, run, &host), obs);
 }
 
 // Every job of a BatchRunner with `threads` workers, in job order.
