@@ -75,10 +75,16 @@ CREATE VIEW IF NOT EXISTS summary AS
            COUNT(*) AS n,
            AVG(completion_time) AS mean,
            CASE WHEN COUNT(*) > 1 THEN
-               sqrt((SUM(completion_time * completion_time) - SUM(completion_time) * SUM(completion_time) / COUNT(*)) / (COUNT(*) - 1))
+               sqrt(MAX(0, (SUM(completion_time * completion_time) - SUM(completion_time) * SUM(completion_time) / COUNT(*)) / (COUNT(*) - 1)))
            ELSE 0 END AS sd,
            MIN(completion_time) AS min,
            MAX(completion_time) AS max,
            AVG(wait_steps) AS mean_wait_steps
     FROM run WHERE status = 'ok'
     GROUP BY scenario_hash, scenario, policy, policy_config, robots;
+-- The mean of each lower bound per configuration of `summary` (one row per bound name).
+CREATE VIEW IF NOT EXISTS summary_bounds AS
+    SELECT r.scenario, r.scenario_hash, r.policy, r.policy_config, r.robots, b.name AS bound, AVG(b.value) AS value
+    FROM run r JOIN lower_bound b ON b.run_id = r.run_id
+    WHERE r.status = 'ok'
+    GROUP BY r.scenario_hash, r.scenario, r.policy, r.policy_config, r.robots, b.name;

@@ -59,3 +59,7 @@ seqalloc_add_test(test_rollout SOURCES test_rollout.cpp)
 add_dependencies(test_rollout seqalloc_rollout seqalloc_greedy)
 seqalloc_add_test(test_protocol SOURCES test_protocol.cpp)
 add_dependencies(test_protocol seqalloc_rollout)
+
+seqalloc_add_test(test_report SOURCES test_report.cpp LIBS SQLiteCpp)
+target_compile_definitions(test_report PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_report seqalloc)
