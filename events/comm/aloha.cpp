@@ -151,36 +151,22 @@ BeaconEstimate estimate_contenders(int n, const CommConfig& cfg, Rng& rng) {
     return self.estimate(cfg);
 }
 
-AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel, Tick start) {
-    AlohaExchange x;
-    const int n = graph.size();
-    const auto N = static_cast<std::size_t>(n);
-    x.start = x.end = start;
-    x.p.assign(N, 1.0);
-    x.n_hat.assign(N, 1.0);
-    x.heard_all_slot.assign(N, 0);
-    x.state_known.assign(N * N, 0);
-    x.neighbour.assign(N * N, 0);
-    auto at = [N](int r, int s) { return static_cast<std::size_t>(r) * N + static_cast<std::size_t>(s); };
-    std::vector<std::vector<int>> nb(N);
-    for (int r = 0; r < n; ++r) {
-        nb[static_cast<std::size_t>(r)] = graph.neighbors(r);
-        x.state_known[at(r, r)] = 1;
-        x.neighbour[at(r, r)] = 1;
-        for (int s : nb[static_cast<std::size_t>(r)]) x.neighbour[at(r, s)] = 1;
-    }
-    const int beacon_bytes = cfg.header_bytes;
-    const int state_bytes = cfg.header_bytes + cfg.state_bytes;
+namespace {
+using Neighbours = std::vector<std::vector<int>>;
 
-    // Beacon phase: all robots in the same slots; robot r hears its neighbours, so it
-    // counts a slot idle when nobody in its closed neighbourhood beaconed.
+std::size_t cell(std::size_t n, int r, int s) { return static_cast<std::size_t>(r) * n + static_cast<std::size_t>(s); }
+
+// Beacon phase: all robots in the same slots; robot r hears its neighbours, so it counts a
+// slot idle when nobody in its closed neighbourhood beaconed. Sets every robot's n_hat and p.
+void beacon_phase(const Neighbours& nb, const CommConfig& cfg, Rng& rng, AlohaExchange& x) {
+    const std::size_t N = nb.size();
     std::vector<std::uint8_t> tx(N, 0);
     std::vector<BeaconListener> listener(N, BeaconListener(cfg));
     beacon_draws(cfg, rng, tx, [&](std::size_t f) {
         for (std::size_t r = 0; r < N; ++r) {
             if (tx[r]) {
                 ++x.counters.transmissions;
-                x.counters.bytes += static_cast<std::uint64_t>(beacon_bytes);
+                x.counters.bytes += static_cast<std::uint64_t>(cfg.header_bytes);
             }
             int others = 0;
             for (int o : nb[r]) others += tx[static_cast<std::size_t>(o)];
@@ -193,10 +179,17 @@ AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, 
         x.n_hat[r] = e.n_hat;
         x.p[r] = e.p;
     }
+}
 
-    // Data phase. pending[r]: neighbours still missing r's state; missing[r]: neighbours
-    // whose state r still lacks.
+// Data phase: each robot with a neighbour still missing its state transmits with its p; a
+// receiver hears a slot with exactly one transmitting neighbour (half duplex).
+void data_phase(const Neighbours& nb, const CommConfig& cfg, Rng& rng, Channel* channel, AlohaExchange& x) {
+    const std::size_t N = nb.size();
+    const int n = static_cast<int>(N);
+    const int state_bytes = cfg.header_bytes + cfg.state_bytes;
+    // pending[r]: neighbours still missing r's state; missing[r]: neighbours whose state r lacks.
     std::vector<int> pending(N), missing(N);
+    std::vector<std::uint8_t> tx(N, 0);
     int open = 0;  // robots still missing some neighbour's state
     for (std::size_t r = 0; r < N; ++r) {
         pending[r] = missing[r] = static_cast<int>(nb[r].size());
@@ -224,18 +217,18 @@ AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, 
                 if (!tx[static_cast<std::size_t>(o)]) continue;
                 ++senders;
                 from = o;
-                wanted = wanted || !x.state_known[at(j, o)];
+                wanted = wanted || !x.state_known[cell(N, j, o)];
             }
             if (senders >= 2) {
                 if (wanted) ++x.counters.collisions;
                 continue;
             }
-            if (senders == 0 || x.state_known[at(j, from)]) continue;
+            if (senders == 0 || x.state_known[cell(N, j, from)]) continue;
             if (channel && !channel->try_link(from, j, state_bytes)) {
                 ++x.counters.lost_tries;
                 continue;
             }
-            x.state_known[at(j, from)] = 1;
+            x.state_known[cell(N, j, from)] = 1;
             ++x.counters.messages_delivered;
             --pending[static_cast<std::size_t>(from)];
             if (--missing[J] == 0) {
@@ -246,6 +239,28 @@ AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, 
     }
     x.data_slots = slot_no;
     x.complete = open == 0;
+}
+}  // namespace
+
+AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel, Tick start) {
+    AlohaExchange x;
+    const int n = graph.size();
+    const auto N = static_cast<std::size_t>(n);
+    x.start = x.end = start;
+    x.p.assign(N, 1.0);
+    x.n_hat.assign(N, 1.0);
+    x.heard_all_slot.assign(N, 0);
+    x.state_known.assign(N * N, 0);
+    x.neighbour.assign(N * N, 0);
+    Neighbours nb(N);
+    for (int r = 0; r < n; ++r) {
+        nb[static_cast<std::size_t>(r)] = graph.neighbors(r);
+        x.state_known[cell(N, r, r)] = 1;
+        x.neighbour[cell(N, r, r)] = 1;
+        for (int s : nb[static_cast<std::size_t>(r)]) x.neighbour[cell(N, r, s)] = 1;
+    }
+    beacon_phase(nb, cfg, rng, x);
+    data_phase(nb, cfg, rng, channel, x);
     x.counters.messages_lost = x.counters.messages - x.counters.messages_delivered;
     x.end = start + static_cast<Tick>(x.beacon_slots + x.data_slots) * steps_to_ticks(cfg.slot_time);
     return x;
