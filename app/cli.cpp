@@ -22,19 +22,28 @@ double now_seconds() {
 bool parse_or_help(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm,
                    const char* usage, const char* details, const po::options_description* hidden,
                    const po::positional_options_description* positional) {
-    for (const auto& a : args)
+    for (const auto& a : args) {
         if (a == "--help" || a == "-h") {
             std::cout << "usage: " << usage << "\n\n";
             if (details) std::cout << details << "\n\n";
-            std::cout << desc << "\n";
+            std::cout << desc << "\n" << kExitCodesHelp << "\n";
             return true;
         }
+        if (a == "--version") {
+            std::cout << "seqalloc " << SEQALLOC_VERSION_STRING << "\n";
+            return true;
+        }
+    }
     po::options_description all;
     all.add(desc);
     if (hidden) all.add(*hidden);
     po::command_line_parser parser(args);
-    parser.options(all);
-    if (positional) parser.positional(*positional);
+    // Whole flag names only: an abbreviation that happens to match today may mean another
+    // flag tomorrow (`--robot 7`), and a flag is also a scenario key stored with every run.
+    parser.options(all).style(po::command_line_style::default_style & ~po::command_line_style::allow_guessing);
+    // Without a positional description every bare word is an error, not silently dropped.
+    const po::positional_options_description none;
+    parser.positional(positional ? *positional : none);
     po::store(parser.run(), vm);
     po::notify(vm);
     return false;

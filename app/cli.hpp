@@ -9,10 +9,15 @@ namespace seqalloc::cli {
 
 namespace po = boost::program_options;
 
-// Exit codes: 0 success, 1 internal failure, 2 bad input (named field, nothing written).
+// Exit codes: 0 success, 1 internal failure, 2 bad input (named field, nothing written),
+// 3 the database could not be read or written (read-only, locked, corrupt, disk full).
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitInput = 2;
+inline constexpr int kExitDatabase = 3;
+inline constexpr const char* kExitCodesHelp =
+    "exit codes: 0 ok; 1 internal failure; 2 bad input (one line naming\n"
+    "the field and its range; nothing written); 3 database error (read-only, locked, corrupt, full)";
 
 struct Command {
     const char* name;

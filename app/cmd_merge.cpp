@@ -13,21 +13,23 @@
 namespace seqalloc::cli {
 
 int cmd_merge(const std::vector<std::string>& args) {
-    std::vector<std::string> files;
-    bool json = false;
-    for (const auto& a : args) {
-        if (a == "--help" || a == "-h") {
-            std::cout << "usage: seqalloc merge OUT.db IN1.db [IN2.db ...] [--json]\n\n"
-                         "Copies into OUT.db (created when missing) every run of the inputs that it does not hold.\n"
-                         "A campaign run is identified by its campaign name and run key, so merging the shard\n"
-                         "databases of `seqalloc campaign --shard i/N` gives the database of a single-machine run\n"
-                         "(same runs, same results), and merging a database twice adds nothing.\n";
-            return kExitOk;
-        }
-        if (a == "--json") json = true;
-        else if (!a.empty() && a[0] == '-') throw InputError(fmt::format("{}: unknown option (see seqalloc merge --help)", a));
-        else files.push_back(a);
-    }
+    po::options_description desc("merge options");
+    desc.add_options()("json", "print what was added per input as JSON");
+    po::options_description hidden;
+    hidden.add_options()("db", po::value<std::vector<std::string>>()->composing(), "OUT.db IN.db...");
+    po::positional_options_description pos;
+    pos.add("db", -1);
+    po::variables_map vm;
+    if (parse_or_help(args, desc, vm, "seqalloc merge OUT.db IN1.db [IN2.db ...] [--json]",
+                      "Copies into OUT.db (created when missing) every run of the inputs that it does not hold.\n"
+                      "A campaign run is identified by its campaign name and run key, so merging the shard\n"
+                      "databases of `seqalloc campaign --shard i/N` gives the database of a single-machine run\n"
+                      "(same runs, same results), and merging a database twice adds nothing. Every input is\n"
+                      "checked before OUT.db is opened; the copy of each input is one transaction.",
+                      &hidden, &pos))
+        return kExitOk;
+    const bool json = vm.count("json") != 0;
+    const std::vector<std::string> files = vm.count("db") ? vm["db"].as<std::vector<std::string>>() : std::vector<std::string>{};
     if (files.size() < 2) throw InputError("OUT.db IN.db...: need an output and at least one input database");
     const std::string out_path = files[0];
     std::vector<std::string> ins(files.begin() + 1, files.end());

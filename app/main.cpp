@@ -1,6 +1,7 @@
 // seqalloc — the command-line front end. `seqalloc --help` lists the commands.
 #include <fmt/format.h>
 
+#include <SQLiteCpp/Exception.h>
 #include <boost/program_options.hpp>
 #include <iostream>
 #include <string>
@@ -28,7 +29,13 @@ void usage(std::ostream& out) {
     out << "seqalloc — sequential task allocation in connectivity-constrained robot networks\n\n"
            "usage: seqalloc <command> [options]    (seqalloc <command> --help for its options)\n\ncommands:\n";
     for (const auto& c : kCommands) out << fmt::format("  {:<10} {}\n", c.name, c.summary);
-    out << "\nexit codes: 0 ok, 1 internal failure, 2 bad input (nothing is written)\n";
+    out << "\n" << kExitCodesHelp << "\n";
+}
+
+std::string command_names() {
+    std::string names;
+    for (const auto& c : kCommands) names += (names.empty() ? "" : ", ") + std::string(c.name);
+    return names;
 }
 }  // namespace
 
@@ -64,12 +71,16 @@ int main(int argc, char** argv) {
             std::cerr << "seqalloc " << name << ": " << e.what() << "\n";
         } catch (const boost::program_options::error& e) {
             std::cerr << "seqalloc " << name << ": " << e.what() << " (see seqalloc " << name << " --help)\n";
+        } catch (const SQLite::Exception& e) {
+            std::cerr << "seqalloc " << name << ": database error: " << e.what()
+                      << " (is --db read-only, locked by another writer, or full?)\n";
+            return kExitDatabase;
         } catch (const std::exception& e) {
             std::cerr << "seqalloc " << name << ": internal failure: " << e.what() << "\n";
             return kExitFailure;
         }
         return kExitInput;
     }
-    std::cerr << "seqalloc: unknown command '" << name << "' (commands: run, bounds, policies; see seqalloc --help)\n";
+    std::cerr << "seqalloc: unknown command '" << name << "' (commands: " << command_names() << "; see seqalloc --help)\n";
     return kExitInput;
 }

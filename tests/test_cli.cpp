@@ -80,6 +80,8 @@ TEST_CASE("bad input: one line naming the field, exit 2, nothing in the database
         {"--policy " + kBroken + "/seqalloc_throws.so", "failed in run"},
         {"--policy-opt nokey", "KEY=VALUE"},
         {"--frobnicate 3", "frobnicate"},
+        {"--robot 7", "--robot"},             // abbreviations of --robots are not guessed
+        {"stray", "positional"},              // a bare word is not silently dropped
     };
     for (const auto& c : cases) {
         const fs::path db = scratch() / "bad.db";
@@ -172,4 +174,19 @@ TEST_CASE("every command has --help and policies lists greedy") {
     const Outcome p = cli("policies");
     CHECK(p.code == 0);
     CHECK(p.out.find("greedy") != std::string::npos);
+}
+
+TEST_CASE("the command list, --version and the exit codes are there for every command") {
+    Outcome o = cli("bogus");
+    CHECK(o.code == 2);
+    for (const char* c : {"run", "bounds", "policies", "train", "campaign", "merge", "report"}) {
+        INFO(c);
+        CHECK(o.err.find(c) != std::string::npos);
+        const Outcome h = cli(std::string(c) + " --help");
+        CHECK(h.code == 0);
+        CHECK(h.out.find("exit codes") != std::string::npos);
+    }
+    o = cli("run --version");
+    CHECK(o.code == 0);
+    CHECK(o.out.rfind("seqalloc ", 0) == 0);
 }
