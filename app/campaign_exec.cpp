@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <exception>
 #include <iostream>
 
 #include "app/cli.hpp"
@@ -90,23 +91,24 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
 }
 
 CampaignWriter::CampaignWriter(const PreparedCampaign& prep, ResultStore& store, const std::string& command_line)
-    : prep_(prep), store_(store), links_((ensure_campaign_schema(store.db()), store.db())) {
+    : prep_(prep), store_(store), links_((ensure_campaign_schema(store.db()), store.db())),
+      uncaught_(std::uncaught_exceptions()) {
     const auto done = stored_run_keys(store.db(), prep.campaign.name);
     for (std::size_t i : prep.in_scope) {
         if (done.count(prep.campaign.runs[i].key)) ++skipped_;
         else todo_.push_back(i);
     }
-    auto tx = store.begin();
-    CampaignInfo info;
-    info.name = prep.campaign.name;
-    info.kind = "campaign";
-    info.command_line = command_line;
-    info.source_text = prep.campaign.text;
-    campaign_id_ = store.add_campaign(info);
-    tx.commit();
+    info_.name = prep.campaign.name;
+    info_.kind = "campaign";
+    info_.command_line = command_line;
+    info_.source_text = prep.campaign.text;
 }
 
 CampaignWriter::~CampaignWriter() {
+    if (std::uncaught_exceptions() > uncaught_) {
+        tx_.reset();  // rolls back: nothing half-written
+        return;
+    }
     try {
         flush();
     } catch (...) {
@@ -122,6 +124,11 @@ void CampaignWriter::add(std::size_t run_index, const RunResult& result, double 
         tx_.emplace(store_.begin());
         tx_started_ = now_seconds();
     }
+    if (links_.has(prep_.campaign.name, run.key)) {
+        ++taken_;
+        return;
+    }
+    if (campaign_id_ == 0) campaign_id_ = store_.add_campaign(info_);
     rec_.scenario = &prep_.scenarios[s];
     rec_.scenario_hash = prep_.scenario_hashes[s];
     rec_.scenario_params = &prep_.scenario_params[s];

@@ -42,7 +42,11 @@ struct PreparedCampaign {
 // computes the bounds. Throws InputError / PluginError; touches no database.
 PreparedCampaign prepare_campaign(const std::string& file, Shard shard);
 
-// The single writer. Commits at least every `commit_seconds` or `commit_runs` runs.
+// The single writer. Commits at least every `commit_seconds` or `commit_runs` runs; a run's rows
+// and its campaign_run row are in one transaction, and the campaign row comes with the first
+// run, so a campaign that fails before storing anything leaves nothing behind. Destroyed during
+// an exception, it rolls back what is not committed. A run another process stored meanwhile
+// (two campaigns on one database) is skipped, not stored twice.
 class CampaignWriter {
 public:
     CampaignWriter(const PreparedCampaign& prep, ResultStore& store, const std::string& command_line);
@@ -50,7 +54,9 @@ public:
     // The runs of `prep.in_scope` that are not stored yet, in campaign order.
     const std::vector<std::size_t>& todo() const noexcept { return todo_; }
     std::size_t skipped() const noexcept { return skipped_; }
-    std::int64_t campaign_id() const noexcept { return campaign_id_; }
+    // Runs of todo() that another process stored while this one ran (not stored again).
+    std::size_t taken_by_others() const noexcept { return taken_; }
+    std::int64_t campaign_id() const noexcept { return campaign_id_; }  // 0 until a run is written
     void add(std::size_t run_index, const RunResult& result, double wall_time_s);
     void flush();  // commit what is pending
     std::size_t written() const noexcept { return written_; }
@@ -64,7 +70,9 @@ private:
     CampaignRunWriter links_;
     std::optional<ResultStore::Tx> tx_;
     std::vector<std::size_t> todo_;
-    std::size_t skipped_ = 0, written_ = 0, pending_ = 0;
+    std::size_t skipped_ = 0, written_ = 0, pending_ = 0, taken_ = 0;
+    CampaignInfo info_;      // the campaign row, inserted with the first run written
+    int uncaught_ = 0;       // std::uncaught_exceptions() at construction
     std::int64_t campaign_id_ = 0;
     double tx_started_ = 0;
     RunRecord rec_;

@@ -102,6 +102,7 @@ int cmd_campaign(const std::vector<std::string>& args) {
                                     {"runs_total", prep.in_scope.size()},
                                     {"runs_done", writer.written()},
                                     {"runs_skipped", writer.skipped()},
+                                    {"runs_taken_by_others", writer.taken_by_others()},
                                     {"runs_unavailable", prep.runs_unavailable},
                                     {"missing_policies", prep.missing_policies},
                                     {"shard", fmt::format("{}/{}", shard.index, shard.count)},
@@ -117,6 +118,10 @@ int cmd_campaign(const std::vector<std::string>& args) {
                              c.name, prep.in_scope.size(), shard.index, shard.count, writer.written(), writer.skipped(),
                              wall, writer.written() / std::max(wall, 1e-9), threads, threads == 1 ? "" : "s",
                              store->path());
+    if (writer.taken_by_others())
+        std::cout << fmt::format("  {} runs were stored meanwhile by another process on this database (not stored "
+                                 "again)\n",
+                                 writer.taken_by_others());
     if (prep.runs_unavailable)
         std::cout << fmt::format("  {} runs skipped: optional policies not found: {}\n", prep.runs_unavailable,
                                  fmt::join(prep.missing_policies, ", "));

@@ -20,7 +20,9 @@ std::unordered_set<std::string> stored_run_keys(SQLite::Database& db, const std:
 
 CampaignRunWriter::CampaignRunWriter(SQLite::Database& db)
     : ins_(std::make_unique<SQLite::Statement>(
-          db, "INSERT INTO campaign_run (campaign_name, run_key, run_id, run_index, experiment) VALUES (?,?,?,?,?)")) {}
+          db, "INSERT INTO campaign_run (campaign_name, run_key, run_id, run_index, experiment) VALUES (?,?,?,?,?)")),
+      has_(std::make_unique<SQLite::Statement>(
+          db, "SELECT 1 FROM campaign_run WHERE campaign_name = ? AND run_key = ?")) {}
 CampaignRunWriter::~CampaignRunWriter() = default;
 
 void CampaignRunWriter::add(const std::string& campaign_name, const std::string& run_key, std::int64_t run_id,
@@ -32,6 +34,14 @@ void CampaignRunWriter::add(const std::string& campaign_name, const std::string&
     ins_->bind(5, experiment);
     ins_->exec();
     ins_->reset();
+}
+
+bool CampaignRunWriter::has(const std::string& campaign_name, const std::string& run_key) {
+    has_->bind(1, campaign_name);
+    has_->bind(2, run_key);
+    const bool found = has_->executeStep();
+    has_->reset();
+    return found;
 }
 
 }  // namespace seqalloc

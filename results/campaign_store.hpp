@@ -32,9 +32,11 @@ public:
     ~CampaignRunWriter();
     void add(const std::string& campaign_name, const std::string& run_key, std::int64_t run_id, std::size_t run_index,
              const std::string& experiment);
+    // Whether the run is stored already (by another process writing the same campaign).
+    bool has(const std::string& campaign_name, const std::string& run_key);
 
 private:
-    std::unique_ptr<SQLite::Statement> ins_;
+    std::unique_ptr<SQLite::Statement> ins_, has_;
 };
 
 }  // namespace seqalloc

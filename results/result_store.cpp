@@ -89,7 +89,10 @@ void ResultStore::prepare() {
     ins_scalar_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", kFixedScalars));
 }
 
-ResultStore::Tx::Tx(SQLite::Database& db) : tx_(std::make_unique<SQLite::Transaction>(db)) {}
+// IMMEDIATE: the write lock is taken at BEGIN, so what a writer reads inside its transaction
+// (which campaign runs are stored) cannot be changed by another process before it commits.
+ResultStore::Tx::Tx(SQLite::Database& db)
+    : tx_(std::make_unique<SQLite::Transaction>(db, SQLite::TransactionBehavior::IMMEDIATE)) {}
 ResultStore::Tx::~Tx() = default;
 ResultStore::Tx::Tx(Tx&&) noexcept = default;
 void ResultStore::Tx::commit() { tx_->commit(); }

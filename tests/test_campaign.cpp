@@ -244,3 +244,45 @@ TEST_CASE("campaign: report draws the figures and holds the database's numbers")
     CHECK(svgs.str().find("Fig. 11") != std::string::npos);
     fs::remove_all(d);
 }
+
+TEST_CASE("campaign: two processes on one database share the work, nothing twice, no orphan rows") {
+    const fs::path d = temp_dir("two");
+    write(d / "k.ini", fmt::format("[campaign]\nname = two\nscenario = {}\npolicy = greedy\nsegments = 40\n"
+                                   "robots = 3\nreplications = 12000\nseed = 5\n",
+                                   case_file("case1.ini")));
+    const std::string b = cli();
+    const std::string db = (d / "k.db").string();
+    // The schema first, so both processes open an existing database.
+    REQUIRE(sh(fmt::format("{} run --scenario {} --policy greedy --runs 1 --db {} -q", b, case_file("case1.ini"), db)) == 0);
+    std::vector<pid_t> pids;
+    for (int i = 0; i < 2; ++i) {
+        const pid_t pid = fork();
+        REQUIRE(pid >= 0);
+        if (pid == 0) {
+            const int null = ::open("/dev/null", O_WRONLY);
+            dup2(null, 1);
+            dup2(null, 2);
+            execl(b.c_str(), b.c_str(), "campaign", (d / "k.ini").c_str(), "--db", db.c_str(), "--threads", "1", "-q",
+                  static_cast<char*>(nullptr));
+            _exit(127);
+        }
+        pids.push_back(pid);
+    }
+    for (pid_t pid : pids) {
+        int status = 0;
+        waitpid(pid, &status, 0);
+        CHECK(WIFEXITED(status));
+        CHECK(WEXITSTATUS(status) == 0);
+    }
+    std::size_t n = 0;
+    const Rows both = rows(d / "k.db", &n);
+    CHECK(n == 12000);
+    CHECK(both.size() == 12000);
+    // Only the one `seqalloc run` row is outside the campaign.
+    CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM run WHERE run_id NOT IN (SELECT run_id FROM campaign_run)") == 1);
+    CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM lower_bound") == 3 * 12001);
+    REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 2 -q", b, (d / "k.ini").string(), (d / "ref.db").string())) ==
+            0);
+    CHECK(both == rows(d / "ref.db"));
+    fs::remove_all(d);
+}
