@@ -1,5 +1,7 @@
 // seqalloc campaign — expand a campaign file into numbered runs, run the missing ones, store them.
 #include <fmt/format.h>
+
+#include <SQLiteCpp/SQLiteCpp.h>
 #include <fmt/ranges.h>
 
 #include <filesystem>
@@ -11,6 +13,7 @@
 
 #include "app/campaign_exec.hpp"
 #include "app/cli.hpp"
+#include "results/merge.hpp"
 #include "app/policy_options.hpp"
 #include "core/scenario_io.hpp"
 
@@ -67,11 +70,18 @@ int cmd_campaign(const std::vector<std::string>& args) {
         std::map<std::string, std::size_t> per_exp;
         for (std::size_t i : prep.in_scope) ++per_exp[c.points[c.runs[i].point].experiment];
         std::size_t stored = 0;
-        if (std::filesystem::exists(db)) {
-            auto store = open_store(db);
-            ensure_campaign_schema(store->db());
-            const auto keys = stored_run_keys(store->db(), c.name);
-            for (std::size_t i : prep.in_scope) stored += keys.count(c.runs[i].key);
+        // Read only: a dry run writes nothing, not even the schema (an empty file holds no runs).
+        if (std::filesystem::exists(db) && std::filesystem::file_size(db) > 0) {
+            try {
+                check_result_db(db);
+            } catch (const std::runtime_error& e) {
+                throw InputError(fmt::format("--db {}", e.what()));
+            }
+            SQLite::Database ro(db, SQLite::OPEN_READONLY);
+            if (ro.tableExists("campaign_run")) {
+                const auto keys = stored_run_keys(ro, c.name);
+                for (std::size_t i : prep.in_scope) stored += keys.count(c.runs[i].key);
+            }
         }
         if (json) {
             std::cout << nlohmann::json{{"campaign", c.name}, {"runs_total", prep.in_scope.size()},

@@ -55,21 +55,22 @@ ResultStore::ResultStore(const std::string& path) : path_(path) {
     try {
         db_ = std::make_unique<SQLite::Database>(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
         db_->setBusyTimeout(10000);
+        // Identify the file before changing anything in it (WAL mode is written to the file).
+        const int version = db_->execAndGet("PRAGMA user_version").getInt();
+        const int tables = db_->execAndGet("SELECT count(*) FROM sqlite_master").getInt();
+        if (version == 0 && tables != 0 && !db_->tableExists("run"))
+            throw std::runtime_error(fmt::format("{}: not a seqalloc results database", path));
+        if (version != 0 && version != kSchemaVersion)
+            throw std::runtime_error(fmt::format("{}: schema version {}, this seqalloc writes version {}", path, version,
+                                                 kSchemaVersion));
         db_->exec("PRAGMA journal_mode = WAL");
         db_->exec("PRAGMA synchronous = NORMAL");
         db_->exec("PRAGMA foreign_keys = ON");
-        const int version = db_->execAndGet("PRAGMA user_version").getInt();
         if (version == 0) {
-            const int tables = db_->execAndGet("SELECT count(*) FROM sqlite_master").getInt();
-            if (tables != 0 && !db_->tableExists("run"))
-                throw std::runtime_error(fmt::format("{}: not a seqalloc results database", path));
             SQLite::Transaction tx(*db_);
             db_->exec(kSchemaSql);
             db_->exec(fmt::format("PRAGMA user_version = {}", kSchemaVersion));
             tx.commit();
-        } else if (version != kSchemaVersion) {
-            throw std::runtime_error(fmt::format("{}: schema version {}, this seqalloc writes version {}", path, version,
-                                                 kSchemaVersion));
         }
     } catch (const SQLite::Exception& e) {
         throw std::runtime_error(fmt::format("{}: {}", path, e.what()));

@@ -190,3 +190,34 @@ TEST_CASE("the command list, --version and the exit codes are there for every co
     CHECK(o.code == 0);
     CHECK(o.out.rfind("seqalloc ", 0) == 0);
 }
+
+TEST_CASE("a foreign SQLite file is refused unchanged; a dry run writes nothing") {
+    const fs::path d = scratch() / "foreign";
+    fs::create_directories(d);
+    const fs::path f = d / "other.db";
+    fs::remove(f);
+    {
+        SQLite::Database db(f.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+        db.exec("CREATE TABLE notes (x TEXT); INSERT INTO notes VALUES ('mine')");
+    }
+    const auto before = fs::file_size(f);
+    const Outcome o = cli("run --scenario scenarios/case1.ini --policy greedy --runs 2 --db " + f.string());
+    CHECK(o.code == 2);
+    CHECK(o.err.find("not a seqalloc results database") != std::string::npos);
+    CHECK(fs::file_size(f) == before);
+    {
+        SQLite::Database db(f.string(), SQLite::OPEN_READONLY);
+        CHECK(db.execAndGet("PRAGMA journal_mode").getString() == "delete");  // not switched to WAL
+    }
+    // A dry run against an existing, still empty results file adds no schema to it.
+    const fs::path empty = d / "empty.db";
+    fs::remove(empty);
+    std::ofstream(empty).close();
+    const fs::path ini = d / "c.ini";
+    std::ofstream(ini) << "[campaign]\nname = dry\nscenario = " << SEQALLOC_SOURCE_DIR
+                       << "/scenarios/case1.ini\npolicy = greedy\nreplications = 3\n";
+    const Outcome dry = cli("campaign " + ini.string() + " --dry-run --db " + empty.string());
+    INFO(dry.err);
+    CHECK(dry.code == 0);
+    CHECK(fs::file_size(empty) == 0);
+}
