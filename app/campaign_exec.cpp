@@ -1,10 +1,12 @@
 #include "app/campaign_exec.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <exception>
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
@@ -158,6 +160,40 @@ void CampaignWriter::flush() {
 void note_missing_policies(const PreparedCampaign& prep) {
     for (const auto& m : prep.missing_policies)
         std::cerr << fmt::format("seqalloc campaign: note: optional policy skipped: {}\n", m);
+}
+
+void print_campaign_summary(const PreparedCampaign& prep, const CampaignWriter& writer, const std::string& db,
+                            double wall_s, int threads, int ranks, bool json) {
+    const Campaign& c = prep.campaign;
+    const Shard shard = prep.shard;
+    if (json) {
+        nlohmann::json j = {{"campaign", c.name},
+                            {"runs_total", prep.in_scope.size()},
+                            {"runs_done", writer.written()},
+                            {"runs_skipped", writer.skipped()},
+                            {"runs_taken_by_others", writer.taken_by_others()},
+                            {"runs_unavailable", prep.runs_unavailable},
+                            {"missing_policies", prep.missing_policies},
+                            {"shard", fmt::format("{}/{}", shard.index, shard.count)},
+                            {"threads", threads},
+                            {"db", db},
+                            {"wall_s", wall_s}};
+        if (ranks > 1) j["ranks"] = ranks;
+        std::cout << j.dump() << "\n";
+        return;
+    }
+    std::cout << fmt::format("campaign {}{}: {} runs in scope (shard {}/{}), {} run now, {} already stored; {:.1f} s, "
+                             "{:.0f} runs/s, {} thread{}; stored in {}\n",
+                             c.name, ranks > 1 ? fmt::format(" (MPI, {} ranks)", ranks) : "", prep.in_scope.size(),
+                             shard.index, shard.count, writer.written(), writer.skipped(), wall_s,
+                             writer.written() / std::max(wall_s, 1e-9), threads, threads == 1 ? "" : "s", db);
+    if (writer.taken_by_others())
+        std::cout << fmt::format("  {} runs were stored meanwhile by another process on this database (not stored "
+                                 "again)\n",
+                                 writer.taken_by_others());
+    if (prep.runs_unavailable)
+        std::cout << fmt::format("  {} runs skipped: optional policies not found: {}\n", prep.runs_unavailable,
+                                 fmt::join(prep.missing_policies, ", "));
 }
 
 void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads, Progress& progress) {

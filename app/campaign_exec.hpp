@@ -83,6 +83,11 @@ class Progress;
 // On stderr, one note per optional policy skipped (prep.missing_policies).
 void note_missing_policies(const PreparedCampaign& prep);
 
+// The closing summary (one JSON object, or text) of a campaign invocation: `ranks` = 1 for
+// the threaded runner, the MPI world size otherwise.
+void print_campaign_summary(const PreparedCampaign& prep, const CampaignWriter& writer, const std::string& db,
+                            double wall_s, int threads, int ranks, bool json);
+
 // Simulates writer.todo() in this process (a BatchRunner of `threads` threads) and hands
 // every result to the writer in campaign order. Does not flush the writer.
 void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads, Progress& progress);

@@ -65,6 +65,34 @@ void worker(const PreparedCampaign& prep, int threads) {
         runner.run(jobs, [&](const JobResult& r) { out.push_back(Packed{chunk[k++], r.wall_time_s, r.result}); });
     }
 }
+// Rank 0 with workers: hands out chunks of writer.todo() on demand and writes what comes back.
+void serve_workers(CampaignWriter& writer, int workers, int threads, Progress& progress) {
+    const auto& todo = writer.todo();
+    std::size_t next = 0, done = 0;
+    int stopped = 0;
+    std::vector<Packed> in;
+    while (stopped < workers) {
+        MPI_Status st;
+        MPI_Probe(MPI_ANY_SOURCE, kTagResults, MPI_COMM_WORLD, &st);
+        int bytes = 0;
+        MPI_Get_count(&st, MPI_BYTE, &bytes);
+        in.resize(static_cast<std::size_t>(bytes) / sizeof(Packed));
+        MPI_Recv(in.data(), bytes, MPI_BYTE, st.MPI_SOURCE, kTagResults, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        // Hand out the next chunk first, so the worker simulates while we write.
+        const std::size_t left = todo.size() - next;
+        const std::size_t n = std::min<std::size_t>(
+            left, std::clamp<std::size_t>(left / (4 * static_cast<std::size_t>(workers)), 1,
+                                          64 * static_cast<std::size_t>(threads)));
+        std::vector<std::uint64_t> chunk(todo.begin() + static_cast<std::ptrdiff_t>(next),
+                                         todo.begin() + static_cast<std::ptrdiff_t>(next + n));
+        next += n;
+        MPI_Send(chunk.data(), static_cast<int>(chunk.size()), MPI_UINT64_T, st.MPI_SOURCE, kTagChunk, MPI_COMM_WORLD);
+        if (chunk.empty()) ++stopped;
+        for (const Packed& p : in) writer.add(p.run_index, p.result, p.wall_time_s);
+        done += in.size();
+        progress.update(done);
+    }
+}
 }  // namespace
 
 int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard, int threads, bool json, bool quiet) {
@@ -112,56 +140,13 @@ int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard
     MPI_Bcast(&go, 1, MPI_INT, 0, MPI_COMM_WORLD);
     note_missing_policies(*prep);
 
-    const auto& todo = writer->todo();
     const double t0 = now_seconds();
-    Progress progress("campaign", todo.size(), !quiet);
-    if (size == 1) {
-        run_local(*prep, *writer, threads, progress);
-    } else {
-        const int workers = size - 1;
-        std::size_t next = 0, done = 0;
-        int stopped = 0;
-        std::vector<Packed> in;
-        while (stopped < workers) {
-            MPI_Status st;
-            MPI_Probe(MPI_ANY_SOURCE, kTagResults, MPI_COMM_WORLD, &st);
-            int bytes = 0;
-            MPI_Get_count(&st, MPI_BYTE, &bytes);
-            in.resize(static_cast<std::size_t>(bytes) / sizeof(Packed));
-            MPI_Recv(in.data(), bytes, MPI_BYTE, st.MPI_SOURCE, kTagResults, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-            // Hand out the next chunk first, so the worker simulates while we write.
-            const std::size_t left = todo.size() - next;
-            const std::size_t n = std::min<std::size_t>(
-                left, std::clamp<std::size_t>(left / (4 * static_cast<std::size_t>(workers)), 1,
-                                              64 * static_cast<std::size_t>(threads)));
-            std::vector<std::uint64_t> chunk(todo.begin() + static_cast<std::ptrdiff_t>(next),
-                                             todo.begin() + static_cast<std::ptrdiff_t>(next + n));
-            next += n;
-            MPI_Send(chunk.data(), static_cast<int>(chunk.size()), MPI_UINT64_T, st.MPI_SOURCE, kTagChunk,
-                     MPI_COMM_WORLD);
-            if (chunk.empty()) ++stopped;
-            for (const Packed& p : in) writer->add(p.run_index, p.result, p.wall_time_s);
-            done += in.size();
-            progress.update(done);
-        }
-    }
+    Progress progress("campaign", writer->todo().size(), !quiet);
+    if (size == 1) run_local(*prep, *writer, threads, progress);
+    else serve_workers(*writer, size - 1, threads, progress);
     writer->flush();
     progress.finish();
-    const double wall = now_seconds() - t0;
-    if (json) {
-        std::cout << nlohmann::json{{"campaign", prep->campaign.name}, {"runs_total", prep->in_scope.size()},
-                                    {"runs_done", writer->written()},  {"runs_skipped", writer->skipped()},
-                                    {"runs_unavailable", prep->runs_unavailable},
-                                    {"ranks", size},                   {"threads", threads},
-                                    {"db", store->path()},             {"wall_s", wall}}
-                         .dump()
-                  << "\n";
-    } else {
-        std::cout << fmt::format("campaign {} (MPI, {} ranks): {} runs in scope, {} run now, {} already stored; {:.1f} s; "
-                                 "stored in {}\n",
-                                 prep->campaign.name, size, prep->in_scope.size(), writer->written(), writer->skipped(),
-                                 wall, store->path());
-    }
+    print_campaign_summary(*prep, *writer, store->path(), now_seconds() - t0, threads, size, json);
     return kExitOk;
 }
 

@@ -23,6 +23,43 @@ namespace seqalloc::cli {
 int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard, int threads, bool json, bool quiet);
 #endif
 
+namespace {
+// --dry-run: the expansion and what the database holds already, read only.
+int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard shard, bool json) {
+    const Campaign& c = prep.campaign;
+    std::map<std::string, std::size_t> per_exp;
+    for (std::size_t i : prep.in_scope) ++per_exp[c.points[c.runs[i].point].experiment];
+    std::size_t stored = 0;
+    // Read only: a dry run writes nothing, not even the schema (an empty file holds no runs).
+    if (std::filesystem::exists(db) && std::filesystem::file_size(db) > 0) {
+        try {
+            check_result_db(db);
+        } catch (const std::runtime_error& e) {
+            throw InputError(fmt::format("--db {}", e.what()));
+        }
+        SQLite::Database ro(db, SQLite::OPEN_READONLY);
+        if (ro.tableExists("campaign_run")) {
+            const auto keys = stored_run_keys(ro, c.name);
+            for (std::size_t i : prep.in_scope) stored += keys.count(c.runs[i].key);
+        }
+    }
+    if (json) {
+        std::cout << nlohmann::json{{"campaign", c.name}, {"runs_total", prep.in_scope.size()},
+                                    {"runs_stored", stored}, {"points", c.points.size()},
+                                    {"runs_unavailable", prep.runs_unavailable}, {"experiments", per_exp}}
+                         .dump()
+                  << "\n";
+        return kExitOk;
+    }
+    std::cout << fmt::format("campaign {}: {} points, {} runs in shard {}/{} ({} already stored in {}), {} skipped "
+                             "(missing optional plugins), {} duplicates dropped\n",
+                             c.name, c.points.size(), prep.in_scope.size(), shard.index, shard.count, stored, db,
+                             prep.runs_unavailable, c.duplicates_dropped);
+    for (const auto& [e, n] : per_exp) std::cout << fmt::format("  [{}] {} runs\n", e, n);
+    return kExitOk;
+}
+}  // namespace
+
 int cmd_campaign(const std::vector<std::string>& args) {
     po::options_description desc("campaign options");
     desc.add_options()
@@ -63,41 +100,9 @@ int cmd_campaign(const std::vector<std::string>& args) {
     }
 
     PreparedCampaign prep = prepare_campaign(file, shard);
-    const Campaign& c = prep.campaign;
     note_missing_policies(prep);
 
-    if (vm.count("dry-run")) {
-        std::map<std::string, std::size_t> per_exp;
-        for (std::size_t i : prep.in_scope) ++per_exp[c.points[c.runs[i].point].experiment];
-        std::size_t stored = 0;
-        // Read only: a dry run writes nothing, not even the schema (an empty file holds no runs).
-        if (std::filesystem::exists(db) && std::filesystem::file_size(db) > 0) {
-            try {
-                check_result_db(db);
-            } catch (const std::runtime_error& e) {
-                throw InputError(fmt::format("--db {}", e.what()));
-            }
-            SQLite::Database ro(db, SQLite::OPEN_READONLY);
-            if (ro.tableExists("campaign_run")) {
-                const auto keys = stored_run_keys(ro, c.name);
-                for (std::size_t i : prep.in_scope) stored += keys.count(c.runs[i].key);
-            }
-        }
-        if (json) {
-            std::cout << nlohmann::json{{"campaign", c.name}, {"runs_total", prep.in_scope.size()},
-                                        {"runs_stored", stored}, {"points", c.points.size()},
-                                        {"runs_unavailable", prep.runs_unavailable}, {"experiments", per_exp}}
-                             .dump()
-                      << "\n";
-            return kExitOk;
-        }
-        std::cout << fmt::format("campaign {}: {} points, {} runs in shard {}/{} ({} already stored in {}), {} skipped "
-                                 "(missing optional plugins), {} duplicates dropped\n",
-                                 c.name, c.points.size(), prep.in_scope.size(), shard.index, shard.count, stored, db,
-                                 prep.runs_unavailable, c.duplicates_dropped);
-        for (const auto& [e, n] : per_exp) std::cout << fmt::format("  [{}] {} runs\n", e, n);
-        return kExitOk;
-    }
+    if (vm.count("dry-run")) return print_dry_run(prep, db, shard, json);
 
     auto store = open_store(db);
     CampaignWriter writer(prep, *store, command_line());
@@ -106,35 +111,7 @@ int cmd_campaign(const std::vector<std::string>& args) {
     run_local(prep, writer, threads, progress);
     writer.flush();
     progress.finish();
-    const double wall = now_seconds() - t0;
-    if (json) {
-        std::cout << nlohmann::json{{"campaign", c.name},
-                                    {"runs_total", prep.in_scope.size()},
-                                    {"runs_done", writer.written()},
-                                    {"runs_skipped", writer.skipped()},
-                                    {"runs_taken_by_others", writer.taken_by_others()},
-                                    {"runs_unavailable", prep.runs_unavailable},
-                                    {"missing_policies", prep.missing_policies},
-                                    {"shard", fmt::format("{}/{}", shard.index, shard.count)},
-                                    {"threads", threads},
-                                    {"db", store->path()},
-                                    {"wall_s", wall}}
-                         .dump()
-                  << "\n";
-        return kExitOk;
-    }
-    std::cout << fmt::format("campaign {}: {} runs in scope (shard {}/{}), {} run now, {} already stored; {:.1f} s, "
-                             "{:.0f} runs/s, {} thread{}; stored in {}\n",
-                             c.name, prep.in_scope.size(), shard.index, shard.count, writer.written(), writer.skipped(),
-                             wall, writer.written() / std::max(wall, 1e-9), threads, threads == 1 ? "" : "s",
-                             store->path());
-    if (writer.taken_by_others())
-        std::cout << fmt::format("  {} runs were stored meanwhile by another process on this database (not stored "
-                                 "again)\n",
-                                 writer.taken_by_others());
-    if (prep.runs_unavailable)
-        std::cout << fmt::format("  {} runs skipped: optional policies not found: {}\n", prep.runs_unavailable,
-                                 fmt::join(prep.missing_policies, ", "));
+    print_campaign_summary(prep, writer, store->path(), now_seconds() - t0, threads, 1, json);
     return kExitOk;
 }
 
