@@ -16,7 +16,7 @@ inline constexpr int kExitFailure = 1;
 inline constexpr int kExitInput = 2;
 inline constexpr int kExitDatabase = 3;
 inline constexpr const char* kExitCodesHelp =
-    "exit codes: 0 ok; 1 internal failure; 2 bad input (one line naming\n"
+    "exit codes: 0 ok; 1 internal failure, or no run finished; 2 bad input (one line naming\n"
     "the field and its range; nothing written); 3 database error (read-only, locked, corrupt, full)";
 
 struct Command {

@@ -1,7 +1,12 @@
 // seqalloc run — N Monte Carlo runs of one policy on one scenario, every run stored.
 #include <fmt/format.h>
 
+#include <SQLiteCpp/SQLiteCpp.h>
+
+#include <array>
 #include <cmath>
+#include <exception>
+#include <optional>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -11,6 +16,7 @@
 #include "core/batch_runner.hpp"
 #include "core/lower_bounds.hpp"
 #include "core/scenario_io.hpp"
+#include "results/merge.hpp"
 #include "results/result_store.hpp"
 
 namespace seqalloc::cli {
@@ -31,6 +37,25 @@ struct Stats {
 };
 }  // namespace
 
+void check_store_target(const std::string& path) {
+    if (path.empty()) throw InputError("--db: must name a file");
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) return;
+    if (!std::filesystem::is_regular_file(path, ec)) throw InputError(fmt::format("--db {}: not a regular file", path));
+    if (std::filesystem::file_size(path, ec) == 0) return;  // an empty file is an empty database
+    try {
+        {
+            // A database with no tables yet (another process may be creating it) is empty too.
+            SQLite::Database db(path, SQLite::OPEN_READONLY);
+            db.setBusyTimeout(10000);
+            if (db.execAndGet("SELECT count(*) FROM sqlite_master").getInt() == 0) return;
+        }
+        check_result_db(path);
+    } catch (const std::runtime_error& e) {
+        throw InputError(fmt::format("--db {}", e.what()));
+    }
+}
+
 std::unique_ptr<ResultStore> open_store(const std::string& path) {
     try {
         const auto parent = std::filesystem::path(path).parent_path();
@@ -41,8 +66,63 @@ std::unique_ptr<ResultStore> open_store(const std::string& path) {
     }
 }
 
-int cmd_run(const std::vector<std::string>& args) {
-    po::options_description desc("run options");
+namespace {
+// Runs by how they ended (RunStatus order: ok, timeout, stalled).
+struct Tally {
+    Stats completion, wait;
+    std::array<std::size_t, 3> by_status{};
+    std::size_t not_ok() const { return by_status[1] + by_status[2]; }
+    std::string not_ok_text() const {
+        return fmt::format("{} timed out (the time cap), {} stalled (no event could change the state)", by_status[1],
+                           by_status[2]);
+    }
+};
+
+// The database side of one `seqalloc run`: the file is opened at the first finished run (so a
+// policy that fails on its first run leaves no file), runs are committed in batches (every
+// 0.5 s or 2000 runs, so another writer can interleave), an error rolls back the batch under way.
+class RunWriter {
+public:
+    RunWriter(std::string path, CampaignInfo info) : path_(std::move(path)), info_(std::move(info)) {}
+    ~RunWriter() {
+        if (std::uncaught_exceptions() > uncaught_) return;  // tx_ rolls back
+        try {
+            flush();
+        } catch (...) {
+        }
+    }
+    void add(RunRecord& rec) {
+        if (!store_) store_ = open_store(path_);
+        if (!tx_) {
+            tx_.emplace(store_->begin());
+            started_ = now_seconds();
+        }
+        if (campaign_id_ == 0) campaign_id_ = store_->add_campaign(info_);
+        store_->add_run(campaign_id_, rec);
+        ++stored_;
+        if (++pending_ >= 2000 || now_seconds() - started_ >= 0.5) flush();
+    }
+    void flush() {
+        if (tx_) tx_->commit();
+        tx_.reset();
+        pending_ = 0;
+    }
+    std::int64_t campaign_id() const noexcept { return campaign_id_; }
+    std::size_t stored() const noexcept { return stored_; }
+    const std::string& path() const noexcept { return path_; }
+
+private:
+    std::string path_;
+    CampaignInfo info_;
+    std::unique_ptr<ResultStore> store_;
+    std::optional<ResultStore::Tx> tx_;
+    std::int64_t campaign_id_ = 0;
+    std::size_t stored_ = 0, pending_ = 0;
+    double started_ = 0;
+    int uncaught_ = std::uncaught_exceptions();
+};
+
+void add_run_options(po::options_description& desc) {
     desc.add_options()
         ("runs", po::value<std::string>()->default_value("20"), "number of Monte Carlo runs")
         ("first-run", po::value<std::string>()->default_value("0"), "number of the first run (runs are first-run, first-run+1, ...)")
@@ -55,13 +135,70 @@ int cmd_run(const std::vector<std::string>& args) {
     po::options_description scen("scenario (INI keys; flags override the file)");
     add_scenario_options(scen);
     desc.add(scen);
+}
+
+nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const Tally& t, std::size_t runs, int threads,
+                            double rate, const RunWriter* writer) {
+    const LowerBounds& b = rec.bounds;
+    auto number = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+    return {
+        {"scenario", def.name},
+        {"policy", rec.policy},
+        {"policy_version", rec.policy_version},
+        {"robots", def.robots},
+        {"runs", runs},
+        {"runs_not_ok", t.not_ok()},
+        {"runs_by_status", {{"ok", t.by_status[0]}, {"timeout", t.by_status[1]}, {"stalled", t.by_status[2]}}},
+        {"mean", number(t.completion.mean())},
+        {"sd", t.completion.sd()},
+        {"min", number(t.completion.min)},
+        {"max", number(t.completion.max)},
+        {"wait_steps_mean", number(t.wait.mean())},
+        {"bounds", {{"ideal", b.ideal}, {"greedy", b.greedy}, {"dqn", b.dqn}}},
+        {"runs_per_second", rate},
+        {"threads", threads},
+        {"db", writer ? nlohmann::json(writer->path()) : nlohmann::json(nullptr)},
+        {"campaign_id", writer ? writer->campaign_id() : 0},
+    };
+}
+
+void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t, std::uint64_t first, std::size_t runs,
+                   int threads, double rate, const RunWriter* writer) {
+    const LowerBounds& b = rec.bounds;
+    std::cout << fmt::format("{}: policy {} {}, {} robots, runs {}..{} (seed {}), {} thread{}\n", def.name, rec.policy,
+                             rec.policy_version, def.robots, first, first + runs - 1, def.seed, threads,
+                             threads == 1 ? "" : "s");
+    if (t.completion.n > 0)
+        std::cout << fmt::format("  completion time   {:.1f} +- {:.1f} (sd)   min {:.0f}   max {:.0f}\n",
+                                 t.completion.mean(), t.completion.sd(), t.completion.min, t.completion.max);
+    else
+        std::cout << "  completion time   no run finished\n";
+    std::cout << fmt::format("  lower bounds      ideal {:.1f}   greedy {:.1f}   dqn {:.1f}\n", b.ideal, b.greedy, b.dqn);
+    if (t.wait.n > 0)
+        std::cout << fmt::format("  connectivity wait {:.1f} robot-steps per run (eq. 4 bound on xi: {:.1f})\n",
+                                 t.wait.mean(), b.xi_greedy);
+    if (t.not_ok())
+        std::cout << fmt::format("  WARNING: {} of {} runs did not finish and are left out above: {}\n", t.not_ok(),
+                                 runs, t.not_ok_text());
+    if (writer)
+        std::cout << fmt::format("  stored            {} runs in {} (campaign {}), {:.0f} runs/s\n", writer->stored(),
+                                 writer->path(), writer->campaign_id(), rate);
+    else
+        std::cout << fmt::format("  not stored        {:.0f} runs/s\n", rate);
+}
+}  // namespace
+
+int cmd_run(const std::vector<std::string>& args) {
+    po::options_description desc("run options");
+    add_run_options(desc);
     po::variables_map vm;
     if (parse_or_help(args, desc, vm,
                       "seqalloc run --scenario FILE --policy P [--robots N] [--runs N] [--seed S] [--threads N] [--db F] [--json]",
                       "Runs N Monte Carlo runs; run r draws its task field from the streams of (seed, r), so two\n"
                       "policies with one seed meet the same pipelines, and results do not depend on --threads.\n"
-                      "Every run, its parameters and its three lower bounds go to the database in one transaction;\n"
-                      "prints mean +- sd of the completion time beside the bounds."))
+                      "Every run, its parameters and its three lower bounds are stored whole (committed in batches\n"
+                      "every 0.5 s); prints mean +- sd of the completion time beside the bounds. Exits 1 when no\n"
+                      "run finished (every run timed out or stalled)."))
         return kExitOk;
 
     // Everything is checked before anything is opened for writing.
@@ -71,24 +208,10 @@ int cmd_run(const std::vector<std::string>& args) {
         parse_integer("first-run", vm["first-run"].as<std::string>(), 0, (1LL << 62)));
     const int threads = static_cast<int>(parse_integer("threads", vm["threads"].as<std::string>(), 1, 256));
     const bool json = vm.count("json") != 0;
-    const bool store_runs = vm.count("no-store") == 0;
     LoadedPolicy policy = load_policy(vm);
 
-    const LowerBounds bounds = lower_bounds(def.info());
-    std::unique_ptr<ResultStore> store;
-    if (store_runs) store = open_store(vm["db"].as<std::string>());
-
-    BatchRunner runner({def}, {policy.spec}, threads);
-    std::vector<Job> jobs(runs);
-    for (std::size_t i = 0; i < runs; ++i) jobs[i] = Job{0, 0, first + i};
-
-    Stats completion, wait;
-    std::size_t not_ok = 0;
-    const double t0 = now_seconds();
-    std::optional<ResultStore::Tx> tx;
-    std::int64_t campaign_id = 0;
     RunRecord rec;
-    rec.scenario = &runner.scenarios()[0];
+    rec.scenario = &def;
     rec.scenario_hash = def.hash();
     const auto scenario_params = def.params();
     rec.scenario_params = &scenario_params;
@@ -96,76 +219,50 @@ int cmd_run(const std::vector<std::string>& args) {
     rec.policy_version = policy.library->version();
     rec.policy_sha256 = policy.library->sha256();
     rec.policy_config = policy.spec.config_text;
-    rec.bounds = bounds;
-    if (store) {
-        tx.emplace(store->begin());
+    rec.bounds = lower_bounds(def.info());
+    std::optional<RunWriter> writer;
+    if (!vm.count("no-store")) {
         CampaignInfo info;
         info.name = fmt::format("run {} {} x{}", def.name, rec.policy, runs);
         info.kind = "run";
         info.command_line = command_line();
         if (vm.count("scenario")) info.source_text = read_file(vm["scenario"].as<std::string>());
-        campaign_id = store->add_campaign(info);
+        check_store_target(vm["db"].as<std::string>());
+        writer.emplace(vm["db"].as<std::string>(), std::move(info));
     }
+
+    BatchRunner runner({def}, {policy.spec}, threads);
+    std::vector<Job> jobs(runs);
+    for (std::size_t i = 0; i < runs; ++i) jobs[i] = Job{0, 0, first + i};
+    Tally tally;
+    const double t0 = now_seconds();
     Progress progress("run", runs, !json && !vm.count("quiet") && runs >= 1000);
     runner.run(
         jobs,
         [&](const JobResult& r) {
+            ++tally.by_status[static_cast<std::size_t>(r.result.status)];
             if (r.result.status == RunStatus::ok) {
-                completion.add(r.result.completion_steps);
-                wait.add(r.result.wait_steps);
-            } else {
-                ++not_ok;
+                tally.completion.add(r.result.completion_steps);
+                tally.wait.add(r.result.wait_steps);
             }
-            if (store) {
+            if (writer) {
                 rec.run_number = r.job.run_number;
                 rec.result = r.result;
                 rec.wall_time_s = r.wall_time_s;
-                store->add_run(campaign_id, rec);
+                writer->add(rec);
             }
         },
         [&](std::size_t done, std::size_t) { progress.update(done); });
-    if (tx) tx->commit();
+    if (writer) writer->flush();
     progress.finish();
-    const double elapsed = now_seconds() - t0;
-    const double rate = runs / std::max(elapsed, 1e-9);
-
-    if (json) {
-        nlohmann::json j = {
-            {"scenario", def.name},
-            {"policy", rec.policy},
-            {"policy_version", rec.policy_version},
-            {"robots", def.robots},
-            {"runs", runs},
-            {"runs_not_ok", not_ok},
-            {"mean", completion.mean()},
-            {"sd", completion.sd()},
-            {"min", completion.min},
-            {"max", completion.max},
-            {"wait_steps_mean", wait.mean()},
-            {"bounds", {{"ideal", bounds.ideal}, {"greedy", bounds.greedy}, {"dqn", bounds.dqn}}},
-            {"runs_per_second", rate},
-            {"threads", threads},
-            {"db", store ? nlohmann::json(store->path()) : nlohmann::json(nullptr)},
-            {"campaign_id", campaign_id},
-        };
-        std::cout << j.dump() << "\n";
-        return kExitOk;
+    const double rate = runs / std::max(now_seconds() - t0, 1e-9);
+    const RunWriter* w = writer ? &*writer : nullptr;
+    if (json) std::cout << summary_json(def, rec, tally, runs, threads, rate, w).dump() << "\n";
+    else print_summary(def, rec, tally, first, runs, threads, rate, w);
+    if (tally.completion.n == 0) {
+        std::cerr << fmt::format("seqalloc run: no run finished: {}\n", tally.not_ok_text());
+        return kExitFailure;
     }
-    std::cout << fmt::format("{}: policy {} {}, {} robots, runs {}..{} (seed {}), {} thread{}\n", def.name, rec.policy,
-                             rec.policy_version, def.robots, first, first + runs - 1, def.seed, threads,
-                             threads == 1 ? "" : "s")
-              << fmt::format("  completion time   {:.1f} +- {:.1f} (sd)   min {:.0f}   max {:.0f}\n", completion.mean(),
-                             completion.sd(), completion.min, completion.max)
-              << fmt::format("  lower bounds      ideal {:.1f}   greedy {:.1f}   dqn {:.1f}\n", bounds.ideal,
-                             bounds.greedy, bounds.dqn)
-              << fmt::format("  connectivity wait {:.1f} robot-steps per run (eq. 4 bound on xi: {:.1f})\n", wait.mean(),
-                             bounds.xi_greedy);
-    if (not_ok) std::cout << fmt::format("  WARNING: {} runs did not finish (timeout or stalled), left out above\n", not_ok);
-    if (store)
-        std::cout << fmt::format("  stored            {} runs in {} (campaign {}), {:.0f} runs/s\n", runs, store->path(),
-                                 campaign_id, rate);
-    else
-        std::cout << fmt::format("  not stored        {:.0f} runs/s\n", rate);
     return kExitOk;
 }
 

@@ -22,6 +22,9 @@ struct LoadedPolicy {
 LoadedPolicy load_policy(const boost::program_options::variables_map& vm, const char* key = "policy");
 PolicyConfig parse_policy_opts(const std::vector<std::string>& opts);
 
+// Refuses (InputError naming --db) what cannot become the results database, reading only: an
+// empty name, a folder, a file that is not a seqalloc database of this schema version.
+void check_store_target(const std::string& path);
 std::unique_ptr<ResultStore> open_store(const std::string& path);
 
 }  // namespace cli

@@ -66,8 +66,8 @@ ResultStore::ResultStore(const std::string& path) : path_(path) {
         db_->exec("PRAGMA journal_mode = WAL");
         db_->exec("PRAGMA synchronous = NORMAL");
         db_->exec("PRAGMA foreign_keys = ON");
-        if (version == 0) {
-            SQLite::Transaction tx(*db_);
+        if (version == 0) {  // IF NOT EXISTS throughout: two processes creating it at once agree
+            SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
             db_->exec(kSchemaSql);
             db_->exec(fmt::format("PRAGMA user_version = {}", kSchemaVersion));
             tx.commit();

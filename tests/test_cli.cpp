@@ -221,3 +221,40 @@ TEST_CASE("a foreign SQLite file is refused unchanged; a dry run writes nothing"
     CHECK(dry.code == 0);
     CHECK(fs::file_size(empty) == 0);
 }
+
+TEST_CASE("run: when no run finishes the exit code says so, with how the runs ended") {
+    const fs::path db = scratch() / "idle.db";
+    fs::remove(db);
+    const Outcome o = cli("run --scenario scenarios/case1.ini --segments 20 --policy " + kBroken +
+                          "/seqalloc_idle.so --runs 3 --json --db " + db.string());
+    INFO(o.err);
+    CHECK(o.code == 1);
+    CHECK(o.err.find("no run finished: 3 timed out") != std::string::npos);
+    const auto j = nlohmann::json::parse(o.out);
+    CHECK(j["runs_by_status"]["timeout"] == 3);
+    CHECK(j["mean"].is_null());
+    CHECK(count_rows(db, "run") == 3);  // stored, with their status, for inspection
+}
+
+TEST_CASE("run: a policy failing in its first run leaves no database file behind") {
+    const fs::path db = scratch() / "first_fail.db";
+    fs::remove(db);
+    const Outcome o = cli("run --scenario scenarios/case1.ini --policy " + kBroken +
+                          "/seqalloc_throws.so --policy-opt after=1 --runs 5 --db " + db.string());
+    CHECK(o.code != 0);
+    CHECK(!fs::exists(db));
+}
+
+TEST_CASE("run: two runs on one database at once both store everything") {
+    const fs::path db = scratch() / "two_runs.db";
+    fs::remove(db);
+    const std::string cmd = seqalloc::test::seqalloc_exe() + " run --scenario " + std::string(SEQALLOC_SOURCE_DIR) +
+                            "/scenarios/case1.ini --policy greedy --segments 60 --runs 20000 -q --db " + db.string() +
+                            " >/dev/null 2>&1";
+    // Both at once: the first in the background, the second in the foreground; either failing fails.
+    const int rc = std::system((cmd + " & p=$!; " + cmd + "; b=$?; wait $p; a=$?; exit $((a | b))").c_str());
+    CHECK(WIFEXITED(rc));
+    CHECK(WEXITSTATUS(rc) == 0);
+    CHECK(count_rows(db, "run") == 40000);
+    CHECK(count_rows(db, "campaign") == 2);
+}
