@@ -179,7 +179,7 @@ void print_campaign_summary(const PreparedCampaign& prep, const CampaignWriter& 
                             {"db", db},
                             {"wall_s", wall_s}};
         if (ranks > 1) j["ranks"] = ranks;
-        std::cout << j.dump() << "\n";
+        print_json(j);
         return;
     }
     std::cout << fmt::format("campaign {}{}: {} runs in scope (shard {}/{}), {} run now, {} already stored; {:.1f} s, "

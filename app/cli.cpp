@@ -6,6 +6,7 @@
 #include <chrono>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 namespace seqalloc::cli {
@@ -13,6 +14,10 @@ namespace seqalloc::cli {
 std::string& command_line() {
     static std::string line;
     return line;
+}
+
+void print_json(const nlohmann::json& j) {
+    std::cout << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
 }
 
 double now_seconds() {

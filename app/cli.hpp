@@ -1,6 +1,7 @@
 // app/cli.hpp — shared pieces of the seqalloc commands.
 #pragma once
 #include <boost/program_options.hpp>
+#include <nlohmann/json_fwd.hpp>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -53,6 +54,10 @@ private:
 };
 
 double now_seconds();
+
+// One JSON object on stdout, one line. Text that is not valid UTF-8 (a name from a file) is
+// printed with U+FFFD in place of the bad bytes instead of failing after the work is done.
+void print_json(const nlohmann::json& j);
 
 int cmd_run(const std::vector<std::string>& args);
 int cmd_bounds(const std::vector<std::string>& args);

@@ -28,7 +28,7 @@ int cmd_bounds(const std::vector<std::string>& args) {
                             {"expected_load", b.expected_load},
                             {"xi_greedy", b.xi_greedy}, {"xi_dqn", b.xi_dqn},
                             {"ideal", b.ideal},        {"greedy", b.greedy},         {"dqn", b.dqn}};
-        std::cout << j.dump() << "\n";
+        print_json(j);
         return kExitOk;
     }
     std::cout << fmt::format("{}: {} segments, k = {}, {} robots; {} high-load and {} low-load tasks\n", def.name,

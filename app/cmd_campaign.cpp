@@ -44,11 +44,9 @@ int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard sha
         }
     }
     if (json) {
-        std::cout << nlohmann::json{{"campaign", c.name}, {"runs_total", prep.in_scope.size()},
+        print_json(nlohmann::json{{"campaign", c.name}, {"runs_total", prep.in_scope.size()},
                                     {"runs_stored", stored}, {"points", c.points.size()},
-                                    {"runs_unavailable", prep.runs_unavailable}, {"experiments", per_exp}}
-                         .dump()
-                  << "\n";
+                                    {"runs_unavailable", prep.runs_unavailable}, {"experiments", per_exp}});
         return kExitOk;
     }
     std::cout << fmt::format("campaign {}: {} points, {} runs in shard {}/{} ({} already stored in {}), {} skipped "

@@ -57,9 +57,7 @@ int cmd_merge(const std::vector<std::string>& args) {
         if (!json) std::cout << fmt::format("{}: {} runs added, {} already there\n", in, s.runs_added, s.runs_skipped);
     }
     if (json)
-        std::cout << nlohmann::json{{"out", out_path}, {"runs_added", added}, {"runs_skipped", skipped}, {"inputs", per_input}}
-                         .dump()
-                  << "\n";
+        print_json(nlohmann::json{{"out", out_path}, {"runs_added", added}, {"runs_skipped", skipped}, {"inputs", per_input}});
     else
         std::cout << fmt::format("{}: {} runs added in all\n", out_path, added);
     return kExitOk;

@@ -53,10 +53,8 @@ int cmd_report(const std::vector<std::string>& args) {
         db_path, campaign.empty() ? "" : " (campaign `" + campaign + "`)");
     const ReportFiles files = write_report(groups, out, header, gnuplot);
     if (vm.count("json")) {
-        std::cout << nlohmann::json{{"written", files.written}, {"missing", files.missing}, {"failed", files.failed},
-                                    {"gnuplot", gnuplot.has_value()}}
-                         .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)
-                  << "\n";
+        print_json(nlohmann::json{{"written", files.written}, {"missing", files.missing}, {"failed", files.failed},
+                                    {"gnuplot", gnuplot.has_value()}});
     } else {
         std::cout << fmt::format("report: {} files in {} ({} figures missing data{})\n", files.written.size(),
                                  out.string(), files.missing.size(),

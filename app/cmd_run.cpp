@@ -257,7 +257,7 @@ int cmd_run(const std::vector<std::string>& args) {
     progress.finish();
     const double rate = runs / std::max(now_seconds() - t0, 1e-9);
     const RunWriter* w = writer ? &*writer : nullptr;
-    if (json) std::cout << summary_json(def, rec, tally, runs, threads, rate, w).dump() << "\n";
+    if (json) print_json(summary_json(def, rec, tally, runs, threads, rate, w));
     else print_summary(def, rec, tally, first, runs, threads, rate, w);
     if (tally.completion.n == 0) {
         std::cerr << fmt::format("seqalloc run: no run finished: {}\n", tally.not_ok_text());
