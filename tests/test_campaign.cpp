@@ -19,6 +19,7 @@
 
 #include "cli_helpers.hpp"
 #include "core/campaign.hpp"
+#include "core/sha256.hpp"
 
 using namespace seqalloc;
 namespace fs = std::filesystem;
@@ -243,4 +244,38 @@ TEST_CASE("campaign: report draws the figures and holds the database's numbers")
     svgs << svg.rdbuf();
     CHECK(svgs.str().find("Fig. 11") != std::string::npos);
     fs::remove_all(d);
+}
+
+// Run identities are the keys under which campaign databases resume: the shipped campaign
+// files must expand to exactly these runs (hashes of every run key, in expansion order).
+TEST_CASE("campaign: the shipped campaign files expand to the runs they always did") {
+    const std::pair<const char*, const char*> expected[] = {
+        {"paper.ini", "c92b66963c010dd60886a56ca06a0334bf1a8d9f7617152650ae20ebf7ba365e"},
+        {"loss.ini", "8e2c39833c20acaca89ac2becce637f5b321293dc836258639e4d0abdd6d6f02"},
+        {"chain_scaling.ini", "4c1d0bbc181621e080e66947bd709d7e18a13c281c45be0946e09f8e0d114f1e"},
+    };
+    for (const auto& [file, hash] : expected) {
+        const Campaign c = load_campaign(case_file(file));
+        std::string all = fmt::format("{} runs, {} dropped\n", c.runs.size(), c.duplicates_dropped);
+        for (const auto& r : c.runs) all += fmt::format("{} {} {}\n", r.point, r.run_number, r.key);
+        for (const auto& p : c.points) all += p.experiment + " " + p.policy + " " + p.policy_config_text + "\n";
+        INFO(file);
+        CHECK(sha256_hex(all) == hash);
+    }
+    // Every scenario and communication key away from its default.
+    const Campaign c = parse_campaign(
+        "[campaign]\npolicy = greedy, rollout?\nrollout.samples = 4, 8\npolicy_opt.verbose = 0\nreplications = 3\n"
+        "first_run = 5\nseed = 9\nsegments = 120\nsegment_length = 2.5\ncomm_range = 7.5\nmove_steps = 2\n"
+        "robots = 3..4\nhigh_every = 4\nmu_low = 1.5\nmu_high = 20, 30\nmu_leak = 40\np_leak = 0.01\nalpha = 0.1\n"
+        "scenario_name = swept\n[chain]\ncomm = chain\nloss_model = gilbert\nloss_rate = 0.1\nburst_length = 3\n"
+        "gilbert_bad_loss = 0.9\ngilbert_good_loss = 0.01\nhop_delay = 0.02\ndelay_dist = uniform\n"
+        "bitrate = 250000\nstep_seconds = 0.5\nmax_tries = 3\ntimeout = 0.1\nheader_bytes = 6\nstate_bytes = 12\n"
+        "action_bytes = 1\n[aloha]\ncomm = aloha\nslot_time = 0.002\nbeacon_frames = 5\nbeacon_slots = 8\n"
+        "aloha_max_slots = 5000\n[again]\ncomm = chain\n",
+        "/base", "all.ini");
+    std::string all = fmt::format("{} runs, {} dropped\n", c.runs.size(), c.duplicates_dropped);
+    for (const auto& r : c.runs) all += fmt::format("{} {} {}\n", r.point, r.run_number, r.key);
+    for (const auto& p : c.points) all += p.experiment + " " + p.policy + " " + p.policy_config_text + "\n";
+    CHECK(c.runs.size() == 108);
+    CHECK(sha256_hex(all) == "11eeb0e7682866db45aa3248b8758f2b1968eb973f7daac3329961905b5eacc3");
 }
