@@ -23,7 +23,7 @@ int cmd_bounds(const std::vector<std::string>& args) {
     const ScenarioDef def = scenario_from(vm);
     const LowerBounds b = lower_bounds(def.info());
     if (vm.count("json")) {
-        nlohmann::json j = {{"scenario", def.name},    {"robots", def.robots},       {"segments", def.segments},
+        nlohmann::json j = {{"scenario", def.name},    {"robots", def.model.robots},       {"segments", def.model.segments},
                             {"reach", def.reach()},    {"high_tasks", b.high_tasks}, {"low_tasks", b.low_tasks},
                             {"expected_load", b.expected_load},
                             {"xi_greedy", b.xi_greedy}, {"xi_dqn", b.xi_dqn},
@@ -32,7 +32,7 @@ int cmd_bounds(const std::vector<std::string>& args) {
         return kExitOk;
     }
     std::cout << fmt::format("{}: {} segments, k = {}, {} robots; {} high-load and {} low-load tasks\n", def.name,
-                             def.segments, def.reach(), def.robots, b.high_tasks, b.low_tasks)
+                             def.model.segments, def.reach(), def.model.robots, b.high_tasks, b.low_tasks)
               << fmt::format("  E(sum m_i)          {:8.1f}\n", b.expected_load)
               << fmt::format("  ideal   eq. (2)     {:8.1f}\n", b.ideal)
               << fmt::format("  greedy  eq. (3)     {:8.1f}   (xi = {:.1f}, eq. 4)\n", b.greedy, b.xi_greedy)

@@ -134,7 +134,7 @@ int cmd_run(const std::vector<std::string>& args) {
             {"scenario", def.name},
             {"policy", rec.policy},
             {"policy_version", rec.policy_version},
-            {"robots", def.robots},
+            {"robots", def.model.robots},
             {"runs", runs},
             {"runs_not_ok", not_ok},
             {"mean", completion.mean()},
@@ -152,7 +152,7 @@ int cmd_run(const std::vector<std::string>& args) {
         return kExitOk;
     }
     std::cout << fmt::format("{}: policy {} {}, {} robots, runs {}..{} (seed {}), {} thread{}\n", def.name, rec.policy,
-                             rec.policy_version, def.robots, first, first + runs - 1, def.seed, threads,
+                             rec.policy_version, def.model.robots, first, first + runs - 1, def.seed, threads,
                              threads == 1 ? "" : "s")
               << fmt::format("  completion time   {:.1f} +- {:.1f} (sd)   min {:.0f}   max {:.0f}\n", completion.mean(),
                              completion.sd(), completion.min, completion.max)

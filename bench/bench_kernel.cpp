@@ -30,7 +30,7 @@ BENCHMARK(BM_TaskField);
 
 static void BM_GreedyRun(benchmark::State& state) {
     ScenarioDef def = default_scenario();
-    def.robots = static_cast<int>(state.range(0));
+    def.model.robots = static_cast<int>(state.range(0));
     const ScenarioInfo info = def.info();
     auto policy = greedy().create(PolicyConfig{});
     Simulation sim(info);

@@ -37,7 +37,7 @@ PolicyLibrary& rollout() {
 
 ScenarioDef scenario(int robots, int k) {
     ScenarioDef d = default_scenario();
-    d.robots = robots;
+    d.model.robots = robots;
     d.comm_range = d.segment_length * k;
     return d;
 }

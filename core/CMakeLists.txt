@@ -1,7 +1,7 @@
 # The simulation kernel. Internal headers are included as "core/...", "events/...";
 # the public plugin API as <seqalloc/...>.
 add_library(seqalloc_core STATIC
-  scenario.cpp scenario_io.cpp task_field.cpp lower_bounds.cpp simulation.cpp
+  scenario.cpp scenario_io.cpp ini.cpp task_field.cpp lower_bounds.cpp simulation.cpp
   plugin_loader.cpp batch_runner.cpp sha256.cpp host_impl.cpp protocol_layer.cpp
   experience.cpp)
 target_include_directories(seqalloc_core PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/core/include)

@@ -1,12 +1,14 @@
-// core/scenario.hpp — a scenario definition with every default in one place, and its checks.
+// core/scenario.hpp — a scenario definition, its key table and its checks.
 //
 //   ScenarioDef def = default_scenario();   // case 1 of Table II
-//   def.robots = 7;
+//   def.model.robots = 7;
 //   validate(def);                          // throws InputError naming the field and range
 //   ScenarioInfo info = def.info();
+//
+// Every key is one row of scenario_table() (or of comm::comm_keys() for the communication
+// keys): name, member, default (the member's initial value below), range, unit and help.
 #pragma once
 #include <cstdint>
-#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -16,30 +18,18 @@
 
 namespace seqalloc {
 
-// Bad user input: one line naming the field and its allowed range; the CLI exits with 2.
-class InputError : public std::runtime_error {
-public:
-    using std::runtime_error::runtime_error;
-};
-
 struct ScenarioDef {
     std::string name = "case1";
-    int segments = 300;            // n_s: "the first 300 tasks" (§V-A)
+    // n_s, n_l, n_r, l_sens, μ_l, μ_h, μ_lek, p_lek, α with the defaults of case 1 (Table II;
+    // n_s = 300: "the first 300 tasks", §V-A). Its `reach` is not a key: info() derives it.
+    ScenarioInfo model;
     double segment_length = 3.0;   // l_seg, metres
     double comm_range = 12.0;      // l_wc, metres
-    int move_steps = 1;            // n_l
-    int robots = 5;                // n_r
-    int high_every = 5;            // l_sens
-    double mu_low = 2.0;           // μ_l
-    double mu_high = 25.0;         // μ_h
-    double mu_leak = 50.0;         // μ_lek
-    double p_leak = 0.005;         // p_lek
-    double alpha = 0.2;            // σ = α μ
     std::uint64_t seed = 1;        // campaign seed: run r uses streams of (seed, r)
-    comm::CommConfig comm;         // how information travels (issue 5); default ideal: it just arrives
+    comm::CommConfig comm;         // how information travels; default ideal: it just arrives
 
     int reach() const;             // k = l_wc / l_seg (validated whole ≥ 1)
-    ScenarioInfo info() const;
+    ScenarioInfo info() const;     // `model` with its reach
 
     // Every value as (key, text) in a fixed order: stored as run_param, hashed for identity.
     // The communication keys are included only when comm != ideal, so ideal scenarios keep
@@ -50,6 +40,11 @@ struct ScenarioDef {
 };
 
 ScenarioDef default_scenario();
+// Every row's range, then the checks across keys (l_wc / l_seg whole, the comm checks).
 void validate(const ScenarioDef& def);  // throws InputError
+
+// The scenario's own keys, in the order of params(); the communication keys follow them in
+// the scenario's key list (comm::comm_keys()).
+keys::Table<ScenarioDef> scenario_table() noexcept;
 
 }  // namespace seqalloc

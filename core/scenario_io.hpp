@@ -1,7 +1,8 @@
-// core/scenario_io.hpp — scenario keys as Boost.Program_options descriptions.
+// core/scenario_io.hpp — scenario keys on the command line and in INI scenario files.
 //
-// The same descriptions parse the command line and INI scenario files, so every key
-// is a flag and every flag a key. Values on the command line override the file.
+// The key tables (scenario_table(), comm::comm_keys()) give every key its flag, its help
+// line (help, range, default, unit) and its parser, so every key is a flag and every flag
+// a key. Defaults, then the file, then the command line, each applied once.
 //
 //   po::options_description desc; add_scenario_options(desc);
 //   po::variables_map vm; po::store(po::parse_command_line(argc, argv, desc), vm);
@@ -24,13 +25,22 @@ void add_scenario_options(po::options_description& desc);
 // given), then the command line. Throws InputError.
 ScenarioDef scenario_from(const po::variables_map& cli);
 
-// The scenario keys only (for campaign files, which sweep over them).
+// A scenario file over the defaults (its name defaults to the file's stem), validated.
+ScenarioDef read_scenario_file(const std::string& path);
+
+// Every scenario key: the scenario's own, then the communication keys.
 const std::vector<std::string>& scenario_keys();
-// Sets one key from text; throws InputError naming the key and the allowed form.
+// Sets one key from text (integers are range-checked here, reals by validate()); throws
+// InputError naming the key and the allowed form.
 void set_scenario_key(ScenarioDef& def, const std::string& key, const std::string& value);
+// set_scenario_key, then that key's range.
+void apply_scenario_key(ScenarioDef& def, const std::string& key, const std::string& value);
+
+// The key lists of the docs (docs/model.md, docs/protocols.md) as Markdown tables.
+std::string scenario_keys_markdown();
+std::string comm_keys_markdown();
 
 // Strict number parsing for the CLI and files: the whole text must be the number.
 long long parse_integer(const std::string& field, const std::string& text, long long lo, long long hi);
-double parse_real(const std::string& field, const std::string& text);
 
 }  // namespace seqalloc

@@ -123,7 +123,7 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
     st.bind(3, static_cast<std::int64_t>(s.seed));
     st.bindNoCopy(4, s.name);
     st.bindNoCopy(5, rec.scenario_hash);
-    st.bind(6, s.robots);
+    st.bind(6, s.model.robots);
     st.bindNoCopy(7, rec.policy);
     st.bindNoCopy(8, rec.policy_version);
     st.bindNoCopy(9, rec.policy_sha256);

@@ -12,10 +12,10 @@ namespace {
 std::string one_decimal(double v) { return fmt::format("{:.1f}", v); }
 ScenarioDef table2(int c, int robots) {
     ScenarioDef d = default_scenario();
-    d.robots = robots;
-    if (c == 2) d.high_every = 10;
-    if (c == 3) d.mu_low = 5;
-    if (c == 4) d.alpha = 0.02;
+    d.model.robots = robots;
+    if (c == 2) d.model.high_every = 10;
+    if (c == 3) d.model.mu_low = 5;
+    if (c == 4) d.model.alpha = 0.02;
     return d;
 }
 }  // namespace
@@ -45,7 +45,7 @@ TEST_CASE("ideal bound is eq. (2) and bounds are ordered") {
 
 TEST_CASE("xi is clipped at zero, so no bound falls below the ideal one") {
     ScenarioDef d = table2(1, 5);
-    d.mu_high = 3;  // high loads too small to make anyone wait
+    d.model.mu_high = 3;  // high loads too small to make anyone wait
     const LowerBounds b = lower_bounds(d.info());
     CHECK(b.xi_greedy == 0.0);
     CHECK(b.xi_dqn == 0.0);

@@ -62,10 +62,10 @@ TEST_CASE("campaign: lists and ranges expand in file order, replications innermo
     CHECK(c.name == "t");
     REQUIRE(c.points.size() == 6);
     REQUIRE(c.runs.size() == 12);
-    CHECK(c.points[0].scenario.robots == 3);
-    CHECK(c.points[0].scenario.alpha == 0.2);
-    CHECK(c.points[1].scenario.alpha == 0.02);
-    CHECK(c.points[5].scenario.robots == 5);
+    CHECK(c.points[0].scenario.model.robots == 3);
+    CHECK(c.points[0].scenario.model.alpha == 0.2);
+    CHECK(c.points[1].scenario.model.alpha == 0.02);
+    CHECK(c.points[5].scenario.model.robots == 5);
     CHECK(c.points[0].scenario.seed == 7);
     CHECK(c.runs[0].run_number == 0);
     CHECK(c.runs[1].run_number == 1);

@@ -20,8 +20,8 @@ std::vector<JobResult> run_batch(int threads, const std::vector<Job>& jobs) {
     ScenarioDef a = default_scenario();
     ScenarioDef b = default_scenario();
     b.name = "case2";
-    b.high_every = 10;
-    b.robots = 7;
+    b.model.high_every = 10;
+    b.model.robots = 7;
     return run_jobs({a, b}, {spec}, threads, jobs);
 }
 }  // namespace

@@ -133,12 +133,12 @@ TEST_CASE("a 5-robot model runs with 7 and 9 robots; a model for another k is re
     train_once(model, 1, "paper", "3000", "3000");
     for (int robots : {5, 7, 9}) {
         ScenarioDef def = default_scenario();
-        def.robots = robots;
+        def.model.robots = robots;
         PolicyPtr p = dqn_policy(model);
         const RunResult r = simulate_one(def, *p, 0);
         INFO(robots << " robots, status " << to_string(r.status));
         CHECK(r.status == RunStatus::ok);
-        CHECK(r.tasks_done == def.segments);
+        CHECK(r.tasks_done == def.model.segments);
     }
     ScenarioDef other = default_scenario();
     other.comm_range = 18;  // k = 6
@@ -193,6 +193,6 @@ TEST_CASE("collected transitions carry the reward of section IV-C", "[dqn][train
         CHECK(t.state.size() == 16);
     }
     // Every task unit and every segment of every robot is rewarded exactly once.
-    CHECK(total == Approx(static_cast<double>(f.total()) + def.robots * def.segments));
-    CHECK(terminal == def.robots);
+    CHECK(total == Approx(static_cast<double>(f.total()) + def.model.robots * def.model.segments));
+    CHECK(terminal == def.model.robots);
 }

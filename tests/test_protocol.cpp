@@ -23,8 +23,8 @@ TEST_CASE("zero loss and zero delay give exactly the ideal run (same trace hash)
     for (const char* mode : {"chain", "aloha"}) {
         for (int robots : {2, 5, 9}) {
             ScenarioDef ideal = default_scenario();
-            ideal.segments = 80;
-            ideal.robots = robots;
+            ideal.model.segments = 80;
+            ideal.model.robots = robots;
             const ScenarioDef proto = with_comm(ideal, {{"comm", mode}});
             for (std::uint64_t run = 0; run < 6; ++run) {
                 Policy& p = run % 2 ? static_cast<Policy&>(random) : *greedy;
@@ -49,7 +49,7 @@ TEST_CASE("chain mode with zero loss and delay traces like ideal mode for a look
     // the whole state, so its Observation (and its choices) equal the ideal ones.
     auto policy = rollout_library().create({});
     ScenarioDef ideal = default_scenario();
-    ideal.segments = 60;
+    ideal.model.segments = 60;
     const ScenarioDef chain = with_comm(ideal, {{"comm", "chain"}});
     for (std::uint64_t run = 0; run < 3; ++run) {
         const RunResult a = simulate_one(ideal, *policy, run);
@@ -66,10 +66,10 @@ TEST_CASE("heavy loss and delay: connectivity holds, no task is done twice, ever
     std::uint64_t lost = 0, stale = 0, estimated = 0;
     for (int run = 0; run < 60; ++run) {
         ScenarioDef d = default_scenario();
-        d.segments = 20 + static_cast<int>(pick.below(80));
+        d.model.segments = 20 + static_cast<int>(pick.below(80));
         const int k = 1 + static_cast<int>(pick.below(4));
         d.comm_range = 3.0 * k;
-        d.robots = 2 + static_cast<int>(pick.below(8));
+        d.model.robots = 2 + static_cast<int>(pick.below(8));
         d.seed = pick.next_u64() >> 1;
         const bool aloha = run % 4 == 3;
         const std::string loss = std::to_string(0.2 + 0.5 * pick.uniform());
@@ -81,9 +81,9 @@ TEST_CASE("heavy loss and delay: connectivity holds, no task is done twice, ever
         InvariantChecker chk;
         Policy& pol = run % 3 == 0 ? static_cast<Policy&>(random) : *greedy;
         const RunResult r = simulate_one(p, pol, static_cast<std::uint64_t>(run), &chk);
-        INFO("run " << run << " robots " << d.robots << " k " << k << " loss " << loss);
+        INFO("run " << run << " robots " << d.model.robots << " k " << k << " loss " << loss);
         REQUIRE(r.status == RunStatus::ok);
-        REQUIRE(r.tasks_done == d.segments);
+        REQUIRE(r.tasks_done == d.model.segments);
         lost += r.comm.messages_lost;
         stale += r.comm.stale_decisions;
         estimated += r.comm.estimated_actions;

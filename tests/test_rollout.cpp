@@ -31,7 +31,7 @@ TEST_CASE("options: bad values are refused, unknown ones go to the base policy")
     CHECK_THROWS(simulate_one(default_scenario(), *bad, 0));
     auto ok = rollout_library().create(opts({{"horizon", "2"}, {"whatever", "1"}}));
     ScenarioDef d = default_scenario();
-    d.segments = 40;
+    d.model.segments = 40;
     CHECK(simulate_one(d, *ok, 0).status == RunStatus::ok);
 }
 
@@ -43,11 +43,11 @@ TEST_CASE("with an exact model and completion scoring the rollout is never worse
     for (int robots : {2, 3, 5}) {
         for (int high_every : {3, 5}) {
             ScenarioDef d = default_scenario();
-            d.segments = 45;
-            d.alpha = 0;
-            d.p_leak = 0;
-            d.robots = robots;
-            d.high_every = high_every;
+            d.model.segments = 45;
+            d.model.alpha = 0;
+            d.model.p_leak = 0;
+            d.model.robots = robots;
+            d.model.high_every = high_every;
             for (std::uint64_t run = 0; run < 12; ++run) {
                 const RunResult b = simulate_one(d, *greedy, run);
                 const RunResult r = simulate_one(d, *roll, run);
@@ -71,10 +71,10 @@ TEST_CASE("the same holds with several samples (all equal under an exact model) 
     auto greedy = greedy_library().create({});
     auto roll = rollout_library().create(opts({{"score", "completion"}, {"samples", "2"}, {"candidates", "6"}}));
     ScenarioDef d = default_scenario();
-    d.segments = 35;
-    d.alpha = 0;
-    d.p_leak = 0;
-    d.robots = 4;
+    d.model.segments = 35;
+    d.model.alpha = 0;
+    d.model.p_leak = 0;
+    d.model.robots = 4;
     for (std::uint64_t run = 0; run < 8; ++run) {
         const RunResult b = simulate_one(d, *greedy, run);
         const RunResult r = simulate_one(d, *roll, run);
@@ -86,7 +86,7 @@ TEST_CASE("the same holds with several samples (all equal under an exact model) 
 TEST_CASE("the rollout never reads hidden loads: choices match until a changed task completes") {
     for (const char* score : {"reward", "completion"}) {
         ScenarioDef d = default_scenario();
-        d.segments = 80;
+        d.model.segments = 80;
         const ScenarioInfo info = d.info();
         const int from = 16;  // loads of segments >= from differ between the two truths
         for (std::uint64_t run : {0ULL, 1ULL, 2ULL}) {
@@ -118,11 +118,11 @@ TEST_CASE("the rollout is deterministic across thread counts and equals a run al
     spec.library = &rollout_library();
     spec.config = opts({{"samples", "2"}});
     ScenarioDef a = default_scenario();
-    a.segments = 90;
+    a.model.segments = 90;
     ScenarioDef b = a;
     b.name = "case4-ish";
-    b.alpha = 0.02;
-    b.robots = 6;
+    b.model.alpha = 0.02;
+    b.model.robots = 6;
     std::vector<Job> jobs;
     for (std::uint64_t r = 0; r < 12; ++r) jobs.push_back(Job{static_cast<int>(r % 2), 0, r / 2});
     const auto one = run_jobs({a, b}, {spec}, 1, jobs);

@@ -44,10 +44,10 @@ TEST_CASE("with exact priors a sandbox forecasts the real completion time at eve
     auto greedy = greedy_library().create({});
     for (int robots : {2, 5, 8}) {
         ScenarioDef d = default_scenario();
-        d.segments = 120;
-        d.alpha = 0;
-        d.p_leak = 0;
-        d.robots = robots;
+        d.model.segments = 120;
+        d.model.alpha = 0;
+        d.model.p_leak = 0;
+        d.model.robots = robots;
         Forecaster f(*greedy);
         const RunResult real = simulate_one(d, f, 3);
         REQUIRE(real.status == RunStatus::ok);
@@ -59,9 +59,9 @@ TEST_CASE("with exact priors a sandbox forecasts the real completion time at eve
 TEST_CASE("sandbox reward counts segments moved and task units done") {
     auto greedy = greedy_library().create({});
     ScenarioDef d = default_scenario();
-    d.segments = 60;
-    d.alpha = 0;
-    d.p_leak = 0;
+    d.model.segments = 60;
+    d.model.alpha = 0;
+    d.model.p_leak = 0;
     const ScenarioInfo info = d.info();
     Simulation sim(info);
     TaskField field;
@@ -72,12 +72,12 @@ TEST_CASE("sandbox reward counts segments moved and task units done") {
     auto box = host.make_sandbox(observe(sim), rng);
     const double reward = box->advance(*greedy, 1e9);
     // Over a whole run every segment is walked by every robot and every unit of work is done.
-    CHECK(reward == Approx(d.segments * d.robots + static_cast<double>(field.total())));
+    CHECK(reward == Approx(d.model.segments * d.model.robots + static_cast<double>(field.total())));
 }
 
 TEST_CASE("a sandbox never reads the hidden loads of unfinished tasks") {
     ScenarioDef d = default_scenario();
-    d.segments = 50;
+    d.model.segments = 50;
     const ScenarioInfo info = d.info();
     TaskField a, b;
     a.generate(info, 1, 0);

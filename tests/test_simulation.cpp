@@ -76,27 +76,27 @@ TEST_CASE("invariants hold on every event of many random runs") {
     long total_events = 0, invalid = 0;
     for (int run = 0; run < 300; ++run) {
         ScenarioDef d = default_scenario();
-        d.segments = 10 + static_cast<int>(pick.below(140));
+        d.model.segments = 10 + static_cast<int>(pick.below(140));
         const int k = 1 + static_cast<int>(pick.below(5));
         d.segment_length = 3;
         d.comm_range = 3.0 * k;
-        d.robots = 2 + static_cast<int>(pick.below(8));
-        d.move_steps = 1 + static_cast<int>(pick.below(3));
-        d.high_every = 1 + static_cast<int>(pick.below(12));
-        d.mu_low = 1 + pick.below(6);
-        d.mu_high = 5 + pick.below(40);
-        d.alpha = pick.uniform() * 0.6;
-        d.p_leak = pick.uniform() * 0.2;
+        d.model.robots = 2 + static_cast<int>(pick.below(8));
+        d.model.move_steps = 1 + static_cast<int>(pick.below(3));
+        d.model.high_every = 1 + static_cast<int>(pick.below(12));
+        d.model.mu_low = 1 + pick.below(6);
+        d.model.mu_high = 5 + pick.below(40);
+        d.model.alpha = pick.uniform() * 0.6;
+        d.model.p_leak = pick.uniform() * 0.2;
         d.seed = pick.next_u64() >> 1;
         validate(d);
         Policy& p = (run % 2 == 0) ? static_cast<Policy&>(*greedy) : random;
         InvariantChecker chk;
         const RunResult r = simulate_one(d, p, static_cast<std::uint64_t>(run), &chk);
-        INFO("run " << run << " robots " << d.robots << " k " << k << " segments " << d.segments);
+        INFO("run " << run << " robots " << d.model.robots << " k " << k << " segments " << d.model.segments);
         REQUIRE(r.status == RunStatus::ok);
-        REQUIRE(r.tasks_done == d.segments);
+        REQUIRE(r.tasks_done == d.model.segments);
         // Never faster than walking the line and sharing the realised work perfectly.
-        REQUIRE(r.completion_steps >= d.segments * d.move_steps + double(r.total_load) / d.robots - 1e-9);
+        REQUIRE(r.completion_steps >= d.model.segments * d.model.move_steps + double(r.total_load) / d.model.robots - 1e-9);
         total_events += chk.events;
         invalid += static_cast<long>(r.invalid_actions);
     }

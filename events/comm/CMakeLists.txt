@@ -5,5 +5,5 @@
 add_library(seqalloc_comm STATIC
   comm_config.cpp channel.cpp comm_graph.cpp chain_protocol.cpp aloha.cpp)
 target_include_directories(seqalloc_comm PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(seqalloc_comm PUBLIC seqalloc_api Boost::headers)
+target_link_libraries(seqalloc_comm PUBLIC seqalloc_api Boost::headers fmt::fmt)
 seqalloc_warnings(seqalloc_comm)

@@ -16,16 +16,13 @@
 #include <utility>
 #include <vector>
 
+#include "events/key_table.hpp"
 #include "seqalloc/types.hpp"
 
 namespace seqalloc::comm {
 
-// Bad user input (one line naming the key and its allowed values). The comm library does
-// not depend on seqalloc_core, so it has its own type; the CLI maps it to exit code 2.
-class ConfigError : public std::runtime_error {
-public:
-    using std::runtime_error::runtime_error;
-};
+// Bad user input (one line naming the key and its allowed values): the CLI exits with 2.
+using ConfigError = InputError;
 
 enum class CommMode : std::uint8_t { ideal = 0, chain = 1, aloha = 2 };
 enum class LossModel : std::uint8_t { none = 0, bernoulli = 1, gilbert = 2 };
@@ -62,16 +59,20 @@ const char* to_string(CommMode m) noexcept;
 const char* to_string(LossModel m) noexcept;
 const char* to_string(DelayDist d) noexcept;
 
+// The key table (events/key_table.hpp): one row per key, in the order of params().
+keys::Table<CommConfig> comm_keys() noexcept;
+
 // Set one key from text. Returns false when `key` is not a comm key (so the caller can
 // try its own); throws ConfigError on a bad value.
 bool set_key(CommConfig& cfg, std::string_view key, std::string_view value);
 
 // Every key with its current value as text, in a fixed order (for run_param storage and
-// scenario hashing), and a one-line help per key (for the CLI).
+// scenario hashing), and a one-line help per key with its default (for the CLI).
 std::vector<std::pair<std::string, std::string>> params(const CommConfig& cfg);
 std::vector<std::pair<std::string, std::string>> key_help();
 
-// Range checks, including the Gilbert–Elliott feasibility condition (docs/protocols.md).
+// Every row's range, then the checks across keys: gilbert_good_loss < gilbert_bad_loss,
+// bitrate 0 or >= 1, and the Gilbert–Elliott feasibility condition (docs/protocols.md).
 void validate(const CommConfig& cfg);
 
 // Time-step quantities converted to ticks (rounded to nearest).

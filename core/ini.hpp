@@ -1,0 +1,36 @@
+// core/ini.hpp — the one INI reader of scenario and campaign files.
+//
+// `key = value` lines, `[section]` headers, comments (a line starting with `#` or `;`, or
+// ` #` after a value); every entry keeps its line so that errors can name it. A key given
+// twice in one section is an error.
+//
+//   const auto sections = read_ini(text, "campaign file paper.ini", "campaign");
+//   for (const IniSection& s : sections) for (const IniEntry& e : s.entries) ...
+#pragma once
+#include <string>
+#include <vector>
+
+#include "events/key_table.hpp"
+
+namespace seqalloc {
+
+struct IniEntry {
+    std::string key, value;
+    int line = 0;
+};
+
+struct IniSection {
+    std::string name;
+    int line = 0;  // of its header; 0 for the entries before any header
+    std::vector<IniEntry> entries;
+};
+
+// Sections in file order. The entries before the first header form a section named `first`
+// (line 0); a header `[first]` may open the file once and names that same section. Errors
+// read "`origin`, line N: ..." (InputError).
+std::vector<IniSection> read_ini(const std::string& text, const std::string& origin, const std::string& first);
+
+// The error "`origin`, line N: what".
+InputError ini_error(const std::string& origin, int line, const std::string& what);
+
+}  // namespace seqalloc
