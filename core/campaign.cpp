@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/ini.hpp"
 #include "core/scenario_io.hpp"
 #include "core/sha256.hpp"
 
@@ -35,17 +36,6 @@ std::string trim(const std::string& s) {
     const auto e = s.find_last_not_of(" \t\r");
     return s.substr(b, e - b + 1);
 }
-
-struct Entry {
-    std::string key, value;
-    int line = 0;
-};
-
-struct Section {
-    std::string name;
-    int line = 0;
-    std::vector<Entry> entries;
-};
 
 bool is_scenario_key(const std::string& k) {
     const auto& keys = scenario_keys();
@@ -135,227 +125,198 @@ Campaign load_campaign(const std::string& path) {
     return c;
 }
 
+namespace {
+
+// One experiment: its section's keys over the [campaign] keys.
+struct Experiment {
+    std::string name;
+    std::vector<IniEntry> entries;
+};
+
+// Merge: `name` is the campaign's; every further section inherits the [campaign] keys and
+// overrides or adds its own. Without further sections [campaign] is the one experiment.
+std::vector<Experiment> merge_sections(const std::vector<IniSection>& sections, Campaign& c, const std::string& origin) {
+    std::vector<IniEntry> defaults;
+    for (const auto& e : sections[0].entries) {
+        if (e.key != "name") {
+            defaults.push_back(e);
+            continue;
+        }
+        if (e.value.empty() || e.value.find_first_of(" \t/\\") != std::string::npos)
+            throw ini_error(origin, e.line, fmt::format("name = {}: one word without spaces or slashes", e.value));
+        c.name = e.value;
+    }
+    if (sections.size() == 1) return {{"campaign", defaults}};
+    std::vector<Experiment> experiments;
+    for (std::size_t s = 1; s < sections.size(); ++s) {
+        std::vector<IniEntry> merged = defaults;
+        for (const auto& e : sections[s].entries) {
+            if (e.key == "name") throw ini_error(origin, e.line, "'name' belongs in [campaign] (the campaign's name)");
+            auto it = std::find_if(merged.begin(), merged.end(), [&](const IniEntry& m) { return m.key == e.key; });
+            if (it != merged.end()) *it = e;
+            else merged.push_back(e);
+        }
+        experiments.push_back({sections[s].name, std::move(merged)});
+    }
+    return experiments;
+}
+
+// The policies named by the `policy` keys of `entries` (without the optional mark '?').
+void add_policies(const std::vector<IniEntry>& entries, std::set<std::string>& out) {
+    for (const auto& e : entries)
+        if (e.key == "policy")
+            for (auto v : expand_values("policy", e.value)) {
+                if (!v.empty() && v.back() == '?') v.pop_back();
+                out.insert(v);
+            }
+}
+
+struct Dim {
+    std::string key;
+    std::vector<std::string> values;
+    int line;
+};
+
+// What one experiment sweeps: the generic dimensions (scenario, policy, scenario keys,
+// policy_opt.*), each policy's own options and the replications.
+struct Plan {
+    std::uint64_t replications = 1;
+    std::uint64_t first_run = 0;
+    std::vector<Dim> dims;
+    std::map<std::string, std::vector<Dim>> own;  // per policy: "<policy>.<key>"
+};
+
+std::string known_keys() {
+    std::string known = "name, scenario, policy, replications, seed, first_run, scenario_name, "
+                        "policy_opt.KEY, <policy>.KEY";
+    for (const auto& k : scenario_keys())
+        if (k != "name" && k != "seed") known += ", " + k;
+    return known;
+}
+
+// One entry into the plan; throws InputError without the line (the caller adds it).
+void plan_entry(Plan& plan, const IniEntry& e, const std::set<std::string>& named, const std::set<std::string>& all) {
+    const auto dot = e.key.find('.');
+    const std::string prefix = dot == std::string::npos ? "" : e.key.substr(0, dot);
+    if (e.key == "replications") {
+        plan.replications = static_cast<std::uint64_t>(parse_integer("replications", e.value, 1, 100'000'000));
+    } else if (e.key == "first_run") {
+        plan.first_run = static_cast<std::uint64_t>(parse_integer("first_run", e.value, 0, 1LL << 62));
+    } else if (e.key == "scenario" || e.key == "policy" || e.key == "scenario_name" || is_scenario_key(e.key) ||
+               (e.key.rfind("policy_opt.", 0) == 0 && e.key.size() > 11)) {
+        plan.dims.push_back({e.key, expand_values(e.key, e.value), e.line});
+    } else if (dot != std::string::npos && dot > 0 && dot + 1 < e.key.size() && named.count(prefix)) {
+        plan.own[prefix].push_back({e.key.substr(dot + 1), expand_values(e.key, e.value), e.line});
+    } else if (dot == std::string::npos || !all.count(prefix)) {  // else: a policy this experiment does not run
+        throw InputError(fmt::format("unknown key '{}' (known: {})", e.key, known_keys()));
+    }
+}
+
+Plan plan_experiment(const Experiment& ex, const std::set<std::string>& all_policies, int campaign_line,
+                     const std::string& origin) {
+    std::set<std::string> named;
+    add_policies(ex.entries, named);
+    if (std::none_of(ex.entries.begin(), ex.entries.end(), [](const IniEntry& e) { return e.key == "policy"; }))
+        throw ini_error(origin, campaign_line, fmt::format("[{}]: no 'policy' key (e.g. policy = greedy)", ex.name));
+    Plan plan;
+    for (const auto& e : ex.entries) {
+        try {
+            plan_entry(plan, e, named, all_policies);
+        } catch (const InputError& err) {
+            throw ini_error(origin, e.line, err.what());
+        }
+    }
+    return plan;
+}
+
+// The point of one combination of the generic dimensions: its scenario (defaults, the
+// file, then the campaign's keys) and its policy; the policy's own options come later.
+CampaignPoint base_point(const std::string& experiment, const Plan& plan, const std::vector<std::size_t>& idx,
+                         const std::string& base_dir, const std::string& origin) {
+    CampaignPoint p;
+    p.experiment = experiment;
+    p.scenario = default_scenario();
+    std::string scenario_name;
+    for (std::size_t d = 0; d < plan.dims.size(); ++d)  // the file first: the keys lie over it
+        if (plan.dims[d].key == "scenario") try {
+                p.scenario = read_scenario_file(resolve(base_dir, plan.dims[d].values[idx[d]]));
+            } catch (const InputError& err) {
+                throw ini_error(origin, plan.dims[d].line, err.what());
+            }
+    for (std::size_t d = 0; d < plan.dims.size(); ++d) {
+        const Dim& dim = plan.dims[d];
+        const std::string& v = dim.values[idx[d]];
+        if (dim.key == "policy") p.policy = v;
+        else if (dim.key == "scenario_name") scenario_name = v;
+        else if (dim.key.rfind("policy_opt.", 0) == 0) p.policy_options.emplace_back(dim.key.substr(11), v);
+        else if (dim.key != "scenario") try {
+                apply_scenario_key(p.scenario, dim.key, v);
+            } catch (const InputError& err) {
+                throw ini_error(origin, dim.line, err.what());
+            }
+    }
+    if (!scenario_name.empty()) set_scenario_key(p.scenario, "name", scenario_name);
+    try {
+        validate(p.scenario);
+    } catch (const InputError& err) {
+        throw InputError(fmt::format("{}, [{}]: {}", origin, experiment, err.what()));
+    }
+    p.policy_optional = !p.policy.empty() && p.policy.back() == '?';
+    if (p.policy_optional) p.policy.pop_back();
+    return p;
+}
+
+// The points of the policy's own options (a second product) and their runs; a run asked
+// for before (by an earlier experiment) is dropped.
+void add_points(Campaign& c, const CampaignPoint& base, const Plan& plan, const std::string& base_dir,
+                std::set<std::string>& seen_keys) {
+    static const std::vector<Dim> kNone;
+    const auto own = plan.own.find(base.policy);
+    const std::vector<Dim>& pdims = own == plan.own.end() ? kNone : own->second;
+    std::vector<std::size_t> pidx(pdims.size(), 0);
+    for (bool more = true; more; more = next_combination(pidx, pdims)) {
+        CampaignPoint p = base;
+        std::map<std::string, std::string> opts(base.policy_options.begin(), base.policy_options.end());
+        for (std::size_t d = 0; d < pdims.size(); ++d) opts[pdims[d].key] = pdims[d].values[pidx[d]];
+        p.policy_options.clear();
+        for (const auto& [k, v] : opts) {
+            p.policy_options.emplace_back(k, v);
+            p.policy_options_resolved.emplace_back(k, is_file_option(k) ? resolve(base_dir, v) : v);
+        }
+        p.policy_config_text = join_options(opts);
+        const std::size_t point_index = c.points.size();
+        bool any = false;
+        for (std::uint64_t r = plan.first_run; r < plan.first_run + plan.replications; ++r) {
+            const std::string key = sha256_hex(run_identity(p, r));
+            if (!seen_keys.insert(key).second) {
+                ++c.duplicates_dropped;
+                continue;
+            }
+            any = true;
+            c.runs.push_back({c.runs.size(), point_index, r, key});
+        }
+        if (any) c.points.push_back(std::move(p));
+    }
+}
+
+}  // namespace
+
 Campaign parse_campaign(const std::string& text, const std::string& base_dir, const std::string& origin) {
     Campaign c;
     c.text = text;
-    auto fail = [&](int line, const std::string& what) {
-        return InputError(fmt::format("campaign file {}, line {}: {}", origin, line, what));
-    };
-
-    // 1. Sections and entries.
-    std::vector<Section> sections{{"campaign", 0, {}}};
-    {
-        std::istringstream in(text);
-        std::string raw;
-        int line = 0;
-        while (std::getline(in, raw)) {
-            ++line;
-            std::string s = raw;
-            // Comments: a line starting with # or ;, or " #" / "\t#" inside a line.
-            for (std::size_t i = 0; i < s.size(); ++i)
-                if (s[i] == '#' && (i == 0 || s[i - 1] == ' ' || s[i - 1] == '\t')) {
-                    s.resize(i);
-                    break;
-                }
-            s = trim(s);
-            if (s.empty() || s[0] == ';') continue;
-            if (s.front() == '[') {
-                if (s.back() != ']') throw fail(line, fmt::format("'{}': a section header is [name]", s));
-                const std::string name = trim(s.substr(1, s.size() - 2));
-                if (name.empty()) throw fail(line, "empty section name");
-                if (name == "campaign") {
-                    if (sections.size() > 1 || sections[0].line != 0)
-                        throw fail(line, "[campaign] must come first and only once");
-                    sections[0].line = line;
-                    continue;
-                }
-                for (const auto& sec : sections)
-                    if (sec.name == name) throw fail(line, fmt::format("section [{}] is given twice", name));
-                sections.push_back({name, line, {}});
-                continue;
-            }
-            const auto eq = s.find('=');
-            if (eq == std::string::npos) throw fail(line, fmt::format("'{}': expected key = value", s));
-            Entry e{trim(s.substr(0, eq)), trim(s.substr(eq + 1)), line};
-            if (e.key.empty()) throw fail(line, "empty key");
-            for (const auto& o : sections.back().entries)
-                if (o.key == e.key)
-                    throw fail(line, fmt::format("key '{}' is given twice in [{}] (first on line {})", e.key,
-                                                 sections.back().name, o.line));
-            sections.back().entries.push_back(e);
-        }
-    }
-
-    // 2. Campaign-level keys.
-    std::vector<Entry> defaults;
-    for (const auto& e : sections[0].entries) {
-        if (e.key == "name") {
-            if (e.value.empty() || e.value.find_first_of(" \t/\\") != std::string::npos)
-                throw fail(e.line, fmt::format("name = {}: one word without spaces or slashes", e.value));
-            c.name = e.value;
-        } else {
-            defaults.push_back(e);
-        }
-    }
-    std::vector<std::pair<std::string, std::vector<Entry>>> experiments;
-    if (sections.size() == 1) {
-        experiments.emplace_back("campaign", defaults);
-    } else {
-        for (std::size_t s = 1; s < sections.size(); ++s) {
-            std::vector<Entry> merged = defaults;
-            for (const auto& e : sections[s].entries) {
-                if (e.key == "name") throw fail(e.line, "'name' belongs in [campaign] (the campaign's name)");
-                auto it = std::find_if(merged.begin(), merged.end(), [&](const Entry& m) { return m.key == e.key; });
-                if (it != merged.end()) *it = e;
-                else merged.push_back(e);
-            }
-            experiments.emplace_back(sections[s].name, merged);
-        }
-    }
-
-    // 3. Expansion.
+    const std::string where = "campaign file " + origin;
+    const std::vector<IniSection> sections = read_ini(text, where, "campaign");
+    const std::vector<Experiment> experiments = merge_sections(sections, c, where);
     // Policies named anywhere: "<policy>.KEY" of a policy another experiment uses is not an error.
     std::set<std::string> all_policies;
-    for (const auto& ex : experiments)
-        for (const auto& e : ex.second)
-            if (e.key == "policy")
-                for (auto v : expand_values("policy", e.value)) {
-                    if (!v.empty() && v.back() == '?') v.pop_back();
-                    all_policies.insert(v);
-                }
+    for (const auto& ex : experiments) add_policies(ex.entries, all_policies);
     std::set<std::string> seen_keys;
-    for (const auto& [exp_name, entries] : experiments) {
-        std::uint64_t replications = 1;
-        std::uint64_t first_run = 0;
-        struct Dim {
-            std::string key;
-            std::vector<std::string> values;
-            int line;
-        };
-        std::vector<Dim> dims;                       // generic: scenario, policy, scenario keys, policy_opt.*
-        std::map<std::string, std::vector<Dim>> own;  // per policy: "<policy>.<key>"
-        std::set<std::string> policies_named;
-        bool has_policy = false;
-        for (const auto& e : entries)
-            if (e.key == "policy") {
-                has_policy = true;
-                for (auto v : expand_values("policy", e.value)) {
-                    if (!v.empty() && v.back() == '?') v.pop_back();
-                    policies_named.insert(v);
-                }
-            }
-        if (!has_policy) throw fail(sections[0].line, fmt::format("[{}]: no 'policy' key (e.g. policy = greedy)", exp_name));
-        for (const auto& e : entries) {
-            try {
-                if (e.key == "replications") {
-                    replications = static_cast<std::uint64_t>(parse_integer("replications", e.value, 1, 100'000'000));
-                } else if (e.key == "first_run") {
-                    first_run = static_cast<std::uint64_t>(parse_integer("first_run", e.value, 0, 1LL << 62));
-                } else if (e.key == "scenario" || e.key == "policy" || e.key == "scenario_name" || is_scenario_key(e.key)) {
-                    dims.push_back({e.key, expand_values(e.key, e.value), e.line});
-                } else if (e.key.rfind("policy_opt.", 0) == 0 && e.key.size() > 11) {
-                    dims.push_back({e.key, expand_values(e.key, e.value), e.line});
-                } else if (const auto dot = e.key.find('.');
-                           dot != std::string::npos && dot > 0 && dot + 1 < e.key.size() &&
-                           policies_named.count(e.key.substr(0, dot))) {
-                    own[e.key.substr(0, dot)].push_back({e.key.substr(dot + 1), expand_values(e.key, e.value), e.line});
-                } else if (const auto dot2 = e.key.find('.');
-                           dot2 != std::string::npos && all_policies.count(e.key.substr(0, dot2))) {
-                    // an option of a policy this experiment does not run
-                } else {
-                    std::string known = "name, scenario, policy, replications, seed, first_run, scenario_name, "
-                                        "policy_opt.KEY, <policy>.KEY";
-                    for (const auto& k : scenario_keys())
-                        if (k != "name" && k != "seed") known += ", " + k;
-                    throw InputError(fmt::format("unknown key '{}' (known: {})", e.key, known));
-                }
-            } catch (const InputError& err) {
-                if (std::string(err.what()).rfind("campaign file", 0) == 0) throw;
-                throw fail(e.line, err.what());
-            }
-        }
-
-        // Cartesian product of the generic dims, first dim outermost.
-        std::vector<std::size_t> idx(dims.size(), 0);
-        for (bool more = true; more;) {
-            CampaignPoint base;
-            base.experiment = exp_name;
-            std::string policy_text;
-            std::string scenario_file;
-            std::string scenario_name;
-            KeyValues scenario_sets, shared_opts;
-            int scen_line = 0;
-            for (std::size_t d = 0; d < dims.size(); ++d) {
-                const auto& dim = dims[d];
-                const std::string& v = dim.values[idx[d]];
-                if (dim.key == "scenario") {
-                    scenario_file = v;
-                    scen_line = dim.line;
-                } else if (dim.key == "policy") policy_text = v;
-                else if (dim.key == "scenario_name") scenario_name = v;
-                else if (dim.key.rfind("policy_opt.", 0) == 0) shared_opts.emplace_back(dim.key.substr(11), v);
-                else scenario_sets.emplace_back(dim.key, v);
-            }
-            // The scenario: defaults, the file, then the campaign's keys.
-            ScenarioDef def = default_scenario();
-            if (!scenario_file.empty()) {
-                po::variables_map vm;
-                vm.insert({"scenario", po::variable_value(resolve(base_dir, scenario_file), false)});
-                try {
-                    def = scenario_from(vm);
-                } catch (const InputError& err) {
-                    throw fail(scen_line, err.what());
-                }
-            }
-            for (const auto& [k, v] : scenario_sets) {
-                try {
-                    set_scenario_key(def, k, v);
-                } catch (const InputError& err) {
-                    int line = 0;
-                    for (const auto& dim : dims)
-                        if (dim.key == k) line = dim.line;
-                    throw fail(line, err.what());
-                }
-            }
-            if (!scenario_name.empty()) set_scenario_key(def, "name", scenario_name);
-            try {
-                validate(def);
-            } catch (const InputError& err) {
-                throw InputError(fmt::format("campaign file {}, [{}]: {}", origin, exp_name, err.what()));
-            }
-            base.scenario = def;
-            base.policy_optional = !policy_text.empty() && policy_text.back() == '?';
-            if (base.policy_optional) policy_text.pop_back();
-            base.policy = policy_text;
-
-            // The policy's own options: a second product.
-            const auto& pdims = own[policy_text];
-            std::vector<std::size_t> pidx(pdims.size(), 0);
-            for (bool pmore = true; pmore;) {
-                CampaignPoint p = base;
-                std::map<std::string, std::string> opts(shared_opts.begin(), shared_opts.end());
-                for (std::size_t d = 0; d < pdims.size(); ++d) opts[pdims[d].key] = pdims[d].values[pidx[d]];
-                for (const auto& [k, v] : opts) {
-                    p.policy_options.emplace_back(k, v);
-                    p.policy_options_resolved.emplace_back(k, is_file_option(k) ? resolve(base_dir, v) : v);
-                }
-                p.policy_config_text = join_options(opts);
-                const std::size_t point_index = c.points.size();
-                bool any = false;
-                for (std::uint64_t r = first_run; r < first_run + replications; ++r) {
-                    const std::string key = sha256_hex(run_identity(p, r));
-                    if (!seen_keys.insert(key).second) {
-                        ++c.duplicates_dropped;
-                        continue;
-                    }
-                    any = true;
-                    c.runs.push_back({c.runs.size(), point_index, r, key});
-                }
-                if (any) c.points.push_back(std::move(p));
-                pmore = next_combination(pidx, pdims);
-            }
-            more = next_combination(idx, dims);
-        }
+    for (const auto& ex : experiments) {
+        const Plan plan = plan_experiment(ex, all_policies, sections[0].line, where);
+        // Cartesian product of the generic dimensions, first dimension outermost.
+        std::vector<std::size_t> idx(plan.dims.size(), 0);
+        for (bool more = true; more; more = next_combination(idx, plan.dims))
+            add_points(c, base_point(ex.name, plan, idx, base_dir, where), plan, base_dir, seen_keys);
     }
     return c;
 }
