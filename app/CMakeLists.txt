@@ -1,4 +1,4 @@
-add_executable(seqalloc main.cpp cli.cpp policy_options.cpp cmd_run.cpp cmd_bounds.cpp cmd_policies.cpp cmd_train.cpp)
+add_executable(seqalloc main.cpp cli.cpp policy_options.cpp cmd_run.cpp cmd_bounds.cpp cmd_policies.cpp cmd_train.cpp cmd_keys.cpp)
 target_link_libraries(seqalloc PRIVATE seqalloc_core seqalloc_results nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(seqalloc PRIVATE SEQALLOC_VERSION_STRING="${PROJECT_VERSION}")
 set_target_properties(seqalloc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -56,5 +56,6 @@ int cmd_train(const std::vector<std::string>& args);
 int cmd_campaign(const std::vector<std::string>& args);
 int cmd_merge(const std::vector<std::string>& args);
 int cmd_report(const std::vector<std::string>& args);
+int cmd_keys(const std::vector<std::string>& args);
 
 }  // namespace seqalloc::cli

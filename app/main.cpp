@@ -22,6 +22,7 @@ const Command kCommands[] = {
     {"campaign", "expand a campaign file into runs and run the missing ones (resumable, shardable)", &cmd_campaign},
     {"merge", "combine result databases (e.g. campaign shards) into one", &cmd_merge},
     {"report", "the paper's figures (gnuplot SVG/PNG) and a Markdown table from a database", &cmd_report},
+    {"keys", "every scenario key with its default, range and unit (Markdown)", &cmd_keys},
 };
 
 void usage(std::ostream& out) {

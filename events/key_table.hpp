@@ -248,12 +248,19 @@ void check_all(Table<C> table, const C& c) {
 // Markdown rows "| `key` | default | range | unit | meaning |" for the docs' key lists.
 template <class C>
 std::string markdown(Table<C> table) {
+    auto cell = [](std::string_view text) {
+        std::string out;
+        for (char ch : text) out += ch == '|' ? std::string("\\|") : std::string(1, ch);
+        return out;
+    };
     std::string out = "| key | default | range | unit | meaning |\n|---|---|---|---|---|\n";
     for (const Key<C>& k : table) {
-        std::string range = k.kind == Kind::choice ? k.choices() : k.kind == Kind::text ? "text" : requirement(k);
-        std::string escaped;
-        for (char ch : range) escaped += ch == '|' ? std::string("\\|") : std::string(1, ch);
-        out += fmt::format("| `{}` | `{}` | {} | {} | {} |\n", k.name, default_text(k), escaped, k.unit, k.help);
+        const std::string range = k.kind == Kind::integer ? "integer " + detail::range_text(k)
+                                  : k.kind == Kind::real  ? detail::range_text(k)
+                                  : k.kind == Kind::text  ? std::string("text")
+                                                          : k.choices();
+        out += fmt::format("| `{}` | `{}` | {} | {} | {} |\n", k.name, default_text(k), cell(range), k.unit,
+                           cell(k.help));
     }
     return out;
 }

@@ -59,3 +59,6 @@ seqalloc_add_test(test_rollout SOURCES test_rollout.cpp)
 add_dependencies(test_rollout seqalloc_rollout seqalloc_greedy)
 seqalloc_add_test(test_protocol SOURCES test_protocol.cpp)
 add_dependencies(test_protocol seqalloc_rollout)
+# Scenario and communication key tables.
+seqalloc_add_test(test_keys SOURCES test_keys.cpp)
+target_compile_definitions(test_keys PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,128 @@
+// The key tables: every scenario and communication key is one row, and the parser, the
+// range checks, the help, the stored parameters and the docs' key lists come from it.
+#include <catch2/catch.hpp>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "core/scenario_io.hpp"
+
+using namespace seqalloc;
+
+namespace {
+const std::vector<std::string> kExpected = {
+    "name", "segments", "segment_length", "comm_range", "move_steps", "robots", "high_every", "mu_low", "mu_high",
+    "mu_leak", "p_leak", "alpha", "seed", "comm", "loss_model", "loss_rate", "burst_length", "gilbert_bad_loss",
+    "gilbert_good_loss", "hop_delay", "delay_dist", "bitrate", "step_seconds", "max_tries", "timeout",
+    "header_bytes", "state_bytes", "action_bytes", "slot_time", "beacon_frames", "beacon_slots", "aloha_max_slots"};
+
+// A scenario with the comm keys in its parameters.
+ScenarioDef with_chain() {
+    ScenarioDef d = default_scenario();
+    d.comm.mode = comm::CommMode::chain;
+    return d;
+}
+
+std::string error_of(const std::string& key, const std::string& text) {
+    ScenarioDef d = with_chain();
+    try {
+        set_scenario_key(d, key, text);
+        validate(d);
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+std::string read(const std::string& rel) {
+    std::ifstream in(std::string(SEQALLOC_SOURCE_DIR) + "/" + rel);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+// The outside of a row's range, as text: {below, above}.
+template <class C>
+std::pair<std::string, std::string> outside(const keys::Key<C>& k) {
+    if (k.kind == keys::Kind::integer)
+        return {std::to_string(k.int_lo - 1), k.int_hi == std::numeric_limits<long long>::max()
+                                                  ? std::string("9223372036854775808")
+                                                  : std::to_string(k.int_hi + 1)};
+    return {keys::num(k.open == keys::Open::lower ? k.lo : k.lo - 1),
+            keys::num(k.open == keys::Open::upper ? k.hi : k.hi + 1)};
+}
+
+template <class C>
+void check_rows(keys::Table<C> table) {
+    for (const auto& k : table) {
+        INFO(k.name);
+        const std::string req = keys::requirement(k);
+        if (k.kind == keys::Kind::integer || k.kind == keys::Kind::real) {
+            const auto [below, above] = outside(k);
+            CHECK(error_of(std::string(k.name), below) == std::string(k.name) + " = " + below + ": must be " + req);
+            CHECK(error_of(std::string(k.name), above) == std::string(k.name) + " = " + above + ": must be " + req);
+        } else {
+            CHECK(error_of(std::string(k.name), "") .find(std::string(k.name)) == 0);
+        }
+        CHECK(error_of(std::string(k.name), keys::default_text(k)).empty());
+        CHECK(keys::help_line(k).find("(default " + keys::default_text(k)) != std::string::npos);
+    }
+}
+}  // namespace
+
+TEST_CASE("keys: one row per key, in the order of params()") {
+    CHECK(scenario_keys() == kExpected);
+    CHECK(std::set<std::string>(kExpected.begin(), kExpected.end()).size() == kExpected.size());
+    std::vector<std::string> names;
+    for (const auto& [k, v] : with_chain().params()) names.push_back(k);
+    CHECK(names == kExpected);
+    // Ideal scenarios keep the identity they had before the communication keys existed.
+    CHECK(default_scenario().params().size() == scenario_table().size());
+}
+
+TEST_CASE("keys: every row sets its own member and no other") {
+    const auto base = with_chain().params();
+    for (std::size_t i = 0; i < kExpected.size(); ++i) {
+        INFO(kExpected[i]);
+        ScenarioDef d = with_chain();
+        // A valid value other than the default: each row's own kind decides it.
+        const std::string v = kExpected[i] == "name"               ? "other"
+                              : kExpected[i] == "comm"             ? "aloha"
+                              : kExpected[i] == "loss_model"       ? "bernoulli"
+                              : kExpected[i] == "delay_dist"       ? "uniform"
+                              : kExpected[i] == "comm_range"       ? "6"
+                              : kExpected[i] == "segment_length"   ? "6"
+                              : kExpected[i] == "gilbert_bad_loss" ? "0.5"
+                              : kExpected[i] == "bitrate"          ? "2"
+                                                                   : "3";
+        if (kExpected[i] == "loss_rate" || kExpected[i] == "p_leak" || kExpected[i] == "gilbert_good_loss")
+            set_scenario_key(d, kExpected[i], "0.25");
+        else
+            set_scenario_key(d, kExpected[i], v);
+        const auto now = d.params();
+        REQUIRE(now.size() == base.size());
+        for (std::size_t j = 0; j < base.size(); ++j) CHECK((now[j] == base[j]) == (i != j));
+    }
+}
+
+TEST_CASE("keys: messages, help and ranges come from the rows") {
+    check_rows(scenario_table());
+    check_rows(comm::comm_keys());
+    CHECK(error_of("robots", "1") == "robots = 1: must be an integer in [2, 4096]");
+    CHECK(error_of("high_every", "1000001") == "high_every = 1000001: must be an integer in [1, 1000000]");
+    CHECK(error_of("comm", "x") == "comm = x: must be one of ideal | chain | aloha");
+    CHECK(error_of("name", "") == "name: must not be empty");
+    CHECK(error_of("bitrate", "0.5") == "bitrate = 0.5: must be 0 (no airtime) or at least 1 bit/s");
+    po::options_description desc;
+    add_scenario_options(desc);
+    std::ostringstream help;
+    help << desc;
+    for (const auto& k : kExpected) CHECK(help.str().find("--" + k + " ") != std::string::npos);
+    CHECK(help.str().find("--robots 2..4096") != std::string::npos);
+    CHECK(help.str().find("(default 0.05 time steps)") != std::string::npos);
+}
+
+TEST_CASE("keys: the docs' key lists are the tables") {
+    CHECK(read("docs/model.md").find(scenario_keys_markdown()) != std::string::npos);
+    CHECK(read("docs/protocols.md").find(comm_keys_markdown()) != std::string::npos);
+}
