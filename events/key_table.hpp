@@ -105,10 +105,10 @@ constexpr Key<detail::root_of<Path...>> integer(std::string_view name, long long
         const std::string_view d = detail::unsigned_text(t);
         long long v = 0;
         const auto [p, ec] = std::from_chars(d.data(), d.data() + d.size(), v);
-        if (ec == std::errc::result_out_of_range || (ec == std::errc{} && p == d.data() + d.size() &&
-                                                     (v < key.int_lo || v > key.int_hi)))
+        if (ec == std::errc::invalid_argument || d.empty() || p != d.data() + d.size())
+            detail::fail(key.name, t, "an integer");
+        if (ec == std::errc::result_out_of_range || v < key.int_lo || v > key.int_hi)
             detail::fail(key.name, t, "an integer in " + detail::range_text(key));
-        if (ec != std::errc{} || p != d.data() + d.size() || d.empty()) detail::fail(key.name, t, "an integer");
         auto& m = detail::at<Path...>(c);
         m = static_cast<std::remove_reference_t<decltype(m)>>(v);
     };
