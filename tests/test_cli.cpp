@@ -11,6 +11,7 @@
 #include <string>
 
 #include "cli_helpers.hpp"
+#include "core/scenario_io.hpp"
 
 namespace fs = std::filesystem;
 
@@ -162,7 +163,7 @@ TEST_CASE("two processes with 1 and 2 threads store identical runs") {
 }
 
 TEST_CASE("every command has --help and policies lists greedy") {
-    for (const char* c : {"run", "bounds", "policies"}) {
+    for (const char* c : {"run", "bounds", "policies", "keys"}) {
         const Outcome o = cli(std::string(c) + " --help");
         CHECK(o.code == 0);
         CHECK(o.out.find("usage: seqalloc") != std::string::npos);
@@ -172,4 +173,7 @@ TEST_CASE("every command has --help and policies lists greedy") {
     const Outcome p = cli("policies");
     CHECK(p.code == 0);
     CHECK(p.out.find("greedy") != std::string::npos);
+    const Outcome k = cli("keys --comm");
+    CHECK(k.code == 0);
+    CHECK(k.out == seqalloc::comm_keys_markdown());
 }
