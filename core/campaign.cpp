@@ -212,6 +212,16 @@ void plan_entry(Plan& plan, const IniEntry& e, const std::set<std::string>& name
     }
 }
 
+// Runs `f`; an InputError it throws gets the file and line in front.
+template <class F>
+void at_line(const std::string& origin, int line, F&& f) {
+    try {
+        f();
+    } catch (const InputError& err) {
+        throw ini_error(origin, line, err.what());
+    }
+}
+
 Plan plan_experiment(const Experiment& ex, const std::set<std::string>& all_policies, int campaign_line,
                      const std::string& origin) {
     std::set<std::string> named;
@@ -219,13 +229,7 @@ Plan plan_experiment(const Experiment& ex, const std::set<std::string>& all_poli
     if (std::none_of(ex.entries.begin(), ex.entries.end(), [](const IniEntry& e) { return e.key == "policy"; }))
         throw ini_error(origin, campaign_line, fmt::format("[{}]: no 'policy' key (e.g. policy = greedy)", ex.name));
     Plan plan;
-    for (const auto& e : ex.entries) {
-        try {
-            plan_entry(plan, e, named, all_policies);
-        } catch (const InputError& err) {
-            throw ini_error(origin, e.line, err.what());
-        }
-    }
+    for (const auto& e : ex.entries) at_line(origin, e.line, [&] { plan_entry(plan, e, named, all_policies); });
     return plan;
 }
 
@@ -238,22 +242,16 @@ CampaignPoint base_point(const std::string& experiment, const Plan& plan, const 
     p.scenario = default_scenario();
     std::string scenario_name;
     for (std::size_t d = 0; d < plan.dims.size(); ++d)  // the file first: the keys lie over it
-        if (plan.dims[d].key == "scenario") try {
-                p.scenario = read_scenario_file(resolve(base_dir, plan.dims[d].values[idx[d]]));
-            } catch (const InputError& err) {
-                throw ini_error(origin, plan.dims[d].line, err.what());
-            }
+        if (plan.dims[d].key == "scenario")
+            at_line(origin, plan.dims[d].line,
+                    [&] { p.scenario = read_scenario_file(resolve(base_dir, plan.dims[d].values[idx[d]])); });
     for (std::size_t d = 0; d < plan.dims.size(); ++d) {
         const Dim& dim = plan.dims[d];
         const std::string& v = dim.values[idx[d]];
         if (dim.key == "policy") p.policy = v;
         else if (dim.key == "scenario_name") scenario_name = v;
         else if (dim.key.rfind("policy_opt.", 0) == 0) p.policy_options.emplace_back(dim.key.substr(11), v);
-        else if (dim.key != "scenario") try {
-                apply_scenario_key(p.scenario, dim.key, v);
-            } catch (const InputError& err) {
-                throw ini_error(origin, dim.line, err.what());
-            }
+        else if (dim.key != "scenario") at_line(origin, dim.line, [&] { apply_scenario_key(p.scenario, dim.key, v); });
     }
     if (!scenario_name.empty()) set_scenario_key(p.scenario, "name", scenario_name);
     try {
