@@ -145,7 +145,7 @@ nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const 
         {"scenario", def.name},
         {"policy", rec.policy},
         {"policy_version", rec.policy_version},
-        {"robots", def.robots},
+        {"robots", def.model.robots},
         {"runs", runs},
         {"runs_not_ok", t.not_ok()},
         {"runs_by_status", {{"ok", t.by_status[0]}, {"timeout", t.by_status[1]}, {"stalled", t.by_status[2]}}},
@@ -166,7 +166,7 @@ void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
                    int threads, double rate, const RunWriter* writer) {
     const LowerBounds& b = rec.bounds;
     std::cout << fmt::format("{}: policy {} {}, {} robots, runs {}..{} (seed {}), {} thread{}\n", def.name, rec.policy,
-                             rec.policy_version, def.robots, first, first + runs - 1, def.seed, threads,
+                             rec.policy_version, def.model.robots, first, first + runs - 1, def.seed, threads,
                              threads == 1 ? "" : "s");
     if (t.completion.n > 0)
         std::cout << fmt::format("  completion time   {:.1f} +- {:.1f} (sd)   min {:.0f}   max {:.0f}\n",

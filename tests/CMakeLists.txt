@@ -64,3 +64,6 @@ add_dependencies(test_protocol seqalloc_rollout)
 seqalloc_add_test(test_report SOURCES test_report.cpp LIBS SQLiteCpp)
 target_compile_definitions(test_report PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_report seqalloc)
+# Scenario and communication key tables.
+seqalloc_add_test(test_keys SOURCES test_keys.cpp)
+target_compile_definitions(test_keys PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
