@@ -39,10 +39,7 @@ static void BM_GreedyRun(benchmark::State& state) {
     std::uint64_t events = 0;
     for (auto _ : state) {
         field.generate(info, def.seed, run);
-        sim.reset(field);
-        RunContext ctx;
-        ctx.scenario = &sim.info();
-        ctx.run_number = run++;
+        const RunContext ctx = sim.start(field, RunSetup{def.seed, run++});
         const RunResult r = sim.run(*policy, ctx);
         events += r.events;
         benchmark::DoNotOptimize(r.completion_steps);
@@ -65,7 +62,7 @@ static void BM_GreedyDecision(benchmark::State& state) {
     Simulation sim(info);
     TaskField field;
     field.generate(info, 1, 0);
-    sim.reset(field);
+    sim.start(field, RunSetup{1, 0});
     Observation obs;
     obs.scenario = &sim.info();
     obs.robots = sim.robots();

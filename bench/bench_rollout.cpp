@@ -47,7 +47,7 @@ struct MidRun {
     explicit MidRun(const ScenarioDef& d) : sim(d.info()) {
         TaskField f;
         f.generate(sim.info(), d.seed, 0);
-        sim.reset(f);
+        sim.start(f, {});
         auto g = greedy().create({});
         sim.advance(*g, 400 * kTicksPerStep);
         obs.scenario = &sim.info();
@@ -107,8 +107,7 @@ void run_rollout(benchmark::State& state, const ScenarioDef& def, const PolicyCo
     double completion = 0, cpu_us = 0;
     for (auto _ : state) {
         field.generate(info, def.seed, run);
-        sim.reset(field);
-        const RunContext ctx = run_context(sim, def.seed, run++, &host);
+        const RunContext ctx = sim.start(field, RunSetup{def.seed, run++, &host});
         const std::clock_t c0 = std::clock();
         const RunResult r = sim.run(*policy, ctx);
         cpu_us += 1e6 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;

@@ -2,7 +2,7 @@
 # the public plugin API as <seqalloc/...>.
 add_library(seqalloc_core STATIC
   scenario.cpp scenario_io.cpp task_field.cpp lower_bounds.cpp simulation.cpp
-  plugin_loader.cpp batch_runner.cpp sha256.cpp host_impl.cpp protocol_layer.cpp
+  plugin_loader.cpp batch_runner.cpp sha256.cpp host_impl.cpp decision_rounds.cpp protocol_layer.cpp
   experience.cpp)
 target_include_directories(seqalloc_core PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/core/include)
 target_link_libraries(seqalloc_core PUBLIC seqalloc_api seqalloc_comm Boost::program_options fmt::fmt

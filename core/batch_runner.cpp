@@ -40,19 +40,8 @@ public:
         }
         const auto t0 = std::chrono::steady_clock::now();
         field_.generate(sim->info(), def.seed, job.run_number);
-        sim->reset(field_);
-        const RunContext ctx = run_context(*sim, def.seed, job.run_number, &host_);
-        Policy* estimator = nullptr;
-        if (def.comm.mode != comm::CommMode::ideal) {
-            // A second instance estimates missing actions, so the live one (and anything
-            // recording its decisions) sees only the decisions of the robot it serves.
-            auto& est = estimators_[static_cast<std::size_t>(job.policy)];
-            if (!est) est = policies_[static_cast<std::size_t>(job.policy)].library->create(
-                            policies_[static_cast<std::size_t>(job.policy)].config);
-            est->begin_run(ctx);
-            estimator = est.get();
-        }
-        sim->set_protocol(def.comm, def.seed, job.run_number, estimator);
+        const RunContext ctx =
+            sim->start(field_, RunSetup{def.seed, job.run_number, &host_, def.comm, estimator(job.policy, def)});
         JobResult out;
         out.job = job;
         try {
@@ -67,6 +56,15 @@ public:
     }
 
 private:
+    // With a protocol, a second instance estimates missing actions, so the live one (and
+    // anything recording its decisions) sees only the decisions of the robot it serves.
+    Policy* estimator(int policy, const ScenarioDef& def) {
+        if (def.comm.mode == comm::CommMode::ideal) return nullptr;
+        auto& est = estimators_[static_cast<std::size_t>(policy)];
+        if (!est) est = policies_[static_cast<std::size_t>(policy)].library->create(policies_[static_cast<std::size_t>(policy)].config);
+        return est.get();
+    }
+
     const std::vector<ScenarioDef>& scenarios_;
     const std::vector<PolicySpec>& policies_;
     std::vector<ScenarioInfo> infos_;
@@ -167,10 +165,9 @@ RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run
     Simulation sim(info);
     TaskField field;
     field.generate(info, def.seed, run_number);
-    sim.reset(field);
-    sim.set_protocol(def.comm, def.seed, run_number);
     const KernelHost host;
-    return sim.run(policy, run_context(sim, def.seed, run_number, &host), observer);
+    const RunContext ctx = sim.start(field, RunSetup{def.seed, run_number, &host, def.comm});
+    return sim.run(policy, ctx, observer);
 }
 
 }  // namespace seqalloc

@@ -65,7 +65,21 @@ public:
             if (open_[r].active) close(r, end, nullptr, true);
     }
 
+    // The behaviour unrecorded, to estimate an action that did not arrive (protocol modes):
+    // an estimate is not a decision, so it must not open or close a transition.
+    Policy& estimator() noexcept { return unrecorded_; }
+
 private:
+    class Unrecorded final : public Policy {
+    public:
+        explicit Unrecorded(Policy& inner) : inner_(inner) {}
+        void begin_run(const RunContext&) override {}  // the recorder begins the behaviour
+        void rank(const Observation& obs, ActionList& out) override { inner_.rank(obs, out); }
+
+    private:
+        Policy& inner_;
+    };
+
     struct Open {
         bool active = false;
         double t0 = 0;
@@ -101,16 +115,18 @@ private:
     int move_steps_;
     std::vector<Open> open_;
     std::vector<std::vector<float>> pending_;
+    Unrecorded unrecorded_{inner_};
 };
 
+// One run of the scenario, its communication included (ideal by default).
 RunResult simulate(const ScenarioDef& def, std::uint64_t seed, std::uint64_t run, const Host& host, Policy& policy,
-                   EventObserver* observer) {
+                   EventObserver* observer, Policy* estimator) {
     const ScenarioInfo info = def.info();
     Simulation sim(info);
     TaskField field;
     field.generate(info, seed, run);
-    sim.reset(field);
-    return sim.run(policy, run_context(sim, seed, run, &host), observer);
+    const RunContext ctx = sim.start(field, RunSetup{seed, run, &host, def.comm, estimator});
+    return sim.run(policy, ctx, observer);
 }
 
 }  // namespace
@@ -121,7 +137,7 @@ ExperienceCollector::ExperienceCollector(const ScenarioDef& def, std::uint64_t t
 double ExperienceCollector::run_one(Policy& behaviour, const StateEncoder& encoder, std::uint64_t run, double gamma,
                                     std::vector<Transition>& out) {
     Recorder rec(behaviour, encoder, def_.info(), gamma, run, out);
-    const RunResult res = simulate(def_, seed_, run, host_, rec, &rec);
+    const RunResult res = simulate(def_, seed_, run, host_, rec, &rec, &rec.estimator());
     rec.finish(res.completion_steps);
     return res.status == RunStatus::ok ? res.completion_steps : -1.0;
 }
@@ -147,7 +163,7 @@ CollectStats ExperienceCollector::evaluate(Policy& behaviour, int runs) {
     CollectStats st;
     double sum = 0;
     for (int i = 0; i < runs; ++i) {
-        const RunResult res = simulate(def_, seed_, kEvalRunBase + static_cast<std::uint64_t>(i), host_, behaviour, nullptr);
+        const RunResult res = simulate(def_, seed_, kEvalRunBase + static_cast<std::uint64_t>(i), host_, behaviour, nullptr, nullptr);
         ++st.runs;
         if (res.status != RunStatus::ok)
             ++st.runs_not_ok;

@@ -5,6 +5,7 @@
 #include <map>
 #include <mutex>
 
+#include "core/decision_rounds.hpp"
 #include "core/plugin_loader.hpp"
 
 namespace seqalloc {
@@ -82,7 +83,8 @@ std::unique_ptr<Sandbox> KernelHost::make_sandbox(const Observation& obs, Rng& r
     auto box = std::make_unique<KernelSandbox>(*obs.scenario);
     TaskField field;
     sample_field(obs, rng, field);
-    box->sim().restore(obs, field);
+    // A lookahead model decides on the true state of its own world: ideal rounds.
+    box->sim().restore(obs, field, ideal_rounds());
     return box;
 }
 

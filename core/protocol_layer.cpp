@@ -1,198 +1,278 @@
 // core/protocol_layer.cpp — decision rounds whose information travels as messages
-// (issue 5; docs/protocols.md). The message schedule of a round comes from the comm
-// library (events/comm/); here it is turned into events, and each robot decides, when
-// its information has arrived, on an Observation built from what it received.
+// (docs/protocols.md). The message schedule of a round comes from the comm library
+// (events/comm/): who sends what to whom, when each hop is delivered or given up, and
+// when each robot decides. Here it becomes events: a message_deliver event hands its
+// message to the receiver, and at its protocol_timer a robot decides on an Observation
+// built from what has been delivered to it.
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
-#include "core/protocol_state.hpp"
+#include "core/decision_rounds.hpp"
 #include "events/comm/aloha.hpp"
+#include "events/comm/chain_protocol.hpp"
+#include "events/comm/channel.hpp"
 #include "events/comm/comm_graph.hpp"
 
 namespace seqalloc {
 
-void Simulation::set_protocol(const comm::CommConfig& config, std::uint64_t seed, std::uint64_t run,
-                              Policy* estimator) {
-    if (config.mode == comm::CommMode::ideal) {
-        protocol_.reset();
-        return;
-    }
-    protocol_.state = std::make_shared<ProtocolState>(config, info_.robots, seed, run);
-    auto& p = *protocol_;
-    p.estimator = estimator;
-    const auto n = robots_.size();
-    p.known_robots.assign(n, robots_);  // everyone starts knowing the start: all at segment 0
-    p.known_tasks.assign(n, tasks_);
-    p.in_round.assign(n, 0);
-    p.decided_view.assign(n, RobotView{});
-    p.round_action_of.assign(n, -1);
-}
+namespace {
 
-void Simulation::start_protocol_round() {
-    ProtocolState& p = *protocol_;
+class ProtocolRounds final : public DecisionRounds {
+public:
+    ProtocolRounds(const comm::CommConfig& c, RoundKernel k, std::uint64_t seed, std::uint64_t run, Policy* estimator)
+        : cfg_(c), channel_(c, k.info().robots, seed, run), access_(Rng::stream(seed, run, Purpose::medium_access)),
+          estimator_(estimator) {
+        const auto n = k.robots().size();
+        // Everyone starts knowing the start: every robot at segment 0, every task free.
+        known_robots_.assign(n, std::vector<RobotView>(k.robots().begin(), k.robots().end()));
+        known_tasks_.assign(n, std::vector<TaskView>(k.tasks().begin(), k.tasks().end()));
+        in_round_.assign(n, 0);
+        decided_view_.assign(n, RobotView{});
+        round_action_of_.assign(n, -1);
+    }
+
+    std::unique_ptr<DecisionRounds> clone() const override { return std::make_unique<ProtocolRounds>(*this); }
+    void start_round(RoundKernel k, Policy& policy, EventObserver* observer) override;
+    void on_message(RoundKernel k, const Event& e) override;
+    void on_timer(RoundKernel k, Policy& policy, EventObserver* observer) override;
+    void finish(CommStats& stats) const override;
+
+private:
+    void schedule_round_events(RoundKernel k);
+    void decide_one(RoundKernel k, int d, Observation& obs, Policy& policy, EventObserver* observer);
+    bool take_states(RoundKernel k, int d);
+    bool take_actions(RoundKernel k, int d, const Observation& base, Policy& policy);
+    void estimate_action(RoundKernel k, int s, const Observation& base, Policy& policy);
+
+    comm::CommConfig cfg_;
+    comm::Channel channel_;
+    Rng access_;
+    Policy* estimator_;              // second policy instance for missing actions (may be null)
+    Tick busy_until_ = -1;           // end of the round under way
+    int pending_ = 0;                // deciders of that round that have not decided yet
+    comm::ChainRound round_;         // the round's schedule
+    comm::RoundKnowledge held_;      // what each robot holds so far in the round (delivered messages)
+    std::vector<int> deciders_;
+    std::vector<Action> actions_;    // the round's actions, in decision order
+    std::vector<RobotView> snap_robots_;  // the world when the round started (what states carry)
+    std::vector<TaskView> snap_tasks_;
+    std::vector<std::vector<RobotView>> known_robots_;  // per robot: last state received of each robot
+    std::vector<std::vector<TaskView>> known_tasks_;    // per robot: last task status it received
+    std::vector<std::uint8_t> in_round_;
+    std::vector<RobotView> decided_view_;  // a decider right after its decision (what its action message says)
+    std::vector<int> round_action_of_;     // index into actions_ per robot, -1 before deciding
+    std::vector<Tick> timer_ticks_;        // scratch: the round's distinct decision ticks
+    std::vector<double> latencies_;
+    std::vector<RobotView> obs_robots_;
+    std::vector<TaskView> obs_tasks_;
+    std::vector<Action> obs_earlier_;
+    ActionList guesses_;
+};
+
+void ProtocolRounds::start_round(RoundKernel k, Policy&, EventObserver*) {
+    const Tick now = k.now();
     deciders_.clear();
-    for (const RobotView& rv : robots_)
-        if (rv.activity == Activity::deciding && !p.in_round[static_cast<std::size_t>(rv.id)]) deciders_.push_back(rv.id);
+    for (const RobotView& rv : k.robots())
+        if (rv.activity == Activity::deciding && !in_round_[static_cast<std::size_t>(rv.id)]) deciders_.push_back(rv.id);
     if (deciders_.empty()) return;
-    ++result_.rounds;
-    ++result_.comm.rounds;
-    const comm::CommGraph graph(committed_, info_.reach);
-    const comm::ChainRequest req{committed_, deciders_, now_, 0};
-    if (p.cfg.mode == comm::CommMode::chain) {
-        p.round = comm::run_chain_round(req, graph, p.channel);
+    k.count_round();
+    ++k.comm().rounds;
+    const comm::CommGraph graph(k.committed(), k.info().reach);
+    const comm::ChainRequest req{k.committed(), deciders_, now, 0};
+    if (cfg_.mode == comm::CommMode::chain) {
+        round_ = comm::run_chain_round(req, graph, channel_);
     } else {
-        comm::AlohaRound a = comm::run_aloha_round(req, graph, p.channel, p.access);
-        p.round = std::move(a.round);
+        comm::AlohaRound a = comm::run_aloha_round(req, graph, channel_, access_);
+        round_ = std::move(a.round);
     }
-    const comm::ChainRound& round = p.round;
-    p.snap_robots = robots_;
-    p.snap_tasks = tasks_;
-    std::fill(p.round_action_of.begin(), p.round_action_of.end(), -1);
-    round_actions_.clear();
-    for (std::size_t i = 0; i < round.messages.size(); ++i) {
-        const auto& m = round.messages[i];
-        if (m.delivered) queue_.push(std::max(now_, m.deliver), EventType::message_deliver, m.hop_to, static_cast<int>(i));
+    held_ = round_.before;  // each robot's own state (ALOHA: what the exchange brought)
+    snap_robots_.assign(k.robots().begin(), k.robots().end());
+    snap_tasks_.assign(k.tasks().begin(), k.tasks().end());
+    std::fill(round_action_of_.begin(), round_action_of_.end(), -1);
+    actions_.clear();
+    schedule_round_events(k);
+    auto& c = k.comm();
+    c.messages += round_.counters.messages;
+    c.messages_delivered += round_.counters.messages_delivered;
+    c.messages_lost += round_.counters.messages_lost;
+    c.transmissions += round_.counters.transmissions;
+    c.collisions += round_.counters.collisions;
+    c.bytes += round_.counters.bytes;
+    latencies_.push_back(to_steps(round_.latency()));
+}
+
+// One delivery event per delivered hop; one timer per distinct decision tick (deciders
+// sharing a tick decide in one go, in chain order, as one ideal round would).
+void ProtocolRounds::schedule_round_events(RoundKernel k) {
+    const Tick now = k.now();
+    for (std::size_t i = 0; i < round_.messages.size(); ++i) {
+        const auto& m = round_.messages[i];
+        if (m.delivered) k.schedule(std::max(now, m.deliver), EventType::message_deliver, m.hop_to, static_cast<int>(i));
     }
-    // One timer per distinct decision tick; deciders sharing a tick decide in one go, in
-    // chain order, as one ideal round would.
-    std::vector<Tick>& ticks = p.timer_ticks;
-    ticks.clear();
+    timer_ticks_.clear();
     for (int d : deciders_) {
-        p.in_round[static_cast<std::size_t>(d)] = 1;
-        ++p.pending;
-        ticks.push_back(std::max(now_, round.decide_at[static_cast<std::size_t>(d)]));
+        in_round_[static_cast<std::size_t>(d)] = 1;
+        ++pending_;
+        timer_ticks_.push_back(std::max(now, round_.decide_at[static_cast<std::size_t>(d)]));
     }
-    std::sort(ticks.begin(), ticks.end());
-    ticks.erase(std::unique(ticks.begin(), ticks.end()), ticks.end());
-    for (Tick t : ticks) queue_.push(t, EventType::protocol_timer);
-    p.busy_until = std::max(now_, round.end);
-    auto& c = result_.comm;
-    c.messages += round.counters.messages;
-    c.messages_delivered += round.counters.messages_delivered;
-    c.messages_lost += round.counters.messages_lost;
-    c.transmissions += round.counters.transmissions;
-    c.collisions += round.counters.collisions;
-    c.bytes += round.counters.bytes;
-    p.latencies.push_back(to_steps(round.latency()));
+    std::sort(timer_ticks_.begin(), timer_ticks_.end());
+    timer_ticks_.erase(std::unique(timer_ticks_.begin(), timer_ticks_.end()), timer_ticks_.end());
+    for (Tick t : timer_ticks_) k.schedule(t, EventType::protocol_timer);
+    busy_until_ = std::max(now, round_.end);
+    // Robots freed meanwhile wait for the next round, one tick after this one's last decision.
+    k.hold_rounds_until(pending_ > 0 ? busy_until_ + 1 : 0);
 }
 
-void Simulation::protocol_decisions(Policy& policy, EventObserver* observer) {
-    ProtocolState& p = *protocol_;
-    const comm::ChainRound& round = p.round;
-    const int n = static_cast<int>(robots_.size());
-    const int k = info_.reach;
+void ProtocolRounds::on_message(RoundKernel, const Event& e) {
+    // Deliveries come in the order they were sent and before any decision at their tick
+    // (event priorities), so a message hands over what its sender held when it sent it.
+    const comm::MessageHop& m = round_.messages[static_cast<std::size_t>(e.arg)];
+    if (m.hop_to == m.dst) held_.deliver(m);  // relays forward without reading
+}
+
+void ProtocolRounds::on_timer(RoundKernel k, Policy& policy, EventObserver* observer) {
+    const Tick now = k.now();
     Observation obs;
-    obs.scenario = &info_;
-    obs.now = now_;
-    for (int d : round.decide_order) {
+    obs.scenario = &k.info();
+    obs.now = now;
+    for (int d : round_.decide_order) {
         const auto di = static_cast<std::size_t>(d);
-        if (!p.in_round[di] || std::max(now_, round.decide_at[di]) != now_) continue;
-        p.in_round[di] = 0;
-        --p.pending;
-        if (robots_[di].activity != Activity::deciding) continue;
-        // What d knows now: fresh states it received this round, stale ones otherwise, and
-        // the actions of earlier deciders whose messages reached it.
-        auto& known_r = p.known_robots[di];
-        auto& known_t = p.known_tasks[di];
-        // A state message carries the sender's task window [pos - k, pos + 2k] (Fig. 7);
-        // every task behind the rear-most known robot is done. (Every window copies from
-        // the same snapshot, so their order does not matter.)
-        auto copy_window = [&](int pos) {
-            const int lo = std::max(1, pos - k), hi = std::min(info_.segments, pos + 2 * k);
-            for (int seg = lo; seg <= hi; ++seg) known_t[static_cast<std::size_t>(seg)] = p.snap_tasks[static_cast<std::size_t>(seg)];
-        };
-        copy_window(p.snap_robots[di].position);
-        int lowest_known = robots_[di].position;
-        bool stale = false;
-        for (int s = 0; s < n; ++s) {
-            const auto si = static_cast<std::size_t>(s);
-            if (s == d) continue;
-            if (round.knows_state(d, s)) {
-                known_r[si] = p.snap_robots[si];
-                lowest_known = std::min(lowest_known, p.snap_robots[si].position);
-                copy_window(p.snap_robots[si].position);
-            } else if (round.expects_state(d, s)) {
-                stale = true;
-            }
-        }
-        for (int seg = 1; seg < std::min(lowest_known, info_.segments + 1); ++seg)
-            known_t[static_cast<std::size_t>(seg)] = p.snap_tasks[static_cast<std::size_t>(seg)];
-        p.obs_robots = known_r;
-        p.obs_robots[di] = robots_[di];
-        p.obs_tasks = known_t;
-        p.obs_earlier.clear();
-        for (int s : round.decide_order) {
-            const auto si = static_cast<std::size_t>(s);
-            if (p.round_action_of[si] < 0) continue;  // not decided yet
-            if (!round.knows_action(d, s)) {
-                // The action did not arrive: estimate it with the policy itself, from what d
-                // knows (§IV-B: robot i estimates the others' actions with the base policy).
-                stale = true;
-                estimate_action(s, obs, policy);
-                continue;
-            }
-            p.obs_robots[si] = p.decided_view[si];
-            known_r[si] = p.decided_view[si];
-            const int seg = p.decided_view[si].task_segment;
-            if (seg >= 0) {
-                p.obs_tasks[static_cast<std::size_t>(seg)].status = TaskStatus::assigned;
-                p.obs_tasks[static_cast<std::size_t>(seg)].holder = s;
-            }
-            p.obs_earlier.push_back(round_actions_[static_cast<std::size_t>(p.round_action_of[si])]);
-        }
-        obs.robots = p.obs_robots;
-        obs.tasks = p.obs_tasks;
-        obs.self = d;
-        obs.earlier = p.obs_earlier;
-        obs.round_index = static_cast<int>(p.obs_earlier.size());
-        result_.comm.stale_decisions += stale ? 1 : 0;
-        result_.comm.protocol_wait_steps += to_steps(now_ - robots_[di].since);
-        p.round_action_of[di] = static_cast<int>(round_actions_.size());
-        decide(d, obs, policy, observer);
-        p.decided_view[di] = robots_[di];
+        if (!in_round_[di] || std::max(now, round_.decide_at[di]) != now) continue;
+        in_round_[di] = 0;
+        if (--pending_ == 0) k.hold_rounds_until(0);
+        if (k.robots()[di].activity != Activity::deciding) continue;
+        decide_one(k, d, obs, policy, observer);
     }
 }
 
-void Simulation::estimate_action(int s, const Observation& base, Policy& policy) {
-    ProtocolState& p = *protocol_;
+// Robot d decides on what has been delivered to it: fresh states where they arrived,
+// stale ones where not, and the actions of earlier deciders whose messages reached it.
+void ProtocolRounds::decide_one(RoundKernel k, int d, Observation& obs, Policy& policy, EventObserver* observer) {
+    const auto di = static_cast<std::size_t>(d);
+    bool stale = take_states(k, d);
+    obs_robots_ = known_robots_[di];
+    obs_robots_[di] = k.robots()[di];
+    obs_tasks_ = known_tasks_[di];
+    stale = take_actions(k, d, obs, policy) || stale;
+    obs.robots = obs_robots_;
+    obs.tasks = obs_tasks_;
+    obs.self = d;
+    obs.earlier = obs_earlier_;
+    obs.round_index = static_cast<int>(obs_earlier_.size());
+    k.comm().stale_decisions += stale ? 1 : 0;
+    k.comm().protocol_wait_steps += to_steps(k.now() - k.robots()[di].since);
+    round_action_of_[di] = static_cast<int>(actions_.size());
+    actions_.push_back(k.decide(d, obs, policy, observer));
+    decided_view_[di] = k.robots()[di];
+}
+
+// The states delivered to d this round replace what it knew of their senders. Returns
+// whether some state d should have received is missing.
+bool ProtocolRounds::take_states(RoundKernel k, int d) {
+    const auto di = static_cast<std::size_t>(d);
+    const int n = static_cast<int>(k.robots().size());
+    const int reach = k.info().reach, segments = k.info().segments;
+    auto& known_r = known_robots_[di];
+    auto& known_t = known_tasks_[di];
+    // A state message carries the sender's task window [pos - k, pos + 2k] (Fig. 7); every
+    // task behind the rear-most known robot is done. (Every window copies from the same
+    // snapshot, so their order does not matter.)
+    auto copy_window = [&](int pos) {
+        const int lo = std::max(1, pos - reach), hi = std::min(segments, pos + 2 * reach);
+        for (int seg = lo; seg <= hi; ++seg) known_t[static_cast<std::size_t>(seg)] = snap_tasks_[static_cast<std::size_t>(seg)];
+    };
+    copy_window(snap_robots_[di].position);
+    int lowest_known = k.robots()[di].position;
+    bool stale = false;
+    for (int s = 0; s < n; ++s) {
+        const auto si = static_cast<std::size_t>(s);
+        if (s == d) continue;
+        if (held_.knows_state(d, s)) {
+            known_r[si] = snap_robots_[si];
+            lowest_known = std::min(lowest_known, snap_robots_[si].position);
+            copy_window(snap_robots_[si].position);
+        } else if (round_.expects_state(d, s)) {
+            stale = true;
+        }
+    }
+    for (int seg = 1; seg < std::min(lowest_known, segments + 1); ++seg)
+        known_t[static_cast<std::size_t>(seg)] = snap_tasks_[static_cast<std::size_t>(seg)];
+    return stale;
+}
+
+// The earlier deciders' actions: those delivered to d enter its Observation (and what it
+// knows of their senders); the missing ones are estimated. Returns whether one was missing.
+bool ProtocolRounds::take_actions(RoundKernel k, int d, const Observation& base, Policy& policy) {
+    auto& known_r = known_robots_[static_cast<std::size_t>(d)];
+    bool stale = false;
+    obs_earlier_.clear();
+    for (int s : round_.decide_order) {
+        const auto si = static_cast<std::size_t>(s);
+        if (round_action_of_[si] < 0) continue;  // not decided yet
+        if (!held_.knows_action(d, s)) {
+            // The action did not arrive: estimate it with the policy itself, from what d
+            // knows (§IV-B: robot i estimates the others' actions with the base policy).
+            stale = true;
+            estimate_action(k, s, base, policy);
+            continue;
+        }
+        obs_robots_[si] = decided_view_[si];
+        known_r[si] = decided_view_[si];
+        const int seg = decided_view_[si].task_segment;
+        if (seg >= 0) {
+            obs_tasks_[static_cast<std::size_t>(seg)].status = TaskStatus::assigned;
+            obs_tasks_[static_cast<std::size_t>(seg)].holder = s;
+        }
+        obs_earlier_.push_back(actions_[static_cast<std::size_t>(round_action_of_[si])]);
+    }
+    return stale;
+}
+
+void ProtocolRounds::estimate_action(RoundKernel k, int s, const Observation& base, Policy& policy) {
     const auto si = static_cast<std::size_t>(s);
     Observation est = base;
-    est.robots = p.obs_robots;
-    est.tasks = p.obs_tasks;
+    est.robots = obs_robots_;
+    est.tasks = obs_tasks_;
     est.self = s;
     est.earlier = {};
     est.round_index = 0;
-    RobotView& view = p.obs_robots[si];
+    RobotView& view = obs_robots_[si];
     view.activity = Activity::deciding;  // as d last knew it, about to decide
     view.action_target = view.position;
-    ActionList& guesses = proposals_;  // free between decisions
-    guesses.clear();
-    (p.estimator ? *p.estimator : policy).rank(est, guesses);
-    for (const Action& a : guesses) {
-        if (local_rejection(view.position, a, p.obs_tasks) != Rejection::none) continue;
+    guesses_.clear();
+    (estimator_ ? *estimator_ : policy).rank(est, guesses_);
+    for (const Action& a : guesses_) {
+        if (k.local_rejection(view.position, a, obs_tasks_) != Rejection::none) continue;
         const int target = view.position + a.forward;
         view.action_target = target;
         if (a.take_task) {
             view.task_segment = target;
-            p.obs_tasks[static_cast<std::size_t>(target)].status = TaskStatus::assigned;
-            p.obs_tasks[static_cast<std::size_t>(target)].holder = s;
+            obs_tasks_[static_cast<std::size_t>(target)].status = TaskStatus::assigned;
+            obs_tasks_[static_cast<std::size_t>(target)].holder = s;
         }
         break;
     }
-    ++result_.comm.estimated_actions;
+    ++k.comm().estimated_actions;
 }
 
-void Simulation::finish_protocol_stats() {
-    ProtocolState& p = *protocol_;
-    if (p.latencies.empty()) return;
+void ProtocolRounds::finish(CommStats& stats) const {
+    if (latencies_.empty()) return;
     double sum = 0;
-    for (double l : p.latencies) sum += l;
-    result_.comm.latency_mean_steps = sum / static_cast<double>(p.latencies.size());
-    std::vector<double> sorted = p.latencies;
+    for (double l : latencies_) sum += l;
+    stats.latency_mean_steps = sum / static_cast<double>(latencies_.size());
+    std::vector<double> sorted = latencies_;
     std::sort(sorted.begin(), sorted.end());
     // Nearest-rank p95.
     const auto rank = static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(sorted.size())));
-    result_.comm.latency_p95_steps = sorted[std::max<std::size_t>(rank, 1) - 1];
+    stats.latency_p95_steps = sorted[std::max<std::size_t>(rank, 1) - 1];
+}
+
+}  // namespace
+
+std::unique_ptr<DecisionRounds> protocol_rounds(const comm::CommConfig& config, RoundKernel k, std::uint64_t seed,
+                                                std::uint64_t run, Policy* estimator) {
+    return std::make_unique<ProtocolRounds>(config, k, seed, run, estimator);
 }
 
 }  // namespace seqalloc

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <limits>
 
-#include "core/protocol_state.hpp"
+#include "core/decision_rounds.hpp"
 
 namespace seqalloc {
 
@@ -18,8 +18,15 @@ const char* to_string(RunStatus s) noexcept {
 
 Simulation::Simulation(const ScenarioInfo& info) : info_(info) {}
 
+RunContext Simulation::start(const TaskField& field, const RunSetup& setup) {
+    reset(field);
+    const RunContext ctx = run_context(*this, setup.seed, setup.run, setup.host);
+    rounds_ = make_rounds(setup.comm, RoundKernel(*this), setup.seed, setup.run, setup.estimator, rounds_.take());
+    if (setup.estimator) setup.estimator->begin_run(ctx);
+    return ctx;
+}
+
 void Simulation::clear_run(const TaskField& field, Tick start) {
-    protocol_.reset();  // set_protocol() after reset() switches it on; sandboxes stay ideal
     field_ = field;
     const auto n = robots_.size();
     committed_.resize(n);
@@ -29,6 +36,7 @@ void Simulation::clear_run(const TaskField& field, Tick start) {
     queue_.clear();
     now_ = start;
     round_at_ = -1;
+    round_floor_ = 0;
     wait_ticks_ = hold_ticks_ = 0;
     paused_count_ = finished_count_ = 0;
     hops_done_ = 0;
@@ -61,7 +69,8 @@ void Simulation::reset(const TaskField& field) {
     for (std::size_t i = 0; i < n; ++i) become_free(static_cast<int>(i));
 }
 
-void Simulation::restore(const Observation& obs, const TaskField& field) {
+void Simulation::restore(const Observation& obs, const TaskField& field, std::unique_ptr<DecisionRounds> rounds) {
+    rounds_ = std::move(rounds);
     robots_.assign(obs.robots.begin(), obs.robots.end());
     tasks_.assign(obs.tasks.begin(), obs.tasks.end());
     // With a protocol the Observation may pair an old robot state with newer task status:
@@ -174,7 +183,7 @@ bool Simulation::advance(Policy& policy, Tick until, EventObserver* observer) {
     }
     result_.wait_steps = to_steps(wait_ticks_);
     result_.hold_steps = to_steps(hold_ticks_);
-    if (protocol_) finish_protocol_stats();
+    rounds_->finish(result_.comm);
     return false;
 }
 
@@ -236,12 +245,13 @@ void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer)
             break;
         case EventType::decision_round:
             round_at_ = -1;
-            decision_round(policy, observer);
+            rounds_->start_round(RoundKernel(*this), policy, observer);
             break;
         case EventType::message_deliver:
-            break;  // the round's knowledge was computed with its schedule; the event marks the delivery
+            rounds_->on_message(RoundKernel(*this), e);
+            break;
         case EventType::protocol_timer:
-            protocol_decisions(policy, observer);
+            rounds_->on_timer(RoundKernel(*this), policy, observer);
             break;
     }
 }
@@ -292,9 +302,9 @@ Rejection Simulation::check(int r, const Action& a) const noexcept {
 }
 
 void Simulation::schedule_round() {
-    // With a protocol, rounds do not overlap: robots freed during one join the next, which
-    // starts one tick after the last decision of the current one.
-    const Tick at = protocol_ && protocol_->pending > 0 ? std::max(now_, protocol_->busy_until + 1) : now_;
+    // Rounds do not overlap: robots freed during a protocol round join the next, which its
+    // rounds hold back until one tick after the last decision of the current one.
+    const Tick at = std::max(now_, round_floor_);
     if (round_at_ == at) return;
     round_at_ = at;
     queue_.push(at, EventType::decision_round);
@@ -314,39 +324,7 @@ void Simulation::become_free(int r) {
     schedule_round();
 }
 
-void Simulation::decision_round(Policy& policy, EventObserver* observer) {
-    if (protocol_) {
-        start_protocol_round();  // decisions follow when the information has arrived
-        return;
-    }
-    deciders_.clear();
-    for (const RobotView& rv : robots_)
-        if (rv.activity == Activity::deciding) deciders_.push_back(rv.id);
-    if (deciders_.empty()) return;
-    ++result_.rounds;
-    // The rear robot first (Fig. 3), ties by id: a fixed order, so runs are reproducible.
-    std::sort(deciders_.begin(), deciders_.end(), [this](int a, int b) {
-        const auto& ra = robots_[static_cast<std::size_t>(a)];
-        const auto& rb = robots_[static_cast<std::size_t>(b)];
-        return ra.position != rb.position ? ra.position < rb.position : a < b;
-    });
-    round_actions_.clear();
-    Observation obs;
-    obs.scenario = &info_;
-    obs.now = now_;
-    obs.robots = robots_;
-    obs.tasks = tasks_;
-    for (int r : deciders_) {
-        // A robot that became finished or busy earlier in this round no longer decides.
-        if (robots_[static_cast<std::size_t>(r)].activity != Activity::deciding) continue;
-        obs.self = r;
-        obs.earlier = round_actions_;
-        obs.round_index = static_cast<int>(round_actions_.size());
-        decide(r, obs, policy, observer);
-    }
-}
-
-void Simulation::decide(int r, const Observation& obs, Policy& policy, EventObserver* observer) {
+Action Simulation::decide(int r, const Observation& obs, Policy& policy, EventObserver* observer) {
     proposals_.clear();
     policy.rank(obs, proposals_);
     const Action* chosen = nullptr;
@@ -360,9 +338,9 @@ void Simulation::decide(int r, const Observation& obs, Policy& policy, EventObse
         ++result_.rejections[static_cast<std::size_t>(why)];
     }
     const Action act = chosen ? *chosen : Action{0, false};
-    round_actions_.push_back(act);
     commit_decision(r, act);
     if (observer) observer->on_decision(*this, r, act);
+    return act;
 }
 
 void Simulation::commit_decision(int r, const Action& a) {

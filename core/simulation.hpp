@@ -2,16 +2,19 @@
 //
 //   Simulation sim(def.info());
 //   TaskField field; field.generate(def.info(), seed, run);
-//   sim.reset(field);
+//   const RunContext ctx = sim.start(field, RunSetup{seed, run, &host, def.comm});
 //   RunResult r = sim.run(policy, ctx);     // events until every task is done and
 //                                           // every robot stands on segment n_s
 //
 // Events (events/event_queue.hpp): a robot reaches a segment, a task completes, a hold
 // ends, a paused move resumes, a decision round. Nothing polls: a paused robot is woken
-// by the move of the robot that blocks it; idle time is skipped.
+// by the move of the robot that blocks it; idle time is skipped. Who decides when, and
+// on what information, is the business of the run's DecisionRounds
+// (core/decision_rounds.hpp): ideal, or a communication protocol; the kernel never asks which.
 //
-// The state is plain values (vectors and PODs), so a Simulation copies cheaply: the
-// rollout policy clones one as its lookahead model (docs/rollout.md).
+// The state is plain values (vectors and PODs) plus the rounds, which copy deeply, so a
+// Simulation copies cheaply: the rollout policy clones one as its lookahead model
+// (docs/rollout.md).
 #pragma once
 #include <array>
 #include <cstdint>
@@ -63,8 +66,8 @@ struct RunResult {
     CommStats comm;
 };
 
-struct ProtocolState;  // core/protocol_layer.cpp
-
+class DecisionRounds;  // core/decision_rounds.hpp
+class RoundKernel;
 class Simulation;
 
 // Called after every event; tests use it to check invariants on every event.
@@ -77,25 +80,31 @@ public:
     }
 };
 
+// Everything a numbered run needs besides its task field.
+struct RunSetup {
+    std::uint64_t seed = 0;       // the scenario's seed: the run's streams are (seed, run, purpose)
+    std::uint64_t run = 0;
+    const Host* host = nullptr;   // RunContext::host (sandboxes, other policies)
+    comm::CommConfig comm{};      // how decision information travels (ideal by default, docs/protocols.md)
+    // Protocol modes: a second instance of the run's policy that estimates an earlier robot's
+    // action that did not arrive, so the live policy sees only real decisions (null: the live
+    // policy estimates). start() begins it with the run's context.
+    Policy* estimator = nullptr;
+};
+
 class Simulation {
 public:
     explicit Simulation(const ScenarioInfo& info);
 
-    // Place every robot at segment 0 with every task free, using the loads of `field`.
-    void reset(const TaskField& field);
+    // Start run `setup.run`: every robot at segment 0, every task free with the loads of
+    // `field`, decision rounds of `setup.comm`. Returns the context to hand to run().
+    RunContext start(const TaskField& field, const RunSetup& setup);
 
     // Rebuild the state an Observation describes (a lookahead model): robots, task
     // status and time from `obs`, loads from `field` (sampled by the caller), pending
-    // events re-created from each robot's activity and phase start. Counters start at 0.
-    void restore(const Observation& obs, const TaskField& field);
-
-    // Make information travel as messages (issue 5, docs/protocols.md): decision rounds
-    // run the chain or ALOHA protocol and each robot decides, when its information has
-    // arrived, on what it has received. comm = ideal (the default) switches it off.
-    // `estimator` (optional) is a second instance of the run's policy, used to estimate an
-    // earlier robot's action that did not arrive, so the live policy sees only real decisions.
-    void set_protocol(const comm::CommConfig& config, std::uint64_t seed, std::uint64_t run,
-                      Policy* estimator = nullptr);
+    // events re-created from each robot's activity and phase start, decisions taken by
+    // `rounds` (a sandbox says which: ideal_rounds()). Counters start at 0.
+    void restore(const Observation& obs, const TaskField& field, std::unique_ptr<DecisionRounds> rounds);
 
     // Apply an action for a robot that is deciding now, as a decision round would.
     Rejection force(int r, const Action& a);
@@ -133,14 +142,12 @@ public:
     void set_time_cap(Tick cap) noexcept { time_cap_ = cap; }
 
 private:
+    friend class RoundKernel;  // the rounds' view of the kernel (core/decision_rounds.hpp)
+
+    void reset(const TaskField& field);  // every robot at segment 0, every task free
     void clear_run(const TaskField& field, Tick start);  // counters, queue, derived state
     void handle(const Event& e, Policy& policy, EventObserver* observer);
-    void decision_round(Policy& policy, EventObserver* observer);
-    void decide(int r, const Observation& obs, Policy& policy, EventObserver* observer);
-    void start_protocol_round();
-    void protocol_decisions(Policy& policy, EventObserver* observer);
-    void finish_protocol_stats();
-    void estimate_action(int s, const Observation& base, Policy& policy);
+    Action decide(int r, const Observation& obs, Policy& policy, EventObserver* observer);
     void commit_decision(int r, const Action& a);  // trace it, count it, apply it
     void apply(int r, const Action& a);
     // The rules of check() that need only the decider's position and the task status
@@ -166,6 +173,7 @@ private:
     EventQueue queue_;
     Tick now_ = 0;
     Tick round_at_ = -1;   // tick of the scheduled decision round, -1 when none
+    Tick round_floor_ = 0; // no round before this tick (a protocol round under way)
     Tick time_cap_ = 0;
     Tick wait_ticks_ = 0;
     Tick hold_ticks_ = 0;
@@ -176,31 +184,28 @@ private:
     int finished_count_ = 0;
     bool ended_ = false;
     RunResult result_;
-    // Null in ideal mode. A copy of a Simulation (a lookahead model) models ideal
-    // communication: copying drops the protocol state instead of sharing it.
-    struct ProtocolHandle {
-        std::shared_ptr<ProtocolState> state;
-        ProtocolHandle() = default;
-        ProtocolHandle(const ProtocolHandle&) noexcept {}
-        ProtocolHandle& operator=(const ProtocolHandle&) noexcept {
-            state.reset();
-            return *this;
-        }
-        ProtocolHandle(ProtocolHandle&&) noexcept = default;
-        ProtocolHandle& operator=(ProtocolHandle&&) noexcept = default;
-        ProtocolState* operator->() const noexcept { return state.get(); }
-        ProtocolState& operator*() const noexcept { return *state; }
-        explicit operator bool() const noexcept { return state != nullptr; }
-        void reset() noexcept { state.reset(); }
-    } protocol_;
-    // Scratch reused across rounds (no allocation in the steady state).
-    std::vector<int> deciders_;
-    std::vector<Action> round_actions_;
-    ActionList proposals_;
+    // Set by start() / restore(). Copying a Simulation copies its rounds deeply (clone()),
+    // so a copy goes on exactly as the original would.
+    class Rounds {
+    public:
+        Rounds() noexcept;
+        Rounds(const Rounds& other);
+        Rounds& operator=(const Rounds& other);
+        Rounds(Rounds&&) noexcept;
+        Rounds& operator=(Rounds&&) noexcept;
+        ~Rounds();
+        Rounds& operator=(std::unique_ptr<DecisionRounds> r) noexcept;
+        std::unique_ptr<DecisionRounds> take() noexcept;
+        DecisionRounds* operator->() const noexcept { return p_.get(); }
+
+    private:
+        std::unique_ptr<DecisionRounds> p_;
+    } rounds_;
+    ActionList proposals_;  // scratch of decide() (no allocation in the steady state)
 };
 
-// The context of run `run` of seed `seed` on `sim`: the policy's stream is (seed, run, policy),
-// so run r sees the same numbers whoever runs it.
+// The context of run `run` of seed `seed` on `sim` (Simulation::start makes it): the
+// policy's stream is (seed, run, policy), so run r sees the same numbers whoever runs it.
 inline RunContext run_context(const Simulation& sim, std::uint64_t seed, std::uint64_t run, const Host* host) {
     RunContext ctx;
     ctx.scenario = &sim.info();

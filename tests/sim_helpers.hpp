@@ -61,9 +61,9 @@ inline Observation observe(const Simulation& sim) {
 inline RunResult run_with(const ScenarioInfo& info, const TaskField& field, Policy& policy, std::uint64_t seed,
                           std::uint64_t run, EventObserver* obs) {
     Simulation sim(info);
-    sim.reset(field);
     const KernelHost host;
-    return sim.run(policy, run_context(sim, seed, run, &host), obs);
+    const RunContext ctx = sim.start(field, RunSetup{seed, run, &host});
+    return sim.run(policy, ctx, obs);
 }
 
 // Every job of a BatchRunner with `threads` workers, in job order.

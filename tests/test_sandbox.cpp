@@ -66,7 +66,7 @@ TEST_CASE("sandbox reward counts segments moved and task units done") {
     Simulation sim(info);
     TaskField field;
     field.generate(info, d.seed, 0);
-    sim.reset(field);
+    sim.start(field, {});
     const KernelHost host;
     Rng rng(1);
     auto box = host.make_sandbox(observe(sim), rng);
@@ -84,8 +84,8 @@ TEST_CASE("a sandbox never reads the hidden loads of unfinished tasks") {
     b = a;
     for (std::size_t s = 1; s < b.load.size(); ++s) b.load[s] += 17;  // different truth, nothing done yet
     Simulation sa(info), sb(info);
-    sa.reset(a);
-    sb.reset(b);
+    sa.start(a, {});
+    sb.start(b, {});
     const KernelHost host;
     Rng ra(9), rb(9);
     auto greedy = greedy_library().create({});

@@ -83,41 +83,33 @@ void init_round(ChainRound& r, int n, Tick start) {
     r.action_known.assign(r.state_known.size(), 0);
 }
 
-// Phase 2 over `chain` (robot ids, rear to front), head ready at `t`.
-void pass_actions(Builder& b, const std::vector<int>& chain, const std::vector<std::uint8_t>& decides,
-                  const std::vector<int>& rank, Matrix& K, Tick t, Tick decide_ticks) {
+// Phase 2 over `chain` (robot ids, rear to front), head ready at `t`; `know` holds what
+// every robot holds when it starts.
+void pass_actions(Builder& b, const std::vector<int>& chain, RoundKnowledge& know, Tick t, Tick decide_ticks) {
     ChainRound& round = b.round;
     const int n = b.n;
-    Matrix A(K.size(), 0);
     for (std::size_t j = 0; j < chain.size(); ++j) {
         const int r = chain[j];
-        if (decides[static_cast<std::size_t>(r)]) {
+        if (know.decides[static_cast<std::size_t>(r)]) {
             t += decide_ticks;
             round.decide_at[static_cast<std::size_t>(r)] = t;
             round.decide_order.push_back(r);
             // What r knew when it decided: nothing reaches it later in the round.
             for (int s = 0; s < n; ++s) {
-                round.state_known[b.at(r, s)] = K[b.at(r, s)];
-                round.action_known[b.at(r, s)] = A[b.at(r, s)];
+                round.state_known[b.at(r, s)] = know.state[b.at(r, s)];
+                round.action_known[b.at(r, s)] = know.action[b.at(r, s)];
             }
-            A[b.at(r, r)] = 1;
             round.end = t;
         }
         if (j + 1 == chain.size()) break;
         const int to = chain[j + 1];
-        // The receiver has the states ahead of it from the aggregation; carry those behind it.
-        int states = 0, actions = 0;
+        int states = 0, actions = know.decides[static_cast<std::size_t>(r)];
         for (int s = 0; s < n; ++s) {
-            if (K[b.at(r, s)] && rank[static_cast<std::size_t>(s)] < rank[static_cast<std::size_t>(to)]) ++states;
-            if (A[b.at(r, s)]) ++actions;
+            if (know.state[b.at(r, s)] && know.rank[static_cast<std::size_t>(s)] < know.rank[static_cast<std::size_t>(to)]) ++states;
+            if (know.action[b.at(r, s)]) ++actions;
         }
         Tick done = t;
-        if (b.send(MessageKind::action, r, to, t, states, actions, done)) {
-            for (int s = 0; s < n; ++s) {
-                if (K[b.at(r, s)] && rank[static_cast<std::size_t>(s)] < rank[static_cast<std::size_t>(to)]) K[b.at(to, s)] = 1;
-                if (A[b.at(r, s)]) A[b.at(to, s)] = 1;
-            }
-        }
+        if (b.send(MessageKind::action, r, to, t, states, actions, done)) know.deliver(round.messages.back());
         t = done;
     }
 }
@@ -135,7 +127,33 @@ std::vector<int> ranks(const std::vector<int>& order) {
     return rank;
 }
 
+// Each robot holds its own state and nothing else (`state_known`, when given, instead).
+RoundKnowledge start_knowledge(const ChainRequest& req, int n, const std::vector<int>& order, Matrix state_known) {
+    RoundKnowledge k;
+    k.robots = n;
+    const std::size_t nn = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
+    k.state = state_known.size() == nn ? std::move(state_known) : Matrix(nn, 0);
+    for (int r = 0; r < n; ++r) k.state[k.idx(r, r)] = 1;
+    k.action.assign(nn, 0);
+    k.rank = ranks(order);
+    k.decides = decider_mask(req, n);
+    return k;
+}
+
 }  // namespace
+
+void RoundKnowledge::deliver(const MessageHop& m) noexcept {
+    const int from = m.src, to = m.dst;
+    if (m.kind == MessageKind::state) {
+        for (int s = 0; s < robots; ++s) state[idx(to, s)] |= state[idx(from, s)];
+        return;
+    }
+    for (int s = 0; s < robots; ++s) {
+        if (state[idx(from, s)] && rank[static_cast<std::size_t>(s)] < rank[static_cast<std::size_t>(to)]) state[idx(to, s)] = 1;
+        if (action[idx(from, s)]) action[idx(to, s)] = 1;
+    }
+    if (decides[static_cast<std::size_t>(from)]) action[idx(to, from)] = 1;
+}
 
 ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Channel& channel) {
     ChainRound round;
@@ -145,19 +163,17 @@ ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Chan
     round.state_expected.assign(round.state_known.size(), 1);
     Builder b{graph, channel, round, n};
     const std::vector<int> order = rear_to_front(req.positions);
-    const std::vector<int> rank = ranks(order);
-    Matrix K(round.state_known.size(), 0);
-    for (int r = 0; r < n; ++r) K[b.at(r, r)] = 1;
+    RoundKnowledge know = start_knowledge(req, n, order, {});
+    round.before = know;
 
     // Phase 1: front → rear, each forwarding every state it holds.
     Tick t = req.start;
     for (int j = n - 1; j >= 1; --j) {
         const int from = order[static_cast<std::size_t>(j)], to = order[static_cast<std::size_t>(j - 1)];
         int states = 0;
-        for (int s = 0; s < n; ++s) states += K[b.at(from, s)];
+        for (int s = 0; s < n; ++s) states += know.state[b.at(from, s)];
         Tick done = t;
-        if (b.send(MessageKind::state, from, to, t, states, 0, done))
-            for (int s = 0; s < n; ++s) K[b.at(to, s)] |= K[b.at(from, s)];
+        if (b.send(MessageKind::state, from, to, t, states, 0, done)) know.deliver(round.messages.back());
         t = done;
     }
     round.aggregation_done = t;
@@ -165,11 +181,10 @@ ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Chan
 
     // Phase 2: the rear robot heads the chain even when it does not decide (it holds the
     // aggregate); then every decider, rear to front.
-    const std::vector<std::uint8_t> decides = decider_mask(req, n);
     std::vector<int> chain{order[0]};
     for (std::size_t i = 1; i < order.size(); ++i)
-        if (decides[static_cast<std::size_t>(order[i])]) chain.push_back(order[i]);
-    pass_actions(b, chain, decides, rank, K, t, req.decide_ticks);
+        if (know.decides[static_cast<std::size_t>(order[i])]) chain.push_back(order[i]);
+    pass_actions(b, chain, know, t, req.decide_ticks);
     return round;
 }
 
@@ -181,17 +196,15 @@ ChainRound run_action_passing(const ChainRequest& req, const CommGraph& graph, C
     if (n == 0) return round;
     const std::size_t nn = round.state_known.size();
     round.state_expected = state_expected.size() == nn ? std::move(state_expected) : Matrix(nn, 1);
-    if (state_known.size() != nn) state_known.assign(nn, 0);
-    for (int r = 0; r < n; ++r) state_known[static_cast<std::size_t>(r) * static_cast<std::size_t>(n) + static_cast<std::size_t>(r)] = 1;
     Builder b{graph, channel, round, n};
     const std::vector<int> order = rear_to_front(req.positions);
-    const std::vector<int> rank = ranks(order);
-    const std::vector<std::uint8_t> decides = decider_mask(req, n);
+    RoundKnowledge know = start_knowledge(req, n, order, std::move(state_known));
+    round.before = know;
     std::vector<int> chain;
     for (int r : order)
-        if (decides[static_cast<std::size_t>(r)]) chain.push_back(r);
+        if (know.decides[static_cast<std::size_t>(r)]) chain.push_back(r);
     if (chain.empty()) return round;
-    pass_actions(b, chain, decides, rank, state_known, req.start, req.decide_ticks);
+    pass_actions(b, chain, know, req.start, req.decide_ticks);
     return round;
 }
 

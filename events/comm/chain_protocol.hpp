@@ -8,11 +8,12 @@
 //   CommGraph g(positions, reach);
 //   Channel ch(cfg, n_r, seed, run);
 //   ChainRound r = run_chain_round({positions, deciders, now}, g, ch);
-//   for (std::size_t i = 0; i < r.messages.size(); ++i)          // for the trace / counters
+//   RoundKnowledge held = r.before;                                // what robots hold at the start
+//   for (std::size_t i = 0; i < r.messages.size(); ++i)            // one delivery event per hop
 //       queue.push(r.messages[i].deliver, EventType::message_deliver, r.messages[i].hop_to, int(i));
-//   for (int d : deciders)                                         // decide on what arrived
-//       queue.push(r.decide_at[d], EventType::protocol_timer, d, round_id);
-//   ... at robot d's protocol_timer: r.knows_state(d, s), r.knows_action(d, s)
+//   ... at a delivery: if (m.hop_to == m.dst) held.deliver(m);      // relays do not read
+//   ... at r.decide_at[d]: d decides on held.knows_state(d, s), held.knows_action(d, s)
+//   (the round's own record, r.knows_state(d, s), says the same: it was built by the same rule)
 //
 // Protocol (docs/protocols.md has the full description):
 //  1. Aggregation (Fig. 6) over every robot, ranked rear to front (position, then id):
@@ -79,6 +80,29 @@ struct RoundCounters {
     }
 };
 
+// What every robot holds during one round: fresh states and this round's actions. A
+// message that reaches its destination hands over what its sender holds (deliver()); the
+// round builder and the kernel's delivery events apply this one rule.
+struct RoundKnowledge {
+    int robots = 0;
+    std::vector<std::uint8_t> state;    // robots × robots: [r·n + s] r holds s's fresh state
+    std::vector<std::uint8_t> action;   // robots × robots: [r·n + s] r holds s's action of the round
+    std::vector<int> rank;              // per robot id: place in the rear-to-front order
+    std::vector<std::uint8_t> decides;  // per robot id: decides this round
+
+    bool knows_state(int r, int s) const noexcept { return state[idx(r, s)] != 0; }
+    bool knows_action(int r, int s) const noexcept { return action[idx(r, s)] != 0; }
+    // `m` (its last hop) reached m.dst. A state message carries every state its sender
+    // holds; an action message the states of robots behind its receiver (it has those
+    // ahead from the aggregation), every action its sender holds and, when the sender
+    // decides, the sender's own (it is sent after that decision).
+    void deliver(const MessageHop& m) noexcept;
+
+    std::size_t idx(int r, int s) const noexcept {
+        return static_cast<std::size_t>(r) * static_cast<std::size_t>(robots) + static_cast<std::size_t>(s);
+    }
+};
+
 struct ChainRound {
     int robots = 0;
     Tick start = 0;
@@ -92,6 +116,7 @@ struct ChainRound {
     // robots × robots: the states r should have had (everyone in chain mode, its
     // neighbourhood in ALOHA mode); a decision missing one of them is stale.
     std::vector<std::uint8_t> state_expected;
+    RoundKnowledge before;  // what each robot holds before the first message (ALOHA: after the exchange)
     RoundCounters counters;
 
     Tick latency() const noexcept { return end - start; }

@@ -117,9 +117,7 @@ std::vector<int> positions_of(std::span<const RobotView> robots, bool committed)
 std::vector<int> rear_to_front(std::span<const int> positions) {
     std::vector<int> order(positions.size());
     std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-        return positions[static_cast<std::size_t>(a)] < positions[static_cast<std::size_t>(b)];
-    });
+    sort_rear_to_front(order, [positions](int r) { return positions[static_cast<std::size_t>(r)]; });
     return order;
 }
 

@@ -10,6 +10,7 @@
 //   g.route(0, 2);                // {0, 1, 2}: fewest hops
 //   g.components();               // {0, 0, 0, 1}
 #pragma once
+#include <algorithm>
 #include <span>
 #include <vector>
 
@@ -58,7 +59,17 @@ private:
 // robot mid-hop will stand, the kernel's connectivity view); false takes position.
 std::vector<int> positions_of(std::span<const RobotView> robots, bool committed = true);
 
-// Robot ids ordered rear to front (position, then id): the kernel's decision order (Fig. 3).
+// Sorts robot ids rear to front: by position_of(id), ties by id. The decision order of
+// Fig. 3, used by the kernel's ideal rounds and by the protocols' chains.
+template <class PositionOf>
+void sort_rear_to_front(std::span<int> ids, PositionOf position_of) {
+    std::sort(ids.begin(), ids.end(), [&position_of](int a, int b) {
+        const int pa = position_of(a), pb = position_of(b);
+        return pa != pb ? pa < pb : a < b;
+    });
+}
+
+// Every robot id (0 .. positions.size() - 1), sorted rear to front by `positions`.
 std::vector<int> rear_to_front(std::span<const int> positions);
 
 }  // namespace seqalloc::comm

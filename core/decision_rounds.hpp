@@ -1,0 +1,89 @@
+// core/decision_rounds.hpp — who decides when, and on what information (internal).
+//
+// The kernel (core/simulation.cpp) moves robots and completes tasks; when robots are free
+// it fires a decision_round event and hands it to its DecisionRounds, which decides for
+// them through the narrow RoundKernel view. Two implementations:
+//   ideal_rounds()     every free robot decides at once, rear first, on the true state
+//                      (§IV-A, Fig. 3: information simply arrives) — core/decision_rounds.cpp
+//   protocol_rounds()  the information travels as messages of the chain or ALOHA protocol;
+//                      message_deliver events bring it, protocol_timer events let each robot
+//                      decide on what has been delivered (docs/protocols.md) —
+//                      core/protocol_layer.cpp
+//
+//   sim.start(field, RunSetup{seed, run, &host, def.comm});     // picks the rounds of def.comm
+//   sandbox.restore(obs, sampled, ideal_rounds());              // a lookahead model: explicit
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <span>
+
+#include "core/simulation.hpp"
+
+namespace seqalloc {
+
+// What decision rounds may see and do in the kernel: read the world, apply a decision,
+// schedule their own events and keep their counters. The only door from the rounds into
+// Simulation's state; it holds a reference, so make one per call.
+class RoundKernel {
+public:
+    explicit RoundKernel(Simulation& sim) noexcept : sim_(sim) {}
+
+    const ScenarioInfo& info() const noexcept { return sim_.info_; }
+    Tick now() const noexcept { return sim_.now_; }
+    std::span<const RobotView> robots() const noexcept { return sim_.robots_; }
+    std::span<const TaskView> tasks() const noexcept { return sim_.tasks_; }
+    std::span<const int> committed() const noexcept { return sim_.committed_; }
+
+    // Robot r (deciding now) ranks with `policy` on `obs`; the first action valid against
+    // the true state is applied (a hold when none is). Returns the action applied.
+    Action decide(int r, const Observation& obs, Policy& policy, EventObserver* observer) {
+        return sim_.decide(r, obs, policy, observer);
+    }
+    // The rules of Simulation::check() that need only a position and a task status.
+    Rejection local_rejection(int position, const Action& a, std::span<const TaskView> tasks) const noexcept {
+        return sim_.local_rejection(position, a, tasks);
+    }
+
+    void schedule(Tick t, EventType type, int robot = -1, int arg = 0) { sim_.queue_.push(t, type, robot, arg); }
+    // No decision round may start before tick t (0: none held back); rounds must not overlap.
+    void hold_rounds_until(Tick t) noexcept { sim_.round_floor_ = t; }
+
+    void count_round() noexcept { ++sim_.result_.rounds; }
+    CommStats& comm() noexcept { return sim_.result_.comm; }
+
+private:
+    Simulation& sim_;
+};
+
+class DecisionRounds {
+public:
+    virtual ~DecisionRounds() = default;
+    // A deep copy (a copied Simulation goes on with its own rounds, message state included).
+    virtual std::unique_ptr<DecisionRounds> clone() const = 0;
+
+    // A decision_round event: the robots deciding now (and not yet in a round) start one.
+    virtual void start_round(RoundKernel k, Policy& policy, EventObserver* observer) = 0;
+    // The rounds' own events, scheduled by start_round (never in ideal rounds).
+    virtual void on_message(RoundKernel k, const Event& e) = 0;
+    virtual void on_timer(RoundKernel k, Policy& policy, EventObserver* observer) = 0;
+    // The run ended: the figures only known at the end (round latency statistics).
+    virtual void finish(CommStats& stats) const = 0;
+};
+
+std::unique_ptr<DecisionRounds> ideal_rounds();
+
+// The chain or ALOHA protocol of `config` (mode != ideal) for run `run` of `seed`. Every
+// robot starts knowing the world `k` shows now. `estimator` (may be null: the live policy
+// estimates) is a second policy instance that estimates an earlier robot's action that did
+// not arrive, so the live policy sees only real decisions.
+std::unique_ptr<DecisionRounds> protocol_rounds(const comm::CommConfig& config, RoundKernel k, std::uint64_t seed,
+                                                std::uint64_t run, Policy* estimator);
+
+// The rounds of `config`: ideal_rounds() or protocol_rounds(). `previous` (the rounds of
+// the run before, may be null) is reused when both are ideal, so a worker running run
+// after run keeps its scratch and allocates nothing.
+std::unique_ptr<DecisionRounds> make_rounds(const comm::CommConfig& config, RoundKernel k, std::uint64_t seed,
+                                            std::uint64_t run, Policy* estimator,
+                                            std::unique_ptr<DecisionRounds> previous);
+
+}  // namespace seqalloc
