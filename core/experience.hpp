@@ -10,6 +10,9 @@
 // the robot worked — known to the host, never to the policy). Waiting, paused or
 // holding steps earn 0. A transition of robot i runs from its decision to its next
 // decision; the realised load enters only through those rewards.
+//
+// Runs use the scenario's communication (ideal unless `comm` says otherwise); with a
+// protocol, actions that did not arrive are estimated by the behaviour unrecorded.
 #pragma once
 #include <cstdint>
 #include <memory>

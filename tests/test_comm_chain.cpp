@@ -6,6 +6,7 @@
 #include <numeric>
 #include <vector>
 
+#include "events/comm/aloha.hpp"
 #include "events/comm/chain_protocol.hpp"
 
 using namespace seqalloc;
@@ -207,4 +208,47 @@ TEST_CASE("Split graph: unreachable receivers count as lost, without transmissio
     CHECK(r.counters.messages_lost == 2);  // 2 → 1 and 1 → 2
     CHECK_FALSE(r.knows_state(0, 2));
     CHECK(r.knows_state(0, 1));
+}
+
+TEST_CASE("Deliveries replayed in time order give every decider what the round says it knew", "[comm][chain]") {
+    // The kernel applies each message when its delivery event fires (RoundKnowledge::deliver)
+    // and lets a robot decide at its decide tick on what has arrived: that must be exactly
+    // the knowledge the round records, with loss, delay, relays and decider subsets.
+    Rng pick(5);
+    int checked = 0;
+    for (int trial = 0; trial < 200; ++trial) {
+        const int n = 2 + static_cast<int>(pick.below(9));
+        const int reach = 1 + static_cast<int>(pick.below(4));
+        V pos(static_cast<std::size_t>(n));
+        for (int& p : pos) p = static_cast<int>(pick.below(static_cast<std::uint64_t>(n * reach)));
+        V deciders;
+        for (int r = 0; r < n; ++r)
+            if (pick.bernoulli(0.6)) deciders.push_back(r);
+        CommConfig cfg;
+        cfg.loss_model = LossModel::bernoulli;
+        cfg.loss_rate = 0.4 * pick.uniform();
+        cfg.hop_delay = trial % 3 == 0 ? 0.0 : 0.05;
+        cfg.max_tries = 2;
+        CommGraph g(pos, reach);
+        Channel ch(cfg, n, 9, static_cast<std::uint64_t>(trial));
+        Rng access(static_cast<std::uint64_t>(trial));
+        const ChainRound r = trial % 2 ? run_chain_round({pos, deciders, 100, 0}, g, ch)
+                                       : run_aloha_round({pos, deciders, 100, 0}, g, ch, access).round;
+        RoundKnowledge held = r.before;
+        std::size_t next = 0;  // messages are in send order, so in delivery order
+        for (int d : r.decide_order) {
+            const Tick at = r.decide_at[static_cast<std::size_t>(d)];
+            for (; next < r.messages.size() && r.messages[next].deliver <= at; ++next) {
+                const MessageHop& m = r.messages[next];
+                if (m.delivered && m.hop_to == m.dst) held.deliver(m);
+            }
+            for (int s = 0; s < n; ++s) {
+                INFO("trial " << trial << " decider " << d << " about " << s);
+                REQUIRE(held.knows_state(d, s) == r.knows_state(d, s));
+                REQUIRE(held.knows_action(d, s) == r.knows_action(d, s));
+            }
+            ++checked;
+        }
+    }
+    CHECK(checked > 300);
 }

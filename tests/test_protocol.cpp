@@ -120,3 +120,30 @@ TEST_CASE("communication keys are scenario keys with checked ranges") {
     CHECK(ideal.hash() != chain.hash());
     CHECK(chain.params().size() > ideal.params().size());
 }
+
+TEST_CASE("a copied simulation goes on with its own copy of the protocol rounds") {
+    // Copying clones the rounds (channel streams, what every robot knows, the round under
+    // way): the copy and the original end alike, and unlike the same run in ideal mode.
+    auto greedy = greedy_library().create({});
+    const ScenarioDef d = with_comm(default_scenario(), {{"comm", "chain"}, {"loss_model", "bernoulli"},
+                                                         {"loss_rate", "0.3"}, {"hop_delay", "0.2"}});
+    const ScenarioInfo info = d.info();
+    TaskField field;
+    field.generate(info, d.seed, 4);
+    const KernelHost host;
+    Simulation sim(info);
+    const RunContext ctx = sim.start(field, RunSetup{d.seed, 4, &host, d.comm});
+    greedy->begin_run(ctx);
+    REQUIRE(sim.advance(*greedy, 200 * kTicksPerStep + 1));
+    Simulation copy = sim;
+    const RunResult a = sim.run(*greedy, ctx);
+    const RunResult b = copy.run(*greedy, ctx);
+    CHECK(a.trace_hash == b.trace_hash);
+    CHECK(a.comm.messages == b.comm.messages);
+    CHECK(a.comm.stale_decisions == b.comm.stale_decisions);
+    CHECK(a.comm.stale_decisions > 0);
+    CHECK(a.trace_hash == simulate_one(d, *greedy, 4).trace_hash);  // as if never paused or copied
+    ScenarioDef ideal = d;
+    ideal.comm = comm::CommConfig{};
+    CHECK(simulate_one(ideal, *greedy, 4).trace_hash != a.trace_hash);
+}
