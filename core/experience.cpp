@@ -55,7 +55,7 @@ public:
             // One segment over the n_l steps of the hop: 1/n_l per step.
             credit(r, now - move_steps_ - open_[r].t0, move_steps_, 1.0 / move_steps_);
         } else if (e.type == EventType::task_complete) {
-            const double started = to_steps(sim.robots()[r].work_started);
+            const double started = sim.robots()[r].work_started_steps();
             credit(r, started - open_[r].t0, now - started, 1.0);  // one task unit per step worked
         }
     }

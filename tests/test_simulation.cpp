@@ -49,6 +49,26 @@ TEST_CASE("hand-checked run: the front robot pauses until the rear robot moves")
     CHECK(r.invalid_actions == 0);
 }
 
+TEST_CASE("a robot's phase times read in time steps") {
+    // The worked example above: robot 0 starts on segment 1 (load 9) at t = 1; robot 1 is
+    // paused at segment 2 from t = 3 until it may go on at t = 10.
+    struct Times final : EventObserver {
+        double work_started = -1, paused_since = -1;
+        void on_event(const Simulation& sim, const Event&) override {
+            const RobotView& r0 = sim.robots()[0];
+            const RobotView& r1 = sim.robots()[1];
+            if (r0.activity == Activity::working && r0.task_segment == 1) work_started = r0.work_started_steps();
+            if (r1.activity == Activity::paused && paused_since < 0) paused_since = r1.since_steps();
+        }
+    } times;
+    auto greedy = greedy_library().create({});
+    Simulation sim(tiny(3, 1, 2));
+    const RunContext ctx = sim.start(field_of({9, 1, 1}), {});
+    sim.run(*greedy, ctx, &times);
+    CHECK(times.work_started == 1.0);
+    CHECK(times.paused_since == 3.0);
+}
+
 TEST_CASE("hand-checked run without waiting") {
     auto greedy = greedy_library().create({});
     InvariantChecker chk;

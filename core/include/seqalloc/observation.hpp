@@ -24,6 +24,12 @@ struct RobotView {
     Activity activity = Activity::deciding;
     Tick work_started = 0;  // when it started its current task (the elapsed part is known)
     Tick since = 0;         // when its current phase (hop, work, pause, hold) began
+
+    // The two times above in time steps. The fields stay kernel ticks because the kernel
+    // keeps its robots in RobotViews and hands them to every decision without a copy; a
+    // view in steps built per decision costs 8% of a greedy run's instructions (case 1).
+    double work_started_steps() const noexcept { return to_steps(work_started); }
+    double since_steps() const noexcept { return to_steps(since); }
 };
 
 struct TaskView {
