@@ -61,7 +61,8 @@ private:
     Policy* estimator(int policy, const ScenarioDef& def) {
         if (def.comm.mode == comm::CommMode::ideal) return nullptr;
         auto& est = estimators_[static_cast<std::size_t>(policy)];
-        if (!est) est = policies_[static_cast<std::size_t>(policy)].library->create(policies_[static_cast<std::size_t>(policy)].config);
+        const PolicySpec& spec = policies_[static_cast<std::size_t>(policy)];
+        if (!est) est = spec.library->create(spec.config);
         return est.get();
     }
 

@@ -163,7 +163,8 @@ CollectStats ExperienceCollector::evaluate(Policy& behaviour, int runs) {
     CollectStats st;
     double sum = 0;
     for (int i = 0; i < runs; ++i) {
-        const RunResult res = simulate(def_, seed_, kEvalRunBase + static_cast<std::uint64_t>(i), host_, behaviour, nullptr, nullptr);
+        const std::uint64_t run = kEvalRunBase + static_cast<std::uint64_t>(i);
+        const RunResult res = simulate(def_, seed_, run, host_, behaviour, nullptr, nullptr);
         ++st.runs;
         if (res.status != RunStatus::ok)
             ++st.runs_not_ok;

@@ -74,7 +74,8 @@ void ProtocolRounds::start_round(RoundKernel k, Policy&, EventObserver*) {
     const Tick now = k.now();
     deciders_.clear();
     for (const RobotView& rv : k.robots())
-        if (rv.activity == Activity::deciding && !in_round_[static_cast<std::size_t>(rv.id)]) deciders_.push_back(rv.id);
+        if (rv.activity == Activity::deciding && !in_round_[static_cast<std::size_t>(rv.id)])
+            deciders_.push_back(rv.id);
     if (deciders_.empty()) return;
     k.count_round();
     ++k.comm().rounds;
@@ -108,7 +109,8 @@ void ProtocolRounds::schedule_round_events(RoundKernel k) {
     const Tick now = k.now();
     for (std::size_t i = 0; i < round_.messages.size(); ++i) {
         const auto& m = round_.messages[i];
-        if (m.delivered) k.schedule(std::max(now, m.deliver), EventType::message_deliver, m.hop_to, static_cast<int>(i));
+        if (m.delivered)
+            k.schedule(std::max(now, m.deliver), EventType::message_deliver, m.hop_to, static_cast<int>(i));
     }
     timer_ticks_.clear();
     for (int d : deciders_) {
@@ -180,7 +182,8 @@ bool ProtocolRounds::take_states(RoundKernel k, int d) {
     // snapshot, so their order does not matter.)
     auto copy_window = [&](int pos) {
         const int lo = std::max(1, pos - reach), hi = std::min(segments, pos + 2 * reach);
-        for (int seg = lo; seg <= hi; ++seg) known_t[static_cast<std::size_t>(seg)] = snap_tasks_[static_cast<std::size_t>(seg)];
+        for (int seg = lo; seg <= hi; ++seg)
+            known_t[static_cast<std::size_t>(seg)] = snap_tasks_[static_cast<std::size_t>(seg)];
     };
     copy_window(snap_robots_[di].position);
     int lowest_known = k.robots()[di].position;

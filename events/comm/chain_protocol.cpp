@@ -103,9 +103,10 @@ void pass_actions(Builder& b, const std::vector<int>& chain, RoundKnowledge& kno
         }
         if (j + 1 == chain.size()) break;
         const int to = chain[j + 1];
+        const int to_rank = know.rank[static_cast<std::size_t>(to)];
         int states = 0, actions = know.decides[static_cast<std::size_t>(r)];
         for (int s = 0; s < n; ++s) {
-            if (know.state[b.at(r, s)] && know.rank[static_cast<std::size_t>(s)] < know.rank[static_cast<std::size_t>(to)]) ++states;
+            if (know.state[b.at(r, s)] && know.rank[static_cast<std::size_t>(s)] < to_rank) ++states;
             if (know.action[b.at(r, s)]) ++actions;
         }
         Tick done = t;
@@ -148,8 +149,9 @@ void RoundKnowledge::deliver(const MessageHop& m) noexcept {
         for (int s = 0; s < robots; ++s) state[idx(to, s)] |= state[idx(from, s)];
         return;
     }
+    const int to_rank = rank[static_cast<std::size_t>(to)];
     for (int s = 0; s < robots; ++s) {
-        if (state[idx(from, s)] && rank[static_cast<std::size_t>(s)] < rank[static_cast<std::size_t>(to)]) state[idx(to, s)] = 1;
+        if (state[idx(from, s)] && rank[static_cast<std::size_t>(s)] < to_rank) state[idx(to, s)] = 1;
         if (action[idx(from, s)]) action[idx(to, s)] = 1;
     }
     if (decides[static_cast<std::size_t>(from)]) action[idx(to, from)] = 1;
