@@ -141,20 +141,32 @@ RoundKnowledge start_knowledge(const ChainRequest& req, int n, const std::vector
     return k;
 }
 
+// The builder's working copy of what robots hold, starting from `start`. Its storage is
+// reused from round to round on this thread: a round allocates only its own record.
+RoundKnowledge& working_copy(const RoundKnowledge& start) {
+    thread_local RoundKnowledge k;
+    k = start;
+    return k;
+}
+
 }  // namespace
 
 void RoundKnowledge::deliver(const MessageHop& m) noexcept {
-    const int from = m.src, to = m.dst;
+    const auto n = static_cast<std::size_t>(robots);
+    const std::uint8_t* from_state = state.data() + idx(m.src, 0);
+    std::uint8_t* to_state = state.data() + idx(m.dst, 0);
     if (m.kind == MessageKind::state) {
-        for (int s = 0; s < robots; ++s) state[idx(to, s)] |= state[idx(from, s)];
+        for (std::size_t s = 0; s < n; ++s) to_state[s] |= from_state[s];
         return;
     }
-    const int to_rank = rank[static_cast<std::size_t>(to)];
-    for (int s = 0; s < robots; ++s) {
-        if (state[idx(from, s)] && rank[static_cast<std::size_t>(s)] < to_rank) state[idx(to, s)] = 1;
-        if (action[idx(from, s)]) action[idx(to, s)] = 1;
+    const int to_rank = rank[static_cast<std::size_t>(m.dst)];
+    const std::uint8_t* from_action = action.data() + idx(m.src, 0);
+    std::uint8_t* to_action = action.data() + idx(m.dst, 0);
+    for (std::size_t s = 0; s < n; ++s) {
+        if (from_state[s] && rank[s] < to_rank) to_state[s] = 1;
+        to_action[s] |= from_action[s];
     }
-    if (decides[static_cast<std::size_t>(from)]) action[idx(to, from)] = 1;
+    if (decides[static_cast<std::size_t>(m.src)]) to_action[static_cast<std::size_t>(m.src)] = 1;
 }
 
 ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Channel& channel) {
@@ -165,8 +177,8 @@ ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Chan
     round.state_expected.assign(round.state_known.size(), 1);
     Builder b{graph, channel, round, n};
     const std::vector<int> order = rear_to_front(req.positions);
-    RoundKnowledge know = start_knowledge(req, n, order, {});
-    round.before = know;
+    round.before = start_knowledge(req, n, order, {});
+    RoundKnowledge& know = working_copy(round.before);
 
     // Phase 1: front → rear, each forwarding every state it holds.
     Tick t = req.start;
@@ -200,8 +212,8 @@ ChainRound run_action_passing(const ChainRequest& req, const CommGraph& graph, C
     round.state_expected = state_expected.size() == nn ? std::move(state_expected) : Matrix(nn, 1);
     Builder b{graph, channel, round, n};
     const std::vector<int> order = rear_to_front(req.positions);
-    RoundKnowledge know = start_knowledge(req, n, order, std::move(state_known));
-    round.before = know;
+    round.before = start_knowledge(req, n, order, std::move(state_known));
+    RoundKnowledge& know = working_copy(round.before);
     std::vector<int> chain;
     for (int r : order)
         if (know.decides[static_cast<std::size_t>(r)]) chain.push_back(r);
