@@ -17,6 +17,7 @@
 // (docs/rollout.md).
 #pragma once
 #include <array>
+#include <cassert>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -94,6 +95,7 @@ struct RunSetup {
 
 class Simulation {
 public:
+    // Holds no run until start() or restore() sets one up.
     explicit Simulation(const ScenarioInfo& info);
 
     // Start run `setup.run`: every robot at segment 0, every task free with the loads of
@@ -196,7 +198,10 @@ private:
         ~Rounds();
         Rounds& operator=(std::unique_ptr<DecisionRounds> r) noexcept;
         std::unique_ptr<DecisionRounds> take() noexcept;
-        DecisionRounds* operator->() const noexcept { return p_.get(); }
+        DecisionRounds* operator->() const noexcept {
+            assert(p_ && "Simulation::start() or restore() first");
+            return p_.get();
+        }
 
     private:
         std::unique_ptr<DecisionRounds> p_;
