@@ -29,9 +29,7 @@ TaskField field_of(std::vector<int> loads) {
 }
 RunResult run_with(const ScenarioInfo& info, const TaskField& f, Policy& p, InvariantChecker* chk = nullptr) {
     Simulation sim(info);
-    sim.reset(f);
-    RunContext ctx;
-    ctx.scenario = &sim.info();
+    const RunContext ctx = sim.start(f, {});
     RunResult r = sim.run(p, ctx, chk);
     if (chk) chk->finish(sim);
     return r;
@@ -49,6 +47,26 @@ TEST_CASE("hand-checked run: the front robot pauses until the rear robot moves")
     CHECK(r.wait_steps == 7.0);
     CHECK(r.tasks_done == 3);
     CHECK(r.invalid_actions == 0);
+}
+
+TEST_CASE("a robot's phase times read in time steps") {
+    // The worked example above: robot 0 starts on segment 1 (load 9) at t = 1; robot 1 is
+    // paused at segment 2 from t = 3 until it may go on at t = 10.
+    struct Times final : EventObserver {
+        double work_started = -1, paused_since = -1;
+        void on_event(const Simulation& sim, const Event&) override {
+            const RobotView& r0 = sim.robots()[0];
+            const RobotView& r1 = sim.robots()[1];
+            if (r0.activity == Activity::working && r0.task_segment == 1) work_started = r0.work_started_steps();
+            if (r1.activity == Activity::paused && paused_since < 0) paused_since = r1.since_steps();
+        }
+    } times;
+    auto greedy = greedy_library().create({});
+    Simulation sim(tiny(3, 1, 2));
+    const RunContext ctx = sim.start(field_of({9, 1, 1}), {});
+    sim.run(*greedy, ctx, &times);
+    CHECK(times.work_started == 1.0);
+    CHECK(times.paused_since == 3.0);
 }
 
 TEST_CASE("hand-checked run without waiting") {
@@ -107,7 +125,7 @@ TEST_CASE("invariants hold on every event of many random runs") {
 TEST_CASE("the engine refuses invalid proposals and takes the first valid one") {
     const ScenarioInfo info = tiny(10, 2, 2);
     Simulation sim(info);
-    sim.reset(field_of({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}));
+    sim.start(field_of({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}), {});
     CHECK(sim.check(0, {3, false}) == Rejection::out_of_range);   // beyond k
     CHECK(sim.check(0, {-1, false}) == Rejection::out_of_range);
     CHECK(sim.check(0, {0, true}) == Rejection::no_task_here);    // segment 0
@@ -136,7 +154,7 @@ TEST_CASE("the engine refuses invalid proposals and takes the first valid one") 
 TEST_CASE("a move that would leave a free task behind every robot is refused") {
     const ScenarioInfo info = tiny(10, 3, 2);
     Simulation sim(info);
-    sim.reset(field_of({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}));
+    sim.start(field_of({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}), {});
     // Both robots at 0; if robot 0 moved 3 ahead, robot 1 (at 0) is still behind task 1.
     CHECK(sim.check(0, {3, false}) == Rejection::none);
 }
@@ -147,10 +165,8 @@ TEST_CASE("a policy that only holds ends as timeout, not a hang") {
     } idle;
     ScenarioInfo info = tiny(5, 1, 2);
     Simulation sim(info);
-    sim.reset(field_of({1, 1, 1, 1, 1}));
+    const RunContext ctx = sim.start(field_of({1, 1, 1, 1, 1}), {});
     sim.set_time_cap(500 * kTicksPerStep);
-    RunContext ctx;
-    ctx.scenario = &sim.info();
     const RunResult r = sim.run(idle, ctx);
     CHECK(r.status == RunStatus::timeout);
     CHECK(r.tasks_done == 0);
