@@ -32,7 +32,7 @@ public:
           tty_(isatty(STDERR_FILENO) != 0), start_(now_seconds()) {}
 
     const ScenarioInfo& scenario() const override { return info_; }
-    std::uint64_t seed() const override { return collector_.seed(); }
+    Rng training_rng() const override { return collector_.training_rng(); }
     Policy& baseline() override { return *baseline_; }
 
     CollectStats collect(Policy& behaviour, const StateEncoder& encoder, std::size_t tuples, double gamma,
@@ -152,6 +152,7 @@ int cmd_train(const std::vector<std::string>& args) {
         cfg.values["updates"] = std::to_string(parse_integer("updates", vm["updates"].as<std::string>(), 0, 1'000'000'000));
     if (vm.count("preset")) cfg.values["preset"] = vm["preset"].as<std::string>();
     std::string config_text = join_options(cfg.values);
+    cfg = lib.checked(cfg, kOptionTrain);  // unknown keys, ranges: before anything runs
     cfg.values["scenario_name"] = def.name;
     cfg.values["scenario_hash"] = def.hash();
 

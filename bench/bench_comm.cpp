@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "events/comm/aloha.hpp"
+#include "events/streams.hpp"
 #include "events/comm/chain_protocol.hpp"
 
 using namespace seqalloc;
@@ -84,7 +85,7 @@ static void BM_AlohaRound(benchmark::State& state) {
     for (int i = 0; i < n; ++i) pos[static_cast<std::size_t>(i)] = 3 * i;
     const CommGraph graph(pos, 4);
     Channel ch(cfg, n, 1, static_cast<std::uint64_t>(n));
-    Rng access = Rng::stream(1, static_cast<std::uint64_t>(n), Purpose::medium_access);
+    Rng access = stream(1, static_cast<std::uint64_t>(n), Purpose::medium_access);
     std::vector<double> lat;
     double msgs = 0, bytes = 0, slots = 0;
     for (auto _ : state) {
@@ -103,7 +104,7 @@ BENCHMARK(BM_AlohaRound)->DenseRange(5, 50, 15)->ArgName("n_r");
 // Slotted ALOHA throughput at offered load G = range/10 (10^5 contenders).
 static void BM_AlohaThroughput(benchmark::State& state) {
     const double G = static_cast<double>(state.range(0)) / 10.0;
-    Rng rng = Rng::stream(7, static_cast<std::uint64_t>(state.range(0)), Purpose::medium_access);
+    Rng rng = stream(7, static_cast<std::uint64_t>(state.range(0)), Purpose::medium_access);
     AlohaCounts total;
     for (auto _ : state) {
         const AlohaCounts c = aloha::simulate_load(G, 100'000, rng);

@@ -40,9 +40,7 @@ static void BM_GreedyRun(benchmark::State& state) {
     for (auto _ : state) {
         field.generate(info, def.seed, run);
         sim.reset(field);
-        RunContext ctx;
-        ctx.scenario = &sim.info();
-        ctx.run_number = run++;
+        const RunContext ctx = run_context(sim, def.seed, run++, nullptr);
         const RunResult r = sim.run(*policy, ctx);
         events += r.events;
         benchmark::DoNotOptimize(r.completion_steps);

@@ -159,7 +159,7 @@ CollectStats ExperienceCollector::evaluate(Policy& behaviour, int runs) {
 }
 
 LocalTrainerHost::LocalTrainerHost(const ScenarioDef& def, const std::string& baseline_plugin)
-    : collector_(def, def.seed), info_(def.info()), baseline_(nullptr, nullptr) {
+    : collector_(def, def.seed), info_(def.info()) {
     static KernelHost host;  // caches the plugin library for the process
     baseline_ = host.create_policy(baseline_plugin, {});
 }

@@ -40,6 +40,8 @@ public:
                    std::vector<Transition>& out);
 
     std::uint64_t seed() const noexcept { return seed_; }
+    // The trainer's stream (TrainerHost::training_rng): (train_seed, 0, training).
+    Rng training_rng() const noexcept { return stream(seed_, 0, Purpose::training); }
 
 private:
     ScenarioDef def_;
@@ -57,7 +59,7 @@ public:
     ~LocalTrainerHost() override;
 
     const ScenarioInfo& scenario() const override { return info_; }
-    std::uint64_t seed() const override { return collector_.seed(); }
+    Rng training_rng() const override { return collector_.training_rng(); }
     Policy& baseline() override { return *baseline_; }
     CollectStats collect(Policy& b, const StateEncoder& e, std::size_t n, double g, std::vector<Transition>& out) override {
         return collector_.collect(b, e, n, g, out);
@@ -71,7 +73,7 @@ public:
 private:
     ExperienceCollector collector_;
     ScenarioInfo info_;
-    std::unique_ptr<Policy, void (*)(Policy*)> baseline_;
+    PolicyPtr baseline_;
     std::string header_;
 };
 

@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
-#include <mutex>
 
 #include "core/plugin_loader.hpp"
 
@@ -33,16 +31,6 @@ public:
 private:
     Simulation sim_;
 };
-
-// Libraries stay loaded for the process; loading (dlopen + SHA-256) happens once per spec.
-const PolicyLibrary& cached_library(const std::string& spec) {
-    static std::mutex mu;
-    static std::map<std::string, std::unique_ptr<PolicyLibrary>> libs;
-    std::lock_guard lock(mu);
-    auto& slot = libs[spec];
-    if (!slot) slot = std::make_unique<PolicyLibrary>(PolicyLibrary::open(spec));
-    return *slot;
-}
 
 }  // namespace
 
@@ -86,11 +74,8 @@ std::unique_ptr<Sandbox> KernelHost::make_sandbox(const Observation& obs, Rng& r
     return box;
 }
 
-HostedPolicy KernelHost::create_policy(const std::string& spec, const PolicyConfig& config) const {
-    const PolicyLibrary& lib = cached_library(spec);
-    PolicyPtr p = lib.create(config);
-    void (*destroy)(Policy*) = p.get_deleter().destroy;
-    return HostedPolicy(p.release(), destroy);
+PolicyPtr KernelHost::create_policy(const std::string& spec, const PolicyConfig& config) const {
+    return PolicyLibrary::cached(spec).create(config);  // loaded once per process
 }
 
 }  // namespace seqalloc

@@ -12,7 +12,7 @@ namespace seqalloc {
 class KernelHost final : public Host {
 public:
     std::unique_ptr<Sandbox> make_sandbox(const Observation& obs, Rng& rng) const override;
-    HostedPolicy create_policy(const std::string& spec, const PolicyConfig& config) const override;
+    PolicyPtr create_policy(const std::string& spec, const PolicyConfig& config) const override;
 };
 
 // Draws the loads a robot that knows `obs` would expect: done tasks keep their known

@@ -5,10 +5,17 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <filesystem>
+#include <iostream>
+#include <map>
+#include <mutex>
 #include <set>
 
+#include "core/scenario.hpp"
 #include "core/sha256.hpp"
 
 namespace fs = std::filesystem;
@@ -80,7 +87,9 @@ PolicyLibrary PolicyLibrary::open(const std::string& spec) {
     if (p->api_version != SEQALLOC_POLICY_API_VERSION)
         throw PluginError(fmt::format("policy plugin {}: built for plugin API version {}, this seqalloc has version {}; rebuild it",
                                       path, p->api_version, SEQALLOC_POLICY_API_VERSION));
-    if (p->struct_size < sizeof(seqalloc_policy_plugin_v1) || !p->create || !p->destroy || !p->name || !p->version)
+    // Plugins built before the option table (struct_size ends at `options`) still load.
+    if (p->struct_size < offsetof(seqalloc_policy_plugin_v1, options) || !p->create || !p->destroy || !p->name ||
+        !p->version)
         throw PluginError(fmt::format("policy plugin {}: incomplete plugin descriptor", path));
     lib.plugin_ = p;
     lib.name_ = p->name;
@@ -135,11 +144,205 @@ PolicyLibrary::~PolicyLibrary() {
     // and unloading buys nothing in a batch process.
 }
 
+const PolicyLibrary& PolicyLibrary::cached(const std::string& spec) {
+    static std::mutex mu;
+    static std::map<std::string, std::unique_ptr<PolicyLibrary>> libs;
+    std::lock_guard lock(mu);
+    auto& slot = libs[spec];
+    if (!slot) slot = std::make_unique<PolicyLibrary>(PolicyLibrary::open(spec));
+    return *slot;
+}
+
+bool PolicyLibrary::declares_options() const noexcept {
+    return plugin_->struct_size >= sizeof(seqalloc_policy_plugin_v1);
+}
+
+std::span<const Option> PolicyLibrary::options() const noexcept {
+    if (!declares_options() || !plugin_->options) return {};
+    return {plugin_->options, plugin_->option_count};
+}
+
 PolicyPtr PolicyLibrary::create(const PolicyConfig& config) const {
+    const PolicyConfig checked_config = checked(config, kOptionRun);
     char err[512] = {0};
-    Policy* p = plugin_->create(&config, err, sizeof err);
+    Policy* p = plugin_->create(&checked_config, err, sizeof err);
     if (!p) throw PluginError(fmt::format("policy '{}': cannot create: {}", name_, err[0] ? err : "no reason given"));
     return PolicyPtr(p, PolicyDeleter{plugin_->destroy});
+}
+
+}  // namespace seqalloc
+
+// ---------------------------------------------------------------- declared options
+
+namespace seqalloc {
+
+namespace {
+
+std::vector<std::string> split_choices(const char* choices) {
+    std::vector<std::string> out;
+    const std::string s = choices ? choices : "";
+    std::size_t at = 0;
+    while (at <= s.size()) {
+        const auto bar = s.find('|', at);
+        out.push_back(s.substr(at, bar == std::string::npos ? std::string::npos : bar - at));
+        if (bar == std::string::npos) break;
+        at = bar + 1;
+    }
+    return out;
+}
+
+bool parse_number(const std::string& text, double& v) {
+    const char* end = text.data() + text.size();
+    const auto [ptr, ec] = std::from_chars(text.data(), end, v);  // no hex, no locale, no spaces
+    return !text.empty() && ec == std::errc() && ptr == end && std::isfinite(v);
+}
+
+bool in_range(const Option& o, double v) {
+    const bool lo_ok = (o.flags & kOptionLowOpen) ? v > o.lo : v >= o.lo;
+    const bool hi_ok = (o.flags & kOptionHighOpen) ? v < o.hi : v <= o.hi;
+    return lo_ok && hi_ok;
+}
+
+// Empty when `value` is a valid value of `o`, else what it must be.
+std::string value_problem(const Option& o, const std::string& value) {
+    double v = 0;
+    switch (o.type) {
+        case OptionType::integer:
+            if (parse_number(value, v) && v == std::floor(v) && in_range(o, v)) return {};
+            return "must be " + option_range(o);
+        case OptionType::real:
+            if (parse_number(value, v) && in_range(o, v)) return {};
+            return "must be " + option_range(o);
+        case OptionType::boolean:
+            if (value == "0" || value == "1" || value == "true" || value == "false") return {};
+            return "must be " + option_range(o);
+        case OptionType::choice:
+            for (const auto& c : split_choices(o.choices))
+                if (value == c) return {};
+            return "must be " + option_range(o);
+        case OptionType::path:
+            if (!value.empty()) return {};
+            return "must be a file name";
+        case OptionType::text:
+        case OptionType::forward: return {};
+    }
+    return {};
+}
+
+const Option* find_option(std::span<const Option> decl, const std::string& key, std::uint32_t use) {
+    for (const Option& o : decl)
+        if (o.type != OptionType::forward && (o.flags & use) && key == o.name) return &o;
+    return nullptr;
+}
+
+// The forward declaration that takes `key` ("P.*" by prefix first, then "*"), and the key
+// as the target policy sees it.
+const Option* find_forward(std::span<const Option> decl, const std::string& key, std::uint32_t use, std::string& inner) {
+    const Option* any = nullptr;
+    for (const Option& o : decl) {
+        if (o.type != OptionType::forward || !(o.flags & use)) continue;
+        const std::string name = o.name;
+        if (name == "*") {
+            any = &o;
+        } else if (name.size() > 2 && name.ends_with(".*") && key.size() > name.size() - 1 &&
+                   key.compare(0, name.size() - 1, name, 0, name.size() - 1) == 0) {
+            inner = key.substr(name.size() - 1);
+            return &o;
+        }
+    }
+    if (any) inner = key;
+    return any;
+}
+
+std::string known_keys(std::span<const Option> decl, std::uint32_t use) {
+    std::string known;
+    for (const Option& o : decl)
+        if (o.flags & use) known += (known.empty() ? "" : ", ") + std::string(o.name);
+    return known.empty() ? "it declares none" : "known: " + known;
+}
+
+void warn_unchecked(const PolicyLibrary& lib) {
+    static std::mutex mu;
+    static std::set<std::string> warned;
+    std::lock_guard lock(mu);
+    if (warned.insert(lib.path()).second)
+        std::cerr << fmt::format("warning: policy plugin {} declares no options (built for an older plugin API): "
+                                 "its options are passed on unchecked\n", lib.path());
+}
+
+}  // namespace
+
+std::string option_type_name(OptionType t) {
+    switch (t) {
+        case OptionType::integer: return "int";
+        case OptionType::real: return "real";
+        case OptionType::boolean: return "bool";
+        case OptionType::text: return "text";
+        case OptionType::path: return "path";
+        case OptionType::choice: return "choice";
+        case OptionType::forward: return "forward";
+    }
+    return "?";
+}
+
+std::string option_range(const Option& o) {
+    auto bound = [&o](double v) {
+        return o.type == OptionType::integer && std::abs(v) < 1e15 ? fmt::format("{}", static_cast<long long>(v))
+                                                                   : fmt::format("{:g}", v);
+    };
+    const char* open = (o.flags & kOptionLowOpen) ? "(" : "[";
+    const char* close = (o.flags & kOptionHighOpen) ? ")" : "]";
+    switch (o.type) {
+        case OptionType::integer: return fmt::format("a whole number in {}{}, {}{}", open, bound(o.lo), bound(o.hi), close);
+        case OptionType::real: return fmt::format("a number in {}{}, {}{}", open, bound(o.lo), bound(o.hi), close);
+        case OptionType::boolean: return "0, 1, true or false";
+        case OptionType::choice: {
+            std::string s;
+            for (const auto& c : split_choices(o.choices)) s += (s.empty() ? "" : ", ") + c;
+            return "one of " + s;
+        }
+        case OptionType::path: return "a file name";
+        case OptionType::text: return "any text";
+        case OptionType::forward: return fmt::format("passed on to the policy named by option {}", o.choices ? o.choices : "?");
+    }
+    return {};
+}
+
+PolicyConfig PolicyLibrary::checked(const PolicyConfig& config, std::uint32_t use) const {
+    if (!declares_options()) {
+        if (!config.values.empty()) warn_unchecked(*this);
+        return config;
+    }
+    const std::span<const Option> decl = options();
+    PolicyConfig out;
+    std::map<const Option*, PolicyConfig> forwarded;
+    for (const auto& [key, value] : config.values) {
+        if (const Option* o = find_option(decl, key, use)) {
+            const std::string why = value_problem(*o, value);
+            if (!why.empty()) throw InputError(fmt::format("policy option {}.{} = {}: {}", name_, key, value, why));
+            out.values[key] = value;
+            continue;
+        }
+        std::string inner;
+        const Option* f = find_forward(decl, key, use, inner);
+        if (!f)
+            throw InputError(fmt::format("policy option {}.{}: unknown option ({}; see seqalloc policies --policy {})",
+                                         name_, key, known_keys(decl, use), name_));
+        forwarded[f].values[inner] = value;
+        out.values[key] = value;
+    }
+    fill_defaults(decl, out, use);
+    // Forwarded keys are checked against the declaration of the policy they go to.
+    for (const auto& [f, sub] : forwarded) {
+        const std::string target = out.get(f->choices ? f->choices : "");
+        if (target.empty()) continue;
+        try {
+            (void)cached(target).checked(sub, kOptionRun);
+        } catch (const InputError& e) {
+            throw InputError(fmt::format("{} (passed on by {} to its {})", e.what(), name_, f->choices));
+        }
+    }
+    return out;
 }
 
 }  // namespace seqalloc

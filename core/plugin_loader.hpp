@@ -5,9 +5,12 @@
 //   auto policy = lib.create(config);                       // one instance per worker thread
 //
 // Every failure (missing file, missing symbol, wrong API version, a create that fails)
-// throws PluginError with one line that says what to do.
+// throws PluginError with one line that says what to do. Options are checked against the
+// plugin's declared Options (seqalloc/policy.hpp) before the policy is created: an unknown
+// key or a value out of its range throws InputError naming the policy, the key and the range.
 #pragma once
 #include <memory>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -21,14 +24,6 @@ public:
     using std::runtime_error::runtime_error;
 };
 
-struct PolicyDeleter {
-    void (*destroy)(Policy*) = nullptr;
-    void operator()(Policy* p) const noexcept {
-        if (p && destroy) destroy(p);
-    }
-};
-using PolicyPtr = std::unique_ptr<Policy, PolicyDeleter>;
-
 class PolicyLibrary {
 public:
     // `spec` is a name (looked up as seqalloc_<name>.so in plugin_dirs()) or a path to a .so.
@@ -38,6 +33,8 @@ public:
     static std::vector<std::string> plugin_dirs();
     // Every loadable plugin in plugin_dirs(), first found wins per name.
     static std::vector<std::string> discover();
+    // open(spec), loaded once per process and kept (the host's create_policy, forwarded options).
+    static const PolicyLibrary& cached(const std::string& spec);
 
     PolicyLibrary(PolicyLibrary&&) noexcept;
     PolicyLibrary& operator=(PolicyLibrary&&) noexcept;
@@ -45,7 +42,15 @@ public:
     PolicyLibrary& operator=(const PolicyLibrary&) = delete;
     ~PolicyLibrary();
 
+    // Creates a policy from options checked by checked(config, kOptionRun).
     PolicyPtr create(const PolicyConfig& config) const;
+    // `config` checked against the declared options used by `use` (kOptionRun: the policy,
+    // kOptionTrain: its trainer), with the declared defaults filled in. Throws InputError.
+    PolicyConfig checked(const PolicyConfig& config, std::uint32_t use) const;
+    // The declared options; declares_options() is false for a plugin built before plugins
+    // declared them (its options are passed on unchecked, with a warning).
+    std::span<const Option> options() const noexcept;
+    bool declares_options() const noexcept;
     const std::string& name() const noexcept { return name_; }
     const std::string& version() const noexcept { return version_; }
     const std::string& path() const noexcept { return path_; }
@@ -60,5 +65,9 @@ private:
 };
 
 std::string executable_dir();
+
+// For listings and messages: "int", "real", ...; and what a value must be ("a number in [0, 1]").
+std::string option_type_name(OptionType t);
+std::string option_range(const Option& o);
 
 }  // namespace seqalloc

@@ -5,12 +5,13 @@
 #include "core/simulation.hpp"
 #include "events/comm/chain_protocol.hpp"
 #include "events/comm/channel.hpp"
+#include "events/streams.hpp"
 
 namespace seqalloc {
 
 struct ProtocolState {
     ProtocolState(const comm::CommConfig& c, int robots, std::uint64_t seed, std::uint64_t run)
-        : cfg(c), channel(c, robots, seed, run), access(Rng::stream(seed, run, Purpose::medium_access)) {}
+        : cfg(c), channel(c, robots, seed, run), access(stream(seed, run, Purpose::medium_access)) {}
 
     comm::CommConfig cfg;
     comm::Channel channel;

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "events/streams.hpp"
 #include "core/task_field.hpp"
 #include "events/comm/comm_config.hpp"
 #include "events/event_queue.hpp"
@@ -199,14 +200,14 @@ private:
     ActionList proposals_;
 };
 
-// The context of run `run` of seed `seed` on `sim`: the policy's stream is (seed, run, policy),
-// so run r sees the same numbers whoever runs it.
+// The context of run `run` of seed `seed` on `sim`: the policy's streams are (seed, run, policy)
+// and (seed, run, rollout), so run r sees the same numbers whoever runs it; the seed itself
+// stays in the kernel (no policy can rebuild the task field's streams from the context).
 inline RunContext run_context(const Simulation& sim, std::uint64_t seed, std::uint64_t run, const Host* host) {
     RunContext ctx;
     ctx.scenario = &sim.info();
-    ctx.seed = seed;
-    ctx.run_number = run;
-    ctx.rng = Rng::stream(seed, run, Purpose::policy);
+    ctx.rng = stream(seed, run, Purpose::policy);
+    ctx.sampling_rng = stream(seed, run, Purpose::rollout);
     ctx.host = host;
     return ctx;
 }

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "events/streams.hpp"
+
 namespace seqalloc {
 
 std::int32_t TaskField::draw_load(double mean, double alpha, Rng& rng) noexcept {
@@ -17,8 +19,8 @@ std::int32_t TaskField::draw_prior(const ScenarioInfo& info, int segment, Rng& l
 }
 
 void TaskField::generate(const ScenarioInfo& info, std::uint64_t seed, std::uint64_t run) {
-    Rng leak_rng = Rng::stream(seed, run, Purpose::leak);
-    Rng load_rng = Rng::stream(seed, run, Purpose::task_load);
+    Rng leak_rng = stream(seed, run, Purpose::leak);
+    Rng load_rng = stream(seed, run, Purpose::task_load);
     generate(info, leak_rng, load_rng);
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <vector>
 
+#include "events/streams.hpp"
 #include "events/comm/aloha.hpp"
 
 using namespace seqalloc;
@@ -17,7 +18,7 @@ TEST_CASE("ALOHA throughput matches S = G e^-G within 2% for G in [0.1, 3]", "[c
     double best_g = 0, best_s = 0;
     for (int i = 1; i <= 30; ++i) {
         const double G = 0.1 * i;
-        Rng rng = Rng::stream(2024, static_cast<std::uint64_t>(i), Purpose::medium_access);
+        Rng rng = stream(2024, static_cast<std::uint64_t>(i), Purpose::medium_access);
         const AlohaCounts c = aloha::simulate_load(G, slots, rng);
         const double theory = aloha::theory_throughput(G);
         INFO("G = " << G << " S = " << c.throughput() << " theory = " << theory);
@@ -75,7 +76,7 @@ TEST_CASE("Beacon estimate in one collision domain equals the exchange's beacon 
         std::vector<int> pos(static_cast<std::size_t>(n), 0);
         CommGraph g(pos, 4);
         for (std::uint64_t t = 0; t < 20; ++t) {
-            Rng a = Rng::stream(13, t, Purpose::medium_access), b = a;
+            Rng a = stream(13, t, Purpose::medium_access), b = a;
             const BeaconEstimate e = aloha::estimate_contenders(n, cfg, a);
             const AlohaExchange x = aloha::exchange(g, cfg, b, nullptr, 0);
             INFO("n = " << n << " t = " << t);
@@ -89,7 +90,7 @@ TEST_CASE("Beacon estimate in one collision domain equals the exchange's beacon 
 TEST_CASE("Beacon estimate picks p near 1/n for n contenders", "[comm][aloha]") {
     CommConfig cfg;  // 6 frames × 16 slots, q = 1/2 ... 1/64
     for (int n : {1, 2, 5, 10, 20, 40}) {
-        Rng rng = Rng::stream(9, static_cast<std::uint64_t>(n), Purpose::medium_access);
+        Rng rng = stream(9, static_cast<std::uint64_t>(n), Purpose::medium_access);
         std::vector<double> est;
         double eff = 0;
         constexpr int trials = 300;
@@ -163,7 +164,7 @@ TEST_CASE("Local ALOHA exchange: every robot hears all its neighbours", "[comm][
             CommGraph g(pos, 4);
             double mean = 0;
             for (int t = 0; t < 100; ++t) {
-                Rng rng = Rng::stream(3, static_cast<std::uint64_t>(t), Purpose::medium_access);
+                Rng rng = stream(3, static_cast<std::uint64_t>(t), Purpose::medium_access);
                 mean += aloha::exchange(g, cfg, rng, nullptr, 0).data_slots;
             }
             mean /= 100;

@@ -5,6 +5,7 @@
 #include <seqalloc/random.hpp>
 
 #include "core/scenario.hpp"
+#include "events/streams.hpp"
 #include "core/task_field.hpp"
 
 using namespace seqalloc;
@@ -31,14 +32,14 @@ TEST_CASE("seeded streams and the Gaussian are pinned") {
     CHECK(n.normal() == 0.96436185272551844);
     CHECK(n.normal() == -1.0637531974798475);
     CHECK(n.normal() == -0.30393012386565671);
-    CHECK(Rng::stream(1, 0, Purpose::task_load).next_u64() == 0xe6d1c194e951e1faULL);
+    CHECK(stream(1, 0, Purpose::task_load).next_u64() == 0xe6d1c194e951e1faULL);
 }
 
 TEST_CASE("streams differ per run and per purpose") {
-    const auto a = Rng::stream(1, 0, Purpose::task_load).next_u64();
-    CHECK(a != Rng::stream(1, 1, Purpose::task_load).next_u64());
-    CHECK(a != Rng::stream(1, 0, Purpose::leak).next_u64());
-    CHECK(a != Rng::stream(2, 0, Purpose::task_load).next_u64());
+    const auto a = stream(1, 0, Purpose::task_load).next_u64();
+    CHECK(a != stream(1, 1, Purpose::task_load).next_u64());
+    CHECK(a != stream(1, 0, Purpose::leak).next_u64());
+    CHECK(a != stream(2, 0, Purpose::task_load).next_u64());
 }
 
 TEST_CASE("uniform, below and normal have the right moments") {

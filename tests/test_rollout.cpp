@@ -20,7 +20,7 @@ PolicyConfig opts(std::initializer_list<std::pair<const std::string, std::string
 
 }  // namespace
 
-TEST_CASE("options: bad values are refused, unknown ones go to the base policy") {
+TEST_CASE("options: bad values are refused, unknown ones go to the base policy and are checked there") {
     CHECK_THROWS(rollout_library().create(opts({{"score", "fast"}})));
     CHECK_THROWS(rollout_library().create(opts({{"candidates", "0"}})));
     CHECK_THROWS(rollout_library().create(opts({{"gamma", "1.5"}})));
@@ -29,7 +29,10 @@ TEST_CASE("options: bad values are refused, unknown ones go to the base policy")
     // The base is loaded at begin_run through the host: a missing base fails there.
     auto bad = rollout_library().create(opts({{"base", "no_such_policy"}}));
     CHECK_THROWS(simulate_one(default_scenario(), *bad, 0));
-    auto ok = rollout_library().create(opts({{"horizon", "2"}, {"whatever", "1"}}));
+    // greedy declares no options: a key neither the rollout nor its base declares is refused.
+    CHECK_THROWS_AS(rollout_library().create(opts({{"horizon", "2"}, {"whatever", "1"}})), InputError);
+    CHECK_THROWS_AS(rollout_library().create(opts({{"base.whatever", "1"}})), InputError);
+    auto ok = rollout_library().create(opts({{"horizon", "2"}}));
     ScenarioDef d = default_scenario();
     d.segments = 40;
     CHECK(simulate_one(d, *ok, 0).status == RunStatus::ok);

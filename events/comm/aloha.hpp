@@ -5,7 +5,7 @@
 // (and it does not transmit itself: half duplex). With N contenders each sending with
 // probability p, S = N p (1−p)^(N−1) → G e^(−G) for N → ∞ at offered load G = N p.
 //
-//   Rng rng = Rng::stream(seed, run, Purpose::medium_access);
+//   Rng rng = stream(seed, run, Purpose::medium_access);   // events/streams.hpp
 //   AlohaCounts c = aloha::simulate(/*contenders=*/10000, /*p=*/1e-4, /*slots=*/1'000'000, rng);
 //   c.throughput();                                     // ≈ 1·e^(−1)
 //   BeaconEstimate e = aloha::estimate_contenders(12, cfg, rng);   // e.p ≈ 1/12

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "events/streams.hpp"
+
 namespace seqalloc::comm {
 
 GilbertParams GilbertParams::from(double loss_rate, double burst_length, double bad_loss, double good_loss) {
@@ -40,7 +42,7 @@ bool LinkLoss::lost(LossModel model, double loss_rate, const GilbertParams& ge, 
 }
 
 Channel::Channel(const CommConfig& cfg, int robots, std::uint64_t seed, std::uint64_t run)
-    : Channel(cfg, robots, Rng::stream(seed, run, Purpose::message_delay), Rng::stream(seed, run, Purpose::link_loss)) {}
+    : Channel(cfg, robots, stream(seed, run, Purpose::message_delay), stream(seed, run, Purpose::link_loss)) {}
 
 Channel::Channel(const CommConfig& cfg, int robots, Rng delay_rng, Rng loss_rng)
     : cfg_(cfg),

@@ -1,22 +1,26 @@
 // An example policy built out of the seqalloc tree (docs/plugins.md walks through it).
 // "Lazy": do the task on my own segment if it is free, else the farthest free task in
-// reach, else move as far as allowed.
+// reach (option prefer=near: the nearest), else move as far as allowed.
 #include <algorithm>
 #include <seqalloc/policy.hpp>
 
 class Lazy final : public seqalloc::Policy {
 public:
-    explicit Lazy(const seqalloc::PolicyConfig& config) : prefer_far_(config.get("prefer") != "near") {}
+    static constexpr seqalloc::Option kOptions[] = {
+        {.name = "prefer", .type = seqalloc::OptionType::choice, .fallback = "far", .choices = "far|near",
+         .help = "which free task in reach comes first after my own segment's"},
+    };
+
+    explicit Lazy(const seqalloc::PolicyConfig& config) : prefer_far_(config.text("prefer") == "far") {}
 
     void rank(const seqalloc::Observation& obs, seqalloc::ActionList& out) override {
         const int p = obs.position();
-        const int last = std::min(p + obs.reach(), obs.segments());
-        if (obs.status(p) == seqalloc::TaskStatus::free) out.push_back({0, true});
-        for (int i = 0; i <= last - p; ++i) {
-            const int s = prefer_far_ ? last - i : p + i;
-            if (obs.status(s) == seqalloc::TaskStatus::free) out.push_back({s - p, true});
-        }
-        out.push_back({last - p, false});  // nothing free in reach: move on
+        const auto first = out.size();
+        for (int s : obs.free_tasks_within_reach()) out.push_back({s - p, true});  // nearest first
+        // My own segment's task stays first; the others farthest first unless prefer=near.
+        const auto others = first + (out.size() > first && out[first].forward == 0 ? 1 : 0);
+        if (prefer_far_) std::reverse(out.begin() + static_cast<std::ptrdiff_t>(others), out.end());
+        if (obs.last_in_reach() > p) out.push_back({obs.last_in_reach() - p, false});  // nothing free: move on
     }
 
 private:

@@ -11,6 +11,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <seqalloc/policy.hpp>
 #include <seqalloc/trainer.hpp>
@@ -22,14 +23,59 @@
 namespace seqalloc::dqn {
 namespace {
 
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::uint32_t kTrain = kOptionTrain;
+
+// Options of the policy (seqalloc run) and of its trainer (seqalloc train; docs/dqn.md).
+// Defaults that depend on the preset are left unset here and chosen in config_from.
+constexpr Option kDqnOptions[] = {
+    {.name = "model", .type = OptionType::path, .help = "the trained model file (required; --model FILE)"},
+    {.name = "epsilon", .type = OptionType::real, .fallback = "0", .lo = 0, .hi = 1,
+     .help = "probability of a uniformly random action order (exploration)"},
+    {.name = "preset", .type = OptionType::choice, .fallback = "paper", .choices = "paper|iterated",
+     .help = "paper: greedy tuples, offline training (§IV-D); iterated: then epsilon-greedy rounds", .flags = kTrain},
+    {.name = "experiences", .type = OptionType::integer, .fallback = "10000", .lo = 1, .hi = 1e8,
+     .help = "greedy tuples collected first (§IV-D: 10,000)", .flags = kTrain},
+    {.name = "updates", .type = OptionType::integer, .lo = 0, .hi = 1e9,
+     .help = "minibatch updates in all (default 20000; iterated: 40000)", .flags = kTrain},
+    {.name = "batch", .type = OptionType::integer, .fallback = "64", .lo = 1, .hi = 65536, .help = "minibatch size",
+     .flags = kTrain},
+    {.name = "target_every", .type = OptionType::integer, .fallback = "10", .lo = 1, .hi = 1e9,
+     .help = "updates between target network copies (§IV-D)", .flags = kTrain},
+    {.name = "rounds", .type = OptionType::integer, .lo = 0, .hi = 1000,
+     .help = "epsilon-greedy collection rounds (default 0; iterated: 6)", .flags = kTrain},
+    {.name = "round_tuples", .type = OptionType::integer, .fallback = "10000", .lo = 1, .hi = 1e8,
+     .help = "tuples collected per round", .flags = kTrain},
+    {.name = "buffer", .type = OptionType::integer, .fallback = "1000000", .lo = 1, .hi = 1e9,
+     .help = "replay capacity (oldest tuples dropped first)", .flags = kTrain},
+    {.name = "eval_runs", .type = OptionType::integer, .lo = 0, .hi = 100000,
+     .help = "keep the best network by mean completion on this many runs (default 0; iterated: 10)", .flags = kTrain},
+    {.name = "gamma", .type = OptionType::real, .fallback = "0.25", .lo = 0, .hi = 1, .help = "discount (§IV-D)",
+     .flags = kTrain | kOptionHighOpen},
+    {.name = "discount", .type = OptionType::choice, .fallback = "decision", .choices = "decision|smdp",
+     .help = "decision: y = R + gamma Q'; smdp: y = R_disc + gamma^tau Q'", .flags = kTrain},
+    {.name = "lr", .type = OptionType::real, .fallback = "0.001", .lo = 0, .hi = kInf, .help = "Adam learning rate",
+     .flags = kTrain | kOptionLowOpen},
+    {.name = "epsilon", .type = OptionType::real, .fallback = "0.1", .lo = 0, .hi = 1,
+     .help = "exploration of the collection rounds", .flags = kTrain},
+    {.name = "reward_scale", .type = OptionType::real, .fallback = "0.1", .lo = -kInf, .hi = kInf,
+     .help = "factor on the rewards of a minibatch", .flags = kTrain},
+    {.name = "leak", .type = OptionType::real, .fallback = "0.01", .lo = 0, .hi = 1, .help = "leaky ReLU slope",
+     .flags = kTrain | kOptionLowOpen | kOptionHighOpen},
+    {.name = "hidden", .type = OptionType::text, .fallback = "128,64,32,32", .help = "hidden layer sizes",
+     .flags = kTrain},
+};
+
 class DqnPolicy final : public Policy {
 public:
+    static constexpr const Option (&kOptions)[std::size(kDqnOptions)] = kDqnOptions;
+
     explicit DqnPolicy(const PolicyConfig& cfg) {
         if (!cfg.has("model"))
             throw std::invalid_argument("the dqn policy needs a model: --model FILE (train one with seqalloc train --policy dqn)");
         model_ = load_model(cfg.get("model"));
         what_ = "model " + cfg.get("model");
-        epsilon_ = cfg.get_double("epsilon", 0.0);
+        epsilon_ = cfg.real("epsilon");
         setup();
     }
     DqnPolicy(Model m, double epsilon) : model_(std::move(m)), what_("model"), epsilon_(epsilon) { setup(); }
@@ -87,23 +133,24 @@ private:
 
 // ---------------------------------------------------------------- training
 
+// Defaults: kDqnOptions (and the preset for updates, rounds, eval_runs).
 struct TrainConfig {
     std::string preset;
-    std::size_t tuples = 10000;      // greedy tuples (§IV-D: 10,000)
+    std::size_t tuples = 0;          // greedy tuples (§IV-D: 10,000)
     std::int64_t updates = 20000;    // minibatch updates in all
-    int batch = 64;
-    double gamma = 0.25;             // §IV-D
-    std::string discount = "decision";  // decision: y = R + gamma Q'; smdp: y = R_disc + gamma^tau Q'
-    double lr = 1e-3;
-    int target_every = 10;           // §IV-D
-    double reward_scale = 0.1;
-    std::size_t buffer = 1000000;    // replay capacity (oldest tuples dropped first)
+    int batch = 0;
+    double gamma = 0;
+    std::string discount;            // decision: y = R + gamma Q'; smdp: y = R_disc + gamma^tau Q'
+    double lr = 0;
+    int target_every = 0;
+    double reward_scale = 0;
+    std::size_t buffer = 0;          // replay capacity (oldest tuples dropped first)
     int rounds = 0;                  // epsilon-greedy collection rounds with the current network
-    std::size_t round_tuples = 10000;
-    double epsilon = 0.1;
+    std::size_t round_tuples = 0;
+    double epsilon = 0;
     int eval_runs = 0;               // >0: keep the best network by mean completion on training-eval runs
-    std::vector<int> hidden{128, 64, 32, 32};
-    float leak = 0.01f;
+    std::vector<int> hidden;
+    float leak = 0;
 };
 
 std::vector<int> parse_hidden(const std::string& s) {
@@ -121,47 +168,36 @@ std::vector<int> parse_hidden(const std::string& s) {
     return out;
 }
 
-TrainConfig config_from(const PolicyConfig& c) {
+// The trainer's settings: the declared defaults, then the preset's, then the options given.
+// Ranges and choices were checked by the host against kDqnOptions.
+TrainConfig config_from(const PolicyConfig& given) {
+    PolicyConfig c = given;
+    fill_defaults(kDqnOptions, c, kOptionTrain);
     TrainConfig t;
-    t.preset = c.get("preset", "paper");
-    if (t.preset == "paper") {
-        // §IV-D as written: 10,000 greedy tuples, offline training only.
-    } else if (t.preset == "iterated") {
+    t.preset = c.text("preset");
+    if (t.preset == "iterated") {
         // Offline greedy tuples, then epsilon-greedy rounds with the current network.
         t.rounds = 6;
-        t.round_tuples = 10000;
         t.updates = 40000;
         t.eval_runs = 10;
-    } else {
+    } else if (t.preset != "paper") {  // paper: §IV-D as written, 10,000 greedy tuples, offline only
         throw std::invalid_argument("preset '" + t.preset + "': known presets are paper, iterated");
     }
-    auto count = [&c](const char* key, double fallback, double lo, double hi) {
-        const double v = c.get_double(key, fallback);
-        if (!(v >= lo && v <= hi) || v != std::floor(v))
-            throw std::invalid_argument(std::string(key) + " must be a whole number in [" + std::to_string(static_cast<long long>(lo)) +
-                                        ", " + std::to_string(static_cast<long long>(hi)) + "]");
-        return v;
-    };
-    t.tuples = static_cast<std::size_t>(count("experiences", static_cast<double>(t.tuples), 1, 1e8));
-    t.updates = static_cast<std::int64_t>(count("updates", static_cast<double>(t.updates), 0, 1e9));
-    t.batch = static_cast<int>(count("batch", t.batch, 1, 65536));
-    t.target_every = static_cast<int>(count("target_every", t.target_every, 1, 1e9));
-    t.rounds = static_cast<int>(count("rounds", t.rounds, 0, 1000));
-    t.round_tuples = static_cast<std::size_t>(count("round_tuples", static_cast<double>(t.round_tuples), 1, 1e8));
-    t.buffer = static_cast<std::size_t>(count("buffer", static_cast<double>(t.buffer), 1, 1e9));
-    t.eval_runs = static_cast<int>(count("eval_runs", t.eval_runs, 0, 100000));
-    t.gamma = c.get_double("gamma", t.gamma);
-    t.lr = c.get_double("lr", t.lr);
-    t.epsilon = c.get_double("epsilon", t.epsilon);
-    t.reward_scale = c.get_double("reward_scale", t.reward_scale);
-    t.leak = static_cast<float>(c.get_double("leak", t.leak));
-    t.discount = c.get("discount", t.discount);
-    if (c.has("hidden")) t.hidden = parse_hidden(c.get("hidden"));
-    if (!(t.gamma >= 0 && t.gamma < 1)) throw std::invalid_argument("gamma must be in [0, 1)");
-    if (!(t.lr > 0)) throw std::invalid_argument("lr must be positive");
-    if (!(t.epsilon >= 0 && t.epsilon <= 1)) throw std::invalid_argument("epsilon must be in [0, 1]");
-    if (!(t.leak > 0 && t.leak < 1)) throw std::invalid_argument("leak must be in (0, 1)");
-    if (t.discount != "decision" && t.discount != "smdp") throw std::invalid_argument("discount must be decision or smdp");
+    t.tuples = static_cast<std::size_t>(c.integer("experiences"));
+    t.updates = c.get_int("updates", static_cast<int>(t.updates));
+    t.batch = c.integer("batch");
+    t.target_every = c.integer("target_every");
+    t.rounds = c.get_int("rounds", t.rounds);
+    t.round_tuples = static_cast<std::size_t>(c.integer("round_tuples"));
+    t.buffer = static_cast<std::size_t>(c.integer("buffer"));
+    t.eval_runs = c.get_int("eval_runs", t.eval_runs);
+    t.gamma = c.real("gamma");
+    t.lr = c.real("lr");
+    t.epsilon = c.real("epsilon");
+    t.reward_scale = c.real("reward_scale");
+    t.leak = static_cast<float>(c.real("leak"));
+    t.discount = c.text("discount");
+    t.hidden = parse_hidden(c.text("hidden"));
     return t;
 }
 
@@ -213,7 +249,7 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
     sizes.insert(sizes.end(), tc.hidden.begin(), tc.hidden.end());
     sizes.push_back(2 * (k + 1));
 
-    Rng rng = Rng::stream(host.seed(), 0, Purpose::training);
+    Rng rng = host.training_rng();
     Mlp net(sizes, tc.leak);
     net.init(rng);
     AdamConfig adam;
@@ -236,7 +272,6 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
                     {"reward_scale", std::to_string(tc.reward_scale)},
                     {"rounds", std::to_string(tc.rounds)},
                     {"epsilon", std::to_string(tc.epsilon)},
-                    {"seed", std::to_string(host.seed())},
                     {"scenario", cfg.get("scenario_name", "?")},
                     {"scenario_hash", cfg.get("scenario_hash", "?")},
                     {"train_robots", std::to_string(info.robots)}};
@@ -310,7 +345,7 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
 int train_entry(TrainerHost* host, const PolicyConfig* config, const char* out_path, char* err,
                 std::size_t err_len) noexcept {
     auto fail = [&](const char* what, int code) {
-        seqalloc::detail::copy_error(err, err_len, what);
+        report_error(err, err_len, what);
         return code;
     };
     try {

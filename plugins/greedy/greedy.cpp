@@ -4,7 +4,6 @@
 // ahead; when there is none it moves forward k segments (fewer at the end of the line).
 // Connectivity is the engine's business: a hop that would break the chain is paused
 // until the robot behind catches up, which is Algorithm 1's "stop and wait".
-#include <algorithm>
 #include <seqalloc/policy.hpp>
 
 namespace {
@@ -15,14 +14,11 @@ public:
 
     void rank(const seqalloc::Observation& obs, seqalloc::ActionList& out) override {
         const int p = obs.position();
-        const int last = std::min(p + obs.reach(), obs.segments());
-        for (int s = std::max(p, 1); s <= last; ++s) {
-            if (obs.status(s) == seqalloc::TaskStatus::free) {
-                out.push_back({s - p, true});
-                return;
-            }
+        for (int s : obs.free_tasks_within_reach()) {
+            out.push_back({s - p, true});
+            return;
         }
-        if (p < obs.segments()) out.push_back({last - p, false});
+        if (p < obs.segments()) out.push_back({obs.last_in_reach() - p, false});
     }
 };
 

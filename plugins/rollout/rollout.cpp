@@ -13,7 +13,7 @@
 // the base policy and scores the accumulated reward (V(s^{t+m}) = 0), or runs to the end
 // and scores the simulated completion time. Every candidate sees the same sampled worlds
 // (common random numbers). The sandbox is built from the Observation only: unknown loads
-// come from the priors, drawn from this run's Purpose::rollout stream.
+// come from the priors, drawn from this run's sampling stream (RunContext::sampling_rng).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -29,44 +29,46 @@ namespace {
 
 enum class Score { reward, completion };
 
-// Keys the rollout consumes; every other option goes to the base policy.
-constexpr const char* kOwnKeys[] = {"base", "candidates", "horizon", "samples", "score", "gamma", "preset", "extend"};
-
-bool own_key(const std::string& k) {
-    for (const char* o : kOwnKeys)
-        if (k == o) return true;
-    return false;
-}
-
 class Rollout final : public Policy {
 public:
+    // Every option the rollout does not declare goes to its base policy, and is checked
+    // against the base's declaration; `base.K=V` passes K even when the rollout uses K itself.
+    static constexpr Option kOptions[] = {
+        {.name = "base", .type = OptionType::text, .fallback = "greedy",
+         .help = "the base policy (a name or a path to a .so; --base P)"},
+        {.name = "preset", .type = OptionType::choice, .fallback = "paper", .choices = "paper|exact",
+         .help = "paper: top 4 candidates, m = k steps, accumulated reward (§IV-B); exact: scored by completion"},
+        {.name = "candidates", .type = OptionType::integer, .fallback = "4", .lo = 1, .hi = 64,
+         .help = "candidate actions compared per decision"},
+        {.name = "horizon", .type = OptionType::real, .fallback = "0", .lo = 0, .hi = 1e12,
+         .help = "lookahead steps m (0: k = l_wc / l_seg)"},
+        {.name = "samples", .type = OptionType::integer, .fallback = "1", .lo = 1, .hi = 1000,
+         .help = "sampled worlds per decision (common to every candidate)"},
+        {.name = "score", .type = OptionType::choice, .choices = "reward|completion",
+         .help = "reward: accumulated over the horizon; completion: simulated to the end (default by preset)"},
+        {.name = "gamma", .type = OptionType::real, .fallback = "1", .lo = 0, .hi = 1,
+         .help = "per-step discount of the reward score", .flags = kOptionRun | kOptionLowOpen},
+        {.name = "extend", .type = OptionType::boolean, .fallback = "1",
+         .help = "also compare the actions the base does not propose"},
+        {.name = "base.*", .type = OptionType::forward, .choices = "base", .help = "base.K=V: option K of the base"},
+        {.name = "*", .type = OptionType::forward, .choices = "base", .help = "any other option goes to the base"},
+    };
+
     explicit Rollout(const PolicyConfig& cfg) {
-        const std::string preset = cfg.get("preset", "paper");
-        if (preset != "paper" && preset != "exact")
-            throw std::invalid_argument("rollout: preset '" + preset + "': known presets are paper, exact");
+        const std::string preset = cfg.text("preset");
         // paper: top 4 candidates, m = k steps, one sample, accumulated reward, V = 0 (§IV-B, §IV-D).
         // exact: the same candidates scored by the simulated completion time (to the end).
-        base_spec_ = cfg.get("base", "greedy");
-        candidates_ = cfg.get_int("candidates", 4);
-        horizon_ = cfg.get_double("horizon", 0.0);  // 0: k = l_wc / l_seg, set in begin_run
-        samples_ = cfg.get_int("samples", 1);
-        gamma_ = cfg.get_double("gamma", 1.0);
-        extend_ = cfg.get_int("extend", 1) != 0;
-        const std::string score = cfg.get("score", preset == "exact" ? "completion" : "reward");
-        if (score == "reward")
-            score_ = Score::reward;
-        else if (score == "completion")
-            score_ = Score::completion;
-        else
-            throw std::invalid_argument("rollout: score '" + score + "': use reward or completion");
-        if (candidates_ < 1 || candidates_ > 64) throw std::invalid_argument("rollout: candidates must be in 1..64");
-        if (samples_ < 1 || samples_ > 1000) throw std::invalid_argument("rollout: samples must be in 1..1000");
-        if (horizon_ < 0) throw std::invalid_argument("rollout: horizon must be >= 0 (0 = k)");
-        if (!(gamma_ > 0 && gamma_ <= 1)) throw std::invalid_argument("rollout: gamma must be in (0, 1]");
+        base_spec_ = cfg.text("base");
+        candidates_ = cfg.integer("candidates");
+        horizon_ = cfg.real("horizon");  // 0: k = l_wc / l_seg, set in begin_run
+        samples_ = cfg.integer("samples");
+        gamma_ = cfg.real("gamma");
+        extend_ = cfg.boolean("extend");
+        score_ = cfg.get("score", preset == "exact" ? "completion" : "reward") == "completion" ? Score::completion
+                                                                                              : Score::reward;
         if (base_spec_ == "rollout") throw std::invalid_argument("rollout: base=rollout would recurse");
-        // Other keys go to the base; `base.K=V` passes K even when the rollout uses K itself.
         for (const auto& [k, v] : cfg.values)
-            if (!own_key(k) && k.rfind("base.", 0) != 0) base_cfg_.values[k] = v;
+            if (!declared(k) && k.rfind("base.", 0) != 0) base_cfg_.values[k] = v;
         for (const auto& [k, v] : cfg.values)
             if (k.rfind("base.", 0) == 0 && k.size() > 5) base_cfg_.values[k.substr(5)] = v;
     }
@@ -76,7 +78,7 @@ public:
         if (!base_ || host_ != ctx.host) base_ = ctx.host->create_policy(base_spec_, base_cfg_);
         host_ = ctx.host;
         base_->begin_run(ctx);
-        rng_ = Rng::stream(ctx.seed, ctx.run_number, Purpose::rollout);
+        rng_ = ctx.sampling_rng;
         steps_ = horizon_ > 0 ? horizon_ : static_cast<double>(ctx.scenario ? ctx.scenario->reach : 4);
     }
 
@@ -125,6 +127,12 @@ public:
     }
 
 private:
+    static bool declared(const std::string& k) {
+        for (const Option& o : kOptions)
+            if (o.type != OptionType::forward && k == o.name) return true;
+        return false;
+    }
+
     double evaluate(Sandbox& box) {
         if (score_ == Score::completion) {
             box.advance(*base_, 1e12);
@@ -143,10 +151,8 @@ private:
     // then holding. The base's actions stay first, so the base's choice is always a candidate.
     void append_fill(const Observation& obs) {
         const int p = obs.position();
-        const int last = std::min(p + obs.reach(), obs.segments());
-        for (int s = std::max(p, 1); s <= last; ++s)
-            if (obs.status(s) == TaskStatus::free) proposals_.push_back({s - p, true});
-        for (int s = last; s > p; --s) proposals_.push_back({s - p, false});
+        for (int s : obs.free_tasks_within_reach()) proposals_.push_back({s - p, true});
+        for (int s = obs.last_in_reach(); s > p; --s) proposals_.push_back({s - p, false});
         proposals_.push_back({0, false});
     }
 
@@ -160,7 +166,7 @@ private:
     Score score_ = Score::reward;
 
     const Host* host_ = nullptr;
-    HostedPolicy base_{nullptr, nullptr};
+    PolicyPtr base_;
     Rng rng_;
     double steps_ = 4;
     ActionList proposals_, cands_;

@@ -4,8 +4,13 @@
 namespace {
 class Throws final : public seqalloc::Policy {
 public:
-    explicit Throws(const seqalloc::PolicyConfig& c) : after_(c.get_int("after", 50)) {
-        if (c.get("fail_create") == "1") throw std::runtime_error("refusing to start (fail_create=1)");
+    static constexpr seqalloc::Option kOptions[] = {
+        {.name = "after", .type = seqalloc::OptionType::integer, .fallback = "50", .lo = 0, .hi = 1e9,
+         .help = "decisions before the deliberate failure"},
+        {.name = "fail_create", .type = seqalloc::OptionType::boolean, .fallback = "0", .help = "fail at creation"},
+    };
+    explicit Throws(const seqalloc::PolicyConfig& c) : after_(c.integer("after")) {
+        if (c.boolean("fail_create")) throw std::runtime_error("refusing to start (fail_create=1)");
     }
     void begin_run(const seqalloc::RunContext&) override { n_ = 0; }
     void rank(const seqalloc::Observation& obs, seqalloc::ActionList& out) override {

@@ -35,15 +35,14 @@ public:
     virtual double now_steps() const = 0;  // the completion time once ended()
 };
 
-using HostedPolicy = std::unique_ptr<Policy, void (*)(Policy*)>;
-
 class Host {
 public:
     virtual ~Host() = default;
     virtual std::unique_ptr<Sandbox> make_sandbox(const Observation& obs, Rng& rng) const = 0;
-    // Creates another policy (a name from `seqalloc policies`, or a path to a .so).
-    // Throws std::runtime_error with a one-line reason when it cannot.
-    virtual HostedPolicy create_policy(const std::string& spec, const PolicyConfig& config) const = 0;
+    // Creates another policy (a name from `seqalloc policies`, or a path to a .so), its
+    // options checked against its declaration as for --policy-opt. Throws std::runtime_error
+    // with a one-line reason when it cannot.
+    virtual PolicyPtr create_policy(const std::string& spec, const PolicyConfig& config) const = 0;
 };
 
 }  // namespace seqalloc

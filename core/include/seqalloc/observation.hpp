@@ -5,8 +5,9 @@
 // task: the kernel keeps those in memory that no Observation points to (§II: a robot
 // learns a task's load only when it completes it).
 //
-//   for (int s = obs.position(); s <= obs.position() + obs.reach(); ++s)
-//       if (obs.status(s) == TaskStatus::free) ...
+//   for (int s : obs.free_tasks_within_reach())        // nearest first, my own segment included
+//       out.push_back({s - obs.position(), true});
+//   if (!obs.move_would_pause(2)) ...                   // would a move of 2 keep the chain (§IV-C)?
 #pragma once
 #include <span>
 
@@ -32,6 +33,36 @@ struct TaskView {
     float done_load = 0.0f;     // the realised load, known only once done (0 before)
 };
 
+struct Observation;
+
+// The segments from..to (ascending) whose task is free, without allocating.
+class FreeTasks {
+public:
+    class iterator {
+    public:
+        iterator(const Observation* o, int s, int to) noexcept : o_(o), s_(s), to_(to) { skip(); }
+        int operator*() const noexcept { return s_; }
+        iterator& operator++() noexcept {
+            ++s_;
+            skip();
+            return *this;
+        }
+        bool operator==(const iterator& other) const noexcept { return s_ == other.s_; }
+
+    private:
+        inline void skip() noexcept;
+        const Observation* o_;
+        int s_, to_;
+    };
+    FreeTasks(const Observation* o, int from, int to) noexcept : o_(o), from_(from), to_(to < from ? from - 1 : to) {}
+    iterator begin() const noexcept { return {o_, from_, to_}; }
+    iterator end() const noexcept { return {o_, to_ + 1, to_}; }
+
+private:
+    const Observation* o_;
+    int from_, to_;
+};
+
 struct Observation {
     const ScenarioInfo* scenario = nullptr;
     Tick now = 0;
@@ -54,6 +85,34 @@ struct Observation {
     // Prior expected load of an unfinished task, 0 once done (the encoding of Fig. 7).
     double expected_load(int segment) const noexcept {
         return status(segment) == TaskStatus::done ? 0.0 : scenario->expected_load(segment);
+    }
+
+    // The farthest segment one action can reach: min(position + k, n_s).
+    int last_in_reach() const noexcept {
+        const int last = position() + reach();
+        return last < segments() ? last : segments();
+    }
+    // The free tasks from my own segment to last_in_reach(), nearest first.
+    FreeTasks free_tasks_within_reach() const noexcept {
+        return {this, position() < 1 ? 1 : position(), last_in_reach()};
+    }
+
+    // The gap behind me once I stand on segment x: x minus the committed position of the
+    // nearest other robot at or behind x - 1, or -1 when nobody is behind (I am the rear).
+    int gap_behind_at(int x) const noexcept {
+        int behind = -1;
+        for (const RobotView& r : robots)
+            if (r.id != me().id && r.hop_target <= x - 1 && r.hop_target > behind) behind = r.hop_target;
+        return behind < 0 ? -1 : x - behind;
+    }
+    // The gap a move of `forward` segments would open behind me at its end.
+    int gap_after(int forward) const noexcept { return gap_behind_at(position() + forward); }
+    // Would such a move be paused by the connectivity rule (§IV-C) as the robots stand now:
+    // some hop of it would leave more than k segments to the robot behind.
+    bool move_would_pause(int forward) const noexcept {
+        for (int x = position() + 1; x <= position() + forward; ++x)
+            if (gap_behind_at(x) > reach()) return true;
+        return false;
     }
 
     // The n-th nearest robot behind (n = 1, 2, ...) by committed position, or nullptr.
@@ -83,5 +142,9 @@ private:
         return found;
     }
 };
+
+inline void FreeTasks::iterator::skip() noexcept {
+    while (s_ <= to_ && o_->status(s_) != TaskStatus::free) ++s_;
+}
 
 }  // namespace seqalloc

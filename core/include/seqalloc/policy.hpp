@@ -20,7 +20,10 @@
 #include <cstdint>
 #include <cstring>
 #include <exception>
+#include <iterator>
 #include <map>
+#include <memory>
+#include <span>
 #include <stdexcept>
 #include <string>
 
@@ -32,7 +35,37 @@ namespace seqalloc {
 
 class Host;  // services the kernel offers to policies (seqalloc/host.hpp)
 
-// Options given to a policy on the command line (`--policy-opt key=value`) or in a campaign.
+// One option a policy accepts. A plugin lists them in `static constexpr Option kOptions[]`
+// of its policy class; the host checks every `--policy-opt key=value` (or `policy.key = value`
+// in a campaign) against that list before it creates the policy, refuses unknown keys and
+// out-of-range values with exit 2, and fills in the defaults, so a policy reads values that
+// are already valid and sees every option that has a default.
+enum class OptionType : std::uint32_t {
+    integer = 0,  // a whole number in [lo, hi]
+    real = 1,     // a finite number in [lo, hi] (open ends by the flags)
+    boolean = 2,  // 0, 1, true or false; the policy reads it with get_bool
+    text = 3,     // any text
+    path = 4,     // a file name
+    choice = 5,   // one of `choices`, separated by '|'
+    forward = 6,  // `name` is "P.*" or "*": these keys go to the policy named by option `choices`
+};
+
+inline constexpr std::uint32_t kOptionRun = 1;       // read by the policy (seqalloc run, campaigns)
+inline constexpr std::uint32_t kOptionTrain = 2;     // read by the trainer (seqalloc train)
+inline constexpr std::uint32_t kOptionLowOpen = 4;   // the range excludes lo
+inline constexpr std::uint32_t kOptionHighOpen = 8;  // the range excludes hi
+
+struct Option {
+    const char* name = nullptr;
+    OptionType type = OptionType::text;
+    const char* fallback = nullptr;  // the default as text; nullptr: unset unless given
+    double lo = 0, hi = 0;           // range of integer and real options
+    const char* choices = nullptr;   // choice: "a|b|c"; forward: the option naming the target policy
+    const char* help = "";
+    std::uint32_t flags = kOptionRun;
+};
+
+// Options given to a policy, already checked against its declared Options (defaults filled).
 class PolicyConfig {
 public:
     std::map<std::string, std::string> values;
@@ -44,17 +77,7 @@ public:
     }
     double get_double(const std::string& key, double fallback) const {
         auto it = values.find(key);
-        if (it == values.end()) return fallback;
-        std::size_t used = 0;
-        double v = 0;
-        try {
-            v = std::stod(it->second, &used);
-        } catch (const std::exception&) {
-            used = 0;
-        }
-        if (used != it->second.size())
-            throw std::invalid_argument("policy option " + key + " = '" + it->second + "' is not a number");
-        return v;
+        return it == values.end() ? fallback : parse_double(key, it->second);
     }
     int get_int(const std::string& key, int fallback) const {
         const double v = get_double(key, fallback);
@@ -62,15 +85,56 @@ public:
             throw std::invalid_argument("policy option " + key + " must be a whole number");
         return static_cast<int>(v);
     }
+    bool get_bool(const std::string& key, bool fallback) const {
+        auto it = values.find(key);
+        if (it == values.end()) return fallback;
+        if (it->second == "1" || it->second == "true") return true;
+        if (it->second == "0" || it->second == "false") return false;
+        throw std::invalid_argument("policy option " + key + " must be 0, 1, true or false");
+    }
+    // The value of an option with a declared default (the host filled it in); throws
+    // std::invalid_argument when the option has no default and was not given.
+    const std::string& text(const std::string& key) const { return at(key); }
+    double real(const std::string& key) const { return parse_double(key, at(key)); }
+    int integer(const std::string& key) const { return (void)at(key), get_int(key, 0); }
+    bool boolean(const std::string& key) const { return (void)at(key), get_bool(key, false); }
+
+private:
+    const std::string& at(const std::string& key) const {
+        auto it = values.find(key);
+        if (it == values.end()) throw std::invalid_argument("policy option " + key + " is not set (declare a default)");
+        return it->second;
+    }
+    static double parse_double(const std::string& key, const std::string& text) {
+        std::size_t used = 0;
+        double v = 0;
+        try {
+            v = std::stod(text, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (used != text.size() || text.empty())
+            throw std::invalid_argument("policy option " + key + " = '" + text + "' is not a number");
+        return v;
+    }
 };
 
-// Given to a policy at the start of every run.
+// Adds the declared default of every option used by `use` that `config` does not set: the
+// host does this before it creates a policy or calls a trainer; a trainer entry called
+// directly (tests) may do it again, it changes nothing the second time.
+inline void fill_defaults(std::span<const Option> declared, PolicyConfig& config, std::uint32_t use) {
+    for (const Option& o : declared)
+        if ((o.flags & use) && o.type != OptionType::forward && o.fallback && !config.has(o.name))
+            config.values[o.name] = o.fallback;
+}
+
+// Given to a policy at the start of every run: streams of its own, never the keys of the
+// world's streams (the task loads and leaks cannot be regenerated from anything here).
 struct RunContext {
     const ScenarioInfo* scenario = nullptr;
-    std::uint64_t seed = 0;
-    std::uint64_t run_number = 0;
-    Rng rng;                      // this run's Purpose::policy stream
-    const Host* host = nullptr;   // kernel services (sandbox simulation, other policies)
+    Rng rng;                     // exploration / tie-breaking, this run's own stream
+    Rng sampling_rng;            // lookahead sampling of unknown loads (sandboxes), this run's own
+    const Host* host = nullptr;  // kernel services (sandbox simulation, other policies)
 };
 
 class Policy {
@@ -82,6 +146,23 @@ public:
     // none is valid the robot holds for one time step.
     virtual void rank(const Observation& obs, ActionList& out) = 0;
 };
+
+// Writes `what` into a host's error buffer of err_len bytes, always terminated: what a
+// plugin entry point (create, train) uses to report why it failed. Never throws.
+inline void report_error(char* err, std::size_t err_len, const char* what) noexcept {
+    if (!err || err_len == 0) return;
+    std::strncpy(err, what ? what : "unknown error", err_len - 1);
+    err[err_len - 1] = '\0';
+}
+
+// A policy instance created by a plugin, destroyed by the same plugin.
+struct PolicyDeleter {
+    void (*destroy)(Policy*) = nullptr;
+    void operator()(Policy* p) const noexcept {
+        if (p && destroy) destroy(p);
+    }
+};
+using PolicyPtr = std::unique_ptr<Policy, PolicyDeleter>;
 
 }  // namespace seqalloc
 
@@ -102,31 +183,42 @@ typedef struct seqalloc_policy_plugin_v1 {
     seqalloc::Policy* (*create)(const seqalloc::PolicyConfig* config, char* err, std::size_t err_len);
     void (*destroy)(seqalloc::Policy* policy);
     const seqalloc_trainer_v1* trainer;  // nullptr when the policy does not learn
+    // Appended: the declared options (the policy class's kOptions; none declared: it accepts
+    // none). A plugin whose struct_size ends before these fields was built before options
+    // were declared: the host passes its options unchecked and warns once.
+    const seqalloc::Option* options;
+    std::uint32_t option_count;
 } seqalloc_policy_plugin_v1;
 
 typedef const seqalloc_policy_plugin_v1* (*seqalloc_policy_entry_fn)(void);
 }
 
 namespace seqalloc::detail {
-// Copies an error message into the host's buffer of err_len bytes, always terminated.
-inline void copy_error(char* err, std::size_t err_len, const char* what) noexcept {
-    std::strncpy(err, what, err_len - 1);
-    err[err_len - 1] = '\0';
-}
 template <class P>
 Policy* create_policy(const PolicyConfig* config, char* err, std::size_t err_len) noexcept {
     try {
         return new P(*config);
     } catch (const std::exception& e) {
-        copy_error(err, err_len, e.what());
+        report_error(err, err_len, e.what());
     } catch (...) {
-        copy_error(err, err_len, "unknown exception");
+        report_error(err, err_len, "unknown exception");
     }
     return nullptr;
 }
 template <class P>
 void destroy_policy(Policy* p) noexcept {
     delete static_cast<P*>(p);
+}
+// P::kOptions when the policy declares options, else an empty table.
+template <class P>
+constexpr const Option* options_of() noexcept {
+    if constexpr (requires { P::kOptions; }) return P::kOptions;
+    return nullptr;
+}
+template <class P>
+constexpr std::uint32_t option_count_of() noexcept {
+    if constexpr (requires { P::kOptions; }) return static_cast<std::uint32_t>(std::size(P::kOptions));
+    return 0;
 }
 }  // namespace seqalloc::detail
 
@@ -136,7 +228,8 @@ void destroy_policy(Policy* p) noexcept {
         static const seqalloc_policy_plugin_v1 plugin = {                                           \
             SEQALLOC_POLICY_API_VERSION, sizeof(seqalloc_policy_plugin_v1), Name, Version,          \
             &seqalloc::detail::create_policy<Class>, &seqalloc::detail::destroy_policy<Class>,      \
-            TrainerPtr};                                                                            \
+            TrainerPtr, seqalloc::detail::options_of<Class>(),                                     \
+            seqalloc::detail::option_count_of<Class>()};                                            \
         return &plugin;                                                                             \
     }
 

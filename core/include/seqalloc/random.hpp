@@ -1,14 +1,14 @@
-// seqalloc/random.hpp — reproducible random numbers for the kernel and for policies.
+// seqalloc/random.hpp — the random number engine and distributions policies draw from.
 //
-// Every run draws from independent streams keyed by (campaign seed, run number,
-// purpose), so changing how one purpose consumes numbers never shifts another,
-// and run r gives the same numbers whatever thread or order it runs in.
-// The distributions are our own: std:: distributions are not specified
-// bit-for-bit and differ between standard libraries.
+// A policy gets its streams ready-made in RunContext (rng, sampling_rng): the kernel
+// derives them from (seed, run, purpose), and neither the seed nor the derivation is part
+// of this API, so no plugin can regenerate the world's streams (the task loads, §II).
+// The distributions are our own: std:: distributions are not specified bit-for-bit and
+// differ between standard libraries.
 //
-//   seqalloc::Rng rng = seqalloc::Rng::stream(seed, run, seqalloc::Purpose::policy);
-//   double u = rng.uniform();          // [0, 1)
-//   double z = rng.normal();           // N(0, 1), Marsaglia polar method
+//   void begin_run(const seqalloc::RunContext& ctx) override { rng_ = ctx.rng; }
+//   double u = rng_.uniform();          // [0, 1)
+//   double z = rng_.normal();           // N(0, 1), Marsaglia polar method
 #pragma once
 #include <cmath>
 #include <cstdint>
@@ -16,18 +16,6 @@
 namespace seqalloc {
 
 __extension__ typedef unsigned __int128 u128_t;  // GCC/Clang: 64x64->128 multiply
-
-// One stream per purpose. Values are part of the reproducibility contract: never renumber.
-enum class Purpose : std::uint64_t {
-    task_load = 1,      // Gaussian task loads of the task field
-    leak = 2,           // which segments leak
-    policy = 3,         // exploration / tie-breaking inside a policy
-    message_delay = 4,  // per-hop message delays
-    link_loss = 5,      // lost transmissions
-    training = 6,       // minibatch sampling, weight initialisation
-    rollout = 7,        // lookahead sampling of unknown loads
-    medium_access = 8,  // slotted ALOHA transmit decisions
-};
 
 // SplitMix64 (Steele, Lea, Flood 2014): a bijective mixer, used to derive seeds.
 constexpr std::uint64_t splitmix64(std::uint64_t& state) noexcept {
@@ -37,23 +25,10 @@ constexpr std::uint64_t splitmix64(std::uint64_t& state) noexcept {
     return z ^ (z >> 31);
 }
 
-constexpr std::uint64_t mix64(std::uint64_t x) noexcept {
-    std::uint64_t s = x;
-    return splitmix64(s);
-}
-
 // xoshiro256** 1.0 (Blackman & Vigna): fast, 256-bit state, passes BigCrush.
 class Rng {
 public:
     constexpr explicit Rng(std::uint64_t seed = 0) noexcept { reseed(seed); }
-
-    // The stream for one (seed, run, purpose); the derivation is pinned by tests.
-    static constexpr Rng stream(std::uint64_t seed, std::uint64_t run, Purpose purpose) noexcept {
-        std::uint64_t k = mix64(seed);
-        k = mix64(k ^ (run * 0xd1342543de82ef95ULL + 1));
-        k = mix64(k ^ (static_cast<std::uint64_t>(purpose) * 0xa0761d6478bd642fULL));
-        return Rng(k);
-    }
 
     // Raw state, for known-value tests against the reference implementation.
     static constexpr Rng from_state(std::uint64_t a, std::uint64_t b, std::uint64_t c, std::uint64_t d) noexcept {

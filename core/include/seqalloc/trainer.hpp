@@ -63,9 +63,12 @@ struct CollectStats {
 class TrainerHost {
 public:
     virtual ~TrainerHost() = default;
-    // The training scenario (priors only) and the training seed.
+    // The training scenario (priors only).
     virtual const ScenarioInfo& scenario() const = 0;
-    virtual std::uint64_t seed() const = 0;
+    // The trainer's own stream (minibatch sampling, weight initialisation), derived by the
+    // host from the training seed; the seed itself is not given, so no trainer can rebuild
+    // the loads of the training runs. Every call returns the same stream from its start.
+    virtual Rng training_rng() const = 0;
     // The baseline behaviour policy of §IV-D (greedy), owned by the host.
     virtual Policy& baseline() = 0;
     // Runs fresh training runs with `behaviour` until at least `tuples` transitions are

@@ -1,0 +1,41 @@
+// events/streams.hpp — the kernel's random streams, one per (seed, run, purpose).
+//
+// Every run draws from independent streams keyed by (campaign seed, run number, purpose),
+// so changing how one purpose consumes numbers never shifts another, and run r gives the
+// same numbers whatever thread or order it runs in. Kernel-internal: a policy receives
+// the streams meant for it (RunContext::rng, sampling_rng), never the keys, so it cannot
+// regenerate the task field (§II: a load is known only once its task is done).
+//
+//   seqalloc::Rng loads = seqalloc::stream(seed, run, seqalloc::Purpose::task_load);
+#pragma once
+#include <cstdint>
+#include <seqalloc/random.hpp>
+
+namespace seqalloc {
+
+// Values are part of the reproducibility contract: never renumber.
+enum class Purpose : std::uint64_t {
+    task_load = 1,      // Gaussian task loads of the task field
+    leak = 2,           // which segments leak
+    policy = 3,         // exploration / tie-breaking inside a policy (RunContext::rng)
+    message_delay = 4,  // per-hop message delays
+    link_loss = 5,      // lost transmissions
+    training = 6,       // minibatch sampling, weight initialisation (TrainerHost::training_rng)
+    rollout = 7,        // lookahead sampling of unknown loads (RunContext::sampling_rng)
+    medium_access = 8,  // slotted ALOHA transmit decisions
+};
+
+constexpr std::uint64_t mix64(std::uint64_t x) noexcept {
+    std::uint64_t s = x;
+    return splitmix64(s);
+}
+
+// The stream for one (seed, run, purpose); the derivation is pinned by tests.
+constexpr Rng stream(std::uint64_t seed, std::uint64_t run, Purpose purpose) noexcept {
+    std::uint64_t k = mix64(seed);
+    k = mix64(k ^ (run * 0xd1342543de82ef95ULL + 1));
+    k = mix64(k ^ (static_cast<std::uint64_t>(purpose) * 0xa0761d6478bd642fULL));
+    return Rng(k);
+}
+
+}  // namespace seqalloc
