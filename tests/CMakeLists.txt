@@ -11,9 +11,11 @@ add_dependencies(seqalloc_test_main seqalloc_greedy)
 add_library(test_plugin_no_entry MODULE plugins/no_entry.cpp)
 add_library(test_plugin_bad_version MODULE plugins/bad_version.cpp)
 target_link_libraries(test_plugin_bad_version PRIVATE seqalloc_api)
+add_library(test_plugin_old_abi MODULE plugins/old_abi.cpp)
+target_link_libraries(test_plugin_old_abi PRIVATE seqalloc_api)
 seqalloc_add_policy(throws SOURCES plugins/throws.cpp)
 set(_test_plugin_dir ${CMAKE_BINARY_DIR}/test-plugins)
-set_target_properties(test_plugin_no_entry test_plugin_bad_version seqalloc_throws PROPERTIES
+set_target_properties(test_plugin_no_entry test_plugin_bad_version test_plugin_old_abi seqalloc_throws PROPERTIES
                       PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${_test_plugin_dir})
 
 seqalloc_add_test(test_bounds SOURCES test_bounds.cpp)
@@ -22,7 +24,8 @@ seqalloc_add_test(test_determinism SOURCES test_determinism.cpp)
 seqalloc_add_test(test_cli SOURCES test_cli.cpp LIBS SQLiteCpp SQLite::SQLite3 nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli PRIVATE SEQALLOC_TEST_BROKEN_PLUGIN_DIR="${_test_plugin_dir}"
                            SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(test_cli seqalloc test_plugin_no_entry test_plugin_bad_version seqalloc_throws)
+add_dependencies(test_cli seqalloc test_plugin_no_entry test_plugin_bad_version test_plugin_old_abi seqalloc_throws
+                 seqalloc_rollout seqalloc_dqn)
 
 # The out-of-tree example policy: configure and build it as a user would, then run it.
 add_test(NAME example_policy_out_of_tree

@@ -79,6 +79,19 @@ TEST_CASE("bad input: one line naming the field, exit 2, nothing in the database
         {"--policy " + kBroken + "/seqalloc_throws.so --policy-opt fail_create=1", "cannot create"},
         {"--policy " + kBroken + "/seqalloc_throws.so", "failed in run"},
         {"--policy-opt nokey", "KEY=VALUE"},
+        // Options are checked against the plugin's declaration before the policy exists.
+        {"--policy-opt bogus=1", "policy option greedy.bogus: unknown"},
+        {"--policy dqn --model nosuch.dqn --policy-opt epsilon=2", "dqn.epsilon = 2: must be a number in [0, 1]"},
+        {"--policy dqn --model nosuch.dqn --policy-opt lr=0.1", "dqn.lr: unknown"},  // a trainer option
+        {"--policy rollout --policy-opt samples=0", "rollout.samples = 0: must be a whole number in [1, 1000]"},
+        {"--policy rollout --policy-opt samples=2.5", "rollout.samples = 2.5"},
+        {"--policy rollout --policy-opt extend=yes", "rollout.extend = yes: must be 0, 1, true or false"},
+        {"--policy rollout --policy-opt score=fast", "one of reward, completion"},
+        {"--policy rollout --policy-opt frob=1", "greedy.frob: unknown"},
+        {"--policy rollout --policy-opt base.frob=1", "passed on by rollout"},
+        {"--policy rollout --base dqn --model nosuch.dqn --policy-opt epsilon=9", "dqn.epsilon = 9"},
+        {"--policy " + kBroken + "/seqalloc_throws.so --policy-opt after=-1", "throws.after = -1"},
+        {"--policy " + kBroken + "/seqalloc_throws.so --policy-opt after=0x10", "throws.after = 0x10"},
         {"--frobnicate 3", "frobnicate"},
     };
     for (const auto& c : cases) {
@@ -159,6 +172,58 @@ TEST_CASE("two processes with 1 and 2 threads store identical runs") {
         "WHERE x.trace_hash != y.trace_hash OR x.completion_time != y.completion_time OR x.wait_steps != y.wait_steps";
     CHECK(d.execAndGet(diff).getInt() == 0);
     CHECK(d.execAndGet("SELECT count(*) FROM run x JOIN other.run y USING (run_number)").getInt() == 60);
+}
+
+TEST_CASE("a campaign's policy options are checked against the declaration before anything runs") {
+    const fs::path db = scratch() / "camp.db";
+    for (const char* line : {"greedy.foo = 1", "rollout.samples = 0", "rollout.base.foo = 1"}) {
+        fs::remove(db);
+        const fs::path ini = scratch() / "camp.ini";
+        std::ofstream(ini) << "[campaign]\nname = c\nscenario = " << SEQALLOC_SOURCE_DIR << "/scenarios/case1.ini\npolicy = greedy, rollout\n"
+                           << "replications = 1\nsegments = 20\n" << line << "\n";
+        const Outcome o = cli("campaign " + ini.string() + " --db " + db.string() + " -q");
+        INFO(line << "\nstderr: " << o.err);
+        CHECK(o.code == 2);
+        CHECK(o.err.find("policy option") != std::string::npos);
+        CHECK(count_rows(db, "run") == 0);
+    }
+}
+
+TEST_CASE("train checks the trainer's options before it trains") {
+    const fs::path out = scratch() / "never.dqn";
+    for (const char* opt : {"lr=0", "gamma=1", "discount=sometimes", "batch=0", "bogus=1", "model=x"}) {
+        const Outcome o = cli(std::string("train --policy dqn --scenario scenarios/case1.ini --no-store --out ") +
+                              out.string() + " --policy-opt " + opt);
+        INFO(opt << "\nstderr: " << o.err);
+        CHECK(o.code == 2);
+        CHECK(o.err.find("policy option dqn.") != std::string::npos);
+        CHECK(!fs::exists(out));
+    }
+}
+
+TEST_CASE("policies --policy NAME lists the declared options") {
+    const Outcome d = cli("policies --policy dqn");
+    CHECK(d.code == 0);
+    CHECK(d.out.find("epsilon") != std::string::npos);
+    CHECK(d.out.find("a number in [0, 1]") != std::string::npos);
+    CHECK(d.out.find("experiences") != std::string::npos);
+    const Outcome g = cli("policies --policy greedy --json");
+    CHECK(g.code == 0);
+    const auto j = nlohmann::json::parse(g.out);
+    CHECK(j["name"] == "greedy");
+    CHECK(j["declares_options"] == true);
+    CHECK(j["options"].empty());
+    CHECK(cli("policies --policy nosuch").code == 2);
+}
+
+TEST_CASE("a plugin built before option declarations loads, and its options pass unchecked with a warning") {
+    const std::string plugin = kBroken + "/test_plugin_old_abi.so";
+    const Outcome o = cli("run --scenario scenarios/case1.ini --segments 30 --runs 1 --no-store --policy " + plugin +
+                          " --policy-opt anything=1");
+    INFO(o.err);
+    CHECK(o.code == 0);
+    CHECK(o.err.find("declares no options") != std::string::npos);
+    CHECK(cli("policies --policy " + plugin).out.find("declares no options") != std::string::npos);
 }
 
 TEST_CASE("every command has --help and policies lists greedy") {
