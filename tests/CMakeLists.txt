@@ -32,6 +32,9 @@ add_test(NAME example_policy_out_of_tree
          COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DWORK=${CMAKE_BINARY_DIR}/example-policy
                  -DCLI=$<TARGET_FILE:seqalloc> -P ${CMAKE_CURRENT_SOURCE_DIR}/example_policy.cmake)
 
+add_test(NAME docs_plugins_verbatim COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/doc_plugins.cmake)
+
 # Communication models (issue 5): self-contained, on seqalloc_comm only.
 seqalloc_add_test(test_comm_links SOURCES test_comm_links.cpp LIBS seqalloc_comm LABELS comm)
 seqalloc_add_test(test_comm_graph SOURCES test_comm_graph.cpp LIBS seqalloc_comm LABELS comm)

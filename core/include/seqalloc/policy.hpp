@@ -1,20 +1,18 @@
 // seqalloc/policy.hpp — the interface an allocation policy implements, and its plugin entry.
 //
 // A policy is a class derived from seqalloc::Policy, built into a shared library with
-// one exported entry point. The smallest complete plugin:
+// one exported entry point. The shape of every plugin (examples/lazy_policy/lazy.cpp is a
+// complete one, docs/plugins.md walks through it):
 //
-//   #include <seqalloc/policy.hpp>
-//   class Lazy final : public seqalloc::Policy {
+//   class Mine final : public seqalloc::Policy {
 //   public:
-//       explicit Lazy(const seqalloc::PolicyConfig&) {}
-//       void rank(const seqalloc::Observation& obs, seqalloc::ActionList& out) override {
-//           out.push_back({.forward = 0, .take_task = true});   // my own segment's task
-//           out.push_back({.forward = obs.reach(), .take_task = false});
-//       }
+//       static constexpr seqalloc::Option kOptions[] = {...};  // what --policy-opt accepts
+//       explicit Mine(const seqalloc::PolicyConfig& config);    // values already checked
+//       void rank(const seqalloc::Observation& obs, seqalloc::ActionList& out) override;
 //   };
-//   SEQALLOC_POLICY_PLUGIN(Lazy, "lazy", "1.0.0")
+//   SEQALLOC_POLICY_PLUGIN(Mine, "mine", "1.0.0")
 //
-// and in CMake: seqalloc_add_policy(lazy SOURCES lazy.cpp)
+// and in CMake: seqalloc_add_policy(mine SOURCES mine.cpp)
 #pragma once
 #include <cstddef>
 #include <cstdint>
