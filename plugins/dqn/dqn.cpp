@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <seqalloc/policy.hpp>
 #include <seqalloc/trainer.hpp>
@@ -240,6 +241,28 @@ void fill_batch(const Replay& replay, const TrainConfig& tc, Rng& rng, Batch& b)
     }
 }
 
+// The model file's header: what the network encodes and how it was trained (docs/dqn.md).
+std::map<std::string, std::string> model_header(const TrainConfig& tc, const ScenarioInfo& info, const PolicyConfig& cfg) {
+    return {{"format", "seqalloc-dqn"},
+            {"state", kStateDef},
+            {"actions", kActionDef},
+            {"k", std::to_string(info.reach)},
+            {"load_scale", std::to_string(info.mu_high)},
+            {"leak", std::to_string(tc.leak)},
+            {"gamma", std::to_string(tc.gamma)},
+            {"discount", tc.discount},
+            {"preset", tc.preset},
+            {"lr", std::to_string(tc.lr)},
+            {"batch", std::to_string(tc.batch)},
+            {"target_every", std::to_string(tc.target_every)},
+            {"reward_scale", std::to_string(tc.reward_scale)},
+            {"rounds", std::to_string(tc.rounds)},
+            {"epsilon", std::to_string(tc.epsilon)},
+            {"scenario", cfg.get("scenario_name", "?")},
+            {"scenario_hash", cfg.get("scenario_hash", "?")},
+            {"train_robots", std::to_string(info.robots)}};
+}
+
 int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& out_path) {
     const TrainConfig tc = config_from(cfg);
     const ScenarioInfo& info = host.scenario();
@@ -257,24 +280,7 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
     DoubleDqn learner(std::move(net), adam, tc.target_every);
 
     Model model;
-    model.header = {{"format", "seqalloc-dqn"},
-                    {"state", kStateDef},
-                    {"actions", kActionDef},
-                    {"k", std::to_string(k)},
-                    {"load_scale", std::to_string(info.mu_high)},
-                    {"leak", std::to_string(tc.leak)},
-                    {"gamma", std::to_string(tc.gamma)},
-                    {"discount", tc.discount},
-                    {"preset", tc.preset},
-                    {"lr", std::to_string(tc.lr)},
-                    {"batch", std::to_string(tc.batch)},
-                    {"target_every", std::to_string(tc.target_every)},
-                    {"reward_scale", std::to_string(tc.reward_scale)},
-                    {"rounds", std::to_string(tc.rounds)},
-                    {"epsilon", std::to_string(tc.epsilon)},
-                    {"scenario", cfg.get("scenario_name", "?")},
-                    {"scenario_hash", cfg.get("scenario_hash", "?")},
-                    {"train_robots", std::to_string(info.robots)}};
+    model.header = model_header(tc, info, cfg);
 
     Replay replay(tc.buffer);
     std::vector<Transition> fresh;
