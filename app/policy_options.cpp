@@ -13,7 +13,8 @@ void add_policy_options(po::options_description& desc) {
     desc.add_options()
         ("policy", po::value<std::string>()->value_name("P"), "policy plugin: a name (seqalloc policies) or a path to a .so")
         ("policy-opt", po::value<std::vector<std::string>>()->value_name("K=V")->composing(),
-         "an option for the policy, repeatable (e.g. --policy-opt model=m.bin)")
+         "an option for the policy, repeatable (e.g. --policy-opt model=m.bin); the keys and ranges "
+         "the plugin declares are listed by seqalloc policies --policy P")
         ("model", po::value<std::string>()->value_name("FILE"), "shorthand for --policy-opt model=FILE")
         ("base", po::value<std::string>()->value_name("P"), "shorthand for --policy-opt base=P (the rollout's base policy)");
 }
@@ -40,7 +41,7 @@ LoadedPolicy load_policy(const po::variables_map& vm, const char* key) {
     if (vm.count("base")) out.spec.config.values["base"] = vm["base"].as<std::string>();
     out.spec.config_text = join_options(out.spec.config.values);
     out.spec.library = out.library.get();
-    out.library->create(out.spec.config);  // fail now, not in a worker thread
+    out.library->create(out.spec.config);  // fail now (options, model), not in a worker thread
     return out;
 }
 
