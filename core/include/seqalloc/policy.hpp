@@ -41,7 +41,7 @@ class Host;  // services the kernel offers to policies (seqalloc/host.hpp)
 enum class OptionType : std::uint32_t {
     integer = 0,  // a whole number in [lo, hi]
     real = 1,     // a finite number in [lo, hi] (open ends by the flags)
-    boolean = 2,  // 0, 1, true or false; the policy reads it with get_bool
+    boolean = 2,  // 0, 1, true or false; read with PolicyConfig::boolean
     text = 3,     // any text
     path = 4,     // a file name
     choice = 5,   // one of `choices`, separated by '|'
@@ -53,6 +53,7 @@ inline constexpr std::uint32_t kOptionTrain = 2;     // read by the trainer (seq
 inline constexpr std::uint32_t kOptionLowOpen = 4;   // the range excludes lo
 inline constexpr std::uint32_t kOptionHighOpen = 8;  // the range excludes hi
 
+// Part of the plugin ABI (the descriptor points to an array of these): never reorder.
 struct Option {
     const char* name = nullptr;
     OptionType type = OptionType::text;
