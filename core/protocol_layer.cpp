@@ -13,6 +13,7 @@
 #include "events/comm/chain_protocol.hpp"
 #include "events/comm/channel.hpp"
 #include "events/comm/comm_graph.hpp"
+#include "events/streams.hpp"
 
 namespace seqalloc {
 
@@ -21,7 +22,7 @@ namespace {
 class ProtocolRounds final : public DecisionRounds {
 public:
     ProtocolRounds(const comm::CommConfig& c, RoundKernel k, std::uint64_t seed, std::uint64_t run, Policy* estimator)
-        : cfg_(c), channel_(c, k.info().robots, seed, run), access_(Rng::stream(seed, run, Purpose::medium_access)),
+        : cfg_(c), channel_(c, k.info().robots, seed, run), access_(stream(seed, run, Purpose::medium_access)),
           estimator_(estimator) {
         const auto n = k.robots().size();
         // Everyone starts knowing the start: every robot at segment 0, every task free.

@@ -11,24 +11,31 @@ add_dependencies(seqalloc_test_main seqalloc_greedy)
 add_library(test_plugin_no_entry MODULE plugins/no_entry.cpp)
 add_library(test_plugin_bad_version MODULE plugins/bad_version.cpp)
 target_link_libraries(test_plugin_bad_version PRIVATE seqalloc_api)
+add_library(test_plugin_old_abi MODULE plugins/old_abi.cpp)
+target_link_libraries(test_plugin_old_abi PRIVATE seqalloc_api)
 seqalloc_add_policy(throws SOURCES plugins/throws.cpp)
 seqalloc_add_policy(idle SOURCES plugins/idle.cpp)
 set(_test_plugin_dir ${CMAKE_BINARY_DIR}/test-plugins)
-set_target_properties(test_plugin_no_entry test_plugin_bad_version seqalloc_throws seqalloc_idle PROPERTIES
-                      PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${_test_plugin_dir})
+set_target_properties(test_plugin_no_entry test_plugin_bad_version test_plugin_old_abi seqalloc_throws seqalloc_idle
+                      PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${_test_plugin_dir})
 
 seqalloc_add_test(test_bounds SOURCES test_bounds.cpp)
 seqalloc_add_test(test_simulation SOURCES test_simulation.cpp)
+seqalloc_add_test(test_observation SOURCES test_observation.cpp)
 seqalloc_add_test(test_determinism SOURCES test_determinism.cpp)
 seqalloc_add_test(test_cli SOURCES test_cli.cpp LIBS SQLiteCpp SQLite::SQLite3 nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli PRIVATE SEQALLOC_TEST_BROKEN_PLUGIN_DIR="${_test_plugin_dir}"
                            SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(test_cli seqalloc test_plugin_no_entry test_plugin_bad_version seqalloc_throws seqalloc_idle)
+add_dependencies(test_cli seqalloc test_plugin_no_entry test_plugin_bad_version test_plugin_old_abi seqalloc_throws
+                 seqalloc_idle seqalloc_rollout seqalloc_dqn)
 
 # The out-of-tree example policy: configure and build it as a user would, then run it.
 add_test(NAME example_policy_out_of_tree
          COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DWORK=${CMAKE_BINARY_DIR}/example-policy
                  -DCLI=$<TARGET_FILE:seqalloc> -P ${CMAKE_CURRENT_SOURCE_DIR}/example_policy.cmake)
+
+add_test(NAME docs_plugins_verbatim COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/doc_plugins.cmake)
 
 # Communication models (issue 5): self-contained, on seqalloc_comm only.
 seqalloc_add_test(test_comm_links SOURCES test_comm_links.cpp LIBS seqalloc_comm LABELS comm)
@@ -59,6 +66,12 @@ endforeach()
 seqalloc_add_test(test_rollout SOURCES test_rollout.cpp)
 add_dependencies(test_rollout seqalloc_rollout seqalloc_greedy)
 seqalloc_add_test(test_protocol SOURCES test_protocol.cpp)
+# No policy can regenerate the hidden loads: an attacking plugin on the public API only.
+seqalloc_add_policy(peek SOURCES plugins/peek.cpp)
+set_target_properties(seqalloc_peek PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${_test_plugin_dir})
+seqalloc_add_test(test_peek SOURCES test_peek.cpp)
+target_compile_definitions(test_peek PRIVATE SEQALLOC_PEEK_PLUGIN="$<TARGET_FILE:seqalloc_peek>")
+add_dependencies(test_peek seqalloc_peek)
 add_dependencies(test_protocol seqalloc_rollout)
 
 seqalloc_add_test(test_report SOURCES test_report.cpp LIBS SQLiteCpp)
