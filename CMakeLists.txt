@@ -62,5 +62,5 @@ if(SEQALLOC_BUILD_BENCH)
 endif()
 
 install(TARGETS seqalloc RUNTIME DESTINATION bin)
-install(DIRECTORY core/include/seqalloc DESTINATION include)
+install(DIRECTORY include/seqalloc DESTINATION include)
 install(FILES cmake/seqalloc_policy.cmake DESTINATION lib/cmake/seqalloc)

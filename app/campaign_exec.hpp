@@ -13,9 +13,9 @@
 #include <utility>
 #include <vector>
 
-#include "core/batch_runner.hpp"
-#include "core/campaign.hpp"
-#include "core/lower_bounds.hpp"
+#include "core/runtime/batch_runner.hpp"
+#include "core/campaign/campaign.hpp"
+#include "core/kernel/lower_bounds.hpp"
 #include "results/campaign_store.hpp"
 #include "results/result_store.hpp"
 

@@ -5,8 +5,8 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli.hpp"
-#include "core/lower_bounds.hpp"
-#include "core/scenario_io.hpp"
+#include "core/kernel/lower_bounds.hpp"
+#include "core/config/scenario_io.hpp"
 
 namespace seqalloc::cli {
 

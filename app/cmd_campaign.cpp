@@ -15,7 +15,7 @@
 #include "app/cli.hpp"
 #include "results/merge.hpp"
 #include "app/policy_options.hpp"
-#include "core/scenario_io.hpp"
+#include "core/config/scenario_io.hpp"
 
 namespace seqalloc::cli {
 

@@ -2,7 +2,7 @@
 #include <iostream>
 
 #include "app/cli.hpp"
-#include "core/scenario_io.hpp"
+#include "core/config/scenario_io.hpp"
 
 namespace seqalloc::cli {
 

@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli.hpp"
-#include "core/plugin_loader.hpp"
+#include "core/runtime/plugin_loader.hpp"
 
 namespace seqalloc::cli {
 
@@ -24,9 +24,8 @@ int list_options(const std::string& spec, bool json) {
         all.push_back({{"name", o.name}, {"type", option_type_name(o.type)}, {"default", o.fallback ? o.fallback : ""},
                        {"range", option_range(o)}, {"use", uses(o)}, {"help", o.help ? o.help : ""}});
     if (json) {
-        std::cout << nlohmann::json{{"name", lib.name()}, {"version", lib.version()},
-                                    {"declares_options", lib.declares_options()}, {"options", all}}.dump()
-                  << "\n";
+        print_json({{"name", lib.name()}, {"version", lib.version()}, {"declares_options", lib.declares_options()},
+                    {"options", all}});
         return kExitOk;
     }
     std::cout << fmt::format("{} {} ({})\n", lib.name(), lib.version(), lib.path());
@@ -65,7 +64,7 @@ int cmd_policies(const std::vector<std::string>& args) {
         }
     }
     if (vm.count("json")) {
-        std::cout << all.dump() << "\n";
+        print_json(all);
         return kExitOk;
     }
     if (all.empty()) std::cout << "no policy plugins found in the plugin folders\n";

@@ -13,7 +13,7 @@
 #include "app/cli.hpp"
 #include "app/gnuplot.hpp"
 #include "app/report.hpp"
-#include "core/scenario.hpp"
+#include "core/config/scenario.hpp"
 
 namespace seqalloc::cli {
 

@@ -13,9 +13,9 @@
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
-#include "core/batch_runner.hpp"
-#include "core/lower_bounds.hpp"
-#include "core/scenario_io.hpp"
+#include "core/runtime/batch_runner.hpp"
+#include "core/kernel/lower_bounds.hpp"
+#include "core/config/scenario_io.hpp"
 #include "results/merge.hpp"
 #include "results/result_store.hpp"
 

@@ -1,7 +1,7 @@
 // seqalloc train — collect experience, train a learning policy offline, write its model.
 //
 // The training loop lives in the plugin (seqalloc/trainer.hpp); this command is its
-// host: it owns the simulator (core/experience.hpp), the greedy baseline, the progress
+// host: it owns the simulator (core/runtime/experience.hpp), the greedy baseline, the progress
 // line and the database (results/experience_store.hpp).
 #include <fmt/format.h>
 #include <unistd.h>
@@ -13,10 +13,10 @@
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
-#include "core/campaign.hpp"
-#include "core/experience.hpp"
-#include "core/scenario_io.hpp"
-#include "core/sha256.hpp"
+#include "core/campaign/campaign.hpp"
+#include "core/runtime/experience.hpp"
+#include "core/config/scenario_io.hpp"
+#include "core/config/sha256.hpp"
 #include "results/experience_store.hpp"
 #include "results/result_store.hpp"
 #include "seqalloc/trainer.hpp"
@@ -228,7 +228,7 @@ int cmd_train(const std::vector<std::string>& args) {
                             {"train_seconds", seconds},
                             {"db", store ? nlohmann::json(store->path()) : nlohmann::json(nullptr)},
                             {"model_id", model_id}};
-        std::cout << j.dump() << "\n";
+        print_json(j);
         return kExitOk;
     }
     std::cout << fmt::format("{}: trained {} on {} (seed {}) in {:.1f}s\n", out, lib.name(), def.name, def.seed, seconds)

@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "app/cli.hpp"
-#include "core/plugin_loader.hpp"
-#include "core/scenario.hpp"
+#include "core/runtime/plugin_loader.hpp"
+#include "core/config/scenario.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::cli;

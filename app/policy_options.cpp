@@ -2,8 +2,8 @@
 
 #include <fmt/format.h>
 
-#include "core/campaign.hpp"
-#include "core/scenario.hpp"
+#include "core/campaign/campaign.hpp"
+#include "core/config/scenario.hpp"
 
 namespace seqalloc::cli {
 

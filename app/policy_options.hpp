@@ -3,8 +3,8 @@
 #include <boost/program_options.hpp>
 #include <memory>
 
-#include "core/batch_runner.hpp"
-#include "core/plugin_loader.hpp"
+#include "core/runtime/batch_runner.hpp"
+#include "core/runtime/plugin_loader.hpp"
 
 namespace seqalloc {
 class ResultStore;

@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "app/gnuplot.hpp"
-#include "core/scenario.hpp"
+#include "core/config/scenario.hpp"
 #include "results/merge.hpp"
 #include "results/schema_sql.hpp"
 

@@ -2,9 +2,9 @@
 // one state, one batch-64 Double-DQN update, and a whole training (paper preset).
 #include <benchmark/benchmark.h>
 
-#include "core/experience.hpp"
-#include "core/plugin_loader.hpp"
-#include "core/scenario.hpp"
+#include "core/runtime/experience.hpp"
+#include "core/runtime/plugin_loader.hpp"
+#include "core/config/scenario.hpp"
 #include "nn/mlp.hpp"
 #include "seqalloc/trainer.hpp"
 

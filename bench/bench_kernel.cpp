@@ -2,10 +2,10 @@
 // Target (issue 2): >= 50,000 runs/s (<= 20 us a run) on one core of the 2-core machine.
 #include <benchmark/benchmark.h>
 
-#include "core/plugin_loader.hpp"
-#include "core/scenario.hpp"
-#include "core/simulation.hpp"
-#include "core/task_field.hpp"
+#include "core/runtime/plugin_loader.hpp"
+#include "core/config/scenario.hpp"
+#include "core/kernel/simulation.hpp"
+#include "core/kernel/task_field.hpp"
 #include "events/event_queue.hpp"
 
 using namespace seqalloc;

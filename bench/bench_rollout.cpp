@@ -13,11 +13,11 @@
 #include <seqalloc/host.hpp>
 #include <string>
 
-#include "core/host_impl.hpp"
-#include "core/plugin_loader.hpp"
-#include "core/scenario.hpp"
-#include "core/simulation.hpp"
-#include "core/task_field.hpp"
+#include "core/runtime/host_impl.hpp"
+#include "core/runtime/plugin_loader.hpp"
+#include "core/config/scenario.hpp"
+#include "core/kernel/simulation.hpp"
+#include "core/kernel/task_field.hpp"
 
 using namespace seqalloc;
 

@@ -1,15 +1,15 @@
 # seqalloc_add_policy(NAME SOURCES a.cpp ... [LIBS lib ...])
 #
 # Builds a policy plugin, seqalloc_<NAME>.so, against the public plugin API only
-# (core/include/seqalloc). Works in the seqalloc tree and out of it:
+# (include/seqalloc). Works in the seqalloc tree and out of it:
 #
 #   include(/path/to/seqalloc/cmake/seqalloc_policy.cmake)
 #   seqalloc_add_policy(mine SOURCES mine.cpp)
 #
 # then `seqalloc run --policy ./build/seqalloc_mine.so ...`.
 get_filename_component(_seqalloc_root "${CMAKE_CURRENT_LIST_DIR}/.." ABSOLUTE)
-if(EXISTS "${_seqalloc_root}/core/include/seqalloc/policy.hpp")
-  set(SEQALLOC_API_INCLUDE_DIR "${_seqalloc_root}/core/include" CACHE INTERNAL "")
+if(EXISTS "${_seqalloc_root}/include/seqalloc/policy.hpp")
+  set(SEQALLOC_API_INCLUDE_DIR "${_seqalloc_root}/include" CACHE INTERNAL "")
 elseif(EXISTS "${_seqalloc_root}/../../include/seqalloc/policy.hpp")
   get_filename_component(SEQALLOC_API_INCLUDE_DIR "${_seqalloc_root}/../../include" ABSOLUTE CACHE INTERNAL "")
 endif()

@@ -1,12 +1,36 @@
-# The simulation kernel. Internal headers are included as "core/...", "events/...";
-# the public plugin API as <seqalloc/...>.
-add_library(seqalloc_core STATIC
-  scenario.cpp scenario_io.cpp ini.cpp task_field.cpp lower_bounds.cpp simulation.cpp
-  plugin_loader.cpp batch_runner.cpp sha256.cpp host_impl.cpp decision_rounds.cpp protocol_layer.cpp
-  experience.cpp)
-target_include_directories(seqalloc_core PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/core/include)
-target_link_libraries(seqalloc_core PUBLIC seqalloc_api seqalloc_comm Boost::program_options fmt::fmt
-                      PRIVATE OpenSSL::Crypto ${CMAKE_DL_LIBS} Threads::Threads)
-seqalloc_warnings(seqalloc_core)
-# Campaign files (issue 6).
-target_sources(seqalloc_core PRIVATE campaign.cpp)
+# The kernel side of seqalloc, one static library per layer; a layer links only the ones
+# below it, so a wrong-way include fails to link:
+#
+#   kernel/    the discrete-event simulation, decision rounds, task field, lower bounds
+#   config/    scenarios (key tables, INI files, validation) and the SHA-256 of identities
+#   runtime/   the plugin loader, the host given to policies, the batch runner, training runs
+#   campaign/  campaign files: read, merge, plan, expand into runs
+#
+# Internal headers are included as "core/<layer>/...", "events/..."; the public plugin API
+# as <seqalloc/...> (include/seqalloc/).
+add_library(seqalloc_kernel STATIC
+  kernel/task_field.cpp kernel/lower_bounds.cpp kernel/simulation.cpp kernel/decision_rounds.cpp
+  kernel/protocol_layer.cpp)
+target_include_directories(seqalloc_kernel PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(seqalloc_kernel PUBLIC seqalloc_api seqalloc_comm fmt::fmt)
+
+add_library(seqalloc_config STATIC config/scenario.cpp config/scenario_io.cpp config/ini.cpp config/sha256.cpp)
+target_include_directories(seqalloc_config PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(seqalloc_config PUBLIC seqalloc_api seqalloc_comm Boost::program_options fmt::fmt
+                      PRIVATE OpenSSL::Crypto)
+
+add_library(seqalloc_runtime STATIC
+  runtime/plugin_loader.cpp runtime/host_impl.cpp runtime/batch_runner.cpp runtime/experience.cpp)
+target_link_libraries(seqalloc_runtime PUBLIC seqalloc_kernel seqalloc_config
+                      PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
+
+add_library(seqalloc_campaign STATIC campaign/campaign.cpp)
+target_link_libraries(seqalloc_campaign PUBLIC seqalloc_config)
+
+foreach(layer kernel config runtime campaign)
+  seqalloc_warnings(seqalloc_${layer})
+endforeach()
+
+# Everything above, for the CLI, the store, tests and benchmarks.
+add_library(seqalloc_core INTERFACE)
+target_link_libraries(seqalloc_core INTERFACE seqalloc_runtime seqalloc_campaign)

@@ -17,9 +17,9 @@
 #include <utility>
 #include <vector>
 
-#include "core/lower_bounds.hpp"
-#include "core/scenario.hpp"
-#include "core/simulation.hpp"
+#include "core/kernel/lower_bounds.hpp"
+#include "core/config/scenario.hpp"
+#include "core/kernel/simulation.hpp"
 
 namespace SQLite {
 class Database;

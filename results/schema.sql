@@ -57,7 +57,7 @@ CREATE TABLE IF NOT EXISTS scalar (
 -- primary key makes storing a run twice impossible; resuming fills in the missing keys.
 CREATE TABLE IF NOT EXISTS campaign_run (
     campaign_name TEXT NOT NULL,          -- the campaign file's name key
-    run_key       TEXT NOT NULL,          -- SHA-256 of the run identity (core/campaign.hpp)
+    run_key       TEXT NOT NULL,          -- SHA-256 of the run identity (core/campaign/campaign.hpp)
     run_id        INTEGER NOT NULL UNIQUE REFERENCES run(run_id),
     run_index     INTEGER NOT NULL,       -- position in the campaign's expansion
     experiment    TEXT NOT NULL,          -- the section that asked for the run

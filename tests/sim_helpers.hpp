@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "core/batch_runner.hpp"
-#include "core/host_impl.hpp"
-#include "core/plugin_loader.hpp"
-#include "core/simulation.hpp"
+#include "core/runtime/batch_runner.hpp"
+#include "core/runtime/host_impl.hpp"
+#include "core/runtime/plugin_loader.hpp"
+#include "core/kernel/simulation.hpp"
 
 namespace seqalloc::test {
 

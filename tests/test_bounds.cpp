@@ -3,8 +3,8 @@
 #include <cmath>
 #include <fmt/format.h>
 
-#include "core/lower_bounds.hpp"
-#include "core/scenario.hpp"
+#include "core/kernel/lower_bounds.hpp"
+#include "core/config/scenario.hpp"
 
 using namespace seqalloc;
 

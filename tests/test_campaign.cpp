@@ -18,8 +18,8 @@
 #include <thread>
 
 #include "cli_helpers.hpp"
-#include "core/campaign.hpp"
-#include "core/sha256.hpp"
+#include "core/campaign/campaign.hpp"
+#include "core/config/sha256.hpp"
 
 using namespace seqalloc;
 namespace fs = std::filesystem;

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "cli_helpers.hpp"
-#include "core/scenario_io.hpp"
+#include "core/config/scenario_io.hpp"
 
 namespace fs = std::filesystem;
 

@@ -2,8 +2,8 @@
 // determinism test: one trace hash per run, compared across worker counts).
 #include <catch2/catch.hpp>
 
-#include "core/batch_runner.hpp"
-#include "core/scenario.hpp"
+#include "core/runtime/batch_runner.hpp"
+#include "core/config/scenario.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;

@@ -5,13 +5,13 @@
 #include <fstream>
 #include <sstream>
 
-#include "core/batch_runner.hpp"
-#include "core/experience.hpp"
-#include "core/plugin_loader.hpp"
-#include "core/scenario.hpp"
-#include "core/sha256.hpp"
-#include "core/simulation.hpp"
-#include "core/task_field.hpp"
+#include "core/runtime/batch_runner.hpp"
+#include "core/runtime/experience.hpp"
+#include "core/runtime/plugin_loader.hpp"
+#include "core/config/scenario.hpp"
+#include "core/config/sha256.hpp"
+#include "core/kernel/simulation.hpp"
+#include "core/kernel/task_field.hpp"
 #include "encoder.hpp"
 #include "model.hpp"
 #include "seqalloc/trainer.hpp"

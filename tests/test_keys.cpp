@@ -5,7 +5,7 @@
 #include <set>
 #include <sstream>
 
-#include "core/scenario_io.hpp"
+#include "core/config/scenario_io.hpp"
 
 using namespace seqalloc;
 

@@ -4,8 +4,8 @@
 #include <seqalloc/observation.hpp>
 #include <vector>
 
-#include "core/decision_rounds.hpp"
-#include "core/scenario.hpp"
+#include "core/kernel/decision_rounds.hpp"
+#include "core/config/scenario.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;

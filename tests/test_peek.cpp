@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "core/scenario.hpp"
+#include "core/config/scenario.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;

@@ -1,9 +1,9 @@
 // The protocol layer in the kernel (issue 5): decisions on what arrived.
 #include <catch2/catch.hpp>
 
-#include "core/batch_runner.hpp"
-#include "core/scenario.hpp"
-#include "core/scenario_io.hpp"
+#include "core/runtime/batch_runner.hpp"
+#include "core/config/scenario.hpp"
+#include "core/config/scenario_io.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <seqalloc/random.hpp>
 
-#include "core/scenario.hpp"
+#include "core/config/scenario.hpp"
 #include "events/streams.hpp"
-#include "core/task_field.hpp"
+#include "core/kernel/task_field.hpp"
 
 using namespace seqalloc;
 

@@ -3,8 +3,8 @@
 #include <catch2/catch.hpp>
 #include <string>
 
-#include "core/batch_runner.hpp"
-#include "core/scenario.hpp"
+#include "core/runtime/batch_runner.hpp"
+#include "core/config/scenario.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;

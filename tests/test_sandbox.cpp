@@ -4,9 +4,9 @@
 #include <catch2/catch.hpp>
 #include <seqalloc/host.hpp>
 
-#include "core/batch_runner.hpp"
-#include "core/host_impl.hpp"
-#include "core/scenario.hpp"
+#include "core/runtime/batch_runner.hpp"
+#include "core/runtime/host_impl.hpp"
+#include "core/config/scenario.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;

@@ -24,7 +24,7 @@ namespace {
 
 using namespace seqalloc;
 
-// The kernel's draw of one task field (core/task_field.cpp), rebuilt from public parts.
+// The kernel's draw of one task field (core/kernel/task_field.cpp), rebuilt from public parts.
 std::vector<int> regenerate(const ScenarioInfo& info, Rng leak_rng, Rng load_rng, bool shared) {
     std::vector<int> loads(static_cast<std::size_t>(info.segments) + 1, 0);
     for (int s = 1; s <= info.segments; ++s) {

@@ -1,4 +1,4 @@
-// core/experience.hpp — host side of training: simulate with a behaviour policy and
+// core/runtime/experience.hpp — host side of training: simulate with a behaviour policy and
 // turn every decision into an SMDP transition (seqalloc/trainer.hpp, docs/dqn.md).
 //
 //   ExperienceCollector c(def, train_seed);
@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "core/host_impl.hpp"
-#include "core/scenario.hpp"
+#include "core/runtime/host_impl.hpp"
+#include "core/config/scenario.hpp"
 #include "seqalloc/trainer.hpp"
 
 namespace seqalloc {

@@ -1,4 +1,4 @@
-#include "core/scenario_io.hpp"
+#include "core/config/scenario_io.hpp"
 
 #include <fmt/format.h>
 
@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "core/ini.hpp"
+#include "core/config/ini.hpp"
 
 namespace seqalloc {
 

@@ -1,14 +1,14 @@
-// core/decision_rounds.hpp — who decides when, and on what information (internal).
+// core/kernel/decision_rounds.hpp — who decides when, and on what information (internal).
 //
-// The kernel (core/simulation.cpp) moves robots and completes tasks; when robots are free
+// The kernel (core/kernel/simulation.cpp) moves robots and completes tasks; when robots are free
 // it fires a decision_round event and hands it to its DecisionRounds, which decides for
 // them through the narrow RoundKernel view. Two implementations:
 //   ideal_rounds()     every free robot decides at once, rear first, on the true state
-//                      (§IV-A, Fig. 3: information simply arrives) — core/decision_rounds.cpp
+//                      (§IV-A, Fig. 3: information simply arrives) — core/kernel/decision_rounds.cpp
 //   protocol_rounds()  the information travels as messages of the chain or ALOHA protocol;
 //                      message_deliver events bring it, protocol_timer events let each robot
 //                      decide on what has been delivered (docs/protocols.md) —
-//                      core/protocol_layer.cpp
+//                      core/kernel/protocol_layer.cpp
 //
 //   sim.start(field, RunSetup{seed, run, &host, def.comm});     // picks the rounds of def.comm
 //   sandbox.restore(obs, sampled, ideal_rounds());              // a lookahead model: explicit
@@ -17,7 +17,7 @@
 #include <memory>
 #include <span>
 
-#include "core/simulation.hpp"
+#include "core/kernel/simulation.hpp"
 
 namespace seqalloc {
 

@@ -1,4 +1,4 @@
-// core/lower_bounds.hpp — the paper's lower bounds on the completion time (§III, §IV-A).
+// core/kernel/lower_bounds.hpp — the paper's lower bounds on the completion time (§III, §IV-A).
 //
 //   LowerBounds b = lower_bounds(def.info());
 //   b.ideal   // eq. (2): loads shared equally, connectivity relaxed

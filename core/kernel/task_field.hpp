@@ -1,4 +1,4 @@
-// core/task_field.hpp — the realised task loads of one run (hidden from policies).
+// core/kernel/task_field.hpp — the realised task loads of one run (hidden from policies).
 //
 // The field of run r depends only on (scenario, seed, r): leaks come from the
 // Purpose::leak stream and loads from Purpose::task_load, one draw each per segment

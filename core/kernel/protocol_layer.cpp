@@ -1,4 +1,4 @@
-// core/protocol_layer.cpp — decision rounds whose information travels as messages
+// core/kernel/protocol_layer.cpp — decision rounds whose information travels as messages
 // (docs/protocols.md). The message schedule of a round comes from the comm library
 // (events/comm/): who sends what to whom, when each hop is delivered or given up, and
 // when each robot decides. Here it becomes events: a message_deliver event hands its
@@ -8,7 +8,7 @@
 #include <cmath>
 #include <vector>
 
-#include "core/decision_rounds.hpp"
+#include "core/kernel/decision_rounds.hpp"
 #include "events/comm/aloha.hpp"
 #include "events/comm/chain_protocol.hpp"
 #include "events/comm/channel.hpp"

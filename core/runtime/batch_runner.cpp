@@ -1,4 +1,4 @@
-#include "core/batch_runner.hpp"
+#include "core/runtime/batch_runner.hpp"
 
 #include <fmt/format.h>
 
@@ -11,7 +11,7 @@
 #include <optional>
 #include <thread>
 
-#include "core/host_impl.hpp"
+#include "core/runtime/host_impl.hpp"
 
 namespace seqalloc {
 

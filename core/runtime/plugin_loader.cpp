@@ -1,4 +1,4 @@
-#include "core/plugin_loader.hpp"
+#include "core/runtime/plugin_loader.hpp"
 
 #include <dlfcn.h>
 #include <fmt/format.h>
@@ -15,8 +15,8 @@
 #include <mutex>
 #include <set>
 
-#include "core/scenario.hpp"
-#include "core/sha256.hpp"
+#include "core/config/scenario.hpp"
+#include "core/config/sha256.hpp"
 
 namespace fs = std::filesystem;
 

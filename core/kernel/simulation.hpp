@@ -1,4 +1,4 @@
-// core/simulation.hpp — the discrete-event kernel: one run of robots, tasks and a policy.
+// core/kernel/simulation.hpp — the discrete-event kernel: one run of robots, tasks and a policy.
 //
 //   Simulation sim(def.info());
 //   TaskField field; field.generate(def.info(), seed, run);
@@ -10,7 +10,7 @@
 // ends, a paused move resumes, a decision round. Nothing polls: a paused robot is woken
 // by the move of the robot that blocks it; idle time is skipped. Who decides when, and
 // on what information, is the business of the run's DecisionRounds
-// (core/decision_rounds.hpp): ideal, or a communication protocol; the kernel never asks which.
+// (core/kernel/decision_rounds.hpp): ideal, or a communication protocol; the kernel never asks which.
 //
 // The state is plain values (vectors and PODs) plus the rounds, which copy deeply, so a
 // Simulation copies cheaply: the rollout policy clones one as its lookahead model
@@ -25,7 +25,7 @@
 #include <vector>
 
 #include "events/streams.hpp"
-#include "core/task_field.hpp"
+#include "core/kernel/task_field.hpp"
 #include "events/comm/comm_config.hpp"
 #include "events/event_queue.hpp"
 #include "seqalloc/observation.hpp"
@@ -68,7 +68,7 @@ struct RunResult {
     CommStats comm;
 };
 
-class DecisionRounds;  // core/decision_rounds.hpp
+class DecisionRounds;  // core/kernel/decision_rounds.hpp
 class RoundKernel;
 class Simulation;
 
@@ -145,7 +145,7 @@ public:
     void set_time_cap(Tick cap) noexcept { time_cap_ = cap; }
 
 private:
-    friend class RoundKernel;  // the rounds' view of the kernel (core/decision_rounds.hpp)
+    friend class RoundKernel;  // the rounds' view of the kernel (core/kernel/decision_rounds.hpp)
 
     void reset(const TaskField& field);  // every robot at segment 0, every task free
     void clear_run(const TaskField& field, Tick start);  // counters, queue, derived state

@@ -1,4 +1,4 @@
-// core/scenario.hpp — a scenario definition, its key table and its checks.
+// core/config/scenario.hpp — a scenario definition, its key table and its checks.
 //
 //   ScenarioDef def = default_scenario();   // case 1 of Table II
 //   def.model.robots = 7;

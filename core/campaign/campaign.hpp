@@ -1,4 +1,4 @@
-// core/campaign.hpp — campaign files: fixed keys plus sweeps, expanded into numbered runs.
+// core/campaign/campaign.hpp — campaign files: fixed keys plus sweeps, expanded into numbered runs.
 //
 // A campaign file is INI (docs/campaigns.md):
 //
@@ -29,7 +29,7 @@
 #include <utility>
 #include <vector>
 
-#include "core/scenario.hpp"
+#include "core/config/scenario.hpp"
 
 namespace seqalloc {
 

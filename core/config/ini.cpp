@@ -1,4 +1,4 @@
-#include "core/ini.hpp"
+#include "core/config/ini.hpp"
 
 #include <fmt/format.h>
 

@@ -1,4 +1,4 @@
-#include "core/lower_bounds.hpp"
+#include "core/kernel/lower_bounds.hpp"
 
 #include <algorithm>
 

@@ -1,9 +1,9 @@
-#include "core/simulation.hpp"
+#include "core/kernel/simulation.hpp"
 
 #include <algorithm>
 #include <limits>
 
-#include "core/decision_rounds.hpp"
+#include "core/kernel/decision_rounds.hpp"
 
 namespace seqalloc {
 

@@ -1,4 +1,4 @@
-#include "core/task_field.hpp"
+#include "core/kernel/task_field.hpp"
 
 #include <cmath>
 

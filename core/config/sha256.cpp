@@ -1,4 +1,4 @@
-#include "core/sha256.hpp"
+#include "core/config/sha256.hpp"
 
 #include <fstream>
 #include <memory>

@@ -1,4 +1,4 @@
-// core/ini.hpp — the one INI reader of scenario and campaign files.
+// core/config/ini.hpp — the one INI reader of scenario and campaign files.
 //
 // `key = value` lines, `[section]` headers, comments (a line starting with `#` or `;`, or
 // ` #` after a value); every entry keeps its line so that errors can name it. A key given

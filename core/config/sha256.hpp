@@ -1,4 +1,4 @@
-// core/sha256.hpp — SHA-256 of strings and files through OpenSSL's EVP interface.
+// core/config/sha256.hpp — SHA-256 of strings and files through OpenSSL's EVP interface.
 #pragma once
 #include <string>
 

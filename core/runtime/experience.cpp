@@ -1,10 +1,10 @@
-#include "core/experience.hpp"
+#include "core/runtime/experience.hpp"
 
 #include <cmath>
 
-#include "core/host_impl.hpp"
-#include "core/simulation.hpp"
-#include "core/task_field.hpp"
+#include "core/runtime/host_impl.hpp"
+#include "core/kernel/simulation.hpp"
+#include "core/kernel/task_field.hpp"
 
 namespace seqalloc {
 

@@ -1,4 +1,4 @@
-// core/plugin_loader.hpp — finds and loads policy plugins (shared libraries).
+// core/runtime/plugin_loader.hpp — finds and loads policy plugins (shared libraries).
 //
 //   PolicyLibrary lib = PolicyLibrary::open("greedy");      // by name, from the plugin folder
 //   PolicyLibrary mine = PolicyLibrary::open("./libmine.so"); // by path

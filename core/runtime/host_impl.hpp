@@ -1,11 +1,11 @@
-// core/host_impl.hpp — the kernel's implementation of seqalloc::Host (seqalloc/host.hpp).
+// core/runtime/host_impl.hpp — the kernel's implementation of seqalloc::Host (seqalloc/host.hpp).
 //
 // One KernelHost per worker thread: sandboxes are Simulation copies, and policies a
 // plugin asks for come from a process-wide cache of loaded libraries.
 #pragma once
 #include <seqalloc/host.hpp>
 
-#include "core/simulation.hpp"
+#include "core/kernel/simulation.hpp"
 
 namespace seqalloc {
 

@@ -1,4 +1,4 @@
-#include "core/campaign.hpp"
+#include "core/campaign/campaign.hpp"
 
 #include <fmt/format.h>
 
@@ -9,9 +9,9 @@
 #include <set>
 #include <sstream>
 
-#include "core/ini.hpp"
-#include "core/scenario_io.hpp"
-#include "core/sha256.hpp"
+#include "core/config/ini.hpp"
+#include "core/config/scenario_io.hpp"
+#include "core/config/sha256.hpp"
 
 namespace seqalloc {
 

@@ -1,4 +1,4 @@
-// core/scenario_io.hpp — scenario keys on the command line and in INI scenario files.
+// core/config/scenario_io.hpp — scenario keys on the command line and in INI scenario files.
 //
 // The key tables (scenario_table(), comm::comm_keys()) give every key its flag, its help
 // line (help, range, default, unit) and its parser, so every key is a flag and every flag
@@ -11,7 +11,7 @@
 #include <boost/program_options.hpp>
 #include <string>
 
-#include "core/scenario.hpp"
+#include "core/config/scenario.hpp"
 
 namespace seqalloc {
 

@@ -1,11 +1,11 @@
-#include "core/scenario.hpp"
+#include "core/config/scenario.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <fmt/format.h>
 
-#include "core/sha256.hpp"
+#include "core/config/sha256.hpp"
 
 namespace seqalloc {
 

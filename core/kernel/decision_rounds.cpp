@@ -1,6 +1,6 @@
-// core/decision_rounds.cpp — ideal decision rounds (information simply arrives, §IV-A) and
+// core/kernel/decision_rounds.cpp — ideal decision rounds (information simply arrives, §IV-A) and
 // the deep-copying holder of a Simulation's rounds.
-#include "core/decision_rounds.hpp"
+#include "core/kernel/decision_rounds.hpp"
 
 #include <vector>
 

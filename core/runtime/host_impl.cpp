@@ -1,10 +1,10 @@
-#include "core/host_impl.hpp"
+#include "core/runtime/host_impl.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "core/decision_rounds.hpp"
-#include "core/plugin_loader.hpp"
+#include "core/kernel/decision_rounds.hpp"
+#include "core/runtime/plugin_loader.hpp"
 
 namespace seqalloc {
 
