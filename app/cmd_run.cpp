@@ -37,35 +37,6 @@ struct Stats {
 };
 }  // namespace
 
-void check_store_target(const std::string& path) {
-    if (path.empty()) throw InputError("--db: must name a file");
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) return;
-    if (!std::filesystem::is_regular_file(path, ec)) throw InputError(fmt::format("--db {}: not a regular file", path));
-    if (std::filesystem::file_size(path, ec) == 0) return;  // an empty file is an empty database
-    try {
-        {
-            // A database with no tables yet (another process may be creating it) is empty too.
-            SQLite::Database db(path, SQLite::OPEN_READONLY);
-            db.setBusyTimeout(10000);
-            if (db.execAndGet("SELECT count(*) FROM sqlite_master").getInt() == 0) return;
-        }
-        check_result_db(path);
-    } catch (const std::runtime_error& e) {
-        throw InputError(fmt::format("--db {}", e.what()));
-    }
-}
-
-std::unique_ptr<ResultStore> open_store(const std::string& path) {
-    try {
-        const auto parent = std::filesystem::path(path).parent_path();
-        if (!parent.empty()) std::filesystem::create_directories(parent);
-        return std::make_unique<ResultStore>(path);
-    } catch (const std::exception& e) {
-        throw InputError(fmt::format("--db {}: cannot open: {}", path, e.what()));
-    }
-}
-
 namespace {
 // Runs by how they ended (RunStatus order: ok, timeout, stalled).
 struct Tally {
@@ -126,15 +97,9 @@ void add_run_options(po::options_description& desc) {
     desc.add_options()
         ("runs", po::value<std::string>()->default_value("20"), "number of Monte Carlo runs")
         ("first-run", po::value<std::string>()->default_value("0"), "number of the first run (runs are first-run, first-run+1, ...)")
-        ("threads", po::value<std::string>()->default_value("1"), "worker threads (results do not depend on it)")
-        ("db", po::value<std::string>()->default_value("results/seqalloc.db"), "SQLite results database")
-        ("no-store", "simulate only; write nothing")
-        ("json", "print one JSON object instead of the text summary")
-        ("quiet,q", "no progress line");
-    add_policy_options(desc);
-    po::options_description scen("scenario (INI keys; flags override the file)");
-    add_scenario_options(scen);
-    desc.add(scen);
+        ("threads", po::value<std::string>()->default_value("1"), "worker threads (results do not depend on it)");
+    add_common_options(desc, "SQLite results database", "simulate only; write nothing",
+                       "scenario (INI keys; flags override the file)");
 }
 
 nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const Tally& t, std::size_t runs, int threads,

@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -102,9 +103,7 @@ private:
     std::uint64_t runs_ = 0;
 };
 
-}  // namespace
-
-int cmd_train(const std::vector<std::string>& args) {
+po::options_description train_options() {
     po::options_description desc("train options");
     desc.add_options()
         ("out", po::value<std::string>()->value_name("MODEL"), "model file to write (required)")
@@ -113,36 +112,26 @@ int cmd_train(const std::vector<std::string>& args) {
         ("preset", po::value<std::string>()->value_name("P"), "training preset of the plugin (dqn: paper | iterated)")
         ("from-policy", po::value<std::string>()->value_name("P"), "collect the experience with policy P instead of greedy (policy iteration: rollout)")
         ("base-model", po::value<std::string>()->value_name("MODEL"), "with --from-policy rollout: the DQN model of its base (base=dqn model=MODEL)")
-        ("from-opt", po::value<std::vector<std::string>>()->value_name("K=V")->composing(), "an option for --from-policy, repeatable")
-        ("db", po::value<std::string>()->default_value("results/seqalloc.db"), "SQLite database: the model row and every experience tuple")
-        ("no-store", "train only; write nothing but the model file")
-        ("json", "print one JSON object instead of the text summary")
-        ("quiet,q", "no progress line");
-    add_policy_options(desc);
-    po::options_description scen("scenario (INI keys; flags override the file; --seed is the training seed)");
-    add_scenario_options(scen);
-    desc.add(scen);
-    po::variables_map vm;
-    if (parse_or_help(args, desc, vm,
-                      "seqalloc train --policy dqn --scenario FILE [--experiences N] [--updates N] [--seed S] [--db F] --out MODEL [--json]",
-                      "Runs training simulations (run numbers 2^63 + i: never an evaluation run, which `seqalloc run`\n"
-                      "limits to < 2^62), first with the greedy baseline, hands every decision's transition to the\n"
-                      "plugin's trainer, and writes the trained model. Plugin options go in --policy-opt K=V\n"
-                      "(dqn: docs/dqn.md). The model and its experience tuples are stored in the database."))
-        return kExitOk;
+        ("from-opt", po::value<std::vector<std::string>>()->value_name("K=V")->composing(), "an option for --from-policy, repeatable");
+    add_common_options(desc, "SQLite database: the model row and every experience tuple",
+                       "train only; write nothing but the model file",
+                       "scenario (INI keys; flags override the file; --seed is the training seed)");
+    return desc;
+}
 
-    const ScenarioDef def = scenario_from(vm);
-    if (!vm.count("out")) throw InputError("--out MODEL is required");
-    const std::string out = vm["out"].as<std::string>();
-    const bool json = vm.count("json") != 0;
-    if (!vm.count("policy")) throw InputError("--policy is required (a trainable plugin, e.g. dqn; see seqalloc policies)");
-    const PolicyLibrary lib = PolicyLibrary::open(vm["policy"].as<std::string>());
+const seqalloc_trainer_v1& trainer_of(const PolicyLibrary& lib) {
     if (!lib.plugin().trainer)
         throw InputError(fmt::format("--policy {}: the plugin has no trainer (seqalloc policies marks trainable ones)", lib.name()));
     const seqalloc_trainer_v1& trainer = *lib.plugin().trainer;
     if (trainer.api_version != SEQALLOC_TRAINER_API_VERSION || trainer.struct_size < sizeof(seqalloc_trainer_v1) || !trainer.train)
         throw PluginError(fmt::format("policy plugin {}: trainer built for another trainer API; rebuild it", lib.path()));
+    return trainer;
+}
 
+// The trainer's options (checked against what the plugin declares), and in `text` what the
+// user gave, as stored with the model.
+PolicyConfig trainer_config(const po::variables_map& vm, const PolicyLibrary& lib, const ScenarioDef& def,
+                            std::string& text) {
     std::vector<std::string> opts;
     if (vm.count("policy-opt")) opts = vm["policy-opt"].as<std::vector<std::string>>();
     PolicyConfig cfg = parse_policy_opts(opts);
@@ -151,91 +140,167 @@ int cmd_train(const std::vector<std::string>& args) {
     if (vm.count("updates"))
         cfg.values["updates"] = std::to_string(parse_integer("updates", vm["updates"].as<std::string>(), 0, 1'000'000'000));
     if (vm.count("preset")) cfg.values["preset"] = vm["preset"].as<std::string>();
-    std::string config_text = join_options(cfg.values);
+    text = join_options(cfg.values);
     cfg = lib.checked(cfg, kOptionTrain);  // unknown keys, ranges: before anything runs
     cfg.values["scenario_name"] = def.name;
     cfg.values["scenario_hash"] = def.hash();
+    return cfg;
+}
 
-    const PolicyLibrary greedy_lib = PolicyLibrary::open(vm.count("from-policy") ? vm["from-policy"].as<std::string>() : "greedy");
-    PolicyConfig from_cfg;
-    if (vm.count("from-opt")) from_cfg = parse_policy_opts(vm["from-opt"].as<std::vector<std::string>>());
+// The policy that collects the experience: greedy, or --from-policy (policy iteration, Fig. 8;
+// docs/rollout.md), whose options are checked like any run's. Appends them to `text`.
+PolicyPtr behaviour_policy(const po::variables_map& vm, std::string& text) {
+    const bool from = vm.count("from-policy") != 0;
+    const PolicyLibrary& lib = PolicyLibrary::cached(from ? vm["from-policy"].as<std::string>() : "greedy");
+    PolicyConfig cfg;
+    if (vm.count("from-opt")) cfg = parse_policy_opts(vm["from-opt"].as<std::vector<std::string>>());
     if (vm.count("base-model")) {
-        if (!vm.count("from-policy")) throw InputError("--base-model needs --from-policy (e.g. rollout)");
-        from_cfg.values["model"] = vm["base-model"].as<std::string>();
-        if (!from_cfg.has("base")) from_cfg.values["base"] = "dqn";
+        if (!from) throw InputError("--base-model needs --from-policy (e.g. rollout)");
+        cfg.values["model"] = vm["base-model"].as<std::string>();
+        if (!cfg.has("base")) cfg.values["base"] = "dqn";
     }
-    // --from-policy (policy iteration, Fig. 8; docs/rollout.md): the behaviour policy that collects
-    // the experience in place of greedy (training runs offer a host: the rollout's sandboxes).
-    PolicyPtr behaviour = greedy_lib.create(from_cfg);
-    for (const auto& [k, v] : from_cfg.values) config_text += ";from." + k + "=" + v;
-    if (vm.count("from-policy")) config_text += ";from=" + greedy_lib.name();
-    std::unique_ptr<ResultStore> store;
-    if (!vm.count("no-store")) store = open_store(vm["db"].as<std::string>());
-    {
-        const auto parent = std::filesystem::path(out).parent_path();
-        if (!parent.empty()) std::filesystem::create_directories(parent);
-    }
+    for (const auto& [k, v] : cfg.values) text += ";from." + k + "=" + v;
+    if (from) text += ";from=" + lib.name();
+    return lib.create(lib.checked(cfg, kOptionRun));
+}
 
-    CliHost host(def, std::move(behaviour), !json && !vm.count("quiet"));
+// The model is written to `<out>.partial` and renamed when the trainer succeeds, so `out` is
+// never a half-written model. Checked (and the partial file created) before any training.
+std::string partial_model_path(const std::string& out) {
+    if (out.empty()) throw InputError("--out: must name a file");
+    std::error_code ec;
+    if (std::filesystem::is_directory(out, ec)) throw InputError(fmt::format("--out {}: is a folder; name the model file", out));
+    const auto parent = std::filesystem::path(out).parent_path();
+    if (!parent.empty()) {
+        std::filesystem::create_directories(parent, ec);
+        if (!std::filesystem::is_directory(parent, ec))
+            throw InputError(fmt::format("--out {}: cannot create the folder {}", out, parent.string()));
+    }
+    const std::string partial = out + ".partial";
+    if (!std::ofstream(partial, std::ios::binary | std::ios::trunc))
+        throw InputError(fmt::format("--out {}: cannot write {}", out, partial));
+    return partial;
+}
+
+struct Trained {
+    std::string sha256;
+    double seconds = 0;
+};
+
+Trained run_trainer(const seqalloc_trainer_v1& trainer, const PolicyLibrary& lib, CliHost& host, const PolicyConfig& cfg,
+                    const std::string& out) {
+    const std::string partial = partial_model_path(out);
     char err[512] = {0};
     const double t0 = now_seconds();
-    const int rc = trainer.train(&host, &cfg, out.c_str(), err, sizeof err);
-    const double seconds = now_seconds() - t0;
+    int rc = 1;
+    try {
+        rc = trainer.train(&host, &cfg, partial.c_str(), err, sizeof err);
+    } catch (...) {
+        std::filesystem::remove(partial);
+        throw;
+    }
+    Trained t{"", now_seconds() - t0};
     host.end_line();
     if (rc != 0) {
+        std::filesystem::remove(partial);
         if (rc == kExitInput) throw InputError(fmt::format("--policy {}: {}", lib.name(), err));
         throw std::runtime_error(fmt::format("trainer of {}: {}", lib.name(), err));
     }
-    const std::string sha = sha256_file_hex(out);
+    std::filesystem::rename(partial, out);
+    t.sha256 = sha256_file_hex(out);
+    return t;
+}
 
-    std::int64_t model_id = 0, campaign_id = 0;
-    if (store) {
-        auto tx = store->begin();
-        CampaignInfo info;
-        info.name = fmt::format("train {} {}", lib.name(), def.name);
-        info.kind = "train";
-        info.command_line = command_line();
-        if (vm.count("scenario")) info.source_text = read_file(vm["scenario"].as<std::string>());
-        campaign_id = store->add_campaign(info);
-        ExperienceStore xs(store->db());
-        ModelRecord m;
-        m.path = std::filesystem::absolute(out).string();
-        m.sha256 = sha;
-        m.policy = lib.name();
-        m.policy_version = lib.version();
-        m.policy_config = config_text;
-        m.scenario = def.name;
-        m.scenario_hash = def.hash();
-        m.seed = def.seed;
-        m.tuples = static_cast<std::int64_t>(host.recorded().size());
-        m.updates = host.updates();
-        m.train_seconds = seconds;
-        m.header = host.header();
-        model_id = xs.add_model(campaign_id, m);
-        xs.add_experience(model_id, def.seed, host.recorded());
-        tx.commit();
-    }
+// The model row and every experience tuple, in one transaction. Returns the model id.
+std::int64_t store_model(ResultStore& store, const po::variables_map& vm, const PolicyLibrary& lib, const ScenarioDef& def,
+                         const CliHost& host, const std::string& out, const Trained& t, const std::string& config_text) {
+    auto tx = store.begin();
+    CampaignInfo info;
+    info.name = fmt::format("train {} {}", lib.name(), def.name);
+    info.kind = "train";
+    info.command_line = command_line();
+    if (vm.count("scenario")) info.source_text = read_file(vm["scenario"].as<std::string>());
+    const std::int64_t campaign_id = store.add_campaign(info);
+    ExperienceStore xs(store.db());
+    ModelRecord m;
+    m.path = std::filesystem::absolute(out).string();
+    m.sha256 = t.sha256;
+    m.policy = lib.name();
+    m.policy_version = lib.version();
+    m.policy_config = config_text;
+    m.scenario = def.name;
+    m.scenario_hash = def.hash();
+    m.seed = def.seed;
+    m.tuples = static_cast<std::int64_t>(host.recorded().size());
+    m.updates = host.updates();
+    m.train_seconds = t.seconds;
+    m.header = host.header();
+    const std::int64_t model_id = xs.add_model(campaign_id, m);
+    xs.add_experience(model_id, def.seed, host.recorded());
+    tx.commit();
+    return model_id;
+}
+
+void print_trained(bool json, const PolicyLibrary& lib, const ScenarioDef& def, const CliHost& host, const std::string& out,
+                   const Trained& t, const ResultStore* store, std::int64_t model_id) {
     if (json) {
-        nlohmann::json j = {{"model", out},
-                            {"sha256", sha},
-                            {"policy", lib.name()},
-                            {"scenario", def.name},
-                            {"seed", def.seed},
-                            {"tuples", host.recorded().size()},
-                            {"training_runs", host.runs()},
-                            {"updates", host.updates()},
-                            {"final_loss", host.last_loss()},
-                            {"train_seconds", seconds},
-                            {"db", store ? nlohmann::json(store->path()) : nlohmann::json(nullptr)},
-                            {"model_id", model_id}};
-        print_json(j);
-        return kExitOk;
+        print_json({{"model", out},
+                    {"sha256", t.sha256},
+                    {"policy", lib.name()},
+                    {"scenario", def.name},
+                    {"seed", def.seed},
+                    {"tuples", host.recorded().size()},
+                    {"training_runs", host.runs()},
+                    {"updates", host.updates()},
+                    {"final_loss", host.last_loss()},
+                    {"train_seconds", t.seconds},
+                    {"db", store ? nlohmann::json(store->path()) : nlohmann::json(nullptr)},
+                    {"model_id", model_id}});
+        return;
     }
-    std::cout << fmt::format("{}: trained {} on {} (seed {}) in {:.1f}s\n", out, lib.name(), def.name, def.seed, seconds)
+    std::cout << fmt::format("{}: trained {} on {} (seed {}) in {:.1f}s\n", out, lib.name(), def.name, def.seed, t.seconds)
               << fmt::format("  tuples {} from {} training runs, {} updates, final loss {:.5f}\n", host.recorded().size(),
                              host.runs(), host.updates(), host.last_loss())
-              << fmt::format("  sha256 {}\n", sha);
+              << fmt::format("  sha256 {}\n", t.sha256);
     if (store) std::cout << fmt::format("  stored model {} and its tuples in {}\n", model_id, store->path());
+}
+
+}  // namespace
+
+int cmd_train(const std::vector<std::string>& args) {
+    const po::options_description desc = train_options();
+    po::variables_map vm;
+    if (parse_or_help(args, desc, vm,
+                      "seqalloc train --policy dqn --scenario FILE [--experiences N] [--updates N] [--seed S] [--db F] --out MODEL [--json]",
+                      "Runs training simulations (run numbers 2^63 + i: never an evaluation run, which `seqalloc run`\n"
+                      "limits to < 2^62), first with the greedy baseline, hands every decision's transition to the\n"
+                      "plugin's trainer, and writes the trained model (to MODEL.partial, renamed when training\n"
+                      "succeeds). Plugin options go in --policy-opt K=V (dqn: docs/dqn.md). The model and its\n"
+                      "experience tuples are stored in the database."))
+        return kExitOk;
+
+    const ScenarioDef def = scenario_from(vm);
+    if (!vm.count("out")) throw InputError("--out MODEL is required");
+    const std::string out = vm["out"].as<std::string>();
+    if (!vm.count("policy")) throw InputError("--policy is required (a trainable plugin, e.g. dqn; see seqalloc policies)");
+    const PolicyLibrary lib = PolicyLibrary::open(vm["policy"].as<std::string>());
+    const seqalloc_trainer_v1& trainer = trainer_of(lib);
+    std::string config_text;
+    const PolicyConfig cfg = trainer_config(vm, lib, def, config_text);
+    PolicyPtr behaviour = behaviour_policy(vm, config_text);
+    const bool store_it = !vm.count("no-store");
+    if (store_it) check_store_target(vm["db"].as<std::string>());
+
+    const bool json = vm.count("json") != 0;
+    CliHost host(def, std::move(behaviour), !json && !vm.count("quiet"));
+    const Trained t = run_trainer(trainer, lib, host, cfg, out);
+    std::unique_ptr<ResultStore> store;
+    std::int64_t model_id = 0;
+    if (store_it) {
+        store = open_store(vm["db"].as<std::string>());
+        model_id = store_model(*store, vm, lib, def, host, out, t, config_text);
+    }
+    print_trained(json, lib, def, host, out, t, store.get(), model_id);
     return kExitOk;
 }
 

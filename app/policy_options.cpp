@@ -1,9 +1,15 @@
 #include "app/policy_options.hpp"
 
+#include <SQLiteCpp/SQLiteCpp.h>
 #include <fmt/format.h>
+
+#include <filesystem>
 
 #include "core/campaign/campaign.hpp"
 #include "core/config/scenario.hpp"
+#include "core/config/scenario_io.hpp"
+#include "results/merge.hpp"
+#include "results/result_store.hpp"
 
 namespace seqalloc::cli {
 
@@ -30,6 +36,19 @@ PolicyConfig parse_policy_opts(const std::vector<std::string>& opts) {
     return c;
 }
 
+void add_common_options(po::options_description& desc, const char* db_help, const char* no_store_help,
+                        const char* scenario_title) {
+    desc.add_options()
+        ("db", po::value<std::string>()->default_value("results/seqalloc.db"), db_help)
+        ("no-store", no_store_help)
+        ("json", "print one JSON object instead of the text summary")
+        ("quiet,q", "no progress line");
+    add_policy_options(desc);
+    po::options_description scen(scenario_title);
+    add_scenario_options(scen);
+    desc.add(scen);
+}
+
 LoadedPolicy load_policy(const po::variables_map& vm, const char* key) {
     if (!vm.count(key)) throw InputError(fmt::format("--{} is required (see seqalloc policies)", key));
     LoadedPolicy out;
@@ -43,6 +62,35 @@ LoadedPolicy load_policy(const po::variables_map& vm, const char* key) {
     out.spec.library = out.library.get();
     out.library->create(out.spec.config);  // fail now (options, model), not in a worker thread
     return out;
+}
+
+void check_store_target(const std::string& path) {
+    if (path.empty()) throw InputError("--db: must name a file");
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) return;
+    if (!std::filesystem::is_regular_file(path, ec)) throw InputError(fmt::format("--db {}: not a regular file", path));
+    if (std::filesystem::file_size(path, ec) == 0) return;  // an empty file is an empty database
+    try {
+        {
+            // A database with no tables yet (another process may be creating it) is empty too.
+            SQLite::Database db(path, SQLite::OPEN_READONLY);
+            db.setBusyTimeout(10000);
+            if (db.execAndGet("SELECT count(*) FROM sqlite_master").getInt() == 0) return;
+        }
+        check_result_db(path);
+    } catch (const std::runtime_error& e) {
+        throw InputError(fmt::format("--db {}", e.what()));
+    }
+}
+
+std::unique_ptr<ResultStore> open_store(const std::string& path) {
+    try {
+        const auto parent = std::filesystem::path(path).parent_path();
+        if (!parent.empty()) std::filesystem::create_directories(parent);
+        return std::make_unique<ResultStore>(path);
+    } catch (const std::exception& e) {
+        throw InputError(fmt::format("--db {}: cannot open: {}", path, e.what()));
+    }
 }
 
 }  // namespace seqalloc::cli

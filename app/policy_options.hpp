@@ -1,4 +1,4 @@
-// app/policy_options.hpp — --policy, --policy-opt and --model, shared by every command.
+// app/policy_options.hpp — --policy, --policy-opt, --model and --db, shared by every command.
 #pragma once
 #include <boost/program_options.hpp>
 #include <memory>
@@ -11,6 +11,10 @@ class ResultStore;
 namespace cli {
 
 void add_policy_options(boost::program_options::options_description& desc);
+// What run and train share after their own options: --db (`db_help` says what it stores),
+// --no-store, --json, --quiet, the policy options and the scenario flags (group `scenario_title`).
+void add_common_options(boost::program_options::options_description& desc, const char* db_help, const char* no_store_help,
+                        const char* scenario_title);
 
 struct LoadedPolicy {
     std::unique_ptr<PolicyLibrary> library;

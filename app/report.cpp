@@ -110,11 +110,11 @@ void copy_scope(SQLite::Database& mem, const std::string& db_path, const std::st
 
 constexpr const char* kGroupsSql = R"sql(
 SELECT s.scenario, s.scenario_hash, s.policy, s.policy_config, s.robots, s.n, s.mean, s.sd,
-       bi.value, bg.value, bd.value,
+       bi.value AS ideal, bg.value AS greedy, bd.value AS dqn,
        (SELECT MAX(CAST(p.value AS INTEGER) / MAX(1, CAST(q.value AS INTEGER)))
           FROM run r JOIN run_param p ON p.run_id = r.run_id AND p.name = 'segments'
                      JOIN run_param q ON q.run_id = r.run_id AND q.name = 'high_every'
-         WHERE r.scenario_hash = s.scenario_hash)
+         WHERE r.scenario_hash = s.scenario_hash) AS high_tasks
 FROM summary s
 LEFT JOIN summary_bounds bi ON bi.bound = 'ideal' AND bi.scenario_hash = s.scenario_hash AND bi.scenario = s.scenario
      AND bi.policy = s.policy AND bi.policy_config = s.policy_config AND bi.robots = s.robots
@@ -123,6 +123,18 @@ LEFT JOIN summary_bounds bg ON bg.bound = 'greedy' AND bg.scenario_hash = s.scen
 LEFT JOIN summary_bounds bd ON bd.bound = 'dqn' AND bd.scenario_hash = s.scenario_hash AND bd.scenario = s.scenario
      AND bd.policy = s.policy AND bd.policy_config = s.policy_config AND bd.robots = s.robots
 )sql";
+// Where each column of kGroupsSql goes, by its name.
+constexpr std::pair<const char*, std::string ReportGroup::*> kTextColumns[] = {
+    {"scenario", &ReportGroup::scenario},
+    {"scenario_hash", &ReportGroup::scenario_hash},
+    {"policy", &ReportGroup::policy},
+    {"policy_config", &ReportGroup::policy_config}};
+constexpr std::pair<const char*, double ReportGroup::*> kRealColumns[] = {
+    {"mean", &ReportGroup::mean},
+    {"sd", &ReportGroup::sd},
+    {"ideal", &ReportGroup::ideal},
+    {"greedy", &ReportGroup::greedy},
+    {"dqn", &ReportGroup::dqn}};
 
 // Labels: the policy name, plus its options or its scenario's hash where two groups of one
 // scenario name and robot count would otherwise read alike.
@@ -153,18 +165,11 @@ std::vector<ReportGroup> load_report_groups(const std::string& db_path, const st
     std::vector<ReportGroup> out;
     while (q.executeStep()) {
         ReportGroup g;
-        g.scenario = q.getColumn(0).getString();
-        g.scenario_hash = q.getColumn(1).getString();
-        g.policy = q.getColumn(2).getString();
-        g.policy_config = q.getColumn(3).getString();
-        g.robots = q.getColumn(4).getInt();
-        g.n = q.getColumn(5).getInt64();
-        g.mean = q.getColumn(6).getDouble();
-        g.sd = q.getColumn(7).getDouble();
-        g.ideal = q.getColumn(8).getDouble();
-        g.greedy = q.getColumn(9).getDouble();
-        g.dqn = q.getColumn(10).getDouble();
-        g.high_tasks = q.getColumn(11).getInt();
+        for (const auto& [column, member] : kTextColumns) g.*member = q.getColumn(column).getString();
+        for (const auto& [column, member] : kRealColumns) g.*member = q.getColumn(column).getDouble();
+        g.robots = q.getColumn("robots").getInt();
+        g.n = q.getColumn("n").getInt64();
+        g.high_tasks = q.getColumn("high_tasks").getInt();
         out.push_back(std::move(g));
     }
     std::sort(out.begin(), out.end(), [](const ReportGroup& a, const ReportGroup& b) {

@@ -204,6 +204,35 @@ TEST_CASE("train checks the trainer's options before it trains") {
     }
 }
 
+TEST_CASE("train checks --out, the behaviour policy's options and --db before it trains") {
+    const fs::path d = scratch() / "train-out";
+    fs::create_directories(d);
+    const std::string base = "train --policy dqn --scenario scenarios/case1.ini --experiences 300 --updates 50 -q ";
+    struct Case {
+        std::string args, says;
+    } cases[] = {
+        {"--no-store --out " + d.string(), "is a folder"},
+        {"--no-store --out /proc/none/m.dqn", "cannot create the folder"},
+        {"--no-store --out " + (d / "m.dqn").string() + " --from-policy rollout --from-opt bogus=1", "greedy.bogus"},
+        {"--no-store --out " + (d / "m.dqn").string() + " --from-policy greedy --from-opt bogus=1", "greedy.bogus"},
+        {"--db " + d.string() + " --out " + (d / "m.dqn").string(), "--db"},
+    };
+    for (const Case& c : cases) {
+        const Outcome o = cli(base + c.args);
+        INFO(c.args << "\nstderr: " << o.err);
+        CHECK(o.code == 2);
+        CHECK(o.err.find(c.says) != std::string::npos);
+        CHECK(!fs::exists(d / "m.dqn"));
+        CHECK(!fs::exists(d / "m.dqn.partial"));
+    }
+    // A good run leaves the model and no partial file.
+    const Outcome ok = cli(base + "--no-store --out " + (d / "sub" / "m.dqn").string());
+    CHECK(ok.code == 0);
+    CHECK(fs::exists(d / "sub" / "m.dqn"));
+    CHECK(!fs::exists(d / "sub" / "m.dqn.partial"));
+    fs::remove_all(d);
+}
+
 TEST_CASE("policies --policy NAME lists the declared options") {
     const Outcome d = cli("policies --policy dqn");
     CHECK(d.code == 0);

@@ -1,6 +1,7 @@
 #include "core/kernel/simulation.hpp"
 
 #include <algorithm>
+#include <iterator>
 #include <limits>
 
 #include "core/kernel/decision_rounds.hpp"
@@ -8,12 +9,9 @@
 namespace seqalloc {
 
 const char* to_string(RunStatus s) noexcept {
-    switch (s) {
-        case RunStatus::ok: return "ok";
-        case RunStatus::timeout: return "timeout";
-        case RunStatus::stalled: return "stalled";
-    }
-    return "unknown";
+    constexpr const char* kNames[] = {"ok", "timeout", "stalled"};  // indexed by the value
+    const auto i = static_cast<std::size_t>(s);
+    return i < std::size(kNames) ? kNames[i] : "unknown";
 }
 
 Simulation::Simulation(const ScenarioInfo& info) : info_(info) {}

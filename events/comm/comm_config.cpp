@@ -2,36 +2,27 @@
 #include "events/comm/comm_config.hpp"
 
 #include <cmath>
+#include <iterator>
 #include <span>
 
 #include "events/comm/channel.hpp"
 
 namespace seqalloc::comm {
 
-const char* to_string(CommMode m) noexcept {
-    switch (m) {
-        case CommMode::ideal: return "ideal";
-        case CommMode::chain: return "chain";
-        case CommMode::aloha: return "aloha";
-    }
-    return "?";
+// Each enum's names, indexed by its value (the enums count 0, 1, 2, ...).
+constexpr const char* kModeNames[] = {"ideal", "chain", "aloha"};
+constexpr const char* kLossNames[] = {"none", "bernoulli", "gilbert"};
+constexpr const char* kDelayNames[] = {"constant", "exponential", "uniform"};
+
+template <class E, std::size_t N>
+const char* name_of(E value, const char* const (&names)[N]) noexcept {
+    const auto i = static_cast<std::size_t>(value);
+    return i < N ? names[i] : "?";
 }
-const char* to_string(LossModel m) noexcept {
-    switch (m) {
-        case LossModel::none: return "none";
-        case LossModel::bernoulli: return "bernoulli";
-        case LossModel::gilbert: return "gilbert";
-    }
-    return "?";
-}
-const char* to_string(DelayDist d) noexcept {
-    switch (d) {
-        case DelayDist::constant: return "constant";
-        case DelayDist::exponential: return "exponential";
-        case DelayDist::uniform: return "uniform";
-    }
-    return "?";
-}
+
+const char* to_string(CommMode m) noexcept { return name_of(m, kModeNames); }
+const char* to_string(LossModel m) noexcept { return name_of(m, kLossNames); }
+const char* to_string(DelayDist d) noexcept { return name_of(d, kDelayNames); }
 
 Tick steps_to_ticks(double steps) noexcept {
     return static_cast<Tick>(std::llround(steps * static_cast<double>(kTicksPerStep)));
@@ -40,6 +31,8 @@ Tick steps_to_ticks(double steps) noexcept {
 constexpr CommMode kModes[] = {CommMode::ideal, CommMode::chain, CommMode::aloha};
 constexpr LossModel kLossModels[] = {LossModel::none, LossModel::bernoulli, LossModel::gilbert};
 constexpr DelayDist kDelayDists[] = {DelayDist::constant, DelayDist::exponential, DelayDist::uniform};
+static_assert(std::size(kModes) == std::size(kModeNames) && std::size(kLossModels) == std::size(kLossNames) &&
+              std::size(kDelayDists) == std::size(kDelayNames));
 // Found by keys::choice next to the enums: the names a choice key accepts.
 constexpr std::span<const CommMode> all_values(CommMode) noexcept { return kModes; }
 constexpr std::span<const LossModel> all_values(LossModel) noexcept { return kLossModels; }

@@ -263,21 +263,35 @@ std::map<std::string, std::string> model_header(const TrainConfig& tc, const Sce
             {"train_robots", std::to_string(info.robots)}};
 }
 
-int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& out_path) {
-    const TrainConfig tc = config_from(cfg);
-    const ScenarioInfo& info = host.scenario();
-    const int k = info.reach;
-    Fig7Encoder enc(k, info.mu_high);
+// The online network (the Fig. 7 state in, one Q-value per action out: 2(k+1)),
+// initialised from the trainer's stream, and its Double DQN learner.
+DoubleDqn make_learner(const TrainConfig& tc, const Fig7Encoder& enc, int k, Rng& rng) {
     std::vector<int> sizes{enc.size()};
     sizes.insert(sizes.end(), tc.hidden.begin(), tc.hidden.end());
     sizes.push_back(2 * (k + 1));
-
-    Rng rng = host.training_rng();
     Mlp net(sizes, tc.leak);
     net.init(rng);
     AdamConfig adam;
     adam.lr = static_cast<float>(tc.lr);
-    DoubleDqn learner(std::move(net), adam, tc.target_every);
+    return DoubleDqn(std::move(net), adam, tc.target_every);
+}
+
+Batch make_batch(int state_size, int n) {
+    Batch batch;
+    batch.s.resize(state_size, n);
+    batch.s2.resize(state_size, n);
+    batch.a.resize(static_cast<std::size_t>(n));
+    batch.r.resize(static_cast<std::size_t>(n));
+    batch.disc.resize(static_cast<std::size_t>(n));
+    return batch;
+}
+
+int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& out_path) {
+    const TrainConfig tc = config_from(cfg);
+    const ScenarioInfo& info = host.scenario();
+    Fig7Encoder enc(info.reach, info.mu_high);
+    Rng rng = host.training_rng();
+    DoubleDqn learner = make_learner(tc, enc, info.reach, rng);
 
     Model model;
     model.header = model_header(tc, info, cfg);
@@ -291,13 +305,7 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
              " training runs (greedy mean " + std::to_string(g.mean_completion) + " steps)");
     replay.add(std::move(fresh));
 
-    Batch batch;
-    batch.s.resize(enc.size(), tc.batch);
-    batch.s2.resize(enc.size(), tc.batch);
-    batch.a.resize(static_cast<std::size_t>(tc.batch));
-    batch.r.resize(static_cast<std::size_t>(tc.batch));
-    batch.disc.resize(static_cast<std::size_t>(tc.batch));
-
+    Batch batch = make_batch(enc.size(), tc.batch);
     const int phases = tc.rounds + 1;
     std::int64_t done = 0;
     double loss_avg = 0;

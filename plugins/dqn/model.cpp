@@ -1,5 +1,6 @@
 #include "model.hpp"
 
+#include <charconv>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -27,14 +28,11 @@ std::vector<int> parse_layers(const std::string& text, const std::string& what) 
     std::stringstream ss(text);
     std::string item;
     while (std::getline(ss, item, ',')) {
-        std::size_t used = 0;
         int v = 0;
-        try {
-            v = std::stoi(item, &used);
-        } catch (const std::exception&) {
-            used = 0;
-        }
-        if (used != item.size() || v <= 0 || v > 65536) throw std::runtime_error(what + ": bad layer shape '" + text + "'");
+        const char* end = item.data() + item.size();
+        const auto [stop, ec] = std::from_chars(item.data(), end, v);
+        if (ec != std::errc() || stop != end || v <= 0 || v > 65536)
+            throw std::runtime_error(what + ": bad layer shape '" + text + "'");
         out.push_back(v);
     }
     if (out.size() < 2) throw std::runtime_error(what + ": bad layer shape '" + text + "'");
