@@ -5,7 +5,7 @@ set_target_properties(seqalloc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINAR
 seqalloc_warnings(seqalloc)
 # The CLI loads plugins at run time; build them with it.
 add_dependencies(seqalloc seqalloc_greedy seqalloc_dqn)
-# Campaigns, merge, report (issue 6); the MPI launcher only when MPI is found.
+# Campaigns, merge, report; the MPI launcher only when MPI is found.
 target_sources(seqalloc PRIVATE campaign_exec.cpp cmd_campaign.cpp cmd_merge.cpp cmd_report.cpp report.cpp gnuplot.cpp)
 target_link_libraries(seqalloc PRIVATE SQLiteCpp)
 set(MPI_CXX_SKIP_MPICXX ON)

@@ -4,12 +4,12 @@ target_compile_definitions(bench_kernel PRIVATE SEQALLOC_BENCH_PLUGIN_DIR="${SEQ
 add_dependencies(bench_kernel seqalloc_greedy)
 seqalloc_warnings(bench_kernel)
 
-# Communication protocols (issue 5): round latency vs n_r, ALOHA throughput.
+# Communication protocols: round latency vs n_r, ALOHA throughput.
 add_executable(bench_comm bench_comm.cpp)
 target_link_libraries(bench_comm PRIVATE seqalloc_comm benchmark::benchmark)
 seqalloc_warnings(bench_comm)
 
-# Rollout policy (issue 4): sandbox/clone cost, decision time vs n_r and k.
+# Rollout policy: sandbox/clone cost, decision time vs n_r and k.
 add_executable(bench_rollout bench_rollout.cpp)
 target_link_libraries(bench_rollout PRIVATE seqalloc_core benchmark::benchmark)
 target_compile_definitions(bench_rollout PRIVATE SEQALLOC_BENCH_PLUGIN_DIR="${SEQALLOC_PLUGIN_OUTPUT_DIR}")

@@ -1,5 +1,5 @@
 // bench_kernel — greedy runs per second on case 1, one thread, simulation alone.
-// Target (issue 2): >= 50,000 runs/s (<= 20 us a run) on one core of the 2-core machine.
+// Target: >= 50,000 runs/s (<= 20 us a run) on one core of the 2-core machine.
 #include <benchmark/benchmark.h>
 
 #include "core/runtime/plugin_loader.hpp"

@@ -17,9 +17,9 @@
 namespace seqalloc {
 
 // Types and their priorities at one tick: completions and arrivals first, so a decision
-// round sees every robot that became free at this tick. New event types (message send
-// and delivery, issue 5) take a priority here and a handler in the simulation; the
-// queue itself does not change.
+// round sees every robot that became free at this tick; message deliveries (the chain
+// protocol of §IV-C, Fig. 6) before the round that reads them. A new event type takes a
+// priority here and a handler in the simulation; the queue itself does not change.
 enum class EventType : std::uint8_t {
     task_complete = 0,
     hop_arrive = 1,

@@ -17,5 +17,5 @@ add_dependencies(seqalloc_results seqalloc_build_info)
 target_include_directories(seqalloc_results PUBLIC ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(seqalloc_results PUBLIC seqalloc_core PRIVATE SQLiteCpp SQLite::SQLite3 fmt::fmt)
 seqalloc_warnings(seqalloc_results)
-# Campaign bookkeeping, merge and report (issue 6).
+# Campaign bookkeeping, merge and report.
 target_sources(seqalloc_results PRIVATE campaign_store.cpp merge.cpp)

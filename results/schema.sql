@@ -53,7 +53,7 @@ CREATE TABLE IF NOT EXISTS scalar (
     value  REAL NOT NULL,
     PRIMARY KEY (run_id, name)
 ) WITHOUT ROWID;
--- Campaign bookkeeping (issue 6): which stored run answers which run of a campaign. The
+-- Campaign bookkeeping: which stored run answers which run of a campaign. The
 -- primary key makes storing a run twice impossible; resuming fills in the missing keys.
 CREATE TABLE IF NOT EXISTS campaign_run (
     campaign_name TEXT NOT NULL,          -- the campaign file's name key

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The policy comparison of docs/results.md (issues 3 and 4), from scratch:
+# The policy comparison of docs/results.md (greedy, DQN, rollout), from scratch:
 # trains one DQN per case (paper and iterated presets, 5 robots, training seed 1), then
 # runs greedy, DQN, DQN + rollout and greedy + rollout (paper defaults, and a longer
 # lookahead m = 32 with 4 samples) on evaluation runs 0..19 of seed 1 for cases 1-4

@@ -37,13 +37,13 @@ add_test(NAME example_policy_out_of_tree
 add_test(NAME docs_plugins_verbatim COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
          -P ${CMAKE_CURRENT_SOURCE_DIR}/doc_plugins.cmake)
 
-# Communication models (issue 5): self-contained, on seqalloc_comm only.
+# Communication models: self-contained, on seqalloc_comm only.
 seqalloc_add_test(test_comm_links SOURCES test_comm_links.cpp LIBS seqalloc_comm LABELS comm)
 seqalloc_add_test(test_comm_graph SOURCES test_comm_graph.cpp LIBS seqalloc_comm LABELS comm)
 seqalloc_add_test(test_comm_chain SOURCES test_comm_chain.cpp LIBS seqalloc_comm LABELS comm)
 seqalloc_add_test(test_comm_aloha SOURCES test_comm_aloha.cpp LIBS seqalloc_comm LABELS comm)
 seqalloc_add_test(test_sandbox SOURCES test_sandbox.cpp)
-# Campaigns, merge, resume, report (issue 6). The CLI tests run build/seqalloc.
+# Campaigns, merge, resume, report. The CLI tests run build/seqalloc.
 seqalloc_add_test(test_campaign SOURCES test_campaign.cpp LIBS SQLiteCpp)
 target_compile_definitions(test_campaign PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_campaign seqalloc)
@@ -54,7 +54,7 @@ if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
            $<TARGET_FILE:seqalloc> ${PROJECT_SOURCE_DIR}/scenarios/case1.ini)
 endif()
 
-# DQN plugin (issue 3).
+# DQN plugin.
 foreach(_t test_dqn_nn test_dqn_policy)
   seqalloc_add_test(${_t} SOURCES ${_t}.cpp LIBS seqalloc_dqn_nn)
   target_compile_definitions(${_t} PRIVATE SEQALLOC_DQN_PLUGIN="$<TARGET_FILE:seqalloc_dqn>"
@@ -62,7 +62,7 @@ foreach(_t test_dqn_nn test_dqn_policy)
   add_dependencies(${_t} seqalloc_dqn seqalloc_greedy)
 endforeach()
 
-# Rollout plugin (issue 4).
+# Rollout plugin.
 seqalloc_add_test(test_rollout SOURCES test_rollout.cpp)
 add_dependencies(test_rollout seqalloc_rollout seqalloc_greedy)
 seqalloc_add_test(test_protocol SOURCES test_protocol.cpp)

@@ -1,4 +1,4 @@
-// Campaigns (issue 6): sweep expansion, shard partition, and — through the real CLI —
+// Campaigns: sweep expansion, shard partition, and — through the real CLI —
 // merge equality, resume after SIGKILL, and the report's figures.
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <fmt/format.h>

@@ -1,4 +1,4 @@
-// The protocol layer in the kernel (issue 5): decisions on what arrived.
+// The protocol layer in the kernel (§V-B, Figs. 3, 6): decisions on what arrived.
 #include <catch2/catch.hpp>
 
 #include "core/runtime/batch_runner.hpp"

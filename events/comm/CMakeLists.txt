@@ -1,4 +1,4 @@
-# seqalloc_comm: the self-contained communication models of issue 5 (links, loss, delay,
+# seqalloc_comm: the self-contained communication models (links, loss, delay,
 # communication graph, chain protocols, slotted ALOHA). Depends only on the public API
 # headers (seqalloc/types.hpp, random.hpp, observation.hpp), the header-only key table
 # (events/key_table.hpp, with fmt) and header-only Boost.Graph,

@@ -124,7 +124,7 @@ struct ChainRound {
     bool knows_action(int r, int s) const noexcept { return action_known[idx(r, s)] != 0; }
     bool expects_state(int r, int s) const noexcept { return state_expected[idx(r, s)] != 0; }
     // Decisions taken without some expected fresh state, or without some earlier
-    // decider's action: the "stale" decisions of the figures.
+    // decider's action: the "stale" decisions of docs/protocols.md.
     int stale_decisions() const noexcept;
 
 private:

@@ -1,4 +1,4 @@
--- Chain-protocol round latency against the robot count (issue 5; linear in n_r).
+-- Chain-protocol round latency against the robot count (linear in n_r: the delay §V-B.2 warns of).
 -- Run: sqlite3 -markdown results/chain.db < results/queries/chain_latency.sql
 SELECT r.robots,
        count(*) AS n,

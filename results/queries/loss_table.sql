@@ -1,4 +1,4 @@
--- Completion time against link loss (issue 5): one row per policy and loss rate, with the
+-- Completion time against link loss: one row per policy and loss rate, with the
 -- protocol's own figures. Run: sqlite3 -markdown results/loss.db < results/queries/loss_table.sql
 SELECT r.policy,
        p.value                                        AS loss_rate,

@@ -1,5 +1,5 @@
 -- Greedy, DQN, DQN + rollout, greedy + rollout per scenario and robot count, with the gap to
--- the three lower bounds (issues 3 and 4). One row per policy configuration; the label names
+-- the three lower bounds (eqs. 2, 3, 13). One row per policy configuration; the label names
 -- the base and the preset. Run: sqlite3 -markdown results/policies/policies.db < results/queries/policy_table.sql
 WITH labelled AS (
     SELECT r.*,
