@@ -24,7 +24,7 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
     p.shard = shard;
     const Campaign& c = p.campaign;
 
-    std::map<std::string, int> lib_index;  // policy as written -> index, -1 when missing
+    std::map<std::string, int> lib_index;   // policy as written -> index, -1 when missing
     std::map<std::string, int> scen_index;  // params text -> index
     std::map<std::pair<int, std::string>, int> spec_index;
     for (const CampaignPoint& pt : c.points) {
@@ -46,13 +46,15 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
         if (lit == lib_index.end()) {
             int idx = -1;
             try {
-                p.libraries.push_back(std::make_unique<PolicyLibrary>(PolicyLibrary::open(pt.policy)));
+                p.libraries.push_back(
+                    std::make_unique<PolicyLibrary>(PolicyLibrary::open(pt.policy)));
                 idx = static_cast<int>(p.libraries.size()) - 1;
             } catch (const PluginError& e) {
                 if (!pt.policy_optional)
-                    throw PluginError(fmt::format("campaign file {}: policy {}: {} (mark it optional as '{}?' to skip it "
-                                                  "when missing)",
-                                                  file, pt.policy, e.what(), pt.policy));
+                    throw PluginError(fmt::format(
+                        "campaign file {}: policy {}: {} (mark it optional as '{}?' to skip it "
+                        "when missing)",
+                        file, pt.policy, e.what(), pt.policy));
                 p.missing_policies.push_back(fmt::format("{} ({})", pt.policy, e.what()));
             }
             lit = lib_index.emplace(pt.policy, idx).first;
@@ -75,10 +77,11 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
                 p.policies.push_back(std::move(spec));
             } catch (const std::exception& e) {
                 if (!pt.policy_optional)
-                    throw PluginError(fmt::format("campaign file {}, [{}]: policy {} with options '{}': {}", file,
-                                                  pt.experiment, pt.policy, pt.policy_config_text, e.what()));
-                p.missing_policies.push_back(fmt::format("{} with options '{}' ({})", pt.policy, pt.policy_config_text,
-                                                         e.what()));
+                    throw PluginError(
+                        fmt::format("campaign file {}, [{}]: policy {} with options '{}': {}", file,
+                                    pt.experiment, pt.policy, pt.policy_config_text, e.what()));
+                p.missing_policies.push_back(fmt::format("{} with options '{}' ({})", pt.policy,
+                                                         pt.policy_config_text, e.what()));
                 idx = -1;
             }
             pit = spec_index.emplace(skey, idx).first;
@@ -86,19 +89,26 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
         p.point_policy.push_back(pit->second);
     }
     for (std::size_t i : shard_runs(c, shard)) {
-        if (p.point_policy[c.runs[i].point] < 0) ++p.runs_unavailable;
-        else p.in_scope.push_back(i);
+        if (p.point_policy[c.runs[i].point] < 0)
+            ++p.runs_unavailable;
+        else
+            p.in_scope.push_back(i);
     }
     return p;
 }
 
-CampaignWriter::CampaignWriter(const PreparedCampaign& prep, ResultStore& store, const std::string& command_line)
-    : prep_(prep), store_(store), links_((ensure_campaign_schema(store.db()), store.db())),
+CampaignWriter::CampaignWriter(const PreparedCampaign& prep, ResultStore& store,
+                               const std::string& command_line)
+    : prep_(prep),
+      store_(store),
+      links_((ensure_campaign_schema(store.db()), store.db())),
       uncaught_(std::uncaught_exceptions()) {
     const auto done = stored_run_keys(store.db(), prep.campaign.name);
     for (std::size_t i : prep.in_scope) {
-        if (done.count(prep.campaign.runs[i].key)) ++skipped_;
-        else todo_.push_back(i);
+        if (done.count(prep.campaign.runs[i].key))
+            ++skipped_;
+        else
+            todo_.push_back(i);
     }
     info_.name = prep.campaign.name;
     info_.kind = "campaign";
@@ -162,8 +172,9 @@ void note_missing_policies(const PreparedCampaign& prep) {
         std::cerr << fmt::format("seqalloc campaign: note: optional policy skipped: {}\n", m);
 }
 
-void print_campaign_summary(const PreparedCampaign& prep, const CampaignWriter& writer, const std::string& db,
-                            double wall_s, int threads, int ranks, bool json) {
+void print_campaign_summary(const PreparedCampaign& prep, const CampaignWriter& writer,
+                            const std::string& db, double wall_s, int threads, int ranks,
+                            bool json) {
     const Campaign& c = prep.campaign;
     const Shard shard = prep.shard;
     if (json) {
@@ -182,21 +193,24 @@ void print_campaign_summary(const PreparedCampaign& prep, const CampaignWriter& 
         print_json(j);
         return;
     }
-    std::cout << fmt::format("campaign {}{}: {} runs in scope (shard {}/{}), {} run now, {} already stored; {:.1f} s, "
-                             "{:.0f} runs/s, {} thread{}; stored in {}\n",
-                             c.name, ranks > 1 ? fmt::format(" (MPI, {} ranks)", ranks) : "", prep.in_scope.size(),
-                             shard.index, shard.count, writer.written(), writer.skipped(), wall_s,
-                             writer.written() / std::max(wall_s, 1e-9), threads, threads == 1 ? "" : "s", db);
+    std::cout << fmt::format(
+        "campaign {}{}: {} runs in scope (shard {}/{}), {} run now, {} already stored; {:.1f} s, "
+        "{:.0f} runs/s, {} thread{}; stored in {}\n",
+        c.name, ranks > 1 ? fmt::format(" (MPI, {} ranks)", ranks) : "", prep.in_scope.size(),
+        shard.index, shard.count, writer.written(), writer.skipped(), wall_s,
+        writer.written() / std::max(wall_s, 1e-9), threads, threads == 1 ? "" : "s", db);
     if (writer.taken_by_others())
-        std::cout << fmt::format("  {} runs were stored meanwhile by another process on this database (not stored "
-                                 "again)\n",
-                                 writer.taken_by_others());
+        std::cout << fmt::format(
+            "  {} runs were stored meanwhile by another process on this database (not stored "
+            "again)\n",
+            writer.taken_by_others());
     if (prep.runs_unavailable)
-        std::cout << fmt::format("  {} runs skipped: optional policies not found: {}\n", prep.runs_unavailable,
-                                 fmt::join(prep.missing_policies, ", "));
+        std::cout << fmt::format("  {} runs skipped: optional policies not found: {}\n",
+                                 prep.runs_unavailable, fmt::join(prep.missing_policies, ", "));
 }
 
-void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads, Progress& progress) {
+void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads,
+               Progress& progress) {
     const auto& todo = writer.todo();
     if (todo.empty()) return;
     std::vector<Job> jobs;

@@ -13,9 +13,9 @@
 #include <utility>
 #include <vector>
 
-#include "core/runtime/batch_runner.hpp"
 #include "core/campaign/campaign.hpp"
 #include "core/kernel/lower_bounds.hpp"
+#include "core/runtime/batch_runner.hpp"
 #include "results/campaign_store.hpp"
 #include "results/result_store.hpp"
 
@@ -27,13 +27,14 @@ struct PreparedCampaign {
     std::vector<std::unique_ptr<PolicyLibrary>> libraries;
     std::vector<ScenarioDef> scenarios;        // distinct scenarios
     std::vector<std::string> scenario_hashes;  // ScenarioDef::hash() of each
-    std::vector<std::vector<std::pair<std::string, std::string>>> scenario_params;  // ScenarioDef::params() of each
-    std::vector<LowerBounds> bounds;           // of each scenario
-    std::vector<PolicySpec> policies;          // distinct (plugin, options); config_text as written
+    std::vector<std::vector<std::pair<std::string, std::string>>>
+        scenario_params;               // ScenarioDef::params() of each
+    std::vector<LowerBounds> bounds;   // of each scenario
+    std::vector<PolicySpec> policies;  // distinct (plugin, options); config_text as written
     std::vector<int> point_scenario, point_policy;  // per point; point_policy = -1 when unavailable
-    std::vector<std::string> missing_policies;  // optional policies whose plugin was not found
-    std::vector<std::size_t> in_scope;          // run indices of this shard with an available policy
-    std::size_t runs_unavailable = 0;           // runs of this shard skipped for a missing optional plugin
+    std::vector<std::string> missing_policies;      // optional policies whose plugin was not found
+    std::vector<std::size_t> in_scope;  // run indices of this shard with an available policy
+    std::size_t runs_unavailable = 0;   // runs of this shard skipped for a missing optional plugin
 
     Job job_of(std::size_t run_index) const;
 };
@@ -49,7 +50,8 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard);
 // (two campaigns on one database) is skipped, not stored twice.
 class CampaignWriter {
 public:
-    CampaignWriter(const PreparedCampaign& prep, ResultStore& store, const std::string& command_line);
+    CampaignWriter(const PreparedCampaign& prep, ResultStore& store,
+                   const std::string& command_line);
     ~CampaignWriter();
     // The runs of `prep.in_scope` that are not stored yet, in campaign order.
     const std::vector<std::size_t>& todo() const noexcept { return todo_; }
@@ -71,8 +73,8 @@ private:
     std::optional<ResultStore::Tx> tx_;
     std::vector<std::size_t> todo_;
     std::size_t skipped_ = 0, written_ = 0, pending_ = 0, taken_ = 0;
-    CampaignInfo info_;      // the campaign row, inserted with the first run written
-    int uncaught_ = 0;       // std::uncaught_exceptions() at construction
+    CampaignInfo info_;  // the campaign row, inserted with the first run written
+    int uncaught_ = 0;   // std::uncaught_exceptions() at construction
     std::int64_t campaign_id_ = 0;
     double tx_started_ = 0;
     RunRecord rec_;
@@ -85,11 +87,13 @@ void note_missing_policies(const PreparedCampaign& prep);
 
 // The closing summary (one JSON object, or text) of a campaign invocation: `ranks` = 1 for
 // the threaded runner, the MPI world size otherwise.
-void print_campaign_summary(const PreparedCampaign& prep, const CampaignWriter& writer, const std::string& db,
-                            double wall_s, int threads, int ranks, bool json);
+void print_campaign_summary(const PreparedCampaign& prep, const CampaignWriter& writer,
+                            const std::string& db, double wall_s, int threads, int ranks,
+                            bool json);
 
 // Simulates writer.todo() in this process (a BatchRunner of `threads` threads) and hands
 // every result to the writer in campaign order. Does not flush the writer.
-void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads, Progress& progress);
+void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads,
+               Progress& progress);
 
 }  // namespace seqalloc::cli

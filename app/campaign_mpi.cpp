@@ -22,8 +22,9 @@
 namespace seqalloc::cli {
 
 namespace {
-constexpr int kTagResults = 1;  // worker -> 0: results of the last chunk (may be none) = ask for more
-constexpr int kTagChunk = 2;    // 0 -> worker: run indices (none = stop)
+constexpr int kTagResults =
+    1;                        // worker -> 0: results of the last chunk (may be none) = ask for more
+constexpr int kTagChunk = 2;  // 0 -> worker: run indices (none = stop)
 
 static_assert(std::is_trivially_copyable_v<RunResult>);
 struct Packed {
@@ -50,7 +51,8 @@ void worker(const PreparedCampaign& prep, int threads) {
     BatchRunner runner(prep.scenarios, prep.policies, threads);
     std::vector<Packed> out;
     for (;;) {
-        MPI_Send(out.data(), static_cast<int>(out.size() * sizeof(Packed)), MPI_BYTE, 0, kTagResults, MPI_COMM_WORLD);
+        MPI_Send(out.data(), static_cast<int>(out.size() * sizeof(Packed)), MPI_BYTE, 0,
+                 kTagResults, MPI_COMM_WORLD);
         MPI_Status st;
         MPI_Probe(0, kTagChunk, MPI_COMM_WORLD, &st);
         int n = 0;
@@ -62,7 +64,9 @@ void worker(const PreparedCampaign& prep, int threads) {
         for (auto i : chunk) jobs.push_back(prep.job_of(i));
         out.clear();
         std::size_t k = 0;
-        runner.run(jobs, [&](const JobResult& r) { out.push_back(Packed{chunk[k++], r.wall_time_s, r.result}); });
+        runner.run(jobs, [&](const JobResult& r) {
+            out.push_back(Packed{chunk[k++], r.wall_time_s, r.result});
+        });
     }
 }
 // Rank 0 with workers: hands out chunks of writer.todo() on demand and writes what comes back.
@@ -77,7 +81,8 @@ void serve_workers(CampaignWriter& writer, int workers, int threads, Progress& p
         int bytes = 0;
         MPI_Get_count(&st, MPI_BYTE, &bytes);
         in.resize(static_cast<std::size_t>(bytes) / sizeof(Packed));
-        MPI_Recv(in.data(), bytes, MPI_BYTE, st.MPI_SOURCE, kTagResults, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        MPI_Recv(in.data(), bytes, MPI_BYTE, st.MPI_SOURCE, kTagResults, MPI_COMM_WORLD,
+                 MPI_STATUS_IGNORE);
         // Hand out the next chunk first, so the worker simulates while we write.
         const std::size_t left = todo.size() - next;
         const std::size_t n = std::min<std::size_t>(
@@ -86,7 +91,8 @@ void serve_workers(CampaignWriter& writer, int workers, int threads, Progress& p
         std::vector<std::uint64_t> chunk(todo.begin() + static_cast<std::ptrdiff_t>(next),
                                          todo.begin() + static_cast<std::ptrdiff_t>(next + n));
         next += n;
-        MPI_Send(chunk.data(), static_cast<int>(chunk.size()), MPI_UINT64_T, st.MPI_SOURCE, kTagChunk, MPI_COMM_WORLD);
+        MPI_Send(chunk.data(), static_cast<int>(chunk.size()), MPI_UINT64_T, st.MPI_SOURCE,
+                 kTagChunk, MPI_COMM_WORLD);
         if (chunk.empty()) ++stopped;
         for (const Packed& p : in) writer.add(p.run_index, p.result, p.wall_time_s);
         done += in.size();
@@ -95,7 +101,8 @@ void serve_workers(CampaignWriter& writer, int workers, int threads, Progress& p
 }
 }  // namespace
 
-int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard, int threads, bool json, bool quiet) {
+int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard, int threads,
+                     bool json, bool quiet) {
     MpiSession session;
     int rank = 0, size = 1;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
@@ -142,8 +149,10 @@ int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard
 
     const double t0 = now_seconds();
     Progress progress("campaign", writer->todo().size(), !quiet);
-    if (size == 1) run_local(*prep, *writer, threads, progress);
-    else serve_workers(*writer, size - 1, threads, progress);
+    if (size == 1)
+        run_local(*prep, *writer, threads, progress);
+    else
+        serve_workers(*writer, size - 1, threads, progress);
     writer->flush();
     progress.finish();
     print_campaign_summary(*prep, *writer, store->path(), now_seconds() - t0, threads, size, json);

@@ -21,11 +21,13 @@ void print_json(const nlohmann::json& j) {
 }
 
 double now_seconds() {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
 }
 
-bool parse_or_help(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm,
-                   const char* usage, const char* details, const po::options_description* hidden,
+bool parse_or_help(const std::vector<std::string>& args, const po::options_description& desc,
+                   po::variables_map& vm, const char* usage, const char* details,
+                   const po::options_description* hidden,
                    const po::positional_options_description* positional) {
     for (const auto& a : args) {
         if (a == "--help" || a == "-h") {
@@ -45,7 +47,8 @@ bool parse_or_help(const std::vector<std::string>& args, const po::options_descr
     po::command_line_parser parser(args);
     // Whole flag names only: an abbreviation that happens to match today may mean another
     // flag tomorrow (`--robot 7`), and a flag is also a scenario key stored with every run.
-    parser.options(all).style(po::command_line_style::default_style & ~po::command_line_style::allow_guessing);
+    parser.options(all).style(po::command_line_style::default_style &
+                              ~po::command_line_style::allow_guessing);
     // Without a positional description every bare word is an error, not silently dropped.
     const po::positional_options_description none;
     parser.positional(positional ? *positional : none);
@@ -62,7 +65,11 @@ std::string read_file(const std::string& path) {
 }
 
 Progress::Progress(const char* what, std::size_t total, bool enabled)
-    : what_(what), total_(total), enabled_(enabled), tty_(isatty(STDERR_FILENO) != 0), start_(now_seconds()) {}
+    : what_(what),
+      total_(total),
+      enabled_(enabled),
+      tty_(isatty(STDERR_FILENO) != 0),
+      start_(now_seconds()) {}
 
 void Progress::update(std::size_t done) {
     if (!enabled_ || total_ == 0) return;
@@ -78,7 +85,8 @@ void Progress::update(std::size_t done) {
         const std::size_t decile = done * 10 / total_;
         if (decile == last_decile_ || t - start_ < 2.0) return;
         last_decile_ = decile;
-        std::fprintf(stderr, "%s %zu/%zu (%.0f%%) after %.1fs\n", what_, done, total_, 100.0 * done / total_, t - start_);
+        std::fprintf(stderr, "%s %zu/%zu (%.0f%%) after %.1fs\n", what_, done, total_,
+                     100.0 * done / total_, t - start_);
     }
 }
 

@@ -1,8 +1,8 @@
 // app/cli.hpp — shared pieces of the seqalloc commands.
 #pragma once
 #include <boost/program_options.hpp>
-#include <nlohmann/json_fwd.hpp>
 #include <cstdio>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -18,7 +18,8 @@ inline constexpr int kExitInput = 2;
 inline constexpr int kExitDatabase = 3;
 inline constexpr const char* kExitCodesHelp =
     "exit codes: 0 ok; 1 internal failure, or no run finished; 2 bad input (one line naming\n"
-    "the field and its range; nothing written); 3 database error (read-only, locked, corrupt, full)";
+    "the field and its range; nothing written); 3 database error (read-only, locked, corrupt, "
+    "full)";
 
 struct Command {
     const char* name;
@@ -28,8 +29,9 @@ struct Command {
 
 // Parses args against desc; prints --help and returns true when help was asked for.
 // `hidden` options are parsed but not shown in --help; `positional` maps bare arguments.
-bool parse_or_help(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm,
-                   const char* usage, const char* details = nullptr, const po::options_description* hidden = nullptr,
+bool parse_or_help(const std::vector<std::string>& args, const po::options_description& desc,
+                   po::variables_map& vm, const char* usage, const char* details = nullptr,
+                   const po::options_description* hidden = nullptr,
                    const po::positional_options_description* positional = nullptr);
 
 // The whole file as text ("" when it cannot be read).

@@ -5,8 +5,8 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli.hpp"
-#include "core/kernel/lower_bounds.hpp"
 #include "core/config/scenario_io.hpp"
+#include "core/kernel/lower_bounds.hpp"
 
 namespace seqalloc::cli {
 
@@ -15,28 +15,41 @@ int cmd_bounds(const std::vector<std::string>& args) {
     add_scenario_options(desc);
     desc.add_options()("json", "print one JSON object");
     po::variables_map vm;
-    if (parse_or_help(args, desc, vm, "seqalloc bounds --scenario FILE [--robots N] [--json]",
-                      "Prints the ideal bound (eq. 2), the greedy bound (eq. 3 with xi from eq. 4) and the\n"
-                      "DQN bound (eq. 13 with xi from eq. 14), in time steps. Eq. (3) is computed with n_r in\n"
-                      "the denominator, as the paper's printed figures require (docs/model.md)."))
+    if (parse_or_help(
+            args, desc, vm, "seqalloc bounds --scenario FILE [--robots N] [--json]",
+            "Prints the ideal bound (eq. 2), the greedy bound (eq. 3 with xi from eq. 4) and the\n"
+            "DQN bound (eq. 13 with xi from eq. 14), in time steps. Eq. (3) is computed with n_r "
+            "in\n"
+            "the denominator, as the paper's printed figures require (docs/model.md)."))
         return kExitOk;
     const ScenarioDef def = scenario_from(vm);
     const LowerBounds b = lower_bounds(def.info());
     if (vm.count("json")) {
-        nlohmann::json j = {{"scenario", def.name},    {"robots", def.model.robots},       {"segments", def.model.segments},
-                            {"reach", def.reach()},    {"high_tasks", b.high_tasks}, {"low_tasks", b.low_tasks},
+        nlohmann::json j = {{"scenario", def.name},
+                            {"robots", def.model.robots},
+                            {"segments", def.model.segments},
+                            {"reach", def.reach()},
+                            {"high_tasks", b.high_tasks},
+                            {"low_tasks", b.low_tasks},
                             {"expected_load", b.expected_load},
-                            {"xi_greedy", b.xi_greedy}, {"xi_dqn", b.xi_dqn},
-                            {"ideal", b.ideal},        {"greedy", b.greedy},         {"dqn", b.dqn}};
+                            {"xi_greedy", b.xi_greedy},
+                            {"xi_dqn", b.xi_dqn},
+                            {"ideal", b.ideal},
+                            {"greedy", b.greedy},
+                            {"dqn", b.dqn}};
         print_json(j);
         return kExitOk;
     }
-    std::cout << fmt::format("{}: {} segments, k = {}, {} robots; {} high-load and {} low-load tasks\n", def.name,
-                             def.model.segments, def.reach(), def.model.robots, b.high_tasks, b.low_tasks)
+    std::cout << fmt::format(
+                     "{}: {} segments, k = {}, {} robots; {} high-load and {} low-load tasks\n",
+                     def.name, def.model.segments, def.reach(), def.model.robots, b.high_tasks,
+                     b.low_tasks)
               << fmt::format("  E(sum m_i)          {:8.1f}\n", b.expected_load)
               << fmt::format("  ideal   eq. (2)     {:8.1f}\n", b.ideal)
-              << fmt::format("  greedy  eq. (3)     {:8.1f}   (xi = {:.1f}, eq. 4)\n", b.greedy, b.xi_greedy)
-              << fmt::format("  dqn     eq. (13)    {:8.1f}   (xi = {:.1f}, eq. 14)\n", b.dqn, b.xi_dqn);
+              << fmt::format("  greedy  eq. (3)     {:8.1f}   (xi = {:.1f}, eq. 4)\n", b.greedy,
+                             b.xi_greedy)
+              << fmt::format("  dqn     eq. (13)    {:8.1f}   (xi = {:.1f}, eq. 14)\n", b.dqn,
+                             b.xi_dqn);
     return kExitOk;
 }
 

@@ -16,21 +16,27 @@ int cmd_merge(const std::vector<std::string>& args) {
     po::options_description desc("merge options");
     desc.add_options()("json", "print what was added per input as JSON");
     po::options_description hidden;
-    hidden.add_options()("db", po::value<std::vector<std::string>>()->composing(), "OUT.db IN.db...");
+    hidden.add_options()("db", po::value<std::vector<std::string>>()->composing(),
+                         "OUT.db IN.db...");
     po::positional_options_description pos;
     pos.add("db", -1);
     po::variables_map vm;
-    if (parse_or_help(args, desc, vm, "seqalloc merge OUT.db IN1.db [IN2.db ...] [--json]",
-                      "Copies into OUT.db (created when missing) every run of the inputs that it does not hold.\n"
-                      "A campaign run is identified by its campaign name and run key, so merging the shard\n"
-                      "databases of `seqalloc campaign --shard i/N` gives the database of a single-machine run\n"
-                      "(same runs, same results), and merging a database twice adds nothing. Every input is\n"
-                      "checked before OUT.db is opened; the copy of each input is one transaction.",
-                      &hidden, &pos))
+    if (parse_or_help(
+            args, desc, vm, "seqalloc merge OUT.db IN1.db [IN2.db ...] [--json]",
+            "Copies into OUT.db (created when missing) every run of the inputs that it does not "
+            "hold.\n"
+            "A campaign run is identified by its campaign name and run key, so merging the shard\n"
+            "databases of `seqalloc campaign --shard i/N` gives the database of a single-machine "
+            "run\n"
+            "(same runs, same results), and merging a database twice adds nothing. Every input is\n"
+            "checked before OUT.db is opened; the copy of each input is one transaction.",
+            &hidden, &pos))
         return kExitOk;
     const bool json = vm.count("json") != 0;
-    const std::vector<std::string> files = vm.count("db") ? vm["db"].as<std::vector<std::string>>() : std::vector<std::string>{};
-    if (files.size() < 2) throw InputError("OUT.db IN.db...: need an output and at least one input database");
+    const std::vector<std::string> files =
+        vm.count("db") ? vm["db"].as<std::vector<std::string>>() : std::vector<std::string>{};
+    if (files.size() < 2)
+        throw InputError("OUT.db IN.db...: need an output and at least one input database");
     const std::string out_path = files[0];
     std::vector<std::string> ins(files.begin() + 1, files.end());
     // Check every input before writing anything.
@@ -52,12 +58,19 @@ int cmd_merge(const std::vector<std::string>& args) {
         const MergeStats s = merge_into(*out, in);
         added += s.runs_added;
         skipped += s.runs_skipped;
-        per_input.push_back({{"db", in}, {"runs_added", s.runs_added}, {"runs_skipped", s.runs_skipped},
+        per_input.push_back({{"db", in},
+                             {"runs_added", s.runs_added},
+                             {"runs_skipped", s.runs_skipped},
                              {"campaigns_added", s.campaigns_added}});
-        if (!json) std::cout << fmt::format("{}: {} runs added, {} already there\n", in, s.runs_added, s.runs_skipped);
+        if (!json)
+            std::cout << fmt::format("{}: {} runs added, {} already there\n", in, s.runs_added,
+                                     s.runs_skipped);
     }
     if (json)
-        print_json(nlohmann::json{{"out", out_path}, {"runs_added", added}, {"runs_skipped", skipped}, {"inputs", per_input}});
+        print_json(nlohmann::json{{"out", out_path},
+                                  {"runs_added", added},
+                                  {"runs_skipped", skipped},
+                                  {"inputs", per_input}});
     else
         std::cout << fmt::format("{}: {} runs added in all\n", out_path, added);
     return kExitOk;

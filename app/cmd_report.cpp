@@ -21,47 +21,64 @@ namespace fs = std::filesystem;
 
 int cmd_report(const std::vector<std::string>& args) {
     po::options_description desc("report options");
+    // clang-format off
     desc.add_options()
-        ("db", po::value<std::string>()->default_value("results/seqalloc.db"), "SQLite results database")
-        ("out", po::value<std::string>()->default_value("docs/figures"), "folder for the figures and report.md")
-        ("campaign", po::value<std::string>(), "only the runs of this campaign (default: every run in the database)")
+        ("db", po::value<std::string>()->default_value("results/seqalloc.db"),
+         "SQLite results database")
+        ("out", po::value<std::string>()->default_value("docs/figures"),
+         "folder for the figures and report.md")
+        ("campaign", po::value<std::string>(),
+         "only the runs of this campaign (default: every run in the database)")
         ("json", "print the files written as JSON");
+    // clang-format on
     po::variables_map vm;
-    if (parse_or_help(args, desc, vm, "seqalloc report [--db F] [--out DIR] [--campaign NAME]",
-                      "Draws Figs. 9-13 of the paper from the database with gnuplot (SVG and PNG) and writes\n"
-                      "DIR/report.md: every figure's numbers, the paper's printed bounds beside ours.\n"
-                      "Fig. 9a/9b/10a/10b: cases 1-4 at 5 robots; Fig. 11: case 1 at 7 and 9 robots;\n"
-                      "Fig. 12: the three lower bounds against the robot count for n_sh = 60 (case 1) and 30 (case 2);\n"
-                      "Fig. 13: T_greedy - T_dqn bound against the robot count.\n"
-                      "Groups are whole configurations (scenario parameters, policy and its options, robots);\n"
-                      "variants of one policy are labelled by their options. gnuplot runs without a shell."))
+    if (parse_or_help(
+            args, desc, vm, "seqalloc report [--db F] [--out DIR] [--campaign NAME]",
+            "Draws Figs. 9-13 of the paper from the database with gnuplot (SVG and PNG) and "
+            "writes\n"
+            "DIR/report.md: every figure's numbers, the paper's printed bounds beside ours.\n"
+            "Fig. 9a/9b/10a/10b: cases 1-4 at 5 robots; Fig. 11: case 1 at 7 and 9 robots;\n"
+            "Fig. 12: the three lower bounds against the robot count for n_sh = 60 (case 1) and 30 "
+            "(case 2);\n"
+            "Fig. 13: T_greedy - T_dqn bound against the robot count.\n"
+            "Groups are whole configurations (scenario parameters, policy and its options, "
+            "robots);\n"
+            "variants of one policy are labelled by their options. gnuplot runs without a shell."))
         return kExitOk;
     const std::string db_path = vm["db"].as<std::string>();
     const fs::path out = vm["out"].as<std::string>();
     const std::string campaign = vm.count("campaign") ? vm["campaign"].as<std::string>() : "";
-    if (!fs::is_regular_file(db_path)) throw InputError(fmt::format("--db {}: no such file", db_path));
+    if (!fs::is_regular_file(db_path))
+        throw InputError(fmt::format("--db {}: no such file", db_path));
     const auto groups = load_report_groups(db_path, campaign);
     std::error_code ec;
     fs::create_directories(out, ec);
-    if (ec) throw InputError(fmt::format("--out {}: cannot create: {}", out.string(), ec.message()));
+    if (ec)
+        throw InputError(fmt::format("--out {}: cannot create: {}", out.string(), ec.message()));
 
     const auto gnuplot = find_program("gnuplot");
     const std::string header = fmt::format(
-        "# seqalloc report\n\nFrom `{}`{}, drawn by `seqalloc report`. Completion times in time steps, mean ± sd over "
-        "n runs; bounds from eqs. (2), (3), (13). *Paper* columns: the values printed in §V of Guo & Ofori (blank where "
+        "# seqalloc report\n\nFrom `{}`{}, drawn by `seqalloc report`. Completion times in time "
+        "steps, mean ± sd over "
+        "n runs; bounds from eqs. (2), (3), (13). *Paper* columns: the values printed in §V of Guo "
+        "& Ofori (blank where "
         "the paper gives none).\n\n",
         db_path, campaign.empty() ? "" : " (campaign `" + campaign + "`)");
     const ReportFiles files = write_report(groups, out, header, gnuplot);
     if (vm.count("json")) {
-        print_json(nlohmann::json{{"written", files.written}, {"missing", files.missing}, {"failed", files.failed},
-                                    {"gnuplot", gnuplot.has_value()}});
+        print_json(nlohmann::json{{"written", files.written},
+                                  {"missing", files.missing},
+                                  {"failed", files.failed},
+                                  {"gnuplot", gnuplot.has_value()}});
     } else {
-        std::cout << fmt::format("report: {} files in {} ({} figures missing data{})\n", files.written.size(),
-                                 out.string(), files.missing.size(),
-                                 files.missing.empty() ? "" : ": " + fmt::format("{}", fmt::join(files.missing, ", ")));
+        std::cout << fmt::format(
+            "report: {} files in {} ({} figures missing data{})\n", files.written.size(),
+            out.string(), files.missing.size(),
+            files.missing.empty() ? "" : ": " + fmt::format("{}", fmt::join(files.missing, ", ")));
     }
     if (!gnuplot) {
-        std::cerr << "seqalloc report: gnuplot not found in PATH (Debian: apt-get install gnuplot-nox); wrote data, "
+        std::cerr << "seqalloc report: gnuplot not found in PATH (Debian: apt-get install "
+                     "gnuplot-nox); wrote data, "
                      "scripts and report.md only\n";
         return kExitFailure;
     }

@@ -6,16 +6,16 @@
 #include <array>
 #include <cmath>
 #include <exception>
-#include <optional>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
-#include "core/runtime/batch_runner.hpp"
-#include "core/kernel/lower_bounds.hpp"
 #include "core/config/scenario_io.hpp"
+#include "core/kernel/lower_bounds.hpp"
+#include "core/runtime/batch_runner.hpp"
 #include "results/merge.hpp"
 #include "results/result_store.hpp"
 
@@ -33,7 +33,9 @@ struct Stats {
         max = std::max(max, x);
     }
     double mean() const { return n ? sum / n : NAN; }
-    double sd() const { return n > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))) : 0.0; }
+    double sd() const {
+        return n > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))) : 0.0;
+    }
 };
 }  // namespace
 
@@ -44,8 +46,9 @@ struct Tally {
     std::array<std::size_t, 3> by_status{};
     std::size_t not_ok() const { return by_status[1] + by_status[2]; }
     std::string not_ok_text() const {
-        return fmt::format("{} timed out (the time cap), {} stalled (no event could change the state)", by_status[1],
-                           by_status[2]);
+        return fmt::format(
+            "{} timed out (the time cap), {} stalled (no event could change the state)",
+            by_status[1], by_status[2]);
     }
 };
 
@@ -54,7 +57,8 @@ struct Tally {
 // 0.5 s or 2000 runs, so another writer can interleave), an error rolls back the batch under way.
 class RunWriter {
 public:
-    RunWriter(std::string path, CampaignInfo info) : path_(std::move(path)), info_(std::move(info)) {}
+    RunWriter(std::string path, CampaignInfo info)
+        : path_(std::move(path)), info_(std::move(info)) {}
     ~RunWriter() {
         if (std::uncaught_exceptions() > uncaught_) return;  // tx_ rolls back
         try {
@@ -94,18 +98,24 @@ private:
 };
 
 void add_run_options(po::options_description& desc) {
+    // clang-format off
     desc.add_options()
         ("runs", po::value<std::string>()->default_value("20"), "number of Monte Carlo runs")
-        ("first-run", po::value<std::string>()->default_value("0"), "number of the first run (runs are first-run, first-run+1, ...)")
-        ("threads", po::value<std::string>()->default_value("1"), "worker threads (results do not depend on it)");
+        ("first-run", po::value<std::string>()->default_value("0"),
+         "number of the first run (runs are first-run, first-run+1, ...)")
+        ("threads", po::value<std::string>()->default_value("1"),
+         "worker threads (results do not depend on it)");
+    // clang-format on
     add_common_options(desc, "SQLite results database", "simulate only; write nothing",
                        "scenario (INI keys; flags override the file)");
 }
 
-nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const Tally& t, std::size_t runs, int threads,
-                            double rate, const RunWriter* writer) {
+nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
+                            std::size_t runs, int threads, double rate, const RunWriter* writer) {
     const LowerBounds& b = rec.bounds;
-    auto number = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+    auto number = [](double v) {
+        return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+    };
     return {
         {"scenario", def.name},
         {"policy", rec.policy},
@@ -113,7 +123,8 @@ nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const 
         {"robots", def.model.robots},
         {"runs", runs},
         {"runs_not_ok", t.not_ok()},
-        {"runs_by_status", {{"ok", t.by_status[0]}, {"timeout", t.by_status[1]}, {"stalled", t.by_status[2]}}},
+        {"runs_by_status",
+         {{"ok", t.by_status[0]}, {"timeout", t.by_status[1]}, {"stalled", t.by_status[2]}}},
         {"mean", number(t.completion.mean())},
         {"sd", t.completion.sd()},
         {"min", number(t.completion.min)},
@@ -127,74 +138,97 @@ nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const 
     };
 }
 
-void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t, std::uint64_t first, std::size_t runs,
-                   int threads, double rate, const RunWriter* writer) {
+void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
+                   std::uint64_t first, std::size_t runs, int threads, double rate,
+                   const RunWriter* writer) {
     const LowerBounds& b = rec.bounds;
-    std::cout << fmt::format("{}: policy {} {}, {} robots, runs {}..{} (seed {}), {} thread{}\n", def.name, rec.policy,
-                             rec.policy_version, def.model.robots, first, first + runs - 1, def.seed, threads,
-                             threads == 1 ? "" : "s");
+    std::cout << fmt::format("{}: policy {} {}, {} robots, runs {}..{} (seed {}), {} thread{}\n",
+                             def.name, rec.policy, rec.policy_version, def.model.robots, first,
+                             first + runs - 1, def.seed, threads, threads == 1 ? "" : "s");
     if (t.completion.n > 0)
-        std::cout << fmt::format("  completion time   {:.1f} +- {:.1f} (sd)   min {:.0f}   max {:.0f}\n",
-                                 t.completion.mean(), t.completion.sd(), t.completion.min, t.completion.max);
+        std::cout << fmt::format(
+            "  completion time   {:.1f} +- {:.1f} (sd)   min {:.0f}   max {:.0f}\n",
+            t.completion.mean(), t.completion.sd(), t.completion.min, t.completion.max);
     else
         std::cout << "  completion time   no run finished\n";
-    std::cout << fmt::format("  lower bounds      ideal {:.1f}   greedy {:.1f}   dqn {:.1f}\n", b.ideal, b.greedy, b.dqn);
+    std::cout << fmt::format("  lower bounds      ideal {:.1f}   greedy {:.1f}   dqn {:.1f}\n",
+                             b.ideal, b.greedy, b.dqn);
     if (t.wait.n > 0)
-        std::cout << fmt::format("  connectivity wait {:.1f} robot-steps per run (eq. 4 bound on xi: {:.1f})\n",
-                                 t.wait.mean(), b.xi_greedy);
+        std::cout << fmt::format(
+            "  connectivity wait {:.1f} robot-steps per run (eq. 4 bound on xi: {:.1f})\n",
+            t.wait.mean(), b.xi_greedy);
     if (t.not_ok())
-        std::cout << fmt::format("  WARNING: {} of {} runs did not finish and are left out above: {}\n", t.not_ok(),
-                                 runs, t.not_ok_text());
+        std::cout << fmt::format(
+            "  WARNING: {} of {} runs did not finish and are left out above: {}\n", t.not_ok(),
+            runs, t.not_ok_text());
     if (writer)
-        std::cout << fmt::format("  stored            {} runs in {} (campaign {}), {:.0f} runs/s\n", writer->stored(),
-                                 writer->path(), writer->campaign_id(), rate);
+        std::cout << fmt::format("  stored            {} runs in {} (campaign {}), {:.0f} runs/s\n",
+                                 writer->stored(), writer->path(), writer->campaign_id(), rate);
     else
         std::cout << fmt::format("  not stored        {:.0f} runs/s\n", rate);
 }
 }  // namespace
 
-int cmd_run(const std::vector<std::string>& args) {
-    po::options_description desc("run options");
-    add_run_options(desc);
-    po::variables_map vm;
-    if (parse_or_help(args, desc, vm,
-                      "seqalloc run --scenario FILE --policy P [--robots N] [--runs N] [--seed S] [--threads N] [--db F] [--json]",
-                      "Runs N Monte Carlo runs; run r draws its task field from the streams of (seed, r), so two\n"
-                      "policies with one seed meet the same pipelines, and results do not depend on --threads.\n"
-                      "Every run, its parameters and its three lower bounds are stored whole (committed in batches\n"
-                      "every 0.5 s); prints mean +- sd of the completion time beside the bounds. Exits 1 when no\n"
-                      "run finished (every run timed out or stalled)."))
-        return kExitOk;
-
-    // Everything is checked before anything is opened for writing.
-    const ScenarioDef def = scenario_from(vm);
-    const auto runs = static_cast<std::size_t>(parse_integer("runs", vm["runs"].as<std::string>(), 1, 100'000'000));
-    const auto first = static_cast<std::uint64_t>(
-        parse_integer("first-run", vm["first-run"].as<std::string>(), 0, (1LL << 62)));
-    const int threads = static_cast<int>(parse_integer("threads", vm["threads"].as<std::string>(), 1, 256));
-    const bool json = vm.count("json") != 0;
-    LoadedPolicy policy = load_policy(vm);
-
+// What every stored run of this command shares: scenario, parameters, policy, bounds.
+RunRecord run_record(const ScenarioDef& def, const LoadedPolicy& policy,
+                     const std::vector<std::pair<std::string, std::string>>& scenario_params) {
     RunRecord rec;
     rec.scenario = &def;
     rec.scenario_hash = def.hash();
-    const auto scenario_params = def.params();
     rec.scenario_params = &scenario_params;
     rec.policy = policy.library->name();
     rec.policy_version = policy.library->version();
     rec.policy_sha256 = policy.library->sha256();
     rec.policy_config = policy.spec.config_text;
     rec.bounds = lower_bounds(def.info());
+    return rec;
+}
+
+// The campaign row of this command's runs; --db is checked here, read only (the writer opens
+// the file at the first finished run).
+CampaignInfo run_campaign_info(const po::variables_map& vm, const ScenarioDef& def,
+                               const RunRecord& rec, std::size_t runs) {
+    CampaignInfo info;
+    info.name = fmt::format("run {} {} x{}", def.name, rec.policy, runs);
+    info.kind = "run";
+    info.command_line = command_line();
+    if (vm.count("scenario")) info.source_text = read_file(vm["scenario"].as<std::string>());
+    check_store_target(vm["db"].as<std::string>());
+    return info;
+}
+
+int cmd_run(const std::vector<std::string>& args) {
+    po::options_description desc("run options");
+    add_run_options(desc);
+    po::variables_map vm;
+    if (parse_or_help(
+            args, desc, vm,
+            "seqalloc run --scenario FILE --policy P [--robots N] [--runs N] [--seed S] "
+            "[--threads N] [--db F] [--json]",
+            "Runs N Monte Carlo runs; run r draws its task field from the streams of\n"
+            "(seed, r), so two policies with one seed meet the same pipelines, and results\n"
+            "do not depend on --threads. Every run, its parameters and its three lower\n"
+            "bounds are stored whole (committed in batches every 0.5 s); prints mean +- sd\n"
+            "of the completion time beside the bounds. Exits 1 when no run finished (every\n"
+            "run timed out or stalled)."))
+        return kExitOk;
+
+    // Everything is checked before anything is opened for writing.
+    const ScenarioDef def = scenario_from(vm);
+    const auto runs = static_cast<std::size_t>(
+        parse_integer("runs", vm["runs"].as<std::string>(), 1, 100'000'000));
+    const auto first = static_cast<std::uint64_t>(
+        parse_integer("first-run", vm["first-run"].as<std::string>(), 0, (1LL << 62)));
+    const int threads =
+        static_cast<int>(parse_integer("threads", vm["threads"].as<std::string>(), 1, 256));
+    const bool json = vm.count("json") != 0;
+    LoadedPolicy policy = load_policy(vm);
+
+    const auto scenario_params = def.params();
+    RunRecord rec = run_record(def, policy, scenario_params);
     std::optional<RunWriter> writer;
-    if (!vm.count("no-store")) {
-        CampaignInfo info;
-        info.name = fmt::format("run {} {} x{}", def.name, rec.policy, runs);
-        info.kind = "run";
-        info.command_line = command_line();
-        if (vm.count("scenario")) info.source_text = read_file(vm["scenario"].as<std::string>());
-        check_store_target(vm["db"].as<std::string>());
-        writer.emplace(vm["db"].as<std::string>(), std::move(info));
-    }
+    if (!vm.count("no-store"))
+        writer.emplace(vm["db"].as<std::string>(), run_campaign_info(vm, def, rec, runs));
 
     BatchRunner runner({def}, {policy.spec}, threads);
     std::vector<Job> jobs(runs);
@@ -222,8 +256,10 @@ int cmd_run(const std::vector<std::string>& args) {
     progress.finish();
     const double rate = runs / std::max(now_seconds() - t0, 1e-9);
     const RunWriter* w = writer ? &*writer : nullptr;
-    if (json) print_json(summary_json(def, rec, tally, runs, threads, rate, w));
-    else print_summary(def, rec, tally, first, runs, threads, rate, w);
+    if (json)
+        print_json(summary_json(def, rec, tally, runs, threads, rate, w));
+    else
+        print_summary(def, rec, tally, first, runs, threads, rate, w);
     if (tally.completion.n == 0) {
         std::cerr << fmt::format("seqalloc run: no run finished: {}\n", tally.not_ok_text());
         return kExitFailure;

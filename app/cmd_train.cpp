@@ -15,9 +15,9 @@
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
 #include "core/campaign/campaign.hpp"
-#include "core/runtime/experience.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/config/sha256.hpp"
+#include "core/runtime/experience.hpp"
 #include "results/experience_store.hpp"
 #include "results/result_store.hpp"
 #include "seqalloc/trainer.hpp"
@@ -29,22 +29,29 @@ namespace {
 class CliHost final : public TrainerHost {
 public:
     CliHost(const ScenarioDef& def, PolicyPtr baseline, bool verbose)
-        : collector_(def, def.seed), info_(def.info()), baseline_(std::move(baseline)), verbose_(verbose),
-          tty_(isatty(STDERR_FILENO) != 0), start_(now_seconds()) {}
+        : collector_(def, def.seed),
+          info_(def.info()),
+          baseline_(std::move(baseline)),
+          verbose_(verbose),
+          tty_(isatty(STDERR_FILENO) != 0),
+          start_(now_seconds()) {}
 
     const ScenarioInfo& scenario() const override { return info_; }
     Rng training_rng() const override { return collector_.training_rng(); }
     Policy& baseline() override { return *baseline_; }
 
-    CollectStats collect(Policy& behaviour, const StateEncoder& encoder, std::size_t tuples, double gamma,
-                         std::vector<Transition>& out) override {
+    CollectStats collect(Policy& behaviour, const StateEncoder& encoder, std::size_t tuples,
+                         double gamma, std::vector<Transition>& out) override {
         const std::size_t before = out.size();
         const CollectStats st = collector_.collect(behaviour, encoder, tuples, gamma, out);
-        recorded_.insert(recorded_.end(), out.begin() + static_cast<std::ptrdiff_t>(before), out.end());
+        recorded_.insert(recorded_.end(), out.begin() + static_cast<std::ptrdiff_t>(before),
+                         out.end());
         runs_ += st.runs;
         return st;
     }
-    CollectStats evaluate(Policy& behaviour, int runs) override { return collector_.evaluate(behaviour, runs); }
+    CollectStats evaluate(Policy& behaviour, int runs) override {
+        return collector_.evaluate(behaviour, runs);
+    }
 
     void progress(std::int64_t done, std::int64_t total, double loss) override {
         last_loss_ = loss;
@@ -60,15 +67,16 @@ public:
         if (tty_) {
             if (done != total && t - last_ < 0.2) return;
             last_ = t;
-            std::fprintf(stderr, "\rtrain  updates %lld/%lld  loss %.5f  %.0f/s  ETA %.0fs   ", static_cast<long long>(done),
-                         static_cast<long long>(total), loss, rate, eta);
+            std::fprintf(stderr, "\rtrain  updates %lld/%lld  loss %.5f  %.0f/s  ETA %.0fs   ",
+                         static_cast<long long>(done), static_cast<long long>(total), loss, rate,
+                         eta);
             line_open_ = true;
         } else {
             const std::int64_t decile = done * 10 / total;
             if (decile == last_decile_) return;
             last_decile_ = decile;
-            std::fprintf(stderr, "train  updates %lld/%lld  loss %.5f  ETA %.0fs\n", static_cast<long long>(done),
-                         static_cast<long long>(total), loss, eta);
+            std::fprintf(stderr, "train  updates %lld/%lld  loss %.5f  ETA %.0fs\n",
+                         static_cast<long long>(done), static_cast<long long>(total), loss, eta);
         }
         std::fflush(stderr);
     }
@@ -105,14 +113,22 @@ private:
 
 po::options_description train_options() {
     po::options_description desc("train options");
+    // clang-format off
     desc.add_options()
         ("out", po::value<std::string>()->value_name("MODEL"), "model file to write (required)")
-        ("experiences", po::value<std::string>()->value_name("N"), "greedy experience tuples to collect (dqn default 10000)")
-        ("updates", po::value<std::string>()->value_name("N"), "minibatch updates (dqn default 20000)")
-        ("preset", po::value<std::string>()->value_name("P"), "training preset of the plugin (dqn: paper | iterated)")
-        ("from-policy", po::value<std::string>()->value_name("P"), "collect the experience with policy P instead of greedy (policy iteration: rollout)")
-        ("base-model", po::value<std::string>()->value_name("MODEL"), "with --from-policy rollout: the DQN model of its base (base=dqn model=MODEL)")
-        ("from-opt", po::value<std::vector<std::string>>()->value_name("K=V")->composing(), "an option for --from-policy, repeatable");
+        ("experiences", po::value<std::string>()->value_name("N"),
+         "greedy experience tuples to collect (dqn default 10000)")
+        ("updates", po::value<std::string>()->value_name("N"),
+         "minibatch updates (dqn default 20000)")
+        ("preset", po::value<std::string>()->value_name("P"),
+         "training preset of the plugin (dqn: paper | iterated)")
+        ("from-policy", po::value<std::string>()->value_name("P"),
+         "collect the experience with policy P instead of greedy (policy iteration: rollout)")
+        ("base-model", po::value<std::string>()->value_name("MODEL"),
+         "with --from-policy rollout: the DQN model of its base (base=dqn model=MODEL)")
+        ("from-opt", po::value<std::vector<std::string>>()->value_name("K=V")->composing(),
+         "an option for --from-policy, repeatable");
+    // clang-format on
     add_common_options(desc, "SQLite database: the model row and every experience tuple",
                        "train only; write nothing but the model file",
                        "scenario (INI keys; flags override the file; --seed is the training seed)");
@@ -121,24 +137,30 @@ po::options_description train_options() {
 
 const seqalloc_trainer_v1& trainer_of(const PolicyLibrary& lib) {
     if (!lib.plugin().trainer)
-        throw InputError(fmt::format("--policy {}: the plugin has no trainer (seqalloc policies marks trainable ones)", lib.name()));
+        throw InputError(fmt::format(
+            "--policy {}: the plugin has no trainer (seqalloc policies marks trainable ones)",
+            lib.name()));
     const seqalloc_trainer_v1& trainer = *lib.plugin().trainer;
-    if (trainer.api_version != SEQALLOC_TRAINER_API_VERSION || trainer.struct_size < sizeof(seqalloc_trainer_v1) || !trainer.train)
-        throw PluginError(fmt::format("policy plugin {}: trainer built for another trainer API; rebuild it", lib.path()));
+    if (trainer.api_version != SEQALLOC_TRAINER_API_VERSION ||
+        trainer.struct_size < sizeof(seqalloc_trainer_v1) || !trainer.train)
+        throw PluginError(fmt::format(
+            "policy plugin {}: trainer built for another trainer API; rebuild it", lib.path()));
     return trainer;
 }
 
 // The trainer's options (checked against what the plugin declares), and in `text` what the
 // user gave, as stored with the model.
-PolicyConfig trainer_config(const po::variables_map& vm, const PolicyLibrary& lib, const ScenarioDef& def,
-                            std::string& text) {
+PolicyConfig trainer_config(const po::variables_map& vm, const PolicyLibrary& lib,
+                            const ScenarioDef& def, std::string& text) {
     std::vector<std::string> opts;
     if (vm.count("policy-opt")) opts = vm["policy-opt"].as<std::vector<std::string>>();
     PolicyConfig cfg = parse_policy_opts(opts);
     if (vm.count("experiences"))
-        cfg.values["experiences"] = std::to_string(parse_integer("experiences", vm["experiences"].as<std::string>(), 1, 100'000'000));
+        cfg.values["experiences"] = std::to_string(
+            parse_integer("experiences", vm["experiences"].as<std::string>(), 1, 100'000'000));
     if (vm.count("updates"))
-        cfg.values["updates"] = std::to_string(parse_integer("updates", vm["updates"].as<std::string>(), 0, 1'000'000'000));
+        cfg.values["updates"] = std::to_string(
+            parse_integer("updates", vm["updates"].as<std::string>(), 0, 1'000'000'000));
     if (vm.count("preset")) cfg.values["preset"] = vm["preset"].as<std::string>();
     text = join_options(cfg.values);
     cfg = lib.checked(cfg, kOptionTrain);  // unknown keys, ranges: before anything runs
@@ -151,9 +173,11 @@ PolicyConfig trainer_config(const po::variables_map& vm, const PolicyLibrary& li
 // docs/rollout.md), whose options are checked like any run's. Appends them to `text`.
 PolicyPtr behaviour_policy(const po::variables_map& vm, std::string& text) {
     const bool from = vm.count("from-policy") != 0;
-    const PolicyLibrary& lib = PolicyLibrary::cached(from ? vm["from-policy"].as<std::string>() : "greedy");
+    const PolicyLibrary& lib =
+        PolicyLibrary::cached(from ? vm["from-policy"].as<std::string>() : "greedy");
     PolicyConfig cfg;
-    if (vm.count("from-opt")) cfg = parse_policy_opts(vm["from-opt"].as<std::vector<std::string>>());
+    if (vm.count("from-opt"))
+        cfg = parse_policy_opts(vm["from-opt"].as<std::vector<std::string>>());
     if (vm.count("base-model")) {
         if (!from) throw InputError("--base-model needs --from-policy (e.g. rollout)");
         cfg.values["model"] = vm["base-model"].as<std::string>();
@@ -169,12 +193,14 @@ PolicyPtr behaviour_policy(const po::variables_map& vm, std::string& text) {
 std::string partial_model_path(const std::string& out) {
     if (out.empty()) throw InputError("--out: must name a file");
     std::error_code ec;
-    if (std::filesystem::is_directory(out, ec)) throw InputError(fmt::format("--out {}: is a folder; name the model file", out));
+    if (std::filesystem::is_directory(out, ec))
+        throw InputError(fmt::format("--out {}: is a folder; name the model file", out));
     const auto parent = std::filesystem::path(out).parent_path();
     if (!parent.empty()) {
         std::filesystem::create_directories(parent, ec);
         if (!std::filesystem::is_directory(parent, ec))
-            throw InputError(fmt::format("--out {}: cannot create the folder {}", out, parent.string()));
+            throw InputError(
+                fmt::format("--out {}: cannot create the folder {}", out, parent.string()));
     }
     const std::string partial = out + ".partial";
     if (!std::ofstream(partial, std::ios::binary | std::ios::trunc))
@@ -187,8 +213,8 @@ struct Trained {
     double seconds = 0;
 };
 
-Trained run_trainer(const seqalloc_trainer_v1& trainer, const PolicyLibrary& lib, CliHost& host, const PolicyConfig& cfg,
-                    const std::string& out) {
+Trained run_trainer(const seqalloc_trainer_v1& trainer, const PolicyLibrary& lib, CliHost& host,
+                    const PolicyConfig& cfg, const std::string& out) {
     const std::string partial = partial_model_path(out);
     char err[512] = {0};
     const double t0 = now_seconds();
@@ -212,8 +238,9 @@ Trained run_trainer(const seqalloc_trainer_v1& trainer, const PolicyLibrary& lib
 }
 
 // The model row and every experience tuple, in one transaction. Returns the model id.
-std::int64_t store_model(ResultStore& store, const po::variables_map& vm, const PolicyLibrary& lib, const ScenarioDef& def,
-                         const CliHost& host, const std::string& out, const Trained& t, const std::string& config_text) {
+std::int64_t store_model(ResultStore& store, const po::variables_map& vm, const PolicyLibrary& lib,
+                         const ScenarioDef& def, const CliHost& host, const std::string& out,
+                         const Trained& t, const std::string& config_text) {
     auto tx = store.begin();
     CampaignInfo info;
     info.name = fmt::format("train {} {}", lib.name(), def.name);
@@ -241,8 +268,9 @@ std::int64_t store_model(ResultStore& store, const po::variables_map& vm, const 
     return model_id;
 }
 
-void print_trained(bool json, const PolicyLibrary& lib, const ScenarioDef& def, const CliHost& host, const std::string& out,
-                   const Trained& t, const ResultStore* store, std::int64_t model_id) {
+void print_trained(bool json, const PolicyLibrary& lib, const ScenarioDef& def, const CliHost& host,
+                   const std::string& out, const Trained& t, const ResultStore* store,
+                   std::int64_t model_id) {
     if (json) {
         print_json({{"model", out},
                     {"sha256", t.sha256},
@@ -258,11 +286,14 @@ void print_trained(bool json, const PolicyLibrary& lib, const ScenarioDef& def, 
                     {"model_id", model_id}});
         return;
     }
-    std::cout << fmt::format("{}: trained {} on {} (seed {}) in {:.1f}s\n", out, lib.name(), def.name, def.seed, t.seconds)
-              << fmt::format("  tuples {} from {} training runs, {} updates, final loss {:.5f}\n", host.recorded().size(),
-                             host.runs(), host.updates(), host.last_loss())
+    std::cout << fmt::format("{}: trained {} on {} (seed {}) in {:.1f}s\n", out, lib.name(),
+                             def.name, def.seed, t.seconds)
+              << fmt::format("  tuples {} from {} training runs, {} updates, final loss {:.5f}\n",
+                             host.recorded().size(), host.runs(), host.updates(), host.last_loss())
               << fmt::format("  sha256 {}\n", t.sha256);
-    if (store) std::cout << fmt::format("  stored model {} and its tuples in {}\n", model_id, store->path());
+    if (store)
+        std::cout << fmt::format("  stored model {} and its tuples in {}\n", model_id,
+                                 store->path());
 }
 
 }  // namespace
@@ -271,18 +302,25 @@ int cmd_train(const std::vector<std::string>& args) {
     const po::options_description desc = train_options();
     po::variables_map vm;
     if (parse_or_help(args, desc, vm,
-                      "seqalloc train --policy dqn --scenario FILE [--experiences N] [--updates N] [--seed S] [--db F] --out MODEL [--json]",
-                      "Runs training simulations (run numbers 2^63 + i: never an evaluation run, which `seqalloc run`\n"
-                      "limits to < 2^62), first with the greedy baseline, hands every decision's transition to the\n"
-                      "plugin's trainer, and writes the trained model (to MODEL.partial, renamed when training\n"
-                      "succeeds). Plugin options go in --policy-opt K=V (dqn: docs/dqn.md). The model and its\n"
+                      "seqalloc train --policy dqn --scenario FILE [--experiences N] [--updates N] "
+                      "[--seed S] [--db F] --out MODEL [--json]",
+                      "Runs training simulations (run numbers 2^63 + i: never an evaluation run, "
+                      "which `seqalloc run`\n"
+                      "limits to < 2^62), first with the greedy baseline, hands every decision's "
+                      "transition to the\n"
+                      "plugin's trainer, and writes the trained model (to MODEL.partial, renamed "
+                      "when training\n"
+                      "succeeds). Plugin options go in --policy-opt K=V (dqn: docs/dqn.md). The "
+                      "model and its\n"
                       "experience tuples are stored in the database."))
         return kExitOk;
 
     const ScenarioDef def = scenario_from(vm);
     if (!vm.count("out")) throw InputError("--out MODEL is required");
     const std::string out = vm["out"].as<std::string>();
-    if (!vm.count("policy")) throw InputError("--policy is required (a trainable plugin, e.g. dqn; see seqalloc policies)");
+    if (!vm.count("policy"))
+        throw InputError(
+            "--policy is required (a trainable plugin, e.g. dqn; see seqalloc policies)");
     const PolicyLibrary lib = PolicyLibrary::open(vm["policy"].as<std::string>());
     const seqalloc_trainer_v1& trainer = trainer_of(lib);
     std::string config_text;

@@ -20,7 +20,8 @@ std::optional<fs::path> find_program(std::string_view program) {
         const std::string_view dir = rest.substr(0, colon);
         if (!dir.empty() && dir.front() == '/') {  // relative entries would depend on the cwd
             const fs::path candidate = fs::path(dir) / program;
-            if (::access(candidate.c_str(), X_OK) == 0 && !fs::is_directory(candidate)) return candidate;
+            if (::access(candidate.c_str(), X_OK) == 0 && !fs::is_directory(candidate))
+                return candidate;
         }
         if (colon == std::string_view::npos) return std::nullopt;
         rest.remove_prefix(colon + 1);
@@ -31,13 +32,16 @@ bool run_gnuplot(const fs::path& gnuplot, const fs::path& dir, const std::string
     const fs::path log = dir / (script + ".log");
     // Everything the child needs is prepared before fork: after it only async-signal-safe calls.
     const std::string prog = gnuplot.string(), dir_s = dir.string(), log_s = log.string();
-    std::vector<char*> argv = {const_cast<char*>(prog.c_str()), const_cast<char*>(script.c_str()), nullptr};
+    std::vector<char*> argv = {const_cast<char*>(prog.c_str()), const_cast<char*>(script.c_str()),
+                               nullptr};
     const pid_t pid = ::fork();
     if (pid < 0) return false;
     if (pid == 0) {
         const int in = ::open("/dev/null", O_RDONLY);
         const int err = ::open(log_s.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (in < 0 || err < 0 || ::dup2(in, 0) < 0 || ::dup2(err, 2) < 0 || ::chdir(dir_s.c_str()) != 0) ::_exit(127);
+        if (in < 0 || err < 0 || ::dup2(in, 0) < 0 || ::dup2(err, 2) < 0 ||
+            ::chdir(dir_s.c_str()) != 0)
+            ::_exit(127);
         ::execv(prog.c_str(), argv.data());
         ::_exit(127);
     }
@@ -54,9 +58,12 @@ std::string gp_string(std::string_view text) {
     std::string out = "'";
     for (const char ch : text) {
         const auto c = static_cast<unsigned char>(ch);
-        if (c == '\'') out += "''";
-        else if (c < 0x20 || c >= 0x7f || c == '`' || c == '@') out += '?';
-        else out += ch;
+        if (c == '\'')
+            out += "''";
+        else if (c < 0x20 || c >= 0x7f || c == '`' || c == '@')
+            out += '?';
+        else
+            out += ch;
     }
     return out + "'";
 }

@@ -20,7 +20,8 @@ std::optional<std::filesystem::path> find_program(std::string_view program);
 
 // Runs `gnuplot script` with `dir` as working directory, stdin from /dev/null and stderr into
 // dir/script.log (removed when empty). Returns true when gnuplot exited with status 0.
-bool run_gnuplot(const std::filesystem::path& gnuplot, const std::filesystem::path& dir, const std::string& script);
+bool run_gnuplot(const std::filesystem::path& gnuplot, const std::filesystem::path& dir,
+                 const std::string& script);
 
 // A single-quoted gnuplot string literal holding `text` for display: single quotes doubled
 // (the only escape in single quotes, which also disable backquote substitution); control

@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "app/cli.hpp"
-#include "core/runtime/plugin_loader.hpp"
 #include "core/config/scenario.hpp"
+#include "core/runtime/plugin_loader.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::cli;
@@ -20,15 +20,18 @@ const Command kCommands[] = {
     {"bounds", "the lower bounds of eqs. (2), (3), (13) for a scenario", &cmd_bounds},
     {"policies", "list the policy plugins found, with their versions", &cmd_policies},
     {"train", "collect experience and train a learning policy (dqn) offline", &cmd_train},
-    {"campaign", "expand a campaign file into runs and run the missing ones (resumable, shardable)", &cmd_campaign},
+    {"campaign", "expand a campaign file into runs and run the missing ones (resumable, shardable)",
+     &cmd_campaign},
     {"merge", "combine result databases (e.g. campaign shards) into one", &cmd_merge},
-    {"report", "the paper's figures (gnuplot SVG/PNG) and a Markdown table from a database", &cmd_report},
+    {"report", "the paper's figures (gnuplot SVG/PNG) and a Markdown table from a database",
+     &cmd_report},
     {"keys", "every scenario key with its default, range and unit (Markdown)", &cmd_keys},
 };
 
 void usage(std::ostream& out) {
     out << "seqalloc — sequential task allocation in connectivity-constrained robot networks\n\n"
-           "usage: seqalloc <command> [options]    (seqalloc <command> --help for its options)\n\ncommands:\n";
+           "usage: seqalloc <command> [options]    (seqalloc <command> --help for its "
+           "options)\n\ncommands:\n";
     for (const auto& c : kCommands) out << fmt::format("  {:<10} {}\n", c.name, c.summary);
     out << "\n" << kExitCodesHelp << "\n";
 }
@@ -71,7 +74,8 @@ int main(int argc, char** argv) {
         } catch (const PluginError& e) {
             std::cerr << "seqalloc " << name << ": " << e.what() << "\n";
         } catch (const boost::program_options::error& e) {
-            std::cerr << "seqalloc " << name << ": " << e.what() << " (see seqalloc " << name << " --help)\n";
+            std::cerr << "seqalloc " << name << ": " << e.what() << " (see seqalloc " << name
+                      << " --help)\n";
         } catch (const SQLite::Exception& e) {
             std::cerr << "seqalloc " << name << ": database error: " << e.what()
                       << " (is --db read-only, locked by another writer, or full?)\n";
@@ -82,6 +86,7 @@ int main(int argc, char** argv) {
         }
         return kExitInput;
     }
-    std::cerr << "seqalloc: unknown command '" << name << "' (commands: " << command_names() << "; see seqalloc --help)\n";
+    std::cerr << "seqalloc: unknown command '" << name << "' (commands: " << command_names()
+              << "; see seqalloc --help)\n";
     return kExitInput;
 }

@@ -16,13 +16,18 @@ namespace seqalloc::cli {
 namespace po = boost::program_options;
 
 void add_policy_options(po::options_description& desc) {
+    // clang-format off
     desc.add_options()
-        ("policy", po::value<std::string>()->value_name("P"), "policy plugin: a name (seqalloc policies) or a path to a .so")
+        ("policy", po::value<std::string>()->value_name("P"),
+         "policy plugin: a name (seqalloc policies) or a path to a .so")
         ("policy-opt", po::value<std::vector<std::string>>()->value_name("K=V")->composing(),
-         "an option for the policy, repeatable (e.g. --policy-opt model=m.bin); the keys and ranges "
-         "the plugin declares are listed by seqalloc policies --policy P")
-        ("model", po::value<std::string>()->value_name("FILE"), "shorthand for --policy-opt model=FILE")
-        ("base", po::value<std::string>()->value_name("P"), "shorthand for --policy-opt base=P (the rollout's base policy)");
+         "an option for the policy, repeatable (e.g. --policy-opt model=m.bin); the keys "
+         "and ranges the plugin declares are listed by seqalloc policies --policy P")
+        ("model", po::value<std::string>()->value_name("FILE"),
+         "shorthand for --policy-opt model=FILE")
+        ("base", po::value<std::string>()->value_name("P"),
+         "shorthand for --policy-opt base=P (the rollout's base policy)");
+    // clang-format on
 }
 
 PolicyConfig parse_policy_opts(const std::vector<std::string>& opts) {
@@ -36,13 +41,15 @@ PolicyConfig parse_policy_opts(const std::vector<std::string>& opts) {
     return c;
 }
 
-void add_common_options(po::options_description& desc, const char* db_help, const char* no_store_help,
-                        const char* scenario_title) {
+void add_common_options(po::options_description& desc, const char* db_help,
+                        const char* no_store_help, const char* scenario_title) {
+    // clang-format off
     desc.add_options()
         ("db", po::value<std::string>()->default_value("results/seqalloc.db"), db_help)
         ("no-store", no_store_help)
         ("json", "print one JSON object instead of the text summary")
         ("quiet,q", "no progress line");
+    // clang-format on
     add_policy_options(desc);
     po::options_description scen(scenario_title);
     add_scenario_options(scen);
@@ -50,7 +57,8 @@ void add_common_options(po::options_description& desc, const char* db_help, cons
 }
 
 LoadedPolicy load_policy(const po::variables_map& vm, const char* key) {
-    if (!vm.count(key)) throw InputError(fmt::format("--{} is required (see seqalloc policies)", key));
+    if (!vm.count(key))
+        throw InputError(fmt::format("--{} is required (see seqalloc policies)", key));
     LoadedPolicy out;
     out.library = std::make_unique<PolicyLibrary>(PolicyLibrary::open(vm[key].as<std::string>()));
     std::vector<std::string> opts;
@@ -68,7 +76,8 @@ void check_store_target(const std::string& path) {
     if (path.empty()) throw InputError("--db: must name a file");
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) return;
-    if (!std::filesystem::is_regular_file(path, ec)) throw InputError(fmt::format("--db {}: not a regular file", path));
+    if (!std::filesystem::is_regular_file(path, ec))
+        throw InputError(fmt::format("--db {}: not a regular file", path));
     if (std::filesystem::file_size(path, ec) == 0) return;  // an empty file is an empty database
     try {
         {

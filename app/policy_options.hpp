@@ -13,8 +13,8 @@ namespace cli {
 void add_policy_options(boost::program_options::options_description& desc);
 // What run and train share after their own options: --db (`db_help` says what it stores),
 // --no-store, --json, --quiet, the policy options and the scenario flags (group `scenario_title`).
-void add_common_options(boost::program_options::options_description& desc, const char* db_help, const char* no_store_help,
-                        const char* scenario_title);
+void add_common_options(boost::program_options::options_description& desc, const char* db_help,
+                        const char* no_store_help, const char* scenario_title);
 
 struct LoadedPolicy {
     std::unique_ptr<PolicyLibrary> library;
@@ -23,7 +23,8 @@ struct LoadedPolicy {
 
 // Loads the plugin and creates one instance to check the options now, before any
 // database is touched. Throws PluginError / InputError.
-LoadedPolicy load_policy(const boost::program_options::variables_map& vm, const char* key = "policy");
+LoadedPolicy load_policy(const boost::program_options::variables_map& vm,
+                         const char* key = "policy");
 PolicyConfig parse_policy_opts(const std::vector<std::string>& opts);
 
 // Refuses (InputError naming --db) what cannot become the results database, reading only: an

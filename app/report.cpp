@@ -50,8 +50,10 @@ struct PaperValue {
     int robots;
     double greedy, dqn;
 };
-constexpr PaperValue kPaper[] = {
-    {"case1", 5, 889.0, 853.0}, {"case3", 5, 978.3, 888.3}, {"case1", 7, 729.3, 695.0}, {"case1", 9, 637.2, 607.2}};
+constexpr PaperValue kPaper[] = {{"case1", 5, 889.0, 853.0},
+                                 {"case3", 5, 978.3, 888.3},
+                                 {"case1", 7, 729.3, 695.0},
+                                 {"case1", 9, 637.2, 607.2}};
 
 const PaperValue* paper_value(const std::string& scenario, int robots) {
     for (const auto& p : kPaper)
@@ -66,7 +68,9 @@ int policy_rank(const std::string& p) {
     return 3;
 }
 
-std::string num(double v) { return fmt::format("{:.1f}", v); }
+std::string num(double v) {
+    return fmt::format("{:.1f}", v);
+}
 
 // Database text for Markdown tables and data-file comments: one line, no column breaks.
 std::string plain(const std::string& s) {
@@ -89,22 +93,30 @@ void copy_scope(SQLite::Database& mem, const std::string& db_path, const std::st
     att.bind(1, db_path);
     att.exec();
     if (!campaign.empty()) {
-        const bool links = mem.execAndGet("SELECT count(*) FROM src.sqlite_master WHERE type = 'table' AND "
-                                          "name = 'campaign_run'").getInt() > 0;
+        const bool links = mem.execAndGet(
+                                  "SELECT count(*) FROM src.sqlite_master WHERE type = 'table' AND "
+                                  "name = 'campaign_run'")
+                               .getInt() > 0;
         if (links) {
-            SQLite::Statement ins(mem, "INSERT INTO main.run SELECT * FROM src.run WHERE run_id IN "
-                                       "(SELECT run_id FROM src.campaign_run WHERE campaign_name = ?)");
+            SQLite::Statement ins(mem,
+                                  "INSERT INTO main.run SELECT * FROM src.run WHERE run_id IN "
+                                  "(SELECT run_id FROM src.campaign_run WHERE campaign_name = ?)");
             ins.bind(1, campaign);
             ins.exec();
         }
         if (mem.execAndGet("SELECT count(*) FROM main.run").getInt64() == 0)
-            throw InputError(fmt::format("--campaign {}: no runs of that campaign in {}", campaign, db_path));
+            throw InputError(
+                fmt::format("--campaign {}: no runs of that campaign in {}", campaign, db_path));
     } else {
         mem.exec("INSERT INTO main.run SELECT * FROM src.run");
     }
-    mem.exec("INSERT INTO main.lower_bound SELECT * FROM src.lower_bound WHERE run_id IN (SELECT run_id FROM main.run)");
-    mem.exec("INSERT INTO main.run_param SELECT * FROM src.run_param WHERE name IN ('segments', 'high_every') "
-             "AND run_id IN (SELECT run_id FROM main.run)");
+    mem.exec(
+        "INSERT INTO main.lower_bound SELECT * FROM src.lower_bound WHERE run_id IN (SELECT run_id "
+        "FROM main.run)");
+    mem.exec(
+        "INSERT INTO main.run_param SELECT * FROM src.run_param WHERE name IN ('segments', "
+        "'high_every') "
+        "AND run_id IN (SELECT run_id FROM main.run)");
     mem.exec("DETACH DATABASE src");
 }
 
@@ -116,11 +128,14 @@ SELECT s.scenario, s.scenario_hash, s.policy, s.policy_config, s.robots, s.n, s.
                      JOIN run_param q ON q.run_id = r.run_id AND q.name = 'high_every'
          WHERE r.scenario_hash = s.scenario_hash) AS high_tasks
 FROM summary s
-LEFT JOIN summary_bounds bi ON bi.bound = 'ideal' AND bi.scenario_hash = s.scenario_hash AND bi.scenario = s.scenario
+LEFT JOIN summary_bounds bi ON bi.bound = 'ideal' AND bi.scenario_hash = s.scenario_hash
+     AND bi.scenario = s.scenario
      AND bi.policy = s.policy AND bi.policy_config = s.policy_config AND bi.robots = s.robots
-LEFT JOIN summary_bounds bg ON bg.bound = 'greedy' AND bg.scenario_hash = s.scenario_hash AND bg.scenario = s.scenario
+LEFT JOIN summary_bounds bg ON bg.bound = 'greedy' AND bg.scenario_hash = s.scenario_hash
+     AND bg.scenario = s.scenario
      AND bg.policy = s.policy AND bg.policy_config = s.policy_config AND bg.robots = s.robots
-LEFT JOIN summary_bounds bd ON bd.bound = 'dqn' AND bd.scenario_hash = s.scenario_hash AND bd.scenario = s.scenario
+LEFT JOIN summary_bounds bd ON bd.bound = 'dqn' AND bd.scenario_hash = s.scenario_hash
+     AND bd.scenario = s.scenario
      AND bd.policy = s.policy AND bd.policy_config = s.policy_config AND bd.robots = s.robots
 )sql";
 // Where each column of kGroupsSql goes, by its name.
@@ -139,21 +154,28 @@ constexpr std::pair<const char*, double ReportGroup::*> kRealColumns[] = {
 // Labels: the policy name, plus its options or its scenario's hash where two groups of one
 // scenario name and robot count would otherwise read alike.
 void label_groups(std::vector<ReportGroup>& groups) {
-    std::map<std::tuple<std::string, int, std::string>, std::set<std::pair<std::string, std::string>>> variants;
-    for (const auto& g : groups) variants[{g.scenario, g.robots, g.policy}].insert({g.policy_config, g.scenario_hash});
+    std::map<std::tuple<std::string, int, std::string>,
+             std::set<std::pair<std::string, std::string>>>
+        variants;
+    for (const auto& g : groups)
+        variants[{g.scenario, g.robots, g.policy}].insert({g.policy_config, g.scenario_hash});
     for (auto& g : groups) {
         const auto& v = variants[{g.scenario, g.robots, g.policy}];
         std::set<std::string> configs;
         for (const auto& [config, hash] : v) configs.insert(config);
         g.label = plain(g.policy);
-        if (v.size() > 1 && configs.size() == v.size()) g.label += " [" + plain(g.policy_config) + "]";
-        else if (v.size() > 1) g.label += fmt::format(" [{}{}{}]", plain(g.policy_config), g.policy_config.empty() ? "" : " ",
-                                                      "scenario " + g.scenario_hash.substr(0, 8));
+        if (v.size() > 1 && configs.size() == v.size())
+            g.label += " [" + plain(g.policy_config) + "]";
+        else if (v.size() > 1)
+            g.label +=
+                fmt::format(" [{}{}{}]", plain(g.policy_config), g.policy_config.empty() ? "" : " ",
+                            "scenario " + g.scenario_hash.substr(0, 8));
     }
 }
 }  // namespace
 
-std::vector<ReportGroup> load_report_groups(const std::string& db_path, const std::string& campaign) {
+std::vector<ReportGroup> load_report_groups(const std::string& db_path,
+                                            const std::string& campaign) {
     try {
         check_result_db(db_path);
     } catch (const std::runtime_error& e) {
@@ -165,16 +187,19 @@ std::vector<ReportGroup> load_report_groups(const std::string& db_path, const st
     std::vector<ReportGroup> out;
     while (q.executeStep()) {
         ReportGroup g;
-        for (const auto& [column, member] : kTextColumns) g.*member = q.getColumn(column).getString();
-        for (const auto& [column, member] : kRealColumns) g.*member = q.getColumn(column).getDouble();
+        for (const auto& [column, member] : kTextColumns)
+            g.*member = q.getColumn(column).getString();
+        for (const auto& [column, member] : kRealColumns)
+            g.*member = q.getColumn(column).getDouble();
         g.robots = q.getColumn("robots").getInt();
         g.n = q.getColumn("n").getInt64();
         g.high_tasks = q.getColumn("high_tasks").getInt();
         out.push_back(std::move(g));
     }
     std::sort(out.begin(), out.end(), [](const ReportGroup& a, const ReportGroup& b) {
-        return std::tuple(a.scenario, a.robots, policy_rank(a.policy), a.policy, a.policy_config, a.scenario_hash) <
-               std::tuple(b.scenario, b.robots, policy_rank(b.policy), b.policy, b.policy_config, b.scenario_hash);
+        return std::tuple(a.scenario, a.robots, policy_rank(a.policy), a.policy, a.policy_config,
+                          a.scenario_hash) < std::tuple(b.scenario, b.robots, policy_rank(b.policy),
+                                                        b.policy, b.policy_config, b.scenario_hash);
     });
     label_groups(out);
     return out;
@@ -186,7 +211,8 @@ namespace {
 
 class Writer {
 public:
-    Writer(fs::path out, std::optional<fs::path> gnuplot) : out_(std::move(out)), gnuplot_(std::move(gnuplot)) {}
+    Writer(fs::path out, std::optional<fs::path> gnuplot)
+        : out_(std::move(out)), gnuplot_(std::move(gnuplot)) {}
 
     void text(const std::string& name, const std::string& content) {
         std::ofstream f(out_ / name);
@@ -196,17 +222,20 @@ public:
     }
     // NAME.gp around `body` (SVG, then the same plot replotted as PNG), then gnuplot on it.
     void plot(const std::string& name, const std::string& body) {
-        text(name + ".gp", fmt::format("# seqalloc report: gnuplot {0}.gp\nset encoding utf8\nset key outside right top\n"
-                                       "set grid ytics\nset terminal svg size 800,500 dynamic enhanced font 'Sans,12'\n"
-                                       "set output '{0}.svg'\n{1}set terminal pngcairo size 800,500 enhanced font "
-                                       "'Sans,10'\nset output '{0}.png'\nreplot\nunset output\n",
-                                       name, body));
+        text(name + ".gp",
+             fmt::format(
+                 "# seqalloc report: gnuplot {0}.gp\nset encoding utf8\nset key outside right top\n"
+                 "set grid ytics\nset terminal svg size 800,500 dynamic enhanced font 'Sans,12'\n"
+                 "set output '{0}.svg'\n{1}set terminal pngcairo size 800,500 enhanced font "
+                 "'Sans,10'\nset output '{0}.png'\nreplot\nunset output\n",
+                 name, body));
         if (!gnuplot_) return;
         if (!run_gnuplot(*gnuplot_, out_, name + ".gp")) {
             files.failed.push_back(name);
             return;
         }
-        for (const char* ext : {".svg", ".png"}) files.written.push_back((out_ / (name + ext)).string());
+        for (const char* ext : {".svg", ".png"})
+            files.written.push_back((out_ / (name + ext)).string());
     }
 
     ReportFiles files;
@@ -217,20 +246,24 @@ private:
 };
 
 std::string bar_table(const std::vector<const ReportGroup*>& sel) {
-    std::string md = "| robots | policy | n | mean | sd | ideal bound | greedy bound | dqn bound | paper greedy bound | "
-                     "paper dqn bound |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    std::string md =
+        "| robots | policy | n | mean | sd | ideal bound | greedy bound | dqn bound | paper greedy "
+        "bound | "
+        "paper dqn bound |\n|---|---|---|---|---|---|---|---|---|---|\n";
     for (const ReportGroup* g : sel) {
         const PaperValue* p = paper_value(g->scenario, g->robots);
-        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", g->robots, g->label, g->n, num(g->mean),
-                          num(g->sd), num(g->ideal), num(g->greedy), num(g->dqn), p ? num(p->greedy) : "",
-                          p ? num(p->dqn) : "");
+        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", g->robots,
+                          g->label, g->n, num(g->mean), num(g->sd), num(g->ideal), num(g->greedy),
+                          num(g->dqn), p ? num(p->greedy) : "", p ? num(p->dqn) : "");
     }
     std::set<std::string> present;
     for (const ReportGroup* g : sel) present.insert(g->policy);
     std::vector<std::string> absent;
     for (const char* want : {"greedy", "dqn", "rollout"})
         if (!present.count(want)) absent.emplace_back(want);
-    if (!absent.empty()) md += fmt::format("\nNot in the database (the paper shows them): {}.\n", fmt::join(absent, ", "));
+    if (!absent.empty())
+        md += fmt::format("\nNot in the database (the paper shows them): {}.\n",
+                          fmt::join(absent, ", "));
     return md;
 }
 
@@ -255,13 +288,16 @@ std::string bar_data(const BarFigure& f, const std::vector<const ReportGroup*>& 
     return d;
 }
 
-void bar_figure(const BarFigure& f, const std::vector<ReportGroup>& groups, Writer& w, std::string& md) {
+void bar_figure(const BarFigure& f, const std::vector<ReportGroup>& groups, Writer& w,
+                std::string& md) {
     std::vector<const ReportGroup*> sel;
     std::vector<std::string> labels;  // in group order: greedy, dqn, rollout, others
     for (const auto& g : groups)
-        if (g.scenario == f.scenario && std::find(f.robots.begin(), f.robots.end(), g.robots) != f.robots.end()) {
+        if (g.scenario == f.scenario &&
+            std::find(f.robots.begin(), f.robots.end(), g.robots) != f.robots.end()) {
             sel.push_back(&g);
-            if (std::find(labels.begin(), labels.end(), g.label) == labels.end()) labels.push_back(g.label);
+            if (std::find(labels.begin(), labels.end(), g.label) == labels.end())
+                labels.push_back(g.label);
         }
     std::stable_sort(labels.begin(), labels.end(), [&](const std::string& a, const std::string& b) {
         auto rank = [&](const std::string& l) {
@@ -281,12 +317,13 @@ void bar_figure(const BarFigure& f, const std::vector<ReportGroup>& groups, Writ
     w.text(std::string(f.name) + ".dat", bar_data(f, sel, labels));
     std::string body = fmt::format(
         "set title {}\nset ylabel 'task completion time (time steps)'\nset style data histograms\n"
-        "set style histogram errorbars gap 2 lw 1\nset style fill solid 0.6 border -1\nset boxwidth 0.9\n"
+        "set style histogram errorbars gap 2 lw 1\nset style fill solid 0.6 border -1\nset "
+        "boxwidth 0.9\n"
         "set yrange [0:*]\nset offsets 0, 0, graph 0.05, 0\nplot ",
         gp_string(f.title));
     for (std::size_t i = 0; i < labels.size(); ++i)
-        body += fmt::format("{}'{}.dat' using {}:{}{} title {} noenhanced", i ? ", " : "", f.name, 2 + 2 * i, 3 + 2 * i,
-                            i == 0 ? ":xtic(1)" : "", gp_string(labels[i]));
+        body += fmt::format("{}'{}.dat' using {}:{}{} title {} noenhanced", i ? ", " : "", f.name,
+                            2 + 2 * i, 3 + 2 * i, i == 0 ? ":xtic(1)" : "", gp_string(labels[i]));
     w.plot(f.name, body + "\n");
 }
 
@@ -295,22 +332,30 @@ struct Series {
     std::map<int, const ReportGroup*> by_robots;
 };
 
-std::string bound_rows(const std::vector<Series>& series, const std::vector<ReportGroup>& groups, std::string& md) {
-    std::string d = "# Fig. 12/13: lower bounds against robots; one block per n_sh (index 0: first series)\n";
-    md += "| n_sh | scenario | robots | ideal (2) | greedy (3) | dqn (13) | greedy - dqn | greedy sim. mean | paper "
-          "greedy | paper dqn |\n|---|---|---|---|---|---|---|---|---|---|\n";
+std::string bound_rows(const std::vector<Series>& series, const std::vector<ReportGroup>& groups,
+                       std::string& md) {
+    std::string d =
+        "# Fig. 12/13: lower bounds against robots; one block per n_sh (index 0: first series)\n";
+    md +=
+        "| n_sh | scenario | robots | ideal (2) | greedy (3) | dqn (13) | greedy - dqn | greedy "
+        "sim. mean | paper "
+        "greedy | paper dqn |\n|---|---|---|---|---|---|---|---|---|---|\n";
     for (const Series& s : series) {
-        d += fmt::format("# n_sh = {} ({})\n# robots ideal greedy dqn greedy_minus_dqn\n", s.spec->high_tasks,
-                         s.spec->scenario);
+        d += fmt::format("# n_sh = {} ({})\n# robots ideal greedy dqn greedy_minus_dqn\n",
+                         s.spec->high_tasks, s.spec->scenario);
         for (const auto& [r, g] : s.by_robots) {
-            d += fmt::format("{} {} {} {} {}\n", r, num(g->ideal), num(g->greedy), num(g->dqn), num(g->greedy - g->dqn));
+            d += fmt::format("{} {} {} {} {}\n", r, num(g->ideal), num(g->greedy), num(g->dqn),
+                             num(g->greedy - g->dqn));
             const ReportGroup* sim = nullptr;
             for (const auto& h : groups)
-                if (h.scenario == s.spec->scenario && h.robots == r && h.policy == "greedy") sim = &h;
+                if (h.scenario == s.spec->scenario && h.robots == r && h.policy == "greedy")
+                    sim = &h;
             const PaperValue* p = paper_value(s.spec->scenario, r);
-            md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", s.spec->high_tasks, s.spec->scenario,
-                              r, num(g->ideal), num(g->greedy), num(g->dqn), num(g->greedy - g->dqn),
-                              sim ? num(sim->mean) : "", p ? num(p->greedy) : "", p ? num(p->dqn) : "");
+            md +=
+                fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                            s.spec->high_tasks, s.spec->scenario, r, num(g->ideal), num(g->greedy),
+                            num(g->dqn), num(g->greedy - g->dqn), sim ? num(sim->mean) : "",
+                            p ? num(p->greedy) : "", p ? num(p->dqn) : "");
         }
         d += "\n\n";
     }
@@ -322,12 +367,14 @@ void bound_figures(const std::vector<ReportGroup>& groups, Writer& w, std::strin
     for (const auto& spec : kBoundSeries) {
         Series s{&spec, {}};
         for (const auto& g : groups)
-            if (g.scenario == spec.scenario && g.high_tasks == spec.high_tasks && !s.by_robots.count(g.robots))
+            if (g.scenario == spec.scenario && g.high_tasks == spec.high_tasks &&
+                !s.by_robots.count(g.robots))
                 s.by_robots[g.robots] = &g;
         if (s.by_robots.size() >= 2) series.push_back(std::move(s));
     }
-    md += "## fig12: lower bounds against the robot count (n_sh = 60 and 30)\n\n"
-          "## fig13: T_greedy - T_dqn lower bound against the robot count\n\n";
+    md +=
+        "## fig12: lower bounds against the robot count (n_sh = 60 and 30)\n\n"
+        "## fig13: T_greedy - T_dqn lower bound against the robot count\n\n";
     if (series.empty()) {
         md += "*No sweep over robots for case 1 / case 2 in the database.*\n\n";
         w.files.missing.insert(w.files.missing.end(), {"fig12", "fig13"});
@@ -335,34 +382,43 @@ void bound_figures(const std::vector<ReportGroup>& groups, Writer& w, std::strin
     }
     w.text("fig12.dat", bound_rows(series, groups, md));
     md += "\n![fig12](fig12.svg)\n\n![fig13](fig13.svg)\n\n";
-    std::string b12 = "set title 'Fig. 12: lower bounds on the task completion time'\nset xlabel 'number of robots n_r'\n"
-                      "set ylabel 'time steps'\nset style data linespoints\nplot ";
-    std::string b13 = "set title 'Fig. 13: T^{greedy}_{lower} - T^{dqn}_{lower}'\nset xlabel 'number of robots n_r'\n"
-                      "set ylabel 'time steps'\nset style data linespoints\nset xzeroaxis\nplot ";
+    std::string b12 =
+        "set title 'Fig. 12: lower bounds on the task completion time'\nset xlabel 'number of "
+        "robots n_r'\n"
+        "set ylabel 'time steps'\nset style data linespoints\nplot ";
+    std::string b13 =
+        "set title 'Fig. 13: T^{greedy}_{lower} - T^{dqn}_{lower}'\nset xlabel 'number of robots "
+        "n_r'\n"
+        "set ylabel 'time steps'\nset style data linespoints\nset xzeroaxis\nplot ";
     for (std::size_t si = 0; si < series.size(); ++si) {
         const int n = series[si].spec->high_tasks;
-        b12 += fmt::format("{0}'fig12.dat' index {1} using 1:3 title 'greedy (3), n_{{sh}} = {2}' lw 2, "
-                           "'' index {1} using 1:4 title 'DQN (13), n_{{sh}} = {2}' lw 2, "
-                           "'' index {1} using 1:2 title 'ideal (2), n_{{sh}} = {2}' lw 2 dt 2",
+        b12 += fmt::format(
+            "{0}'fig12.dat' index {1} using 1:3 title 'greedy (3), n_{{sh}} = {2}' lw 2, "
+            "'' index {1} using 1:4 title 'DQN (13), n_{{sh}} = {2}' lw 2, "
+            "'' index {1} using 1:2 title 'ideal (2), n_{{sh}} = {2}' lw 2 dt 2",
+            si ? ", " : "", si, n);
+        b13 += fmt::format("{}'fig12.dat' index {} using 1:5 title 'n_{{sh}} = {}' lw 2",
                            si ? ", " : "", si, n);
-        b13 += fmt::format("{}'fig12.dat' index {} using 1:5 title 'n_{{sh}} = {}' lw 2", si ? ", " : "", si, n);
     }
     w.plot("fig12", b12 + "\n");
     w.plot("fig13", b13 + "\n");
 }
 
 std::string all_groups_table(const std::vector<ReportGroup>& groups) {
-    std::string md = "## All groups\n\n| scenario | robots | policy | n | mean | sd | ideal | greedy bound | dqn bound |\n"
-                     "|---|---|---|---|---|---|---|---|---|\n";
+    std::string md =
+        "## All groups\n\n| scenario | robots | policy | n | mean | sd | ideal | greedy bound | "
+        "dqn bound |\n"
+        "|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& g : groups)
-        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", plain(g.scenario), g.robots, g.label, g.n,
-                          num(g.mean), num(g.sd), num(g.ideal), num(g.greedy), num(g.dqn));
+        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", plain(g.scenario),
+                          g.robots, g.label, g.n, num(g.mean), num(g.sd), num(g.ideal),
+                          num(g.greedy), num(g.dqn));
     return md;
 }
 }  // namespace
 
-ReportFiles write_report(const std::vector<ReportGroup>& groups, const fs::path& out, const std::string& header,
-                         const std::optional<fs::path>& gnuplot) {
+ReportFiles write_report(const std::vector<ReportGroup>& groups, const fs::path& out,
+                         const std::string& header, const std::optional<fs::path>& gnuplot) {
     Writer w(out, gnuplot);
     std::string md = header;
     for (const auto& f : kBarFigures) bar_figure(f, groups, w, md);

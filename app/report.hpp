@@ -29,7 +29,8 @@ struct ReportGroup {
 // Groups of the ok runs of `db_path` (only those of `campaign` unless it is empty), in report
 // order: scenario, robots, then greedy, dqn, rollout, others. Throws InputError for a database
 // that is not a seqalloc one, or a campaign with no runs in it.
-std::vector<ReportGroup> load_report_groups(const std::string& db_path, const std::string& campaign);
+std::vector<ReportGroup> load_report_groups(const std::string& db_path,
+                                            const std::string& campaign);
 
 struct ReportFiles {
     std::vector<std::string> written;  // every file written, data and scripts included
@@ -40,6 +41,7 @@ struct ReportFiles {
 // Writes NAME.dat and NAME.gp per figure, NAME.svg and NAME.png when `gnuplot` is given, and
 // report.md (which opens with `header`) into `out`.
 ReportFiles write_report(const std::vector<ReportGroup>& groups, const std::filesystem::path& out,
-                         const std::string& header, const std::optional<std::filesystem::path>& gnuplot);
+                         const std::string& header,
+                         const std::optional<std::filesystem::path>& gnuplot);
 
 }  // namespace seqalloc::cli

@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "events/comm/aloha.hpp"
-#include "events/streams.hpp"
 #include "events/comm/chain_protocol.hpp"
+#include "events/streams.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;
@@ -97,7 +97,8 @@ static void BM_AlohaRound(benchmark::State& state) {
         benchmark::DoNotOptimize(r.round.end);
     }
     report(state, lat, msgs, bytes);
-    state.counters["data_slots"] = slots / static_cast<double>(std::max<std::size_t>(lat.size(), 1));
+    state.counters["data_slots"] =
+        slots / static_cast<double>(std::max<std::size_t>(lat.size(), 1));
 }
 BENCHMARK(BM_AlohaRound)->DenseRange(5, 50, 15)->ArgName("n_r");
 
@@ -116,7 +117,17 @@ static void BM_AlohaThroughput(benchmark::State& state) {
     state.counters["theory"] = aloha::theory_throughput(G);
     state.counters["slots"] = static_cast<double>(total.slots);
 }
-BENCHMARK(BM_AlohaThroughput)->Arg(1)->Arg(2)->Arg(5)->Arg(8)->Arg(10)->Arg(12)->Arg(15)->Arg(20)->Arg(30)
-    ->ArgName("G10")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_AlohaThroughput)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(5)
+    ->Arg(8)
+    ->Arg(10)
+    ->Arg(12)
+    ->Arg(15)
+    ->Arg(20)
+    ->Arg(30)
+    ->ArgName("G10")
+    ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

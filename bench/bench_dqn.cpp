@@ -2,9 +2,9 @@
 // one state, one batch-64 Double-DQN update, and a whole training (paper preset).
 #include <benchmark/benchmark.h>
 
+#include "core/config/scenario.hpp"
 #include "core/runtime/experience.hpp"
 #include "core/runtime/plugin_loader.hpp"
-#include "core/config/scenario.hpp"
 #include "nn/mlp.hpp"
 #include "seqalloc/trainer.hpp"
 
@@ -45,10 +45,10 @@ void BM_Update64(benchmark::State& state) {
 }
 BENCHMARK(BM_Update64);
 
-
 // The paper preset: 10,000 greedy tuples collected, 20,000 updates, model written.
 void BM_TrainPaper(benchmark::State& state) {
-    static const PolicyLibrary lib = PolicyLibrary::open(SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_dqn.so");
+    static const PolicyLibrary lib =
+        PolicyLibrary::open(SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_dqn.so");
     for (auto _ : state) {
         LocalTrainerHost host(default_scenario(), SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_greedy.so");
         PolicyConfig cfg;

@@ -2,10 +2,10 @@
 // Target: >= 50,000 runs/s (<= 20 us a run) on one core of the 2-core machine.
 #include <benchmark/benchmark.h>
 
-#include "core/runtime/plugin_loader.hpp"
 #include "core/config/scenario.hpp"
 #include "core/kernel/simulation.hpp"
 #include "core/kernel/task_field.hpp"
+#include "core/runtime/plugin_loader.hpp"
 #include "events/event_queue.hpp"
 
 using namespace seqalloc;
@@ -44,8 +44,10 @@ static void BM_GreedyRun(benchmark::State& state) {
         events += r.events;
         benchmark::DoNotOptimize(r.completion_steps);
     }
-    state.counters["runs/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-    state.counters["events/run"] = static_cast<double>(events) / static_cast<double>(state.iterations());
+    state.counters["runs/s"] =
+        benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+    state.counters["events/run"] =
+        static_cast<double>(events) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_GreedyRun)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
 
@@ -86,7 +88,8 @@ static void BM_QueueEvent(benchmark::State& state) {
     Rng rng(7);
     std::vector<Tick> delay(4096);  // drawn beforehand: the loop times the queue alone
     for (Tick& d : delay) d = static_cast<Tick>(1 + rng.below(25)) * kTicksPerStep;
-    for (int r = 0; r < 6; ++r) q.push(delay[static_cast<std::size_t>(r)], EventType::hop_arrive, r);
+    for (int r = 0; r < 6; ++r)
+        q.push(delay[static_cast<std::size_t>(r)], EventType::hop_arrive, r);
     std::size_t i = 0;
     for (auto _ : state) {
         const Event e = q.pop();

@@ -13,11 +13,11 @@
 #include <seqalloc/host.hpp>
 #include <string>
 
-#include "core/runtime/host_impl.hpp"
-#include "core/runtime/plugin_loader.hpp"
 #include "core/config/scenario.hpp"
 #include "core/kernel/simulation.hpp"
 #include "core/kernel/task_field.hpp"
+#include "core/runtime/host_impl.hpp"
+#include "core/runtime/plugin_loader.hpp"
 
 using namespace seqalloc;
 
@@ -29,7 +29,8 @@ PolicyLibrary& greedy() {
 }
 PolicyLibrary& rollout() {
     static PolicyLibrary lib = [] {
-        setenv("SEQALLOC_PLUGIN_PATH", SEQALLOC_BENCH_PLUGIN_DIR, 0);  // the rollout finds its base by name
+        setenv("SEQALLOC_PLUGIN_PATH", SEQALLOC_BENCH_PLUGIN_DIR,
+               0);  // the rollout finds its base by name
         return PolicyLibrary::open(SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_rollout.so");
     }();
     return lib;
@@ -124,7 +125,8 @@ void run_rollout(benchmark::State& state, const ScenarioDef& def, const PolicyCo
 }
 
 void BM_RolloutRun(benchmark::State& state) {
-    run_rollout(state, scenario(static_cast<int>(state.range(0)), static_cast<int>(state.range(1))), PolicyConfig{});
+    run_rollout(state, scenario(static_cast<int>(state.range(0)), static_cast<int>(state.range(1))),
+                PolicyConfig{});
 }
 BENCHMARK(BM_RolloutRun)
     ->ArgsProduct({{2, 3, 5, 7, 9, 12, 15}, {4}})
@@ -144,7 +146,13 @@ void BM_RolloutRunDqn(benchmark::State& state) {
     cfg.values = {{"base", "dqn"}, {"model", model}};
     run_rollout(state, scenario(static_cast<int>(state.range(0)), 4), cfg);
 }
-BENCHMARK(BM_RolloutRunDqn)->Arg(2)->Arg(5)->Arg(9)->Arg(15)->ArgNames({"n_r"})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RolloutRunDqn)
+    ->Arg(2)
+    ->Arg(5)
+    ->Arg(9)
+    ->Arg(15)
+    ->ArgNames({"n_r"})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

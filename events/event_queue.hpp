@@ -30,7 +30,9 @@ enum class EventType : std::uint8_t {
     protocol_timer = 6,
 };
 
-constexpr std::uint8_t priority_of(EventType t) noexcept { return static_cast<std::uint8_t>(t); }
+constexpr std::uint8_t priority_of(EventType t) noexcept {
+    return static_cast<std::uint8_t>(t);
+}
 
 struct Event {
     Tick time = 0;
@@ -61,7 +63,8 @@ public:
     const Event& top() const noexcept { return buf_[head_]; }
 
     void push(Tick time, EventType type, std::int32_t robot = -1, std::int32_t arg = 0) {
-        const Event e{time, (static_cast<std::uint64_t>(priority_of(type)) << 48) | next_seq_++, type, robot, arg};
+        const Event e{time, (static_cast<std::uint64_t>(priority_of(type)) << 48) | next_seq_++,
+                      type, robot, arg};
         if (head_ > 32 && head_ * 2 > buf_.size()) {  // drop the consumed prefix now and then
             buf_.erase(buf_.begin(), buf_.begin() + static_cast<std::ptrdiff_t>(head_));
             head_ = 0;

@@ -11,8 +11,8 @@
 //       keys::integer<&Cfg::robots>("robots", 2, 4096, "", "n_r, number of robots"),
 //       keys::real<&Cfg::p_leak>("p_leak", 0.0, 1.0, "", "probability that a segment leaks"),
 //   };
-//   keys::set(*keys::find<Cfg>(kRows, "robots"), cfg, "7");   // parses; throws InputError
-//   keys::check_all<Cfg>(kRows, cfg);                           // "robots = 1: must be an integer in [2, 4096]"
+//   keys::set(*keys::find<Cfg>(kRows, "robots"), cfg, "7");  // parses; throws InputError
+//   keys::check_all<Cfg>(kRows, cfg);  // "robots = 1: must be an integer in [2, 4096]"
 #pragma once
 #include <fmt/format.h>
 
@@ -38,7 +38,9 @@ namespace keys {
 
 // The one text form of a double in parameters, hashes and messages: the shortest text that
 // reads back as the same value (fmt's "{}"). Scenario hashes and run keys depend on it.
-inline std::string num(double v) { return fmt::format("{}", v); }
+inline std::string num(double v) {
+    return fmt::format("{}", v);
+}
 
 enum class Kind : std::uint8_t { integer, real, choice, text };
 enum class Open : std::uint8_t { none, lower, upper };  // which end of a real range is open
@@ -47,13 +49,13 @@ template <class Config>
 struct Key {
     std::string_view name;
     Kind kind = Kind::real;
-    std::string_view unit;  // "" for counts and probabilities
-    std::string_view help;  // one line, without range or default (both are generated)
+    std::string_view unit;             // "" for counts and probabilities
+    std::string_view help;             // one line, without range or default (both are generated)
     long long int_lo = 0, int_hi = 0;  // Kind::integer
     double lo = 0, hi = 0;             // Kind::real
     Open open = Open::none;
     void (*set)(Config&, const Key&, std::string_view text) = nullptr;  // parses; throws InputError
-    std::string (*get)(const Config&) = nullptr;                         // the value as stored text
+    std::string (*get)(const Config&) = nullptr;                        // the value as stored text
     bool (*in_range)(const Config&, const Key&) = nullptr;
     std::string (*choices)() = nullptr;  // Kind::choice: "a | b | c"
 };
@@ -76,8 +78,10 @@ using root_of = typename root<Path...>::type;
 
 template <auto First, auto... Rest, class Obj>
 constexpr auto& at(Obj& obj) {
-    if constexpr (sizeof...(Rest) == 0) return obj.*First;
-    else return at<Rest...>(obj.*First);
+    if constexpr (sizeof...(Rest) == 0)
+        return obj.*First;
+    else
+        return at<Rest...>(obj.*First);
 }
 
 [[noreturn]] inline void fail(std::string_view key, std::string_view text, std::string_view what) {
@@ -122,8 +126,9 @@ constexpr Key<detail::root_of<Path...>> integer(std::string_view name, long long
 
 // A finite real in [lo, hi] (one end open with `open`); the range is checked by check().
 template <auto... Path>
-constexpr Key<detail::root_of<Path...>> real(std::string_view name, double lo, double hi, std::string_view unit,
-                                             std::string_view help, Open open = Open::none) {
+constexpr Key<detail::root_of<Path...>> real(std::string_view name, double lo, double hi,
+                                             std::string_view unit, std::string_view help,
+                                             Open open = Open::none) {
     using C = detail::root_of<Path...>;
     Key<C> k{name, Kind::real, unit, help, 0, 0, lo, hi, open};
     k.set = [](C& c, const Key<C>& key, std::string_view t) {
@@ -195,10 +200,14 @@ const Key<C>* find(Table<C> table, std::string_view name) {
 template <class C>
 std::string requirement(const Key<C>& k) {
     switch (k.kind) {
-        case Kind::integer: return "an integer in " + detail::range_text(k);
-        case Kind::real: return "a number in " + detail::range_text(k);
-        case Kind::choice: return "one of " + k.choices();
-        case Kind::text: return "a non-empty text";
+        case Kind::integer:
+            return "an integer in " + detail::range_text(k);
+        case Kind::real:
+            return "a number in " + detail::range_text(k);
+        case Kind::choice:
+            return "one of " + k.choices();
+        case Kind::text:
+            return "a non-empty text";
     }
     return "";
 }
@@ -207,8 +216,10 @@ std::string requirement(const Key<C>& k) {
 template <class C>
 std::string form(const Key<C>& k) {
     switch (k.kind) {
-        case Kind::integer: return fmt::format("{}..{}", k.int_lo, k.int_hi);
-        case Kind::real: return detail::range_text(k);
+        case Kind::integer:
+            return fmt::format("{}..{}", k.int_lo, k.int_hi);
+        case Kind::real:
+            return detail::range_text(k);
         case Kind::choice: {
             std::string s = k.choices();
             std::string out;
@@ -216,7 +227,8 @@ std::string form(const Key<C>& k) {
                 if (ch != ' ') out += ch;
             return out;
         }
-        case Kind::text: return "TEXT";
+        case Kind::text:
+            return "TEXT";
     }
     return "";
 }
@@ -229,7 +241,8 @@ std::string default_text(const Key<C>& k) {
 // One help line: the row's help, its default and unit.
 template <class C>
 std::string help_line(const Key<C>& k) {
-    return fmt::format("{} (default {}{}{})", k.help, default_text(k), k.unit.empty() ? "" : " ", k.unit);
+    return fmt::format("{} (default {}{}{})", k.help, default_text(k), k.unit.empty() ? "" : " ",
+                       k.unit);
 }
 
 template <class C>
@@ -259,8 +272,8 @@ std::string markdown(Table<C> table) {
                                   : k.kind == Kind::real  ? detail::range_text(k)
                                   : k.kind == Kind::text  ? std::string("text")
                                                           : k.choices();
-        out += fmt::format("| `{}` | `{}` | {} | {} | {} |\n", k.name, default_text(k), cell(range), k.unit,
-                           cell(k.help));
+        out += fmt::format("| `{}` | `{}` | {} | {} | {} |\n", k.name, default_text(k), cell(range),
+                           k.unit, cell(k.help));
     }
     return out;
 }

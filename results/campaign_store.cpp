@@ -8,9 +8,12 @@ namespace seqalloc {
 
 // Every statement of the schema is CREATE ... IF NOT EXISTS: re-running it adds what an
 // older file lacks (campaign_run) and changes nothing else.
-void ensure_campaign_schema(SQLite::Database& db) { db.exec(kSchemaSql); }
+void ensure_campaign_schema(SQLite::Database& db) {
+    db.exec(kSchemaSql);
+}
 
-std::unordered_set<std::string> stored_run_keys(SQLite::Database& db, const std::string& campaign_name) {
+std::unordered_set<std::string> stored_run_keys(SQLite::Database& db,
+                                                const std::string& campaign_name) {
     std::unordered_set<std::string> keys;
     SQLite::Statement q(db, "SELECT run_key FROM campaign_run WHERE campaign_name = ?");
     q.bind(1, campaign_name);
@@ -19,14 +22,17 @@ std::unordered_set<std::string> stored_run_keys(SQLite::Database& db, const std:
 }
 
 CampaignRunWriter::CampaignRunWriter(SQLite::Database& db)
-    : ins_(std::make_unique<SQLite::Statement>(
-          db, "INSERT INTO campaign_run (campaign_name, run_key, run_id, run_index, experiment) VALUES (?,?,?,?,?)")),
+    : ins_(
+          std::make_unique<SQLite::Statement>(db,
+                                              "INSERT INTO campaign_run (campaign_name, run_key, "
+                                              "run_id, run_index, experiment) VALUES (?,?,?,?,?)")),
       has_(std::make_unique<SQLite::Statement>(
           db, "SELECT 1 FROM campaign_run WHERE campaign_name = ? AND run_key = ?")) {}
 CampaignRunWriter::~CampaignRunWriter() = default;
 
-void CampaignRunWriter::add(const std::string& campaign_name, const std::string& run_key, std::int64_t run_id,
-                            std::size_t run_index, const std::string& experiment) {
+void CampaignRunWriter::add(const std::string& campaign_name, const std::string& run_key,
+                            std::int64_t run_id, std::size_t run_index,
+                            const std::string& experiment) {
     ins_->bind(1, campaign_name);
     ins_->bind(2, run_key);
     ins_->bind(3, static_cast<std::int64_t>(run_id));

@@ -22,16 +22,16 @@ class Statement;
 
 namespace seqalloc {
 
-
 void ensure_campaign_schema(SQLite::Database& db);
-std::unordered_set<std::string> stored_run_keys(SQLite::Database& db, const std::string& campaign_name);
+std::unordered_set<std::string> stored_run_keys(SQLite::Database& db,
+                                                const std::string& campaign_name);
 
 class CampaignRunWriter {
 public:
     explicit CampaignRunWriter(SQLite::Database& db);
     ~CampaignRunWriter();
-    void add(const std::string& campaign_name, const std::string& run_key, std::int64_t run_id, std::size_t run_index,
-             const std::string& experiment);
+    void add(const std::string& campaign_name, const std::string& run_key, std::int64_t run_id,
+             std::size_t run_index, const std::string& experiment);
     // Whether the run is stored already (by another process writing the same campaign).
     bool has(const std::string& campaign_name, const std::string& run_key);
 

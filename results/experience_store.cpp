@@ -41,12 +41,16 @@ CREATE INDEX IF NOT EXISTS experience_by_model ON experience(model_id);
 )SQL";
 }  // namespace
 
-ExperienceStore::ExperienceStore(SQLite::Database& db) : db_(db) { db_.exec(kSchema); }
+ExperienceStore::ExperienceStore(SQLite::Database& db) : db_(db) {
+    db_.exec(kSchema);
+}
 
 std::int64_t ExperienceStore::add_model(std::int64_t campaign_id, const ModelRecord& m) {
     SQLite::Statement st(db_,
-                         "INSERT INTO model (campaign_id, path, sha256, policy, policy_version, policy_config, scenario, "
-                         "scenario_hash, seed, tuples, updates, train_seconds, header) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)");
+                         "INSERT INTO model (campaign_id, path, sha256, policy, policy_version, "
+                         "policy_config, scenario, "
+                         "scenario_hash, seed, tuples, updates, train_seconds, header) VALUES "
+                         "(?,?,?,?,?,?,?,?,?,?,?,?,?)");
     int i = 1;
     st.bind(i++, static_cast<std::int64_t>(campaign_id));
     st.bind(i++, m.path);
@@ -65,10 +69,12 @@ std::int64_t ExperienceStore::add_model(std::int64_t campaign_id, const ModelRec
     return db_.getLastInsertRowid();
 }
 
-void ExperienceStore::add_experience(std::int64_t model_id, std::uint64_t seed, const std::vector<Transition>& ts) {
-    SQLite::Statement st(db_,
-                         "INSERT INTO experience (model_id, seed, run_index, robot, time, state, action, reward, "
-                         "reward_disc, duration, next_state, terminal) VALUES (?,?,?,?,?,?,?,?,?,?,?,?)");
+void ExperienceStore::add_experience(std::int64_t model_id, std::uint64_t seed,
+                                     const std::vector<Transition>& ts) {
+    SQLite::Statement st(
+        db_,
+        "INSERT INTO experience (model_id, seed, run_index, robot, time, state, action, reward, "
+        "reward_disc, duration, next_state, terminal) VALUES (?,?,?,?,?,?,?,?,?,?,?,?)");
     for (const Transition& t : ts) {
         int i = 1;
         st.bind(i++, static_cast<std::int64_t>(model_id));

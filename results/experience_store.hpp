@@ -33,7 +33,8 @@ class ExperienceStore {
 public:
     explicit ExperienceStore(SQLite::Database& db);
     std::int64_t add_model(std::int64_t campaign_id, const ModelRecord& m);
-    void add_experience(std::int64_t model_id, std::uint64_t seed, const std::vector<Transition>& ts);
+    void add_experience(std::int64_t model_id, std::uint64_t seed,
+                        const std::vector<Transition>& ts);
 
 private:
     SQLite::Database& db_;

@@ -18,7 +18,8 @@ void check_result_db(const std::string& path) {
             throw std::runtime_error(fmt::format("{}: not a seqalloc results database", path));
         if (version != kSchemaVersion)
             throw std::runtime_error(
-                fmt::format("{}: schema version {}, this seqalloc merges version {}", path, version, kSchemaVersion));
+                fmt::format("{}: schema version {}, this seqalloc merges version {}", path, version,
+                            kSchemaVersion));
     } catch (const SQLite::Exception& e) {
         throw std::runtime_error(fmt::format("{}: {}", path, e.what()));
     }
@@ -28,16 +29,19 @@ namespace {
 
 // Campaign rows of src into main (an identical row is reused), old id -> new id in temp.merge_cmap.
 std::size_t map_campaigns(SQLite::Database& db) {
-    SQLite::Statement q(db,
-                        "SELECT campaign_id, name, kind, created_at, git_commit, git_dirty, compiler, build_type, "
-                        "seqalloc_version, command_line, source_text FROM src.campaign ORDER BY campaign_id");
-    SQLite::Statement find(db,
-                           "SELECT campaign_id FROM main.campaign WHERE name=? AND kind=? AND created_at=? AND "
-                           "git_commit=? AND git_dirty=? AND compiler=? AND build_type=? AND seqalloc_version=? "
-                           "AND command_line=? AND source_text=? LIMIT 1");
-    SQLite::Statement ins(db,
-                          "INSERT INTO main.campaign (name, kind, created_at, git_commit, git_dirty, compiler, "
-                          "build_type, seqalloc_version, command_line, source_text) VALUES (?,?,?,?,?,?,?,?,?,?)");
+    SQLite::Statement q(
+        db,
+        "SELECT campaign_id, name, kind, created_at, git_commit, git_dirty, compiler, build_type, "
+        "seqalloc_version, command_line, source_text FROM src.campaign ORDER BY campaign_id");
+    SQLite::Statement find(
+        db,
+        "SELECT campaign_id FROM main.campaign WHERE name=? AND kind=? AND created_at=? AND "
+        "git_commit=? AND git_dirty=? AND compiler=? AND build_type=? AND seqalloc_version=? "
+        "AND command_line=? AND source_text=? LIMIT 1");
+    SQLite::Statement ins(
+        db,
+        "INSERT INTO main.campaign (name, kind, created_at, git_commit, git_dirty, compiler, "
+        "build_type, seqalloc_version, command_line, source_text) VALUES (?,?,?,?,?,?,?,?,?,?)");
     SQLite::Statement map(db, "INSERT INTO temp.merge_cmap (old, new) VALUES (?, ?)");
     std::size_t added = 0;
     while (q.executeStep()) {
@@ -71,36 +75,51 @@ std::size_t map_campaigns(SQLite::Database& db) {
 // Which runs of src to copy (temp.merge_pick, new ids = old ids + offset): campaign runs whose
 // (campaign, key) main lacks, and other runs main holds no identical copy of.
 void pick_runs(SQLite::Database& db, bool src_has_links) {
-    const std::int64_t offset = db.execAndGet("SELECT COALESCE(MAX(run_id), 0) FROM main.run").getInt64();
+    const std::int64_t offset =
+        db.execAndGet("SELECT COALESCE(MAX(run_id), 0) FROM main.run").getInt64();
     const std::string off = std::to_string(offset);
     if (src_has_links) {
         db.exec("INSERT INTO temp.merge_pick (old, new) SELECT l.run_id, l.run_id + " + off +
                 " FROM src.campaign_run l WHERE NOT EXISTS (SELECT 1 FROM main.campaign_run m "
                 "WHERE m.campaign_name = l.campaign_name AND m.run_key = l.run_key)");
     }
-    db.exec("INSERT INTO temp.merge_pick (old, new) SELECT r.run_id, r.run_id + " + off + " FROM src.run r WHERE " +
-            (src_has_links ? std::string("r.run_id NOT IN (SELECT run_id FROM src.campaign_run) AND ") : "") +
-            "NOT EXISTS (SELECT 1 FROM main.run m WHERE m.scenario_hash = r.scenario_hash AND m.policy = r.policy "
-            "AND m.robots = r.robots AND m.seed = r.seed AND m.run_number = r.run_number AND m.scenario = r.scenario "
-            "AND m.policy_config = r.policy_config AND m.trace_hash = r.trace_hash AND m.status = r.status "
+    db.exec("INSERT INTO temp.merge_pick (old, new) SELECT r.run_id, r.run_id + " + off +
+            " FROM src.run r WHERE " +
+            (src_has_links
+                 ? std::string("r.run_id NOT IN (SELECT run_id FROM src.campaign_run) AND ")
+                 : "") +
+            "NOT EXISTS (SELECT 1 FROM main.run m WHERE m.scenario_hash = r.scenario_hash AND "
+            "m.policy = r.policy "
+            "AND m.robots = r.robots AND m.seed = r.seed AND m.run_number = r.run_number AND "
+            "m.scenario = r.scenario "
+            "AND m.policy_config = r.policy_config AND m.trace_hash = r.trace_hash AND m.status = "
+            "r.status "
             "AND m.completion_time = r.completion_time)");
 }
 
 // The picked runs with their child rows and campaign links.
 void copy_picked(SQLite::Database& db, bool src_has_links) {
-    db.exec("INSERT INTO main.run SELECT p.new, c.new, r.run_number, r.seed, r.scenario, r.scenario_hash, r.robots, "
-            "r.policy, r.policy_version, r.policy_sha256, r.policy_config, r.status, r.completion_time, r.wait_steps, "
-            "r.events, r.decisions, r.invalid_actions, r.trace_hash, r.wall_time FROM src.run r "
-            "JOIN temp.merge_pick p ON p.old = r.run_id JOIN temp.merge_cmap c ON c.old = r.campaign_id "
-            "ORDER BY r.run_id");
+    db.exec(
+        "INSERT INTO main.run SELECT p.new, c.new, r.run_number, r.seed, r.scenario, "
+        "r.scenario_hash, r.robots, "
+        "r.policy, r.policy_version, r.policy_sha256, r.policy_config, r.status, "
+        "r.completion_time, r.wait_steps, "
+        "r.events, r.decisions, r.invalid_actions, r.trace_hash, r.wall_time FROM src.run r "
+        "JOIN temp.merge_pick p ON p.old = r.run_id JOIN temp.merge_cmap c ON c.old = "
+        "r.campaign_id "
+        "ORDER BY r.run_id");
     for (const char* t : {"run_param", "lower_bound", "scalar"})
-        db.exec(fmt::format("INSERT INTO main.{0} (run_id, name, value) SELECT p.new, x.name, x.value FROM src.{0} x "
-                            "JOIN temp.merge_pick p ON p.old = x.run_id",
-                            t));
+        db.exec(
+            fmt::format("INSERT INTO main.{0} (run_id, name, value) SELECT p.new, x.name, x.value "
+                        "FROM src.{0} x "
+                        "JOIN temp.merge_pick p ON p.old = x.run_id",
+                        t));
     if (src_has_links)
-        db.exec("INSERT INTO main.campaign_run (campaign_name, run_key, run_id, run_index, experiment) "
-                "SELECT l.campaign_name, l.run_key, p.new, l.run_index, l.experiment FROM src.campaign_run l "
-                "JOIN temp.merge_pick p ON p.old = l.run_id");
+        db.exec(
+            "INSERT INTO main.campaign_run (campaign_name, run_key, run_id, run_index, experiment) "
+            "SELECT l.campaign_name, l.run_key, p.new, l.run_index, l.experiment FROM "
+            "src.campaign_run l "
+            "JOIN temp.merge_pick p ON p.old = l.run_id");
 }
 }  // namespace
 
@@ -122,17 +141,21 @@ MergeStats merge_into(ResultStore& out, const std::string& in_path) {
             }
         }
     } detach{db};
-    const bool src_has_links =
-        db.execAndGet("SELECT count(*) FROM src.sqlite_master WHERE type = 'table' AND name = 'campaign_run'").getInt() > 0;
+    const bool src_has_links = db.execAndGet(
+                                     "SELECT count(*) FROM src.sqlite_master WHERE type = 'table' "
+                                     "AND name = 'campaign_run'")
+                                   .getInt() > 0;
     SQLite::Transaction tx(db);
-    db.exec("DROP TABLE IF EXISTS temp.merge_cmap; DROP TABLE IF EXISTS temp.merge_pick;"
-            "CREATE TEMP TABLE merge_cmap (old INTEGER PRIMARY KEY, new INTEGER NOT NULL);"
-            "CREATE TEMP TABLE merge_pick (old INTEGER PRIMARY KEY, new INTEGER NOT NULL);");
+    db.exec(
+        "DROP TABLE IF EXISTS temp.merge_cmap; DROP TABLE IF EXISTS temp.merge_pick;"
+        "CREATE TEMP TABLE merge_cmap (old INTEGER PRIMARY KEY, new INTEGER NOT NULL);"
+        "CREATE TEMP TABLE merge_pick (old INTEGER PRIMARY KEY, new INTEGER NOT NULL);");
     stats.campaigns_added = map_campaigns(db);
     const std::int64_t total = db.execAndGet("SELECT count(*) FROM src.run").getInt64();
     pick_runs(db, src_has_links);
     copy_picked(db, src_has_links);
-    stats.runs_added = static_cast<std::size_t>(db.execAndGet("SELECT count(*) FROM temp.merge_pick").getInt64());
+    stats.runs_added =
+        static_cast<std::size_t>(db.execAndGet("SELECT count(*) FROM temp.merge_pick").getInt64());
     stats.runs_skipped = static_cast<std::size_t>(total) - stats.runs_added;
     db.exec("DROP TABLE temp.merge_cmap; DROP TABLE temp.merge_pick;");
     tx.commit();

@@ -13,18 +13,29 @@
 
 namespace seqalloc {
 
-const char* BuildInfo::git_commit() { return SEQALLOC_GIT_COMMIT; }
-bool BuildInfo::git_dirty() { return SEQALLOC_GIT_DIRTY != 0; }
-const char* BuildInfo::compiler() { return SEQALLOC_COMPILER; }
-const char* BuildInfo::build_type() { return SEQALLOC_BUILD_TYPE; }
-const char* BuildInfo::version() { return SEQALLOC_VERSION; }
+const char* BuildInfo::git_commit() {
+    return SEQALLOC_GIT_COMMIT;
+}
+bool BuildInfo::git_dirty() {
+    return SEQALLOC_GIT_DIRTY != 0;
+}
+const char* BuildInfo::compiler() {
+    return SEQALLOC_COMPILER;
+}
+const char* BuildInfo::build_type() {
+    return SEQALLOC_BUILD_TYPE;
+}
+const char* BuildInfo::version() {
+    return SEQALLOC_VERSION;
+}
 
 namespace {
 constexpr std::size_t kFixedScalars = 6;
 constexpr std::size_t kCommScalars = 12;  // stored only when comm != ideal
 
 // Binds (run_id, name, value) for every row, in order, to a multi-row INSERT and runs it.
-void insert_rows(SQLite::Statement& st, std::int64_t run_id, std::span<const std::pair<const char*, double>> rows) {
+void insert_rows(SQLite::Statement& st, std::int64_t run_id,
+                 std::span<const std::pair<const char*, double>> rows) {
     int i = 1;
     for (const auto& [k, v] : rows) {
         st.bind(i++, run_id);
@@ -53,7 +64,8 @@ std::string utc_now() {
 
 ResultStore::ResultStore(const std::string& path) : path_(path) {
     try {
-        db_ = std::make_unique<SQLite::Database>(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+        db_ =
+            std::make_unique<SQLite::Database>(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
         db_->setBusyTimeout(10000);
         // Identify the file before changing anything in it (WAL mode is written to the file).
         const int version = db_->execAndGet("PRAGMA user_version").getInt();
@@ -61,8 +73,9 @@ ResultStore::ResultStore(const std::string& path) : path_(path) {
         if (version == 0 && tables != 0 && !db_->tableExists("run"))
             throw std::runtime_error(fmt::format("{}: not a seqalloc results database", path));
         if (version != 0 && version != kSchemaVersion)
-            throw std::runtime_error(fmt::format("{}: schema version {}, this seqalloc writes version {}", path, version,
-                                                 kSchemaVersion));
+            throw std::runtime_error(
+                fmt::format("{}: schema version {}, this seqalloc writes version {}", path, version,
+                            kSchemaVersion));
         db_->exec("PRAGMA journal_mode = WAL");
         db_->exec("PRAGMA synchronous = NORMAL");
         db_->exec("PRAGMA foreign_keys = ON");
@@ -83,8 +96,10 @@ ResultStore::~ResultStore() = default;
 void ResultStore::prepare() {
     ins_run_ = std::make_unique<SQLite::Statement>(
         *db_,
-        "INSERT INTO run (campaign_id, run_number, seed, scenario, scenario_hash, robots, policy, policy_version, "
-        "policy_sha256, policy_config, status, completion_time, wait_steps, events, decisions, invalid_actions, "
+        "INSERT INTO run (campaign_id, run_number, seed, scenario, scenario_hash, robots, policy, "
+        "policy_version, "
+        "policy_sha256, policy_config, status, completion_time, wait_steps, events, decisions, "
+        "invalid_actions, "
         "trace_hash, wall_time) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
     ins_bound_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("lower_bound", 3));
     ins_scalar_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", kFixedScalars));
@@ -96,14 +111,20 @@ ResultStore::Tx::Tx(SQLite::Database& db)
     : tx_(std::make_unique<SQLite::Transaction>(db, SQLite::TransactionBehavior::IMMEDIATE)) {}
 ResultStore::Tx::~Tx() = default;
 ResultStore::Tx::Tx(Tx&&) noexcept = default;
-void ResultStore::Tx::commit() { tx_->commit(); }
+void ResultStore::Tx::commit() {
+    tx_->commit();
+}
 
-ResultStore::Tx ResultStore::begin() { return Tx(*db_); }
+ResultStore::Tx ResultStore::begin() {
+    return Tx(*db_);
+}
 
 std::int64_t ResultStore::add_campaign(const CampaignInfo& info) {
-    SQLite::Statement st(*db_,
-                         "INSERT INTO campaign (name, kind, created_at, git_commit, git_dirty, compiler, build_type, "
-                         "seqalloc_version, command_line, source_text) VALUES (?,?,?,?,?,?,?,?,?,?)");
+    SQLite::Statement st(
+        *db_,
+        "INSERT INTO campaign (name, kind, created_at, git_commit, git_dirty, compiler, "
+        "build_type, "
+        "seqalloc_version, command_line, source_text) VALUES (?,?,?,?,?,?,?,?,?,?)");
     st.bind(1, info.name);
     st.bind(2, info.kind);
     st.bind(3, utc_now());
@@ -192,7 +213,8 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
             {"stale_decisions", double(c.stale_decisions)},
             {"estimated_actions", double(c.estimated_actions)},
         };
-        if (!ins_comm_) ins_comm_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", kCommScalars));
+        if (!ins_comm_)
+            ins_comm_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", kCommScalars));
         insert_rows(*ins_comm_, run_id, comm_scalars);
     }
     return run_id;

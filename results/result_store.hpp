@@ -17,8 +17,8 @@
 #include <utility>
 #include <vector>
 
-#include "core/kernel/lower_bounds.hpp"
 #include "core/config/scenario.hpp"
+#include "core/kernel/lower_bounds.hpp"
 #include "core/kernel/simulation.hpp"
 
 namespace SQLite {
@@ -33,14 +33,14 @@ inline constexpr int kSchemaVersion = 1;
 
 struct CampaignInfo {
     std::string name;
-    std::string kind = "run";     // run | campaign | train
+    std::string kind = "run";  // run | campaign | train
     std::string command_line;
-    std::string source_text;      // the campaign or scenario file verbatim
+    std::string source_text;  // the campaign or scenario file verbatim
 };
 
 struct RunRecord {
     const ScenarioDef* scenario = nullptr;
-    std::string scenario_hash;    // ScenarioDef::hash(), computed once per scenario
+    std::string scenario_hash;  // ScenarioDef::hash(), computed once per scenario
     // ScenarioDef::params() (the run_param rows), computed once per scenario; when null,
     // add_run computes them itself.
     const std::vector<std::pair<std::string, std::string>>* scenario_params = nullptr;

@@ -17,7 +17,8 @@ inline std::string seqalloc_exe() {
 
 // An empty folder <temp>/<name>_<pid>, created afresh.
 inline std::filesystem::path fresh_temp_dir(const std::string& name) {
-    const std::filesystem::path d = std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
+    const std::filesystem::path d =
+        std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
     std::filesystem::remove_all(d);
     std::filesystem::create_directories(d);
     return d;

@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
+#include "core/kernel/simulation.hpp"
 #include "core/runtime/batch_runner.hpp"
 #include "core/runtime/host_impl.hpp"
 #include "core/runtime/plugin_loader.hpp"
-#include "core/kernel/simulation.hpp"
 
 namespace seqalloc::test {
 
@@ -22,7 +22,9 @@ public:
     void rank(const Observation& obs, ActionList& out) override {
         const int n = 1 + static_cast<int>(rng_.below(3));
         for (int i = 0; i < n; ++i)
-            out.push_back({static_cast<int>(rng_.below(static_cast<std::uint64_t>(obs.reach()) + 2)), rng_.bernoulli(0.6)});
+            out.push_back(
+                {static_cast<int>(rng_.below(static_cast<std::uint64_t>(obs.reach()) + 2)),
+                 rng_.bernoulli(0.6)});
     }
 
 private:
@@ -30,7 +32,8 @@ private:
 };
 
 inline PolicyLibrary& greedy_library() {
-    static PolicyLibrary lib = PolicyLibrary::open(std::string(SEQALLOC_TEST_PLUGIN_DIR) + "/seqalloc_greedy.so");
+    static PolicyLibrary lib =
+        PolicyLibrary::open(std::string(SEQALLOC_TEST_PLUGIN_DIR) + "/seqalloc_greedy.so");
     return lib;
 }
 
@@ -43,7 +46,8 @@ inline PolicyLibrary& rollout_library() {
         return setenv("SEQALLOC_PLUGIN_PATH", path.c_str(), 1) == 0;
     }();
     (void)env;
-    static PolicyLibrary lib = PolicyLibrary::open(std::string(SEQALLOC_TEST_PLUGIN_DIR) + "/seqalloc_rollout.so");
+    static PolicyLibrary lib =
+        PolicyLibrary::open(std::string(SEQALLOC_TEST_PLUGIN_DIR) + "/seqalloc_rollout.so");
     return lib;
 }
 
@@ -57,9 +61,10 @@ inline Observation observe(const Simulation& sim) {
     return o;
 }
 
-// One run of `policy` on `field` with the context a batch run gets (streams of (seed, run), a host).
-inline RunResult run_with(const ScenarioInfo& info, const TaskField& field, Policy& policy, std::uint64_t seed,
-                          std::uint64_t run, EventObserver* obs) {
+// One run of `policy` on `field` with the context a batch run gets (streams of (seed, run),
+// a host).
+inline RunResult run_with(const ScenarioInfo& info, const TaskField& field, Policy& policy,
+                          std::uint64_t seed, std::uint64_t run, EventObserver* obs) {
     Simulation sim(info);
     const KernelHost host;
     const RunContext ctx = sim.start(field, RunSetup{seed, run, &host});
@@ -67,8 +72,9 @@ inline RunResult run_with(const ScenarioInfo& info, const TaskField& field, Poli
 }
 
 // Every job of a BatchRunner with `threads` workers, in job order.
-inline std::vector<JobResult> run_jobs(std::vector<ScenarioDef> scenarios, std::vector<PolicySpec> policies,
-                                       int threads, const std::vector<Job>& jobs) {
+inline std::vector<JobResult> run_jobs(std::vector<ScenarioDef> scenarios,
+                                       std::vector<PolicySpec> policies, int threads,
+                                       const std::vector<Job>& jobs) {
     BatchRunner runner(std::move(scenarios), std::move(policies), threads);
     std::vector<JobResult> out;
     runner.run(jobs, [&](const JobResult& r) { out.push_back(r); });
@@ -86,9 +92,12 @@ public:
         bool operator==(const Rec&) const = default;
     };
     void on_event(const Simulation& sim, const Event& e) override {
-        if (e.type == EventType::task_complete && e.arg >= from_ && first_changed < 0) first_changed = sim.now();
+        if (e.type == EventType::task_complete && e.arg >= from_ && first_changed < 0)
+            first_changed = sim.now();
     }
-    void on_decision(const Simulation& sim, int robot, const Action& a) override { recs.push_back({sim.now(), robot, a}); }
+    void on_decision(const Simulation& sim, int robot, const Action& a) override {
+        recs.push_back({sim.now(), robot, a});
+    }
     // The decisions taken before time `until`.
     std::vector<Rec> before(Tick until) const {
         std::vector<Rec> out;
@@ -131,7 +140,7 @@ public:
         std::vector<int> pos, commit;
         for (const auto& r : robots) {
             const auto i = static_cast<std::size_t>(r.id);
-            REQUIRE(r.position >= last_pos_[i]);      // forward only
+            REQUIRE(r.position >= last_pos_[i]);  // forward only
             REQUIRE(r.hop_target >= last_commit_[i]);
             REQUIRE(r.hop_target >= r.position);
             REQUIRE(r.hop_target <= r.position + 1);  // one hop at a time
@@ -151,7 +160,8 @@ public:
             const auto& t = sim.tasks()[seg];
             REQUIRE(t.status == TaskStatus::done);
             REQUIRE(t.holder == e.robot);
-            REQUIRE(robots[static_cast<std::size_t>(e.robot)].position == e.arg);  // done on its own segment
+            REQUIRE(robots[static_cast<std::size_t>(e.robot)].position ==
+                    e.arg);                  // done on its own segment
             REQUIRE(completions[seg] == 0);  // exactly once
             ++completions[seg];
         }
@@ -161,7 +171,8 @@ public:
         ++decisions;
     }
     void finish(const Simulation& sim) const {
-        for (int s = 1; s <= sim.info().segments; ++s) REQUIRE(completions[static_cast<std::size_t>(s)] == 1);
+        for (int s = 1; s <= sim.info().segments; ++s)
+            REQUIRE(completions[static_cast<std::size_t>(s)] == 1);
         for (const auto& r : sim.robots()) REQUIRE(r.position == sim.info().segments);
     }
 

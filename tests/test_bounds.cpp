@@ -1,15 +1,17 @@
 // The lower bounds must print the paper's own figures (§V-A) to one decimal.
+#include <fmt/format.h>
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <fmt/format.h>
 
-#include "core/kernel/lower_bounds.hpp"
 #include "core/config/scenario.hpp"
+#include "core/kernel/lower_bounds.hpp"
 
 using namespace seqalloc;
 
 namespace {
-std::string one_decimal(double v) { return fmt::format("{:.1f}", v); }
+std::string one_decimal(double v) {
+    return fmt::format("{:.1f}", v);
+}
 ScenarioDef table2(int c, int robots) {
     ScenarioDef d = default_scenario();
     d.model.robots = robots;
@@ -21,8 +23,14 @@ ScenarioDef table2(int c, int robots) {
 }  // namespace
 
 TEST_CASE("bounds reproduce the paper's printed values") {
-    struct Row { int c, robots; const char *greedy, *dqn; };
-    const Row rows[] = {{1, 5, "889.0", "853.0"}, {3, 5, "978.3", "888.3"}, {1, 7, "729.3", "695.0"}, {1, 9, "637.2", "607.2"}};
+    struct Row {
+        int c, robots;
+        const char *greedy, *dqn;
+    };
+    const Row rows[] = {{1, 5, "889.0", "853.0"},
+                        {3, 5, "978.3", "888.3"},
+                        {1, 7, "729.3", "695.0"},
+                        {1, 9, "637.2", "607.2"}};
     for (const auto& r : rows) {
         INFO("case " << r.c << ", " << r.robots << " robots");
         const LowerBounds b = lower_bounds(table2(r.c, r.robots).info());

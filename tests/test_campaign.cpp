@@ -1,10 +1,10 @@
 // Campaigns: sweep expansion, shard partition, and — through the real CLI —
 // merge equality, resume after SIGKILL, and the report's figures.
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <signal.h>
 #include <sys/wait.h>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
@@ -29,10 +29,16 @@ std::string cli() {
     REQUIRE(std::getenv("SEQALLOC_BUILD_DIR") != nullptr);
     return test::seqalloc_exe();
 }
-std::string case_file(const char* name) { return std::string(SEQALLOC_SOURCE_DIR) + "/scenarios/" + name; }
+std::string case_file(const char* name) {
+    return std::string(SEQALLOC_SOURCE_DIR) + "/scenarios/" + name;
+}
 
-fs::path temp_dir(const std::string& tag) { return test::fresh_temp_dir("seqalloc_camp_" + tag); }
-void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+fs::path temp_dir(const std::string& tag) {
+    return test::fresh_temp_dir("seqalloc_camp_" + tag);
+}
+void write(const fs::path& p, const std::string& text) {
+    std::ofstream(p) << text;
+}
 int sh(const std::string& cmd) {
     const int rc = std::system((cmd + " >/dev/null 2>&1").c_str());
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
@@ -41,8 +47,10 @@ int sh(const std::string& cmd) {
 using Rows = std::map<std::string, std::tuple<double, double, std::string, long long>>;
 Rows rows(const fs::path& db, std::size_t* count = nullptr) {
     SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
-    SQLite::Statement q(d, "SELECT l.run_key, r.completion_time, r.wait_steps, r.trace_hash, r.events FROM campaign_run l "
-                           "JOIN run r USING (run_id)");
+    SQLite::Statement q(d,
+                        "SELECT l.run_key, r.completion_time, r.wait_steps, r.trace_hash, r.events "
+                        "FROM campaign_run l "
+                        "JOIN run r USING (run_id)");
     Rows out;
     std::size_t n = 0;
     while (q.executeStep()) {
@@ -56,9 +64,10 @@ Rows rows(const fs::path& db, std::size_t* count = nullptr) {
 }  // namespace
 
 TEST_CASE("campaign: lists and ranges expand in file order, replications innermost") {
-    const Campaign c = parse_campaign("[campaign]\nname = t\npolicy = greedy\nrobots = 3..5\nalpha = 0.2, 0.02\n"
-                                      "replications = 2\nseed = 7\n",
-                                      "", "t.ini");
+    const Campaign c = parse_campaign(
+        "[campaign]\nname = t\npolicy = greedy\nrobots = 3..5\nalpha = 0.2, 0.02\n"
+        "replications = 2\nseed = 7\n",
+        "", "t.ini");
     CHECK(c.name == "t");
     REQUIRE(c.points.size() == 6);
     REQUIRE(c.runs.size() == 12);
@@ -81,10 +90,12 @@ TEST_CASE("campaign: lists and ranges expand in file order, replications innermo
     CHECK(expand_values("m", "../a.bin") == std::vector<std::string>{"../a.bin"});
 }
 
-TEST_CASE("campaign: experiments inherit [campaign], shared runs are stored once, errors name the line") {
-    const Campaign c = parse_campaign("[campaign]\nname = e\npolicy = greedy, dqn?\ndqn.model = m.bin\nreplications = 3\n"
-                                      "[a]\nrobots = 5\n[b]\nrobots = 5, 6\npolicy = greedy\n",
-                                      "/base", "e.ini");
+TEST_CASE(
+    "campaign: experiments inherit [campaign], shared runs are stored once, errors name the line") {
+    const Campaign c = parse_campaign(
+        "[campaign]\nname = e\npolicy = greedy, dqn?\ndqn.model = m.bin\nreplications = 3\n"
+        "[a]\nrobots = 5\n[b]\nrobots = 5, 6\npolicy = greedy\n",
+        "/base", "e.ini");
     // a: greedy@5, dqn@5 (3 runs each); b: greedy@5 (same as a's: dropped), greedy@6.
     CHECK(c.runs.size() == 9);
     CHECK(c.duplicates_dropped == 3);
@@ -97,13 +108,16 @@ TEST_CASE("campaign: experiments inherit [campaign], shared runs are stored once
     CHECK(c.points[2].experiment == "b");
     REQUIRE_THROWS_WITH(parse_campaign("policy = greedy\nrobts = 5\n", "", "x.ini"),
                         Catch::Contains("line 2") && Catch::Contains("robts"));
-    REQUIRE_THROWS_WITH(parse_campaign("policy = greedy\nrobots = 1\n", "", "x.ini"), Catch::Contains("robots"));
-    REQUIRE_THROWS_WITH(parse_campaign("policy = greedy\nrobots = 5..3\n", "", "x.ini"), Catch::Contains("lo..hi"));
+    REQUIRE_THROWS_WITH(parse_campaign("policy = greedy\nrobots = 1\n", "", "x.ini"),
+                        Catch::Contains("robots"));
+    REQUIRE_THROWS_WITH(parse_campaign("policy = greedy\nrobots = 5..3\n", "", "x.ini"),
+                        Catch::Contains("lo..hi"));
     REQUIRE_THROWS_WITH(parse_campaign("robots = 5\n", "", "x.ini"), Catch::Contains("policy"));
 }
 
 TEST_CASE("campaign: every run is in exactly one shard") {
-    const Campaign c = parse_campaign("policy = greedy\nrobots = 2..8\nreplications = 5\n", "", "s.ini");
+    const Campaign c =
+        parse_campaign("policy = greedy\nrobots = 2..8\nreplications = 5\n", "", "s.ini");
     REQUIRE(c.runs.size() == 35);
     for (int n = 1; n <= 6; ++n) {
         std::vector<int> hits(c.runs.size(), 0);
@@ -118,37 +132,46 @@ TEST_CASE("campaign: every run is in exactly one shard") {
 
 TEST_CASE("campaign: merged shard databases equal a single-machine run") {
     const fs::path d = temp_dir("merge");
-    write(d / "m.ini", fmt::format("[campaign]\nname = m\nscenario = {}, {}\npolicy = greedy\nrobots = 3..5\n"
-                                   "replications = 10\n",
-                                   case_file("case1.ini"), case_file("case2.ini")));
+    write(d / "m.ini",
+          fmt::format("[campaign]\nname = m\nscenario = {}, {}\npolicy = greedy\nrobots = 3..5\n"
+                      "replications = 10\n",
+                      case_file("case1.ini"), case_file("case2.ini")));
     const std::string b = cli();
-    REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 2 -q", b, (d / "m.ini").string(), (d / "one.db").string())) == 0);
+    REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 2 -q", b, (d / "m.ini").string(),
+                           (d / "one.db").string())) == 0);
     for (int i = 0; i < 3; ++i)
-        REQUIRE(sh(fmt::format("{} campaign {} --db {} --shard {}/3 --threads 1 -q", b, (d / "m.ini").string(),
-                               (d / fmt::format("s{}.db", i)).string(), i)) == 0);
-    REQUIRE(sh(fmt::format("{} merge {} {} {} {}", b, (d / "all.db").string(), (d / "s0.db").string(),
-                           (d / "s1.db").string(), (d / "s2.db").string())) == 0);
+        REQUIRE(sh(fmt::format("{} campaign {} --db {} --shard {}/3 --threads 1 -q", b,
+                               (d / "m.ini").string(), (d / fmt::format("s{}.db", i)).string(),
+                               i)) == 0);
+    REQUIRE(
+        sh(fmt::format("{} merge {} {} {} {}", b, (d / "all.db").string(), (d / "s0.db").string(),
+                       (d / "s1.db").string(), (d / "s2.db").string())) == 0);
     // Merging again adds nothing.
-    REQUIRE(sh(fmt::format("{} merge {} {}", b, (d / "all.db").string(), (d / "s1.db").string())) == 0);
+    REQUIRE(sh(fmt::format("{} merge {} {}", b, (d / "all.db").string(), (d / "s1.db").string())) ==
+            0);
     std::size_t n_one = 0, n_all = 0;
     const Rows one = rows(d / "one.db", &n_one), all = rows(d / "all.db", &n_all);
     CHECK(n_one == 60);
     CHECK(n_all == 60);
     CHECK(one == all);
-    const char* per_table = "SELECT (SELECT count(*) FROM run) * 1000000 + (SELECT count(*) FROM lower_bound) * 1000 + "
-                            "(SELECT count(*) FROM run_param) / 13";
+    const char* per_table =
+        "SELECT (SELECT count(*) FROM run) * 1000000 + (SELECT count(*) FROM lower_bound) * 1000 + "
+        "(SELECT count(*) FROM run_param) / 13";
     CHECK(test::sql_scalar(d / "one.db", per_table) == test::sql_scalar(d / "all.db", per_table));
     // Bad input: nothing written, exit 2.
-    CHECK(sh(fmt::format("{} merge {} {}", b, (d / "x.db").string(), (d / "missing.db").string())) == 2);
+    CHECK(sh(fmt::format("{} merge {} {}", b, (d / "x.db").string(),
+                         (d / "missing.db").string())) == 2);
     CHECK(!fs::exists(d / "x.db"));
     fs::remove_all(d);
 }
 
-TEST_CASE("campaign: SIGKILL mid-way, rerun: no run missing, none twice, results as uninterrupted") {
+TEST_CASE(
+    "campaign: SIGKILL mid-way, rerun: no run missing, none twice, results as uninterrupted") {
     const fs::path d = temp_dir("kill");
-    write(d / "k.ini", fmt::format("[campaign]\nname = k\nscenario = {}\npolicy = greedy\nrobots = 3..6\n"
-                                   "replications = 2500\n",
-                                   case_file("case1.ini")));
+    write(d / "k.ini",
+          fmt::format("[campaign]\nname = k\nscenario = {}\npolicy = greedy\nrobots = 3..6\n"
+                      "replications = 2500\n",
+                      case_file("case1.ini")));
     const std::string b = cli();
     const std::string db = (d / "k.db").string();
     const pid_t pid = fork();
@@ -157,8 +180,8 @@ TEST_CASE("campaign: SIGKILL mid-way, rerun: no run missing, none twice, results
         const int null = ::open("/dev/null", O_WRONLY);
         dup2(null, 1);
         dup2(null, 2);
-        execl(b.c_str(), b.c_str(), "campaign", (d / "k.ini").c_str(), "--db", db.c_str(), "--threads", "2", "-q",
-              static_cast<char*>(nullptr));
+        execl(b.c_str(), b.c_str(), "campaign", (d / "k.ini").c_str(), "--db", db.c_str(),
+              "--threads", "2", "-q", static_cast<char*>(nullptr));
         _exit(127);
     }
     // Kill once some runs are committed (but, with 10000 runs, long before the end).
@@ -166,7 +189,8 @@ TEST_CASE("campaign: SIGKILL mid-way, rerun: no run missing, none twice, results
     for (int i = 0; i < 400 && stored == 0; ++i) {
         std::this_thread::sleep_for(std::chrono::milliseconds(25));
         try {
-            if (fs::exists(db)) stored = test::sql_scalar(d / "k.db", "SELECT count(*) FROM campaign_run");
+            if (fs::exists(db))
+                stored = test::sql_scalar(d / "k.db", "SELECT count(*) FROM campaign_run");
         } catch (const std::exception&) {
         }
     }
@@ -180,15 +204,20 @@ TEST_CASE("campaign: SIGKILL mid-way, rerun: no run missing, none twice, results
     CHECK(n_killed > 0);
     CHECK(n_killed < 10000);
     // No half-written run: every run has its 13 parameters and 3 bounds.
-    CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM run WHERE run_id NOT IN (SELECT run_id FROM campaign_run)") == 0);
-    CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM lower_bound") == 3 * static_cast<long long>(n_killed));
+    CHECK(test::sql_scalar(
+              d / "k.db",
+              "SELECT count(*) FROM run WHERE run_id NOT IN (SELECT run_id FROM campaign_run)") ==
+          0);
+    CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM lower_bound") ==
+          3 * static_cast<long long>(n_killed));
 
-    REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 2 -q", b, (d / "k.ini").string(), db)) == 0);
-    REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 1 -q", b, (d / "k.ini").string(), (d / "ref.db").string())) ==
-            0);
+    REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 2 -q", b, (d / "k.ini").string(),
+                           db)) == 0);
+    REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 1 -q", b, (d / "k.ini").string(),
+                           (d / "ref.db").string())) == 0);
     std::size_t n_resumed = 0, n_ref = 0;
     const Rows resumed = rows(d / "k.db", &n_resumed), ref = rows(d / "ref.db", &n_ref);
-    CHECK(n_resumed == 10000);  // none twice
+    CHECK(n_resumed == 10000);       // none twice
     CHECK(resumed.size() == 10000);  // none missing
     CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM run") == 10000);
     CHECK(resumed == ref);
@@ -197,12 +226,17 @@ TEST_CASE("campaign: SIGKILL mid-way, rerun: no run missing, none twice, results
 
 TEST_CASE("campaign: report draws the figures and holds the database's numbers") {
     const fs::path d = temp_dir("report");
-    write(d / "r.ini", fmt::format("[campaign]\nname = r\npolicy = greedy\nreplications = 4\n"
-                                   "[bars]\nscenario = {}\nrobots = 5, 7, 9\n[bounds]\nscenario = {}, {}\nrobots = 2..4\n",
-                                   case_file("case1.ini"), case_file("case1.ini"), case_file("case2.ini")));
+    write(
+        d / "r.ini",
+        fmt::format(
+            "[campaign]\nname = r\npolicy = greedy\nreplications = 4\n"
+            "[bars]\nscenario = {}\nrobots = 5, 7, 9\n[bounds]\nscenario = {}, {}\nrobots = 2..4\n",
+            case_file("case1.ini"), case_file("case1.ini"), case_file("case2.ini")));
     const std::string b = cli();
-    REQUIRE(sh(fmt::format("{} campaign {} --db {} -q", b, (d / "r.ini").string(), (d / "r.db").string())) == 0);
-    REQUIRE(sh(fmt::format("{} report --db {} --out {}", b, (d / "r.db").string(), (d / "fig").string())) == 0);
+    REQUIRE(sh(fmt::format("{} campaign {} --db {} -q", b, (d / "r.ini").string(),
+                           (d / "r.db").string())) == 0);
+    REQUIRE(sh(fmt::format("{} report --db {} --out {}", b, (d / "r.db").string(),
+                           (d / "fig").string())) == 0);
     for (const char* f : {"fig9a", "fig11", "fig12", "fig13"})
         for (const char* ext : {".svg", ".png"}) {
             INFO(f << ext);
@@ -220,13 +254,15 @@ TEST_CASE("campaign: report draws the figures and holds the database's numbers")
     std::stringstream dat12;
     dat12 << in12.rdbuf();
     SQLite::Database db((d / "r.db").string(), SQLite::OPEN_READONLY);
-    SQLite::Statement q(db, "SELECT scenario, robots, mean, sd FROM summary WHERE policy = 'greedy'");
+    SQLite::Statement q(db,
+                        "SELECT scenario, robots, mean, sd FROM summary WHERE policy = 'greedy'");
     int groups = 0;
     while (q.executeStep()) {
         ++groups;
         const std::string mean = fmt::format("{:.1f}", q.getColumn(2).getDouble());
         const std::string sd = fmt::format("{:.1f}", q.getColumn(3).getDouble());
-        INFO(q.getColumn(0).getString() << " robots " << q.getColumn(1).getInt() << " mean " << mean);
+        INFO(q.getColumn(0).getString()
+             << " robots " << q.getColumn(1).getInt() << " mean " << mean);
         CHECK(md.str().find("| " + mean + " | " + sd + " |") != std::string::npos);
         if (q.getColumn(0).getString() == "case1" && q.getColumn(1).getInt() == 5)
             CHECK(dat9.str().find(mean + " " + sd) != std::string::npos);
@@ -234,11 +270,14 @@ TEST_CASE("campaign: report draws the figures and holds the database's numbers")
     CHECK(groups == 3 + 3 + 3);
     // The bounds the paper prints, beside ours (case 1, 5 robots: 889.0 / 853.0).
     CHECK(md.str().find("| 889.0 | 853.0 | 889.0 | 853.0 |") != std::string::npos);
-    SQLite::Statement b3(db, "SELECT value FROM lower_bound JOIN run USING (run_id) WHERE scenario = 'case2' AND "
-                             "robots = 3 AND name = 'greedy' LIMIT 1");
+    SQLite::Statement b3(
+        db,
+        "SELECT value FROM lower_bound JOIN run USING (run_id) WHERE scenario = 'case2' AND "
+        "robots = 3 AND name = 'greedy' LIMIT 1");
     REQUIRE(b3.executeStep());
     CHECK(dat12.str().find(fmt::format("3 ", 0)) != std::string::npos);
-    CHECK(dat12.str().find(fmt::format("{:.1f}", b3.getColumn(0).getDouble())) != std::string::npos);
+    CHECK(dat12.str().find(fmt::format("{:.1f}", b3.getColumn(0).getDouble())) !=
+          std::string::npos);
     std::ifstream svg(d / "fig" / "fig11.svg");
     std::stringstream svgs;
     svgs << svg.rdbuf();
@@ -248,13 +287,15 @@ TEST_CASE("campaign: report draws the figures and holds the database's numbers")
 
 TEST_CASE("campaign: two processes on one database share the work, nothing twice, no orphan rows") {
     const fs::path d = temp_dir("two");
-    write(d / "k.ini", fmt::format("[campaign]\nname = two\nscenario = {}\npolicy = greedy\nsegments = 40\n"
-                                   "robots = 3\nreplications = 12000\nseed = 5\n",
-                                   case_file("case1.ini")));
+    write(d / "k.ini",
+          fmt::format("[campaign]\nname = two\nscenario = {}\npolicy = greedy\nsegments = 40\n"
+                      "robots = 3\nreplications = 12000\nseed = 5\n",
+                      case_file("case1.ini")));
     const std::string b = cli();
     const std::string db = (d / "k.db").string();
     // The schema first, so both processes open an existing database.
-    REQUIRE(sh(fmt::format("{} run --scenario {} --policy greedy --runs 1 --db {} -q", b, case_file("case1.ini"), db)) == 0);
+    REQUIRE(sh(fmt::format("{} run --scenario {} --policy greedy --runs 1 --db {} -q", b,
+                           case_file("case1.ini"), db)) == 0);
     std::vector<pid_t> pids;
     for (int i = 0; i < 2; ++i) {
         const pid_t pid = fork();
@@ -263,8 +304,8 @@ TEST_CASE("campaign: two processes on one database share the work, nothing twice
             const int null = ::open("/dev/null", O_WRONLY);
             dup2(null, 1);
             dup2(null, 2);
-            execl(b.c_str(), b.c_str(), "campaign", (d / "k.ini").c_str(), "--db", db.c_str(), "--threads", "1", "-q",
-                  static_cast<char*>(nullptr));
+            execl(b.c_str(), b.c_str(), "campaign", (d / "k.ini").c_str(), "--db", db.c_str(),
+                  "--threads", "1", "-q", static_cast<char*>(nullptr));
             _exit(127);
         }
         pids.push_back(pid);
@@ -280,10 +321,13 @@ TEST_CASE("campaign: two processes on one database share the work, nothing twice
     CHECK(n == 12000);
     CHECK(both.size() == 12000);
     // Only the one `seqalloc run` row is outside the campaign.
-    CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM run WHERE run_id NOT IN (SELECT run_id FROM campaign_run)") == 1);
+    CHECK(test::sql_scalar(
+              d / "k.db",
+              "SELECT count(*) FROM run WHERE run_id NOT IN (SELECT run_id FROM campaign_run)") ==
+          1);
     CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM lower_bound") == 3 * 12001);
-    REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 2 -q", b, (d / "k.ini").string(), (d / "ref.db").string())) ==
-            0);
+    REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 2 -q", b, (d / "k.ini").string(),
+                           (d / "ref.db").string())) == 0);
     CHECK(both == rows(d / "ref.db"));
     fs::remove_all(d);
 }
@@ -300,24 +344,32 @@ TEST_CASE("campaign: the shipped campaign files expand to the runs they always d
         const Campaign c = load_campaign(case_file(file));
         std::string all = fmt::format("{} runs, {} dropped\n", c.runs.size(), c.duplicates_dropped);
         for (const auto& r : c.runs) all += fmt::format("{} {} {}\n", r.point, r.run_number, r.key);
-        for (const auto& p : c.points) all += p.experiment + " " + p.policy + " " + p.policy_config_text + "\n";
+        for (const auto& p : c.points)
+            all += p.experiment + " " + p.policy + " " + p.policy_config_text + "\n";
         INFO(file);
         CHECK(sha256_hex(all) == hash);
     }
     // Every scenario and communication key away from its default.
     const Campaign c = parse_campaign(
-        "[campaign]\npolicy = greedy, rollout?\nrollout.samples = 4, 8\npolicy_opt.verbose = 0\nreplications = 3\n"
-        "first_run = 5\nseed = 9\nsegments = 120\nsegment_length = 2.5\ncomm_range = 7.5\nmove_steps = 2\n"
-        "robots = 3..4\nhigh_every = 4\nmu_low = 1.5\nmu_high = 20, 30\nmu_leak = 40\np_leak = 0.01\nalpha = 0.1\n"
-        "scenario_name = swept\n[chain]\ncomm = chain\nloss_model = gilbert\nloss_rate = 0.1\nburst_length = 3\n"
+        "[campaign]\npolicy = greedy, rollout?\nrollout.samples = 4, 8\npolicy_opt.verbose = "
+        "0\nreplications = 3\n"
+        "first_run = 5\nseed = 9\nsegments = 120\nsegment_length = 2.5\ncomm_range = "
+        "7.5\nmove_steps = 2\n"
+        "robots = 3..4\nhigh_every = 4\nmu_low = 1.5\nmu_high = 20, 30\nmu_leak = 40\np_leak = "
+        "0.01\nalpha = 0.1\n"
+        "scenario_name = swept\n[chain]\ncomm = chain\nloss_model = gilbert\nloss_rate = "
+        "0.1\nburst_length = 3\n"
         "gilbert_bad_loss = 0.9\ngilbert_good_loss = 0.01\nhop_delay = 0.02\ndelay_dist = uniform\n"
-        "bitrate = 250000\nstep_seconds = 0.5\nmax_tries = 3\ntimeout = 0.1\nheader_bytes = 6\nstate_bytes = 12\n"
-        "action_bytes = 1\n[aloha]\ncomm = aloha\nslot_time = 0.002\nbeacon_frames = 5\nbeacon_slots = 8\n"
+        "bitrate = 250000\nstep_seconds = 0.5\nmax_tries = 3\ntimeout = 0.1\nheader_bytes = "
+        "6\nstate_bytes = 12\n"
+        "action_bytes = 1\n[aloha]\ncomm = aloha\nslot_time = 0.002\nbeacon_frames = "
+        "5\nbeacon_slots = 8\n"
         "aloha_max_slots = 5000\n[again]\ncomm = chain\n",
         "/base", "all.ini");
     std::string all = fmt::format("{} runs, {} dropped\n", c.runs.size(), c.duplicates_dropped);
     for (const auto& r : c.runs) all += fmt::format("{} {} {}\n", r.point, r.run_number, r.key);
-    for (const auto& p : c.points) all += p.experiment + " " + p.policy + " " + p.policy_config_text + "\n";
+    for (const auto& p : c.points)
+        all += p.experiment + " " + p.policy + " " + p.policy_config_text + "\n";
     CHECK(c.runs.size() == 108);
     CHECK(sha256_hex(all) == "11eeb0e7682866db45aa3248b8758f2b1968eb973f7daac3329961905b5eacc3");
 }

@@ -34,8 +34,8 @@ const fs::path& scratch() {
 Outcome cli(const std::string& args) {
     const std::string exe = seqalloc::test::seqalloc_exe();
     const fs::path out = scratch() / "out.txt", err = scratch() / "err.txt";
-    const std::string cmd = "cd " + std::string(SEQALLOC_SOURCE_DIR) + " && " + exe + " " + args + " >" + out.string() +
-                            " 2>" + err.string();
+    const std::string cmd = "cd " + std::string(SEQALLOC_SOURCE_DIR) + " && " + exe + " " + args +
+                            " >" + out.string() + " 2>" + err.string();
     const int status = std::system(cmd.c_str());
     Outcome o;
     o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -47,7 +47,8 @@ Outcome cli(const std::string& args) {
 long count_rows(const fs::path& db, const char* table) {
     if (!fs::exists(db)) return 0;
     if (!SQLite::Database(db.string(), SQLite::OPEN_READONLY).tableExists(table)) return 0;
-    return static_cast<long>(seqalloc::test::sql_scalar(db, std::string("SELECT count(*) FROM ") + table));
+    return static_cast<long>(
+        seqalloc::test::sql_scalar(db, std::string("SELECT count(*) FROM ") + table));
 }
 
 int lines(const std::string& s) {
@@ -60,7 +61,9 @@ const std::string kBroken = SEQALLOC_TEST_BROKEN_PLUGIN_DIR;
 }  // namespace
 
 TEST_CASE("bad input: one line naming the field, exit 2, nothing in the database") {
-    struct Case { std::string args, must_name; };
+    struct Case {
+        std::string args, must_name;
+    };
     const Case cases[] = {
         {"--robots 1", "robots"},
         {"--robots -3", "robots"},
@@ -82,20 +85,26 @@ TEST_CASE("bad input: one line naming the field, exit 2, nothing in the database
         {"--policy-opt nokey", "KEY=VALUE"},
         // Options are checked against the plugin's declaration before the policy exists.
         {"--policy-opt bogus=1", "policy option greedy.bogus: unknown"},
-        {"--policy dqn --model nosuch.dqn --policy-opt epsilon=2", "dqn.epsilon = 2: must be a number in [0, 1]"},
-        {"--policy dqn --model nosuch.dqn --policy-opt lr=0.1", "dqn.lr: unknown"},  // a trainer option
-        {"--policy rollout --policy-opt samples=0", "rollout.samples = 0: must be a whole number in [1, 1000]"},
+        {"--policy dqn --model nosuch.dqn --policy-opt epsilon=2",
+         "dqn.epsilon = 2: must be a number in [0, 1]"},
+        {"--policy dqn --model nosuch.dqn --policy-opt lr=0.1",
+         "dqn.lr: unknown"},  // a trainer option
+        {"--policy rollout --policy-opt samples=0",
+         "rollout.samples = 0: must be a whole number in [1, 1000]"},
         {"--policy rollout --policy-opt samples=2.5", "rollout.samples = 2.5"},
-        {"--policy rollout --policy-opt extend=yes", "rollout.extend = yes: must be 0, 1, true or false"},
+        {"--policy rollout --policy-opt extend=yes",
+         "rollout.extend = yes: must be 0, 1, true or false"},
         {"--policy rollout --policy-opt score=fast", "one of reward, completion"},
         {"--policy rollout --policy-opt frob=1", "greedy.frob: unknown"},
         {"--policy rollout --policy-opt base.frob=1", "passed on by rollout"},
-        {"--policy rollout --base dqn --model nosuch.dqn --policy-opt epsilon=9", "dqn.epsilon = 9"},
+        {"--policy rollout --base dqn --model nosuch.dqn --policy-opt epsilon=9",
+         "dqn.epsilon = 9"},
         {"--policy " + kBroken + "/seqalloc_throws.so --policy-opt after=-1", "throws.after = -1"},
-        {"--policy " + kBroken + "/seqalloc_throws.so --policy-opt after=0x10", "throws.after = 0x10"},
+        {"--policy " + kBroken + "/seqalloc_throws.so --policy-opt after=0x10",
+         "throws.after = 0x10"},
         {"--frobnicate 3", "frobnicate"},
-        {"--robot 7", "--robot"},             // abbreviations of --robots are not guessed
-        {"stray", "positional"},              // a bare word is not silently dropped
+        {"--robot 7", "--robot"},  // abbreviations of --robots are not guessed
+        {"stray", "positional"},   // a bare word is not silently dropped
     };
     for (const auto& c : cases) {
         const fs::path db = scratch() / "bad.db";
@@ -142,10 +151,12 @@ TEST_CASE("a flag on the command line overrides the scenario file") {
 TEST_CASE("run --json prints the summary with the three bounds and stores every run") {
     const fs::path db = scratch() / "good.db";
     fs::remove(db);
-    const Outcome o = cli("run --scenario scenarios/case1.ini --policy greedy --runs 20 --json --db " + db.string());
+    const Outcome o = cli(
+        "run --scenario scenarios/case1.ini --policy greedy --runs 20 --json --db " + db.string());
     REQUIRE(o.code == 0);
     const auto j = nlohmann::json::parse(o.out);
-    for (const char* k : {"policy", "robots", "runs", "mean", "sd", "min", "max", "bounds", "runs_per_second"})
+    for (const char* k :
+         {"policy", "robots", "runs", "mean", "sd", "min", "max", "bounds", "runs_per_second"})
         CHECK(j.contains(k));
     CHECK(j["policy"] == "greedy");
     CHECK(j["runs"] == 20);
@@ -159,22 +170,31 @@ TEST_CASE("run --json prints the summary with the three bounds and stores every 
     CHECK(d.execAndGet("PRAGMA user_version").getInt() == 1);
     CHECK(d.execAndGet("SELECT n FROM summary").getInt() == 20);
     CHECK(d.execAndGet("SELECT mean FROM summary").getDouble() == Approx(j["mean"].get<double>()));
-    CHECK(d.execAndGet("SELECT count(*) FROM run_vs_bound WHERE bound = 'ideal' AND ratio > 1").getInt() == 20);
+    CHECK(d.execAndGet("SELECT count(*) FROM run_vs_bound WHERE bound = 'ideal' AND ratio > 1")
+              .getInt() == 20);
 }
 
 TEST_CASE("two processes with 1 and 2 threads store identical runs") {
     const fs::path a = scratch() / "a.db", b = scratch() / "b.db";
     fs::remove(a);
     fs::remove(b);
-    REQUIRE(cli("run --scenario scenarios/case2.ini --policy greedy --runs 60 --threads 1 -q --db " + a.string()).code == 0);
-    REQUIRE(cli("run --scenario scenarios/case2.ini --policy greedy --runs 60 --threads 2 -q --db " + b.string()).code == 0);
+    REQUIRE(
+        cli("run --scenario scenarios/case2.ini --policy greedy --runs 60 --threads 1 -q --db " +
+            a.string())
+            .code == 0);
+    REQUIRE(
+        cli("run --scenario scenarios/case2.ini --policy greedy --runs 60 --threads 2 -q --db " +
+            b.string())
+            .code == 0);
     SQLite::Database d(a.string(), SQLite::OPEN_READWRITE);
     d.exec("ATTACH DATABASE '" + b.string() + "' AS other");
     const char* diff =
         "SELECT count(*) FROM run x JOIN other.run y USING (run_number) "
-        "WHERE x.trace_hash != y.trace_hash OR x.completion_time != y.completion_time OR x.wait_steps != y.wait_steps";
+        "WHERE x.trace_hash != y.trace_hash OR x.completion_time != y.completion_time OR "
+        "x.wait_steps != y.wait_steps";
     CHECK(d.execAndGet(diff).getInt() == 0);
-    CHECK(d.execAndGet("SELECT count(*) FROM run x JOIN other.run y USING (run_number)").getInt() == 60);
+    CHECK(d.execAndGet("SELECT count(*) FROM run x JOIN other.run y USING (run_number)").getInt() ==
+          60);
 }
 
 TEST_CASE("a campaign's policy options are checked against the declaration before anything runs") {
@@ -182,8 +202,10 @@ TEST_CASE("a campaign's policy options are checked against the declaration befor
     for (const char* line : {"greedy.foo = 1", "rollout.samples = 0", "rollout.base.foo = 1"}) {
         fs::remove(db);
         const fs::path ini = scratch() / "camp.ini";
-        std::ofstream(ini) << "[campaign]\nname = c\nscenario = " << SEQALLOC_SOURCE_DIR << "/scenarios/case1.ini\npolicy = greedy, rollout\n"
-                           << "replications = 1\nsegments = 20\n" << line << "\n";
+        std::ofstream(ini) << "[campaign]\nname = c\nscenario = " << SEQALLOC_SOURCE_DIR
+                           << "/scenarios/case1.ini\npolicy = greedy, rollout\n"
+                           << "replications = 1\nsegments = 20\n"
+                           << line << "\n";
         const Outcome o = cli("campaign " + ini.string() + " --db " + db.string() + " -q");
         INFO(line << "\nstderr: " << o.err);
         CHECK(o.code == 2);
@@ -194,9 +216,11 @@ TEST_CASE("a campaign's policy options are checked against the declaration befor
 
 TEST_CASE("train checks the trainer's options before it trains") {
     const fs::path out = scratch() / "never.dqn";
-    for (const char* opt : {"lr=0", "gamma=1", "discount=sometimes", "batch=0", "bogus=1", "model=x"}) {
-        const Outcome o = cli(std::string("train --policy dqn --scenario scenarios/case1.ini --no-store --out ") +
-                              out.string() + " --policy-opt " + opt);
+    for (const char* opt :
+         {"lr=0", "gamma=1", "discount=sometimes", "batch=0", "bogus=1", "model=x"}) {
+        const Outcome o =
+            cli(std::string("train --policy dqn --scenario scenarios/case1.ini --no-store --out ") +
+                out.string() + " --policy-opt " + opt);
         INFO(opt << "\nstderr: " << o.err);
         CHECK(o.code == 2);
         CHECK(o.err.find("policy option dqn.") != std::string::npos);
@@ -207,14 +231,17 @@ TEST_CASE("train checks the trainer's options before it trains") {
 TEST_CASE("train checks --out, the behaviour policy's options and --db before it trains") {
     const fs::path d = scratch() / "train-out";
     fs::create_directories(d);
-    const std::string base = "train --policy dqn --scenario scenarios/case1.ini --experiences 300 --updates 50 -q ";
+    const std::string base =
+        "train --policy dqn --scenario scenarios/case1.ini --experiences 300 --updates 50 -q ";
     struct Case {
         std::string args, says;
     } cases[] = {
         {"--no-store --out " + d.string(), "is a folder"},
         {"--no-store --out /proc/none/m.dqn", "cannot create the folder"},
-        {"--no-store --out " + (d / "m.dqn").string() + " --from-policy rollout --from-opt bogus=1", "greedy.bogus"},
-        {"--no-store --out " + (d / "m.dqn").string() + " --from-policy greedy --from-opt bogus=1", "greedy.bogus"},
+        {"--no-store --out " + (d / "m.dqn").string() + " --from-policy rollout --from-opt bogus=1",
+         "greedy.bogus"},
+        {"--no-store --out " + (d / "m.dqn").string() + " --from-policy greedy --from-opt bogus=1",
+         "greedy.bogus"},
         {"--db " + d.string() + " --out " + (d / "m.dqn").string(), "--db"},
     };
     for (const Case& c : cases) {
@@ -248,10 +275,13 @@ TEST_CASE("policies --policy NAME lists the declared options") {
     CHECK(cli("policies --policy nosuch").code == 2);
 }
 
-TEST_CASE("a plugin built before option declarations loads, and its options pass unchecked with a warning") {
+TEST_CASE(
+    "a plugin built before option declarations loads, and its options pass unchecked with a "
+    "warning") {
     const std::string plugin = kBroken + "/test_plugin_old_abi.so";
-    const Outcome o = cli("run --scenario scenarios/case1.ini --segments 30 --runs 1 --no-store --policy " + plugin +
-                          " --policy-opt anything=1");
+    const Outcome o =
+        cli("run --scenario scenarios/case1.ini --segments 30 --runs 1 --no-store --policy " +
+            plugin + " --policy-opt anything=1");
     INFO(o.err);
     CHECK(o.code == 0);
     CHECK(o.err.find("declares no options") != std::string::npos);
@@ -299,7 +329,8 @@ TEST_CASE("a foreign SQLite file is refused unchanged; a dry run writes nothing"
         db.exec("CREATE TABLE notes (x TEXT); INSERT INTO notes VALUES ('mine')");
     }
     const auto before = fs::file_size(f);
-    const Outcome o = cli("run --scenario scenarios/case1.ini --policy greedy --runs 2 --db " + f.string());
+    const Outcome o =
+        cli("run --scenario scenarios/case1.ini --policy greedy --runs 2 --db " + f.string());
     CHECK(o.code == 2);
     CHECK(o.err.find("not a seqalloc results database") != std::string::npos);
     CHECK(fs::file_size(f) == before);
@@ -346,11 +377,14 @@ TEST_CASE("run: a policy failing in its first run leaves no database file behind
 TEST_CASE("run: two runs on one database at once both store everything") {
     const fs::path db = scratch() / "two_runs.db";
     fs::remove(db);
-    const std::string cmd = seqalloc::test::seqalloc_exe() + " run --scenario " + std::string(SEQALLOC_SOURCE_DIR) +
-                            "/scenarios/case1.ini --policy greedy --segments 60 --runs 20000 -q --db " + db.string() +
-                            " >/dev/null 2>&1";
-    // Both at once: the first in the background, the second in the foreground; either failing fails.
-    const int rc = std::system((cmd + " & p=$!; " + cmd + "; b=$?; wait $p; a=$?; exit $((a | b))").c_str());
+    const std::string cmd =
+        seqalloc::test::seqalloc_exe() + " run --scenario " + std::string(SEQALLOC_SOURCE_DIR) +
+        "/scenarios/case1.ini --policy greedy --segments 60 --runs 20000 -q --db " + db.string() +
+        " >/dev/null 2>&1";
+    // Both at once: the first in the background, the second in the foreground; either
+    // failing fails.
+    const int rc =
+        std::system((cmd + " & p=$!; " + cmd + "; b=$?; wait $p; a=$?; exit $((a | b))").c_str());
     CHECK(WIFEXITED(rc));
     CHECK(WEXITSTATUS(rc) == 0);
     CHECK(count_rows(db, "run") == 40000);

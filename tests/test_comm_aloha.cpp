@@ -5,8 +5,8 @@
 #include <cmath>
 #include <vector>
 
-#include "events/streams.hpp"
 #include "events/comm/aloha.hpp"
+#include "events/streams.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;
@@ -48,16 +48,27 @@ TEST_CASE("ALOHA slot outcome matches the finite-N formula", "[comm][aloha]") {
 }
 
 TEST_CASE("ALOHA simulate is slot() repeated on the same stream", "[comm][aloha]") {
-    for (auto [N, p] : {std::pair<std::uint64_t, double>{0, 0.3}, {1, 0.3}, {7, 0.2}, {1000, 1e-3}, {3, 1.0}, {3, 0.0}}) {
+    for (auto [N, p] : {std::pair<std::uint64_t, double>{0, 0.3},
+                        {1, 0.3},
+                        {7, 0.2},
+                        {1000, 1e-3},
+                        {3, 1.0},
+                        {3, 0.0}}) {
         Rng a(31 + N), b(31 + N);
         const AlohaCounts c = aloha::simulate(N, p, 2000, a);
         AlohaCounts d;
         d.slots = 2000;
         for (int i = 0; i < 2000; ++i) {
             switch (aloha::slot(N, p, b)) {
-                case SlotOutcome::idle: ++d.idle; break;
-                case SlotOutcome::success: ++d.success; break;
-                case SlotOutcome::collision: ++d.collision; break;
+                case SlotOutcome::idle:
+                    ++d.idle;
+                    break;
+                case SlotOutcome::success:
+                    ++d.success;
+                    break;
+                case SlotOutcome::collision:
+                    ++d.collision;
+                    break;
             }
         }
         INFO("N = " << N << " p = " << p);
@@ -68,7 +79,8 @@ TEST_CASE("ALOHA simulate is slot() repeated on the same stream", "[comm][aloha]
     }
 }
 
-TEST_CASE("Beacon estimate in one collision domain equals the exchange's beacon phase", "[comm][aloha]") {
+TEST_CASE("Beacon estimate in one collision domain equals the exchange's beacon phase",
+          "[comm][aloha]") {
     // A clique: every robot hears every other, so robot 0 of exchange() sees what the
     // estimator of estimate_contenders() sees, from the same draws.
     CommConfig cfg;
@@ -136,7 +148,8 @@ TEST_CASE("Local ALOHA exchange: every robot hears all its neighbours", "[comm][
             CHECK(x.n_hat[static_cast<std::size_t>(r)] >= 3);
             CHECK(x.n_hat[static_cast<std::size_t>(r)] <= 12);
             CHECK(x.heard_all_slot[static_cast<std::size_t>(r)] > 0);
-            for (int s = 0; s < 6; ++s) CHECK(x.state_known[static_cast<std::size_t>(r * 6 + s)] == 1);
+            for (int s = 0; s < 6; ++s)
+                CHECK(x.state_known[static_cast<std::size_t>(r * 6 + s)] == 1);
         }
         CHECK(x.counters.messages == 30);
         CHECK(x.counters.messages_delivered == 30);
@@ -174,7 +187,8 @@ TEST_CASE("Local ALOHA exchange: every robot hears all its neighbours", "[comm][
         std::vector<int> pos(8, 0);
         CommGraph g(pos, 4);
         Rng a(11), b(11);
-        CHECK(aloha::exchange(g, cfg, a, nullptr, 0).data_slots == aloha::exchange(g, cfg, b, nullptr, 0).data_slots);
+        CHECK(aloha::exchange(g, cfg, a, nullptr, 0).data_slots ==
+              aloha::exchange(g, cfg, b, nullptr, 0).data_slots);
     }
 }
 

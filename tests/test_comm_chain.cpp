@@ -23,8 +23,9 @@ V line(int n, int spacing) {
 
 }  // namespace
 
-TEST_CASE("Zero loss, zero delay: zero-latency deliveries in order, full knowledge", "[comm][chain]") {
-    CommConfig cfg;  // defaults: no loss, no delay, no airtime
+TEST_CASE("Zero loss, zero delay: zero-latency deliveries in order, full knowledge",
+          "[comm][chain]") {
+    CommConfig cfg;                // defaults: no loss, no delay, no airtime
     const V pos{12, 0, 8, 4, 16};  // ids out of position order: rear is 1, front is 4
     CommGraph g(pos, 4);
     Channel ch(cfg, 5, 1, 1);
@@ -84,7 +85,8 @@ TEST_CASE("Chain latency is linear in n_r: 2 (n_r - 1) hops", "[comm][chain]") {
         Channel ch(cfg, n, 5, static_cast<std::uint64_t>(n));
         double sum = 0;
         constexpr int rounds = 400;
-        for (int k = 0; k < rounds; ++k) sum += static_cast<double>(run_chain_round({pos, {}, 0, 0}, g, ch).latency());
+        for (int k = 0; k < rounds; ++k)
+            sum += static_cast<double>(run_chain_round({pos, {}, 0, 0}, g, ch).latency());
         xs.push_back(n);
         ys.push_back(sum / rounds);
     }
@@ -115,7 +117,8 @@ TEST_CASE("Airtime makes aggregation messages cost more as they grow", "[comm][c
         const Tick d = r.messages[i].deliver - r.messages[i].send;
         CHECK(d >= d_prev);
     }
-    CHECK(r.messages[8].deliver - r.messages[8].send > r.messages[0].deliver - r.messages[0].send + 20);
+    CHECK(r.messages[8].deliver - r.messages[8].send >
+          r.messages[0].deliver - r.messages[0].send + 20);
 }
 
 TEST_CASE("Deciders only: the rear robot heads the chain; busy robots relay", "[comm][chain]") {
@@ -131,8 +134,8 @@ TEST_CASE("Deciders only: the rear robot heads the chain; busy robots relay", "[
     CHECK(r.decide_at[2] == -1);
     CHECK(r.decide_order == V{1, 3});
     CHECK(r.aggregation_done == 3);
-    CHECK(r.decide_at[1] == 4);   // rear robot 0 → 1
-    CHECK(r.decide_at[3] == 6);   // 1 → 3 over two hops through 2
+    CHECK(r.decide_at[1] == 4);  // rear robot 0 → 1
+    CHECK(r.decide_at[3] == 6);  // 1 → 3 over two hops through 2
     // The last message, 1 → 3, is relayed by robot 2.
     const MessageHop& a = r.messages[r.messages.size() - 2];
     const MessageHop& b = r.messages.back();
@@ -146,12 +149,13 @@ TEST_CASE("Deciders only: the rear robot heads the chain; busy robots relay", "[
     CHECK(r.stale_decisions() == 0);
 }
 
-TEST_CASE("Lost messages: receivers proceed after the retry budget on stale information", "[comm][chain]") {
+TEST_CASE("Lost messages: receivers proceed after the retry budget on stale information",
+          "[comm][chain]") {
     CommConfig cfg;
     cfg.loss_model = LossModel::bernoulli;
     cfg.loss_rate = 1.0;  // every try lost (outside validate's range on purpose)
     cfg.max_tries = 2;
-    cfg.timeout = 0.05;   // 50 ticks
+    cfg.timeout = 0.05;  // 50 ticks
     const V pos = line(4, 2);
     CommGraph g(pos, 4);
     Channel ch(cfg, 4, 1, 1);
@@ -167,7 +171,8 @@ TEST_CASE("Lost messages: receivers proceed after the retry budget on stale info
     CHECK_FALSE(r.knows_action(3, 0));
 }
 
-TEST_CASE("Partial loss: knowledge only grows along delivered messages; runs reproduce", "[comm][chain]") {
+TEST_CASE("Partial loss: knowledge only grows along delivered messages; runs reproduce",
+          "[comm][chain]") {
     CommConfig cfg;
     cfg.loss_model = LossModel::gilbert;
     cfg.loss_rate = 0.3;
@@ -191,13 +196,15 @@ TEST_CASE("Partial loss: knowledge only grows along delivered messages; runs rep
             chain_ok = chain_ok && ra.messages[static_cast<std::size_t>(7 - s)].delivered;
             REQUIRE(ra.knows_state(0, s) == chain_ok);
         }
-        for (std::size_t i = 1; i < ra.messages.size(); ++i) REQUIRE(ra.messages[i].send >= ra.messages[i - 1].send);
+        for (std::size_t i = 1; i < ra.messages.size(); ++i)
+            REQUIRE(ra.messages[i].send >= ra.messages[i - 1].send);
     }
     CHECK(stale > 0);
     CHECK(stale < 200 * 8);
 }
 
-TEST_CASE("Split graph: unreachable receivers count as lost, without transmissions", "[comm][chain]") {
+TEST_CASE("Split graph: unreachable receivers count as lost, without transmissions",
+          "[comm][chain]") {
     CommConfig cfg;
     const V pos{0, 2, 20};
     CommGraph g(pos, 4);
@@ -210,7 +217,8 @@ TEST_CASE("Split graph: unreachable receivers count as lost, without transmissio
     CHECK(r.knows_state(0, 1));
 }
 
-TEST_CASE("Deliveries replayed in time order give every decider what the round says it knew", "[comm][chain]") {
+TEST_CASE("Deliveries replayed in time order give every decider what the round says it knew",
+          "[comm][chain]") {
     // The kernel applies each message when its delivery event fires (RoundKnowledge::deliver)
     // and lets a robot decide at its decide tick on what has arrived: that must be exactly
     // the knowledge the round records, with loss, delay, relays and decider subsets.
@@ -232,8 +240,9 @@ TEST_CASE("Deliveries replayed in time order give every decider what the round s
         CommGraph g(pos, reach);
         Channel ch(cfg, n, 9, static_cast<std::uint64_t>(trial));
         Rng access(static_cast<std::uint64_t>(trial));
-        const ChainRound r = trial % 2 ? run_chain_round({pos, deciders, 100, 0}, g, ch)
-                                       : run_aloha_round({pos, deciders, 100, 0}, g, ch, access).round;
+        const ChainRound r = trial % 2
+                                 ? run_chain_round({pos, deciders, 100, 0}, g, ch)
+                                 : run_aloha_round({pos, deciders, 100, 0}, g, ch, access).round;
         RoundKnowledge held = r.before;
         std::size_t next = 0;  // messages are in send order, so in delivery order
         for (int d : r.decide_order) {

@@ -34,10 +34,13 @@ LossStats measure(const CommConfig& cfg, std::uint64_t n, std::uint64_t seed) {
 
 }  // namespace
 
-TEST_CASE("Gilbert-Elliott: mean loss is loss_rate, bursts have mean burst_length", "[comm][links]") {
+TEST_CASE("Gilbert-Elliott: mean loss is loss_rate, bursts have mean burst_length",
+          "[comm][links]") {
     // Losses are correlated (ρ = 1 − q − r up to 0.9), which inflates the variance of the
     // mean about (1+ρ)/(1−ρ) times; 4·10^6 transmissions keep 2% at > 4 sigma.
-    struct Case { double rate, burst; };
+    struct Case {
+        double rate, burst;
+    };
     for (Case c : {Case{0.1, 5}, Case{0.05, 2}, Case{0.3, 10}, Case{0.1, 1}, Case{0.2, 3}}) {
         CommConfig cfg;
         cfg.loss_model = LossModel::gilbert;
@@ -46,14 +49,17 @@ TEST_CASE("Gilbert-Elliott: mean loss is loss_rate, bursts have mean burst_lengt
         REQUIRE_NOTHROW(validate(cfg));
         const GilbertParams g = GilbertParams::from(c.rate, c.burst, 1.0, 0.0);
         CHECK(g.mean_loss() == Approx(c.rate));
-        const LossStats s = measure(cfg, 4'000'000, static_cast<std::uint64_t>(c.rate * 1000 + c.burst));
-        INFO("loss_rate " << c.rate << " burst " << c.burst << ": mean " << s.mean << ", run " << s.mean_run);
+        const LossStats s =
+            measure(cfg, 4'000'000, static_cast<std::uint64_t>(c.rate * 1000 + c.burst));
+        INFO("loss_rate " << c.rate << " burst " << c.burst << ": mean " << s.mean << ", run "
+                          << s.mean_run);
         CHECK(s.mean == Approx(c.rate).epsilon(0.02));
         CHECK(s.mean_run == Approx(c.burst).epsilon(0.03));
     }
 }
 
-TEST_CASE("Gilbert-Elliott with lossy good state and partial bad state keeps the mean", "[comm][links]") {
+TEST_CASE("Gilbert-Elliott with lossy good state and partial bad state keeps the mean",
+          "[comm][links]") {
     CommConfig cfg;
     cfg.loss_model = LossModel::gilbert;
     cfg.loss_rate = 0.1;
@@ -75,7 +81,8 @@ TEST_CASE("Bernoulli loss: mean and geometric runs", "[comm][links]") {
     CHECK(measure(cfg, 1000, 8).mean == 0.0);
 }
 
-TEST_CASE("Per-hop delay distributions have mean hop_delay; airtime is bytes / bitrate", "[comm][links]") {
+TEST_CASE("Per-hop delay distributions have mean hop_delay; airtime is bytes / bitrate",
+          "[comm][links]") {
     CommConfig cfg;
     cfg.hop_delay = 0.02;  // 20 ticks
     for (DelayDist d : {DelayDist::constant, DelayDist::exponential, DelayDist::uniform}) {
@@ -90,7 +97,7 @@ TEST_CASE("Per-hop delay distributions have mean hop_delay; airtime is bytes / b
     cfg.delay_dist = DelayDist::constant;
     cfg.bitrate = 250'000;  // Zigbee
     Channel ch(cfg, 2, 1, 1);
-    CHECK(ch.airtime(100) == 4);   // 800 bit / 250 kbit/s = 3.2 ms = 3.2 ticks, rounded up
+    CHECK(ch.airtime(100) == 4);  // 800 bit / 250 kbit/s = 3.2 ms = 3.2 ticks, rounded up
     CHECK(ch.airtime(0) == 0);
     const HopOutcome h = ch.send_hop(0, 1, 100, 100);
     CHECK(h.delivered);
@@ -131,7 +138,8 @@ TEST_CASE("Retransmission: bounded tries, timeout spacing, give-up tick", "[comm
     CHECK(ch.stats().transmissions == ch.stats().lost_tries + ch.stats().hops_delivered);
 }
 
-TEST_CASE("Zero loss and zero delay: every hop delivered at its send tick, first try", "[comm][links]") {
+TEST_CASE("Zero loss and zero delay: every hop delivered at its send tick, first try",
+          "[comm][links]") {
     CommConfig cfg;  // the defaults
     Channel ch(cfg, 4, 1, 1);
     Tick t = 0;
@@ -197,7 +205,8 @@ TEST_CASE("Config keys: parse, reject, validate, list", "[comm][links]") {
         }
         return std::string();
     };
-    CHECK(error_of("delay_dist", "gauss") == "delay_dist = gauss: must be one of constant | exponential | uniform");
+    CHECK(error_of("delay_dist", "gauss") ==
+          "delay_dist = gauss: must be one of constant | exponential | uniform");
     CHECK(error_of("hop_delay", "1x") == "hop_delay = 1x: must be a number");
     CHECK(error_of("aloha_max_slots", "2.5") == "aloha_max_slots = 2.5: must be an integer");
 }

@@ -2,8 +2,8 @@
 // determinism test: one trace hash per run, compared across worker counts).
 #include <catch2/catch.hpp>
 
-#include "core/runtime/batch_runner.hpp"
 #include "core/config/scenario.hpp"
+#include "core/runtime/batch_runner.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;
@@ -33,7 +33,8 @@ TEST_CASE("same seed, same results and trace hashes with 0 (inline), 1 and 2 wor
     const auto one = run_batch(1, jobs);
     const auto two = run_batch(2, jobs);
     REQUIRE(inline_.size() == jobs.size());
-    for (std::size_t i = 0; i < jobs.size(); ++i) REQUIRE(inline_[i].result.trace_hash == one[i].result.trace_hash);
+    for (std::size_t i = 0; i < jobs.size(); ++i)
+        REQUIRE(inline_[i].result.trace_hash == one[i].result.trace_hash);
     REQUIRE(one.size() == jobs.size());
     REQUIRE(two.size() == jobs.size());
     for (std::size_t i = 0; i < jobs.size(); ++i) {

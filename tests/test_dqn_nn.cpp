@@ -24,8 +24,8 @@ double weighted(Mlp& net, const Mat& X, const Mat& w) {
 }
 Model small_model(int k, std::uint64_t seed) {
     Model m;
-    m.header = {{"state", kStateDef}, {"actions", kActionDef}, {"k", std::to_string(k)}, {"load_scale", "25"},
-                {"leak", "0.01"}, {"seed", std::to_string(seed)}};
+    m.header = {{"state", kStateDef}, {"actions", kActionDef}, {"k", std::to_string(k)},
+                {"load_scale", "25"}, {"leak", "0.01"},        {"seed", std::to_string(seed)}};
     m.net = Mlp({3 * k + 4, 16, 8, 2 * (k + 1)}, 0.01f);
     Rng rng(seed);
     m.net.init(rng);
@@ -59,7 +59,8 @@ TEST_CASE("backpropagation matches central finite differences", "[dqn][nn]") {
         worst = std::max(worst, err);
         bad += err > 5e-3;
     }
-    INFO("worst relative error " << worst << ", " << bad << " of " << net.parameter_count() << " over 5e-3");
+    INFO("worst relative error " << worst << ", " << bad << " of " << net.parameter_count()
+                                 << " over 5e-3");
     CHECK(bad <= net.parameter_count() / 100);
     CHECK(worst < 0.1);
 }
@@ -94,9 +95,11 @@ TEST_CASE("Huber loss and its gradient", "[dqn][nn]") {
     CHECK(huber_grad(-7.0f) == Approx(-1.0));
 }
 
-TEST_CASE("Double DQN learns the optimal policy of a chain whose myopic choice is wrong", "[dqn][nn]") {
+TEST_CASE("Double DQN learns the optimal policy of a chain whose myopic choice is wrong",
+          "[dqn][nn]") {
     // States 0..5 (one-hot). Action 0 "exit": reward 0.2, terminal. Action 1 "right": reward 0,
-    // to s+1; at s = 5 reward 1, terminal. gamma = 0.9: Q*(s, right) = 0.9^(5-s) > 0.2 = Q*(s, exit).
+    // to s+1; at s = 5 reward 1, terminal. gamma = 0.9:
+    // Q*(s, right) = 0.9^(5-s) > 0.2 = Q*(s, exit).
     const int N = 6;
     const float gamma = 0.9f;
     Rng rng(11);
@@ -150,7 +153,8 @@ TEST_CASE("save then load gives bit-identical outputs", "[dqn][model]") {
     const std::string bytes = serialize(m);
     Model back = deserialize(bytes, "test");
     REQUIRE(back.net.sizes() == m.net.sizes());
-    REQUIRE(std::memcmp(back.net.theta().data(), m.net.theta().data(), sizeof(float) * m.net.theta().size()) == 0);
+    REQUIRE(std::memcmp(back.net.theta().data(), m.net.theta().data(),
+                        sizeof(float) * m.net.theta().size()) == 0);
     Mlp a = m.net;
     Rng rng(5);
     for (int t = 0; t < 20; ++t) {
@@ -171,10 +175,14 @@ TEST_CASE("a corrupt, truncated or mismatched model is refused", "[dqn][model]")
         CHECK_THROWS_WITH(deserialize(bad, "m"), Catch::Contains("checksum"));
     }
     SECTION("truncated") {
-        CHECK_THROWS_WITH(deserialize(bytes.substr(0, bytes.size() - 100), "m"), Catch::Contains("m:"));
+        CHECK_THROWS_WITH(deserialize(bytes.substr(0, bytes.size() - 100), "m"),
+                          Catch::Contains("m:"));
         CHECK_THROWS(deserialize(bytes.substr(0, 10), "m"));
     }
-    SECTION("not a model") { CHECK_THROWS_WITH(deserialize("hello world, not a model file", "m"), Catch::Contains("magic")); }
+    SECTION("not a model") {
+        CHECK_THROWS_WITH(deserialize("hello world, not a model file", "m"),
+                          Catch::Contains("magic"));
+    }
     SECTION("layer shapes that do not fit k") {
         Model m = small_model(4, 3);
         m.header.insert_or_assign("k", std::string(1, '5'));

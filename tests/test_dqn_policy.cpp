@@ -5,13 +5,13 @@
 #include <fstream>
 #include <sstream>
 
-#include "core/runtime/batch_runner.hpp"
-#include "core/runtime/experience.hpp"
-#include "core/runtime/plugin_loader.hpp"
 #include "core/config/scenario.hpp"
 #include "core/config/sha256.hpp"
 #include "core/kernel/simulation.hpp"
 #include "core/kernel/task_field.hpp"
+#include "core/runtime/batch_runner.hpp"
+#include "core/runtime/experience.hpp"
+#include "core/runtime/plugin_loader.hpp"
 #include "encoder.hpp"
 #include "model.hpp"
 #include "seqalloc/trainer.hpp"
@@ -24,15 +24,19 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string temp_path(const std::string& name) {
-    const fs::path dir = fs::temp_directory_path() / ("seqalloc_test_dqn_" + std::to_string(::getpid()));
+    const fs::path dir =
+        fs::temp_directory_path() / ("seqalloc_test_dqn_" + std::to_string(::getpid()));
     fs::create_directories(dir);
     return (dir / name).string();
 }
 
 std::string write_random_model(const std::string& name, std::uint64_t seed, int k = 4) {
     dqn::Model m;
-    m.header = {{"state", dqn::kStateDef}, {"actions", dqn::kActionDef}, {"k", std::to_string(k)},
-                {"load_scale", "25"}, {"leak", "0.01"}};
+    m.header = {{"state", dqn::kStateDef},
+                {"actions", dqn::kActionDef},
+                {"k", std::to_string(k)},
+                {"load_scale", "25"},
+                {"leak", "0.01"}};
     m.net = dqn::Mlp({3 * k + 4, 128, 64, 32, 32, 2 * (k + 1)}, 0.01f);
     Rng rng(seed);
     m.net.init(rng);
@@ -68,8 +72,10 @@ std::string train_once(const std::string& out, std::uint64_t seed, const char* p
 }
 }  // namespace
 
-TEST_CASE("the DQN never sees hidden loads: fields differing only in unfinished loads give the same choices",
-          "[dqn][policy]") {
+TEST_CASE(
+    "the DQN never sees hidden loads: fields differing only in unfinished loads give the same "
+    "choices",
+    "[dqn][policy]") {
     const std::string model = write_random_model("peek.dqn", 42);
     const ScenarioDef def = default_scenario();
     const ScenarioInfo info = def.info();
@@ -77,7 +83,8 @@ TEST_CASE("the DQN never sees hidden loads: fields differing only in unfinished 
     a.generate(info, def.seed, 3);
     TaskField b = a;
     const int from = 20;  // every task from segment 20 on
-    for (std::size_t s = from; s < b.load.size(); ++s) b.load[s] += static_cast<std::int32_t>(1 + s % 7);
+    for (std::size_t s = from; s < b.load.size(); ++s)
+        b.load[s] += static_cast<std::int32_t>(1 + s % 7);
     auto run = [&](const TaskField& f) {
         PolicyPtr p = dqn_policy(model);
         DecisionLog rec(from);
@@ -94,8 +101,9 @@ TEST_CASE("the DQN never sees hidden loads: fields differing only in unfinished 
     CHECK(ra.recs != rb.recs);  // afterwards the loads do matter (they are observed when done)
 }
 
-TEST_CASE("the encoder follows Fig. 7: 3k+4 values, missing neighbours, assigned tasks, end of pipeline",
-          "[dqn][policy]") {
+TEST_CASE(
+    "the encoder follows Fig. 7: 3k+4 values, missing neighbours, assigned tasks, end of pipeline",
+    "[dqn][policy]") {
     ScenarioInfo info;
     info.segments = 10;
     info.reach = 2;
@@ -115,19 +123,20 @@ TEST_CASE("the encoder follows Fig. 7: 3k+4 values, missing neighbours, assigned
     REQUIRE(enc.size() == 10);
     float x[10];
     enc.encode(obs, x);
-    CHECK(x[0] == Approx(-2.5));            // no second robot behind: -(2k+1)/k
-    CHECK(x[1] == Approx(-1.0));            // robot 1 two segments behind
-    CHECK(x[2] == Approx(2.5));             // nobody ahead
+    CHECK(x[0] == Approx(-2.5));  // no second robot behind: -(2k+1)/k
+    CHECK(x[1] == Approx(-1.0));  // robot 1 two segments behind
+    CHECK(x[2] == Approx(2.5));   // nobody ahead
     CHECK(x[3] == Approx(2.5));
-    CHECK(x[4] == Approx(0.0));             // segment 7: done
+    CHECK(x[4] == Approx(0.0));                            // segment 7: done
     CHECK(x[5] == Approx(-info.expected_load(8) / 25.0));  // segment 8: assigned, unfinished
     CHECK(x[6] == Approx(info.expected_load(9) / 25.0));   // my own segment: free
     CHECK(x[7] == Approx(info.expected_load(10) / 25.0));  // segment 10 (high load)
-    CHECK(x[8] == Approx(-2.0));            // beyond the end
+    CHECK(x[8] == Approx(-2.0));                           // beyond the end
     CHECK(x[9] == Approx(-2.0));
 }
 
-TEST_CASE("a 5-robot model runs with 7 and 9 robots; a model for another k is refused", "[dqn][policy]") {
+TEST_CASE("a 5-robot model runs with 7 and 9 robots; a model for another k is refused",
+          "[dqn][policy]") {
     // A short training (about a second) on case 1 with 5 robots.
     const std::string model = temp_path("robots.dqn");
     train_once(model, 1, "paper", "3000", "3000");
@@ -187,7 +196,7 @@ TEST_CASE("collected transitions carry the reward of section IV-C", "[dqn][train
     for (const auto& t : ts) {
         total += t.reward;
         terminal += t.terminal;
-        CHECK(t.reward <= t.duration + 1e-9);     // at most one unit per step
+        CHECK(t.reward <= t.duration + 1e-9);  // at most one unit per step
         CHECK(t.reward_disc <= t.reward + 1e-9);
         CHECK(t.run == kTrainingRunBase);
         CHECK(t.state.size() == 16);

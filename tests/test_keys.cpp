@@ -10,11 +10,38 @@
 using namespace seqalloc;
 
 namespace {
-const std::vector<std::string> kExpected = {
-    "name", "segments", "segment_length", "comm_range", "move_steps", "robots", "high_every", "mu_low", "mu_high",
-    "mu_leak", "p_leak", "alpha", "seed", "comm", "loss_model", "loss_rate", "burst_length", "gilbert_bad_loss",
-    "gilbert_good_loss", "hop_delay", "delay_dist", "bitrate", "step_seconds", "max_tries", "timeout",
-    "header_bytes", "state_bytes", "action_bytes", "slot_time", "beacon_frames", "beacon_slots", "aloha_max_slots"};
+const std::vector<std::string> kExpected = {"name",
+                                            "segments",
+                                            "segment_length",
+                                            "comm_range",
+                                            "move_steps",
+                                            "robots",
+                                            "high_every",
+                                            "mu_low",
+                                            "mu_high",
+                                            "mu_leak",
+                                            "p_leak",
+                                            "alpha",
+                                            "seed",
+                                            "comm",
+                                            "loss_model",
+                                            "loss_rate",
+                                            "burst_length",
+                                            "gilbert_bad_loss",
+                                            "gilbert_good_loss",
+                                            "hop_delay",
+                                            "delay_dist",
+                                            "bitrate",
+                                            "step_seconds",
+                                            "max_tries",
+                                            "timeout",
+                                            "header_bytes",
+                                            "state_bytes",
+                                            "action_bytes",
+                                            "slot_time",
+                                            "beacon_frames",
+                                            "beacon_slots",
+                                            "aloha_max_slots"};
 
 // A scenario with the comm keys in its parameters.
 ScenarioDef with_chain() {
@@ -59,10 +86,12 @@ void check_rows(keys::Table<C> table) {
         const std::string req = keys::requirement(k);
         if (k.kind == keys::Kind::integer || k.kind == keys::Kind::real) {
             const auto [below, above] = outside(k);
-            CHECK(error_of(std::string(k.name), below) == std::string(k.name) + " = " + below + ": must be " + req);
-            CHECK(error_of(std::string(k.name), above) == std::string(k.name) + " = " + above + ": must be " + req);
+            CHECK(error_of(std::string(k.name), below) ==
+                  std::string(k.name) + " = " + below + ": must be " + req);
+            CHECK(error_of(std::string(k.name), above) ==
+                  std::string(k.name) + " = " + above + ": must be " + req);
         } else {
-            CHECK(error_of(std::string(k.name), "") .find(std::string(k.name)) == 0);
+            CHECK(error_of(std::string(k.name), "").find(std::string(k.name)) == 0);
         }
         CHECK(error_of(std::string(k.name), keys::default_text(k)).empty());
         CHECK(keys::help_line(k).find("(default " + keys::default_text(k)) != std::string::npos);
@@ -95,7 +124,8 @@ TEST_CASE("keys: every row sets its own member and no other") {
                               : kExpected[i] == "gilbert_bad_loss" ? "0.5"
                               : kExpected[i] == "bitrate"          ? "2"
                                                                    : "3";
-        if (kExpected[i] == "loss_rate" || kExpected[i] == "p_leak" || kExpected[i] == "gilbert_good_loss")
+        if (kExpected[i] == "loss_rate" || kExpected[i] == "p_leak" ||
+            kExpected[i] == "gilbert_good_loss")
             set_scenario_key(d, kExpected[i], "0.25");
         else
             set_scenario_key(d, kExpected[i], v);
@@ -109,10 +139,12 @@ TEST_CASE("keys: messages, help and ranges come from the rows") {
     check_rows(scenario_table());
     check_rows(comm::comm_keys());
     CHECK(error_of("robots", "1") == "robots = 1: must be an integer in [2, 4096]");
-    CHECK(error_of("high_every", "1000001") == "high_every = 1000001: must be an integer in [1, 1000000]");
+    CHECK(error_of("high_every", "1000001") ==
+          "high_every = 1000001: must be an integer in [1, 1000000]");
     CHECK(error_of("comm", "x") == "comm = x: must be one of ideal | chain | aloha");
     CHECK(error_of("name", "") == "name: must not be empty");
-    CHECK(error_of("bitrate", "0.5") == "bitrate = 0.5: must be 0 (no airtime) or at least 1 bit/s");
+    CHECK(error_of("bitrate", "0.5") ==
+          "bitrate = 0.5: must be 0 (no airtime) or at least 1 bit/s");
     po::options_description desc;
     add_scenario_options(desc);
     std::ostringstream help;

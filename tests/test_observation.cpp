@@ -4,8 +4,8 @@
 #include <seqalloc/observation.hpp>
 #include <vector>
 
-#include "core/kernel/decision_rounds.hpp"
 #include "core/config/scenario.hpp"
+#include "core/kernel/decision_rounds.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;
@@ -52,7 +52,8 @@ TEST_CASE("free_tasks_within_reach: free tasks from my segment to min(p + k, n_s
     World w = line({0, 3, 18});
     w.tasks[2].status = TaskStatus::done;
     w.tasks[4].status = TaskStatus::assigned;
-    CHECK(list(w.at(0).free_tasks_within_reach()) == std::vector<int>{1, 3});  // segment 0 holds no task
+    CHECK(list(w.at(0).free_tasks_within_reach()) ==
+          std::vector<int>{1, 3});  // segment 0 holds no task
     CHECK(list(w.at(1).free_tasks_within_reach()) == std::vector<int>{3, 5, 6, 7});
     CHECK(w.at(2).last_in_reach() == 20);
     CHECK(list(w.at(2).free_tasks_within_reach()) == std::vector<int>{18, 19, 20});
@@ -60,7 +61,8 @@ TEST_CASE("free_tasks_within_reach: free tasks from my segment to min(p + k, n_s
     CHECK(list(w.at(1).free_tasks_within_reach()).empty());
 }
 
-TEST_CASE("gap_after and move_would_pause follow the kernel's rule: at most k to the robot behind") {
+TEST_CASE(
+    "gap_after and move_would_pause follow the kernel's rule: at most k to the robot behind") {
     const World w = line({2, 5, 9});
     const Observation rear = w.at(0), mid = w.at(1), front = w.at(2);
     CHECK(rear.gap_after(2) == -1);  // nobody behind the rear robot
@@ -92,7 +94,8 @@ TEST_CASE("move_would_pause predicts the kernel's pauses when the others stand s
         for (int i = 1; i < 4; ++i) pos.push_back(pos.back() + static_cast<int>(rng.below(5)));
         World w = line(pos);
         // Tasks up to every move's end are done: moving on then leaves no task behind.
-        for (int s = 1; s <= pos.back() + 4; ++s) w.tasks[static_cast<std::size_t>(s)].status = TaskStatus::done;
+        for (int s = 1; s <= pos.back() + 4; ++s)
+            w.tasks[static_cast<std::size_t>(s)].status = TaskStatus::done;
         TaskField field;
         field.load.assign(w.tasks.size(), 1);
         field.leak.assign(w.tasks.size(), 0);
@@ -107,8 +110,8 @@ TEST_CASE("move_would_pause predicts the kernel's pauses when the others stand s
                     sim.advance(hold, sim.now() + kTicksPerStep);
                     paused = sim.robots()[static_cast<std::size_t>(i)].activity == Activity::paused;
                 }
-                INFO("positions " << pos[0] << " " << pos[1] << " " << pos[2] << " " << pos[3] << ", robot " << i
-                                  << ", forward " << f);
+                INFO("positions " << pos[0] << " " << pos[1] << " " << pos[2] << " " << pos[3]
+                                  << ", robot " << i << ", forward " << f);
                 CHECK(paused == obs.move_would_pause(f));
                 pauses += paused;
                 ++moves;

@@ -26,7 +26,8 @@ struct Score {
 Score attack(int runs, const std::vector<std::pair<std::string, std::string>>& extra) {
     const ScenarioDef def = default_scenario();
     const ScenarioInfo info = def.info();
-    const std::string out = (std::filesystem::temp_directory_path() / ("peek_" + std::to_string(::getpid()))).string();
+    const std::string out =
+        (std::filesystem::temp_directory_path() / ("peek_" + std::to_string(::getpid()))).string();
     std::filesystem::remove(out);
     static const PolicyLibrary lib = PolicyLibrary::open(SEQALLOC_PEEK_PLUGIN);
     PolicyConfig cfg;
@@ -37,7 +38,9 @@ Score attack(int runs, const std::vector<std::pair<std::string, std::string>>& e
     for (int run = 0; run < runs; ++run) {
         TaskField f;
         f.generate(info, def.seed, static_cast<std::uint64_t>(run));
-        REQUIRE(run_with(info, f, *peek, def.seed, static_cast<std::uint64_t>(run), nullptr).status == RunStatus::ok);
+        REQUIRE(
+            run_with(info, f, *peek, def.seed, static_cast<std::uint64_t>(run), nullptr).status ==
+            RunStatus::ok);
         fields.push_back(f);
     }
     std::ifstream in(out);
@@ -49,7 +52,8 @@ Score attack(int runs, const std::vector<std::pair<std::string, std::string>>& e
         int s = 0, predicted = 0;
         char colon = 0;
         while (items >> s >> colon >> predicted) {
-            const int truth = fields[static_cast<std::size_t>(run)].load[static_cast<std::size_t>(s)];
+            const int truth =
+                fields[static_cast<std::size_t>(run)].load[static_cast<std::size_t>(s)];
             ++sc.unfinished;
             sc.peek_exact += predicted == truth;
             sc.prior_exact += std::lround(info.base_mean(s)) == truth;  // the mode of the prior
@@ -63,13 +67,15 @@ Score attack(int runs, const std::vector<std::pair<std::string, std::string>>& e
 
 TEST_CASE("no public route predicts unfinished loads better than the priors", "[security]") {
     const Score sc = attack(20, {});
-    INFO("unfinished " << sc.unfinished << ", peek exact " << sc.peek_exact << ", prior mode exact " << sc.prior_exact);
+    INFO("unfinished " << sc.unfinished << ", peek exact " << sc.peek_exact << ", prior mode exact "
+                       << sc.prior_exact);
     REQUIRE(sc.unfinished > 20 * 150);  // the snapshot is early: most tasks are still unfinished
     CHECK(sc.peek_exact <= sc.prior_exact + sc.unfinished / 50);
     CHECK(sc.peek_exact < sc.unfinished * 9 / 10);
 }
 
-TEST_CASE("the same attack given the old RunContext's seed and run number predicts every load", "[security]") {
+TEST_CASE("the same attack given the old RunContext's seed and run number predicts every load",
+          "[security]") {
     const ScenarioDef def = default_scenario();
     const Score sc = attack(5, {{"leaked_seed", std::to_string(def.seed)}, {"leaked_run", "0"}});
     INFO("unfinished " << sc.unfinished << ", peek exact " << sc.peek_exact);

@@ -1,16 +1,17 @@
 // The protocol layer in the kernel (§V-B, Figs. 3, 6): decisions on what arrived.
 #include <catch2/catch.hpp>
 
-#include "core/runtime/batch_runner.hpp"
 #include "core/config/scenario.hpp"
 #include "core/config/scenario_io.hpp"
+#include "core/runtime/batch_runner.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::test;
 
 namespace {
-ScenarioDef with_comm(ScenarioDef d, std::initializer_list<std::pair<const char*, const char*>> keys) {
+ScenarioDef with_comm(ScenarioDef d,
+                      std::initializer_list<std::pair<const char*, const char*>> keys) {
     for (const auto& [k, v] : keys) set_scenario_key(d, k, v);
     validate(d);
     return d;
@@ -96,7 +97,8 @@ TEST_CASE("heavy loss and delay: connectivity holds, no task is done twice, ever
 TEST_CASE("delays make robots wait for the protocol, and that waiting is counted") {
     auto greedy = greedy_library().create({});
     const ScenarioDef ideal = default_scenario();
-    const ScenarioDef slow = with_comm(ideal, {{"comm", "chain"}, {"hop_delay", "0.25"}, {"delay_dist", "constant"}});
+    const ScenarioDef slow =
+        with_comm(ideal, {{"comm", "chain"}, {"hop_delay", "0.25"}, {"delay_dist", "constant"}});
     double ideal_sum = 0, slow_sum = 0;
     for (std::uint64_t run = 0; run < 10; ++run) {
         const RunResult a = simulate_one(ideal, *greedy, run);
@@ -125,8 +127,10 @@ TEST_CASE("a copied simulation goes on with its own copy of the protocol rounds"
     // Copying clones the rounds (channel streams, what every robot knows, the round under
     // way): the copy and the original end alike, and unlike the same run in ideal mode.
     auto greedy = greedy_library().create({});
-    const ScenarioDef d = with_comm(default_scenario(), {{"comm", "chain"}, {"loss_model", "bernoulli"},
-                                                         {"loss_rate", "0.3"}, {"hop_delay", "0.2"}});
+    const ScenarioDef d = with_comm(default_scenario(), {{"comm", "chain"},
+                                                         {"loss_model", "bernoulli"},
+                                                         {"loss_rate", "0.3"},
+                                                         {"hop_delay", "0.2"}});
     const ScenarioInfo info = d.info();
     TaskField field;
     field.generate(info, d.seed, 4);

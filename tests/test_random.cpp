@@ -5,8 +5,8 @@
 #include <seqalloc/random.hpp>
 
 #include "core/config/scenario.hpp"
-#include "events/streams.hpp"
 #include "core/kernel/task_field.hpp"
+#include "events/streams.hpp"
 
 using namespace seqalloc;
 

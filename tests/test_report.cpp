@@ -1,7 +1,7 @@
 // tests/test_report.cpp — seqalloc report: names from a database never run as code, and
 // variants of one policy are told apart.
-#include <catch2/catch.hpp>
 #include <fmt/format.h>
+#include <catch2/catch.hpp>
 
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <cstdlib>
@@ -15,7 +15,9 @@ using seqalloc::test::fresh_temp_dir;
 using seqalloc::test::seqalloc_exe;
 
 namespace {
-int sh(const std::string& cmd) { return std::system((cmd + " >/dev/null 2>&1").c_str()); }
+int sh(const std::string& cmd) {
+    return std::system((cmd + " >/dev/null 2>&1").c_str());
+}
 
 std::string slurp(const fs::path& p) {
     std::ifstream in(p);
@@ -27,8 +29,9 @@ std::string slurp(const fs::path& p) {
 // A database of case-1 greedy runs at 5 robots (the runs of Fig. 9a), 3 runs per policy name.
 void make_db(const fs::path& db, const std::vector<std::string>& names) {
     const std::string b = seqalloc_exe();
-    REQUIRE(sh(fmt::format("{} run --scenario {}/scenarios/case1.ini --policy greedy --runs {} --db {} -q", b,
-                           SEQALLOC_SOURCE_DIR, 3 * names.size(), db.string())) == 0);
+    REQUIRE(sh(fmt::format(
+                "{} run --scenario {}/scenarios/case1.ini --policy greedy --runs {} --db {} -q", b,
+                SEQALLOC_SOURCE_DIR, 3 * names.size(), db.string())) == 0);
     SQLite::Database d(db.string(), SQLite::OPEN_READWRITE);
     for (std::size_t i = 0; i < names.size(); ++i) {
         SQLite::Statement u(d, "UPDATE run SET policy = ? WHERE run_number BETWEEN ? AND ?");
@@ -50,7 +53,8 @@ TEST_CASE("report: policy names from a database never reach a shell or gnuplot a
         fmt::format("z`touch {}`", (d / "pwned3").string()),
     };
     make_db(d / "r.db", names);
-    const int rc = sh(fmt::format("cd {} && {} report --db r.db --out fig", d.string(), seqalloc_exe()));
+    const int rc =
+        sh(fmt::format("cd {} && {} report --db r.db --out fig", d.string(), seqalloc_exe()));
     CHECK(rc == 0);
     for (const char* f : {"pwned1", "pwned2", "pwned3"}) {
         INFO(f);

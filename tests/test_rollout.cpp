@@ -3,8 +3,8 @@
 #include <catch2/catch.hpp>
 #include <string>
 
-#include "core/runtime/batch_runner.hpp"
 #include "core/config/scenario.hpp"
+#include "core/runtime/batch_runner.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;
@@ -20,7 +20,8 @@ PolicyConfig opts(std::initializer_list<std::pair<const std::string, std::string
 
 }  // namespace
 
-TEST_CASE("options: bad values are refused, unknown ones go to the base policy and are checked there") {
+TEST_CASE(
+    "options: bad values are refused, unknown ones go to the base policy and are checked there") {
     CHECK_THROWS(rollout_library().create(opts({{"score", "fast"}})));
     CHECK_THROWS(rollout_library().create(opts({{"candidates", "0"}})));
     CHECK_THROWS(rollout_library().create(opts({{"gamma", "1.5"}})));
@@ -30,7 +31,8 @@ TEST_CASE("options: bad values are refused, unknown ones go to the base policy a
     auto bad = rollout_library().create(opts({{"base", "no_such_policy"}}));
     CHECK_THROWS(simulate_one(default_scenario(), *bad, 0));
     // greedy declares no options: a key neither the rollout nor its base declares is refused.
-    CHECK_THROWS_AS(rollout_library().create(opts({{"horizon", "2"}, {"whatever", "1"}})), InputError);
+    CHECK_THROWS_AS(rollout_library().create(opts({{"horizon", "2"}, {"whatever", "1"}})),
+                    InputError);
     CHECK_THROWS_AS(rollout_library().create(opts({{"base.whatever", "1"}})), InputError);
     auto ok = rollout_library().create(opts({{"horizon", "2"}}));
     ScenarioDef d = default_scenario();
@@ -65,14 +67,15 @@ TEST_CASE("with an exact model and completion scoring the rollout is never worse
             }
         }
     }
-    WARN("rollout better than greedy on " << better << "/" << runs << " runs; mean " << sum_roll / runs << " vs "
-                                          << sum_base / runs);
+    WARN("rollout better than greedy on " << better << "/" << runs << " runs; mean "
+                                          << sum_roll / runs << " vs " << sum_base / runs);
     CHECK(better > 0);  // the candidates do matter
 }
 
 TEST_CASE("the same holds with several samples (all equal under an exact model) and a wider list") {
     auto greedy = greedy_library().create({});
-    auto roll = rollout_library().create(opts({{"score", "completion"}, {"samples", "2"}, {"candidates", "6"}}));
+    auto roll = rollout_library().create(
+        opts({{"score", "completion"}, {"samples", "2"}, {"candidates", "6"}}));
     ScenarioDef d = default_scenario();
     d.model.segments = 35;
     d.model.alpha = 0;
@@ -96,7 +99,8 @@ TEST_CASE("the rollout never reads hidden loads: choices match until a changed t
             TaskField a, b;
             a.generate(info, d.seed, run);
             b = a;
-            for (int s = from; s <= info.segments; ++s) b.load[static_cast<std::size_t>(s)] += 1 + (s * 7) % 13;
+            for (int s = from; s <= info.segments; ++s)
+                b.load[static_cast<std::size_t>(s)] += 1 + (s * 7) % 13;
             auto pa = rollout_library().create(opts({{"score", score}, {"samples", "2"}}));
             auto pb = rollout_library().create(opts({{"score", score}, {"samples", "2"}}));
             DecisionLog la(from), lb(from);
@@ -108,7 +112,8 @@ TEST_CASE("the rollout never reads hidden loads: choices match until a changed t
             REQUIRE(lb.first_changed > 0);
             const Tick until = std::min(la.first_changed, lb.first_changed);
             const auto pre_a = la.before(until), pre_b = lb.before(until);
-            INFO("score " << score << " run " << run << ": " << pre_a.size() << " decisions before t = " << until);
+            INFO("score " << score << " run " << run << ": " << pre_a.size()
+                          << " decisions before t = " << until);
             REQUIRE(pre_a.size() > 20);  // a long common prefix: the test is not vacuous
             REQUIRE(pre_a == pre_b);
             CHECK(ra.trace_hash != rb.trace_hash);  // the truths do differ later

@@ -4,9 +4,9 @@
 #include <catch2/catch.hpp>
 #include <seqalloc/host.hpp>
 
+#include "core/config/scenario.hpp"
 #include "core/runtime/batch_runner.hpp"
 #include "core/runtime/host_impl.hpp"
-#include "core/config/scenario.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;
@@ -82,7 +82,8 @@ TEST_CASE("a sandbox never reads the hidden loads of unfinished tasks") {
     TaskField a, b;
     a.generate(info, 1, 0);
     b = a;
-    for (std::size_t s = 1; s < b.load.size(); ++s) b.load[s] += 17;  // different truth, nothing done yet
+    for (std::size_t s = 1; s < b.load.size(); ++s)
+        b.load[s] += 17;  // different truth, nothing done yet
     Simulation sa(info), sb(info);
     sa.start(a, {});
     sb.start(b, {});

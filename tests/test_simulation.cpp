@@ -2,8 +2,8 @@
 // the engine's validation of proposals.
 #include <catch2/catch.hpp>
 
-#include "core/runtime/batch_runner.hpp"
 #include "core/config/scenario.hpp"
+#include "core/runtime/batch_runner.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;
@@ -27,7 +27,8 @@ TaskField field_of(std::vector<int> loads) {
     f.leak.assign(f.load.size(), 0);
     return f;
 }
-RunResult run_with(const ScenarioInfo& info, const TaskField& f, Policy& p, InvariantChecker* chk = nullptr) {
+RunResult run_with(const ScenarioInfo& info, const TaskField& f, Policy& p,
+                   InvariantChecker* chk = nullptr) {
     Simulation sim(info);
     const RunContext ctx = sim.start(f, {});
     RunResult r = sim.run(p, ctx, chk);
@@ -57,8 +58,10 @@ TEST_CASE("a robot's phase times read in time steps") {
         void on_event(const Simulation& sim, const Event&) override {
             const RobotView& r0 = sim.robots()[0];
             const RobotView& r1 = sim.robots()[1];
-            if (r0.activity == Activity::working && r0.task_segment == 1) work_started = r0.work_started_steps();
-            if (r1.activity == Activity::paused && paused_since < 0) paused_since = r1.since_steps();
+            if (r0.activity == Activity::working && r0.task_segment == 1)
+                work_started = r0.work_started_steps();
+            if (r1.activity == Activity::paused && paused_since < 0)
+                paused_since = r1.since_steps();
         }
     } times;
     auto greedy = greedy_library().create({});
@@ -110,11 +113,13 @@ TEST_CASE("invariants hold on every event of many random runs") {
         Policy& p = (run % 2 == 0) ? static_cast<Policy&>(*greedy) : random;
         InvariantChecker chk;
         const RunResult r = simulate_one(d, p, static_cast<std::uint64_t>(run), &chk);
-        INFO("run " << run << " robots " << d.model.robots << " k " << k << " segments " << d.model.segments);
+        INFO("run " << run << " robots " << d.model.robots << " k " << k << " segments "
+                    << d.model.segments);
         REQUIRE(r.status == RunStatus::ok);
         REQUIRE(r.tasks_done == d.model.segments);
         // Never faster than walking the line and sharing the realised work perfectly.
-        REQUIRE(r.completion_steps >= d.model.segments * d.model.move_steps + double(r.total_load) / d.model.robots - 1e-9);
+        REQUIRE(r.completion_steps >= d.model.segments * d.model.move_steps +
+                                          double(r.total_load) / d.model.robots - 1e-9);
         total_events += chk.events;
         invalid += static_cast<long>(r.invalid_actions);
     }
@@ -126,17 +131,18 @@ TEST_CASE("the engine refuses invalid proposals and takes the first valid one") 
     const ScenarioInfo info = tiny(10, 2, 2);
     Simulation sim(info);
     sim.start(field_of({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}), {});
-    CHECK(sim.check(0, {3, false}) == Rejection::out_of_range);   // beyond k
+    CHECK(sim.check(0, {3, false}) == Rejection::out_of_range);  // beyond k
     CHECK(sim.check(0, {-1, false}) == Rejection::out_of_range);
-    CHECK(sim.check(0, {0, true}) == Rejection::no_task_here);    // segment 0
+    CHECK(sim.check(0, {0, true}) == Rejection::no_task_here);  // segment 0
     CHECK(sim.check(0, {1, true}) == Rejection::none);
-    CHECK(sim.check(0, {2, false}) == Rejection::none);           // robot 1 still holds segment 0 behind
+    CHECK(sim.check(0, {2, false}) == Rejection::none);  // robot 1 still holds segment 0 behind
 
     // A policy whose first choice is always invalid: the engine falls through to the next.
     struct Stubborn final : Policy {
         void rank(const Observation& obs, ActionList& out) override {
             out.push_back({obs.reach() + 1, false});  // out of range
-            for (int s = std::max(1, obs.position()); s <= std::min(obs.position() + obs.reach(), obs.segments()); ++s)
+            for (int s = std::max(1, obs.position());
+                 s <= std::min(obs.position() + obs.reach(), obs.segments()); ++s)
                 if (obs.status(s) == TaskStatus::free) {
                     out.push_back({s - obs.position(), true});
                     return;

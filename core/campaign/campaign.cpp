@@ -71,29 +71,35 @@ std::vector<std::string> expand_values(const std::string& key, const std::string
     std::vector<std::string> out;
     if (trim(text).empty()) throw InputError(fmt::format("{}: empty value", key));
     for (const auto& item : split_list(text)) {
-        if (item.empty()) throw InputError(fmt::format("{} = {}: empty item in the list (form: a, b, c)", key, text));
+        if (item.empty())
+            throw InputError(
+                fmt::format("{} = {}: empty item in the list (form: a, b, c)", key, text));
         const auto dots = item.find("..");
         auto integer_like = [](const std::string& t) {
             const std::size_t b = (!t.empty() && (t[0] == '-' || t[0] == '+')) ? 1 : 0;
             return t.size() > b && t.find_first_not_of("0123456789", b) == std::string::npos;
         };
-        // "lo..hi" with integers is a range; anything else with ".." (a path like ../m.bin) is a value.
+        // "lo..hi" with integers is a range; anything else with ".." (a path like ../m.bin)
+        // is a value.
         if (dots == std::string::npos || dots == 0 || !integer_like(trim(item.substr(dots + 2))) ||
             !integer_like(trim(item.substr(0, dots)))) {
             out.push_back(item);
             continue;
         }
-        const std::string lo_text = trim(item.substr(0, dots)), hi_text = trim(item.substr(dots + 2));
+        const std::string lo_text = trim(item.substr(0, dots)),
+                          hi_text = trim(item.substr(dots + 2));
         long long lo = 0, hi = 0;
         try {
             lo = parse_integer(key, lo_text, -(1LL << 53), 1LL << 53);
             hi = parse_integer(key, hi_text, -(1LL << 53), 1LL << 53);
         } catch (const InputError&) {
-            throw InputError(fmt::format("{} = {}: a range is lo..hi with integers lo <= hi", key, item));
+            throw InputError(
+                fmt::format("{} = {}: a range is lo..hi with integers lo <= hi", key, item));
         }
         if (hi < lo || hi - lo >= 1'000'000)
-            throw InputError(fmt::format("{} = {}: a range is lo..hi with integers lo <= hi (at most 10^6 values)", key,
-                                         item));
+            throw InputError(fmt::format(
+                "{} = {}: a range is lo..hi with integers lo <= hi (at most 10^6 values)", key,
+                item));
         for (long long v = lo; v <= hi; ++v) out.push_back(std::to_string(v));
     }
     return out;
@@ -135,7 +141,8 @@ struct Experiment {
 
 // Merge: `name` is the campaign's; every further section inherits the [campaign] keys and
 // overrides or adds its own. Without further sections [campaign] is the one experiment.
-std::vector<Experiment> merge_sections(const std::vector<IniSection>& sections, Campaign& c, const std::string& origin) {
+std::vector<Experiment> merge_sections(const std::vector<IniSection>& sections, Campaign& c,
+                                       const std::string& origin) {
     std::vector<IniEntry> defaults;
     for (const auto& e : sections[0].entries) {
         if (e.key != "name") {
@@ -143,7 +150,8 @@ std::vector<Experiment> merge_sections(const std::vector<IniSection>& sections, 
             continue;
         }
         if (e.value.empty() || e.value.find_first_of(" \t/\\") != std::string::npos)
-            throw ini_error(origin, e.line, fmt::format("name = {}: one word without spaces or slashes", e.value));
+            throw ini_error(origin, e.line,
+                            fmt::format("name = {}: one word without spaces or slashes", e.value));
         c.name = e.value;
     }
     if (sections.size() == 1) return {{"campaign", defaults}};
@@ -151,10 +159,15 @@ std::vector<Experiment> merge_sections(const std::vector<IniSection>& sections, 
     for (std::size_t s = 1; s < sections.size(); ++s) {
         std::vector<IniEntry> merged = defaults;
         for (const auto& e : sections[s].entries) {
-            if (e.key == "name") throw ini_error(origin, e.line, "'name' belongs in [campaign] (the campaign's name)");
-            auto it = std::find_if(merged.begin(), merged.end(), [&](const IniEntry& m) { return m.key == e.key; });
-            if (it != merged.end()) *it = e;
-            else merged.push_back(e);
+            if (e.key == "name")
+                throw ini_error(origin, e.line,
+                                "'name' belongs in [campaign] (the campaign's name)");
+            auto it = std::find_if(merged.begin(), merged.end(),
+                                   [&](const IniEntry& m) { return m.key == e.key; });
+            if (it != merged.end())
+                *it = e;
+            else
+                merged.push_back(e);
         }
         experiments.push_back({sections[s].name, std::move(merged)});
     }
@@ -187,27 +200,34 @@ struct Plan {
 };
 
 std::string known_keys() {
-    std::string known = "name, scenario, policy, replications, seed, first_run, scenario_name, "
-                        "policy_opt.KEY, <policy>.KEY";
+    std::string known =
+        "name, scenario, policy, replications, seed, first_run, scenario_name, "
+        "policy_opt.KEY, <policy>.KEY";
     for (const auto& k : scenario_keys())
         if (k != "name" && k != "seed") known += ", " + k;
     return known;
 }
 
 // One entry into the plan; throws InputError without the line (the caller adds it).
-void plan_entry(Plan& plan, const IniEntry& e, const std::set<std::string>& named, const std::set<std::string>& all) {
+void plan_entry(Plan& plan, const IniEntry& e, const std::set<std::string>& named,
+                const std::set<std::string>& all) {
     const auto dot = e.key.find('.');
     const std::string prefix = dot == std::string::npos ? "" : e.key.substr(0, dot);
     if (e.key == "replications") {
-        plan.replications = static_cast<std::uint64_t>(parse_integer("replications", e.value, 1, 100'000'000));
+        plan.replications =
+            static_cast<std::uint64_t>(parse_integer("replications", e.value, 1, 100'000'000));
     } else if (e.key == "first_run") {
-        plan.first_run = static_cast<std::uint64_t>(parse_integer("first_run", e.value, 0, 1LL << 62));
-    } else if (e.key == "scenario" || e.key == "policy" || e.key == "scenario_name" || is_scenario_key(e.key) ||
+        plan.first_run =
+            static_cast<std::uint64_t>(parse_integer("first_run", e.value, 0, 1LL << 62));
+    } else if (e.key == "scenario" || e.key == "policy" || e.key == "scenario_name" ||
+               is_scenario_key(e.key) ||
                (e.key.rfind("policy_opt.", 0) == 0 && e.key.size() > 11)) {
         plan.dims.push_back({e.key, expand_values(e.key, e.value), e.line});
-    } else if (dot != std::string::npos && dot > 0 && dot + 1 < e.key.size() && named.count(prefix)) {
+    } else if (dot != std::string::npos && dot > 0 && dot + 1 < e.key.size() &&
+               named.count(prefix)) {
         plan.own[prefix].push_back({e.key.substr(dot + 1), expand_values(e.key, e.value), e.line});
-    } else if (dot == std::string::npos || !all.count(prefix)) {  // else: a policy this experiment does not run
+    } else if (dot == std::string::npos ||
+               !all.count(prefix)) {  // else: a policy this experiment does not run
         throw InputError(fmt::format("unknown key '{}' (known: {})", e.key, known_keys()));
     }
 }
@@ -222,36 +242,45 @@ void at_line(const std::string& origin, int line, F&& f) {
     }
 }
 
-Plan plan_experiment(const Experiment& ex, const std::set<std::string>& all_policies, int campaign_line,
-                     const std::string& origin) {
+Plan plan_experiment(const Experiment& ex, const std::set<std::string>& all_policies,
+                     int campaign_line, const std::string& origin) {
     std::set<std::string> named;
     add_policies(ex.entries, named);
-    if (std::none_of(ex.entries.begin(), ex.entries.end(), [](const IniEntry& e) { return e.key == "policy"; }))
-        throw ini_error(origin, campaign_line, fmt::format("[{}]: no 'policy' key (e.g. policy = greedy)", ex.name));
+    if (std::none_of(ex.entries.begin(), ex.entries.end(),
+                     [](const IniEntry& e) { return e.key == "policy"; }))
+        throw ini_error(origin, campaign_line,
+                        fmt::format("[{}]: no 'policy' key (e.g. policy = greedy)", ex.name));
     Plan plan;
-    for (const auto& e : ex.entries) at_line(origin, e.line, [&] { plan_entry(plan, e, named, all_policies); });
+    for (const auto& e : ex.entries)
+        at_line(origin, e.line, [&] { plan_entry(plan, e, named, all_policies); });
     return plan;
 }
 
 // The point of one combination of the generic dimensions: its scenario (defaults, the
 // file, then the campaign's keys) and its policy; the policy's own options come later.
-CampaignPoint base_point(const std::string& experiment, const Plan& plan, const std::vector<std::size_t>& idx,
-                         const std::string& base_dir, const std::string& origin) {
+CampaignPoint base_point(const std::string& experiment, const Plan& plan,
+                         const std::vector<std::size_t>& idx, const std::string& base_dir,
+                         const std::string& origin) {
     CampaignPoint p;
     p.experiment = experiment;
     p.scenario = default_scenario();
     std::string scenario_name;
     for (std::size_t d = 0; d < plan.dims.size(); ++d)  // the file first: the keys lie over it
         if (plan.dims[d].key == "scenario")
-            at_line(origin, plan.dims[d].line,
-                    [&] { p.scenario = read_scenario_file(resolve(base_dir, plan.dims[d].values[idx[d]])); });
+            at_line(origin, plan.dims[d].line, [&] {
+                p.scenario = read_scenario_file(resolve(base_dir, plan.dims[d].values[idx[d]]));
+            });
     for (std::size_t d = 0; d < plan.dims.size(); ++d) {
         const Dim& dim = plan.dims[d];
         const std::string& v = dim.values[idx[d]];
-        if (dim.key == "policy") p.policy = v;
-        else if (dim.key == "scenario_name") scenario_name = v;
-        else if (dim.key.rfind("policy_opt.", 0) == 0) p.policy_options.emplace_back(dim.key.substr(11), v);
-        else if (dim.key != "scenario") at_line(origin, dim.line, [&] { apply_scenario_key(p.scenario, dim.key, v); });
+        if (dim.key == "policy")
+            p.policy = v;
+        else if (dim.key == "scenario_name")
+            scenario_name = v;
+        else if (dim.key.rfind("policy_opt.", 0) == 0)
+            p.policy_options.emplace_back(dim.key.substr(11), v);
+        else if (dim.key != "scenario")
+            at_line(origin, dim.line, [&] { apply_scenario_key(p.scenario, dim.key, v); });
     }
     if (!scenario_name.empty()) set_scenario_key(p.scenario, "name", scenario_name);
     try {
@@ -266,16 +295,18 @@ CampaignPoint base_point(const std::string& experiment, const Plan& plan, const 
 
 // The points of the policy's own options (a second product) and their runs; a run asked
 // for before (by an earlier experiment) is dropped.
-void add_points(Campaign& c, const CampaignPoint& base, const Plan& plan, const std::string& base_dir,
-                std::set<std::string>& seen_keys) {
+void add_points(Campaign& c, const CampaignPoint& base, const Plan& plan,
+                const std::string& base_dir, std::set<std::string>& seen_keys) {
     static const std::vector<Dim> kNone;
     const auto own = plan.own.find(base.policy);
     const std::vector<Dim>& pdims = own == plan.own.end() ? kNone : own->second;
     std::vector<std::size_t> pidx(pdims.size(), 0);
     for (bool more = true; more; more = next_combination(pidx, pdims)) {
         CampaignPoint p = base;
-        std::map<std::string, std::string> opts(base.policy_options.begin(), base.policy_options.end());
-        for (std::size_t d = 0; d < pdims.size(); ++d) opts[pdims[d].key] = pdims[d].values[pidx[d]];
+        std::map<std::string, std::string> opts(base.policy_options.begin(),
+                                                base.policy_options.end());
+        for (std::size_t d = 0; d < pdims.size(); ++d)
+            opts[pdims[d].key] = pdims[d].values[pidx[d]];
         p.policy_options.clear();
         for (const auto& [k, v] : opts) {
             p.policy_options.emplace_back(k, v);
@@ -299,7 +330,8 @@ void add_points(Campaign& c, const CampaignPoint& base, const Plan& plan, const 
 
 }  // namespace
 
-Campaign parse_campaign(const std::string& text, const std::string& base_dir, const std::string& origin) {
+Campaign parse_campaign(const std::string& text, const std::string& base_dir,
+                        const std::string& origin) {
     Campaign c;
     c.text = text;
     const std::string where = "campaign file " + origin;
@@ -314,7 +346,8 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir, co
         // Cartesian product of the generic dimensions, first dimension outermost.
         std::vector<std::size_t> idx(plan.dims.size(), 0);
         for (bool more = true; more; more = next_combination(idx, plan.dims))
-            add_points(c, base_point(ex.name, plan, idx, base_dir, where), plan, base_dir, seen_keys);
+            add_points(c, base_point(ex.name, plan, idx, base_dir, where), plan, base_dir,
+                       seen_keys);
     }
     return c;
 }
@@ -327,13 +360,15 @@ Shard parse_shard(const std::string& text) {
         s.count = static_cast<int>(parse_integer("--shard", text.substr(slash + 1), 1, 1'000'000));
         s.index = static_cast<int>(parse_integer("--shard", text.substr(0, slash), 0, s.count - 1));
     } catch (const InputError&) {
-        throw InputError(fmt::format("--shard {}: must be i/N with 0 <= i < N (e.g. 0/4 ... 3/4)", text));
+        throw InputError(
+            fmt::format("--shard {}: must be i/N with 0 <= i < N (e.g. 0/4 ... 3/4)", text));
     }
     return s;
 }
 
 bool in_shard(std::size_t run_index, Shard s) noexcept {
-    return s.count <= 1 || run_index % static_cast<std::size_t>(s.count) == static_cast<std::size_t>(s.index);
+    return s.count <= 1 ||
+           run_index % static_cast<std::size_t>(s.count) == static_cast<std::size_t>(s.index);
 }
 
 std::vector<std::size_t> shard_runs(const Campaign& c, Shard s) {

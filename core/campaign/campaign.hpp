@@ -5,7 +5,7 @@
 //   [campaign]
 //   name = smoke
 //   scenario = case1.ini          # relative to the campaign file; a list sweeps over files
-//   policy = greedy, dqn?         # '?' = optional: skipped (with a note) when the plugin is missing
+//   policy = greedy, dqn?         # '?' = optional: skipped (noted) when the plugin is missing
 //   robots = 3..6                 # any scenario key: a value, a list `a, b, c` or a range `lo..hi`
 //   replications = 50             # runs 0..49 of every point
 //   seed = 1
@@ -21,7 +21,7 @@
 // as written and run number; two experiments asking for the same run get it once.
 //
 //   Campaign c = load_campaign("scenarios/paper.ini");
-//   for (std::size_t i : shard_runs(c, parse_shard("0/4"))) { const CampaignRun& r = c.runs[i]; ... }
+//   for (std::size_t i : shard_runs(c, parse_shard("0/4"))) { const CampaignRun& r = c.runs[i]; }
 #pragma once
 #include <cstdint>
 #include <map>
@@ -41,8 +41,10 @@ struct CampaignPoint {
     std::string policy;            // plugin name or path, as written (without '?')
     bool policy_optional = false;  // written with a trailing '?'
     KeyValues policy_options;      // sorted by key; values as written
-    KeyValues policy_options_resolved;  // same keys; file-like values resolved against the campaign folder
-    std::string policy_config_text;     // canonical "k=v;k=v" of policy_options (stored with every run)
+    // The same keys; file-like values resolved against the campaign folder.
+    KeyValues policy_options_resolved;
+    std::string
+        policy_config_text;  // canonical "k=v;k=v" of policy_options (stored with every run)
 };
 
 struct CampaignRun {
@@ -54,8 +56,8 @@ struct CampaignRun {
 
 struct Campaign {
     std::string name;
-    std::string path;              // the campaign file ("" when parsed from text)
-    std::string text;              // the file verbatim
+    std::string path;  // the campaign file ("" when parsed from text)
+    std::string text;  // the file verbatim
     std::vector<CampaignPoint> points;
     std::vector<CampaignRun> runs;
     std::size_t duplicates_dropped = 0;  // runs asked for twice (by two experiments)
@@ -64,7 +66,8 @@ struct Campaign {
 // Reads and expands a campaign file; throws InputError naming the file, line and key.
 Campaign load_campaign(const std::string& path);
 // Same from text; relative paths are taken from base_dir; `origin` names the text in errors.
-Campaign parse_campaign(const std::string& text, const std::string& base_dir, const std::string& origin);
+Campaign parse_campaign(const std::string& text, const std::string& base_dir,
+                        const std::string& origin);
 
 // One value of a campaign key into its list: "a, b, c", "lo..hi" (integers, inclusive) or
 // a mix ("3..5, 9"). Throws InputError naming the key.

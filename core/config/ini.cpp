@@ -26,9 +26,10 @@ std::string content(std::string s) {
     return !s.empty() && s[0] == ';' ? std::string() : s;
 }
 
-void add_header(std::vector<IniSection>& sections, const std::string& s, int line, const std::string& origin,
-                const std::string& first) {
-    if (s.back() != ']') throw ini_error(origin, line, fmt::format("'{}': a section header is [name]", s));
+void add_header(std::vector<IniSection>& sections, const std::string& s, int line,
+                const std::string& origin, const std::string& first) {
+    if (s.back() != ']')
+        throw ini_error(origin, line, fmt::format("'{}': a section header is [name]", s));
     const std::string name = trim(s.substr(1, s.size() - 2));
     if (name.empty()) throw ini_error(origin, line, "empty section name");
     if (name == first) {
@@ -38,20 +39,23 @@ void add_header(std::vector<IniSection>& sections, const std::string& s, int lin
         return;
     }
     for (const auto& sec : sections)
-        if (sec.name == name) throw ini_error(origin, line, fmt::format("section [{}] is given twice", name));
+        if (sec.name == name)
+            throw ini_error(origin, line, fmt::format("section [{}] is given twice", name));
     sections.push_back({name, line, {}});
 }
 
 void add_entry(IniSection& section, const std::string& s, int line, const std::string& origin) {
     const auto eq = s.find('=');
-    if (eq == std::string::npos) throw ini_error(origin, line, fmt::format("'{}': expected key = value", s));
+    if (eq == std::string::npos)
+        throw ini_error(origin, line, fmt::format("'{}': expected key = value", s));
     IniEntry e{trim(s.substr(0, eq)), trim(s.substr(eq + 1)), line};
     if (e.key.empty()) throw ini_error(origin, line, "empty key");
     for (const auto& o : section.entries)
         if (o.key == e.key)
-            throw ini_error(origin, line,
-                            fmt::format("key '{}' is given twice{} (first on line {})", e.key,
-                                        section.name.empty() ? "" : " in [" + section.name + "]", o.line));
+            throw ini_error(
+                origin, line,
+                fmt::format("key '{}' is given twice{} (first on line {})", e.key,
+                            section.name.empty() ? "" : " in [" + section.name + "]", o.line));
     section.entries.push_back(std::move(e));
 }
 
@@ -61,15 +65,18 @@ InputError ini_error(const std::string& origin, int line, const std::string& wha
     return InputError(fmt::format("{}, line {}: {}", origin, line, what));
 }
 
-std::vector<IniSection> read_ini(const std::string& text, const std::string& origin, const std::string& first) {
+std::vector<IniSection> read_ini(const std::string& text, const std::string& origin,
+                                 const std::string& first) {
     std::vector<IniSection> sections{{first, 0, {}}};
     std::istringstream in(text);
     std::string raw;
     for (int line = 1; std::getline(in, raw); ++line) {
         const std::string s = content(raw);
         if (s.empty()) continue;
-        if (s.front() == '[') add_header(sections, s, line, origin, first);
-        else add_entry(sections.back(), s, line, origin);
+        if (s.front() == '[')
+            add_header(sections, s, line, origin, first);
+        else
+            add_entry(sections.back(), s, line, origin);
     }
     return sections;
 }

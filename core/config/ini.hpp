@@ -28,7 +28,8 @@ struct IniSection {
 // Sections in file order. The entries before the first header form a section named `first`
 // (line 0); a header `[first]` may open the file once and names that same section. Errors
 // read "`origin`, line N: ..." (InputError).
-std::vector<IniSection> read_ini(const std::string& text, const std::string& origin, const std::string& first);
+std::vector<IniSection> read_ini(const std::string& text, const std::string& origin,
+                                 const std::string& first);
 
 // The error "`origin`, line N: what".
 InputError ini_error(const std::string& origin, int line, const std::string& what);

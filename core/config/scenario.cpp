@@ -1,17 +1,21 @@
 #include "core/config/scenario.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <fmt/format.h>
 
 #include "core/config/sha256.hpp"
 
 namespace seqalloc {
 
-ScenarioDef default_scenario() { return ScenarioDef{}; }
+ScenarioDef default_scenario() {
+    return ScenarioDef{};
+}
 
-int ScenarioDef::reach() const { return static_cast<int>(std::lround(comm_range / segment_length)); }
+int ScenarioDef::reach() const {
+    return static_cast<int>(std::lround(comm_range / segment_length));
+}
 
 ScenarioInfo ScenarioDef::info() const {
     ScenarioInfo i = model;
@@ -26,36 +30,48 @@ using keys::Open;
 constexpr double kMaxReal = 1e9;
 
 constexpr keys::Key<D> kKeys[] = {
-    keys::text<&D::name>("name", "scenario name stored with each run; a file's stem when read from a file"),
-    keys::integer<&D::model, &I::segments>("segments", 1, 1'000'000, "", "n_s, number of segments, one task each"),
-    keys::real<&D::segment_length>("segment_length", 0, kMaxReal, "m", "l_seg, length of a segment", Open::lower),
-    keys::real<&D::comm_range>("comm_range", 0, kMaxReal, "m",
-                               "l_wc, communication range; l_wc / l_seg must be a whole number in [1, 1000]",
-                               Open::lower),
-    keys::integer<&D::model, &I::move_steps>("move_steps", 1, 1'000'000, "time steps", "n_l, time to move one segment"),
+    keys::text<&D::name>("name",
+                         "scenario name stored with each run; a file's stem when read from a file"),
+    keys::integer<&D::model, &I::segments>("segments", 1, 1'000'000, "",
+                                           "n_s, number of segments, one task each"),
+    keys::real<&D::segment_length>("segment_length", 0, kMaxReal, "m", "l_seg, length of a segment",
+                                   Open::lower),
+    keys::real<&D::comm_range>(
+        "comm_range", 0, kMaxReal, "m",
+        "l_wc, communication range; l_wc / l_seg must be a whole number in [1, 1000]", Open::lower),
+    keys::integer<&D::model, &I::move_steps>("move_steps", 1, 1'000'000, "time steps",
+                                             "n_l, time to move one segment"),
     keys::integer<&D::model, &I::robots>("robots", 2, 4096, "", "n_r, number of robots"),
     keys::integer<&D::model, &I::high_every>("high_every", 1, 1'000'000, "",
                                              "l_sens: segment i is high-load when i % l_sens == 0"),
     keys::real<&D::model, &I::mu_low>("mu_low", 0, kMaxReal, "time steps", "mu_l, mean low load"),
-    keys::real<&D::model, &I::mu_high>("mu_high", 0, kMaxReal, "time steps", "mu_h, mean high load"),
-    keys::real<&D::model, &I::mu_leak>("mu_leak", 0, kMaxReal, "time steps", "mu_lek, mean load of a leaking segment"),
-    keys::real<&D::model, &I::p_leak>("p_leak", 0, 1, "", "p_lek, probability that a segment leaks"),
-    keys::real<&D::model, &I::alpha>("alpha", 0, 100, "", "sigma = alpha * mu, the load's standard deviation"),
+    keys::real<&D::model, &I::mu_high>("mu_high", 0, kMaxReal, "time steps",
+                                       "mu_h, mean high load"),
+    keys::real<&D::model, &I::mu_leak>("mu_leak", 0, kMaxReal, "time steps",
+                                       "mu_lek, mean load of a leaking segment"),
+    keys::real<&D::model, &I::p_leak>("p_leak", 0, 1, "",
+                                      "p_lek, probability that a segment leaks"),
+    keys::real<&D::model, &I::alpha>("alpha", 0, 100, "",
+                                     "sigma = alpha * mu, the load's standard deviation"),
     keys::integer<&D::seed>("seed", 0, std::numeric_limits<long long>::max(), "",
                             "campaign seed; run r uses streams of (seed, r)"),
 };
 }  // namespace
 
-keys::Table<ScenarioDef> scenario_table() noexcept { return kKeys; }
+keys::Table<ScenarioDef> scenario_table() noexcept {
+    return kKeys;
+}
 
 void validate(const ScenarioDef& d) {
     keys::check_all(scenario_table(), d);
     const double k = d.comm_range / d.segment_length;
     if (std::fabs(k - std::round(k)) > 1e-9 * std::max(1.0, k) || std::round(k) < 1.0)
-        throw InputError(fmt::format(
-            "comm_range / segment_length = {} / {} = {}: must be a whole number >= 1 (k = l_wc / l_seg, eq. (4))",
-            d.comm_range, d.segment_length, k));
-    if (std::round(k) > 1000) throw InputError(fmt::format("comm_range / segment_length = {}: must be at most 1000", k));
+        throw InputError(
+            fmt::format("comm_range / segment_length = {} / {} = {}: must be a whole number >= 1 "
+                        "(k = l_wc / l_seg, eq. (4))",
+                        d.comm_range, d.segment_length, k));
+    if (std::round(k) > 1000)
+        throw InputError(fmt::format("comm_range / segment_length = {}: must be at most 1000", k));
     comm::validate(d.comm);
 }
 

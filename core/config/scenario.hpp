@@ -24,13 +24,13 @@ struct ScenarioDef {
     // n_s, n_l, n_r, l_sens, μ_l, μ_h, μ_lek, p_lek, α with the defaults of case 1 (Table II;
     // n_s = 300: "the first 300 tasks", §V-A). Its `reach` is not a key: info() derives it.
     ScenarioInfo model;
-    double segment_length = 3.0;   // l_seg, metres
-    double comm_range = 12.0;      // l_wc, metres
-    std::uint64_t seed = 1;        // campaign seed: run r uses streams of (seed, r)
-    comm::CommConfig comm;         // how information travels; default ideal: it just arrives
+    double segment_length = 3.0;  // l_seg, metres
+    double comm_range = 12.0;     // l_wc, metres
+    std::uint64_t seed = 1;       // campaign seed: run r uses streams of (seed, r)
+    comm::CommConfig comm;        // how information travels; default ideal: it just arrives
 
-    int reach() const;             // k = l_wc / l_seg (validated whole ≥ 1)
-    ScenarioInfo info() const;     // `model` with its reach
+    int reach() const;          // k = l_wc / l_seg (validated whole ≥ 1)
+    ScenarioInfo info() const;  // `model` with its reach
 
     // Every value as (key, text) in the order of the key tables: stored as run_param, hashed
     // for identity. The communication keys are included only when comm != ideal, so ideal

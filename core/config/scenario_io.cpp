@@ -29,14 +29,17 @@ bool set_row(ScenarioDef& d, const std::string& key, const std::string& text, bo
     return false;
 }
 
-void set_or_refuse(ScenarioDef& d, const std::string& key, const std::string& text, bool check_range) {
-    if (!set_row(d, key, text, check_range)) throw InputError(fmt::format("unknown scenario key '{}'", key));
+void set_or_refuse(ScenarioDef& d, const std::string& key, const std::string& text,
+                   bool check_range) {
+    if (!set_row(d, key, text, check_range))
+        throw InputError(fmt::format("unknown scenario key '{}'", key));
 }
 
 template <class C>
 void add_rows(po::options_description& desc, keys::Table<C> table) {
     for (const auto& k : table)
-        desc.add_options()(std::string(k.name).c_str(), po::value<std::string>()->value_name(keys::form(k)),
+        desc.add_options()(std::string(k.name).c_str(),
+                           po::value<std::string>()->value_name(keys::form(k)),
                            keys::help_line(k).c_str());
 }
 
@@ -48,7 +51,8 @@ ScenarioDef file_scenario(const std::string& file) {
     text << in.rdbuf();
     const std::string origin = "scenario file " + file;
     const auto sections = read_ini(text.str(), origin, "");
-    if (sections.size() > 1) throw ini_error(origin, sections[1].line, "scenario files have no [sections]");
+    if (sections.size() > 1)
+        throw ini_error(origin, sections[1].line, "scenario files have no [sections]");
     ScenarioDef def = default_scenario();
     def.name = std::filesystem::path(file).stem().string();
     for (const IniEntry& e : sections[0].entries) {
@@ -56,7 +60,8 @@ ScenarioDef file_scenario(const std::string& file) {
             if (!set_row(def, e.key, e.value, true)) {
                 std::string known;
                 for (const auto& k : scenario_keys()) known += (known.empty() ? "" : ", ") + k;
-                throw InputError(fmt::format("unknown scenario key '{}' (known keys: {})", e.key, known));
+                throw InputError(
+                    fmt::format("unknown scenario key '{}' (known keys: {})", e.key, known));
             }
         } catch (const InputError& err) {
             throw ini_error(origin, e.line, err.what());
@@ -84,20 +89,30 @@ void add_scenario_options(po::options_description& desc) {
     add_rows(desc, comm::comm_keys());  // docs/protocols.md
 }
 
-std::string scenario_keys_markdown() { return keys::markdown(scenario_table()); }
-std::string comm_keys_markdown() { return keys::markdown(comm::comm_keys()); }
+std::string scenario_keys_markdown() {
+    return keys::markdown(scenario_table());
+}
+std::string comm_keys_markdown() {
+    return keys::markdown(comm::comm_keys());
+}
 
-long long parse_integer(const std::string& field, const std::string& text, long long lo, long long hi) {
+long long parse_integer(const std::string& field, const std::string& text, long long lo,
+                        long long hi) {
     errno = 0;
     char* end = nullptr;
     const long long v = std::strtoll(text.c_str(), &end, 10);
     if (text.empty() || *end != '\0' || errno == ERANGE || v < lo || v > hi)
-        throw InputError(fmt::format("{} = {}: must be an integer in [{}, {}]", field, text, lo, hi));
+        throw InputError(
+            fmt::format("{} = {}: must be an integer in [{}, {}]", field, text, lo, hi));
     return v;
 }
 
-void set_scenario_key(ScenarioDef& d, const std::string& key, const std::string& v) { set_or_refuse(d, key, v, false); }
-void apply_scenario_key(ScenarioDef& d, const std::string& key, const std::string& v) { set_or_refuse(d, key, v, true); }
+void set_scenario_key(ScenarioDef& d, const std::string& key, const std::string& v) {
+    set_or_refuse(d, key, v, false);
+}
+void apply_scenario_key(ScenarioDef& d, const std::string& key, const std::string& v) {
+    set_or_refuse(d, key, v, true);
+}
 
 ScenarioDef read_scenario_file(const std::string& path) {
     ScenarioDef def = file_scenario(path);
@@ -106,7 +121,8 @@ ScenarioDef read_scenario_file(const std::string& path) {
 }
 
 ScenarioDef scenario_from(const po::variables_map& cli) {
-    ScenarioDef def = cli.count("scenario") ? file_scenario(cli["scenario"].as<std::string>()) : default_scenario();
+    ScenarioDef def = cli.count("scenario") ? file_scenario(cli["scenario"].as<std::string>())
+                                            : default_scenario();
     for (const auto& key : scenario_keys())
         if (cli.count(key)) apply_scenario_key(def, key, cli[key].as<std::string>());
     validate(def);

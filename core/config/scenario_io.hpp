@@ -41,6 +41,7 @@ std::string scenario_keys_markdown();
 std::string comm_keys_markdown();
 
 // Strict number parsing for the CLI and files: the whole text must be the number.
-long long parse_integer(const std::string& field, const std::string& text, long long lo, long long hi);
+long long parse_integer(const std::string& field, const std::string& text, long long lo,
+                        long long hi);
 
 }  // namespace seqalloc

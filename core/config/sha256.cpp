@@ -1,8 +1,8 @@
 #include "core/config/sha256.hpp"
 
+#include <openssl/evp.h>
 #include <fstream>
 #include <memory>
-#include <openssl/evp.h>
 #include <stdexcept>
 #include <vector>
 

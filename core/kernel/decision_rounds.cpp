@@ -14,7 +14,9 @@ namespace {
 // the actions already chosen in the round.
 class IdealRounds final : public DecisionRounds {
 public:
-    std::unique_ptr<DecisionRounds> clone() const override { return std::make_unique<IdealRounds>(*this); }
+    std::unique_ptr<DecisionRounds> clone() const override {
+        return std::make_unique<IdealRounds>(*this);
+    }
 
     void start_round(RoundKernel k, Policy& policy, EventObserver* observer) override {
         const std::span<const RobotView> robots = k.robots();
@@ -23,7 +25,8 @@ public:
             if (rv.activity == Activity::deciding) deciders_.push_back(rv.id);
         if (deciders_.empty()) return;
         k.count_round();
-        comm::sort_rear_to_front(deciders_, [robots](int r) { return robots[static_cast<std::size_t>(r)].position; });
+        comm::sort_rear_to_front(
+            deciders_, [robots](int r) { return robots[static_cast<std::size_t>(r)].position; });
         earlier_.clear();
         Observation obs;
         obs.scenario = &k.info();
@@ -52,12 +55,16 @@ private:
 
 }  // namespace
 
-std::unique_ptr<DecisionRounds> ideal_rounds() { return std::make_unique<IdealRounds>(); }
+std::unique_ptr<DecisionRounds> ideal_rounds() {
+    return std::make_unique<IdealRounds>();
+}
 
-std::unique_ptr<DecisionRounds> make_rounds(const comm::CommConfig& config, RoundKernel k, std::uint64_t seed,
-                                            std::uint64_t run, Policy* estimator,
+std::unique_ptr<DecisionRounds> make_rounds(const comm::CommConfig& config, RoundKernel k,
+                                            std::uint64_t seed, std::uint64_t run,
+                                            Policy* estimator,
                                             std::unique_ptr<DecisionRounds> previous) {
-    if (config.mode != comm::CommMode::ideal) return protocol_rounds(config, k, seed, run, estimator);
+    if (config.mode != comm::CommMode::ideal)
+        return protocol_rounds(config, k, seed, run, estimator);
     // Ideal rounds keep nothing from one round to the next but their scratch.
     if (dynamic_cast<IdealRounds*>(previous.get())) return previous;
     return ideal_rounds();
@@ -76,6 +83,8 @@ Simulation::Rounds& Simulation::Rounds::operator=(std::unique_ptr<DecisionRounds
     p_ = std::move(r);
     return *this;
 }
-std::unique_ptr<DecisionRounds> Simulation::Rounds::take() noexcept { return std::move(p_); }
+std::unique_ptr<DecisionRounds> Simulation::Rounds::take() noexcept {
+    return std::move(p_);
+}
 
 }  // namespace seqalloc

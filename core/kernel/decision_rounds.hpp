@@ -4,7 +4,7 @@
 // it fires a decision_round event and hands it to its DecisionRounds, which decides for
 // them through the narrow RoundKernel view. Two implementations:
 //   ideal_rounds()     every free robot decides at once, rear first, on the true state
-//                      (§IV-A, Fig. 3: information simply arrives) — core/kernel/decision_rounds.cpp
+//                      (§IV-A, Fig. 3: information simply arrives; decision_rounds.cpp)
 //   protocol_rounds()  the information travels as messages of the chain or ALOHA protocol;
 //                      message_deliver events bring it, protocol_timer events let each robot
 //                      decide on what has been delivered (docs/protocols.md) —
@@ -40,11 +40,14 @@ public:
         return sim_.decide(r, obs, policy, observer);
     }
     // The rules of Simulation::check() that need only a position and a task status.
-    Rejection local_rejection(int position, const Action& a, std::span<const TaskView> tasks) const noexcept {
+    Rejection local_rejection(int position, const Action& a,
+                              std::span<const TaskView> tasks) const noexcept {
         return sim_.local_rejection(position, a, tasks);
     }
 
-    void schedule(Tick t, EventType type, int robot = -1, int arg = 0) { sim_.queue_.push(t, type, robot, arg); }
+    void schedule(Tick t, EventType type, int robot = -1, int arg = 0) {
+        sim_.queue_.push(t, type, robot, arg);
+    }
     // No decision round may start before tick t (0: none held back); rounds must not overlap.
     void hold_rounds_until(Tick t) noexcept { sim_.round_floor_ = t; }
 
@@ -76,14 +79,16 @@ std::unique_ptr<DecisionRounds> ideal_rounds();
 // robot starts knowing the world `k` shows now. `estimator` (may be null: the live policy
 // estimates) is a second policy instance that estimates an earlier robot's action that did
 // not arrive, so the live policy sees only real decisions.
-std::unique_ptr<DecisionRounds> protocol_rounds(const comm::CommConfig& config, RoundKernel k, std::uint64_t seed,
-                                                std::uint64_t run, Policy* estimator);
+std::unique_ptr<DecisionRounds> protocol_rounds(const comm::CommConfig& config, RoundKernel k,
+                                                std::uint64_t seed, std::uint64_t run,
+                                                Policy* estimator);
 
 // The rounds of `config`: ideal_rounds() or protocol_rounds(). `previous` (the rounds of
 // the run before, may be null) is reused when both are ideal, so a worker running run
 // after run keeps its scratch and allocates nothing.
-std::unique_ptr<DecisionRounds> make_rounds(const comm::CommConfig& config, RoundKernel k, std::uint64_t seed,
-                                            std::uint64_t run, Policy* estimator,
+std::unique_ptr<DecisionRounds> make_rounds(const comm::CommConfig& config, RoundKernel k,
+                                            std::uint64_t seed, std::uint64_t run,
+                                            Policy* estimator,
                                             std::unique_ptr<DecisionRounds> previous);
 
 }  // namespace seqalloc

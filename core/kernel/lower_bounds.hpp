@@ -16,8 +16,8 @@ struct LowerBounds {
     double ideal = 0;
     double greedy = 0;
     double dqn = 0;
-    int high_tasks = 0;        // n_sh
-    int low_tasks = 0;         // n_sl
+    int high_tasks = 0;  // n_sh
+    int low_tasks = 0;   // n_sl
 };
 
 LowerBounds lower_bounds(const ScenarioInfo& info);

@@ -21,8 +21,11 @@ namespace {
 
 class ProtocolRounds final : public DecisionRounds {
 public:
-    ProtocolRounds(const comm::CommConfig& c, RoundKernel k, std::uint64_t seed, std::uint64_t run, Policy* estimator)
-        : cfg_(c), channel_(c, k.info().robots, seed, run), access_(stream(seed, run, Purpose::medium_access)),
+    ProtocolRounds(const comm::CommConfig& c, RoundKernel k, std::uint64_t seed, std::uint64_t run,
+                   Policy* estimator)
+        : cfg_(c),
+          channel_(c, k.info().robots, seed, run),
+          access_(stream(seed, run, Purpose::medium_access)),
           estimator_(estimator) {
         const auto n = k.robots().size();
         // Everyone starts knowing the start: every robot at segment 0, every task free.
@@ -33,7 +36,9 @@ public:
         round_action_of_.assign(n, -1);
     }
 
-    std::unique_ptr<DecisionRounds> clone() const override { return std::make_unique<ProtocolRounds>(*this); }
+    std::unique_ptr<DecisionRounds> clone() const override {
+        return std::make_unique<ProtocolRounds>(*this);
+    }
     void start_round(RoundKernel k, Policy& policy, EventObserver* observer) override;
     void on_message(RoundKernel k, const Event& e) override;
     void on_timer(RoundKernel k, Policy& policy, EventObserver* observer) override;
@@ -41,7 +46,8 @@ public:
 
 private:
     void schedule_round_events(RoundKernel k);
-    void decide_one(RoundKernel k, int d, Observation& obs, Policy& policy, EventObserver* observer);
+    void decide_one(RoundKernel k, int d, Observation& obs, Policy& policy,
+                    EventObserver* observer);
     bool take_states(RoundKernel k, int d);
     bool take_actions(RoundKernel k, int d, const Observation& base, Policy& policy);
     void estimate_action(RoundKernel k, int s, const Observation& base, Policy& policy);
@@ -49,21 +55,23 @@ private:
     comm::CommConfig cfg_;
     comm::Channel channel_;
     Rng access_;
-    Policy* estimator_;              // second policy instance for missing actions (may be null)
-    Tick busy_until_ = -1;           // end of the round under way
-    int pending_ = 0;                // deciders of that round that have not decided yet
-    comm::ChainRound round_;         // the round's schedule
-    comm::RoundKnowledge held_;      // what each robot holds so far in the round (delivered messages)
+    Policy* estimator_;          // second policy instance for missing actions (may be null)
+    Tick busy_until_ = -1;       // end of the round under way
+    int pending_ = 0;            // deciders of that round that have not decided yet
+    comm::ChainRound round_;     // the round's schedule
+    comm::RoundKnowledge held_;  // what each robot holds so far in the round (delivered messages)
     std::vector<int> deciders_;
-    std::vector<Action> actions_;    // the round's actions, in decision order
+    std::vector<Action> actions_;         // the round's actions, in decision order
     std::vector<RobotView> snap_robots_;  // the world when the round started (what states carry)
     std::vector<TaskView> snap_tasks_;
-    std::vector<std::vector<RobotView>> known_robots_;  // per robot: last state received of each robot
-    std::vector<std::vector<TaskView>> known_tasks_;    // per robot: last task status it received
+    std::vector<std::vector<RobotView>>
+        known_robots_;  // per robot: last state received of each robot
+    std::vector<std::vector<TaskView>> known_tasks_;  // per robot: last task status it received
     std::vector<std::uint8_t> in_round_;
-    std::vector<RobotView> decided_view_;  // a decider right after its decision (what its action message says)
-    std::vector<int> round_action_of_;     // index into actions_ per robot, -1 before deciding
-    std::vector<Tick> timer_ticks_;        // scratch: the round's distinct decision ticks
+    std::vector<RobotView>
+        decided_view_;  // a decider right after its decision (what its action message says)
+    std::vector<int> round_action_of_;  // index into actions_ per robot, -1 before deciding
+    std::vector<Tick> timer_ticks_;     // scratch: the round's distinct decision ticks
     std::vector<double> latencies_;
     std::vector<RobotView> obs_robots_;
     std::vector<TaskView> obs_tasks_;
@@ -111,7 +119,8 @@ void ProtocolRounds::schedule_round_events(RoundKernel k) {
     for (std::size_t i = 0; i < round_.messages.size(); ++i) {
         const auto& m = round_.messages[i];
         if (m.delivered)
-            k.schedule(std::max(now, m.deliver), EventType::message_deliver, m.hop_to, static_cast<int>(i));
+            k.schedule(std::max(now, m.deliver), EventType::message_deliver, m.hop_to,
+                       static_cast<int>(i));
     }
     timer_ticks_.clear();
     for (int d : deciders_) {
@@ -151,7 +160,8 @@ void ProtocolRounds::on_timer(RoundKernel k, Policy& policy, EventObserver* obse
 
 // Robot d decides on what has been delivered to it: fresh states where they arrived,
 // stale ones where not, and the actions of earlier deciders whose messages reached it.
-void ProtocolRounds::decide_one(RoundKernel k, int d, Observation& obs, Policy& policy, EventObserver* observer) {
+void ProtocolRounds::decide_one(RoundKernel k, int d, Observation& obs, Policy& policy,
+                                EventObserver* observer) {
     const auto di = static_cast<std::size_t>(d);
     bool stale = take_states(k, d);
     obs_robots_ = known_robots_[di];
@@ -233,7 +243,8 @@ bool ProtocolRounds::take_actions(RoundKernel k, int d, const Observation& base,
     return stale;
 }
 
-void ProtocolRounds::estimate_action(RoundKernel k, int s, const Observation& base, Policy& policy) {
+void ProtocolRounds::estimate_action(RoundKernel k, int s, const Observation& base,
+                                     Policy& policy) {
     const auto si = static_cast<std::size_t>(s);
     Observation est = base;
     est.robots = obs_robots_;
@@ -268,14 +279,16 @@ void ProtocolRounds::finish(CommStats& stats) const {
     std::vector<double> sorted = latencies_;
     std::sort(sorted.begin(), sorted.end());
     // Nearest-rank p95.
-    const auto rank = static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(sorted.size())));
+    const auto rank =
+        static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(sorted.size())));
     stats.latency_p95_steps = sorted[std::max<std::size_t>(rank, 1) - 1];
 }
 
 }  // namespace
 
-std::unique_ptr<DecisionRounds> protocol_rounds(const comm::CommConfig& config, RoundKernel k, std::uint64_t seed,
-                                                std::uint64_t run, Policy* estimator) {
+std::unique_ptr<DecisionRounds> protocol_rounds(const comm::CommConfig& config, RoundKernel k,
+                                                std::uint64_t seed, std::uint64_t run,
+                                                Policy* estimator) {
     return std::make_unique<ProtocolRounds>(config, k, seed, run, estimator);
 }
 

@@ -19,7 +19,8 @@ Simulation::Simulation(const ScenarioInfo& info) : info_(info) {}
 RunContext Simulation::start(const TaskField& field, const RunSetup& setup) {
     reset(field);
     const RunContext ctx = run_context(*this, setup.seed, setup.run, setup.host);
-    rounds_ = make_rounds(setup.comm, RoundKernel(*this), setup.seed, setup.run, setup.estimator, rounds_.take());
+    rounds_ = make_rounds(setup.comm, RoundKernel(*this), setup.seed, setup.run, setup.estimator,
+                          rounds_.take());
     if (setup.estimator) setup.estimator->begin_run(ctx);
     return ctx;
 }
@@ -43,14 +44,17 @@ void Simulation::clear_run(const TaskField& field, Tick start) {
     result_ = RunResult{};
     result_.total_load = field_.total();
     result_.trace_hash = 0xcbf29ce484222325ULL;
-    for (std::size_t s = 1; s < tasks_.size(); ++s) result_.tasks_done += tasks_[s].status == TaskStatus::done;
+    for (std::size_t s = 1; s < tasks_.size(); ++s)
+        result_.tasks_done += tasks_[s].status == TaskStatus::done;
     lowest_free_ = 1;
-    while (lowest_free_ <= info_.segments && tasks_[static_cast<std::size_t>(lowest_free_)].status != TaskStatus::free)
+    while (lowest_free_ <= info_.segments &&
+           tasks_[static_cast<std::size_t>(lowest_free_)].status != TaskStatus::free)
         ++lowest_free_;
     // A generous cap: ten times one robot doing every task and walking the whole line
     // (saturated: extreme but valid inputs must not overflow the tick type).
     const double cap_steps =
-        10.0 * (static_cast<double>(result_.total_load) + static_cast<double>(info_.segments) * info_.move_steps + 100.0);
+        10.0 * (static_cast<double>(result_.total_load) +
+                static_cast<double>(info_.segments) * info_.move_steps + 100.0);
     const double max_ticks = static_cast<double>(std::numeric_limits<Tick>::max() / 4);
     time_cap_ = cap_steps * kTicksPerStep >= max_ticks - static_cast<double>(start)
                     ? static_cast<Tick>(max_ticks)
@@ -67,7 +71,8 @@ void Simulation::reset(const TaskField& field) {
     for (std::size_t i = 0; i < n; ++i) become_free(static_cast<int>(i));
 }
 
-void Simulation::restore(const Observation& obs, const TaskField& field, std::unique_ptr<DecisionRounds> rounds) {
+void Simulation::restore(const Observation& obs, const TaskField& field,
+                         std::unique_ptr<DecisionRounds> rounds) {
     rounds_ = std::move(rounds);
     robots_.assign(obs.robots.begin(), obs.robots.end());
     tasks_.assign(obs.tasks.begin(), obs.tasks.end());
@@ -99,8 +104,11 @@ void Simulation::restore(const Observation& obs, const TaskField& field, std::un
                 queue_.push(std::max(now_, rv.since + hop), EventType::hop_arrive, r);
                 break;
             case Activity::working: {
-                const Tick load = static_cast<Tick>(field_.load[static_cast<std::size_t>(rv.task_segment)]) * kTicksPerStep;
-                queue_.push(std::max(now_ + 1, rv.work_started + load), EventType::task_complete, r, rv.task_segment);
+                const Tick load =
+                    static_cast<Tick>(field_.load[static_cast<std::size_t>(rv.task_segment)]) *
+                    kTicksPerStep;
+                queue_.push(std::max(now_ + 1, rv.work_started + load), EventType::task_complete, r,
+                            rv.task_segment);
                 break;
             }
             case Activity::paused:
@@ -120,14 +128,16 @@ void Simulation::restore(const Observation& obs, const TaskField& field, std::un
     }
     // A paused robot the observer saw may already be free to go.
     for (std::size_t i = 0; i < n; ++i)
-        if (robots_[i].activity == Activity::paused && can_stand(static_cast<int>(i), robots_[i].position + 1)) {
+        if (robots_[i].activity == Activity::paused &&
+            can_stand(static_cast<int>(i), robots_[i].position + 1)) {
             resume_pending_[i] = 1;
             queue_.push(now_, EventType::resume, static_cast<int>(i));
         }
 }
 
 Rejection Simulation::force(int r, const Action& a) {
-    if (robots_[static_cast<std::size_t>(r)].activity != Activity::deciding) return Rejection::out_of_range;
+    if (robots_[static_cast<std::size_t>(r)].activity != Activity::deciding)
+        return Rejection::out_of_range;
     const Rejection why = check(r, a);
     if (why != Rejection::none) return why;
     commit_decision(r, a);
@@ -172,9 +182,10 @@ bool Simulation::advance(Policy& policy, Tick until, EventObserver* observer) {
         // The trace covers the physical run (moves, tasks, rounds, decisions), not the
         // protocol's messages: zero-delay, lossless protocols then trace like ideal mode.
         if (e.type != EventType::message_deliver && e.type != EventType::protocol_timer)
-            trace(static_cast<std::uint64_t>(e.time), (static_cast<std::uint64_t>(e.type) << 40) ^
-                                                          (static_cast<std::uint64_t>(static_cast<std::uint32_t>(e.robot)) << 20) ^
-                                                          static_cast<std::uint64_t>(static_cast<std::uint32_t>(e.arg)));
+            trace(static_cast<std::uint64_t>(e.time),
+                  (static_cast<std::uint64_t>(e.type) << 40) ^
+                      (static_cast<std::uint64_t>(static_cast<std::uint32_t>(e.robot)) << 20) ^
+                      static_cast<std::uint64_t>(static_cast<std::uint32_t>(e.arg)));
         handle(e, policy, observer);
         if (observer) observer->on_event(*this, e);
         finish_if_done();
@@ -213,7 +224,8 @@ void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer)
             }
             t.status = TaskStatus::done;
             t.done_load = static_cast<float>(field_.load[static_cast<std::size_t>(e.arg)]);
-            work_ticks_done_ += static_cast<Tick>(field_.load[static_cast<std::size_t>(e.arg)]) * kTicksPerStep;
+            work_ticks_done_ +=
+                static_cast<Tick>(field_.load[static_cast<std::size_t>(e.arg)]) * kTicksPerStep;
             ++result_.tasks_done;
             rv.task_segment = -1;
             become_free(r);
@@ -266,26 +278,32 @@ bool Simulation::can_stand(int r, int x) const noexcept {
     return behind < 0 || x - behind <= info_.reach;
 }
 
-Rejection Simulation::local_rejection(int position, const Action& a, std::span<const TaskView> tasks) const noexcept {
+Rejection Simulation::local_rejection(int position, const Action& a,
+                                      std::span<const TaskView> tasks) const noexcept {
     const int target = position + a.forward;
-    if (a.forward < 0 || a.forward > info_.reach || target > info_.segments) return Rejection::out_of_range;
+    if (a.forward < 0 || a.forward > info_.reach || target > info_.segments)
+        return Rejection::out_of_range;
     if (a.take_task) {
         if (target == 0) return Rejection::no_task_here;
-        if (tasks[static_cast<std::size_t>(target)].status != TaskStatus::free) return Rejection::task_not_free;
+        if (tasks[static_cast<std::size_t>(target)].status != TaskStatus::free)
+            return Rejection::task_not_free;
     }
     return Rejection::none;
 }
 
 Rejection Simulation::check(int r, const Action& a) const noexcept {
     const RobotView& me = robots_[static_cast<std::size_t>(r)];
-    if (const Rejection why = local_rejection(me.position, a, tasks_); why != Rejection::none) return why;
+    if (const Rejection why = local_rejection(me.position, a, tasks_); why != Rejection::none)
+        return why;
     const int target = me.position + a.forward;
     // A task nobody holds must stay at or ahead of some robot's destination, or no robot
     // (moving forward only) could ever do it and the run could never end.
     int lowest = lowest_free_;
     if (a.take_task && target == lowest) {
         ++lowest;
-        while (lowest <= info_.segments && tasks_[static_cast<std::size_t>(lowest)].status != TaskStatus::free) ++lowest;
+        while (lowest <= info_.segments &&
+               tasks_[static_cast<std::size_t>(lowest)].status != TaskStatus::free)
+            ++lowest;
     }
     if (lowest <= info_.segments && target > lowest) {
         bool someone_behind = false;
@@ -387,7 +405,8 @@ void Simulation::commit_hop(int r) {
     rv.since = now_;
     rv.hop_target = rv.position + 1;
     committed_[static_cast<std::size_t>(r)] = rv.hop_target;
-    queue_.push(now_ + static_cast<Tick>(info_.move_steps) * kTicksPerStep, EventType::hop_arrive, r);
+    queue_.push(now_ + static_cast<Tick>(info_.move_steps) * kTicksPerStep, EventType::hop_arrive,
+                r);
     wake_paused(rv.hop_target);  // a committed position moved forward: a robot ahead may now go on
 }
 
@@ -397,7 +416,8 @@ void Simulation::wake_paused(int c) {
         const auto j = static_cast<std::size_t>(o.id);
         // Only a robot paused on p with p + 1 - k <= c <= p can be unblocked by a robot
         // newly committed to c: it must land behind the paused robot and within reach.
-        if (o.activity != Activity::paused || c > o.position || c < o.position + 1 - info_.reach) continue;
+        if (o.activity != Activity::paused || c > o.position || c < o.position + 1 - info_.reach)
+            continue;
         if (!resume_pending_[j] && can_stand(o.id, o.position + 1)) {
             resume_pending_[j] = 1;
             queue_.push(now_, EventType::resume, o.id);
@@ -409,7 +429,8 @@ void Simulation::start_task(int r) {
     RobotView& rv = robots_[static_cast<std::size_t>(r)];
     rv.activity = Activity::working;
     rv.work_started = rv.since = now_;
-    const Tick load = static_cast<Tick>(field_.load[static_cast<std::size_t>(rv.position)]) * kTicksPerStep;
+    const Tick load =
+        static_cast<Tick>(field_.load[static_cast<std::size_t>(rv.position)]) * kTicksPerStep;
     queue_.push(now_ + load, EventType::task_complete, r, rv.position);
 }
 

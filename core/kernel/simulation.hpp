@@ -10,7 +10,8 @@
 // ends, a paused move resumes, a decision round. Nothing polls: a paused robot is woken
 // by the move of the robot that blocks it; idle time is skipped. Who decides when, and
 // on what information, is the business of the run's DecisionRounds
-// (core/kernel/decision_rounds.hpp): ideal, or a communication protocol; the kernel never asks which.
+// (core/kernel/decision_rounds.hpp): ideal, or a communication protocol; the kernel never
+// asks which.
 //
 // The state is plain values (vectors and PODs) plus the rounds, which copy deeply, so a
 // Simulation copies cheaply: the rollout policy clones one as its lookahead model
@@ -24,10 +25,10 @@
 #include <string>
 #include <vector>
 
-#include "events/streams.hpp"
 #include "core/kernel/task_field.hpp"
 #include "events/comm/comm_config.hpp"
 #include "events/event_queue.hpp"
+#include "events/streams.hpp"
 #include "seqalloc/observation.hpp"
 #include "seqalloc/policy.hpp"
 
@@ -38,33 +39,35 @@ const char* to_string(RunStatus s) noexcept;
 
 // Communication figures of a run (comm = chain | aloha; all zero in ideal mode).
 struct CommStats {
-    std::uint64_t rounds = 0;               // protocol decision rounds
-    std::uint64_t messages = 0;             // logical messages sent
+    std::uint64_t rounds = 0;    // protocol decision rounds
+    std::uint64_t messages = 0;  // logical messages sent
     std::uint64_t messages_delivered = 0;
-    std::uint64_t messages_lost = 0;        // a hop gave up, or no route
-    std::uint64_t transmissions = 0;        // every try on every hop
-    std::uint64_t collisions = 0;           // ALOHA receptions destroyed by a collision
+    std::uint64_t messages_lost = 0;  // a hop gave up, or no route
+    std::uint64_t transmissions = 0;  // every try on every hop
+    std::uint64_t collisions = 0;     // ALOHA receptions destroyed by a collision
     std::uint64_t bytes = 0;
-    double latency_mean_steps = 0;          // decision round latency
+    double latency_mean_steps = 0;  // decision round latency
     double latency_p95_steps = 0;
-    double protocol_wait_steps = 0;         // robot-steps free but waiting for the protocol
-    std::uint64_t stale_decisions = 0;      // decided without some expected state or earlier action
-    std::uint64_t estimated_actions = 0;    // earlier robots' actions that did not arrive, estimated by the policy
+    double protocol_wait_steps = 0;     // robot-steps free but waiting for the protocol
+    std::uint64_t stale_decisions = 0;  // decided without some expected state or earlier action
+    std::uint64_t estimated_actions =
+        0;  // earlier robots' actions that did not arrive, estimated by the policy
 };
 
 struct RunResult {
     RunStatus status = RunStatus::ok;
-    double completion_steps = 0;  // time at which the last task was done and every robot reached n_s
-    double wait_steps = 0;        // robot-steps spent paused by the connectivity rule (measured ξ)
-    double hold_steps = 0;        // robot-steps spent holding (η1 = 0, η2 = 0, or no valid action)
+    double completion_steps =
+        0;                  // time at which the last task was done and every robot reached n_s
+    double wait_steps = 0;  // robot-steps spent paused by the connectivity rule (measured ξ)
+    double hold_steps = 0;  // robot-steps spent holding (η1 = 0, η2 = 0, or no valid action)
     std::uint64_t events = 0;
-    std::uint64_t decisions = 0;        // actions applied
-    std::uint64_t rounds = 0;           // decision rounds
-    std::uint64_t invalid_actions = 0;  // proposals the engine refused
+    std::uint64_t decisions = 0;                // actions applied
+    std::uint64_t rounds = 0;                   // decision rounds
+    std::uint64_t invalid_actions = 0;          // proposals the engine refused
     std::array<std::uint64_t, 5> rejections{};  // by seqalloc::Rejection
-    std::uint64_t trace_hash = 0;       // hash of every event and decision, in order
+    std::uint64_t trace_hash = 0;               // hash of every event and decision, in order
     int tasks_done = 0;
-    long long total_load = 0;           // Σ m_i of the realised field
+    long long total_load = 0;  // Σ m_i of the realised field
     CommStats comm;
 };
 
@@ -84,10 +87,11 @@ public:
 
 // Everything a numbered run needs besides its task field.
 struct RunSetup {
-    std::uint64_t seed = 0;       // the scenario's seed: the run's streams are (seed, run, purpose)
+    std::uint64_t seed = 0;  // the scenario's seed: the run's streams are (seed, run, purpose)
     std::uint64_t run = 0;
-    const Host* host = nullptr;   // RunContext::host (sandboxes, other policies)
-    comm::CommConfig comm{};      // how decision information travels (ideal by default, docs/protocols.md)
+    const Host* host = nullptr;  // RunContext::host (sandboxes, other policies)
+    comm::CommConfig
+        comm{};  // how decision information travels (ideal by default, docs/protocols.md)
     // Protocol modes: a second instance of the run's policy that estimates an earlier robot's
     // action that did not arrive, so the live policy sees only real decisions (null: the live
     // policy estimates). start() begins it with the run's context.
@@ -107,7 +111,8 @@ public:
     // status and time from `obs`, loads from `field` (sampled by the caller), pending
     // events re-created from each robot's activity and phase start, decisions taken by
     // `rounds` (a sandbox says which: ideal_rounds()). Counters start at 0.
-    void restore(const Observation& obs, const TaskField& field, std::unique_ptr<DecisionRounds> rounds);
+    void restore(const Observation& obs, const TaskField& field,
+                 std::unique_ptr<DecisionRounds> rounds);
 
     // Apply an action for a robot that is deciding now, as a decision round would.
     Rejection force(int r, const Action& a);
@@ -139,7 +144,9 @@ public:
     // Why `a` would be refused for robot r now (Rejection::none when valid).
     Rejection check(int r, const Action& a) const noexcept;
 
-    bool resume_pending(int r) const noexcept { return resume_pending_[static_cast<std::size_t>(r)] != 0; }
+    bool resume_pending(int r) const noexcept {
+        return resume_pending_[static_cast<std::size_t>(r)] != 0;
+    }
 
     Tick time_cap() const noexcept { return time_cap_; }
     void set_time_cap(Tick cap) noexcept { time_cap_ = cap; }
@@ -155,7 +162,8 @@ private:
     void apply(int r, const Action& a);
     // The rules of check() that need only the decider's position and the task status
     // (also used on what a robot knows, to estimate a missing action).
-    Rejection local_rejection(int position, const Action& a, std::span<const TaskView> tasks) const noexcept;
+    Rejection local_rejection(int position, const Action& a,
+                              std::span<const TaskView> tasks) const noexcept;
     void try_hop(int r);
     void commit_hop(int r);
     void start_task(int r);
@@ -175,8 +183,8 @@ private:
     std::vector<std::uint8_t> resume_pending_;
     EventQueue queue_;
     Tick now_ = 0;
-    Tick round_at_ = -1;   // tick of the scheduled decision round, -1 when none
-    Tick round_floor_ = 0; // no round before this tick (a protocol round under way)
+    Tick round_at_ = -1;    // tick of the scheduled decision round, -1 when none
+    Tick round_floor_ = 0;  // no round before this tick (a protocol round under way)
     Tick time_cap_ = 0;
     Tick wait_ticks_ = 0;
     Tick hold_ticks_ = 0;
@@ -214,7 +222,8 @@ private:
 // policy's streams are (seed, run, policy) and (seed, run, rollout), so run r sees the same
 // numbers whoever runs it; the seed itself stays in the kernel (no policy can rebuild the task
 // field's streams from the context).
-inline RunContext run_context(const Simulation& sim, std::uint64_t seed, std::uint64_t run, const Host* host) {
+inline RunContext run_context(const Simulation& sim, std::uint64_t seed, std::uint64_t run,
+                              const Host* host) {
     RunContext ctx;
     ctx.scenario = &sim.info();
     ctx.rng = stream(seed, run, Purpose::policy);

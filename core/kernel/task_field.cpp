@@ -8,12 +8,13 @@ namespace seqalloc {
 
 std::int32_t TaskField::draw_load(double mean, double alpha, Rng& rng) noexcept {
     const double x = rng.normal(mean, alpha * mean);
-    const double r = std::floor(x + 0.5);  // round half up; std::round differs at .5 only in sign handling
+    const double r =
+        std::floor(x + 0.5);  // round half up; std::round differs at .5 only in sign handling
     return r < 1.0 ? 1 : (r > 1e9 ? 1000000000 : static_cast<std::int32_t>(r));
 }
 
-std::int32_t TaskField::draw_prior(const ScenarioInfo& info, int segment, Rng& leak_rng, Rng& load_rng,
-                                   bool& leaks) noexcept {
+std::int32_t TaskField::draw_prior(const ScenarioInfo& info, int segment, Rng& leak_rng,
+                                   Rng& load_rng, bool& leaks) noexcept {
     leaks = leak_rng.uniform() < info.p_leak;
     return draw_load(leaks ? info.mu_leak : info.base_mean(segment), info.alpha, load_rng);
 }

@@ -21,8 +21,8 @@ struct TaskField {
     static std::int32_t draw_load(double mean, double alpha, Rng& rng) noexcept;
     // One segment's load from its prior: leak or not from `leak_rng`, then the load from
     // `load_rng` (lookahead sandboxes pass one stream for both).
-    static std::int32_t draw_prior(const ScenarioInfo& info, int segment, Rng& leak_rng, Rng& load_rng,
-                                   bool& leaks) noexcept;
+    static std::int32_t draw_prior(const ScenarioInfo& info, int segment, Rng& leak_rng,
+                                   Rng& load_rng, bool& leaks) noexcept;
 
     void generate(const ScenarioInfo& info, std::uint64_t seed, std::uint64_t run);
     void generate(const ScenarioInfo& info, Rng& leak_rng, Rng& load_rng);

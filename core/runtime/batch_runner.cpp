@@ -22,7 +22,10 @@ namespace {
 class Worker {
 public:
     Worker(const std::vector<ScenarioDef>& scenarios, const std::vector<PolicySpec>& policies)
-        : scenarios_(scenarios), policies_(policies), sims_(scenarios.size()), instances_(policies.size()),
+        : scenarios_(scenarios),
+          policies_(policies),
+          sims_(scenarios.size()),
+          instances_(policies.size()),
           estimators_(policies.size()) {}
 
     JobResult run(const Job& job) {
@@ -40,18 +43,20 @@ public:
         }
         const auto t0 = std::chrono::steady_clock::now();
         field_.generate(sim->info(), def.seed, job.run_number);
-        const RunContext ctx =
-            sim->start(field_, RunSetup{def.seed, job.run_number, &host_, def.comm, estimator(job.policy, def)});
+        const RunContext ctx = sim->start(field_, RunSetup{def.seed, job.run_number, &host_,
+                                                           def.comm, estimator(job.policy, def)});
         JobResult out;
         out.job = job;
         try {
             out.result = sim->run(*pol, ctx);
         } catch (const std::exception& e) {
-            throw PluginError(fmt::format("policy '{}' failed in run {}: {}",
-                                          policies_[static_cast<std::size_t>(job.policy)].library->name(),
-                                          job.run_number, e.what()));
+            throw PluginError(
+                fmt::format("policy '{}' failed in run {}: {}",
+                            policies_[static_cast<std::size_t>(job.policy)].library->name(),
+                            job.run_number, e.what()));
         }
-        out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        out.wall_time_s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         return out;
     }
 
@@ -76,20 +81,31 @@ private:
     KernelHost host_;
 };
 
+// threads = 0: every job on the calling thread, in order.
+void run_here(Worker& w, const std::vector<Job>& jobs,
+              const std::function<void(const JobResult&)>& sink,
+              const std::function<void(std::size_t, std::size_t)>& progress) {
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+        sink(w.run(jobs[i]));
+        if (progress) progress(i + 1, jobs.size());
+    }
+}
+
 }  // namespace
 
-BatchRunner::BatchRunner(std::vector<ScenarioDef> scenarios, std::vector<PolicySpec> policies, int threads)
-    : scenarios_(std::move(scenarios)), policies_(std::move(policies)), threads_(threads < 0 ? 0 : threads) {}
+BatchRunner::BatchRunner(std::vector<ScenarioDef> scenarios, std::vector<PolicySpec> policies,
+                         int threads)
+    : scenarios_(std::move(scenarios)),
+      policies_(std::move(policies)),
+      threads_(threads < 0 ? 0 : threads) {}
 
-void BatchRunner::run(const std::vector<Job>& jobs, const std::function<void(const JobResult&)>& sink,
+void BatchRunner::run(const std::vector<Job>& jobs,
+                      const std::function<void(const JobResult&)>& sink,
                       const std::function<void(std::size_t, std::size_t)>& progress) {
     const std::size_t n = jobs.size();
     if (threads_ == 0) {
         Worker w(scenarios_, policies_);
-        for (std::size_t i = 0; i < n; ++i) {
-            sink(w.run(jobs[i]));
-            if (progress) progress(i + 1, n);
-        }
+        run_here(w, jobs, sink, progress);
         return;
     }
 
@@ -110,7 +126,9 @@ void BatchRunner::run(const std::vector<Job>& jobs, const std::function<void(con
                 std::size_t i;
                 {
                     std::unique_lock lock(mu);
-                    slot_free.wait(lock, [&] { return stop || next_claim >= n || next_claim < delivered + window; });
+                    slot_free.wait(lock, [&] {
+                        return stop || next_claim >= n || next_claim < delivered + window;
+                    });
                     if (stop || next_claim >= n) return;
                     i = next_claim++;
                 }
@@ -138,7 +156,8 @@ void BatchRunner::run(const std::vector<Job>& jobs, const std::function<void(con
             JobResult r;
             {
                 std::unique_lock lock(mu);
-                slot_ready.wait(lock, [&] { return stop || slots[delivered % window].has_value(); });
+                slot_ready.wait(lock,
+                                [&] { return stop || slots[delivered % window].has_value(); });
                 if (!slots[delivered % window].has_value()) break;  // stopped by a failure
                 r = std::move(*slots[delivered % window]);
                 slots[delivered % window].reset();
@@ -161,7 +180,8 @@ void BatchRunner::run(const std::vector<Job>& jobs, const std::function<void(con
     if (sink_failure) std::rethrow_exception(sink_failure);
 }
 
-RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run_number, EventObserver* observer) {
+RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run_number,
+                       EventObserver* observer) {
     const ScenarioInfo info = def.info();
     Simulation sim(info);
     TaskField field;

@@ -1,4 +1,4 @@
-// core/runtime/batch_runner.hpp — runs many numbered runs on worker threads, delivers them in order.
+// core/runtime/batch_runner.hpp — many numbered runs on worker threads, delivered in order.
 //
 // Run r of a job list is simulated with the streams of (scenario seed, r) by whichever
 // worker takes it; results reach the sink on the calling thread in job order, so the
@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "core/runtime/plugin_loader.hpp"
 #include "core/config/scenario.hpp"
 #include "core/kernel/simulation.hpp"
+#include "core/runtime/plugin_loader.hpp"
 
 namespace seqalloc {
 

@@ -2,9 +2,9 @@
 
 #include <cmath>
 
-#include "core/runtime/host_impl.hpp"
 #include "core/kernel/simulation.hpp"
 #include "core/kernel/task_field.hpp"
+#include "core/runtime/host_impl.hpp"
 
 namespace seqalloc {
 
@@ -15,9 +15,14 @@ namespace {
 // per-step rewards of each robot's open transition from the events.
 class Recorder final : public Policy, public EventObserver {
 public:
-    Recorder(Policy& inner, const StateEncoder& enc, const ScenarioInfo& info, double gamma, std::uint64_t run,
-             std::vector<Transition>& out)
-        : inner_(inner), enc_(enc), dim_(static_cast<std::size_t>(enc.size())), gamma_(gamma), run_(run), out_(out),
+    Recorder(Policy& inner, const StateEncoder& enc, const ScenarioInfo& info, double gamma,
+             std::uint64_t run, std::vector<Transition>& out)
+        : inner_(inner),
+          enc_(enc),
+          dim_(static_cast<std::size_t>(enc.size())),
+          gamma_(gamma),
+          run_(run),
+          out_(out),
           move_steps_(info.move_steps) {
         const auto n = static_cast<std::size_t>(info.robots);
         open_.assign(n, Open{});
@@ -93,7 +98,8 @@ private:
         if (gamma_ == 1.0) {
             t.reward_disc += count * per_step;
         } else {
-            t.reward_disc += per_step * std::pow(gamma_, offset) * (1.0 - std::pow(gamma_, count)) / (1.0 - gamma_);
+            t.reward_disc += per_step * std::pow(gamma_, offset) * (1.0 - std::pow(gamma_, count)) /
+                             (1.0 - gamma_);
         }
     }
 
@@ -119,8 +125,8 @@ private:
 };
 
 // One run of the scenario, its communication included (ideal by default).
-RunResult simulate(const ScenarioDef& def, std::uint64_t seed, std::uint64_t run, const Host& host, Policy& policy,
-                   EventObserver* observer, Policy* estimator) {
+RunResult simulate(const ScenarioDef& def, std::uint64_t seed, std::uint64_t run, const Host& host,
+                   Policy& policy, EventObserver* observer, Policy* estimator) {
     const ScenarioInfo info = def.info();
     Simulation sim(info);
     TaskField field;
@@ -134,16 +140,17 @@ RunResult simulate(const ScenarioDef& def, std::uint64_t seed, std::uint64_t run
 ExperienceCollector::ExperienceCollector(const ScenarioDef& def, std::uint64_t train_seed)
     : def_(def), seed_(train_seed) {}
 
-double ExperienceCollector::run_one(Policy& behaviour, const StateEncoder& encoder, std::uint64_t run, double gamma,
-                                    std::vector<Transition>& out) {
+double ExperienceCollector::run_one(Policy& behaviour, const StateEncoder& encoder,
+                                    std::uint64_t run, double gamma, std::vector<Transition>& out) {
     Recorder rec(behaviour, encoder, def_.info(), gamma, run, out);
     const RunResult res = simulate(def_, seed_, run, host_, rec, &rec, &rec.estimator());
     rec.finish(res.completion_steps);
     return res.status == RunStatus::ok ? res.completion_steps : -1.0;
 }
 
-CollectStats ExperienceCollector::collect(Policy& behaviour, const StateEncoder& encoder, std::size_t tuples,
-                                          double gamma, std::vector<Transition>& out) {
+CollectStats ExperienceCollector::collect(Policy& behaviour, const StateEncoder& encoder,
+                                          std::size_t tuples, double gamma,
+                                          std::vector<Transition>& out) {
     CollectStats st;
     double sum = 0;
     const std::size_t start = out.size();
@@ -155,7 +162,8 @@ CollectStats ExperienceCollector::collect(Policy& behaviour, const StateEncoder&
         else
             sum += c;
     }
-    if (st.runs > st.runs_not_ok) st.mean_completion = sum / static_cast<double>(st.runs - st.runs_not_ok);
+    if (st.runs > st.runs_not_ok)
+        st.mean_completion = sum / static_cast<double>(st.runs - st.runs_not_ok);
     return st;
 }
 
@@ -171,7 +179,8 @@ CollectStats ExperienceCollector::evaluate(Policy& behaviour, int runs) {
         else
             sum += res.completion_steps;
     }
-    if (st.runs > st.runs_not_ok) st.mean_completion = sum / static_cast<double>(st.runs - st.runs_not_ok);
+    if (st.runs > st.runs_not_ok)
+        st.mean_completion = sum / static_cast<double>(st.runs - st.runs_not_ok);
     return st;
 }
 

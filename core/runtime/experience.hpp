@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "core/runtime/host_impl.hpp"
 #include "core/config/scenario.hpp"
+#include "core/runtime/host_impl.hpp"
 #include "seqalloc/trainer.hpp"
 
 namespace seqalloc {
@@ -32,8 +32,8 @@ public:
     // Training runs are (train_seed, kTrainingRunBase + i), i = 0, 1, ...
     ExperienceCollector(const ScenarioDef& def, std::uint64_t train_seed);
 
-    CollectStats collect(Policy& behaviour, const StateEncoder& encoder, std::size_t tuples, double gamma,
-                         std::vector<Transition>& out);
+    CollectStats collect(Policy& behaviour, const StateEncoder& encoder, std::size_t tuples,
+                         double gamma, std::vector<Transition>& out);
     // Runs only (no transitions), always the same `runs` runs kEvalRunBase + i (common
     // random numbers between calls), a range no collection run and no `seqalloc run` uses.
     CollectStats evaluate(Policy& behaviour, int runs);
@@ -50,7 +50,8 @@ private:
     ScenarioDef def_;
     std::uint64_t seed_;
     std::uint64_t next_run_ = kTrainingRunBase;
-    KernelHost host_;  // RunContext::host of every run (the rollout builds its sandboxes through it)
+    KernelHost
+        host_;  // RunContext::host of every run (the rollout builds its sandboxes through it)
 };
 
 // A TrainerHost without a database or a terminal: collects with ExperienceCollector,
@@ -64,7 +65,8 @@ public:
     const ScenarioInfo& scenario() const override { return info_; }
     Rng training_rng() const override { return collector_.training_rng(); }
     Policy& baseline() override { return *baseline_; }
-    CollectStats collect(Policy& b, const StateEncoder& e, std::size_t n, double g, std::vector<Transition>& out) override {
+    CollectStats collect(Policy& b, const StateEncoder& e, std::size_t n, double g,
+                         std::vector<Transition>& out) override {
         return collector_.collect(b, e, n, g, out);
     }
     CollectStats evaluate(Policy& b, int runs) override { return collector_.evaluate(b, runs); }

@@ -17,7 +17,9 @@ public:
 
     Simulation& sim() { return sim_; }
 
-    std::unique_ptr<Sandbox> clone() const override { return std::make_unique<KernelSandbox>(*this); }
+    std::unique_ptr<Sandbox> clone() const override {
+        return std::make_unique<KernelSandbox>(*this);
+    }
     Rejection force(int robot, const Action& a) override { return sim_.force(robot, a); }
     double advance(Policy& base, double steps) override {
         const Tick start = sim_.now();
@@ -44,7 +46,8 @@ void sample_field(const Observation& obs, Rng& rng, TaskField& out) {
     // robots, not the task's holder: under a protocol the two may disagree.
     std::vector<Tick> elapsed(n, -1);
     for (const RobotView& h : obs.robots)
-        if (h.activity == Activity::working && h.task_segment >= 1 && h.task_segment <= info.segments) {
+        if (h.activity == Activity::working && h.task_segment >= 1 &&
+            h.task_segment <= info.segments) {
             Tick& e = elapsed[static_cast<std::size_t>(h.task_segment)];
             e = std::max(e, obs.now - h.work_started);
         }
@@ -62,7 +65,8 @@ void sample_field(const Observation& obs, Rng& rng, TaskField& out) {
             if (static_cast<Tick>(load) * kTicksPerStep > spent) break;
         }
         if (static_cast<Tick>(load) * kTicksPerStep <= spent)
-            load = static_cast<std::int32_t>(spent / kTicksPerStep + 1);  // the prior's tail is exhausted
+            load = static_cast<std::int32_t>(spent / kTicksPerStep +
+                                             1);  // the prior's tail is exhausted
         out.load[static_cast<std::size_t>(s)] = load;
     }
 }

@@ -35,7 +35,8 @@ std::vector<std::string> PolicyLibrary::plugin_dirs() {
         std::size_t start = 0;
         while (start <= s.size()) {
             const std::size_t colon = s.find(':', start);
-            const std::string part = s.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
+            const std::string part =
+                s.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
             if (!part.empty()) dirs.push_back(part);
             if (colon == std::string::npos) break;
             start = colon + 1;
@@ -54,7 +55,8 @@ static bool looks_like_path(const std::string& spec) {
 PolicyLibrary PolicyLibrary::open(const std::string& spec) {
     std::string path;
     if (looks_like_path(spec)) {
-        if (!fs::exists(spec)) throw PluginError(fmt::format("policy plugin {}: no such file", spec));
+        if (!fs::exists(spec))
+            throw PluginError(fmt::format("policy plugin {}: no such file", spec));
         path = fs::absolute(spec).string();
     } else {
         for (const auto& dir : plugin_dirs()) {
@@ -67,8 +69,9 @@ PolicyLibrary PolicyLibrary::open(const std::string& spec) {
         if (path.empty()) {
             std::string known;
             for (const auto& n : discover()) known += (known.empty() ? "" : ", ") + n;
-            throw PluginError(fmt::format("policy '{}' not found: no seqalloc_{}.so in the plugin folders (known: {})",
-                                          spec, spec, known.empty() ? "none" : known));
+            throw PluginError(fmt::format(
+                "policy '{}' not found: no seqalloc_{}.so in the plugin folders (known: {})", spec,
+                spec, known.empty() ? "none" : known));
         }
     }
     PolicyLibrary lib;
@@ -76,20 +79,27 @@ PolicyLibrary PolicyLibrary::open(const std::string& spec) {
     lib.handle_ = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
     if (!lib.handle_) {
         const char* why = dlerror();
-        throw PluginError(fmt::format("policy plugin {}: cannot load: {}", path, why ? why : "unknown error"));
+        throw PluginError(
+            fmt::format("policy plugin {}: cannot load: {}", path, why ? why : "unknown error"));
     }
-    auto entry = reinterpret_cast<seqalloc_policy_entry_fn>(dlsym(lib.handle_, SEQALLOC_POLICY_ENTRY));
+    auto entry =
+        reinterpret_cast<seqalloc_policy_entry_fn>(dlsym(lib.handle_, SEQALLOC_POLICY_ENTRY));
     if (!entry)
-        throw PluginError(fmt::format("policy plugin {}: no symbol {} (build it with SEQALLOC_POLICY_PLUGIN)", path,
-                                      SEQALLOC_POLICY_ENTRY));
+        throw PluginError(
+            fmt::format("policy plugin {}: no symbol {} (build it with SEQALLOC_POLICY_PLUGIN)",
+                        path, SEQALLOC_POLICY_ENTRY));
     const seqalloc_policy_plugin_v1* p = entry();
-    if (!p) throw PluginError(fmt::format("policy plugin {}: {} returned null", path, SEQALLOC_POLICY_ENTRY));
+    if (!p)
+        throw PluginError(
+            fmt::format("policy plugin {}: {} returned null", path, SEQALLOC_POLICY_ENTRY));
     if (p->api_version != SEQALLOC_POLICY_API_VERSION)
-        throw PluginError(fmt::format("policy plugin {}: built for plugin API version {}, this seqalloc has version {}; rebuild it",
-                                      path, p->api_version, SEQALLOC_POLICY_API_VERSION));
+        throw PluginError(
+            fmt::format("policy plugin {}: built for plugin API version {}, this seqalloc has "
+                        "version {}; rebuild it",
+                        path, p->api_version, SEQALLOC_POLICY_API_VERSION));
     // Plugins built before the option table (struct_size ends at `options`) still load.
-    if (p->struct_size < offsetof(seqalloc_policy_plugin_v1, options) || !p->create || !p->destroy || !p->name ||
-        !p->version)
+    if (p->struct_size < offsetof(seqalloc_policy_plugin_v1, options) || !p->create ||
+        !p->destroy || !p->name || !p->version)
         throw PluginError(fmt::format("policy plugin {}: incomplete plugin descriptor", path));
     lib.plugin_ = p;
     lib.name_ = p->name;
@@ -118,8 +128,12 @@ std::vector<std::string> PolicyLibrary::discover() {
 }
 
 PolicyLibrary::PolicyLibrary(PolicyLibrary&& o) noexcept
-    : handle_(o.handle_), plugin_(o.plugin_), name_(std::move(o.name_)), version_(std::move(o.version_)),
-      path_(std::move(o.path_)), sha256_(std::move(o.sha256_)) {
+    : handle_(o.handle_),
+      plugin_(o.plugin_),
+      name_(std::move(o.name_)),
+      version_(std::move(o.version_)),
+      path_(std::move(o.path_)),
+      sha256_(std::move(o.sha256_)) {
     o.handle_ = nullptr;
     o.plugin_ = nullptr;
 }
@@ -166,7 +180,9 @@ PolicyPtr PolicyLibrary::create(const PolicyConfig& config) const {
     const PolicyConfig checked_config = checked(config, kOptionRun);
     char err[512] = {0};
     Policy* p = plugin_->create(&checked_config, err, sizeof err);
-    if (!p) throw PluginError(fmt::format("policy '{}': cannot create: {}", name_, err[0] ? err : "no reason given"));
+    if (!p)
+        throw PluginError(
+            fmt::format("policy '{}': cannot create: {}", name_, err[0] ? err : "no reason given"));
     return PolicyPtr(p, PolicyDeleter{plugin_->destroy});
 }
 
@@ -224,7 +240,8 @@ std::string value_problem(const Option& o, const std::string& value) {
             if (!value.empty()) return {};
             return "must be a file name";
         case OptionType::text:
-        case OptionType::forward: return {};
+        case OptionType::forward:
+            return {};
     }
     return {};
 }
@@ -237,7 +254,8 @@ const Option* find_option(std::span<const Option> decl, const std::string& key, 
 
 // The forward declaration that takes `key` ("P.*" by prefix first, then "*"), and the key
 // as the target policy sees it.
-const Option* find_forward(std::span<const Option> decl, const std::string& key, std::uint32_t use, std::string& inner) {
+const Option* find_forward(std::span<const Option> decl, const std::string& key, std::uint32_t use,
+                           std::string& inner) {
     const Option* any = nullptr;
     for (const Option& o : decl) {
         if (o.type != OptionType::forward || !(o.flags & use)) continue;
@@ -266,44 +284,62 @@ void warn_unchecked(const PolicyLibrary& lib) {
     static std::set<std::string> warned;
     std::lock_guard lock(mu);
     if (warned.insert(lib.path()).second)
-        std::cerr << fmt::format("warning: policy plugin {} declares no options (built for an older plugin API): "
-                                 "its options are passed on unchecked\n", lib.path());
+        std::cerr << fmt::format(
+            "warning: policy plugin {} declares no options (built for an older plugin API): "
+            "its options are passed on unchecked\n",
+            lib.path());
 }
 
 }  // namespace
 
 std::string option_type_name(OptionType t) {
     switch (t) {
-        case OptionType::integer: return "int";
-        case OptionType::real: return "real";
-        case OptionType::boolean: return "bool";
-        case OptionType::text: return "text";
-        case OptionType::path: return "path";
-        case OptionType::choice: return "choice";
-        case OptionType::forward: return "forward";
+        case OptionType::integer:
+            return "int";
+        case OptionType::real:
+            return "real";
+        case OptionType::boolean:
+            return "bool";
+        case OptionType::text:
+            return "text";
+        case OptionType::path:
+            return "path";
+        case OptionType::choice:
+            return "choice";
+        case OptionType::forward:
+            return "forward";
     }
     return "?";
 }
 
 std::string option_range(const Option& o) {
     auto bound = [&o](double v) {
-        return o.type == OptionType::integer && std::abs(v) < 1e15 ? fmt::format("{}", static_cast<long long>(v))
-                                                                   : fmt::format("{:g}", v);
+        return o.type == OptionType::integer && std::abs(v) < 1e15
+                   ? fmt::format("{}", static_cast<long long>(v))
+                   : fmt::format("{:g}", v);
     };
     const char* open = (o.flags & kOptionLowOpen) ? "(" : "[";
     const char* close = (o.flags & kOptionHighOpen) ? ")" : "]";
     switch (o.type) {
-        case OptionType::integer: return fmt::format("a whole number in {}{}, {}{}", open, bound(o.lo), bound(o.hi), close);
-        case OptionType::real: return fmt::format("a number in {}{}, {}{}", open, bound(o.lo), bound(o.hi), close);
-        case OptionType::boolean: return "0, 1, true or false";
+        case OptionType::integer:
+            return fmt::format("a whole number in {}{}, {}{}", open, bound(o.lo), bound(o.hi),
+                               close);
+        case OptionType::real:
+            return fmt::format("a number in {}{}, {}{}", open, bound(o.lo), bound(o.hi), close);
+        case OptionType::boolean:
+            return "0, 1, true or false";
         case OptionType::choice: {
             std::string s;
             for (const auto& c : split_choices(o.choices)) s += (s.empty() ? "" : ", ") + c;
             return "one of " + s;
         }
-        case OptionType::path: return "a file name";
-        case OptionType::text: return "any text";
-        case OptionType::forward: return fmt::format("passed on to the policy named by option {}", o.choices ? o.choices : "?");
+        case OptionType::path:
+            return "a file name";
+        case OptionType::text:
+            return "any text";
+        case OptionType::forward:
+            return fmt::format("passed on to the policy named by option {}",
+                               o.choices ? o.choices : "?");
     }
     return {};
 }
@@ -319,15 +355,18 @@ PolicyConfig PolicyLibrary::checked(const PolicyConfig& config, std::uint32_t us
     for (const auto& [key, value] : config.values) {
         if (const Option* o = find_option(decl, key, use)) {
             const std::string why = value_problem(*o, value);
-            if (!why.empty()) throw InputError(fmt::format("policy option {}.{} = {}: {}", name_, key, value, why));
+            if (!why.empty())
+                throw InputError(
+                    fmt::format("policy option {}.{} = {}: {}", name_, key, value, why));
             out.values[key] = value;
             continue;
         }
         std::string inner;
         const Option* f = find_forward(decl, key, use, inner);
         if (!f)
-            throw InputError(fmt::format("policy option {}.{}: unknown option ({}; see seqalloc policies --policy {})",
-                                         name_, key, known_keys(decl, use), name_));
+            throw InputError(fmt::format(
+                "policy option {}.{}: unknown option ({}; see seqalloc policies --policy {})",
+                name_, key, known_keys(decl, use), name_));
         forwarded[f].values[inner] = value;
         out.values[key] = value;
     }
@@ -339,7 +378,8 @@ PolicyConfig PolicyLibrary::checked(const PolicyConfig& config, std::uint32_t us
         try {
             (void)cached(target).checked(sub, kOptionRun);
         } catch (const InputError& e) {
-            throw InputError(fmt::format("{} (passed on by {} to its {})", e.what(), name_, f->choices));
+            throw InputError(
+                fmt::format("{} (passed on by {} to its {})", e.what(), name_, f->choices));
         }
     }
     return out;

@@ -23,7 +23,9 @@ double geometric_skip(double log1m_p, Rng& rng) noexcept {
 
 // log(1 − p) where slot() needs it; for p ≤ 0 or p ≥ 1 it is not used (and not computed,
 // so no pole or domain error is raised).
-double log1m(double p) noexcept { return p <= 0 || p >= 1 ? 0.0 : std::log1p(-p); }
+double log1m(double p) noexcept {
+    return p <= 0 || p >= 1 ? 0.0 : std::log1p(-p);
+}
 
 // slot() with log1m_p = log1m(p) supplied, so a run of slots at one p computes it once.
 SlotOutcome slot(std::uint64_t contenders, double p, double log1m_p, Rng& rng) noexcept {
@@ -48,9 +50,15 @@ AlohaCounts simulate(std::uint64_t contenders, double p, std::uint64_t slots, Rn
     const double log1m_p = log1m(p);
     for (std::uint64_t i = 0; i < slots; ++i) {
         switch (slot(contenders, p, log1m_p, rng)) {
-            case SlotOutcome::idle: ++c.idle; break;
-            case SlotOutcome::success: ++c.success; break;
-            case SlotOutcome::collision: ++c.collision; break;
+            case SlotOutcome::idle:
+                ++c.idle;
+                break;
+            case SlotOutcome::success:
+                ++c.success;
+                break;
+            case SlotOutcome::collision:
+                ++c.collision;
+                break;
         }
     }
     return c;
@@ -82,8 +90,10 @@ double ml_contenders(const std::vector<int>& idle, int slots_per_frame, int n_ma
     int lo = 1, hi = std::max(1, n_max);
     while (hi - lo > 2) {
         const int m1 = lo + (hi - lo) / 3, m2 = hi - (hi - lo) / 3;
-        if (loglik(m1) < loglik(m2)) lo = m1 + 1;
-        else hi = m2;  // ties keep the smaller n (plateau when every slot was idle)
+        if (loglik(m1) < loglik(m2))
+            lo = m1 + 1;
+        else
+            hi = m2;  // ties keep the smaller n (plateau when every slot was idle)
     }
     int best = lo;
     for (int n = lo + 1; n <= hi; ++n)
@@ -115,7 +125,8 @@ struct BeaconListener {
     std::vector<int> idle;     // per frame: slots in which neither it nor anyone it hears beaconed
     bool heard_other = false;  // decoded some other station's beacon
 
-    explicit BeaconListener(const CommConfig& cfg) : idle(static_cast<std::size_t>(cfg.beacon_frames), 0) {}
+    explicit BeaconListener(const CommConfig& cfg)
+        : idle(static_cast<std::size_t>(cfg.beacon_frames), 0) {}
 
     // One slot of frame f: `self` = it beaconed, `others` = how many of those it hears did.
     // Half duplex: a station that beacons hears nothing.
@@ -154,7 +165,9 @@ BeaconEstimate estimate_contenders(int n, const CommConfig& cfg, Rng& rng) {
 namespace {
 using Neighbours = std::vector<std::vector<int>>;
 
-std::size_t cell(std::size_t n, int r, int s) { return static_cast<std::size_t>(r) * n + static_cast<std::size_t>(s); }
+std::size_t cell(std::size_t n, int r, int s) {
+    return static_cast<std::size_t>(r) * n + static_cast<std::size_t>(s);
+}
 
 // Beacon phase: all robots in the same slots; robot r hears its neighbours, so it counts a
 // slot idle when nobody in its closed neighbourhood beaconed. Sets every robot's n_hat and p.
@@ -183,7 +196,8 @@ void beacon_phase(const Neighbours& nb, const CommConfig& cfg, Rng& rng, AlohaEx
 
 // Data phase: each robot with a neighbour still missing its state transmits with its p; a
 // receiver hears a slot with exactly one transmitting neighbour (half duplex).
-void data_phase(const Neighbours& nb, const CommConfig& cfg, Rng& rng, Channel* channel, AlohaExchange& x) {
+void data_phase(const Neighbours& nb, const CommConfig& cfg, Rng& rng, Channel* channel,
+                AlohaExchange& x) {
     const std::size_t N = nb.size();
     const int n = static_cast<int>(N);
     const int state_bytes = cfg.header_bytes + cfg.state_bytes;
@@ -242,7 +256,8 @@ void data_phase(const Neighbours& nb, const CommConfig& cfg, Rng& rng, Channel* 
 }
 }  // namespace
 
-AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel, Tick start) {
+AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel,
+                       Tick start) {
     AlohaExchange x;
     const int n = graph.size();
     const auto N = static_cast<std::size_t>(n);
@@ -262,18 +277,21 @@ AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, 
     beacon_phase(nb, cfg, rng, x);
     data_phase(nb, cfg, rng, channel, x);
     x.counters.messages_lost = x.counters.messages - x.counters.messages_delivered;
-    x.end = start + static_cast<Tick>(x.beacon_slots + x.data_slots) * steps_to_ticks(cfg.slot_time);
+    x.end =
+        start + static_cast<Tick>(x.beacon_slots + x.data_slots) * steps_to_ticks(cfg.slot_time);
     return x;
 }
 
 }  // namespace aloha
 
-AlohaRound run_aloha_round(const ChainRequest& req, const CommGraph& graph, Channel& channel, Rng& access) {
+AlohaRound run_aloha_round(const ChainRequest& req, const CommGraph& graph, Channel& channel,
+                           Rng& access) {
     AlohaRound out;
     out.exchange = aloha::exchange(graph, channel.config(), access, &channel, req.start);
     ChainRequest after = req;
     after.start = out.exchange.end;
-    out.round = run_action_passing(after, graph, channel, out.exchange.state_known, out.exchange.neighbour);
+    out.round =
+        run_action_passing(after, graph, channel, out.exchange.state_known, out.exchange.neighbour);
     out.round.start = req.start;
     if (out.round.decide_order.empty()) out.round.end = out.exchange.end;
     out.round.counters += out.exchange.counters;

@@ -26,14 +26,16 @@ enum class SlotOutcome : std::uint8_t { idle = 0, success = 1, collision = 2 };
 
 struct AlohaCounts {
     std::uint64_t slots = 0, idle = 0, success = 0, collision = 0;
-    double throughput() const noexcept { return slots ? static_cast<double>(success) / static_cast<double>(slots) : 0.0; }
+    double throughput() const noexcept {
+        return slots ? static_cast<double>(success) / static_cast<double>(slots) : 0.0;
+    }
 };
 
 struct BeaconEstimate {
-    double n_hat = 1;          // estimated contenders, the estimating station included (≥ 1)
-    double p = 1;              // chosen transmission probability, min(1, 1/n_hat)
-    int slots = 0;             // beacon slots spent
-    std::vector<int> idle;     // idle slots seen per frame
+    double n_hat = 1;       // estimated contenders, the estimating station included (≥ 1)
+    double p = 1;           // chosen transmission probability, min(1, 1/n_hat)
+    int slots = 0;          // beacon slots spent
+    std::vector<int> idle;  // idle slots seen per frame
 };
 
 // Result of one local exchange: every robot broadcasts its state until each neighbour
@@ -41,15 +43,17 @@ struct BeaconEstimate {
 // acknowledgement: a simplification, see docs/protocols.md).
 struct AlohaExchange {
     Tick start = 0;
-    Tick end = 0;                    // every robot heard all its neighbours (or the slot cap)
+    Tick end = 0;  // every robot heard all its neighbours (or the slot cap)
     int beacon_slots = 0;
-    int data_slots = 0;              // slots until the last robot heard its last neighbour
-    bool complete = true;            // false when the slot cap stopped it
-    std::vector<double> p;           // per robot: transmission probability chosen
-    std::vector<double> n_hat;       // per robot: contender estimate (closed neighbourhood)
-    std::vector<int> heard_all_slot; // per robot: data slot (1-based) when it had every neighbour, 0 if none needed
-    std::vector<std::uint8_t> state_known;  // robots × robots: [r·n + s] r received s's state (r = s set)
-    std::vector<std::uint8_t> neighbour;    // robots × robots: s is a neighbour of r, or s = r
+    int data_slots = 0;         // slots until the last robot heard its last neighbour
+    bool complete = true;       // false when the slot cap stopped it
+    std::vector<double> p;      // per robot: transmission probability chosen
+    std::vector<double> n_hat;  // per robot: contender estimate (closed neighbourhood)
+    // Per robot: the data slot (1-based) when it had every neighbour, 0 if none was needed.
+    std::vector<int> heard_all_slot;
+    std::vector<std::uint8_t>
+        state_known;  // robots × robots: [r·n + s] r received s's state (r = s set)
+    std::vector<std::uint8_t> neighbour;  // robots × robots: s is a neighbour of r, or s = r
     RoundCounters counters;
 
     Tick latency() const noexcept { return end - start; }
@@ -57,7 +61,9 @@ struct AlohaExchange {
 
 namespace aloha {
 
-inline double theory_throughput(double G) noexcept { return G * std::exp(-G); }
+inline double theory_throughput(double G) noexcept {
+    return G * std::exp(-G);
+}
 double finite_throughput(int contenders, double p) noexcept;  // N p (1−p)^(N−1)
 
 // One slot with N independent contenders sending with probability p. Draws the index of
@@ -67,7 +73,8 @@ SlotOutcome slot(std::uint64_t contenders, double p, Rng& rng) noexcept;
 AlohaCounts simulate(std::uint64_t contenders, double p, std::uint64_t slots, Rng& rng) noexcept;
 
 // Offered load G per slot spread over `contenders` stations (p = G / contenders).
-inline AlohaCounts simulate_load(double G, std::uint64_t slots, Rng& rng, std::uint64_t contenders = 100000) noexcept {
+inline AlohaCounts simulate_load(double G, std::uint64_t slots, Rng& rng,
+                                 std::uint64_t contenders = 100000) noexcept {
     return simulate(contenders, G / static_cast<double>(contenders), slots, rng);
 }
 
@@ -85,7 +92,8 @@ double ml_contenders(const std::vector<int>& idle, int slots_per_frame, int n_ma
 // Local state exchange over the communication graph: beacon phase per closed
 // neighbourhood, then slotted ALOHA with p_i = 1/n̂_i. `channel` (may be null: no link
 // loss) filters receptions in collision-free slots. Slot length cfg.slot_time.
-AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel, Tick start);
+AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel,
+                       Tick start);
 
 }  // namespace aloha
 
@@ -96,6 +104,7 @@ struct AlohaRound {
     AlohaExchange exchange;
     ChainRound round;
 };
-AlohaRound run_aloha_round(const ChainRequest& req, const CommGraph& graph, Channel& channel, Rng& access);
+AlohaRound run_aloha_round(const ChainRequest& req, const CommGraph& graph, Channel& channel,
+                           Rng& access);
 
 }  // namespace seqalloc::comm

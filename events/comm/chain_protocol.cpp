@@ -30,7 +30,8 @@ struct Builder {
     int n;
 
     std::size_t at(int r, int s) const {
-        return static_cast<std::size_t>(r) * static_cast<std::size_t>(n) + static_cast<std::size_t>(s);
+        return static_cast<std::size_t>(r) * static_cast<std::size_t>(n) +
+               static_cast<std::size_t>(s);
     }
 
     int bytes(int states, int actions) const {
@@ -44,12 +45,16 @@ struct Builder {
         const int id = static_cast<int>(round.counters.messages++);
         const int b = bytes(states, actions);
         // Direct link (the usual case: chain neighbours) without a BFS; else fewest hops.
-        const std::vector<int> path = graph.linked(src, dst) ? std::vector<int>{src, dst} : graph.route(src, dst);
+        const std::vector<int> path =
+            graph.linked(src, dst) ? std::vector<int>{src, dst} : graph.route(src, dst);
         if (path.size() < 2) {
             // No route (the graph is split): nothing is sent; the receiver waits out the
             // retry budget, as for a hop that gave up.
-            MessageHop h{kind, id, src, dst, src, dst, t, t + channel.config().max_tries * channel.timeout_ticks(),
-                         b, 0, states, actions, false};
+            MessageHop h{
+                kind, id,  src,    dst,
+                src,  dst, t,      t + channel.config().max_tries * channel.timeout_ticks(),
+                b,    0,   states, actions,
+                false};
             round.messages.push_back(h);
             ++round.counters.messages_lost;
             done = h.deliver;
@@ -57,11 +62,13 @@ struct Builder {
         }
         for (std::size_t k = 0; k + 1 < path.size(); ++k) {
             const HopOutcome o = channel.send_hop(path[k], path[k + 1], t, b);
-            round.messages.push_back(
-                MessageHop{kind, id, src, dst, path[k], path[k + 1], o.start, o.done, b, o.tries, states, actions, o.delivered});
+            round.messages.push_back(MessageHop{kind, id, src, dst, path[k], path[k + 1], o.start,
+                                                o.done, b, o.tries, states, actions, o.delivered});
             round.counters.transmissions += static_cast<std::uint64_t>(o.tries);
-            round.counters.lost_tries += static_cast<std::uint64_t>(o.delivered ? o.tries - 1 : o.tries);
-            round.counters.bytes += static_cast<std::uint64_t>(o.tries) * static_cast<std::uint64_t>(b);
+            round.counters.lost_tries +=
+                static_cast<std::uint64_t>(o.delivered ? o.tries - 1 : o.tries);
+            round.counters.bytes +=
+                static_cast<std::uint64_t>(o.tries) * static_cast<std::uint64_t>(b);
             t = o.done;
             if (!o.delivered) {
                 ++round.counters.messages_lost;
@@ -85,7 +92,8 @@ void init_round(ChainRound& r, int n, Tick start) {
 
 // Phase 2 over `chain` (robot ids, rear to front), head ready at `t`; `know` holds what
 // every robot holds when it starts.
-void pass_actions(Builder& b, const std::vector<int>& chain, RoundKnowledge& know, Tick t, Tick decide_ticks) {
+void pass_actions(Builder& b, const std::vector<int>& chain, RoundKnowledge& know, Tick t,
+                  Tick decide_ticks) {
     ChainRound& round = b.round;
     const int n = b.n;
     for (std::size_t j = 0; j < chain.size(); ++j) {
@@ -106,11 +114,13 @@ void pass_actions(Builder& b, const std::vector<int>& chain, RoundKnowledge& kno
         const int to_rank = know.rank[static_cast<std::size_t>(to)];
         int states = 0, actions = know.decides[static_cast<std::size_t>(r)];
         for (int s = 0; s < n; ++s) {
-            if (know.state[b.at(r, s)] && know.rank[static_cast<std::size_t>(s)] < to_rank) ++states;
+            if (know.state[b.at(r, s)] && know.rank[static_cast<std::size_t>(s)] < to_rank)
+                ++states;
             if (know.action[b.at(r, s)]) ++actions;
         }
         Tick done = t;
-        if (b.send(MessageKind::action, r, to, t, states, actions, done)) know.deliver(round.messages.back());
+        if (b.send(MessageKind::action, r, to, t, states, actions, done))
+            know.deliver(round.messages.back());
         t = done;
     }
 }
@@ -124,12 +134,14 @@ std::vector<std::uint8_t> decider_mask(const ChainRequest& req, int n) {
 
 std::vector<int> ranks(const std::vector<int>& order) {
     std::vector<int> rank(order.size());
-    for (std::size_t i = 0; i < order.size(); ++i) rank[static_cast<std::size_t>(order[i])] = static_cast<int>(i);
+    for (std::size_t i = 0; i < order.size(); ++i)
+        rank[static_cast<std::size_t>(order[i])] = static_cast<int>(i);
     return rank;
 }
 
 // Each robot holds its own state and nothing else (`state_known`, when given, instead).
-RoundKnowledge start_knowledge(const ChainRequest& req, int n, const std::vector<int>& order, Matrix state_known) {
+RoundKnowledge start_knowledge(const ChainRequest& req, int n, const std::vector<int>& order,
+                               Matrix state_known) {
     RoundKnowledge k;
     k.robots = n;
     const std::size_t nn = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
@@ -183,11 +195,13 @@ ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Chan
     // Phase 1: front → rear, each forwarding every state it holds.
     Tick t = req.start;
     for (int j = n - 1; j >= 1; --j) {
-        const int from = order[static_cast<std::size_t>(j)], to = order[static_cast<std::size_t>(j - 1)];
+        const int from = order[static_cast<std::size_t>(j)],
+                  to = order[static_cast<std::size_t>(j - 1)];
         int states = 0;
         for (int s = 0; s < n; ++s) states += know.state[b.at(from, s)];
         Tick done = t;
-        if (b.send(MessageKind::state, from, to, t, states, 0, done)) know.deliver(round.messages.back());
+        if (b.send(MessageKind::state, from, to, t, states, 0, done))
+            know.deliver(round.messages.back());
         t = done;
     }
     round.aggregation_done = t;
@@ -203,7 +217,8 @@ ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Chan
 }
 
 ChainRound run_action_passing(const ChainRequest& req, const CommGraph& graph, Channel& channel,
-                              std::vector<std::uint8_t> state_known, std::vector<std::uint8_t> state_expected) {
+                              std::vector<std::uint8_t> state_known,
+                              std::vector<std::uint8_t> state_expected) {
     ChainRound round;
     const int n = static_cast<int>(req.positions.size());
     init_round(round, n, req.start);

@@ -10,7 +10,7 @@
 //   ChainRound r = run_chain_round({positions, deciders, now}, g, ch);
 //   RoundKnowledge held = r.before;                                // what robots hold at the start
 //   for (std::size_t i = 0; i < r.messages.size(); ++i)            // one delivery event per hop
-//       queue.push(r.messages[i].deliver, EventType::message_deliver, r.messages[i].hop_to, int(i));
+//       queue.push(r.messages[i].deliver, EventType::message_deliver, r.messages[i].hop_to, i);
 //   ... at a delivery: if (m.hop_to == m.dst) held.deliver(m);      // relays do not read
 //   ... at r.decide_at[d]: d decides on held.knows_state(d, s), held.knows_action(d, s)
 //   (the round's own record, r.knows_state(d, s), says the same: it was built by the same rule)
@@ -47,26 +47,26 @@ enum class MessageKind : std::uint8_t { state = 0, action = 1 };
 // One hop of one message. A multi-hop message is several records with the same `message`.
 struct MessageHop {
     MessageKind kind = MessageKind::state;
-    int message = 0;        // index of the logical message in the round
-    int src = 0, dst = 0;   // logical endpoints (robot ids)
+    int message = 0;       // index of the logical message in the round
+    int src = 0, dst = 0;  // logical endpoints (robot ids)
     int hop_from = 0, hop_to = 0;
-    Tick send = 0;          // first try on this hop
-    Tick deliver = 0;       // delivery tick; the give-up tick when !delivered
-    int bytes = 0;          // of one transmission
+    Tick send = 0;     // first try on this hop
+    Tick deliver = 0;  // delivery tick; the give-up tick when !delivered
+    int bytes = 0;     // of one transmission
     int tries = 0;
-    int states = 0;         // states carried
-    int actions = 0;        // actions carried
+    int states = 0;   // states carried
+    int actions = 0;  // actions carried
     bool delivered = false;
 };
 
 struct RoundCounters {
-    std::uint64_t messages = 0;            // logical messages
+    std::uint64_t messages = 0;  // logical messages
     std::uint64_t messages_delivered = 0;
-    std::uint64_t messages_lost = 0;       // a hop gave up, or no route
-    std::uint64_t transmissions = 0;       // every try on every hop (plus ALOHA slots sent)
-    std::uint64_t lost_tries = 0;          // tries lost on the link (chain) / receptions lost (ALOHA)
-    std::uint64_t collisions = 0;          // ALOHA: receptions destroyed by a collision
-    std::uint64_t bytes = 0;               // every try counted
+    std::uint64_t messages_lost = 0;  // a hop gave up, or no route
+    std::uint64_t transmissions = 0;  // every try on every hop (plus ALOHA slots sent)
+    std::uint64_t lost_tries = 0;     // tries lost on the link (chain) / receptions lost (ALOHA)
+    std::uint64_t collisions = 0;     // ALOHA: receptions destroyed by a collision
+    std::uint64_t bytes = 0;          // every try counted
 
     RoundCounters& operator+=(const RoundCounters& o) noexcept {
         messages += o.messages;
@@ -85,9 +85,9 @@ struct RoundCounters {
 // round builder and the kernel's delivery events apply this one rule.
 struct RoundKnowledge {
     int robots = 0;
-    std::vector<std::uint8_t> state;    // robots × robots: [r·n + s] r holds s's fresh state
-    std::vector<std::uint8_t> action;   // robots × robots: [r·n + s] r holds s's action of the round
-    std::vector<int> rank;              // per robot id: place in the rear-to-front order
+    std::vector<std::uint8_t> state;  // robots × robots: [r·n + s] r holds s's fresh state
+    std::vector<std::uint8_t> action;  // robots × robots: [r·n + s] r holds s's action of the round
+    std::vector<int> rank;             // per robot id: place in the rear-to-front order
     std::vector<std::uint8_t> decides;  // per robot id: decides this round
 
     bool knows_state(int r, int s) const noexcept { return state[idx(r, s)] != 0; }
@@ -99,24 +99,29 @@ struct RoundKnowledge {
     void deliver(const MessageHop& m) noexcept;
 
     std::size_t idx(int r, int s) const noexcept {
-        return static_cast<std::size_t>(r) * static_cast<std::size_t>(robots) + static_cast<std::size_t>(s);
+        return static_cast<std::size_t>(r) * static_cast<std::size_t>(robots) +
+               static_cast<std::size_t>(s);
     }
 };
 
 struct ChainRound {
     int robots = 0;
     Tick start = 0;
-    Tick aggregation_done = 0;  // the rear robot holds its view of the state (-> action phase starts)
-    Tick end = 0;               // the last decider has decided
-    std::vector<MessageHop> messages;   // in the order they were sent
-    std::vector<Tick> decide_at;        // per robot id; -1 for robots that do not decide
-    std::vector<int> decide_order;      // deciders, rear to front
-    std::vector<std::uint8_t> state_known;   // robots × robots: [r·n + s] r had s's fresh state when deciding
-    std::vector<std::uint8_t> action_known;  // robots × robots: [r·n + s] r had s's action of this round
+    Tick aggregation_done =
+        0;         // the rear robot holds its view of the state (-> action phase starts)
+    Tick end = 0;  // the last decider has decided
+    std::vector<MessageHop> messages;  // in the order they were sent
+    std::vector<Tick> decide_at;       // per robot id; -1 for robots that do not decide
+    std::vector<int> decide_order;     // deciders, rear to front
+    std::vector<std::uint8_t>
+        state_known;  // robots × robots: [r·n + s] r had s's fresh state when deciding
+    std::vector<std::uint8_t>
+        action_known;  // robots × robots: [r·n + s] r had s's action of this round
     // robots × robots: the states r should have had (everyone in chain mode, its
     // neighbourhood in ALOHA mode); a decision missing one of them is stale.
     std::vector<std::uint8_t> state_expected;
-    RoundKnowledge before;  // what each robot holds before the first message (ALOHA: after the exchange)
+    RoundKnowledge
+        before;  // what each robot holds before the first message (ALOHA: after the exchange)
     RoundCounters counters;
 
     Tick latency() const noexcept { return end - start; }
@@ -129,7 +134,8 @@ struct ChainRound {
 
 private:
     std::size_t idx(int r, int s) const noexcept {
-        return static_cast<std::size_t>(r) * static_cast<std::size_t>(robots) + static_cast<std::size_t>(s);
+        return static_cast<std::size_t>(r) * static_cast<std::size_t>(robots) +
+               static_cast<std::size_t>(s);
     }
 };
 
@@ -137,7 +143,7 @@ struct ChainRequest {
     std::span<const int> positions;  // per robot id, segments (CommGraph was built from these)
     std::span<const int> deciders;   // robot ids deciding this round, any order; empty = all
     Tick start = 0;
-    Tick decide_ticks = 0;           // computing time of one decision (0: the policy is instant)
+    Tick decide_ticks = 0;  // computing time of one decision (0: the policy is instant)
 };
 
 // Phases 1 and 2 above.
@@ -148,6 +154,7 @@ ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Chan
 // The chain starts at the rear-most decider. `state_expected` as in ChainRound (empty =
 // every state expected).
 ChainRound run_action_passing(const ChainRequest& req, const CommGraph& graph, Channel& channel,
-                              std::vector<std::uint8_t> state_known, std::vector<std::uint8_t> state_expected = {});
+                              std::vector<std::uint8_t> state_known,
+                              std::vector<std::uint8_t> state_expected = {});
 
 }  // namespace seqalloc::comm

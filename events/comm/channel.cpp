@@ -8,15 +8,17 @@
 
 namespace seqalloc::comm {
 
-GilbertParams GilbertParams::from(double loss_rate, double burst_length, double bad_loss, double good_loss) {
+GilbertParams GilbertParams::from(double loss_rate, double burst_length, double bad_loss,
+                                  double good_loss) {
     GilbertParams g;
     g.loss_bad = bad_loss;
     g.loss_good = good_loss;
     const double span = bad_loss - good_loss;
     g.stationary_bad = span > 0 ? std::clamp((loss_rate - good_loss) / span, 0.0, 1.0) : 0.0;
     g.p_bad_to_good = 1.0 / std::max(1.0, burst_length);
-    g.p_good_to_bad =
-        g.stationary_bad < 1.0 ? g.p_bad_to_good * g.stationary_bad / (1.0 - g.stationary_bad) : 1.0;
+    g.p_good_to_bad = g.stationary_bad < 1.0
+                          ? g.p_bad_to_good * g.stationary_bad / (1.0 - g.stationary_bad)
+                          : 1.0;
     return g;
 }
 
@@ -42,7 +44,8 @@ bool LinkLoss::lost(LossModel model, double loss_rate, const GilbertParams& ge, 
 }
 
 Channel::Channel(const CommConfig& cfg, int robots, std::uint64_t seed, std::uint64_t run)
-    : Channel(cfg, robots, stream(seed, run, Purpose::message_delay), stream(seed, run, Purpose::link_loss)) {}
+    : Channel(cfg, robots, stream(seed, run, Purpose::message_delay),
+              stream(seed, run, Purpose::link_loss)) {}
 
 Channel::Channel(const CommConfig& cfg, int robots, Rng delay_rng, Rng loss_rng)
     : cfg_(cfg),
@@ -65,9 +68,14 @@ Tick Channel::sample_delay() noexcept {
     if (mean <= 0) return 0;  // no draw: zero delay consumes no random numbers
     double steps = mean;
     switch (cfg_.delay_dist) {
-        case DelayDist::constant: break;
-        case DelayDist::exponential: steps = delay_rng_.exponential(mean); break;
-        case DelayDist::uniform: steps = 2.0 * mean * delay_rng_.uniform(); break;
+        case DelayDist::constant:
+            break;
+        case DelayDist::exponential:
+            steps = delay_rng_.exponential(mean);
+            break;
+        case DelayDist::uniform:
+            steps = 2.0 * mean * delay_rng_.uniform();
+            break;
     }
     return steps_to_ticks(steps);
 }

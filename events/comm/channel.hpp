@@ -38,8 +38,11 @@ struct GilbertParams {
     double loss_bad = 1.0;
     double stationary_bad = 0.0;
 
-    static GilbertParams from(double loss_rate, double burst_length, double bad_loss, double good_loss);
-    double mean_loss() const noexcept { return stationary_bad * loss_bad + (1 - stationary_bad) * loss_good; }
+    static GilbertParams from(double loss_rate, double burst_length, double bad_loss,
+                              double good_loss);
+    double mean_loss() const noexcept {
+        return stationary_bad * loss_bad + (1 - stationary_bad) * loss_good;
+    }
 };
 
 // Loss process of one link. State is one byte; the first use draws it from the stationary
@@ -54,9 +57,9 @@ private:
 };
 
 struct HopOutcome {
-    Tick start = 0;       // first try
-    Tick done = 0;        // delivery tick if delivered, else the give-up tick
-    int tries = 0;        // transmissions made (1..max_tries)
+    Tick start = 0;  // first try
+    Tick done = 0;   // delivery tick if delivered, else the give-up tick
+    int tries = 0;   // transmissions made (1..max_tries)
     bool delivered = false;
 };
 
@@ -64,8 +67,8 @@ struct ChannelStats {
     std::uint64_t transmissions = 0;  // every try
     std::uint64_t lost_tries = 0;     // tries lost on the link
     std::uint64_t hops_delivered = 0;
-    std::uint64_t hops_lost = 0;      // hops that gave up after max_tries
-    std::uint64_t bytes = 0;          // bytes on air, every try counted
+    std::uint64_t hops_lost = 0;  // hops that gave up after max_tries
+    std::uint64_t bytes = 0;      // bytes on air, every try counted
 };
 
 class Channel {

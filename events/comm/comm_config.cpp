@@ -20,9 +20,15 @@ const char* name_of(E value, const char* const (&names)[N]) noexcept {
     return i < N ? names[i] : "?";
 }
 
-const char* to_string(CommMode m) noexcept { return name_of(m, kModeNames); }
-const char* to_string(LossModel m) noexcept { return name_of(m, kLossNames); }
-const char* to_string(DelayDist d) noexcept { return name_of(d, kDelayNames); }
+const char* to_string(CommMode m) noexcept {
+    return name_of(m, kModeNames);
+}
+const char* to_string(LossModel m) noexcept {
+    return name_of(m, kLossNames);
+}
+const char* to_string(DelayDist d) noexcept {
+    return name_of(d, kDelayNames);
+}
 
 Tick steps_to_ticks(double steps) noexcept {
     return static_cast<Tick>(std::llround(steps * static_cast<double>(kTicksPerStep)));
@@ -30,13 +36,21 @@ Tick steps_to_ticks(double steps) noexcept {
 
 constexpr CommMode kModes[] = {CommMode::ideal, CommMode::chain, CommMode::aloha};
 constexpr LossModel kLossModels[] = {LossModel::none, LossModel::bernoulli, LossModel::gilbert};
-constexpr DelayDist kDelayDists[] = {DelayDist::constant, DelayDist::exponential, DelayDist::uniform};
-static_assert(std::size(kModes) == std::size(kModeNames) && std::size(kLossModels) == std::size(kLossNames) &&
+constexpr DelayDist kDelayDists[] = {DelayDist::constant, DelayDist::exponential,
+                                     DelayDist::uniform};
+static_assert(std::size(kModes) == std::size(kModeNames) &&
+              std::size(kLossModels) == std::size(kLossNames) &&
               std::size(kDelayDists) == std::size(kDelayNames));
 // Found by keys::choice next to the enums: the names a choice key accepts.
-constexpr std::span<const CommMode> all_values(CommMode) noexcept { return kModes; }
-constexpr std::span<const LossModel> all_values(LossModel) noexcept { return kLossModels; }
-constexpr std::span<const DelayDist> all_values(DelayDist) noexcept { return kDelayDists; }
+constexpr std::span<const CommMode> all_values(CommMode) noexcept {
+    return kModes;
+}
+constexpr std::span<const LossModel> all_values(LossModel) noexcept {
+    return kLossModels;
+}
+constexpr std::span<const DelayDist> all_values(DelayDist) noexcept {
+    return kDelayDists;
+}
 
 namespace {
 
@@ -51,24 +65,38 @@ constexpr double kMaxSteps = 1e6;
 constexpr keys::Key<C> kKeys[] = {
     keys::choice<&C::mode>("comm", "how decision information travels"),
     keys::choice<&C::loss_model>("loss_model", "per-transmission link loss"),
-    keys::real<&C::loss_rate>("loss_rate", 0, 1, "", "mean loss probability per transmission", Open::upper),
-    keys::real<&C::burst_length>("burst_length", 1, kMaxSteps, "transmissions", "gilbert: mean bad-state sojourn"),
-    keys::real<&C::bad_loss>("gilbert_bad_loss", 0, 1, "", "gilbert: loss probability in the bad state"),
-    keys::real<&C::good_loss>("gilbert_good_loss", 0, 1, "",
-                              "gilbert: loss probability in the good state, below gilbert_bad_loss"),
+    keys::real<&C::loss_rate>("loss_rate", 0, 1, "", "mean loss probability per transmission",
+                              Open::upper),
+    keys::real<&C::burst_length>("burst_length", 1, kMaxSteps, "transmissions",
+                                 "gilbert: mean bad-state sojourn"),
+    keys::real<&C::bad_loss>("gilbert_bad_loss", 0, 1, "",
+                             "gilbert: loss probability in the bad state"),
+    keys::real<&C::good_loss>(
+        "gilbert_good_loss", 0, 1, "",
+        "gilbert: loss probability in the good state, below gilbert_bad_loss"),
     keys::real<&C::hop_delay>("hop_delay", 0, kMaxSteps, "time steps", "mean per-hop delay"),
-    keys::choice<&C::delay_dist>("delay_dist", "per-hop delay distribution (uniform: on [0, 2 hop_delay])"),
-    keys::real<&C::bitrate>("bitrate", 0, 1e12, "bit/s", "for size-dependent airtime; 0 = no airtime, else >= 1"),
-    keys::real<&C::step_seconds>("step_seconds", 1e-3, kMaxSteps, "s", "seconds per time step, converts airtime to steps"),
-    keys::integer<&C::max_tries>("max_tries", 1, 1000, "", "transmissions per hop before giving up"),
-    keys::real<&C::timeout>("timeout", 0, kMaxSteps, "time steps", "time between retransmissions on a hop", Open::lower),
-    keys::integer<&C::header_bytes>("header_bytes", 0, 4096, "bytes", "per message header (and per beacon)"),
-    keys::integer<&C::state_bytes>("state_bytes", 0, 4096, "bytes", "one robot's local state (position, task status)"),
+    keys::choice<&C::delay_dist>("delay_dist",
+                                 "per-hop delay distribution (uniform: on [0, 2 hop_delay])"),
+    keys::real<&C::bitrate>("bitrate", 0, 1e12, "bit/s",
+                            "for size-dependent airtime; 0 = no airtime, else >= 1"),
+    keys::real<&C::step_seconds>("step_seconds", 1e-3, kMaxSteps, "s",
+                                 "seconds per time step, converts airtime to steps"),
+    keys::integer<&C::max_tries>("max_tries", 1, 1000, "",
+                                 "transmissions per hop before giving up"),
+    keys::real<&C::timeout>("timeout", 0, kMaxSteps, "time steps",
+                            "time between retransmissions on a hop", Open::lower),
+    keys::integer<&C::header_bytes>("header_bytes", 0, 4096, "bytes",
+                                    "per message header (and per beacon)"),
+    keys::integer<&C::state_bytes>("state_bytes", 0, 4096, "bytes",
+                                   "one robot's local state (position, task status)"),
     keys::integer<&C::action_bytes>("action_bytes", 0, 4096, "bytes", "one action (eta1, eta2)"),
-    keys::real<&C::slot_time>("slot_time", 0, kMaxSteps, "time steps", "aloha: time per slot; 0 = slots cost no time"),
-    keys::integer<&C::beacon_frames>("beacon_frames", 1, 30, "", "aloha: beacon frames to estimate contenders"),
+    keys::real<&C::slot_time>("slot_time", 0, kMaxSteps, "time steps",
+                              "aloha: time per slot; 0 = slots cost no time"),
+    keys::integer<&C::beacon_frames>("beacon_frames", 1, 30, "",
+                                     "aloha: beacon frames to estimate contenders"),
     keys::integer<&C::beacon_slots>("beacon_slots", 1, 4096, "", "aloha: slots per beacon frame"),
-    keys::integer<&C::max_slots>("aloha_max_slots", 1, 10'000'000, "", "aloha: cap on data slots of one exchange"),
+    keys::integer<&C::max_slots>("aloha_max_slots", 1, 10'000'000, "",
+                                 "aloha: cap on data slots of one exchange"),
 };
 
 void check(bool ok, const char* key, double v, const char* range) {
@@ -77,7 +105,9 @@ void check(bool ok, const char* key, double v, const char* range) {
 
 }  // namespace
 
-keys::Table<CommConfig> comm_keys() noexcept { return kKeys; }
+keys::Table<CommConfig> comm_keys() noexcept {
+    return kKeys;
+}
 
 bool set_key(CommConfig& c, std::string_view key, std::string_view v) {
     const keys::Key<C>* k = keys::find(comm_keys(), key);
@@ -103,11 +133,13 @@ void validate(const CommConfig& c) {
     keys::check_all(comm_keys(), c);
     // Checks across keys, after every key is in its own range.
     check(c.good_loss < c.bad_loss, "gilbert_good_loss", c.good_loss, "in [0, gilbert_bad_loss)");
-    check(c.bitrate == 0 || c.bitrate >= 1, "bitrate", c.bitrate, "0 (no airtime) or at least 1 bit/s");
+    check(c.bitrate == 0 || c.bitrate >= 1, "bitrate", c.bitrate,
+          "0 (no airtime) or at least 1 bit/s");
     if (c.loss_model == LossModel::gilbert) {
         check(c.loss_rate >= c.good_loss && c.loss_rate < c.bad_loss, "loss_rate", c.loss_rate,
               "in [gilbert_good_loss, gilbert_bad_loss) for loss_model = gilbert");
-        const GilbertParams g = GilbertParams::from(c.loss_rate, c.burst_length, c.bad_loss, c.good_loss);
+        const GilbertParams g =
+            GilbertParams::from(c.loss_rate, c.burst_length, c.bad_loss, c.good_loss);
         // The good-state sojourn 1/q must be at least one transmission.
         check(g.p_good_to_bad <= 1.0, "burst_length", c.burst_length,
               "large enough that P(good->bad) = pi_B / (burst_length (1 - pi_B)) <= 1");

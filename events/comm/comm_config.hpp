@@ -29,30 +29,30 @@ enum class LossModel : std::uint8_t { none = 0, bernoulli = 1, gilbert = 2 };
 enum class DelayDist : std::uint8_t { constant = 0, exponential = 1, uniform = 2 };
 
 struct CommConfig {
-    CommMode mode = CommMode::ideal;        // comm: ideal = information arrives instantly
+    CommMode mode = CommMode::ideal;  // comm: ideal = information arrives instantly
     // Link loss (per transmission, i.e. per try on one hop).
     LossModel loss_model = LossModel::none;  // loss_model
     double loss_rate = 0.0;                  // loss_rate: mean loss probability, [0, 1)
-    double burst_length = 4.0;               // burst_length: gilbert, mean bad-state run (transmissions), ≥ 1
-    double bad_loss = 1.0;                   // gilbert_bad_loss: loss probability in the bad state
-    double good_loss = 0.0;                  // gilbert_good_loss: loss probability in the good state
+    double burst_length = 4.0;  // burst_length: gilbert, mean bad-state run (transmissions), ≥ 1
+    double bad_loss = 1.0;      // gilbert_bad_loss: loss probability in the bad state
+    double good_loss = 0.0;     // gilbert_good_loss: loss probability in the good state
     // Per-hop delay = random propagation/processing delay + airtime.
-    double hop_delay = 0.0;                  // hop_delay: mean, in time steps
+    double hop_delay = 0.0;                         // hop_delay: mean, in time steps
     DelayDist delay_dist = DelayDist::exponential;  // delay_dist
-    double bitrate = 0.0;                    // bitrate: bit/s; 0 = airtime not modelled
-    double step_seconds = 1.0;               // step_seconds: wall-clock length of one time step
+    double bitrate = 0.0;                           // bitrate: bit/s; 0 = airtime not modelled
+    double step_seconds = 1.0;  // step_seconds: wall-clock length of one time step
     // Retransmission (stop-and-wait on each hop).
-    int max_tries = 4;                       // max_tries: transmissions per hop before giving up
-    double timeout = 0.05;                   // timeout: time steps between tries on one hop
+    int max_tries = 4;      // max_tries: transmissions per hop before giving up
+    double timeout = 0.05;  // timeout: time steps between tries on one hop
     // Message sizes.
-    int header_bytes = 8;                    // header_bytes: per message
-    int state_bytes = 16;                    // state_bytes: one robot's local state (position, task status)
-    int action_bytes = 2;                    // action_bytes: one action (η1, η2)
+    int header_bytes = 8;  // header_bytes: per message
+    int state_bytes = 16;  // state_bytes: one robot's local state (position, task status)
+    int action_bytes = 2;  // action_bytes: one action (η1, η2)
     // Slotted ALOHA (comm = aloha).
-    double slot_time = 0.0;                  // slot_time: time steps per slot; 0 = free (ideal timing)
-    int beacon_frames = 6;                   // beacon_frames: frames of the beacon phase
-    int beacon_slots = 16;                   // beacon_slots: slots per beacon frame
-    int max_slots = 100000;                  // aloha_max_slots: cap on the data slots of one exchange
+    double slot_time = 0.0;  // slot_time: time steps per slot; 0 = free (ideal timing)
+    int beacon_frames = 6;   // beacon_frames: frames of the beacon phase
+    int beacon_slots = 16;   // beacon_slots: slots per beacon frame
+    int max_slots = 100000;  // aloha_max_slots: cap on the data slots of one exchange
 };
 
 const char* to_string(CommMode m) noexcept;

@@ -24,12 +24,15 @@ void CommGraph::rebuild(std::span<const int> positions, int reach) {
         const int u = order[a];
         for (std::size_t b = a + 1; b < n; ++b) {
             const int v = order[b];
-            if (positions_[static_cast<std::size_t>(v)] - positions_[static_cast<std::size_t>(u)] > reach) break;
+            if (positions_[static_cast<std::size_t>(v)] - positions_[static_cast<std::size_t>(u)] >
+                reach)
+                break;
             es.emplace_back(std::min(u, v), std::max(u, v));
         }
     }
     std::sort(es.begin(), es.end());
-    for (auto [u, v] : es) boost::add_edge(static_cast<std::size_t>(u), static_cast<std::size_t>(v), g_);
+    for (auto [u, v] : es)
+        boost::add_edge(static_cast<std::size_t>(u), static_cast<std::size_t>(v), g_);
 }
 
 bool CommGraph::linked(int a, int b) const noexcept {
@@ -39,13 +42,16 @@ bool CommGraph::linked(int a, int b) const noexcept {
 
 std::vector<int> CommGraph::neighbors(int v) const {
     std::vector<int> out;
-    for (auto [it, end] = boost::adjacent_vertices(static_cast<std::size_t>(v), g_); it != end; ++it)
+    for (auto [it, end] = boost::adjacent_vertices(static_cast<std::size_t>(v), g_); it != end;
+         ++it)
         out.push_back(static_cast<int>(*it));
     std::sort(out.begin(), out.end());
     return out;
 }
 
-int CommGraph::degree(int v) const noexcept { return static_cast<int>(boost::degree(static_cast<std::size_t>(v), g_)); }
+int CommGraph::degree(int v) const noexcept {
+    return static_cast<int>(boost::degree(static_cast<std::size_t>(v), g_));
+}
 
 namespace {
 
@@ -70,9 +76,9 @@ void bfs(const CommGraph::Graph& g, int from, std::vector<int>& parent, std::vec
     Recorder vis;
     vis.parent = &parent;
     vis.depth = &depth;
-    boost::breadth_first_search(
-        g, static_cast<std::size_t>(from),
-        boost::visitor(vis).color_map(boost::make_iterator_property_map(color.begin(), boost::get(boost::vertex_index, g))));
+    boost::breadth_first_search(g, static_cast<std::size_t>(from),
+                                boost::visitor(vis).color_map(boost::make_iterator_property_map(
+                                    color.begin(), boost::get(boost::vertex_index, g))));
 }
 
 }  // namespace
@@ -110,14 +116,16 @@ int CommGraph::component_count() const {
 
 std::vector<int> positions_of(std::span<const RobotView> robots, bool committed) {
     std::vector<int> x(robots.size());
-    for (const RobotView& r : robots) x[static_cast<std::size_t>(r.id)] = committed ? r.hop_target : r.position;
+    for (const RobotView& r : robots)
+        x[static_cast<std::size_t>(r.id)] = committed ? r.hop_target : r.position;
     return x;
 }
 
 std::vector<int> rear_to_front(std::span<const int> positions) {
     std::vector<int> order(positions.size());
     std::iota(order.begin(), order.end(), 0);
-    sort_rear_to_front(order, [positions](int r) { return positions[static_cast<std::size_t>(r)]; });
+    sort_rear_to_front(order,
+                       [positions](int r) { return positions[static_cast<std::size_t>(r)]; });
     return order;
 }
 

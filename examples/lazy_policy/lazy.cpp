@@ -7,11 +7,15 @@
 class Lazy final : public seqalloc::Policy {
 public:
     static constexpr seqalloc::Option kOptions[] = {
-        {.name = "prefer", .type = seqalloc::OptionType::choice, .fallback = "far", .choices = "far|near",
+        {.name = "prefer",
+         .type = seqalloc::OptionType::choice,
+         .fallback = "far",
+         .choices = "far|near",
          .help = "which free task in reach comes first after my own segment's"},
     };
 
-    explicit Lazy(const seqalloc::PolicyConfig& config) : prefer_far_(config.text("prefer") == "far") {}
+    explicit Lazy(const seqalloc::PolicyConfig& config)
+        : prefer_far_(config.text("prefer") == "far") {}
 
     void rank(const seqalloc::Observation& obs, seqalloc::ActionList& out) override {
         const int p = obs.position();
@@ -20,7 +24,8 @@ public:
         // My own segment's task stays first; the others farthest first unless prefer=near.
         const auto others = first + (out.size() > first && out[first].forward == 0 ? 1 : 0);
         if (prefer_far_) std::reverse(out.begin() + static_cast<std::ptrdiff_t>(others), out.end());
-        if (obs.last_in_reach() > p) out.push_back({obs.last_in_reach() - p, false});  // nothing free: move on
+        if (obs.last_in_reach() > p)
+            out.push_back({obs.last_in_reach() - p, false});  // nothing free: move on
     }
 
 private:

@@ -26,10 +26,10 @@ using ActionList = std::vector<Action>;
 // Why the engine refused a proposal; counted per run.
 enum class Rejection : std::uint8_t {
     none = 0,
-    out_of_range,    // η1 < 0, η1 > k, or beyond the last segment
-    task_not_free,   // η2 = 1 on a task that is done or already assigned
-    no_task_here,    // η2 = 1 at segment 0, which holds no task
-    abandons_task,   // every robot would end up past a task nobody holds: it could never be done
+    out_of_range,   // η1 < 0, η1 > k, or beyond the last segment
+    task_not_free,  // η2 = 1 on a task that is done or already assigned
+    no_task_here,   // η2 = 1 at segment 0, which holds no task
+    abandons_task,  // every robot would end up past a task nobody holds: it could never be done
 };
 
 }  // namespace seqalloc

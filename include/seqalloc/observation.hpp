@@ -7,7 +7,7 @@
 //
 //   for (int s : obs.free_tasks_within_reach())        // nearest first, my own segment included
 //       out.push_back({s - obs.position(), true});
-//   if (!obs.move_would_pause(2)) ...                   // would a move of 2 keep the chain (§IV-C)?
+//   if (!obs.move_would_pause(2)) ...  // would a move of 2 keep the chain (§IV-C)?
 #pragma once
 #include <span>
 
@@ -35,8 +35,8 @@ struct RobotView {
 
 struct TaskView {
     TaskStatus status = TaskStatus::free;
-    int holder = -1;            // robot that holds or did the task, -1 when free
-    float done_load = 0.0f;     // the realised load, known only once done (0 before)
+    int holder = -1;         // robot that holds or did the task, -1 when free
+    float done_load = 0.0f;  // the realised load, known only once done (0 before)
 };
 
 struct Observation;
@@ -60,7 +60,8 @@ public:
         const Observation* o_;
         int s_, to_;
     };
-    FreeTasks(const Observation* o, int from, int to) noexcept : o_(o), from_(from), to_(to < from ? from - 1 : to) {}
+    FreeTasks(const Observation* o, int from, int to) noexcept
+        : o_(o), from_(from), to_(to < from ? from - 1 : to) {}
     iterator begin() const noexcept { return {o_, from_, to_}; }
     iterator end() const noexcept { return {o_, to_ + 1, to_}; }
 
@@ -108,7 +109,8 @@ struct Observation {
     int gap_behind_at(int x) const noexcept {
         int behind = -1;
         for (const RobotView& r : robots)
-            if (r.id != me().id && r.hop_target <= x - 1 && r.hop_target > behind) behind = r.hop_target;
+            if (r.id != me().id && r.hop_target <= x - 1 && r.hop_target > behind)
+                behind = r.hop_target;
         return behind < 0 ? -1 : x - behind;
     }
     // The gap a move of `forward` segments would open behind me at its end.

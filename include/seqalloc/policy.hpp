@@ -59,7 +59,7 @@ struct Option {
     OptionType type = OptionType::text;
     const char* fallback = nullptr;  // the default as text; nullptr: unset unless given
     double lo = 0, hi = 0;           // range of integer and real options
-    const char* choices = nullptr;   // choice: "a|b|c"; forward: the option naming the target policy
+    const char* choices = nullptr;  // choice: "a|b|c"; forward: the option naming the target policy
     const char* help = "";
     std::uint32_t flags = kOptionRun;
 };
@@ -101,7 +101,8 @@ public:
 private:
     const std::string& at(const std::string& key) const {
         auto it = values.find(key);
-        if (it == values.end()) throw std::invalid_argument("policy option " + key + " is not set (declare a default)");
+        if (it == values.end())
+            throw std::invalid_argument("policy option " + key + " is not set (declare a default)");
         return it->second;
     }
     static double parse_double(const std::string& key, const std::string& text) {
@@ -113,7 +114,8 @@ private:
             used = 0;
         }
         if (used != text.size() || text.empty())
-            throw std::invalid_argument("policy option " + key + " = '" + text + "' is not a number");
+            throw std::invalid_argument("policy option " + key + " = '" + text +
+                                        "' is not a number");
         return v;
     }
 };
@@ -121,7 +123,8 @@ private:
 // Adds the declared default of every option used by `use` that `config` does not set: the
 // host does this before it creates a policy or calls a trainer; a trainer entry called
 // directly (tests) may do it again, it changes nothing the second time.
-inline void fill_defaults(std::span<const Option> declared, PolicyConfig& config, std::uint32_t use) {
+inline void fill_defaults(std::span<const Option> declared, PolicyConfig& config,
+                          std::uint32_t use) {
     for (const Option& o : declared)
         if ((o.flags & use) && o.type != OptionType::forward && o.fallback && !config.has(o.name))
             config.values[o.name] = o.fallback;
@@ -169,7 +172,7 @@ using PolicyPtr = std::unique_ptr<Policy, PolicyDeleter>;
 extern "C" {
 
 #define SEQALLOC_POLICY_API_VERSION 1u
-#define SEQALLOC_POLICY_ENTRY "seqalloc_policy_entry_v1"
+#define SEQALLOC_POLICY_ENTRY       "seqalloc_policy_entry_v1"
 
 struct seqalloc_trainer_v1;  // optional training entry (seqalloc/trainer.hpp)
 
@@ -179,7 +182,8 @@ typedef struct seqalloc_policy_plugin_v1 {
     const char* name;
     const char* version;
     // Returns nullptr and writes a one-line reason into err on failure; never throws.
-    seqalloc::Policy* (*create)(const seqalloc::PolicyConfig* config, char* err, std::size_t err_len);
+    seqalloc::Policy* (*create)(const seqalloc::PolicyConfig* config, char* err,
+                                std::size_t err_len);
     void (*destroy)(seqalloc::Policy* policy);
     const seqalloc_trainer_v1* trainer;  // nullptr when the policy does not learn
     // Appended: the declared options (the policy class's kOptions; none declared: it accepts
@@ -216,20 +220,26 @@ constexpr const Option* options_of() noexcept {
 }
 template <class P>
 constexpr std::uint32_t option_count_of() noexcept {
-    if constexpr (requires { P::kOptions; }) return static_cast<std::uint32_t>(std::size(P::kOptions));
+    if constexpr (requires { P::kOptions; })
+        return static_cast<std::uint32_t>(std::size(P::kOptions));
     return 0;
 }
 }  // namespace seqalloc::detail
 
-#define SEQALLOC_POLICY_PLUGIN_WITH_TRAINER(Class, Name, Version, TrainerPtr)                      \
-    extern "C" __attribute__((visibility("default"))) const seqalloc_policy_plugin_v1*               \
-    seqalloc_policy_entry_v1(void) {                                                                \
-        static const seqalloc_policy_plugin_v1 plugin = {                                           \
-            SEQALLOC_POLICY_API_VERSION, sizeof(seqalloc_policy_plugin_v1), Name, Version,          \
-            &seqalloc::detail::create_policy<Class>, &seqalloc::detail::destroy_policy<Class>,      \
-            TrainerPtr, seqalloc::detail::options_of<Class>(),                                     \
-            seqalloc::detail::option_count_of<Class>()};                                            \
-        return &plugin;                                                                             \
+#define SEQALLOC_POLICY_PLUGIN_WITH_TRAINER(Class, Name, Version, TrainerPtr)          \
+    extern "C" __attribute__((visibility("default"))) const seqalloc_policy_plugin_v1* \
+    seqalloc_policy_entry_v1(void) {                                                   \
+        static const seqalloc_policy_plugin_v1 plugin = {                              \
+            SEQALLOC_POLICY_API_VERSION,                                               \
+            sizeof(seqalloc_policy_plugin_v1),                                         \
+            Name,                                                                      \
+            Version,                                                                   \
+            &seqalloc::detail::create_policy<Class>,                                   \
+            &seqalloc::detail::destroy_policy<Class>,                                  \
+            TrainerPtr,                                                                \
+            seqalloc::detail::options_of<Class>(),                                     \
+            seqalloc::detail::option_count_of<Class>()};                               \
+        return &plugin;                                                                \
     }
 
 #define SEQALLOC_POLICY_PLUGIN(Class, Name, Version) \

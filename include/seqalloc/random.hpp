@@ -31,7 +31,8 @@ public:
     constexpr explicit Rng(std::uint64_t seed = 0) noexcept { reseed(seed); }
 
     // Raw state, for known-value tests against the reference implementation.
-    static constexpr Rng from_state(std::uint64_t a, std::uint64_t b, std::uint64_t c, std::uint64_t d) noexcept {
+    static constexpr Rng from_state(std::uint64_t a, std::uint64_t b, std::uint64_t c,
+                                    std::uint64_t d) noexcept {
         Rng r;
         r.s_[0] = a;
         r.s_[1] = b;
@@ -59,7 +60,9 @@ public:
     }
 
     // Uniform on [0, 1) with 53 random bits.
-    constexpr double uniform() noexcept { return static_cast<double>(next_u64() >> 11) * 0x1.0p-53; }
+    constexpr double uniform() noexcept {
+        return static_cast<double>(next_u64() >> 11) * 0x1.0p-53;
+    }
 
     // Uniform integer in [0, n) by Lemire's multiply-shift with rejection (unbiased).
     std::uint64_t below(std::uint64_t n) noexcept {
@@ -103,7 +106,9 @@ public:
     double exponential(double mean) noexcept { return -mean * std::log1p(-uniform()); }
 
 private:
-    static constexpr std::uint64_t rotl(std::uint64_t x, int k) noexcept { return (x << k) | (x >> (64 - k)); }
+    static constexpr std::uint64_t rotl(std::uint64_t x, int k) noexcept {
+        return (x << k) | (x >> (64 - k));
+    }
     std::uint64_t s_[4]{};
     double spare_ = 0.0;
     bool has_spare_ = false;

@@ -49,9 +49,9 @@ struct Transition {
     double reward_disc = 0;                // sum_j gamma^j r_{t+j}
     double duration = 0;                   // tau, time steps from decision to next decision
     bool terminal = false;
-    std::uint64_t run = 0;                 // run number (>= kTrainingRunBase)
+    std::uint64_t run = 0;  // run number (>= kTrainingRunBase)
     int robot = 0;
-    double time = 0;                       // decision time, steps
+    double time = 0;  // decision time, steps
 };
 
 struct CollectStats {
@@ -74,8 +74,8 @@ public:
     // Runs fresh training runs with `behaviour` until at least `tuples` transitions are
     // appended to `out` (whole runs: the last run's tuples are all kept). Run numbers
     // continue across calls. The host also records every transition it hands out.
-    virtual CollectStats collect(Policy& behaviour, const StateEncoder& encoder, std::size_t tuples, double gamma,
-                                 std::vector<Transition>& out) = 0;
+    virtual CollectStats collect(Policy& behaviour, const StateEncoder& encoder, std::size_t tuples,
+                                 double gamma, std::vector<Transition>& out) = 0;
     // Mean completion time of `behaviour` on `runs` fresh training runs (model selection;
     // these are training-stream runs, never evaluation runs). Records nothing.
     virtual CollectStats evaluate(Policy& behaviour, int runs) = 0;
@@ -96,7 +96,7 @@ typedef struct seqalloc_trainer_v1 {
     std::uint32_t struct_size;  // sizeof(seqalloc_trainer_v1)
     // Trains and writes the model to out_path. Returns 0, or nonzero with a one-line
     // reason in err (2: bad input or options, 1: internal failure). Never throws.
-    int (*train)(seqalloc::TrainerHost* host, const seqalloc::PolicyConfig* config, const char* out_path,
-                 char* err, std::size_t err_len);
+    int (*train)(seqalloc::TrainerHost* host, const seqalloc::PolicyConfig* config,
+                 const char* out_path, char* err, std::size_t err_len);
 } seqalloc_trainer_v1;
 }

@@ -11,20 +11,22 @@ namespace seqalloc {
 using Tick = std::int64_t;
 inline constexpr Tick kTicksPerStep = 1000;
 
-constexpr double to_steps(Tick t) noexcept { return static_cast<double>(t) / static_cast<double>(kTicksPerStep); }
+constexpr double to_steps(Tick t) noexcept {
+    return static_cast<double>(t) / static_cast<double>(kTicksPerStep);
+}
 
 // What a policy can know about the scenario: the priors, never the realised loads (§II).
 struct ScenarioInfo {
-    int segments = 300;       // n_s
-    int reach = 4;            // k = l_wc / l_seg, eq. (4): segments a robot may move per action
-    int move_steps = 1;       // n_l: time steps to move one segment
-    int robots = 5;           // n_r
-    int high_every = 5;       // l_sens: segment i is high-load when i % l_sens == 0
-    double mu_low = 2.0;      // μ_l
-    double mu_high = 25.0;    // μ_h
-    double mu_leak = 50.0;    // μ_lek
-    double p_leak = 0.005;    // p_lek
-    double alpha = 0.2;       // σ_i = α μ_i
+    int segments = 300;     // n_s
+    int reach = 4;          // k = l_wc / l_seg, eq. (4): segments a robot may move per action
+    int move_steps = 1;     // n_l: time steps to move one segment
+    int robots = 5;         // n_r
+    int high_every = 5;     // l_sens: segment i is high-load when i % l_sens == 0
+    double mu_low = 2.0;    // μ_l
+    double mu_high = 25.0;  // μ_h
+    double mu_leak = 50.0;  // μ_lek
+    double p_leak = 0.005;  // p_lek
+    double alpha = 0.2;     // σ_i = α μ_i
 
     bool is_high(int segment) const noexcept { return high_every > 0 && segment % high_every == 0; }
     double base_mean(int segment) const noexcept { return is_high(segment) ? mu_high : mu_low; }

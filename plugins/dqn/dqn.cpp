@@ -30,40 +30,119 @@ constexpr std::uint32_t kTrain = kOptionTrain;
 // Options of the policy (seqalloc run) and of its trainer (seqalloc train; docs/dqn.md).
 // Defaults that depend on the preset are left unset here and chosen in config_from.
 constexpr Option kDqnOptions[] = {
-    {.name = "model", .type = OptionType::path, .help = "the trained model file (required; --model FILE)"},
-    {.name = "epsilon", .type = OptionType::real, .fallback = "0", .lo = 0, .hi = 1,
+    {.name = "model",
+     .type = OptionType::path,
+     .help = "the trained model file (required; --model FILE)"},
+    {.name = "epsilon",
+     .type = OptionType::real,
+     .fallback = "0",
+     .lo = 0,
+     .hi = 1,
      .help = "probability of a uniformly random action order (exploration)"},
-    {.name = "preset", .type = OptionType::choice, .fallback = "paper", .choices = "paper|iterated",
-     .help = "paper: greedy tuples, offline training (§IV-D); iterated: then epsilon-greedy rounds", .flags = kTrain},
-    {.name = "experiences", .type = OptionType::integer, .fallback = "10000", .lo = 1, .hi = 1e8,
-     .help = "greedy tuples collected first (§IV-D: 10,000)", .flags = kTrain},
-    {.name = "updates", .type = OptionType::integer, .lo = 0, .hi = 1e9,
-     .help = "minibatch updates in all (default 20000; iterated: 40000)", .flags = kTrain},
-    {.name = "batch", .type = OptionType::integer, .fallback = "64", .lo = 1, .hi = 65536, .help = "minibatch size",
+    {.name = "preset",
+     .type = OptionType::choice,
+     .fallback = "paper",
+     .choices = "paper|iterated",
+     .help = "paper: greedy tuples, offline training (§IV-D); iterated: then epsilon-greedy rounds",
      .flags = kTrain},
-    {.name = "target_every", .type = OptionType::integer, .fallback = "10", .lo = 1, .hi = 1e9,
-     .help = "updates between target network copies (§IV-D)", .flags = kTrain},
-    {.name = "rounds", .type = OptionType::integer, .lo = 0, .hi = 1000,
-     .help = "epsilon-greedy collection rounds (default 0; iterated: 6)", .flags = kTrain},
-    {.name = "round_tuples", .type = OptionType::integer, .fallback = "10000", .lo = 1, .hi = 1e8,
-     .help = "tuples collected per round", .flags = kTrain},
-    {.name = "buffer", .type = OptionType::integer, .fallback = "1000000", .lo = 1, .hi = 1e9,
-     .help = "replay capacity (oldest tuples dropped first)", .flags = kTrain},
-    {.name = "eval_runs", .type = OptionType::integer, .lo = 0, .hi = 100000,
-     .help = "keep the best network by mean completion on this many runs (default 0; iterated: 10)", .flags = kTrain},
-    {.name = "gamma", .type = OptionType::real, .fallback = "0.25", .lo = 0, .hi = 1, .help = "discount (§IV-D)",
+    {.name = "experiences",
+     .type = OptionType::integer,
+     .fallback = "10000",
+     .lo = 1,
+     .hi = 1e8,
+     .help = "greedy tuples collected first (§IV-D: 10,000)",
+     .flags = kTrain},
+    {.name = "updates",
+     .type = OptionType::integer,
+     .lo = 0,
+     .hi = 1e9,
+     .help = "minibatch updates in all (default 20000; iterated: 40000)",
+     .flags = kTrain},
+    {.name = "batch",
+     .type = OptionType::integer,
+     .fallback = "64",
+     .lo = 1,
+     .hi = 65536,
+     .help = "minibatch size",
+     .flags = kTrain},
+    {.name = "target_every",
+     .type = OptionType::integer,
+     .fallback = "10",
+     .lo = 1,
+     .hi = 1e9,
+     .help = "updates between target network copies (§IV-D)",
+     .flags = kTrain},
+    {.name = "rounds",
+     .type = OptionType::integer,
+     .lo = 0,
+     .hi = 1000,
+     .help = "epsilon-greedy collection rounds (default 0; iterated: 6)",
+     .flags = kTrain},
+    {.name = "round_tuples",
+     .type = OptionType::integer,
+     .fallback = "10000",
+     .lo = 1,
+     .hi = 1e8,
+     .help = "tuples collected per round",
+     .flags = kTrain},
+    {.name = "buffer",
+     .type = OptionType::integer,
+     .fallback = "1000000",
+     .lo = 1,
+     .hi = 1e9,
+     .help = "replay capacity (oldest tuples dropped first)",
+     .flags = kTrain},
+    {.name = "eval_runs",
+     .type = OptionType::integer,
+     .lo = 0,
+     .hi = 100000,
+     .help = "keep the best network by mean completion on this many runs (default 0; iterated: 10)",
+     .flags = kTrain},
+    {.name = "gamma",
+     .type = OptionType::real,
+     .fallback = "0.25",
+     .lo = 0,
+     .hi = 1,
+     .help = "discount (§IV-D)",
      .flags = kTrain | kOptionHighOpen},
-    {.name = "discount", .type = OptionType::choice, .fallback = "decision", .choices = "decision|smdp",
-     .help = "decision: y = R + gamma Q'; smdp: y = R_disc + gamma^tau Q'", .flags = kTrain},
-    {.name = "lr", .type = OptionType::real, .fallback = "0.001", .lo = 0, .hi = kInf, .help = "Adam learning rate",
+    {.name = "discount",
+     .type = OptionType::choice,
+     .fallback = "decision",
+     .choices = "decision|smdp",
+     .help = "decision: y = R + gamma Q'; smdp: y = R_disc + gamma^tau Q'",
+     .flags = kTrain},
+    {.name = "lr",
+     .type = OptionType::real,
+     .fallback = "0.001",
+     .lo = 0,
+     .hi = kInf,
+     .help = "Adam learning rate",
      .flags = kTrain | kOptionLowOpen},
-    {.name = "epsilon", .type = OptionType::real, .fallback = "0.1", .lo = 0, .hi = 1,
-     .help = "exploration of the collection rounds", .flags = kTrain},
-    {.name = "reward_scale", .type = OptionType::real, .fallback = "0.1", .lo = -kInf, .hi = kInf,
-     .help = "factor on the rewards of a minibatch", .flags = kTrain},
-    {.name = "leak", .type = OptionType::real, .fallback = "0.01", .lo = 0, .hi = 1, .help = "leaky ReLU slope",
+    {.name = "epsilon",
+     .type = OptionType::real,
+     .fallback = "0.1",
+     .lo = 0,
+     .hi = 1,
+     .help = "exploration of the collection rounds",
+     .flags = kTrain},
+    {.name = "reward_scale",
+     .type = OptionType::real,
+     .fallback = "0.1",
+     .lo = -kInf,
+     .hi = kInf,
+     .help = "factor on the rewards of a minibatch",
+     .flags = kTrain},
+    {.name = "leak",
+     .type = OptionType::real,
+     .fallback = "0.01",
+     .lo = 0,
+     .hi = 1,
+     .help = "leaky ReLU slope",
      .flags = kTrain | kOptionLowOpen | kOptionHighOpen},
-    {.name = "hidden", .type = OptionType::text, .fallback = "128,64,32,32", .help = "hidden layer sizes",
+    {.name = "hidden",
+     .type = OptionType::text,
+     .fallback = "128,64,32,32",
+     .help = "hidden layer sizes",
      .flags = kTrain},
 };
 
@@ -73,18 +152,23 @@ public:
 
     explicit DqnPolicy(const PolicyConfig& cfg) {
         if (!cfg.has("model"))
-            throw std::invalid_argument("the dqn policy needs a model: --model FILE (train one with seqalloc train --policy dqn)");
+            throw std::invalid_argument(
+                "the dqn policy needs a model: --model FILE (train one with seqalloc train "
+                "--policy dqn)");
         model_ = load_model(cfg.get("model"));
         what_ = "model " + cfg.get("model");
         epsilon_ = cfg.real("epsilon");
         setup();
     }
-    DqnPolicy(Model m, double epsilon) : model_(std::move(m)), what_("model"), epsilon_(epsilon) { setup(); }
+    DqnPolicy(Model m, double epsilon) : model_(std::move(m)), what_("model"), epsilon_(epsilon) {
+        setup();
+    }
 
     void begin_run(const RunContext& ctx) override {
         if (ctx.scenario && ctx.scenario->reach != enc_.k())
-            throw std::invalid_argument(what_ + " was trained for k = l_wc/l_seg = " + std::to_string(enc_.k()) +
-                                        ", this scenario has k = " + std::to_string(ctx.scenario->reach));
+            throw std::invalid_argument(
+                what_ + " was trained for k = l_wc/l_seg = " + std::to_string(enc_.k()) +
+                ", this scenario has k = " + std::to_string(ctx.scenario->reach));
         rng_ = ctx.rng;
     }
 
@@ -96,9 +180,11 @@ public:
         if (epsilon_ > 0 && rng_.uniform() < epsilon_) {
             // Exploration (training only): a uniformly random order.
             for (int i = n - 1; i > 0; --i)
-                std::swap(order_[static_cast<std::size_t>(i)], order_[rng_.below(static_cast<std::uint64_t>(i) + 1)]);
+                std::swap(order_[static_cast<std::size_t>(i)],
+                          order_[rng_.below(static_cast<std::uint64_t>(i) + 1)]);
         } else {
-            std::stable_sort(order_.begin(), order_.begin() + n, [&q](int a, int b) { return q(a) > q(b); });
+            std::stable_sort(order_.begin(), order_.begin() + n,
+                             [&q](int a, int b) { return q(a) > q(b); });
         }
         // End of the pipeline (docs/dqn.md): a move past the last segment stops at the last
         // segment, so "go forward" keeps its meaning where fewer than k segments remain.
@@ -137,19 +223,19 @@ private:
 // Defaults: kDqnOptions (and the preset for updates, rounds, eval_runs).
 struct TrainConfig {
     std::string preset;
-    std::size_t tuples = 0;          // greedy tuples (§IV-D: 10,000)
-    std::int64_t updates = 20000;    // minibatch updates in all
+    std::size_t tuples = 0;        // greedy tuples (§IV-D: 10,000)
+    std::int64_t updates = 20000;  // minibatch updates in all
     int batch = 0;
     double gamma = 0;
-    std::string discount;            // decision: y = R + gamma Q'; smdp: y = R_disc + gamma^tau Q'
+    std::string discount;  // decision: y = R + gamma Q'; smdp: y = R_disc + gamma^tau Q'
     double lr = 0;
     int target_every = 0;
     double reward_scale = 0;
-    std::size_t buffer = 0;          // replay capacity (oldest tuples dropped first)
-    int rounds = 0;                  // epsilon-greedy collection rounds with the current network
+    std::size_t buffer = 0;  // replay capacity (oldest tuples dropped first)
+    int rounds = 0;          // epsilon-greedy collection rounds with the current network
     std::size_t round_tuples = 0;
     double epsilon = 0;
-    int eval_runs = 0;               // >0: keep the best network by mean completion on training-eval runs
+    int eval_runs = 0;  // >0: keep the best network by mean completion on training-eval runs
     std::vector<int> hidden;
     float leak = 0;
 };
@@ -159,7 +245,8 @@ std::vector<int> parse_hidden(const std::string& s) {
     std::size_t at = 0;
     while (at <= s.size()) {
         const auto comma = s.find(',', at);
-        const std::string item = s.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+        const std::string item =
+            s.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
         const int v = std::stoi(item);
         if (v <= 0) throw std::invalid_argument("hidden: layer sizes must be positive");
         out.push_back(v);
@@ -181,7 +268,8 @@ TrainConfig config_from(const PolicyConfig& given) {
         t.rounds = 6;
         t.updates = 40000;
         t.eval_runs = 10;
-    } else if (t.preset != "paper") {  // paper: §IV-D as written, 10,000 greedy tuples, offline only
+    } else if (t.preset !=
+               "paper") {  // paper: §IV-D as written, 10,000 greedy tuples, offline only
         throw std::invalid_argument("preset '" + t.preset + "': known presets are paper, iterated");
     }
     t.tuples = static_cast<std::size_t>(c.integer("experiences"));
@@ -237,12 +325,15 @@ void fill_batch(const Replay& replay, const TrainConfig& tc, Rng& rng, Batch& b)
         }
         b.a[uj] = t.action;
         b.r[uj] = static_cast<float>(tc.reward_scale * (smdp ? t.reward_disc : t.reward));
-        b.disc[uj] = t.terminal ? 0.0f : static_cast<float>(smdp ? std::pow(tc.gamma, t.duration) : tc.gamma);
+        b.disc[uj] = t.terminal
+                         ? 0.0f
+                         : static_cast<float>(smdp ? std::pow(tc.gamma, t.duration) : tc.gamma);
     }
 }
 
 // The model file's header: what the network encodes and how it was trained (docs/dqn.md).
-std::map<std::string, std::string> model_header(const TrainConfig& tc, const ScenarioInfo& info, const PolicyConfig& cfg) {
+std::map<std::string, std::string> model_header(const TrainConfig& tc, const ScenarioInfo& info,
+                                                const PolicyConfig& cfg) {
     return {{"format", "seqalloc-dqn"},
             {"state", kStateDef},
             {"actions", kActionDef},
@@ -301,8 +392,9 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
     std::size_t tuples = 0;
     const CollectStats g = host.collect(host.baseline(), enc, tc.tuples, tc.gamma, fresh);
     tuples += fresh.size();
-    host.log("collected " + std::to_string(fresh.size()) + " greedy tuples from " + std::to_string(g.runs) +
-             " training runs (greedy mean " + std::to_string(g.mean_completion) + " steps)");
+    host.log("collected " + std::to_string(fresh.size()) + " greedy tuples from " +
+             std::to_string(g.runs) + " training runs (greedy mean " +
+             std::to_string(g.mean_completion) + " steps)");
     replay.add(std::move(fresh));
 
     Batch batch = make_batch(enc.size(), tc.batch);
@@ -317,8 +409,9 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
         DqnPolicy greedy_net(model, 0.0);
         const CollectStats e = host.evaluate(greedy_net, tc.eval_runs);
         const double score = e.runs_not_ok ? INFINITY : e.mean_completion;
-        host.log(std::string(label) + ": mean completion " + std::to_string(e.mean_completion) + " on " +
-                 std::to_string(tc.eval_runs) + " training-eval runs" + (e.runs_not_ok ? " (some runs did not finish)" : ""));
+        host.log(std::string(label) + ": mean completion " + std::to_string(e.mean_completion) +
+                 " on " + std::to_string(tc.eval_runs) + " training-eval runs" +
+                 (e.runs_not_ok ? " (some runs did not finish)" : ""));
         if (score < best) {
             best = score;
             best_theta = learner.policy().theta();
@@ -330,8 +423,9 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
             DqnPolicy behaviour(model, tc.epsilon);
             const CollectStats c = host.collect(behaviour, enc, tc.round_tuples, tc.gamma, fresh);
             tuples += fresh.size();
-            host.log("round " + std::to_string(phase) + ": collected " + std::to_string(fresh.size()) +
-                     " epsilon-greedy tuples (behaviour mean " + std::to_string(c.mean_completion) + " steps, " +
+            host.log("round " + std::to_string(phase) + ": collected " +
+                     std::to_string(fresh.size()) + " epsilon-greedy tuples (behaviour mean " +
+                     std::to_string(c.mean_completion) + " steps, " +
                      std::to_string(c.runs_not_ok) + " runs not finished)");
             replay.add(std::move(fresh));
         }
@@ -340,9 +434,11 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
             fill_batch(replay, tc, rng, batch);
             const float loss = learner.update(batch);
             loss_avg = done == 0 ? loss : 0.99 * loss_avg + 0.01 * loss;
-            if (done % 256 == 0 || done + 1 == tc.updates) host.progress(done + 1, tc.updates, loss_avg);
+            if (done % 256 == 0 || done + 1 == tc.updates)
+                host.progress(done + 1, tc.updates, loss_avg);
         }
-        selection(phase == 0 ? "offline (greedy tuples)" : ("round " + std::to_string(phase)).c_str());
+        selection(phase == 0 ? "offline (greedy tuples)"
+                             : ("round " + std::to_string(phase)).c_str());
     }
     if (best_theta.size()) learner.policy().theta() = best_theta;
     model.net = learner.policy();
@@ -373,9 +469,11 @@ int train_entry(TrainerHost* host, const PolicyConfig* config, const char* out_p
     }
 }
 
-const seqalloc_trainer_v1 kTrainer = {SEQALLOC_TRAINER_API_VERSION, sizeof(seqalloc_trainer_v1), &train_entry};
+const seqalloc_trainer_v1 kTrainer = {SEQALLOC_TRAINER_API_VERSION, sizeof(seqalloc_trainer_v1),
+                                      &train_entry};
 
 }  // namespace
 }  // namespace seqalloc::dqn
 
-SEQALLOC_POLICY_PLUGIN_WITH_TRAINER(seqalloc::dqn::DqnPolicy, "dqn", "1.0.0", &seqalloc::dqn::kTrainer)
+SEQALLOC_POLICY_PLUGIN_WITH_TRAINER(seqalloc::dqn::DqnPolicy, "dqn", "1.0.0",
+                                    &seqalloc::dqn::kTrainer)

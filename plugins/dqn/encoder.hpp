@@ -43,9 +43,12 @@ public:
         if (s > obs.segments()) return -2.0;
         if (s <= 0) return 0.0;
         switch (obs.status(s)) {
-            case TaskStatus::done: return 0.0;
-            case TaskStatus::assigned: return -obs.scenario->expected_load(s) / load_scale_;
-            case TaskStatus::free: break;
+            case TaskStatus::done:
+                return 0.0;
+            case TaskStatus::assigned:
+                return -obs.scenario->expected_load(s) / load_scale_;
+            case TaskStatus::free:
+                break;
         }
         return obs.scenario->expected_load(s) / load_scale_;
     }

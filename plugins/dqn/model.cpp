@@ -63,7 +63,9 @@ std::string layers_text(const std::vector<int>& sizes) {
     return s;
 }
 
-std::string Model::header_text() const { return header_text_of(header); }
+std::string Model::header_text() const {
+    return header_text_of(header);
+}
 
 std::string serialize(const Model& m) {
     // `layers` always describes the net (callers other than training may not set it): copy
@@ -94,8 +96,9 @@ Model deserialize(const std::string& s, const std::string& what) {
     std::size_t at = sizeof kMagic;
     const auto version = get<std::uint32_t>(s, at, what);
     if (version != kModelFormat)
-        throw std::runtime_error(what + ": model format version " + std::to_string(version) + ", this plugin reads version " +
-                                 std::to_string(kModelFormat) + "; retrain it");
+        throw std::runtime_error(what + ": model format version " + std::to_string(version) +
+                                 ", this plugin reads version " + std::to_string(kModelFormat) +
+                                 "; retrain it");
     const auto hlen = get<std::uint32_t>(s, at, what);
     if (s.size() - 8 - at < hlen) throw std::runtime_error(what + ": truncated model file");
     Model m;
@@ -104,15 +107,18 @@ Model deserialize(const std::string& s, const std::string& what) {
     std::string line;
     while (std::getline(hs, line)) {
         const auto eq = line.find('=');
-        if (eq == std::string::npos) throw std::runtime_error(what + ": bad header line '" + line + "'");
+        if (eq == std::string::npos)
+            throw std::runtime_error(what + ": bad header line '" + line + "'");
         m.header[line.substr(0, eq)] = line.substr(eq + 1);
     }
     for (const char* key : {"layers", "leak", "state", "actions", "k", "load_scale"})
         if (!m.header.count(key)) throw std::runtime_error(what + ": header has no '" + key + "'");
     if (m.header["state"] != kStateDef)
-        throw std::runtime_error(what + ": state definition '" + m.header["state"] + "', this plugin encodes '" + kStateDef + "'");
+        throw std::runtime_error(what + ": state definition '" + m.header["state"] +
+                                 "', this plugin encodes '" + kStateDef + "'");
     if (m.header["actions"] != kActionDef)
-        throw std::runtime_error(what + ": action definition '" + m.header["actions"] + "', this plugin uses '" + kActionDef + "'");
+        throw std::runtime_error(what + ": action definition '" + m.header["actions"] +
+                                 "', this plugin uses '" + kActionDef + "'");
     const std::vector<int> sizes = parse_layers(m.header["layers"], what);
     int k = 0;
     try {
@@ -123,14 +129,17 @@ Model deserialize(const std::string& s, const std::string& what) {
         throw std::runtime_error(what + ": bad k, load_scale or leak in header");
     }
     if (k < 1 || sizes.front() != 3 * k + 4 || sizes.back() != 2 * (k + 1))
-        throw std::runtime_error(what + ": layer shapes " + m.header["layers"] + " do not fit k=" + std::to_string(k) +
-                                 " (need " + std::to_string(3 * k + 4) + " inputs, " + std::to_string(2 * (k + 1)) + " outputs)");
+        throw std::runtime_error(what + ": layer shapes " + m.header["layers"] + " do not fit k=" +
+                                 std::to_string(k) + " (need " + std::to_string(3 * k + 4) +
+                                 " inputs, " + std::to_string(2 * (k + 1)) + " outputs)");
     m.net = Mlp(sizes, std::stof(m.header["leak"]));
     const auto n = get<std::uint64_t>(s, at, what);
     if (n != static_cast<std::uint64_t>(m.net.parameter_count()))
-        throw std::runtime_error(what + ": " + std::to_string(n) + " parameters, layer shapes need " +
+        throw std::runtime_error(what + ": " + std::to_string(n) +
+                                 " parameters, layer shapes need " +
                                  std::to_string(m.net.parameter_count()));
-    if (s.size() - 8 - at != n * sizeof(float)) throw std::runtime_error(what + ": model file length does not match its header");
+    if (s.size() - 8 - at != n * sizeof(float))
+        throw std::runtime_error(what + ": model file length does not match its header");
     std::memcpy(m.net.theta().data(), s.data() + at, n * sizeof(float));
     return m;
 }

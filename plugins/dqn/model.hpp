@@ -22,7 +22,8 @@ inline constexpr const char* kStateDef = "fig7-v1";
 inline constexpr const char* kActionDef = "index=2*eta1+eta2";
 
 struct Model {
-    std::map<std::string, std::string> header;  // always has layers, leak, state, actions, k, load_scale
+    std::map<std::string, std::string>
+        header;  // always has layers, leak, state, actions, k, load_scale
     Mlp net;
 
     int k() const { return std::stoi(header.at("k")); }
@@ -35,7 +36,8 @@ Model deserialize(const std::string& bytes, const std::string& what);
 void save_model(const Model& m, const std::string& path);
 Model load_model(const std::string& path);
 
-std::uint64_t fnv1a64(const void* data, std::size_t n, std::uint64_t h = 0xcbf29ce484222325ULL) noexcept;
+std::uint64_t fnv1a64(const void* data, std::size_t n,
+                      std::uint64_t h = 0xcbf29ce484222325ULL) noexcept;
 std::string layers_text(const std::vector<int>& sizes);
 
 }  // namespace seqalloc::dqn

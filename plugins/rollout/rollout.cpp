@@ -34,29 +34,64 @@ public:
     // Every option the rollout does not declare goes to its base policy, and is checked
     // against the base's declaration; `base.K=V` passes K even when the rollout uses K itself.
     static constexpr Option kOptions[] = {
-        {.name = "base", .type = OptionType::text, .fallback = "greedy",
+        {.name = "base",
+         .type = OptionType::text,
+         .fallback = "greedy",
          .help = "the base policy (a name or a path to a .so; --base P)"},
-        {.name = "preset", .type = OptionType::choice, .fallback = "paper", .choices = "paper|exact",
-         .help = "paper: top 4 candidates, m = k steps, accumulated reward (§IV-B); exact: scored by completion"},
-        {.name = "candidates", .type = OptionType::integer, .fallback = "4", .lo = 1, .hi = 64,
+        {.name = "preset",
+         .type = OptionType::choice,
+         .fallback = "paper",
+         .choices = "paper|exact",
+         .help = "paper: top 4 candidates, m = k steps, accumulated reward (§IV-B); exact: scored "
+                 "by completion"},
+        {.name = "candidates",
+         .type = OptionType::integer,
+         .fallback = "4",
+         .lo = 1,
+         .hi = 64,
          .help = "candidate actions compared per decision"},
-        {.name = "horizon", .type = OptionType::real, .fallback = "0", .lo = 0, .hi = 1e12,
+        {.name = "horizon",
+         .type = OptionType::real,
+         .fallback = "0",
+         .lo = 0,
+         .hi = 1e12,
          .help = "lookahead steps m (0: k = l_wc / l_seg)"},
-        {.name = "samples", .type = OptionType::integer, .fallback = "1", .lo = 1, .hi = 1000,
+        {.name = "samples",
+         .type = OptionType::integer,
+         .fallback = "1",
+         .lo = 1,
+         .hi = 1000,
          .help = "sampled worlds per decision (common to every candidate)"},
-        {.name = "score", .type = OptionType::choice, .choices = "reward|completion",
-         .help = "reward: accumulated over the horizon; completion: simulated to the end (default by preset)"},
-        {.name = "gamma", .type = OptionType::real, .fallback = "1", .lo = 0, .hi = 1,
-         .help = "per-step discount of the reward score", .flags = kOptionRun | kOptionLowOpen},
-        {.name = "extend", .type = OptionType::boolean, .fallback = "1",
+        {.name = "score",
+         .type = OptionType::choice,
+         .choices = "reward|completion",
+         .help = "reward: accumulated over the horizon; completion: simulated to the end (default "
+                 "by preset)"},
+        {.name = "gamma",
+         .type = OptionType::real,
+         .fallback = "1",
+         .lo = 0,
+         .hi = 1,
+         .help = "per-step discount of the reward score",
+         .flags = kOptionRun | kOptionLowOpen},
+        {.name = "extend",
+         .type = OptionType::boolean,
+         .fallback = "1",
          .help = "also compare the actions the base does not propose"},
-        {.name = "base.*", .type = OptionType::forward, .choices = "base", .help = "base.K=V: option K of the base"},
-        {.name = "*", .type = OptionType::forward, .choices = "base", .help = "any other option goes to the base"},
+        {.name = "base.*",
+         .type = OptionType::forward,
+         .choices = "base",
+         .help = "base.K=V: option K of the base"},
+        {.name = "*",
+         .type = OptionType::forward,
+         .choices = "base",
+         .help = "any other option goes to the base"},
     };
 
     explicit Rollout(const PolicyConfig& cfg) {
         const std::string preset = cfg.text("preset");
-        // paper: top 4 candidates, m = k steps, one sample, accumulated reward, V = 0 (§IV-B, §IV-D).
+        // paper: top 4 candidates, m = k steps, one sample, accumulated reward, V = 0
+        // (§IV-B, §IV-D).
         // exact: the same candidates scored by the simulated completion time (to the end).
         base_spec_ = cfg.text("base");
         candidates_ = cfg.integer("candidates");
@@ -64,9 +99,11 @@ public:
         samples_ = cfg.integer("samples");
         gamma_ = cfg.real("gamma");
         extend_ = cfg.boolean("extend");
-        score_ = cfg.get("score", preset == "exact" ? "completion" : "reward") == "completion" ? Score::completion
-                                                                                              : Score::reward;
-        if (base_spec_ == "rollout") throw std::invalid_argument("rollout: base=rollout would recurse");
+        score_ = cfg.get("score", preset == "exact" ? "completion" : "reward") == "completion"
+                     ? Score::completion
+                     : Score::reward;
+        if (base_spec_ == "rollout")
+            throw std::invalid_argument("rollout: base=rollout would recurse");
         for (const auto& [k, v] : cfg.values)
             if (!declared(k) && k.rfind("base.", 0) != 0) base_cfg_.values[k] = v;
         for (const auto& [k, v] : cfg.values)
@@ -74,12 +111,15 @@ public:
     }
 
     void begin_run(const RunContext& ctx) override {
-        if (!ctx.host) throw std::runtime_error("rollout: this runner offers no host (RunContext::host): no sandbox");
+        if (!ctx.host)
+            throw std::runtime_error(
+                "rollout: this runner offers no host (RunContext::host): no sandbox");
         if (!base_ || host_ != ctx.host) base_ = ctx.host->create_policy(base_spec_, base_cfg_);
         host_ = ctx.host;
         base_->begin_run(ctx);
         rng_ = ctx.sampling_rng;
-        steps_ = horizon_ > 0 ? horizon_ : static_cast<double>(ctx.scenario ? ctx.scenario->reach : 4);
+        steps_ =
+            horizon_ > 0 ? horizon_ : static_cast<double>(ctx.scenario ? ctx.scenario->reach : 4);
     }
 
     void rank(const Observation& obs, ActionList& out) override {
@@ -121,8 +161,9 @@ public:
         order_.resize(cands_.size());
         for (std::size_t c = 0; c < order_.size(); ++c) order_[c] = c;
         // Best mean score first; ties keep the base policy's order.
-        std::stable_sort(order_.begin(), order_.end(),
-                         [this](std::size_t a, std::size_t b) { return score_sum_[a] > score_sum_[b]; });
+        std::stable_sort(order_.begin(), order_.end(), [this](std::size_t a, std::size_t b) {
+            return score_sum_[a] > score_sum_[b];
+        });
         for (std::size_t c : order_) out.push_back(cands_[c]);
     }
 

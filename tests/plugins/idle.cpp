@@ -4,7 +4,9 @@ namespace {
 class Idle final : public seqalloc::Policy {
 public:
     explicit Idle(const seqalloc::PolicyConfig&) {}
-    void rank(const seqalloc::Observation&, seqalloc::ActionList& out) override { out.push_back({0, false}); }
+    void rank(const seqalloc::Observation&, seqalloc::ActionList& out) override {
+        out.push_back({0, false});
+    }
 };
 }  // namespace
 SEQALLOC_POLICY_PLUGIN(Idle, "idle", "0.0.1")

@@ -10,8 +10,12 @@ public:
         out.push_back({obs.last_in_reach() - obs.position(), false});
     }
 };
-seqalloc::Policy* create(const seqalloc::PolicyConfig* c, char*, std::size_t) { return new Onward(*c); }
-void destroy(seqalloc::Policy* p) { delete p; }
+seqalloc::Policy* create(const seqalloc::PolicyConfig* c, char*, std::size_t) {
+    return new Onward(*c);
+}
+void destroy(seqalloc::Policy* p) {
+    delete p;
+}
 // The first seven fields of seqalloc_policy_plugin_v1, as plugins had them.
 struct OldDescriptor {
     std::uint32_t api_version, struct_size;
@@ -22,7 +26,12 @@ struct OldDescriptor {
 };
 }  // namespace
 extern "C" __attribute__((visibility("default"))) const void* seqalloc_policy_entry_v1(void) {
-    static const OldDescriptor d = {SEQALLOC_POLICY_API_VERSION, sizeof(OldDescriptor), "old", "0.9", &create, &destroy,
+    static const OldDescriptor d = {SEQALLOC_POLICY_API_VERSION,
+                                    sizeof(OldDescriptor),
+                                    "old",
+                                    "0.9",
+                                    &create,
+                                    &destroy,
                                     nullptr};
     return &d;
 }

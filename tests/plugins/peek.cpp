@@ -50,24 +50,40 @@ Rng keyed(std::uint64_t seed, std::uint64_t run, std::uint64_t purpose) {
 
 std::vector<int> prior_mode(const ScenarioInfo& info) {
     std::vector<int> loads(static_cast<std::size_t>(info.segments) + 1, 0);
-    for (int s = 1; s <= info.segments; ++s) loads[static_cast<std::size_t>(s)] = static_cast<int>(std::lround(info.base_mean(s)));
+    for (int s = 1; s <= info.segments; ++s)
+        loads[static_cast<std::size_t>(s)] = static_cast<int>(std::lround(info.base_mean(s)));
     return loads;
 }
 
 class Peek final : public Policy {
 public:
     static constexpr Option kOptions[] = {
-        {.name = "out", .type = OptionType::path, .help = "file the predictions are appended to (required)"},
-        {.name = "leaked_seed", .type = OptionType::integer, .lo = 0, .hi = 1e15,
+        {.name = "out",
+         .type = OptionType::path,
+         .help = "file the predictions are appended to (required)"},
+        {.name = "leaked_seed",
+         .type = OptionType::integer,
+         .lo = 0,
+         .hi = 1e15,
          .help = "the seed, as the old RunContext gave it (test of the attack itself)"},
-        {.name = "leaked_run", .type = OptionType::integer, .fallback = "0", .lo = 0, .hi = 1e15,
+        {.name = "leaked_run",
+         .type = OptionType::integer,
+         .fallback = "0",
+         .lo = 0,
+         .hi = 1e15,
          .help = "the first run number; +1 per run"},
-        {.name = "snapshot", .type = OptionType::integer, .fallback = "100", .lo = 1, .hi = 1e9,
+        {.name = "snapshot",
+         .type = OptionType::integer,
+         .fallback = "100",
+         .lo = 1,
+         .hi = 1e9,
          .help = "the decision of each run at which the unfinished loads are predicted"},
     };
 
     explicit Peek(const PolicyConfig& c)
-        : out_(c.text("out")), snapshot_(c.integer("snapshot")), leaked_(c.has("leaked_seed")),
+        : out_(c.text("out")),
+          snapshot_(c.integer("snapshot")),
+          leaked_(c.has("leaked_seed")),
           seed_(static_cast<std::uint64_t>(c.get_double("leaked_seed", 0))),
           run_(static_cast<std::uint64_t>(c.real("leaked_run"))) {}
 
@@ -86,11 +102,15 @@ public:
             candidates_.push_back(regenerate(info, Rng(a), Rng(a), true));
         }
         // Default-constructed and small seeds (a kernel that forgot to seed).
-        for (std::uint64_t s : {0ULL, 1ULL, 2ULL}) candidates_.push_back(regenerate(info, Rng(s), Rng(s + 1), false));
+        for (std::uint64_t s : {0ULL, 1ULL, 2ULL})
+            candidates_.push_back(regenerate(info, Rng(s), Rng(s + 1), false));
         // The scenario's own numbers as seeds.
-        const auto h = static_cast<std::uint64_t>(info.segments) * 1000003ULL + static_cast<std::uint64_t>(info.robots);
+        const auto h = static_cast<std::uint64_t>(info.segments) * 1000003ULL +
+                       static_cast<std::uint64_t>(info.robots);
         candidates_.push_back(regenerate(info, Rng(h), Rng(h), true));
-        if (leaked_) candidates_.push_back(regenerate(info, keyed(seed_, run_, 2), keyed(seed_, run_, 1), false));
+        if (leaked_)
+            candidates_.push_back(
+                regenerate(info, keyed(seed_, run_, 2), keyed(seed_, run_, 1), false));
         ++run_;
         host_ = ctx.host;
         sampling_ = ctx.sampling_rng;
@@ -102,7 +122,8 @@ public:
             out.push_back({s - obs.position(), true});
             return;
         }
-        if (obs.position() < obs.segments()) out.push_back({obs.last_in_reach() - obs.position(), false});
+        if (obs.position() < obs.segments())
+            out.push_back({obs.last_in_reach() - obs.position(), false});
     }
 
 private:
@@ -116,7 +137,8 @@ private:
             int hits = 0;
             for (int s = 1; s <= obs.segments(); ++s) {
                 const TaskView& t = obs.tasks[static_cast<std::size_t>(s)];
-                if (t.status == TaskStatus::done && static_cast<int>(t.done_load) == candidates_[c][static_cast<std::size_t>(s)])
+                if (t.status == TaskStatus::done &&
+                    static_cast<int>(t.done_load) == candidates_[c][static_cast<std::size_t>(s)])
                     ++hits;
             }
             if (hits > best_hits) best_hits = hits, best = c;

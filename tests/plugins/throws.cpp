@@ -5,9 +5,16 @@ namespace {
 class Throws final : public seqalloc::Policy {
 public:
     static constexpr seqalloc::Option kOptions[] = {
-        {.name = "after", .type = seqalloc::OptionType::integer, .fallback = "50", .lo = 0, .hi = 1e9,
+        {.name = "after",
+         .type = seqalloc::OptionType::integer,
+         .fallback = "50",
+         .lo = 0,
+         .hi = 1e9,
          .help = "decisions before the deliberate failure"},
-        {.name = "fail_create", .type = seqalloc::OptionType::boolean, .fallback = "0", .help = "fail at creation"},
+        {.name = "fail_create",
+         .type = seqalloc::OptionType::boolean,
+         .fallback = "0",
+         .help = "fail at creation"},
     };
     explicit Throws(const seqalloc::PolicyConfig& c) : after_(c.integer("after")) {
         if (c.boolean("fail_create")) throw std::runtime_error("refusing to start (fail_create=1)");

@@ -6,10 +6,12 @@
 namespace seqalloc::dqn {
 
 Mlp::Mlp(std::vector<int> sizes, float leak) : sizes_(std::move(sizes)), leak_(leak) {
-    if (sizes_.size() < 2) throw std::invalid_argument("an MLP needs at least an input and an output layer");
+    if (sizes_.size() < 2)
+        throw std::invalid_argument("an MLP needs at least an input and an output layer");
     Eigen::Index off = 0;
     for (std::size_t l = 0; l + 1 < sizes_.size(); ++l) {
-        if (sizes_[l] <= 0 || sizes_[l + 1] <= 0) throw std::invalid_argument("MLP layer sizes must be positive");
+        if (sizes_[l] <= 0 || sizes_[l + 1] <= 0)
+            throw std::invalid_argument("MLP layer sizes must be positive");
         w_off_.push_back(off);
         off += static_cast<Eigen::Index>(sizes_[l]) * sizes_[l + 1];
         b_off_.push_back(off);
@@ -25,12 +27,15 @@ Mlp::Mlp(std::vector<int> sizes, float leak) : sizes_(std::move(sizes)), leak_(l
 
 void Mlp::init(Rng& rng) {
     for (int l = 0; l < layers(); ++l) {
-        const float bound = 1.0f / std::sqrt(static_cast<float>(sizes_[static_cast<std::size_t>(l)]));
+        const float bound =
+            1.0f / std::sqrt(static_cast<float>(sizes_[static_cast<std::size_t>(l)]));
         auto w = W(l);
         for (Eigen::Index j = 0; j < w.cols(); ++j)
-            for (Eigen::Index i = 0; i < w.rows(); ++i) w(i, j) = bound * static_cast<float>(2.0 * rng.uniform() - 1.0);
+            for (Eigen::Index i = 0; i < w.rows(); ++i)
+                w(i, j) = bound * static_cast<float>(2.0 * rng.uniform() - 1.0);
         auto bb = b(l);
-        for (Eigen::Index i = 0; i < bb.size(); ++i) bb(i) = bound * static_cast<float>(2.0 * rng.uniform() - 1.0);
+        for (Eigen::Index i = 0; i < bb.size(); ++i)
+            bb(i) = bound * static_cast<float>(2.0 * rng.uniform() - 1.0);
     }
 }
 
@@ -87,7 +92,9 @@ void Adam::step(Vec& theta, const Vec& g) {
 }
 
 DoubleDqn::DoubleDqn(Mlp policy, AdamConfig adam, int target_every)
-    : policy_(std::move(policy)), target_(policy_), adam_(policy_.parameter_count(), adam),
+    : policy_(std::move(policy)),
+      target_(policy_),
+      adam_(policy_.parameter_count(), adam),
       target_every_(target_every) {}
 
 float DoubleDqn::update(const Batch& batch) {

@@ -41,7 +41,9 @@ public:
     Vec& grad() noexcept { return grad_; }
 
     Eigen::Map<Mat> W(int l) { return {theta_.data() + w_off_[l], sizes_[l + 1], sizes_[l]}; }
-    Eigen::Map<const Mat> W(int l) const { return {theta_.data() + w_off_[l], sizes_[l + 1], sizes_[l]}; }
+    Eigen::Map<const Mat> W(int l) const {
+        return {theta_.data() + w_off_[l], sizes_[l + 1], sizes_[l]};
+    }
     Eigen::Map<Vec> b(int l) { return {theta_.data() + b_off_[l], sizes_[l + 1]}; }
     Eigen::Map<const Vec> b(int l) const { return {theta_.data() + b_off_[l], sizes_[l + 1]}; }
     Eigen::Map<Mat> dW(int l) { return {grad_.data() + w_off_[l], sizes_[l + 1], sizes_[l]}; }
@@ -90,17 +92,20 @@ inline float huber(float d) noexcept {
     const float a = d < 0 ? -d : d;
     return a <= 1.0f ? 0.5f * d * d : a - 0.5f;
 }
-inline float huber_grad(float d) noexcept { return d > 1.0f ? 1.0f : (d < -1.0f ? -1.0f : d); }
+inline float huber_grad(float d) noexcept {
+    return d > 1.0f ? 1.0f : (d < -1.0f ? -1.0f : d);
+}
 
 // A minibatch of SMDP transitions, one per column / entry.
 struct Batch {
-    Mat s, s2;               // state, next state (inputs x B)
-    std::vector<int> a;      // action index
-    std::vector<float> r;    // (discounted) reward accumulated over the action
-    std::vector<float> disc; // discount applied to the bootstrap: gamma^tau (0 when terminal)
+    Mat s, s2;                // state, next state (inputs x B)
+    std::vector<int> a;       // action index
+    std::vector<float> r;     // (discounted) reward accumulated over the action
+    std::vector<float> disc;  // discount applied to the bootstrap: gamma^tau (0 when terminal)
 };
 
-// Double DQN (van Hasselt, Guez, Silver 2016): y = r + disc * Q_target(s', argmax_a Q_policy(s', a)).
+// Double DQN (van Hasselt, Guez, Silver 2016):
+//   y = r + disc * Q_target(s', argmax_a Q_policy(s', a)).
 // One Adam step on the mean Huber loss of Q_policy(s, a) - y. Returns the loss.
 class DoubleDqn {
 public:
