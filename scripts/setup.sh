@@ -7,7 +7,7 @@ PKGS=(
   libboost-graph-dev libboost-program-options-dev libboost-filesystem-dev
   libeigen3-dev libsqlite3-dev libsqlitecpp-dev sqlite3 libssl-dev
   libfmt-dev libspdlog-dev nlohmann-json3-dev catch2 libbenchmark-dev
-  gnuplot-nox openmpi-bin libopenmpi-dev
+  gnuplot-nox openmpi-bin libopenmpi-dev clang-format
 )
 missing=()
 for p in "${PKGS[@]}"; do

@@ -82,3 +82,12 @@ seqalloc_add_test(test_keys SOURCES test_keys.cpp)
 target_compile_definitions(test_keys PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The folders are layers (tests/layers.cmake says which may include which).
 add_test(NAME include_layers COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers.cmake)
+# Every C++ file as .clang-format has it (clang-format 14, Debian 12; scripts/setup.sh installs it).
+find_program(SEQALLOC_CLANG_FORMAT NAMES clang-format-14 clang-format)
+if(SEQALLOC_CLANG_FORMAT)
+  file(GLOB_RECURSE _formatted CONFIGURE_DEPENDS
+       ${PROJECT_SOURCE_DIR}/core/*.?pp ${PROJECT_SOURCE_DIR}/events/*.?pp ${PROJECT_SOURCE_DIR}/include/*.?pp
+       ${PROJECT_SOURCE_DIR}/plugins/*.?pp ${PROJECT_SOURCE_DIR}/app/*.?pp ${PROJECT_SOURCE_DIR}/results/*.?pp
+       ${PROJECT_SOURCE_DIR}/tests/*.?pp ${PROJECT_SOURCE_DIR}/bench/*.?pp ${PROJECT_SOURCE_DIR}/examples/*.?pp)
+  add_test(NAME clang_format COMMAND ${SEQALLOC_CLANG_FORMAT} --dry-run -Werror ${_formatted})
+endif()
