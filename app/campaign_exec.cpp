@@ -73,7 +73,7 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
             spec.config_text = pt.policy_config_text;
             int idx = static_cast<int>(p.policies.size());
             try {
-                spec.library->create(spec.config);  // fail now, not in a worker
+                probe_policy(spec, pt.scenario);  // fail now, not in a worker
                 p.policies.push_back(std::move(spec));
             } catch (const std::exception& e) {
                 if (!pt.policy_optional)
@@ -205,8 +205,10 @@ void print_campaign_summary(const PreparedCampaign& prep, const CampaignWriter& 
             "again)\n",
             writer.taken_by_others());
     if (prep.runs_unavailable)
-        std::cout << fmt::format("  {} runs skipped: optional policies not found: {}\n",
-                                 prep.runs_unavailable, fmt::join(prep.missing_policies, ", "));
+        std::cout << fmt::format(
+            "  {} runs skipped: optional policies that cannot be created (plugin or model "
+            "missing): {}\n",
+            prep.runs_unavailable, fmt::join(prep.missing_policies, ", "));
 }
 
 void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads,

@@ -55,7 +55,7 @@ int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard sha
     }
     std::cout << fmt::format(
         "campaign {}: {} points, {} runs in shard {}/{} ({} already stored in {}), {} skipped "
-        "(missing optional plugins), {} duplicates dropped\n",
+        "(optional policies whose plugin or model is missing), {} duplicates dropped\n",
         c.name, c.points.size(), prep.in_scope.size(), shard.index, shard.count, stored, db,
         prep.runs_unavailable, c.duplicates_dropped);
     for (const auto& [e, n] : per_exp) std::cout << fmt::format("  [{}] {} runs\n", e, n);

@@ -222,7 +222,7 @@ int cmd_run(const std::vector<std::string>& args) {
     const int threads =
         static_cast<int>(parse_integer("threads", vm["threads"].as<std::string>(), 1, 256));
     const bool json = vm.count("json") != 0;
-    LoadedPolicy policy = load_policy(vm);
+    LoadedPolicy policy = load_policy(vm, def);
 
     const auto scenario_params = def.params();
     RunRecord rec = run_record(def, policy, scenario_params);

@@ -171,7 +171,7 @@ PolicyConfig trainer_config(const po::variables_map& vm, const PolicyLibrary& li
 
 // The policy that collects the experience: greedy, or --from-policy (policy iteration, Fig. 8;
 // docs/rollout.md), whose options are checked like any run's. Appends them to `text`.
-PolicyPtr behaviour_policy(const po::variables_map& vm, std::string& text) {
+PolicyPtr behaviour_policy(const po::variables_map& vm, const ScenarioDef& def, std::string& text) {
     const bool from = vm.count("from-policy") != 0;
     const PolicyLibrary& lib =
         PolicyLibrary::cached(from ? vm["from-policy"].as<std::string>() : "greedy");
@@ -185,7 +185,9 @@ PolicyPtr behaviour_policy(const po::variables_map& vm, std::string& text) {
     }
     for (const auto& [k, v] : cfg.values) text += ";from." + k + "=" + v;
     if (from) text += ";from=" + lib.name();
-    return lib.create(lib.checked(cfg, kOptionRun));
+    const PolicySpec spec{&lib, lib.checked(cfg, kOptionRun), ""};
+    probe_policy(spec, def);  // a base policy's model too, before any training
+    return lib.create(spec.config);
 }
 
 // The model is written to `<out>.partial` and renamed when the trainer succeeds, so `out` is
@@ -325,7 +327,7 @@ int cmd_train(const std::vector<std::string>& args) {
     const seqalloc_trainer_v1& trainer = trainer_of(lib);
     std::string config_text;
     const PolicyConfig cfg = trainer_config(vm, lib, def, config_text);
-    PolicyPtr behaviour = behaviour_policy(vm, config_text);
+    PolicyPtr behaviour = behaviour_policy(vm, def, config_text);
     const bool store_it = !vm.count("no-store");
     if (store_it) check_store_target(vm["db"].as<std::string>());
 

@@ -56,7 +56,7 @@ void add_common_options(po::options_description& desc, const char* db_help,
     desc.add(scen);
 }
 
-LoadedPolicy load_policy(const po::variables_map& vm, const char* key) {
+LoadedPolicy load_policy(const po::variables_map& vm, const ScenarioDef& def, const char* key) {
     if (!vm.count(key))
         throw InputError(fmt::format("--{} is required (see seqalloc policies)", key));
     LoadedPolicy out;
@@ -68,7 +68,7 @@ LoadedPolicy load_policy(const po::variables_map& vm, const char* key) {
     if (vm.count("base")) out.spec.config.values["base"] = vm["base"].as<std::string>();
     out.spec.config_text = join_options(out.spec.config.values);
     out.spec.library = out.library.get();
-    out.library->create(out.spec.config);  // fail now (options, model), not in a worker thread
+    probe_policy(out.spec, def);  // fail now (options, model, a base's model), not in a worker
     return out;
 }
 

@@ -21,9 +21,9 @@ struct LoadedPolicy {
     PolicySpec spec;
 };
 
-// Loads the plugin and creates one instance to check the options now, before any
-// database is touched. Throws PluginError / InputError.
-LoadedPolicy load_policy(const boost::program_options::variables_map& vm,
+// Loads the plugin and creates one instance, started on `def` (probe_policy), to check the
+// options and models now, before any database is touched. Throws PluginError / InputError.
+LoadedPolicy load_policy(const boost::program_options::variables_map& vm, const ScenarioDef& def,
                          const char* key = "policy");
 PolicyConfig parse_policy_opts(const std::vector<std::string>& opts);
 

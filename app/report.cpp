@@ -153,6 +153,18 @@ constexpr std::pair<const char*, double ReportGroup::*> kRealColumns[] = {
 
 // Labels: the policy name, plus its options or its scenario's hash where two groups of one
 // scenario name and robot count would otherwise read alike.
+// " (base NAME)" for a policy run over a base policy (base=NAME in its options), else "".
+std::string base_of(const std::string& config) {
+    std::size_t at = 0;
+    while (at < config.size()) {
+        const std::size_t end = std::min(config.find(';', at), config.size());
+        if (config.compare(at, 5, "base=") == 0 && end > at + 5)
+            return " (base " + plain(config.substr(at + 5, end - at - 5)) + ")";
+        at = end + 1;
+    }
+    return "";
+}
+
 void label_groups(std::vector<ReportGroup>& groups) {
     std::map<std::tuple<std::string, int, std::string>,
              std::set<std::pair<std::string, std::string>>>
@@ -163,7 +175,7 @@ void label_groups(std::vector<ReportGroup>& groups) {
         const auto& v = variants[{g.scenario, g.robots, g.policy}];
         std::set<std::string> configs;
         for (const auto& [config, hash] : v) configs.insert(config);
-        g.label = plain(g.policy);
+        g.label = plain(g.policy) + base_of(g.policy_config);
         if (v.size() > 1 && configs.size() == v.size())
             g.label += " [" + plain(g.policy_config) + "]";
         else if (v.size() > 1)

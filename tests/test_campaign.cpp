@@ -334,9 +334,11 @@ TEST_CASE("campaign: two processes on one database share the work, nothing twice
 
 // Run identities are the keys under which campaign databases resume: the shipped campaign
 // files must expand to exactly these runs (hashes of every run key, in expansion order).
+// Changed on purpose once: paper.ini's rollout gained base = dqn (DQN + rollout, §IV-B; it had
+// been a rollout over greedy with an unused model). Its greedy and DQN runs kept their keys.
 TEST_CASE("campaign: the shipped campaign files expand to the runs they always did") {
     const std::pair<const char*, const char*> expected[] = {
-        {"paper.ini", "c92b66963c010dd60886a56ca06a0334bf1a8d9f7617152650ae20ebf7ba365e"},
+        {"paper.ini", "2b0f57580c64fdeca77e5f0e15653db88a58907b13c4a06fad57f65a6664126f"},
         {"loss.ini", "8e2c39833c20acaca89ac2becce637f5b321293dc836258639e4d0abdd6d6f02"},
         {"chain_scaling.ini", "4c1d0bbc181621e080e66947bd709d7e18a13c281c45be0946e09f8e0d114f1e"},
     };

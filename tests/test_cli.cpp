@@ -260,6 +260,31 @@ TEST_CASE("train checks --out, the behaviour policy's options and --db before it
     fs::remove_all(d);
 }
 
+TEST_CASE("a rollout whose base policy's model is missing is refused before anything runs") {
+    const fs::path d = scratch() / "base-model";
+    fs::create_directories(d);
+    const fs::path db = d / "r.db";
+    const Outcome run =
+        cli("run --scenario scenarios/case1.ini --policy rollout --base dqn --model " +
+            (d / "none.dqn").string() + " --runs 2 --db " + db.string());
+    INFO("stderr: " << run.err);
+    CHECK(run.code == 2);
+    CHECK(run.err.find("none.dqn") != std::string::npos);
+    CHECK(run.err.find("failed in run") == std::string::npos);  // found before, not in a run
+    CHECK(!fs::exists(db));
+    // In a campaign, an optional one is skipped with a note; the others run.
+    std::ofstream(d / "k.ini")
+        << "[campaign]\nname = k\nscenario = " << SEQALLOC_SOURCE_DIR
+        << "/scenarios/case1.ini\npolicy = greedy, rollout?\n"
+           "rollout.base = dqn\nrollout.model = none.dqn\nreplications = 2\n";
+    const Outcome camp = cli("campaign " + (d / "k.ini").string() + " --db " + db.string() + " -q");
+    INFO("stderr: " << camp.err);
+    CHECK(camp.code == 0);
+    CHECK(camp.err.find("optional policy skipped: rollout") != std::string::npos);
+    CHECK(count_rows(db, "run") == 2);
+    fs::remove_all(d);
+}
+
 TEST_CASE("policies --policy NAME lists the declared options") {
     const Outcome d = cli("policies --policy dqn");
     CHECK(d.code == 0);

@@ -180,6 +180,16 @@ void BatchRunner::run(const std::vector<Job>& jobs,
     if (sink_failure) std::rethrow_exception(sink_failure);
 }
 
+void probe_policy(const PolicySpec& spec, const ScenarioDef& def) {
+    const PolicyPtr policy = spec.library->create(spec.config);
+    const ScenarioInfo info = def.info();
+    Simulation sim(info);
+    TaskField field;
+    field.generate(info, def.seed, 0);
+    const KernelHost host;
+    policy->begin_run(sim.start(field, RunSetup{def.seed, 0, &host, def.comm}));
+}
+
 RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run_number,
                        EventObserver* observer) {
     const ScenarioInfo info = def.info();

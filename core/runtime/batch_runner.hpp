@@ -58,6 +58,11 @@ private:
     int threads_;
 };
 
+// Creates `spec`'s policy and starts it (begin_run) on run 0 of `def` without simulating, so a
+// policy that builds what it needs when a run starts (the rollout's base policy and its model)
+// fails here, before anything is written, not in a worker thread. Throws what the plugin throws.
+void probe_policy(const PolicySpec& spec, const ScenarioDef& def);
+
 // One run outside any batch: the building block of the runner, tests and benchmarks.
 RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run_number,
                        EventObserver* observer = nullptr);

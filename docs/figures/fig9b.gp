@@ -4,7 +4,7 @@ set key outside right top
 set grid ytics
 set terminal svg size 800,500 dynamic enhanced font 'Sans,12'
 set output 'fig9b.svg'
-set title "Fig. 9b: case 2 (l_{sens} = 10), 5 robots"
+set title 'Fig. 9b: case 2 (l_{sens} = 10), 5 robots'
 set ylabel 'task completion time (time steps)'
 set style data histograms
 set style histogram errorbars gap 2 lw 1
@@ -12,7 +12,7 @@ set style fill solid 0.6 border -1
 set boxwidth 0.9
 set yrange [0:*]
 set offsets 0, 0, graph 0.05, 0
-plot 'fig9b.dat' using 2:3:xtic(1) title 'greedy', 'fig9b.dat' using 4:5 title 'dqn', 'fig9b.dat' using 6:7 title 'rollout'
+plot 'fig9b.dat' using 2:3:xtic(1) title 'greedy' noenhanced, 'fig9b.dat' using 4:5 title 'dqn' noenhanced, 'fig9b.dat' using 6:7 title 'rollout (base dqn)' noenhanced
 set terminal pngcairo size 800,500 enhanced font 'Sans,10'
 set output 'fig9b.png'
 replot
