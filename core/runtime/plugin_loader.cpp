@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <iterator>
 #include <map>
 #include <mutex>
 #include <set>
@@ -293,23 +294,10 @@ void warn_unchecked(const PolicyLibrary& lib) {
 }  // namespace
 
 std::string option_type_name(OptionType t) {
-    switch (t) {
-        case OptionType::integer:
-            return "int";
-        case OptionType::real:
-            return "real";
-        case OptionType::boolean:
-            return "bool";
-        case OptionType::text:
-            return "text";
-        case OptionType::path:
-            return "path";
-        case OptionType::choice:
-            return "choice";
-        case OptionType::forward:
-            return "forward";
-    }
-    return "?";
+    // Indexed by the value (OptionType counts 0, 1, 2, ...: part of the ABI, never reordered).
+    constexpr const char* kNames[] = {"int", "real", "bool", "text", "path", "choice", "forward"};
+    const auto i = static_cast<std::size_t>(t);
+    return i < std::size(kNames) ? kNames[i] : "?";
 }
 
 std::string option_range(const Option& o) {
