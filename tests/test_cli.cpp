@@ -415,3 +415,18 @@ TEST_CASE("run: two runs on one database at once both store everything") {
     CHECK(count_rows(db, "run") == 40000);
     CHECK(count_rows(db, "campaign") == 2);
 }
+
+TEST_CASE("the training log prints mean completion times with one decimal") {
+    const fs::path out = scratch() / "log.dqn";
+    const Outcome o =
+        cli("train --policy dqn --scenario scenarios/case1.ini --experiences 300 "
+            "--updates 20 --no-store --out " +
+            out.string());
+    INFO("stderr: " << o.err);
+    CHECK(o.code == 0);
+    const std::size_t at = o.err.find("greedy mean ");
+    REQUIRE(at != std::string::npos);
+    const std::string rest = o.err.substr(at + 12, o.err.find(' ', at + 12) - at - 12);
+    CHECK(rest.find('.') == rest.size() - 2);  // "831.2", not "831.200000"
+    fs::remove(out);
+}

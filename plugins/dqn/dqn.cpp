@@ -11,6 +11,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <numeric>
@@ -354,6 +355,13 @@ std::map<std::string, std::string> model_header(const TrainConfig& tc, const Sce
             {"train_robots", std::to_string(info.robots)}};
 }
 
+// A mean completion time in the training log: "831.2", not std::to_string's "831.200000".
+std::string one_decimal(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f", v);
+    return buf;
+}
+
 // The online network (the Fig. 7 state in, one Q-value per action out: 2(k+1)),
 // initialised from the trainer's stream, and its Double DQN learner.
 DoubleDqn make_learner(const TrainConfig& tc, const Fig7Encoder& enc, int k, Rng& rng) {
@@ -394,7 +402,7 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
     tuples += fresh.size();
     host.log("collected " + std::to_string(fresh.size()) + " greedy tuples from " +
              std::to_string(g.runs) + " training runs (greedy mean " +
-             std::to_string(g.mean_completion) + " steps)");
+             one_decimal(g.mean_completion) + " steps)");
     replay.add(std::move(fresh));
 
     Batch batch = make_batch(enc.size(), tc.batch);
@@ -409,7 +417,7 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
         DqnPolicy greedy_net(model, 0.0);
         const CollectStats e = host.evaluate(greedy_net, tc.eval_runs);
         const double score = e.runs_not_ok ? INFINITY : e.mean_completion;
-        host.log(std::string(label) + ": mean completion " + std::to_string(e.mean_completion) +
+        host.log(std::string(label) + ": mean completion " + one_decimal(e.mean_completion) +
                  " on " + std::to_string(tc.eval_runs) + " training-eval runs" +
                  (e.runs_not_ok ? " (some runs did not finish)" : ""));
         if (score < best) {
@@ -425,8 +433,8 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
             tuples += fresh.size();
             host.log("round " + std::to_string(phase) + ": collected " +
                      std::to_string(fresh.size()) + " epsilon-greedy tuples (behaviour mean " +
-                     std::to_string(c.mean_completion) + " steps, " +
-                     std::to_string(c.runs_not_ok) + " runs not finished)");
+                     one_decimal(c.mean_completion) + " steps, " + std::to_string(c.runs_not_ok) +
+                     " runs not finished)");
             replay.add(std::move(fresh));
         }
         const std::int64_t upto = tc.updates * (phase + 1) / phases;
