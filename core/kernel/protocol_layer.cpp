@@ -31,6 +31,7 @@ public:
         // Everyone starts knowing the start: every robot at segment 0, every task free.
         known_robots_.assign(n, std::vector<RobotView>(k.robots().begin(), k.robots().end()));
         known_tasks_.assign(n, std::vector<TaskView>(k.tasks().begin(), k.tasks().end()));
+        done_prefix_.assign(n, 1);
         in_round_.assign(n, 0);
         decided_view_.assign(n, RobotView{});
         round_action_of_.assign(n, -1);
@@ -54,6 +55,7 @@ private:
 
     comm::CommConfig cfg_;
     comm::Channel channel_;
+    comm::CommGraph graph_;  // rebuilt each round; kept when the links did not change
     Rng access_;
     Policy* estimator_;          // second policy instance for missing actions (may be null)
     Tick busy_until_ = -1;       // end of the round under way
@@ -67,6 +69,8 @@ private:
     std::vector<std::vector<RobotView>>
         known_robots_;  // per robot: last state received of each robot
     std::vector<std::vector<TaskView>> known_tasks_;  // per robot: last task status it received
+    // Per robot: segments 1 .. done_prefix_ - 1 are done in its known_tasks_ (done is final).
+    std::vector<int> done_prefix_;
     std::vector<std::uint8_t> in_round_;
     std::vector<RobotView>
         decided_view_;  // a decider right after its decision (what its action message says)
@@ -88,12 +92,12 @@ void ProtocolRounds::start_round(RoundKernel k, Policy&, EventObserver*) {
     if (deciders_.empty()) return;
     k.count_round();
     ++k.comm().rounds;
-    const comm::CommGraph graph(k.committed(), k.info().reach);
+    graph_.rebuild(k.committed(), k.info().reach);
     const comm::ChainRequest req{k.committed(), deciders_, now, 0};
     if (cfg_.mode == comm::CommMode::chain) {
-        round_ = comm::run_chain_round(req, graph, channel_);
+        round_ = comm::run_chain_round(req, graph_, channel_);
     } else {
-        comm::AlohaRound a = comm::run_aloha_round(req, graph, channel_, access_);
+        comm::AlohaRound a = comm::run_aloha_round(req, graph_, channel_, access_);
         round_ = std::move(a.round);
     }
     held_ = round_.before;  // each robot's own state (ALOHA: what the exchange brought)
@@ -210,8 +214,15 @@ bool ProtocolRounds::take_states(RoundKernel k, int d) {
             stale = true;
         }
     }
-    for (int seg = 1; seg < std::min(lowest_known, segments + 1); ++seg)
-        known_t[static_cast<std::size_t>(seg)] = snap_tasks_[static_cast<std::size_t>(seg)];
+    // A done task never changes, so the done prefix d already holds is not copied again.
+    int& prefix = done_prefix_[di];
+    bool done_so_far = true;
+    for (int seg = prefix; seg < std::min(lowest_known, segments + 1); ++seg) {
+        const TaskView& t = snap_tasks_[static_cast<std::size_t>(seg)];
+        known_t[static_cast<std::size_t>(seg)] = t;
+        done_so_far = done_so_far && t.status == TaskStatus::done;
+        if (done_so_far) prefix = seg + 1;
+    }
     return stale;
 }
 

@@ -3,6 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
 
 namespace seqalloc::comm {
 namespace aloha {
@@ -64,7 +67,42 @@ AlohaCounts simulate(std::uint64_t contenders, double p, std::uint64_t slots, Rn
     return c;
 }
 
+namespace {
+
+// ml_contenders is a pure function of its arguments and is asked the same question often
+// (few idle patterns recur every round): each thread remembers its answers.
+struct IdleHash {
+    std::size_t operator()(const std::vector<int>& v) const noexcept {
+        std::uint64_t h = 0x9e3779b97f4a7c15ULL;
+        for (int x : v) h = (h ^ static_cast<std::uint32_t>(x)) * 0x100000001b3ULL;
+        return static_cast<std::size_t>(h);
+    }
+};
+struct ContenderMemo {
+    int slots = -1, n_max = -1;
+    std::unordered_map<std::vector<int>, int, IdleHash> best;
+};
+
+int ml_contenders_uncached(const std::vector<int>& idle, int slots_per_frame, int n_max);
+
+}  // namespace
+
 double ml_contenders(const std::vector<int>& idle, int slots_per_frame, int n_max) {
+    thread_local ContenderMemo memo;
+    if (memo.slots != slots_per_frame || memo.n_max != n_max || memo.best.size() >= 100000) {
+        memo.best.clear();
+        memo.slots = slots_per_frame;
+        memo.n_max = n_max;
+    }
+    if (const auto it = memo.best.find(idle); it != memo.best.end()) return it->second;
+    const int n = ml_contenders_uncached(idle, slots_per_frame, n_max);
+    memo.best.emplace(idle, n);
+    return n;
+}
+
+namespace {
+
+int ml_contenders_uncached(const std::vector<int>& idle, int slots_per_frame, int n_max) {
     // log L(n) = Σ_f idle_f·n·ln(1−q_f) + (L − idle_f)·ln(1 − (1−q_f)^n): a sum of concave
     // functions of n, so an integer ternary search finds the maximum.
     std::vector<double> lqs;
@@ -100,6 +138,8 @@ double ml_contenders(const std::vector<int>& idle, int slots_per_frame, int n_ma
         if (loglik(n) > loglik(best)) best = n;
     return best;
 }
+
+}  // namespace
 
 namespace {
 

@@ -2,6 +2,8 @@
 #include "events/comm/chain_protocol.hpp"
 
 #include <algorithm>
+#include <array>
+#include <span>
 
 namespace seqalloc::comm {
 
@@ -45,8 +47,11 @@ struct Builder {
         const int id = static_cast<int>(round.counters.messages++);
         const int b = bytes(states, actions);
         // Direct link (the usual case: chain neighbours) without a BFS; else fewest hops.
-        const std::vector<int> path =
-            graph.linked(src, dst) ? std::vector<int>{src, dst} : graph.route(src, dst);
+        const bool linked = graph.linked(src, dst);
+        const std::array<int, 2> direct{src, dst};
+        std::vector<int> routed;
+        if (!linked) routed = graph.route(src, dst);
+        const std::span<const int> path = linked ? std::span<const int>(direct) : routed;
         if (path.size() < 2) {
             // No route (the graph is split): nothing is sent; the receiver waits out the
             // retry budget, as for a hop that gave up.

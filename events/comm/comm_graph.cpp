@@ -11,28 +11,36 @@
 namespace seqalloc::comm {
 
 void CommGraph::rebuild(std::span<const int> positions, int reach) {
+    const bool same_size = positions.size() == positions_.size() && built_;
     positions_.assign(positions.begin(), positions.end());
     reach_ = reach;
     const auto n = positions_.size();
-    g_ = Graph(n);
     // Sweep in position order: each robot links to those ahead within reach, so the cost is
     // O(n log n + edges) rather than all pairs. Edges are added in (lower id, higher id)
     // order of a fixed sort, so adjacency order (and BFS tie-breaks) is reproducible.
-    std::vector<int> order = rear_to_front(positions_);
-    std::vector<std::pair<int, int>> es;
+    order_.resize(n);
+    std::iota(order_.begin(), order_.end(), 0);
+    sort_rear_to_front(order_, [this](int r) { return positions_[static_cast<std::size_t>(r)]; });
+    scratch_.clear();
     for (std::size_t a = 0; a < n; ++a) {
-        const int u = order[a];
+        const int u = order_[a];
         for (std::size_t b = a + 1; b < n; ++b) {
-            const int v = order[b];
+            const int v = order_[b];
             if (positions_[static_cast<std::size_t>(v)] - positions_[static_cast<std::size_t>(u)] >
                 reach)
                 break;
-            es.emplace_back(std::min(u, v), std::max(u, v));
+            scratch_.emplace_back(std::min(u, v), std::max(u, v));
         }
     }
-    std::sort(es.begin(), es.end());
-    for (auto [u, v] : es)
+    std::sort(scratch_.begin(), scratch_.end());
+    // Robots mostly work in place between rounds: the same links give the same graph, built
+    // in the same order, so the Boost graph (a list node per edge) is kept as it is.
+    if (same_size && scratch_ == edges_) return;
+    edges_.swap(scratch_);
+    g_ = Graph(n);
+    for (auto [u, v] : edges_)
         boost::add_edge(static_cast<std::size_t>(u), static_cast<std::size_t>(v), g_);
+    built_ = true;
 }
 
 bool CommGraph::linked(int a, int b) const noexcept {

@@ -12,6 +12,7 @@
 #pragma once
 #include <algorithm>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include <boost/graph/adjacency_list.hpp>
@@ -53,6 +54,10 @@ private:
     Graph g_;
     std::vector<int> positions_;
     int reach_ = 0;
+    bool built_ = false;
+    std::vector<std::pair<int, int>> edges_;    // the links of g_, sorted
+    std::vector<std::pair<int, int>> scratch_;  // rebuild's new links (storage reused)
+    std::vector<int> order_;                    // rebuild's rear-to-front order (reused)
 };
 
 // Positions of the kernel's robots by id. `committed` = true takes hop_target (where a
