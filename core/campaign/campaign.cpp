@@ -290,6 +290,9 @@ CampaignPoint base_point(const std::string& experiment, const Plan& plan,
     }
     p.policy_optional = !p.policy.empty() && p.policy.back() == '?';
     if (p.policy_optional) p.policy.pop_back();
+    // A plugin given by path (PolicyLibrary::open's rule) is found as scenario files are.
+    const bool by_path = p.policy.find('/') != std::string::npos || p.policy.ends_with(".so");
+    p.policy_resolved = by_path ? resolve(base_dir, p.policy) : p.policy;
     return p;
 }
 

@@ -12,6 +12,9 @@
 //   dqn.model = ../models/case1.bin   # an option for one policy (paths relative to the file)
 //   policy_opt.verbose = 0            # an option for every policy
 //
+// A policy given as a path to a .so is relative to the campaign file too, as scenario files
+// and model options are.
+//
 // Further sections ([fig11], ...) are experiments: each inherits the [campaign] keys and
 // overrides or adds its own. Without such sections [campaign] itself is the one experiment.
 //
@@ -36,9 +39,12 @@ namespace seqalloc {
 using KeyValues = std::vector<std::pair<std::string, std::string>>;
 
 struct CampaignPoint {
-    std::string experiment;        // section name ("campaign" when there is only one)
-    ScenarioDef scenario;          // validated
-    std::string policy;            // plugin name or path, as written (without '?')
+    std::string experiment;  // section name ("campaign" when there is only one)
+    ScenarioDef scenario;    // validated
+    std::string policy;      // plugin name or path, as written (without '?')
+    // What to load: the name, or the path resolved against the campaign folder (the identity
+    // keeps `policy` as written).
+    std::string policy_resolved;
     bool policy_optional = false;  // written with a trailing '?'
     KeyValues policy_options;      // sorted by key; values as written
     // The same keys; file-like values resolved against the campaign folder.

@@ -29,23 +29,59 @@ std::string executable_dir() {
     return ec ? std::string(".") : exe.parent_path().string();
 }
 
-std::vector<std::string> PolicyLibrary::plugin_dirs() {
+namespace {
+
+// The folders of $SEQALLOC_PLUGIN_PATH, in order. A relative entry would make the policy that
+// runs depend on the working directory, so it is refused.
+std::vector<std::string> env_plugin_dirs() {
     std::vector<std::string> dirs;
-    if (const char* env = std::getenv("SEQALLOC_PLUGIN_PATH")) {
-        std::string s(env);
-        std::size_t start = 0;
-        while (start <= s.size()) {
-            const std::size_t colon = s.find(':', start);
-            const std::string part =
-                s.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
-            if (!part.empty()) dirs.push_back(part);
-            if (colon == std::string::npos) break;
-            start = colon + 1;
-        }
+    const char* env = std::getenv("SEQALLOC_PLUGIN_PATH");
+    if (!env) return dirs;
+    const std::string s(env);
+    std::size_t start = 0;
+    while (start <= s.size()) {
+        const std::size_t colon = s.find(':', start);
+        const std::string part =
+            s.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
+        if (!part.empty() && !fs::path(part).is_absolute())
+            throw InputError(fmt::format(
+                "SEQALLOC_PLUGIN_PATH = {}: entry '{}' is relative; give absolute folders", s,
+                part));
+        if (!part.empty()) dirs.push_back(part);
+        if (colon == std::string::npos) break;
+        start = colon + 1;
     }
+    return dirs;
+}
+
+std::vector<std::string> builtin_plugin_dirs() {
     const std::string exe = executable_dir();
-    dirs.push_back(exe + "/plugins");
-    dirs.push_back(exe + "/../lib/seqalloc/plugins");
+    return {exe + "/plugins", exe + "/../lib/seqalloc/plugins"};
+}
+
+bool in_builtin_dir(const fs::path& file) {
+    std::error_code ec;
+    const fs::path dir = fs::weakly_canonical(file, ec).parent_path();
+    for (const auto& b : builtin_plugin_dirs())
+        if (fs::weakly_canonical(b, ec) == dir) return true;
+    return false;
+}
+
+// A plugin found by name outside the build's and the install's plugin folders may shadow a
+// built-in policy of the same name: say which file runs, once per file and process.
+void note_foreign_plugin(const std::string& name, const std::string& path) {
+    static std::mutex mu;
+    static std::set<std::string> noted;
+    std::lock_guard lock(mu);
+    if (noted.insert(path).second)
+        std::cerr << fmt::format("note: policy {} from {} (SEQALLOC_PLUGIN_PATH)\n", name, path);
+}
+
+}  // namespace
+
+std::vector<std::string> PolicyLibrary::plugin_dirs() {
+    std::vector<std::string> dirs = env_plugin_dirs();
+    for (auto& d : builtin_plugin_dirs()) dirs.push_back(std::move(d));
     return dirs;
 }
 
@@ -106,6 +142,7 @@ PolicyLibrary PolicyLibrary::open(const std::string& spec) {
     lib.name_ = p->name;
     lib.version_ = p->version;
     lib.sha256_ = sha256_file_hex(path);
+    if (!looks_like_path(spec) && !in_builtin_dir(path)) note_foreign_plugin(lib.name_, path);
     return lib;
 }
 
@@ -368,6 +405,43 @@ PolicyConfig PolicyLibrary::checked(const PolicyConfig& config, std::uint32_t us
         } catch (const InputError& e) {
             throw InputError(
                 fmt::format("{} (passed on by {} to its {})", e.what(), name_, f->choices));
+        }
+    }
+    return out;
+}
+
+std::vector<std::pair<std::string, std::string>> PolicyLibrary::file_options(
+    const PolicyConfig& config) const {
+    std::vector<std::pair<std::string, std::string>> out;
+    if (!declares_options()) return out;
+    const std::span<const Option> decl = options();
+    const PolicyConfig full = checked(config, kOptionRun);
+    // Per target policy: what it is passed ("*" first, so "P.K" wins as the policies apply
+    // them) and each passed key as given here.
+    std::map<std::string, PolicyConfig> passed;
+    std::map<std::string, std::map<std::string, std::string>> given;
+    for (const bool any : {true, false})
+        for (const auto& [key, value] : full.values) {
+            if (const Option* o = find_option(decl, key, kOptionRun)) {
+                if (any && o->type == OptionType::path && !value.empty())
+                    out.emplace_back(key, value);
+                continue;
+            }
+            std::string inner;
+            const Option* f = find_forward(decl, key, kOptionRun, inner);
+            if (!f || (std::string(f->name) == "*") != any) continue;
+            const std::string target = full.get(f->choices ? f->choices : "");
+            passed[target].values[inner] = value;
+            given[target][inner] = key;
+        }
+    for (const Option& f : decl)  // a target passed nothing still reads its own defaults
+        if (f.type == OptionType::forward && (f.flags & kOptionRun))
+            passed.try_emplace(full.get(f.choices ? f.choices : ""));
+    for (const auto& [target, sub] : passed) {
+        if (target.empty()) continue;
+        for (const auto& [inner, file] : cached(target).file_options(sub)) {
+            const auto g = given[target].find(inner);
+            out.emplace_back(g == given[target].end() ? inner : g->second, file);
         }
     }
     return out;

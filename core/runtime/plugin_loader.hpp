@@ -4,6 +4,8 @@
 //   PolicyLibrary mine = PolicyLibrary::open("./libmine.so"); // by path
 //   auto policy = lib.create(config);                       // one instance per worker thread
 //
+// A plugin found by name in a $SEQALLOC_PLUGIN_PATH folder (not the build's or the install's
+// plugin folder) is named on stderr once per process: it may shadow a built-in policy.
 // Every failure (missing file, missing symbol, wrong API version, a create that fails)
 // throws PluginError with one line that says what to do. Options are checked against the
 // plugin's declared Options (seqalloc/policy.hpp) before the policy is created: an unknown
@@ -13,6 +15,7 @@
 #include <span>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "seqalloc/policy.hpp"
@@ -28,8 +31,8 @@ class PolicyLibrary {
 public:
     // `spec` is a name (looked up as seqalloc_<name>.so in plugin_dirs()) or a path to a .so.
     static PolicyLibrary open(const std::string& spec);
-    // Plugin folders: $SEQALLOC_PLUGIN_PATH (colon separated), <exe dir>/plugins,
-    // <exe dir>/../lib/seqalloc/plugins.
+    // Plugin folders: $SEQALLOC_PLUGIN_PATH (colon separated, absolute folders only: a
+    // relative entry throws InputError), <exe dir>/plugins, <exe dir>/../lib/seqalloc/plugins.
     static std::vector<std::string> plugin_dirs();
     // Every loadable plugin in plugin_dirs(), first found wins per name.
     static std::vector<std::string> discover();
@@ -47,6 +50,10 @@ public:
     // `config` checked against the declared options used by `use` (kOptionRun: the policy,
     // kOptionTrain: its trainer), with the declared defaults filled in. Throws InputError.
     PolicyConfig checked(const PolicyConfig& config, std::uint32_t use) const;
+    // The options of `config` (defaults filled in) that name files the policy reads: options
+    // declared as paths, its own and those of the policies it passes options on to, as
+    // (key as given, file). Throws InputError as checked() does.
+    std::vector<std::pair<std::string, std::string>> file_options(const PolicyConfig& config) const;
     // The declared options; declares_options() is false for a plugin built before plugins
     // declared them (its options are passed on unchecked, with a warning).
     std::span<const Option> options() const noexcept;
