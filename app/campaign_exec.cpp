@@ -24,30 +24,31 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
     p.shard = shard;
     const Campaign& c = p.campaign;
 
-    std::map<std::string, int> lib_index;   // policy as written -> index, -1 when missing
-    std::map<std::string, int> scen_index;  // params text -> index
+    std::map<std::string, int> lib_index;   // policy (resolved) -> index, -1 when missing
+    std::map<std::string, int> scen_index;  // every key as text -> index
     std::map<std::pair<int, std::string>, int> spec_index;
     for (const CampaignPoint& pt : c.points) {
-        // Scenario.
-        auto params = pt.scenario.params();
+        // Scenario: one per distinct set of stored values (the communication keys count even
+        // when comm = ideal, where the scenario's identity leaves them out).
         std::string stext;
-        for (const auto& [k, v] : params) stext += k + "=" + v + "\n";
+        for (const auto& [k, v] : pt.scenario.params()) stext += k + "=" + v + "\n";
+        for (const auto& [k, v] : comm::params(pt.scenario.comm)) stext += k + "=" + v + "\n";
         auto [sit, snew] = scen_index.emplace(stext, static_cast<int>(p.scenarios.size()));
         if (snew) {
             p.scenarios.push_back(pt.scenario);
             p.scenario_hashes.push_back(pt.scenario.hash());
-            p.scenario_params.push_back(std::move(params));
+            p.scenario_params.push_back(stored_params(pt.scenario));
             p.bounds.push_back(lower_bounds(pt.scenario.info()));
         }
         p.point_scenario.push_back(sit->second);
 
         // Plugin.
-        auto lit = lib_index.find(pt.policy);
+        auto lit = lib_index.find(pt.policy_resolved);
         if (lit == lib_index.end()) {
             int idx = -1;
             try {
                 p.libraries.push_back(
-                    std::make_unique<PolicyLibrary>(PolicyLibrary::open(pt.policy)));
+                    std::make_unique<PolicyLibrary>(PolicyLibrary::open(pt.policy_resolved)));
                 idx = static_cast<int>(p.libraries.size()) - 1;
             } catch (const PluginError& e) {
                 if (!pt.policy_optional)
@@ -57,7 +58,7 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
                         file, pt.policy, e.what(), pt.policy));
                 p.missing_policies.push_back(fmt::format("{} ({})", pt.policy, e.what()));
             }
-            lit = lib_index.emplace(pt.policy, idx).first;
+            lit = lib_index.emplace(pt.policy_resolved, idx).first;
         }
         if (lit->second < 0) {
             p.point_policy.push_back(-1);
@@ -74,6 +75,7 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
             int idx = static_cast<int>(p.policies.size());
             try {
                 probe_policy(spec, pt.scenario);  // fail now, not in a worker
+                p.policy_params.push_back(policy_file_params(*spec.library, spec.config));
                 p.policies.push_back(std::move(spec));
             } catch (const std::exception& e) {
                 if (!pt.policy_optional)
@@ -149,7 +151,9 @@ void CampaignWriter::add(std::size_t run_index, const RunResult& result, double 
     rec_.policy = lib.name();
     rec_.policy_version = lib.version();
     rec_.policy_sha256 = lib.sha256();
+    rec_.policy_path = lib.path();
     rec_.policy_config = prep_.policies[p].config_text;
+    rec_.policy_params = &prep_.policy_params[p];
     rec_.result = result;
     rec_.bounds = prep_.bounds[s];
     rec_.wall_time_s = wall_time_s;

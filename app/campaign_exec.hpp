@@ -25,12 +25,12 @@ struct PreparedCampaign {
     Campaign campaign;
     Shard shard;
     std::vector<std::unique_ptr<PolicyLibrary>> libraries;
-    std::vector<ScenarioDef> scenarios;        // distinct scenarios
-    std::vector<std::string> scenario_hashes;  // ScenarioDef::hash() of each
-    std::vector<std::vector<std::pair<std::string, std::string>>>
-        scenario_params;               // ScenarioDef::params() of each
-    std::vector<LowerBounds> bounds;   // of each scenario
-    std::vector<PolicySpec> policies;  // distinct (plugin, options); config_text as written
+    std::vector<ScenarioDef> scenarios;         // distinct scenarios
+    std::vector<std::string> scenario_hashes;   // ScenarioDef::hash() of each
+    std::vector<StoredParams> scenario_params;  // stored_params() of each
+    std::vector<LowerBounds> bounds;            // of each scenario
+    std::vector<PolicySpec> policies;         // distinct (plugin, options); config_text as written
+    std::vector<StoredParams> policy_params;  // policy_file_params() of each (model_sha256)
     std::vector<int> point_scenario, point_policy;  // per point; point_policy = -1 when unavailable
     std::vector<std::string> missing_policies;      // optional policies whose plugin was not found
     std::vector<std::size_t> in_scope;  // run indices of this shard with an available policy

@@ -171,14 +171,16 @@ void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
 
 // What every stored run of this command shares: scenario, parameters, policy, bounds.
 RunRecord run_record(const ScenarioDef& def, const LoadedPolicy& policy,
-                     const std::vector<std::pair<std::string, std::string>>& scenario_params) {
+                     const StoredParams& scenario_params, const StoredParams& policy_params) {
     RunRecord rec;
     rec.scenario = &def;
     rec.scenario_hash = def.hash();
     rec.scenario_params = &scenario_params;
+    rec.policy_params = &policy_params;
     rec.policy = policy.library->name();
     rec.policy_version = policy.library->version();
     rec.policy_sha256 = policy.library->sha256();
+    rec.policy_path = policy.library->path();
     rec.policy_config = policy.spec.config_text;
     rec.bounds = lower_bounds(def.info());
     return rec;
@@ -224,8 +226,9 @@ int cmd_run(const std::vector<std::string>& args) {
     const bool json = vm.count("json") != 0;
     LoadedPolicy policy = load_policy(vm, def);
 
-    const auto scenario_params = def.params();
-    RunRecord rec = run_record(def, policy, scenario_params);
+    const StoredParams scenario_params = stored_params(def);
+    const StoredParams policy_params = policy_file_params(*policy.library, policy.spec.config);
+    RunRecord rec = run_record(def, policy, scenario_params, policy_params);
     std::optional<RunWriter> writer;
     if (!vm.count("no-store"))
         writer.emplace(vm["db"].as<std::string>(), run_campaign_info(vm, def, rec, runs));

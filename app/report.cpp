@@ -85,6 +85,12 @@ std::string plain(const std::string& s) {
 
 // ---- Loading ----
 
+// The run columns the report reads, named: every schema version has them, in any order.
+constexpr const char* kRunColumns =
+    "run_id, campaign_id, run_number, seed, scenario, scenario_hash, robots, policy, "
+    "policy_version, policy_sha256, policy_config, status, completion_time, wait_steps, events, "
+    "decisions, invalid_actions, trace_hash, wall_time";
+
 // Copies the runs in scope into an in-memory database with this build's schema, so the
 // report reads the schema's views whatever the file holds and whichever runs are chosen.
 void copy_scope(SQLite::Database& mem, const std::string& db_path, const std::string& campaign) {
@@ -98,9 +104,10 @@ void copy_scope(SQLite::Database& mem, const std::string& db_path, const std::st
                                   "name = 'campaign_run'")
                                .getInt() > 0;
         if (links) {
-            SQLite::Statement ins(mem,
-                                  "INSERT INTO main.run SELECT * FROM src.run WHERE run_id IN "
-                                  "(SELECT run_id FROM src.campaign_run WHERE campaign_name = ?)");
+            SQLite::Statement ins(
+                mem, fmt::format("INSERT INTO main.run ({0}) SELECT {0} FROM src.run WHERE run_id "
+                                 "IN (SELECT run_id FROM src.campaign_run WHERE campaign_name = ?)",
+                                 kRunColumns));
             ins.bind(1, campaign);
             ins.exec();
         }
@@ -108,14 +115,14 @@ void copy_scope(SQLite::Database& mem, const std::string& db_path, const std::st
             throw InputError(
                 fmt::format("--campaign {}: no runs of that campaign in {}", campaign, db_path));
     } else {
-        mem.exec("INSERT INTO main.run SELECT * FROM src.run");
+        mem.exec(fmt::format("INSERT INTO main.run ({0}) SELECT {0} FROM src.run", kRunColumns));
     }
     mem.exec(
         "INSERT INTO main.lower_bound SELECT * FROM src.lower_bound WHERE run_id IN (SELECT run_id "
         "FROM main.run)");
     mem.exec(
-        "INSERT INTO main.run_param SELECT * FROM src.run_param WHERE name IN ('segments', "
-        "'high_every') "
+        "INSERT INTO main.run_param (run_id, name, value) SELECT run_id, name, value FROM "
+        "src.run_param WHERE name IN ('segments', 'high_every') "
         "AND run_id IN (SELECT run_id FROM main.run)");
     mem.exec("DETACH DATABASE src");
 }

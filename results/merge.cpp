@@ -10,16 +10,18 @@
 
 namespace seqalloc {
 
-void check_result_db(const std::string& path) {
+int check_result_db(const std::string& path) {
     try {
         SQLite::Database db(path, SQLite::OPEN_READONLY);
         const int version = db.execAndGet("PRAGMA user_version").getInt();
         if (!db.tableExists("run") || !db.tableExists("campaign"))
             throw std::runtime_error(fmt::format("{}: not a seqalloc results database", path));
-        if (version != kSchemaVersion)
+        if (version < kOldestSchemaVersion || version > kSchemaVersion)
             throw std::runtime_error(
-                fmt::format("{}: schema version {}, this seqalloc merges version {}", path, version,
-                            kSchemaVersion));
+                fmt::format("{}: schema version {}, this seqalloc reads versions {} to {}{}", path,
+                            version, kOldestSchemaVersion, kSchemaVersion,
+                            version > kSchemaVersion ? " (written by a newer seqalloc)" : ""));
+        return version;
     } catch (const SQLite::Exception& e) {
         throw std::runtime_error(fmt::format("{}: {}", path, e.what()));
     }
@@ -97,18 +99,36 @@ void pick_runs(SQLite::Database& db, bool src_has_links) {
             "AND m.completion_time = r.completion_time)");
 }
 
-// The picked runs with their child rows and campaign links.
-void copy_picked(SQLite::Database& db, bool src_has_links) {
+// The columns of run every schema version has, but the ids (renumbered).
+constexpr const char* kRunColumns[] = {
+    "run_number",      "seed",           "scenario",      "scenario_hash", "robots",
+    "policy",          "policy_version", "policy_sha256", "policy_config", "status",
+    "completion_time", "wait_steps",     "events",        "decisions",     "invalid_actions",
+    "trace_hash",      "wall_time"};
+
+std::string run_columns(const char* prefix) {
+    std::string out;
+    for (const char* c : kRunColumns)
+        out += fmt::format("{}{}{}", out.empty() ? "" : ", ", prefix, c);
+    return out;
+}
+
+// The picked runs with their child rows and campaign links. A version-1 source has no
+// policy_path ('' as its migration gives) and text run_param values (typed on the way).
+void copy_picked(SQLite::Database& db, bool src_has_links, int src_version) {
     db.exec(
-        "INSERT INTO main.run SELECT p.new, c.new, r.run_number, r.seed, r.scenario, "
-        "r.scenario_hash, r.robots, "
-        "r.policy, r.policy_version, r.policy_sha256, r.policy_config, r.status, "
-        "r.completion_time, r.wait_steps, "
-        "r.events, r.decisions, r.invalid_actions, r.trace_hash, r.wall_time FROM src.run r "
-        "JOIN temp.merge_pick p ON p.old = r.run_id JOIN temp.merge_cmap c ON c.old = "
-        "r.campaign_id "
-        "ORDER BY r.run_id");
-    for (const char* t : {"run_param", "lower_bound", "scalar"})
+        fmt::format("INSERT INTO main.run (run_id, campaign_id, {0}, policy_path) "
+                    "SELECT p.new, c.new, {1}, {2} FROM src.run r "
+                    "JOIN temp.merge_pick p ON p.old = r.run_id JOIN temp.merge_cmap c ON c.old = "
+                    "r.campaign_id ORDER BY r.run_id",
+                    run_columns(""), run_columns("r."), src_version >= 2 ? "r.policy_path" : "''"));
+    if (src_version >= 2)
+        db.exec(
+            "INSERT INTO main.run_param (run_id, name, value) SELECT p.new, x.name, x.value "
+            "FROM src.run_param x JOIN temp.merge_pick p ON p.old = x.run_id");
+    else
+        db.exec(v1_params_copy_sql("src.run_param", "main.run_param", "temp.merge_pick"));
+    for (const char* t : {"lower_bound", "scalar"})
         db.exec(
             fmt::format("INSERT INTO main.{0} (run_id, name, value) SELECT p.new, x.name, x.value "
                         "FROM src.{0} x "
@@ -141,6 +161,7 @@ MergeStats merge_into(ResultStore& out, const std::string& in_path) {
             }
         }
     } detach{db};
+    const int src_version = db.execAndGet("PRAGMA src.user_version").getInt();
     const bool src_has_links = db.execAndGet(
                                      "SELECT count(*) FROM src.sqlite_master WHERE type = 'table' "
                                      "AND name = 'campaign_run'")
@@ -153,7 +174,7 @@ MergeStats merge_into(ResultStore& out, const std::string& in_path) {
     stats.campaigns_added = map_campaigns(db);
     const std::int64_t total = db.execAndGet("SELECT count(*) FROM src.run").getInt64();
     pick_runs(db, src_has_links);
-    copy_picked(db, src_has_links);
+    copy_picked(db, src_has_links, src_version);
     stats.runs_added =
         static_cast<std::size_t>(db.execAndGet("SELECT count(*) FROM temp.merge_pick").getInt64());
     stats.runs_skipped = static_cast<std::size_t>(total) - stats.runs_added;

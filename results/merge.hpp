@@ -23,9 +23,10 @@ struct MergeStats {
     std::size_t runs_skipped = 0;
 };
 
-// Checks that `path` is a seqalloc database of this schema version; throws std::runtime_error
-// naming the file otherwise. Opens it read-only.
-void check_result_db(const std::string& path);
+// Checks that `path` is a seqalloc database of a schema version this build reads (version 1
+// files are merged and reported as they are, and migrated when opened for writing); throws
+// std::runtime_error naming the file otherwise. Opens it read-only; returns the version.
+int check_result_db(const std::string& path);
 
 // Copies every run of `in_path` missing from `out`, in one transaction. The caller checks
 // `in_path` with check_result_db first (seqalloc merge checks every input before writing).

@@ -3,11 +3,17 @@
 #include <fmt/format.h>
 
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <sqlite3.h>
+
+#include <charconv>
 #include <chrono>
 #include <ctime>
 #include <span>
 #include <stdexcept>
+#include <type_traits>
 
+#include "core/config/sha256.hpp"
+#include "core/runtime/plugin_loader.hpp"
 #include "results/build_info.hpp"
 #include "results/schema_sql.hpp"
 
@@ -52,6 +58,47 @@ std::string rows_sql(const char* table, std::size_t n) {
     return sql;
 }
 
+// A key's text (Key::get: std::to_string or keys::num, the shortest text that reads back as
+// the same double) as the number it is; the text when it is not one.
+template <class T>
+bool read_number(const std::string& text, T& v) {
+    const char* end = text.data() + text.size();
+    const auto [ptr, ec] = std::from_chars(text.data(), end, v);
+    return !text.empty() && ec == std::errc() && ptr == end;
+}
+
+template <class C>
+StoredParam typed(const keys::Key<C>& k, std::string text) {
+    StoredParam p{std::string(k.name), std::string()};
+    std::int64_t i = 0;
+    double d = 0;
+    if (k.kind == keys::Kind::integer && read_number(text, i))
+        p.value = i;
+    else if (k.kind == keys::Kind::real && read_number(text, d))
+        p.value = d;
+    else
+        p.value = std::move(text);
+    return p;
+}
+
+// seqalloc_typed_param(name, value): typed_param for SQL, to migrate and merge version 1 rows.
+void typed_param_sql(sqlite3_context* ctx, int, sqlite3_value** argv) {
+    const auto* name = sqlite3_value_text(argv[0]);
+    const auto* text = sqlite3_value_text(argv[1]);
+    if (!name || !text || sqlite3_value_type(argv[1]) != SQLITE_TEXT) {
+        sqlite3_result_value(ctx, argv[1]);
+        return;
+    }
+    const StoredParam p =
+        typed_param(reinterpret_cast<const char*>(name), reinterpret_cast<const char*>(text));
+    if (const auto* i = std::get_if<std::int64_t>(&p.value))
+        sqlite3_result_int64(ctx, *i);
+    else if (const auto* d = std::get_if<double>(&p.value))
+        sqlite3_result_double(ctx, *d);
+    else
+        sqlite3_result_value(ctx, argv[1]);
+}
+
 std::string utc_now() {
     const std::time_t t = std::time(nullptr);
     std::tm tm{};
@@ -62,33 +109,96 @@ std::string utc_now() {
 }
 }  // namespace
 
+StoredParams stored_params(const ScenarioDef& s) {
+    StoredParams out;
+    for (const auto& k : scenario_table()) out.push_back(typed(k, k.get(s)));
+    for (const auto& k : comm::comm_keys()) out.push_back(typed(k, k.get(s.comm)));
+    return out;
+}
+
+StoredParam typed_param(const std::string& name, const std::string& text) {
+    if (const auto* k = keys::find(scenario_table(), name)) return typed(*k, text);
+    if (const auto* k = keys::find(comm::comm_keys(), name)) return typed(*k, text);
+    return {name, text};
+}
+
+StoredParams policy_file_params(const PolicyLibrary& lib, const PolicyConfig& config) {
+    StoredParams out;
+    for (const auto& [key, file] : lib.file_options(config))
+        out.push_back({key + "_sha256", sha256_file_hex(file)});
+    return out;
+}
+
+std::string v1_params_copy_sql(const std::string& src, const std::string& dst,
+                               const std::string& id_map) {
+    // Version 1 stored every value as text, and the communication keys only when comm was not
+    // ideal: a run without a comm row ran with comm = ideal (one row per run, found through
+    // its segments row). Its other communication keys were not stored and had no effect; they
+    // stay absent.
+    const std::string join = id_map.empty() ? "" : " JOIN " + id_map + " p ON p.old = x.run_id";
+    const std::string id = id_map.empty() ? "x.run_id" : "p.new";
+    return fmt::format(
+        "INSERT INTO {1} (run_id, name, value) SELECT {2}, x.name, "
+        "seqalloc_typed_param(x.name, x.value) FROM {0} x{3};"
+        "INSERT INTO {1} (run_id, name, value) SELECT {2}, 'comm', 'ideal' FROM {0} x{3} "
+        "WHERE x.name = 'segments' AND NOT EXISTS "
+        "(SELECT 1 FROM {0} c WHERE c.run_id = x.run_id AND c.name = 'comm');",
+        src, dst, id, join);
+}
+
+namespace {
+// Version 1 -> 2 inside the caller's write transaction: run gains policy_path (last, as in the
+// schema), run_param is rebuilt without a declared type and typed, the views are redefined.
+void migrate_v1(SQLite::Database& db) {
+    db.exec(
+        "DROP VIEW IF EXISTS run_vs_bound; DROP VIEW IF EXISTS summary; "
+        "DROP VIEW IF EXISTS summary_bounds;"
+        "ALTER TABLE run ADD COLUMN policy_path TEXT NOT NULL DEFAULT '';"
+        "ALTER TABLE run_param RENAME TO run_param_v1;");
+    db.exec(kSchemaSql);  // the new run_param and the views
+    db.exec(v1_params_copy_sql("run_param_v1", "run_param", ""));
+    db.exec("DROP TABLE run_param_v1");
+}
+}  // namespace
+
 ResultStore::ResultStore(const std::string& path) : path_(path) {
     try {
         db_ =
             std::make_unique<SQLite::Database>(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
         db_->setBusyTimeout(10000);
+        db_->createFunction("seqalloc_typed_param", 2, true, nullptr, &typed_param_sql);
         // Identify the file before changing anything in it (WAL mode is written to the file).
         const int version = db_->execAndGet("PRAGMA user_version").getInt();
         const int tables = db_->execAndGet("SELECT count(*) FROM sqlite_master").getInt();
         if (version == 0 && tables != 0 && !db_->tableExists("run"))
             throw std::runtime_error(fmt::format("{}: not a seqalloc results database", path));
-        if (version != 0 && version != kSchemaVersion)
+        if (version != 0 && (version < kOldestSchemaVersion || version > kSchemaVersion))
             throw std::runtime_error(
-                fmt::format("{}: schema version {}, this seqalloc writes version {}", path, version,
-                            kSchemaVersion));
+                fmt::format("{}: schema version {}, this seqalloc reads versions {} to {}", path,
+                            version, kOldestSchemaVersion, kSchemaVersion));
         db_->exec("PRAGMA journal_mode = WAL");
         db_->exec("PRAGMA synchronous = NORMAL");
         db_->exec("PRAGMA foreign_keys = ON");
-        if (version == 0) {  // IF NOT EXISTS throughout: two processes creating it at once agree
-            SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
-            db_->exec(kSchemaSql);
-            db_->exec(fmt::format("PRAGMA user_version = {}", kSchemaVersion));
-            tx.commit();
-        }
+        if (version != kSchemaVersion) open_schema();
     } catch (const SQLite::Exception& e) {
         throw std::runtime_error(fmt::format("{}: {}", path, e.what()));
     }
     prepare();
+}
+
+// Creates the schema in a new file or migrates an older one. The version is read again under
+// the write lock: another process may have done it meanwhile (IF NOT EXISTS throughout, so
+// two processes creating one file at once agree too).
+void ResultStore::open_schema() {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    const int version = db_->execAndGet("PRAGMA user_version").getInt();
+    if (version == kSchemaVersion) return;
+    if (version == 1)
+        migrate_v1(*db_);
+    else
+        db_->exec(kSchemaSql);
+    db_->exec(fmt::format("PRAGMA user_version = {}", kSchemaVersion));
+    tx.commit();
 }
 
 ResultStore::~ResultStore() = default;
@@ -100,7 +210,7 @@ void ResultStore::prepare() {
         "policy_version, "
         "policy_sha256, policy_config, status, completion_time, wait_steps, events, decisions, "
         "invalid_actions, "
-        "trace_hash, wall_time) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+        "trace_hash, wall_time, policy_path) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
     ins_bound_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("lower_bound", 3));
     ins_scalar_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", kFixedScalars));
 }
@@ -113,6 +223,28 @@ ResultStore::Tx::~Tx() = default;
 ResultStore::Tx::Tx(Tx&&) noexcept = default;
 void ResultStore::Tx::commit() {
     tx_->commit();
+}
+
+void ResultStore::insert_params(std::int64_t run_id, const StoredParams& params) {
+    if (ins_params_.size() <= params.size()) ins_params_.resize(params.size() + 1);
+    auto& st = ins_params_[params.size()];
+    if (!st) st = std::make_unique<SQLite::Statement>(*db_, rows_sql("run_param", params.size()));
+    int i = 1;
+    for (const auto& p : params) {
+        st->bind(i++, run_id);
+        st->bindNoCopy(i++, p.name);
+        std::visit(
+            [&](const auto& v) {
+                if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::string>)
+                    st->bindNoCopy(i, v);
+                else
+                    st->bind(i, v);
+            },
+            p.value);
+        ++i;
+    }
+    st->exec();
+    st->reset();
 }
 
 ResultStore::Tx ResultStore::begin() {
@@ -164,27 +296,18 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
     hash[16] = '\0';
     st.bind(17, hash);
     st.bind(18, rec.wall_time_s);
+    st.bindNoCopy(19, rec.policy_path);
     st.exec();
     st.reset();
     const std::int64_t run_id = db_->getLastInsertRowid();
 
     // One multi-row INSERT per table and run: a third of the statement executions of
     // row-by-row inserts (the bulk of the storage cost at tens of thousands of runs/s).
-    // The parameters are the same for every run of a scenario: the caller formats them once.
-    std::vector<std::pair<std::string, std::string>> own_params;
-    const auto& params = rec.scenario_params ? *rec.scenario_params : (own_params = s.params());
-    if (!ins_param_ || params_rows_ != params.size()) {  // comm keys add rows when comm != ideal
-        params_rows_ = params.size();
-        ins_param_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("run_param", params_rows_));
-    }
-    int i = 1;
-    for (const auto& [k, v] : params) {
-        ins_param_->bind(i++, run_id);
-        ins_param_->bindNoCopy(i++, k);
-        ins_param_->bindNoCopy(i++, v);
-    }
-    ins_param_->exec();
-    ins_param_->reset();
+    // The parameters are the same for every run of a scenario: the caller types them once.
+    StoredParams own_params;
+    insert_params(run_id,
+                  rec.scenario_params ? *rec.scenario_params : (own_params = stored_params(s)));
+    if (rec.policy_params && !rec.policy_params->empty()) insert_params(run_id, *rec.policy_params);
     const std::pair<const char*, double> bounds[3] = {
         {"ideal", rec.bounds.ideal}, {"greedy", rec.bounds.greedy}, {"dqn", rec.bounds.dqn}};
     insert_rows(*ins_bound_, run_id, bounds);

@@ -15,6 +15,7 @@
 #include <memory>
 #include <string>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "core/config/scenario.hpp"
@@ -29,7 +30,35 @@ class Transaction;
 
 namespace seqalloc {
 
-inline constexpr int kSchemaVersion = 1;
+class PolicyLibrary;
+class PolicyConfig;
+
+// Version 2: typed run_param values, every scenario and communication key of every run, the
+// files a policy read (model_sha256, ...) and run.policy_path. Version 1 files are migrated
+// when opened for writing, and read (merged, reported) as they are.
+inline constexpr int kSchemaVersion = 2;
+inline constexpr int kOldestSchemaVersion = 1;
+
+// One run_param row: integer and real keys as numbers, so SQL compares them as numbers.
+struct StoredParam {
+    std::string name;
+    std::variant<std::int64_t, double, std::string> value;
+};
+using StoredParams = std::vector<StoredParam>;
+
+// Every scenario key (scenario_table()) and every communication key (comm::comm_keys()) of
+// `s`, typed by its row, in table order: the run_param rows of each of its runs. The
+// communication keys are stored for ideal runs too (ScenarioDef::params(), which the
+// identities hash, leaves them out there).
+StoredParams stored_params(const ScenarioDef& s);
+// The row for parameter `name` stored as `text` by schema version 1 (always text): a number
+// when `name` is an integer or real key, else the text.
+StoredParam typed_param(const std::string& name, const std::string& text);
+// SQL copying the version-1 run_param rows of table `src` into table `dst`, typed, with the
+// comm = ideal row version 1 left out. `id_map` ("" or a table (old, new)) renumbers the runs.
+// Runs on a ResultStore's connection (it defines the SQL function this uses).
+std::string v1_params_copy_sql(const std::string& src, const std::string& dst,
+                               const std::string& id_map);
 
 struct CampaignInfo {
     std::string name;
@@ -41,11 +70,12 @@ struct CampaignInfo {
 struct RunRecord {
     const ScenarioDef* scenario = nullptr;
     std::string scenario_hash;  // ScenarioDef::hash(), computed once per scenario
-    // ScenarioDef::params() (the run_param rows), computed once per scenario; when null,
-    // add_run computes them itself.
-    const std::vector<std::pair<std::string, std::string>>* scenario_params = nullptr;
+    // stored_params(*scenario), computed once per scenario; when null, add_run computes them.
+    const StoredParams* scenario_params = nullptr;
+    // Further run_param rows of the policy (policy_file_params), e.g. model_sha256; may be null.
+    const StoredParams* policy_params = nullptr;
     std::uint64_t run_number = 0;
-    std::string policy, policy_version, policy_sha256, policy_config;
+    std::string policy, policy_version, policy_sha256, policy_config, policy_path;
     RunResult result;
     LowerBounds bounds;
     double wall_time_s = 0;
@@ -79,13 +109,20 @@ public:
     const std::string& path() const noexcept { return path_; }
 
 private:
+    void open_schema();
     void prepare();
+    void insert_params(std::int64_t run_id, const StoredParams& params);
     std::string path_;
     std::unique_ptr<SQLite::Database> db_;
-    // ins_param_ (prepared for params_rows_ rows) and ins_comm_ are prepared when first needed.
-    std::unique_ptr<SQLite::Statement> ins_run_, ins_param_, ins_bound_, ins_scalar_, ins_comm_;
-    std::size_t params_rows_ = 0;
+    // ins_comm_ and the run_param statements (one per row count) are prepared when first needed.
+    std::unique_ptr<SQLite::Statement> ins_run_, ins_bound_, ins_scalar_, ins_comm_;
+    std::vector<std::unique_ptr<SQLite::Statement>> ins_params_;  // index: rows per statement
 };
+
+// The run_param rows naming the files a policy reads (options declared as paths, its own or
+// its base policy's): "<option>_sha256" = the file's SHA-256 (model_sha256 for --model).
+// Computed once per policy configuration; throws std::runtime_error when a file is unreadable.
+StoredParams policy_file_params(const PolicyLibrary& lib, const PolicyConfig& config);
 
 // Build provenance recorded with every campaign.
 struct BuildInfo {

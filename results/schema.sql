@@ -1,4 +1,5 @@
--- seqalloc result schema, version 1 (PRAGMA user_version). Documented in docs/results.md.
+-- seqalloc result schema, version 2 (PRAGMA user_version). Documented in docs/results.md.
+-- A version-1 file is migrated when opened for writing (results/result_store.cpp).
 CREATE TABLE IF NOT EXISTS campaign (
     campaign_id   INTEGER PRIMARY KEY,
     name          TEXT NOT NULL,
@@ -31,14 +32,18 @@ CREATE TABLE IF NOT EXISTS run (
     decisions       INTEGER NOT NULL,
     invalid_actions INTEGER NOT NULL,
     trace_hash      TEXT NOT NULL,       -- 16 hex digits
-    wall_time       REAL NOT NULL        -- seconds of simulation for this run
+    wall_time       REAL NOT NULL,       -- seconds of simulation for this run
+    -- The plugin file that ran (absolute); last because version 1 lacked it ('' in its runs).
+    policy_path     TEXT NOT NULL DEFAULT ''
 );
 CREATE INDEX IF NOT EXISTS run_by_campaign ON run(campaign_id);
 CREATE INDEX IF NOT EXISTS run_by_key ON run(scenario_hash, policy, robots, seed, run_number);
 CREATE TABLE IF NOT EXISTS run_param (
     run_id INTEGER NOT NULL REFERENCES run(run_id),
     name   TEXT NOT NULL,
-    value  TEXT NOT NULL,
+    -- No declared type, so no affinity: integer and real keys are stored as numbers and
+    -- compare as numbers, text keys (name, comm, ...) stay text.
+    value  NOT NULL,
     PRIMARY KEY (run_id, name)
 ) WITHOUT ROWID;
 CREATE TABLE IF NOT EXISTS lower_bound (
@@ -65,7 +70,7 @@ CREATE TABLE IF NOT EXISTS campaign_run (
 ) WITHOUT ROWID;
 CREATE INDEX IF NOT EXISTS campaign_run_by_index ON campaign_run(campaign_name, run_index);
 CREATE VIEW IF NOT EXISTS run_vs_bound AS
-    SELECT r.run_id, r.campaign_id, r.scenario, r.scenario_hash, r.policy, r.robots, r.seed, r.run_number,
+    SELECT r.run_id, r.campaign_id, r.scenario, r.scenario_hash, r.policy, r.policy_config, r.robots, r.seed, r.run_number,
            r.completion_time, b.name AS bound, b.value AS bound_value,
            r.completion_time / b.value AS ratio, r.completion_time - b.value AS gap
     FROM run r JOIN lower_bound b ON b.run_id = r.run_id
@@ -88,3 +93,17 @@ CREATE VIEW IF NOT EXISTS summary_bounds AS
     FROM run r JOIN lower_bound b ON b.run_id = r.run_id
     WHERE r.status = 'ok'
     GROUP BY r.scenario_hash, r.scenario, r.policy, r.policy_config, r.robots, b.name;
+-- What tells one run's configuration from another's, readably: `comm` is the communication
+-- mode with its loss model ('ideal', 'chain', 'chain+gilbert'); `policy_label` the policy with
+-- its options ('rollout [base=dqn;model=m.bin]'). Two configurations may still share both
+-- labels (another loss rate, say): group by scenario_hash and policy_config, never by labels.
+CREATE VIEW IF NOT EXISTS run_config AS
+    SELECT r.run_id, r.scenario, r.scenario_hash, r.robots, r.policy, r.policy_config,
+           CASE WHEN COALESCE(c.value, 'ideal') = 'ideal' THEN 'ideal'
+                WHEN COALESCE(l.value, 'none') = 'none' THEN c.value
+                ELSE c.value || '+' || l.value END AS comm,
+           r.policy || CASE WHEN r.policy_config = '' THEN '' ELSE ' [' || r.policy_config || ']' END
+               AS policy_label
+    FROM run r
+    LEFT JOIN run_param c ON c.run_id = r.run_id AND c.name = 'comm'
+    LEFT JOIN run_param l ON l.run_id = r.run_id AND l.name = 'loss_model';

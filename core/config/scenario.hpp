@@ -32,10 +32,10 @@ struct ScenarioDef {
     int reach() const;          // k = l_wc / l_seg (validated whole ≥ 1)
     ScenarioInfo info() const;  // `model` with its reach
 
-    // Every value as (key, text) in the order of the key tables: stored as run_param, hashed
-    // for identity. The communication keys are included only when comm != ideal, so ideal
-    // scenarios keep the identity they had before the protocol layer existed. (Each row knows
-    // its kind, so typed storage of every key needs no second list.)
+    // Every value as (key, text) in the order of the key tables, hashed for identity (run keys,
+    // hash()). The communication keys are included only when comm != ideal, so ideal
+    // scenarios keep the identity they had before the protocol layer existed. run_param stores
+    // every key, typed, from the same tables (stored_params in results/result_store.hpp).
     std::vector<std::pair<std::string, std::string>> params() const;
     // SHA-256 (hex) of the model parameters (everything but name and seed).
     std::string hash() const;
