@@ -91,3 +91,7 @@ if(SEQALLOC_CLANG_FORMAT)
        ${PROJECT_SOURCE_DIR}/tests/*.?pp ${PROJECT_SOURCE_DIR}/bench/*.?pp ${PROJECT_SOURCE_DIR}/examples/*.?pp)
   add_test(NAME clang_format COMMAND ${SEQALLOC_CLANG_FORMAT} --dry-run -Werror ${_formatted})
 endif()
+# The results database: typed parameters, provenance, version-1 files, plugin folders, queries.
+seqalloc_add_test(test_store SOURCES test_store.cpp LIBS SQLiteCpp SQLite::SQLite3)
+target_compile_definitions(test_store PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_store seqalloc seqalloc_rollout seqalloc_dqn)
