@@ -11,13 +11,13 @@ done
 for c in 1 2 3 4; do
   $BIN run --policy greedy --scenario scenarios/case$c.ini --runs 20 --db $DB --json >> build-dqn/models/eval.jsonl
   for p in paper iterated; do
-    $BIN run --policy dqn --model build-dqn/models/case${c}_$p.dqn --policy-opt preset=$p --scenario scenarios/case$c.ini --runs 20 --db $DB --json >> build-dqn/models/eval.jsonl
+    $BIN run --policy dqn --model build-dqn/models/case${c}_$p.dqn --scenario scenarios/case$c.ini --runs 20 --db $DB --json >> build-dqn/models/eval.jsonl
   done
 done
 for r in 7 9; do
   $BIN run --policy greedy --scenario scenarios/case1.ini --robots $r --runs 20 --db $DB --json >> build-dqn/models/eval.jsonl
   for p in paper iterated; do
-    $BIN run --policy dqn --model build-dqn/models/case1_$p.dqn --policy-opt preset=$p --scenario scenarios/case1.ini --robots $r --runs 20 --db $DB --json >> build-dqn/models/eval.jsonl
+    $BIN run --policy dqn --model build-dqn/models/case1_$p.dqn --scenario scenarios/case1.ini --robots $r --runs 20 --db $DB --json >> build-dqn/models/eval.jsonl
   done
 done
 echo done > build-dqn/models/eval.done

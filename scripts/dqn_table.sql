@@ -3,7 +3,7 @@
 WITH s AS (
   SELECT r.scenario, r.robots,
          CASE WHEN r.policy = 'greedy' THEN 'greedy'
-              WHEN r.policy_config LIKE '%preset=iterated%' THEN 'dqn iterated'
+              WHEN r.policy_config LIKE '%iterated%' THEN 'dqn iterated'
               ELSE 'dqn paper' END AS policy,
          count(*) AS runs, avg(r.completion_time) AS mean,
          sqrt(sum(r.completion_time * r.completion_time) / count(*) - avg(r.completion_time) * avg(r.completion_time))

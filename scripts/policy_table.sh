@@ -24,13 +24,13 @@ run() { "$B" run --runs 20 --threads 2 --db "$DB" -q "$@" >/dev/null; }
 rows() {  # rows CASE ROBOTS MODEL_CASE
   local s=scenarios/case$1.ini r=$2 mp=$OUT/case$3_paper.dqn mi=$OUT/case$3_iterated.dqn
   run --scenario $s --robots $r --policy greedy
-  run --scenario $s --robots $r --policy dqn --model $mp --policy-opt preset=paper
-  run --scenario $s --robots $r --policy dqn --model $mi --policy-opt preset=iterated
+  run --scenario $s --robots $r --policy dqn --model $mp
+  run --scenario $s --robots $r --policy dqn --model $mi
   run --scenario $s --robots $r --policy rollout --base greedy
   run --scenario $s --robots $r --policy rollout --base greedy --policy-opt horizon=32 --policy-opt samples=4
-  run --scenario $s --robots $r --policy rollout --base dqn --model $mp --policy-opt base.preset=paper
-  run --scenario $s --robots $r --policy rollout --base dqn --model $mi --policy-opt base.preset=iterated
-  run --scenario $s --robots $r --policy rollout --base dqn --model $mi --policy-opt base.preset=iterated \
+  run --scenario $s --robots $r --policy rollout --base dqn --model $mp
+  run --scenario $s --robots $r --policy rollout --base dqn --model $mi
+  run --scenario $s --robots $r --policy rollout --base dqn --model $mi \
       --policy-opt horizon=32 --policy-opt samples=4
 }
 if [ "$("$B" bounds --scenario scenarios/case1.ini --json >/dev/null && sqlite3 "$DB" 'SELECT count(*) FROM run' 2>/dev/null || echo 0)" -lt 960 ]; then

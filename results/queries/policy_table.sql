@@ -1,6 +1,7 @@
 -- Greedy, DQN, DQN + rollout, greedy + rollout per scenario and robot count, with the gap to
 -- the three lower bounds (eqs. 2, 3, 13). One row per configuration (scenario hash, robots,
--- policy and options); the label names the base and the preset, and gains the options in
+-- policy and options); the label names the base and the preset (from the model file's name,
+-- as scripts/policy_table.sh names them: case1_iterated.dqn), and gains the options in
 -- brackets where two configurations of one scenario would read alike; a scenario name that
 -- stands for two scenarios (say ideal and chain) gains the first digits of its hash.
 -- Run: sqlite3 -markdown results/policies/policies.db < results/queries/policy_table.sql
@@ -8,9 +9,9 @@ WITH labelled AS (
     SELECT r.*,
            CASE
              WHEN r.policy = 'rollout' AND r.policy_config LIKE '%base=dqn%' THEN
-                  'dqn ' || CASE WHEN r.policy_config LIKE '%preset=iterated%' THEN 'iterated' ELSE 'paper' END || ' + rollout'
+                  'dqn ' || CASE WHEN r.policy_config LIKE '%iterated%' THEN 'iterated' ELSE 'paper' END || ' + rollout'
              WHEN r.policy = 'rollout' THEN 'greedy + rollout'
-             WHEN r.policy = 'dqn' THEN 'dqn ' || CASE WHEN r.policy_config LIKE '%preset=iterated%' THEN 'iterated' ELSE 'paper' END
+             WHEN r.policy = 'dqn' THEN 'dqn ' || CASE WHEN r.policy_config LIKE '%iterated%' THEN 'iterated' ELSE 'paper' END
              ELSE r.policy
            END || CASE WHEN r.policy_config LIKE '%horizon=32%' THEN ' (m=32, s=4)' ELSE '' END AS label
     FROM run r WHERE r.status = 'ok'
