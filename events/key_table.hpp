@@ -16,6 +16,7 @@
 #pragma once
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -60,6 +61,110 @@ struct Key {
     std::string (*choices)() = nullptr;  // Kind::choice: "a | b | c"
 };
 
+// User text as a one-line message may quote it: control characters, bytes that are not
+// UTF-8 and the Unicode line breaks and direction overrides become \xHH, so an error never
+// prints raw binary, never breaks its line and never rearranges the terminal. Printable ASCII
+// and other UTF-8 pass unchanged, so escaping twice changes nothing (a backslash is kept).
+namespace detail {
+// The length of the valid, printable UTF-8 sequence at the start of `s` (0 if there is none).
+inline std::size_t utf8_printable(std::string_view s) {
+    const auto b = [&](std::size_t i) { return static_cast<unsigned char>(s[i]); };
+    const unsigned char c = b(0);
+    const std::size_t n = c >= 0xc2 && c <= 0xdf   ? 2
+                          : c >= 0xe0 && c <= 0xef ? 3
+                          : c >= 0xf0 && c <= 0xf4 ? 4
+                                                   : 0;
+    if (n == 0 || s.size() < n) return 0;
+    char32_t cp = c & (n == 2 ? 0x1f : n == 3 ? 0x0f : 0x07);
+    for (std::size_t i = 1; i < n; ++i) {
+        if ((b(i) & 0xc0) != 0x80) return 0;
+        cp = (cp << 6) | (b(i) & 0x3f);
+    }
+    const char32_t min[] = {0, 0, 0x80, 0x800, 0x10000};
+    if (cp < min[n] || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return 0;  // overlong
+    if (cp < 0xa0 || cp == 0x2028 || cp == 0x2029 || (cp >= 0x202a && cp <= 0x202e) ||
+        (cp >= 0x2066 && cp <= 0x2069))
+        return 0;  // C1 controls, line and paragraph separators, direction overrides
+    return n;
+}
+}  // namespace detail
+
+// At most `limit` bytes of `s` are shown, then "...": a message stays readable when the text
+// it quotes is a megabyte-long line.
+inline std::string escaped(std::string_view s, std::size_t limit = 160) {
+    std::string out;
+    out.reserve(std::min(s.size(), limit));
+    for (std::size_t i = 0; i < s.size();) {
+        if (i >= limit) {
+            out += "...";
+            break;
+        }
+        const auto c = static_cast<unsigned char>(s[i]);
+        if (c >= 0x20 && c < 0x7f) {
+            out += s[i++];
+        } else if (const std::size_t n = c < 0x80 ? 0 : detail::utf8_printable(s.substr(i))) {
+            out.append(s.substr(i, n));
+            i += n;
+        } else {
+            out += fmt::format("\\x{:02x}", c);
+            ++i;
+        }
+    }
+    return out;
+}
+
+// The one number syntax of keys, flags and files: an optional sign and decimal digits; a real
+// may add a fraction and an exponent ("-1", "+2.5", ".5", "1e-3"). No hex, inf, nan, blanks
+// or other garbage, whatever std::from_chars or strtod would take.
+inline bool decimal_syntax(std::string_view t, bool real) {
+    std::size_t i = 0;
+    const auto sign = [&] { i += i < t.size() && (t[i] == '+' || t[i] == '-'); };
+    const auto digits = [&] {
+        const std::size_t from = i;
+        while (i < t.size() && t[i] >= '0' && t[i] <= '9') ++i;
+        return i - from;
+    };
+    sign();
+    std::size_t n = digits();
+    if (real && i < t.size() && t[i] == '.') {
+        ++i;
+        n += digits();
+    }
+    if (n == 0) return false;
+    if (real && i < t.size() && (t[i] == 'e' || t[i] == 'E')) {
+        ++i;
+        sign();
+        if (digits() == 0) return false;
+    }
+    return i == t.size();
+}
+
+enum class Parsed : std::uint8_t { ok, syntax, out_of_range };
+
+// The whole text as a decimal integer (decimal_syntax); out_of_range beyond long long.
+inline Parsed parse_integer_text(std::string_view t, long long& v) {
+    if (!decimal_syntax(t, false)) return Parsed::syntax;
+    if (t[0] == '+') t.remove_prefix(1);  // from_chars takes no '+'
+    const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    return ec == std::errc{} && p == t.data() + t.size() ? Parsed::ok : Parsed::out_of_range;
+}
+
+// The whole text as a finite decimal real (decimal_syntax); out_of_range beyond a double's.
+inline Parsed parse_real_text(std::string_view t, double& v) {
+    if (!decimal_syntax(t, true)) return Parsed::syntax;
+    if (t[0] == '+') t.remove_prefix(1);
+    const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    return ec == std::errc{} && p == t.data() + t.size() && std::isfinite(v) ? Parsed::ok
+                                                                             : Parsed::out_of_range;
+}
+
+// The first control character of a text (NUL, \x01..\x1f, DEL), or npos.
+inline std::size_t control_at(std::string_view t) {
+    for (std::size_t i = 0; i < t.size(); ++i)
+        if (static_cast<unsigned char>(t[i]) < 0x20 || t[i] == 0x7f) return i;
+    return std::string_view::npos;
+}
+
 namespace detail {
 template <class M>
 struct member;
@@ -85,11 +190,7 @@ constexpr auto& at(Obj& obj) {
 }
 
 [[noreturn]] inline void fail(std::string_view key, std::string_view text, std::string_view what) {
-    throw InputError(fmt::format("{} = {}: must be {}", key, text, what));
-}
-// from_chars takes no leading '+'; the strtod/strtoll forms the files always took do.
-inline std::string_view unsigned_text(std::string_view t) {
-    return t.size() > 1 && t[0] == '+' && t[1] != '-' ? t.substr(1) : t;
+    throw InputError(fmt::format("{} = {}: must be {}", key, escaped(text), what));
 }
 template <class C>
 std::string range_text(const Key<C>& k) {
@@ -106,12 +207,8 @@ constexpr Key<detail::root_of<Path...>> integer(std::string_view name, long long
     using C = detail::root_of<Path...>;
     Key<C> k{name, Kind::integer, unit, help, lo, hi};
     k.set = [](C& c, const Key<C>& key, std::string_view t) {
-        const std::string_view d = detail::unsigned_text(t);
         long long v = 0;
-        const auto [p, ec] = std::from_chars(d.data(), d.data() + d.size(), v);
-        if (ec == std::errc::invalid_argument || d.empty() || p != d.data() + d.size())
-            detail::fail(key.name, t, "an integer");
-        if (ec == std::errc::result_out_of_range || v < key.int_lo || v > key.int_hi)
+        if (parse_integer_text(t, v) != Parsed::ok || v < key.int_lo || v > key.int_hi)
             detail::fail(key.name, t, "an integer in " + detail::range_text(key));
         auto& m = detail::at<Path...>(c);
         m = static_cast<std::remove_reference_t<decltype(m)>>(v);
@@ -132,11 +229,9 @@ constexpr Key<detail::root_of<Path...>> real(std::string_view name, double lo, d
     using C = detail::root_of<Path...>;
     Key<C> k{name, Kind::real, unit, help, 0, 0, lo, hi, open};
     k.set = [](C& c, const Key<C>& key, std::string_view t) {
-        const std::string_view d = detail::unsigned_text(t);
         double v = 0;
-        const auto [p, ec] = std::from_chars(d.data(), d.data() + d.size(), v);
-        if (ec != std::errc{} || p != d.data() + d.size() || d.empty() || !std::isfinite(v))
-            detail::fail(key.name, t, "a number");
+        if (parse_real_text(t, v) != Parsed::ok)
+            detail::fail(key.name, t, "a number in " + detail::range_text(key));
         detail::at<Path...>(c) = v;
     };
     k.get = [](const C& c) { return num(detail::at<Path...>(c)); };
@@ -172,17 +267,23 @@ constexpr Key<detail::root_of<Path...>> choice(std::string_view name, std::strin
     return k;
 }
 
-// A non-empty text key.
+// A non-empty text key without control characters: a NUL would cut the text short where it
+// meets C strings (paths, plugins), a line break would split the messages that quote it.
 template <auto... Path>
 constexpr Key<detail::root_of<Path...>> text(std::string_view name, std::string_view help) {
     using C = detail::root_of<Path...>;
     Key<C> k{name, Kind::text, "", help};
     k.set = [](C& c, const Key<C>& key, std::string_view t) {
         if (t.empty()) throw InputError(fmt::format("{}: must not be empty", key.name));
+        if (control_at(t) != std::string_view::npos)
+            detail::fail(key.name, t, "a text without control characters");
         detail::at<Path...>(c) = std::string(t);
     };
     k.get = [](const C& c) { return detail::at<Path...>(c); };
-    k.in_range = [](const C& c, const Key<C>&) { return !detail::at<Path...>(c).empty(); };
+    k.in_range = [](const C& c, const Key<C>&) {
+        const std::string& t = detail::at<Path...>(c);
+        return !t.empty() && control_at(t) == std::string_view::npos;
+    };
     return k;
 }
 
@@ -207,7 +308,7 @@ std::string requirement(const Key<C>& k) {
         case Kind::choice:
             return "one of " + k.choices();
         case Kind::text:
-            return "a non-empty text";
+            return "a non-empty text without control characters";
     }
     return "";
 }
@@ -248,7 +349,8 @@ std::string help_line(const Key<C>& k) {
 template <class C>
 void check(const Key<C>& k, const C& c) {
     if (!k.in_range(c, k)) {
-        if (k.kind == Kind::text) throw InputError(fmt::format("{}: must not be empty", k.name));
+        if (k.kind == Kind::text && k.get(c).empty())
+            throw InputError(fmt::format("{}: must not be empty", k.name));
         detail::fail(k.name, k.get(c), requirement(k));
     }
 }

@@ -207,6 +207,7 @@ TEST_CASE("Config keys: parse, reject, validate, list", "[comm][links]") {
     };
     CHECK(error_of("delay_dist", "gauss") ==
           "delay_dist = gauss: must be one of constant | exponential | uniform");
-    CHECK(error_of("hop_delay", "1x") == "hop_delay = 1x: must be a number");
-    CHECK(error_of("aloha_max_slots", "2.5") == "aloha_max_slots = 2.5: must be an integer");
+    CHECK(error_of("hop_delay", "1x") == "hop_delay = 1x: must be a number in [0, 1000000]");
+    CHECK(error_of("aloha_max_slots", "2.5") ==
+          "aloha_max_slots = 2.5: must be an integer in [1, 10000000]");
 }
