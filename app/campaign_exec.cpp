@@ -18,6 +18,51 @@ Job PreparedCampaign::job_of(std::size_t run_index) const {
     return Job{point_scenario[r.point], point_policy[r.point], r.run_number};
 }
 
+namespace {
+
+// The point's plugin, opened now: its index in p.libraries, -1 when an optional one is missing.
+int open_library(PreparedCampaign& p, const CampaignPoint& pt, const std::string& file) {
+    try {
+        p.libraries.push_back(std::make_unique<PolicyLibrary>(PolicyLibrary::open(pt.policy)));
+        return static_cast<int>(p.libraries.size()) - 1;
+    } catch (const PluginError& e) {
+        const std::string policy = keys::escaped(pt.policy);
+        if (!pt.policy_optional)
+            throw PluginError(fmt::format(
+                "campaign file {}: policy {}: {} (mark it optional as '{}?' to skip it when "
+                "missing)",
+                keys::escaped(file, 4096), policy, e.what(), policy));
+        p.missing_policies.push_back(fmt::format("{} ({})", policy, keys::escaped(e.what(), 4096)));
+        return -1;
+    }
+}
+
+// The point's policy (plugin `lib` + options), created and started now: its index in
+// p.policies, -1 when an optional one cannot be created.
+int add_spec(PreparedCampaign& p, const CampaignPoint& pt, int lib, const std::string& file) {
+    PolicySpec spec;
+    spec.library = p.libraries[static_cast<std::size_t>(lib)].get();
+    for (const auto& [k, v] : pt.policy_options_resolved) spec.config.values[k] = v;
+    spec.config_text = pt.policy_config_text;
+    try {
+        probe_policy(spec, pt.scenario);  // fail now, not in a worker
+        p.policies.push_back(std::move(spec));
+        return static_cast<int>(p.policies.size()) - 1;
+    } catch (const std::exception& e) {
+        const std::string policy = keys::escaped(pt.policy),
+                          options = keys::escaped(pt.policy_config_text, 4096);
+        if (!pt.policy_optional)
+            throw PluginError(fmt::format("campaign file {}, [{}]: policy {} with options '{}': {}",
+                                          keys::escaped(file, 4096), keys::escaped(pt.experiment),
+                                          policy, options, e.what()));
+        p.missing_policies.push_back(fmt::format("{} with options '{}' ({})", policy, options,
+                                                 keys::escaped(e.what(), 4096)));
+        return -1;
+    }
+}
+
+}  // namespace
+
 PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
     PreparedCampaign p;
     p.campaign = load_campaign(file);
@@ -41,51 +86,18 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
         }
         p.point_scenario.push_back(sit->second);
 
-        // Plugin.
+        // Plugin, then policy spec (plugin + options); -1 when an optional policy is unavailable.
         auto lit = lib_index.find(pt.policy);
-        if (lit == lib_index.end()) {
-            int idx = -1;
-            try {
-                p.libraries.push_back(
-                    std::make_unique<PolicyLibrary>(PolicyLibrary::open(pt.policy)));
-                idx = static_cast<int>(p.libraries.size()) - 1;
-            } catch (const PluginError& e) {
-                if (!pt.policy_optional)
-                    throw PluginError(fmt::format(
-                        "campaign file {}: policy {}: {} (mark it optional as '{}?' to skip it "
-                        "when missing)",
-                        file, pt.policy, e.what(), pt.policy));
-                p.missing_policies.push_back(fmt::format("{} ({})", pt.policy, e.what()));
-            }
-            lit = lib_index.emplace(pt.policy, idx).first;
-        }
+        if (lit == lib_index.end())
+            lit = lib_index.emplace(pt.policy, open_library(p, pt, file)).first;
         if (lit->second < 0) {
             p.point_policy.push_back(-1);
             continue;
         }
-        // Policy spec (plugin + options); -1 when an optional policy cannot be created.
         const auto skey = std::make_pair(lit->second, pt.policy_config_text);
         auto pit = spec_index.find(skey);
-        if (pit == spec_index.end()) {
-            PolicySpec spec;
-            spec.library = p.libraries[static_cast<std::size_t>(lit->second)].get();
-            for (const auto& [k, v] : pt.policy_options_resolved) spec.config.values[k] = v;
-            spec.config_text = pt.policy_config_text;
-            int idx = static_cast<int>(p.policies.size());
-            try {
-                probe_policy(spec, pt.scenario);  // fail now, not in a worker
-                p.policies.push_back(std::move(spec));
-            } catch (const std::exception& e) {
-                if (!pt.policy_optional)
-                    throw PluginError(
-                        fmt::format("campaign file {}, [{}]: policy {} with options '{}': {}", file,
-                                    pt.experiment, pt.policy, pt.policy_config_text, e.what()));
-                p.missing_policies.push_back(fmt::format("{} with options '{}' ({})", pt.policy,
-                                                         pt.policy_config_text, e.what()));
-                idx = -1;
-            }
-            pit = spec_index.emplace(skey, idx).first;
-        }
+        if (pit == spec_index.end())
+            pit = spec_index.emplace(skey, add_spec(p, pt, lit->second, file)).first;
         p.point_policy.push_back(pit->second);
     }
     for (std::size_t i : shard_runs(c, shard)) {

@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "events/key_table.hpp"
+
 namespace seqalloc::cli {
 
 std::string& command_line() {
@@ -44,15 +46,29 @@ bool parse_or_help(const std::vector<std::string>& args, const po::options_descr
     po::options_description all;
     all.add(desc);
     if (hidden) all.add(*hidden);
-    po::command_line_parser parser(args);
     // Whole flag names only: an abbreviation that happens to match today may mean another
     // flag tomorrow (`--robot 7`), and a flag is also a scenario key stored with every run.
-    parser.options(all).style(po::command_line_style::default_style &
-                              ~po::command_line_style::allow_guessing);
+    const int style =
+        po::command_line_style::default_style & ~po::command_line_style::allow_guessing;
+    po::command_line_parser parser(args);
+    parser.options(all).style(style);
     // Without a positional description every bare word is an error, not silently dropped.
     const po::positional_options_description none;
     parser.positional(positional ? *positional : none);
-    po::store(parser.run(), vm);
+    try {
+        po::store(parser.run(), vm);
+    } catch (const po::too_many_positional_options_error&) {
+        // Boost does not say which word; parsed without positions, the bare words are numbered.
+        po::command_line_parser again(args);
+        again.options(all).style(style);
+        const int taken = static_cast<int>(positional ? positional->max_total_count() : 0);
+        for (const po::option& o : again.run().options)
+            if (o.position_key == taken && !o.value.empty())
+                throw InputError(fmt::format(
+                    "'{}': a positional argument this command does not take (see --help)",
+                    keys::escaped(o.value[0])));
+        throw;
+    }
     po::notify(vm);
     return false;
 }

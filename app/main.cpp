@@ -67,26 +67,34 @@ int main(int argc, char** argv) {
     std::vector<std::string> args(argv + 2, argv + argc);
     for (const auto& c : kCommands) {
         if (name != c.name) continue;
+        // Every message is one line of printable text, whatever user text it quotes (most
+        // callers escape already; escaping again changes nothing).
+        const auto say = [&](const char* what) {
+            std::cerr << "seqalloc " << name << ": " << keys::escaped(what, 1 << 16);
+        };
         try {
             return c.main(args);
         } catch (const InputError& e) {
-            std::cerr << "seqalloc " << name << ": " << e.what() << "\n";
+            say(e.what());
+            std::cerr << "\n";
         } catch (const PluginError& e) {
-            std::cerr << "seqalloc " << name << ": " << e.what() << "\n";
+            say(e.what());
+            std::cerr << "\n";
         } catch (const boost::program_options::error& e) {
-            std::cerr << "seqalloc " << name << ": " << e.what() << " (see seqalloc " << name
-                      << " --help)\n";
+            say(e.what());
+            std::cerr << " (see seqalloc " << name << " --help)\n";
         } catch (const SQLite::Exception& e) {
-            std::cerr << "seqalloc " << name << ": database error: " << e.what()
-                      << " (is --db read-only, locked by another writer, or full?)\n";
+            say((std::string("database error: ") + e.what()).c_str());
+            std::cerr << " (is --db read-only, locked by another writer, or full?)\n";
             return kExitDatabase;
         } catch (const std::exception& e) {
-            std::cerr << "seqalloc " << name << ": internal failure: " << e.what() << "\n";
+            say((std::string("internal failure: ") + e.what()).c_str());
+            std::cerr << "\n";
             return kExitFailure;
         }
         return kExitInput;
     }
-    std::cerr << "seqalloc: unknown command '" << name << "' (commands: " << command_names()
-              << "; see seqalloc --help)\n";
+    std::cerr << "seqalloc: unknown command '" << keys::escaped(name)
+              << "' (commands: " << command_names() << "; see seqalloc --help)\n";
     return kExitInput;
 }

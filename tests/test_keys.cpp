@@ -158,3 +158,68 @@ TEST_CASE("keys: the docs' key lists are the tables") {
     CHECK(read("docs/model.md").find(scenario_keys_markdown()) != std::string::npos);
     CHECK(read("docs/protocols.md").find(comm_keys_markdown()) != std::string::npos);
 }
+
+TEST_CASE("keys: integers and reals take one decimal syntax, nothing else") {
+    for (const char* ok : {"0", "7", "+7", "-7", "007", "-0"}) {
+        INFO(ok);
+        long long i = 0;
+        double d = 0;
+        CHECK(keys::parse_integer_text(ok, i) == keys::Parsed::ok);
+        CHECK(keys::parse_real_text(ok, d) == keys::Parsed::ok);
+        CHECK(static_cast<double>(i) == d);
+    }
+    for (const char* ok : {"1.5", ".5", "5.", "1e3", "1E-3", "+2.5e+2", "-0.0"}) {
+        INFO(ok);
+        long long i = 0;
+        double d = 0;
+        CHECK(keys::parse_integer_text(ok, i) == keys::Parsed::syntax);
+        CHECK(keys::parse_real_text(ok, d) == keys::Parsed::ok);
+    }
+    for (const char* bad :
+         {"",      " ",   " 5",       "5 ",  "0x10", "0X10", "inf", "-inf",  "nan", "NaN",
+          "1e",    "e5",  ".",        "+",   "-",    "+-5",  "5x",  "1_000", "1,5", "1.5.",
+          "0x1p3", "--1", "infinity", "\t1", "1e+",  ".e1",  "1 0", "٣",     "５"}) {
+        INFO(bad);
+        long long i = 0;
+        double d = 0;
+        CHECK(keys::parse_integer_text(bad, i) == keys::Parsed::syntax);
+        CHECK(keys::parse_real_text(bad, d) == keys::Parsed::syntax);
+        CHECK_THROWS_AS(parse_integer("f", bad, 0, 10), InputError);
+    }
+    long long big = 0;
+    CHECK(keys::parse_integer_text(std::string("5\0", 2), big) == keys::Parsed::syntax);
+    double huge = 0;
+    CHECK(keys::parse_integer_text("9223372036854775808", big) == keys::Parsed::out_of_range);
+    CHECK(keys::parse_integer_text("-9223372036854775808", big) == keys::Parsed::ok);
+    CHECK(keys::parse_real_text("1e999", huge) == keys::Parsed::out_of_range);
+    CHECK(parse_integer("runs", "+5", 1, 10) == 5);
+    // Every number key refuses the other forms with its whole requirement.
+    for (const auto& k : scenario_table()) {
+        if (k.kind != keys::Kind::integer && k.kind != keys::Kind::real) continue;
+        for (const char* bad : {"0x10", "inf", "nan", "", " 1", "1 "}) {
+            INFO(k.name << " = '" << bad << "'");
+            CHECK(error_of(std::string(k.name), bad) ==
+                  std::string(k.name) + " = " + bad + ": must be " + keys::requirement(k));
+        }
+    }
+}
+
+TEST_CASE("keys: escaped shows control bytes, bytes that are not UTF-8 and line breaks as \\xHH") {
+    CHECK(keys::escaped("plain text, 1.5 [x] \\ \"q\"") == "plain text, 1.5 [x] \\ \"q\"");
+    CHECK(keys::escaped(std::string("a\0b", 3)) == "a\\x00b");
+    CHECK(keys::escaped("\x01\x1f\x7f\n\t\r") == "\\x01\\x1f\\x7f\\x0a\\x09\\x0d");
+    CHECK(keys::escaped("\xff\xfe") == "\\xff\\xfe");
+    CHECK(keys::escaped("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x99\x82") ==
+          "caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x99\x82");         // UTF-8 as it is
+    CHECK(keys::escaped("\xc3") == "\\xc3");                    // a truncated sequence
+    CHECK(keys::escaped("\xc0\xaf") == "\\xc0\\xaf");           // overlong '/'
+    CHECK(keys::escaped("\xed\xa0\x80") == "\\xed\\xa0\\x80");  // a surrogate
+    CHECK(keys::escaped("\xc2\x85") == "\\xc2\\x85");           // C1 next line
+    CHECK(keys::escaped("\xe2\x80\xa8") == "\\xe2\\x80\\xa8");  // line separator
+    CHECK(keys::escaped("\xe2\x80\xae") == "\\xe2\\x80\\xae");  // right-to-left override
+    CHECK(keys::escaped(std::string(200, 'x')) == std::string(160, 'x') + "...");
+    for (const std::string s : {"a\x01\xff\xe2\x80\xae", "caf\xc3\xa9\n", "\\x01"})
+        CHECK(keys::escaped(keys::escaped(s)) == keys::escaped(s));
+    CHECK(error_of("robots", "5\x01") == "robots = 5\\x01: must be an integer in [2, 4096]");
+    CHECK(error_of("name", "a\x01") == "name = a\\x01: must be a text without control characters");
+}

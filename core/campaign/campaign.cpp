@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -16,8 +15,19 @@
 namespace seqalloc {
 
 namespace fs = std::filesystem;
+using keys::escaped;
 
 namespace {
+
+// Every run is held in memory with its key, so a file that would expand past this (a list or
+// range multiplied out by mistake) is refused before anything is expanded.
+constexpr std::uint64_t kMaxRuns = 10'000'000;
+// Values of one key (lists and lo..hi ranges together).
+constexpr std::size_t kMaxValues = 1'000'000;
+
+std::uint64_t saturating_mul(std::uint64_t a, std::uint64_t b) {
+    return a != 0 && b > UINT64_MAX / a ? UINT64_MAX : a * b;
+}
 
 // Steps the index of a Cartesian product to the next combination, last dimension fastest;
 // false after the last one.
@@ -69,11 +79,16 @@ std::vector<std::string> split_list(const std::string& text) {
 
 std::vector<std::string> expand_values(const std::string& key, const std::string& text) {
     std::vector<std::string> out;
-    if (trim(text).empty()) throw InputError(fmt::format("{}: empty value", key));
+    if (trim(text).empty()) throw InputError(fmt::format("{}: empty value", escaped(key)));
+    const auto too_many = [&] {
+        return InputError(
+            fmt::format("{} = {}: at most 10^6 values in all", escaped(key), escaped(text)));
+    };
     for (const auto& item : split_list(text)) {
+        if (out.size() >= kMaxValues) throw too_many();
         if (item.empty())
-            throw InputError(
-                fmt::format("{} = {}: empty item in the list (form: a, b, c)", key, text));
+            throw InputError(fmt::format("{} = {}: empty item in the list (form: a, b, c)",
+                                         escaped(key), escaped(text)));
         const auto dots = item.find("..");
         auto integer_like = [](const std::string& t) {
             const std::size_t b = (!t.empty() && (t[0] == '-' || t[0] == '+')) ? 1 : 0;
@@ -93,13 +108,14 @@ std::vector<std::string> expand_values(const std::string& key, const std::string
             lo = parse_integer(key, lo_text, -(1LL << 53), 1LL << 53);
             hi = parse_integer(key, hi_text, -(1LL << 53), 1LL << 53);
         } catch (const InputError&) {
-            throw InputError(
-                fmt::format("{} = {}: a range is lo..hi with integers lo <= hi", key, item));
+            throw InputError(fmt::format("{} = {}: a range is lo..hi with integers lo <= hi",
+                                         escaped(key), escaped(item)));
         }
         if (hi < lo || hi - lo >= 1'000'000)
             throw InputError(fmt::format(
-                "{} = {}: a range is lo..hi with integers lo <= hi (at most 10^6 values)", key,
-                item));
+                "{} = {}: a range is lo..hi with integers lo <= hi (at most 10^6 values)",
+                escaped(key), escaped(item)));
+        if (out.size() + static_cast<std::size_t>(hi - lo + 1) > kMaxValues) throw too_many();
         for (long long v = lo; v <= hi; ++v) out.push_back(std::to_string(v));
     }
     return out;
@@ -111,21 +127,27 @@ std::string join_options(const std::map<std::string, std::string>& options) {
     return text;
 }
 
-std::string run_identity(const CampaignPoint& p, std::uint64_t run_number) {
+namespace {
+// The identity of a point's runs up to the run number: the same for each of its runs.
+std::string point_identity(const CampaignPoint& p) {
     std::string id = "seqalloc-run-v1\n";
     for (const auto& [k, v] : p.scenario.params()) id += "scenario." + k + "=" + v + "\n";
     id += "policy=" + p.policy + "\n";
     for (const auto& [k, v] : p.policy_options) id += "policy." + k + "=" + v + "\n";
-    id += "run=" + std::to_string(run_number) + "\n";
     return id;
+}
+std::string with_run(const std::string& point_id, std::uint64_t run_number) {
+    return point_id + "run=" + std::to_string(run_number) + "\n";
+}
+}  // namespace
+
+std::string run_identity(const CampaignPoint& p, std::uint64_t run_number) {
+    return with_run(point_identity(p), run_number);
 }
 
 Campaign load_campaign(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(fmt::format("campaign file {}: no such file or not readable", path));
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    Campaign c = parse_campaign(ss.str(), fs::path(path).parent_path().string(), path);
+    const std::string text = read_input_file(path, "campaign file " + path);
+    Campaign c = parse_campaign(text, fs::path(path).parent_path().string(), path);
     c.path = path;
     if (c.name.empty()) c.name = fs::path(path).stem().string();
     return c;
@@ -137,6 +159,7 @@ namespace {
 struct Experiment {
     std::string name;
     std::vector<IniEntry> entries;
+    int line = 0;  // of its section header
 };
 
 // Merge: `name` is the campaign's; every further section inherits the [campaign] keys and
@@ -149,12 +172,14 @@ std::vector<Experiment> merge_sections(const std::vector<IniSection>& sections, 
             defaults.push_back(e);
             continue;
         }
-        if (e.value.empty() || e.value.find_first_of(" \t/\\") != std::string::npos)
-            throw ini_error(origin, e.line,
-                            fmt::format("name = {}: one word without spaces or slashes", e.value));
+        if (e.value.empty() || e.value.find_first_of(" \t/\\") != std::string::npos ||
+            keys::control_at(e.value) != std::string::npos)
+            throw ini_error(
+                origin, e.line,
+                fmt::format("name = {}: one word without spaces or slashes", escaped(e.value)));
         c.name = e.value;
     }
-    if (sections.size() == 1) return {{"campaign", defaults}};
+    if (sections.size() == 1) return {{"campaign", defaults, sections[0].line}};
     std::vector<Experiment> experiments;
     for (std::size_t s = 1; s < sections.size(); ++s) {
         std::vector<IniEntry> merged = defaults;
@@ -169,7 +194,7 @@ std::vector<Experiment> merge_sections(const std::vector<IniSection>& sections, 
             else
                 merged.push_back(e);
         }
-        experiments.push_back({sections[s].name, std::move(merged)});
+        experiments.push_back({sections[s].name, std::move(merged), sections[s].line});
     }
     return experiments;
 }
@@ -228,7 +253,7 @@ void plan_entry(Plan& plan, const IniEntry& e, const std::set<std::string>& name
         plan.own[prefix].push_back({e.key.substr(dot + 1), expand_values(e.key, e.value), e.line});
     } else if (dot == std::string::npos ||
                !all.count(prefix)) {  // else: a policy this experiment does not run
-        throw InputError(fmt::format("unknown key '{}' (known: {})", e.key, known_keys()));
+        throw InputError(fmt::format("unknown key '{}' (known: {})", escaped(e.key), known_keys()));
     }
 }
 
@@ -248,8 +273,9 @@ Plan plan_experiment(const Experiment& ex, const std::set<std::string>& all_poli
     add_policies(ex.entries, named);
     if (std::none_of(ex.entries.begin(), ex.entries.end(),
                      [](const IniEntry& e) { return e.key == "policy"; }))
-        throw ini_error(origin, campaign_line,
-                        fmt::format("[{}]: no 'policy' key (e.g. policy = greedy)", ex.name));
+        throw ini_error(
+            origin, campaign_line,
+            fmt::format("[{}]: no 'policy' key (e.g. policy = greedy)", escaped(ex.name)));
     Plan plan;
     for (const auto& e : ex.entries)
         at_line(origin, e.line, [&] { plan_entry(plan, e, named, all_policies); });
@@ -264,11 +290,11 @@ CampaignPoint base_point(const std::string& experiment, const Plan& plan,
     CampaignPoint p;
     p.experiment = experiment;
     p.scenario = default_scenario();
-    std::string scenario_name;
     for (std::size_t d = 0; d < plan.dims.size(); ++d)  // the file first: the keys lie over it
         if (plan.dims[d].key == "scenario")
             at_line(origin, plan.dims[d].line, [&] {
-                p.scenario = read_scenario_file(resolve(base_dir, plan.dims[d].values[idx[d]]));
+                p.scenario = read_scenario_file(resolve(base_dir, plan.dims[d].values[idx[d]]),
+                                                "scenario =");
             });
     for (std::size_t d = 0; d < plan.dims.size(); ++d) {
         const Dim& dim = plan.dims[d];
@@ -276,17 +302,17 @@ CampaignPoint base_point(const std::string& experiment, const Plan& plan,
         if (dim.key == "policy")
             p.policy = v;
         else if (dim.key == "scenario_name")
-            scenario_name = v;
+            at_line(origin, dim.line, [&] { set_scenario_key(p.scenario, "name", v); });
         else if (dim.key.rfind("policy_opt.", 0) == 0)
             p.policy_options.emplace_back(dim.key.substr(11), v);
         else if (dim.key != "scenario")
             at_line(origin, dim.line, [&] { apply_scenario_key(p.scenario, dim.key, v); });
     }
-    if (!scenario_name.empty()) set_scenario_key(p.scenario, "name", scenario_name);
     try {
         validate(p.scenario);
     } catch (const InputError& err) {
-        throw InputError(fmt::format("{}, [{}]: {}", origin, experiment, err.what()));
+        throw InputError(
+            fmt::format("{}, [{}]: {}", escaped(origin, 4096), escaped(experiment), err.what()));
     }
     p.policy_optional = !p.policy.empty() && p.policy.back() == '?';
     if (p.policy_optional) p.policy.pop_back();
@@ -314,9 +340,10 @@ void add_points(Campaign& c, const CampaignPoint& base, const Plan& plan,
         }
         p.policy_config_text = join_options(opts);
         const std::size_t point_index = c.points.size();
+        const std::string point_id = point_identity(p);
         bool any = false;
         for (std::uint64_t r = plan.first_run; r < plan.first_run + plan.replications; ++r) {
-            const std::string key = sha256_hex(run_identity(p, r));
+            const std::string key = sha256_hex(with_run(point_id, r));
             if (!seen_keys.insert(key).second) {
                 ++c.duplicates_dropped;
                 continue;
@@ -326,6 +353,18 @@ void add_points(Campaign& c, const CampaignPoint& base, const Plan& plan,
         }
         if (any) c.points.push_back(std::move(p));
     }
+}
+
+// At most how many runs an experiment expands to (before duplicates are dropped).
+std::uint64_t planned_runs(const Plan& plan) {
+    std::uint64_t points = 1, own = 1;
+    for (const Dim& d : plan.dims) points = saturating_mul(points, d.values.size());
+    for (const auto& [policy, dims] : plan.own) {
+        std::uint64_t n = 1;
+        for (const Dim& d : dims) n = saturating_mul(n, d.values.size());
+        own = std::max(own, n);
+    }
+    return saturating_mul(saturating_mul(points, own), plan.replications);
 }
 
 }  // namespace
@@ -341,8 +380,15 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir,
     std::set<std::string> all_policies;
     for (const auto& ex : experiments) add_policies(ex.entries, all_policies);
     std::set<std::string> seen_keys;
+    std::uint64_t planned = 0;
     for (const auto& ex : experiments) {
         const Plan plan = plan_experiment(ex, all_policies, sections[0].line, where);
+        planned += std::min(planned_runs(plan), kMaxRuns + 1);
+        if (planned > kMaxRuns)
+            throw ini_error(where, ex.line,
+                            fmt::format("[{}]: the campaign expands to more than {} runs (points "
+                                        "x replications); split it into several campaigns",
+                                        escaped(ex.name), kMaxRuns));
         // Cartesian product of the generic dimensions, first dimension outermost.
         std::vector<std::size_t> idx(plan.dims.size(), 0);
         for (bool more = true; more; more = next_combination(idx, plan.dims))
@@ -360,8 +406,8 @@ Shard parse_shard(const std::string& text) {
         s.count = static_cast<int>(parse_integer("--shard", text.substr(slash + 1), 1, 1'000'000));
         s.index = static_cast<int>(parse_integer("--shard", text.substr(0, slash), 0, s.count - 1));
     } catch (const InputError&) {
-        throw InputError(
-            fmt::format("--shard {}: must be i/N with 0 <= i < N (e.g. 0/4 ... 3/4)", text));
+        throw InputError(fmt::format("--shard {}: must be i/N with 0 <= i < N (e.g. 0/4 ... 3/4)",
+                                     escaped(text)));
     }
     return s;
 }

@@ -2,11 +2,15 @@
 
 #include <fmt/format.h>
 
+#include <filesystem>
+#include <fstream>
 #include <sstream>
 
 namespace seqalloc {
 
 namespace {
+
+using keys::escaped;
 
 std::string trim(const std::string& s) {
     const auto b = s.find_first_not_of(" \t\r");
@@ -29,7 +33,7 @@ std::string content(std::string s) {
 void add_header(std::vector<IniSection>& sections, const std::string& s, int line,
                 const std::string& origin, const std::string& first) {
     if (s.back() != ']')
-        throw ini_error(origin, line, fmt::format("'{}': a section header is [name]", s));
+        throw ini_error(origin, line, fmt::format("'{}': a section header is [name]", escaped(s)));
     const std::string name = trim(s.substr(1, s.size() - 2));
     if (name.empty()) throw ini_error(origin, line, "empty section name");
     if (name == first) {
@@ -40,29 +44,67 @@ void add_header(std::vector<IniSection>& sections, const std::string& s, int lin
     }
     for (const auto& sec : sections)
         if (sec.name == name)
-            throw ini_error(origin, line, fmt::format("section [{}] is given twice", name));
+            throw ini_error(origin, line,
+                            fmt::format("section [{}] is given twice", escaped(name)));
     sections.push_back({name, line, {}});
 }
 
 void add_entry(IniSection& section, const std::string& s, int line, const std::string& origin) {
     const auto eq = s.find('=');
     if (eq == std::string::npos)
-        throw ini_error(origin, line, fmt::format("'{}': expected key = value", s));
+        throw ini_error(origin, line, fmt::format("'{}': expected key = value", escaped(s)));
     IniEntry e{trim(s.substr(0, eq)), trim(s.substr(eq + 1)), line};
     if (e.key.empty()) throw ini_error(origin, line, "empty key");
     for (const auto& o : section.entries)
         if (o.key == e.key)
             throw ini_error(
                 origin, line,
-                fmt::format("key '{}' is given twice{} (first on line {})", e.key,
-                            section.name.empty() ? "" : " in [" + section.name + "]", o.line));
+                fmt::format("key '{}' is given twice{} (first on line {})", escaped(e.key),
+                            section.name.empty() ? "" : " in [" + escaped(section.name) + "]",
+                            o.line));
     section.entries.push_back(std::move(e));
+}
+
+// A NUL byte anywhere is refused, named by its key when it is in a value.
+void refuse_nul(const std::string& raw, int line, const std::string& origin) {
+    const auto nul = raw.find('\0');
+    if (nul == std::string::npos) return;
+    const auto eq = raw.find('=');
+    const std::string key = eq < nul ? trim(raw.substr(0, eq)) : "";
+    if (!key.empty())
+        throw ini_error(origin, line,
+                        fmt::format("{} = {}: must not hold a NUL byte", escaped(key),
+                                    escaped(trim(raw.substr(eq + 1)))));
+    throw ini_error(origin, line,
+                    fmt::format("'{}': a NUL byte (is this a text file?)", escaped(trim(raw))));
 }
 
 }  // namespace
 
+std::string read_input_file(const std::string& path, const std::string& what) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const auto st = fs::status(path, ec);
+    if (!fs::exists(st)) throw InputError(fmt::format("{}: no such file", escaped(what)));
+    if (fs::is_directory(st))
+        throw InputError(fmt::format("{}: not a file (a folder)", escaped(what)));
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(fmt::format("{}: not readable", escaped(what)));
+    // Read through a bounded buffer: a device like /dev/zero never ends.
+    std::string text;
+    char buf[1 << 16];
+    while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+        text.append(buf, static_cast<std::size_t>(in.gcount()));
+        if (text.size() > kMaxInputBytes)
+            throw InputError(fmt::format("{}: larger than {} MiB; not a scenario or campaign file",
+                                         escaped(what), kMaxInputBytes >> 20));
+    }
+    if (in.bad()) throw InputError(fmt::format("{}: not readable", escaped(what)));
+    return text;
+}
+
 InputError ini_error(const std::string& origin, int line, const std::string& what) {
-    return InputError(fmt::format("{}, line {}: {}", origin, line, what));
+    return InputError(fmt::format("{}, line {}: {}", escaped(origin, 4096), line, what));
 }
 
 std::vector<IniSection> read_ini(const std::string& text, const std::string& origin,
@@ -71,6 +113,7 @@ std::vector<IniSection> read_ini(const std::string& text, const std::string& ori
     std::istringstream in(text);
     std::string raw;
     for (int line = 1; std::getline(in, raw); ++line) {
+        refuse_nul(raw, line, origin);
         const std::string s = content(raw);
         if (s.empty()) continue;
         if (s.front() == '[')

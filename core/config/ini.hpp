@@ -2,7 +2,8 @@
 //
 // `key = value` lines, `[section]` headers, comments (a line starting with `#` or `;`, or
 // ` #` after a value); every entry keeps its line so that errors can name it. A key given
-// twice in one section is an error.
+// twice in one section is an error, and so is a NUL byte anywhere (it would cut a value short
+// where it meets a C string). Errors quote the file's text escaped (keys::escaped).
 //
 //   const auto sections = read_ini(text, "campaign file paper.ini", "campaign");
 //   for (const IniSection& s : sections) for (const IniEntry& e : s.entries) ...
@@ -33,5 +34,11 @@ std::vector<IniSection> read_ini(const std::string& text, const std::string& ori
 
 // The error "`origin`, line N: what".
 InputError ini_error(const std::string& origin, int line, const std::string& what);
+
+// The whole of a scenario or campaign file. Throws InputError "`what`: ..." (e.g. what =
+// "--scenario x.ini") for a missing or unreadable file, a folder (which would otherwise read
+// as an empty file: the defaults under the folder's name) and a file over kMaxInputBytes.
+inline constexpr std::size_t kMaxInputBytes = 16u << 20;
+std::string read_input_file(const std::string& path, const std::string& what);
 
 }  // namespace seqalloc

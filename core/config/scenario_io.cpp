@@ -2,11 +2,7 @@
 
 #include <fmt/format.h>
 
-#include <cerrno>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "core/config/ini.hpp"
 
@@ -32,7 +28,7 @@ bool set_row(ScenarioDef& d, const std::string& key, const std::string& text, bo
 void set_or_refuse(ScenarioDef& d, const std::string& key, const std::string& text,
                    bool check_range) {
     if (!set_row(d, key, text, check_range))
-        throw InputError(fmt::format("unknown scenario key '{}'", key));
+        throw InputError(fmt::format("unknown scenario key '{}'", keys::escaped(key)));
 }
 
 template <class C>
@@ -44,13 +40,11 @@ void add_rows(po::options_description& desc, keys::Table<C> table) {
 }
 
 // Defaults, then the keys of the file (each in its range); not yet validated as a whole.
-ScenarioDef file_scenario(const std::string& file) {
-    std::ifstream in(file, std::ios::binary);
-    if (!in) throw InputError(fmt::format("--scenario {}: no such file or not readable", file));
-    std::ostringstream text;
-    text << in.rdbuf();
+// `field` names the file's source in errors: "--scenario" or a campaign's "scenario =".
+ScenarioDef file_scenario(const std::string& file, const std::string& field) {
+    const std::string text = read_input_file(file, field + " " + file);
     const std::string origin = "scenario file " + file;
-    const auto sections = read_ini(text.str(), origin, "");
+    const auto sections = read_ini(text, origin, "");
     if (sections.size() > 1)
         throw ini_error(origin, sections[1].line, "scenario files have no [sections]");
     ScenarioDef def = default_scenario();
@@ -60,8 +54,8 @@ ScenarioDef file_scenario(const std::string& file) {
             if (!set_row(def, e.key, e.value, true)) {
                 std::string known;
                 for (const auto& k : scenario_keys()) known += (known.empty() ? "" : ", ") + k;
-                throw InputError(
-                    fmt::format("unknown scenario key '{}' (known keys: {})", e.key, known));
+                throw InputError(fmt::format("unknown scenario key '{}' (known keys: {})",
+                                             keys::escaped(e.key), known));
             }
         } catch (const InputError& err) {
             throw ini_error(origin, e.line, err.what());
@@ -98,12 +92,10 @@ std::string comm_keys_markdown() {
 
 long long parse_integer(const std::string& field, const std::string& text, long long lo,
                         long long hi) {
-    errno = 0;
-    char* end = nullptr;
-    const long long v = std::strtoll(text.c_str(), &end, 10);
-    if (text.empty() || *end != '\0' || errno == ERANGE || v < lo || v > hi)
-        throw InputError(
-            fmt::format("{} = {}: must be an integer in [{}, {}]", field, text, lo, hi));
+    long long v = 0;
+    if (keys::parse_integer_text(text, v) != keys::Parsed::ok || v < lo || v > hi)
+        throw InputError(fmt::format("{} = {}: must be an integer in [{}, {}]", field,
+                                     keys::escaped(text), lo, hi));
     return v;
 }
 
@@ -114,15 +106,16 @@ void apply_scenario_key(ScenarioDef& d, const std::string& key, const std::strin
     set_or_refuse(d, key, v, true);
 }
 
-ScenarioDef read_scenario_file(const std::string& path) {
-    ScenarioDef def = file_scenario(path);
+ScenarioDef read_scenario_file(const std::string& path, const std::string& field) {
+    ScenarioDef def = file_scenario(path, field);
     validate(def);
     return def;
 }
 
 ScenarioDef scenario_from(const po::variables_map& cli) {
-    ScenarioDef def = cli.count("scenario") ? file_scenario(cli["scenario"].as<std::string>())
-                                            : default_scenario();
+    ScenarioDef def = cli.count("scenario")
+                          ? file_scenario(cli["scenario"].as<std::string>(), "--scenario")
+                          : default_scenario();
     for (const auto& key : scenario_keys())
         if (cli.count(key)) apply_scenario_key(def, key, cli[key].as<std::string>());
     validate(def);

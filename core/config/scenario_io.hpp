@@ -26,7 +26,8 @@ void add_scenario_options(po::options_description& desc);
 ScenarioDef scenario_from(const po::variables_map& cli);
 
 // A scenario file over the defaults (its name defaults to the file's stem), validated.
-ScenarioDef read_scenario_file(const std::string& path);
+// `field` names where the path came from in errors ("--scenario x.ini: no such file").
+ScenarioDef read_scenario_file(const std::string& path, const std::string& field = "--scenario");
 
 // Every scenario key: the scenario's own, then the communication keys.
 const std::vector<std::string>& scenario_keys();
@@ -40,7 +41,8 @@ void apply_scenario_key(ScenarioDef& def, const std::string& key, const std::str
 std::string scenario_keys_markdown();
 std::string comm_keys_markdown();
 
-// Strict number parsing for the CLI and files: the whole text must be the number.
+// Strict number parsing for the CLI and files: the whole text must be the number, in the one
+// syntax of the key tables (keys::decimal_syntax).
 long long parse_integer(const std::string& field, const std::string& text, long long lo,
                         long long hi);
 
