@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -71,6 +72,14 @@ bool parse_or_help(const std::vector<std::string>& args, const po::options_descr
     }
     po::notify(vm);
     return false;
+}
+
+void require_folder_of(const std::string& path, const char* field) {
+    const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+    std::error_code ec;
+    if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
+        throw InputError(fmt::format("{} {}: the folder {} does not exist", field,
+                                     keys::escaped(path), keys::escaped(parent.string())));
 }
 
 std::string read_file(const std::string& path) {

@@ -37,6 +37,10 @@ bool parse_or_help(const std::vector<std::string>& args, const po::options_descr
 // The whole file as text ("" when it cannot be read).
 std::string read_file(const std::string& path);
 
+// Refuses (InputError "`field` PATH: the folder F does not exist") an output file whose folder
+// is missing: outputs never create folders, so a mistyped folder is an error, not a new tree.
+void require_folder_of(const std::string& path, const char* field);
+
 // The whole command line, for provenance.
 std::string& command_line();
 

@@ -119,6 +119,7 @@ int cmd_campaign(const std::vector<std::string>& args) {
     }
 
     PreparedCampaign prep = prepare_campaign(file, shard);
+    check_store_target(db);  // read only: a dry run writes nothing either
     note_missing_policies(prep);
 
     if (vm.count("dry-run")) return print_dry_run(prep, db, shard, json);

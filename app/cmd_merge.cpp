@@ -41,17 +41,23 @@ int cmd_merge(const std::vector<std::string>& args) {
     std::vector<std::string> ins(files.begin() + 1, files.end());
     // Check every input before writing anything.
     for (const auto& in : ins) {
-        if (!std::filesystem::exists(in)) throw InputError(fmt::format("{}: no such file", in));
+        const std::string shown = keys::escaped(in);
         std::error_code ec;
-        if (std::filesystem::exists(out_path) && std::filesystem::equivalent(in, out_path, ec))
-            throw InputError(fmt::format("{}: an input cannot be the output", in));
+        if (in.empty()) throw InputError("IN.db: must name a file");
+        if (!std::filesystem::exists(in, ec))
+            throw InputError(fmt::format("{}: no such file", shown));
+        if (std::filesystem::is_directory(in, ec))
+            throw InputError(fmt::format("{}: not a file (a folder)", shown));
+        if (std::filesystem::exists(out_path, ec) && std::filesystem::equivalent(in, out_path, ec))
+            throw InputError(fmt::format("{}: an input cannot be the output", shown));
         try {
             check_result_db(in);
         } catch (const std::runtime_error& e) {
-            throw InputError(e.what());
+            throw InputError(keys::escaped(e.what(), 4096));
         }
     }
-    auto out = open_store(out_path);
+    check_store_target(out_path, "OUT.db");
+    auto out = open_store(out_path, "OUT.db");
     nlohmann::json per_input = nlohmann::json::array();
     std::size_t added = 0, skipped = 0;
     for (const auto& in : ins) {

@@ -48,10 +48,13 @@ int cmd_report(const std::vector<std::string>& args) {
     const std::string db_path = vm["db"].as<std::string>();
     const fs::path out = vm["out"].as<std::string>();
     const std::string campaign = vm.count("campaign") ? vm["campaign"].as<std::string>() : "";
-    if (!fs::is_regular_file(db_path))
-        throw InputError(fmt::format("--db {}: no such file", db_path));
-    const auto groups = load_report_groups(db_path, campaign);
     std::error_code ec;
+    if (db_path.empty()) throw InputError("--db: must name a file");
+    if (fs::is_directory(db_path, ec))
+        throw InputError(fmt::format("--db {}: not a file (a folder)", keys::escaped(db_path)));
+    if (!fs::is_regular_file(db_path, ec))
+        throw InputError(fmt::format("--db {}: no such file", keys::escaped(db_path)));
+    const auto groups = load_report_groups(db_path, campaign);
     fs::create_directories(out, ec);
     if (ec)
         throw InputError(fmt::format("--out {}: cannot create: {}", out.string(), ec.message()));

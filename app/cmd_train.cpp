@@ -196,17 +196,13 @@ std::string partial_model_path(const std::string& out) {
     if (out.empty()) throw InputError("--out: must name a file");
     std::error_code ec;
     if (std::filesystem::is_directory(out, ec))
-        throw InputError(fmt::format("--out {}: is a folder; name the model file", out));
-    const auto parent = std::filesystem::path(out).parent_path();
-    if (!parent.empty()) {
-        std::filesystem::create_directories(parent, ec);
-        if (!std::filesystem::is_directory(parent, ec))
-            throw InputError(
-                fmt::format("--out {}: cannot create the folder {}", out, parent.string()));
-    }
+        throw InputError(
+            fmt::format("--out {}: is a folder; name the model file", keys::escaped(out)));
+    require_folder_of(out, "--out");
     const std::string partial = out + ".partial";
     if (!std::ofstream(partial, std::ios::binary | std::ios::trunc))
-        throw InputError(fmt::format("--out {}: cannot write {}", out, partial));
+        throw InputError(
+            fmt::format("--out {}: cannot write {}", keys::escaped(out), keys::escaped(partial)));
     return partial;
 }
 

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 
+#include "app/cli.hpp"
 #include "core/campaign/campaign.hpp"
 #include "core/config/scenario.hpp"
 #include "core/config/scenario_io.hpp"
@@ -72,12 +73,16 @@ LoadedPolicy load_policy(const po::variables_map& vm, const ScenarioDef& def, co
     return out;
 }
 
-void check_store_target(const std::string& path) {
-    if (path.empty()) throw InputError("--db: must name a file");
+void check_store_target(const std::string& path, const char* field) {
+    if (path.empty()) throw InputError(fmt::format("{}: must name a file", field));
+    const std::string shown = keys::escaped(path);
     std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) return;
+    if (!std::filesystem::exists(path, ec)) {
+        require_folder_of(path, field);
+        return;
+    }
     if (!std::filesystem::is_regular_file(path, ec))
-        throw InputError(fmt::format("--db {}: not a regular file", path));
+        throw InputError(fmt::format("{} {}: not a regular file", field, shown));
     if (std::filesystem::file_size(path, ec) == 0) return;  // an empty file is an empty database
     try {
         {
@@ -88,17 +93,23 @@ void check_store_target(const std::string& path) {
         }
         check_result_db(path);
     } catch (const std::runtime_error& e) {
-        throw InputError(fmt::format("--db {}", e.what()));
+        // check_result_db names the file itself; SQLite's own errors do not.
+        const std::string what = e.what();
+        if (what.rfind(path + ":", 0) == 0)
+            throw InputError(fmt::format("{} {}", field, keys::escaped(what, 4096)));
+        throw InputError(fmt::format("{} {}: {}", field, shown, what));
     }
 }
 
-std::unique_ptr<ResultStore> open_store(const std::string& path) {
+std::unique_ptr<ResultStore> open_store(const std::string& path, const char* field) {
+    // The folder is not created: a mistyped folder would hide the results in a new tree.
+    if (path.empty()) throw InputError(fmt::format("{}: must name a file", field));
+    require_folder_of(path, field);
     try {
-        const auto parent = std::filesystem::path(path).parent_path();
-        if (!parent.empty()) std::filesystem::create_directories(parent);
         return std::make_unique<ResultStore>(path);
     } catch (const std::exception& e) {
-        throw InputError(fmt::format("--db {}: cannot open: {}", path, e.what()));
+        throw InputError(
+            fmt::format("{} {}: cannot open: {}", field, keys::escaped(path), e.what()));
     }
 }
 

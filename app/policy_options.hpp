@@ -27,10 +27,12 @@ LoadedPolicy load_policy(const boost::program_options::variables_map& vm, const 
                          const char* key = "policy");
 PolicyConfig parse_policy_opts(const std::vector<std::string>& opts);
 
-// Refuses (InputError naming --db) what cannot become the results database, reading only: an
-// empty name, a folder, a file that is not a seqalloc database of this schema version.
-void check_store_target(const std::string& path);
-std::unique_ptr<ResultStore> open_store(const std::string& path);
+// Refuses (InputError naming `field`) what cannot become the results database, reading only:
+// an empty name, a folder, a file in a folder that does not exist, a file that is not a
+// seqalloc database of this schema version.
+void check_store_target(const std::string& path, const char* field = "--db");
+// Opens (creates) the results database; its folder must exist (InputError otherwise).
+std::unique_ptr<ResultStore> open_store(const std::string& path, const char* field = "--db");
 
 }  // namespace cli
 }  // namespace seqalloc

@@ -237,7 +237,8 @@ TEST_CASE("train checks --out, the behaviour policy's options and --db before it
         std::string args, says;
     } cases[] = {
         {"--no-store --out " + d.string(), "is a folder"},
-        {"--no-store --out /proc/none/m.dqn", "cannot create the folder"},
+        {"--no-store --out /proc/none/m.dqn", "the folder /proc/none does not exist"},
+        {"--no-store --out " + (d / "sub" / "m.dqn").string(), "does not exist"},
         {"--no-store --out " + (d / "m.dqn").string() + " --from-policy rollout --from-opt bogus=1",
          "greedy.bogus"},
         {"--no-store --out " + (d / "m.dqn").string() + " --from-policy greedy --from-opt bogus=1",
@@ -252,7 +253,9 @@ TEST_CASE("train checks --out, the behaviour policy's options and --db before it
         CHECK(!fs::exists(d / "m.dqn"));
         CHECK(!fs::exists(d / "m.dqn.partial"));
     }
+    CHECK(!fs::exists(d / "sub"));  // the folder of --out is not created
     // A good run leaves the model and no partial file.
+    fs::create_directories(d / "sub");
     const Outcome ok = cli(base + "--no-store --out " + (d / "sub" / "m.dqn").string());
     CHECK(ok.code == 0);
     CHECK(fs::exists(d / "sub" / "m.dqn"));
