@@ -240,15 +240,28 @@ struct TrainConfig {
     float leak = 0;
 };
 
+// "128,64,32,32": the layer sizes, each a plain decimal in [1, kMaxWidth]. Bounded so that a
+// typo cannot ask for a network that does not fit in memory.
 std::vector<int> parse_hidden(const std::string& s) {
+    constexpr std::size_t kMaxLayers = 16;
+    constexpr int kMaxWidth = 4096;
+    const auto bad = [&] {
+        return std::invalid_argument("policy option dqn.hidden = " + s + ": must be 1 to " +
+                                     std::to_string(kMaxLayers) + " layer sizes in [1, " +
+                                     std::to_string(kMaxWidth) +
+                                     "], comma-separated (e.g. 128,64,32,32)");
+    };
     std::vector<int> out;
     std::size_t at = 0;
     while (at <= s.size()) {
         const auto comma = s.find(',', at);
         const std::string item =
             s.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+        if (item.empty() || item.size() > 4 ||
+            item.find_first_not_of("0123456789") != std::string::npos)
+            throw bad();
         const int v = std::stoi(item);
-        if (v <= 0) throw std::invalid_argument("hidden: layer sizes must be positive");
+        if (v < 1 || v > kMaxWidth || out.size() == kMaxLayers) throw bad();
         out.push_back(v);
         if (comma == std::string::npos) break;
         at = comma + 1;

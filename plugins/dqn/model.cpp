@@ -155,9 +155,17 @@ void save_model(const Model& m, const std::string& path) {
 Model load_model(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw std::runtime_error("model " + path + ": cannot open");
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return deserialize(ss.str(), "model " + path);
+    // The magic first: any other file is refused without reading it all, and a device such
+    // as /dev/zero would never end.
+    std::string bytes(sizeof kMagic, '\0');
+    in.read(bytes.data(), sizeof kMagic);
+    bytes.resize(static_cast<std::size_t>(in.gcount()));
+    if (bytes.size() == sizeof kMagic && std::memcmp(bytes.data(), kMagic, sizeof kMagic) == 0) {
+        std::ostringstream ss;
+        ss << in.rdbuf();
+        bytes += ss.str();
+    }
+    return deserialize(bytes, "model " + path);
 }
 
 }  // namespace seqalloc::dqn
