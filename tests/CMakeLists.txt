@@ -91,8 +91,11 @@ if(SEQALLOC_CLANG_FORMAT)
        ${PROJECT_SOURCE_DIR}/tests/*.?pp ${PROJECT_SOURCE_DIR}/bench/*.?pp ${PROJECT_SOURCE_DIR}/examples/*.?pp)
   add_test(NAME clang_format COMMAND ${SEQALLOC_CLANG_FORMAT} --dry-run -Werror ${_formatted})
 endif()
-# Every bad input refused (docs/bad_input.md): runs build/seqalloc hundreds of times
-# (tests/spawn.hpp).
+# Every bad input refused (docs/bad_input.md), and the file parsers under mutation; both run
+# build/seqalloc hundreds of times (tests/spawn.hpp).
 seqalloc_add_test(test_bad_input SOURCES test_bad_input.cpp LIBS SQLiteCpp)
 target_compile_definitions(test_bad_input PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_bad_input seqalloc seqalloc_greedy seqalloc_rollout seqalloc_dqn)
+seqalloc_add_test(test_fuzz_input SOURCES test_fuzz_input.cpp)
+target_compile_definitions(test_fuzz_input PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_fuzz_input seqalloc seqalloc_greedy seqalloc_rollout seqalloc_dqn)
