@@ -38,7 +38,8 @@ bool parse_or_help(const std::vector<std::string>& args, const po::options_descr
 std::string read_file(const std::string& path);
 
 // Refuses (InputError "`field` PATH: the folder F does not exist") an output file whose folder
-// is missing: outputs never create folders, so a mistyped folder is an error, not a new tree.
+// is missing or not a folder: outputs never create folders, so a mistyped folder is an error,
+// not a new tree.
 void require_folder_of(const std::string& path, const char* field);
 
 // The whole command line, for provenance.
