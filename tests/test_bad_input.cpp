@@ -25,6 +25,18 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// The scratch folders of this process, removed when it ends.
+struct Scratch {
+    std::vector<fs::path> dirs;
+    ~Scratch() {
+        std::error_code ec;
+        for (const auto& d : dirs) fs::remove_all(d, ec);
+    }
+} scratch_dirs;
+fs::path scratch(const std::string& name) {
+    return scratch_dirs.dirs.emplace_back(test::fresh_temp_dir(name));
+}
+
 // File contents that stand for something other than text.
 const std::string kFolder = "<a folder>";
 const std::string kForeignDb = "<an SQLite file of another program>";
@@ -387,7 +399,7 @@ std::vector<Case> all_cases() {
 
 // The two databases, made once and copied into every folder that has them.
 const fs::path& database(const std::string& which) {
-    static const fs::path dir = test::fresh_temp_dir("seqalloc-bad-input-fixtures");
+    static const fs::path dir = scratch("seqalloc-bad-input-fixtures");
     static const fs::path foreign = [] {
         SQLite::Database db((dir / "foreign.db").string(),
                             SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
@@ -539,7 +551,7 @@ void check_docs(const std::string& generated) {
 TEST_CASE("bad input: every case exits 2 with one line naming the field and writes nothing") {
     const std::vector<Case> cases = all_cases();
     CHECK(cases.size() >= 200);
-    const fs::path root = test::fresh_temp_dir("seqalloc-bad-input");
+    const fs::path root = scratch("seqalloc-bad-input");
     fs::create_directories(root / "capture");
     std::vector<test::Invocation> calls;
     std::vector<std::set<std::string>> before;
@@ -569,7 +581,6 @@ TEST_CASE("bad input: every case exits 2 with one line naming the field and writ
     }
     WARN(cases.size() << " cases; the slowest took " << slowest << " s");
     check_docs(table(cases, messages));
-    fs::remove_all(root);
 }
 
 // --- regressions: each of these was accepted, hung, crashed or wrote before
@@ -581,7 +592,7 @@ struct Single {
 };
 Single single(const Case& c, unsigned timeout_s = 20) {
     static int n = 0;
-    static const fs::path root = test::fresh_temp_dir("seqalloc-bad-input-single");
+    static const fs::path root = scratch("seqalloc-bad-input-single");
     const fs::path dir = root / std::to_string(++n);
     prepare(dir, c);
     fs::create_directories(root / "capture");
