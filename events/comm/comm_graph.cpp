@@ -18,9 +18,7 @@ void CommGraph::rebuild(std::span<const int> positions, int reach) {
     // Sweep in position order: each robot links to those ahead within reach, so the cost is
     // O(n log n + edges) rather than all pairs. Edges are added in (lower id, higher id)
     // order of a fixed sort, so adjacency order (and BFS tie-breaks) is reproducible.
-    order_.resize(n);
-    std::iota(order_.begin(), order_.end(), 0);
-    sort_rear_to_front(order_, [this](int r) { return positions_[static_cast<std::size_t>(r)]; });
+    rear_to_front(positions_, order_);
     scratch_.clear();
     for (std::size_t a = 0; a < n; ++a) {
         const int u = order_[a];
@@ -129,11 +127,16 @@ std::vector<int> positions_of(std::span<const RobotView> robots, bool committed)
     return x;
 }
 
-std::vector<int> rear_to_front(std::span<const int> positions) {
-    std::vector<int> order(positions.size());
+void rear_to_front(std::span<const int> positions, std::vector<int>& order) {
+    order.resize(positions.size());
     std::iota(order.begin(), order.end(), 0);
     sort_rear_to_front(order,
                        [positions](int r) { return positions[static_cast<std::size_t>(r)]; });
+}
+
+std::vector<int> rear_to_front(std::span<const int> positions) {
+    std::vector<int> order;
+    rear_to_front(positions, order);
     return order;
 }
 

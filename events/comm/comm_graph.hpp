@@ -76,5 +76,7 @@ void sort_rear_to_front(std::span<int> ids, PositionOf position_of) {
 
 // Every robot id (0 .. positions.size() - 1), sorted rear to front by `positions`.
 std::vector<int> rear_to_front(std::span<const int> positions);
+// The same into `order` (its storage reused).
+void rear_to_front(std::span<const int> positions, std::vector<int>& order);
 
 }  // namespace seqalloc::comm
