@@ -43,6 +43,7 @@ seqalloc_add_test(test_comm_graph SOURCES test_comm_graph.cpp LIBS seqalloc_comm
 seqalloc_add_test(test_comm_chain SOURCES test_comm_chain.cpp LIBS seqalloc_comm LABELS comm)
 seqalloc_add_test(test_comm_aloha SOURCES test_comm_aloha.cpp LIBS seqalloc_comm LABELS comm)
 seqalloc_add_test(test_sandbox SOURCES test_sandbox.cpp)
+add_dependencies(test_sandbox test_plugin_old_abi seqalloc_greedy)
 # Campaigns, merge, resume, report. The CLI tests run build/seqalloc.
 seqalloc_add_test(test_campaign SOURCES test_campaign.cpp LIBS SQLiteCpp)
 target_compile_definitions(test_campaign PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -4,6 +4,8 @@
 #include <boost/graph/connected_components.hpp>
 #include <catch2/catch.hpp>
 #include <cstdlib>
+#include <memory>
+#include <seqalloc/host.hpp>
 #include <seqalloc/policy.hpp>
 #include <string>
 #include <vector>
@@ -59,6 +61,47 @@ inline Observation observe(const Simulation& sim) {
     o.robots = sim.robots();
     o.tasks = sim.tasks();
     return o;
+}
+
+// Passes rank() on without the batch entry (rank_batch false): Host::advance_all then
+// advances its sandboxes one by one.
+class Unbatched final : public Policy {
+public:
+    explicit Unbatched(Policy& p) : p_(p) {}
+    void begin_run(const RunContext& ctx) override { p_.begin_run(ctx); }
+    void rank(const Observation& obs, ActionList& out) override { p_.rank(obs, out); }
+
+private:
+    Policy& p_;
+};
+
+// A rollout decision's trials on `sim` now: `samples` sampled worlds (drawn from Rng(seed)),
+// each cloned once per candidate move of robot 0 (forward 0..k, refused ones left as they are).
+inline std::vector<std::unique_ptr<Sandbox>> rollout_trials(const Host& host, const Simulation& sim,
+                                                            int samples, std::uint64_t seed) {
+    Observation obs = observe(sim);
+    Rng rng(seed);
+    std::vector<std::unique_ptr<Sandbox>> out;
+    for (int j = 0; j < samples; ++j) {
+        const auto world = host.make_sandbox(obs, rng);
+        for (int c = 0; c <= sim.info().reach; ++c) {
+            out.push_back(world->clone());
+            (void)out.back()->force(0, Action{c, c % 2 == 1});
+        }
+    }
+    return out;
+}
+
+// rewards and end times of advancing `trials` with host.advance_all.
+inline std::vector<double> advance_all(const Host& host,
+                                       std::vector<std::unique_ptr<Sandbox>>& trials, Policy& base,
+                                       double steps) {
+    std::vector<Sandbox*> boxes;
+    for (auto& t : trials) boxes.push_back(t.get());
+    std::vector<double> r(trials.size());
+    host.advance_all(boxes, base, steps, r);
+    for (auto& t : trials) r.push_back(t->now_steps());
+    return r;
 }
 
 // One run of `policy` on `field` with the context a batch run gets (streams of (seed, run),

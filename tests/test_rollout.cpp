@@ -147,3 +147,39 @@ TEST_CASE("the rollout is deterministic across thread counts and equals a run al
     const RunResult r3 = simulate_one(a, *alone, 3);
     CHECK(r3.trace_hash == one[6].result.trace_hash);  // job 6 = scenario a, run 3
 }
+
+TEST_CASE("one run's decisions spread over 1, 2 or 3 threads give the same run") {
+    ScenarioDef d = default_scenario();
+    d.model.segments = 80;
+    const ScenarioInfo info = d.info();
+    TaskField field;
+    field.generate(info, d.seed, 1);
+    std::vector<std::uint64_t> hashes;
+    for (int threads : {1, 2, 3}) {
+        const KernelHost host(threads);
+        REQUIRE(host.threads() == threads);
+        for (const char* score : {"reward", "completion"}) {
+            auto p = rollout_library().create(
+                opts({{"horizon", "32"}, {"samples", "3"}, {"score", score}}));
+            Simulation sim(info);
+            const RunContext ctx = sim.start(field, RunSetup{d.seed, 1, &host});
+            const RunResult r = sim.run(*p, ctx);
+            REQUIRE(r.status == RunStatus::ok);
+            hashes.push_back(r.trace_hash);
+        }
+    }
+    CHECK(hashes[0] == hashes[2]);
+    CHECK(hashes[0] == hashes[4]);
+    CHECK(hashes[1] == hashes[3]);
+    CHECK(hashes[1] == hashes[5]);
+    // Through the batch runner: one job with --threads 2 gives its decisions both threads.
+    PolicySpec spec;
+    spec.library = &rollout_library();
+    spec.config = opts({{"samples", "2"}, {"horizon", "16"}});
+    const std::vector<Job> one_job = {Job{0, 0, 4}};
+    const auto t1 = run_jobs({d}, {spec}, 1, one_job);
+    const auto t2 = run_jobs({d}, {spec}, 2, one_job);
+    REQUIRE(t1.size() == 1);
+    REQUIRE(t2.size() == 1);
+    CHECK(t1[0].result.trace_hash == t2[0].result.trace_hash);
+}

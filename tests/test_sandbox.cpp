@@ -95,3 +95,44 @@ TEST_CASE("a sandbox never reads the hidden loads of unfinished tasks") {
     CHECK(xa->advance(*greedy, 1e9) == xb->advance(*greedy, 1e9));
     CHECK(xa->now_steps() == xb->now_steps());
 }
+
+TEST_CASE("advance_all gives the results of advancing each sandbox alone, batched or not") {
+    // Greedy offers rank_batch (the boxes advance side by side, their decisions ranked together);
+    // Unbatched and an old-ABI plugin (wrapped by the loader) do not (one by one).
+    auto greedy = greedy_library().create({});
+    Unbatched plain(*greedy);
+    PolicyLibrary old = PolicyLibrary::open(std::string(SEQALLOC_TEST_BUILD_DIR) +
+                                            "/test-plugins/test_plugin_old_abi.so");
+    CHECK_FALSE(old.has_rank_batch());
+    CHECK(greedy_library().has_rank_batch());
+    auto legacy = old.create({});
+    CHECK_FALSE(legacy->rank_batch({}, {}));
+    CHECK(greedy->rank_batch({}, {}));
+    ScenarioDef d = default_scenario();
+    const ScenarioInfo info = d.info();
+    Simulation sim(info);
+    TaskField field;
+    field.generate(info, d.seed, 0);
+    sim.start(field, {});
+    const KernelHost host;
+    for (double steps : {1.0, 4.0, 32.0, 1e12}) {
+        INFO("steps " << steps);
+        auto a = rollout_trials(host, sim, 4, 7), b = rollout_trials(host, sim, 4, 7);
+        auto c = rollout_trials(host, sim, 4, 7), e = rollout_trials(host, sim, 4, 7);
+        std::vector<double> alone;
+        for (auto& t : c) alone.push_back(t->advance(*greedy, steps));
+        for (auto& t : c) alone.push_back(t->now_steps());
+        CHECK(advance_all(host, a, *greedy, steps) == alone);
+        CHECK(advance_all(host, b, plain, steps) == alone);
+        std::vector<double> legacy_alone;
+        for (auto& t : e) legacy_alone.push_back(t->advance(*legacy, steps));
+        auto f = rollout_trials(host, sim, 4, 7);
+        for (auto& t : e) legacy_alone.push_back(t->now_steps());
+        CHECK(advance_all(host, f, *legacy, steps) == legacy_alone);
+        // The boxes go on as if advanced alone: a second advance agrees too.
+        alone.clear();
+        for (auto& t : c) alone.push_back(t->advance(*greedy, 8.0));
+        for (auto& t : c) alone.push_back(t->now_steps());
+        CHECK(advance_all(host, a, *greedy, 8.0) == alone);
+    }
+}

@@ -51,6 +51,10 @@ public:
     // No decision round may start before tick t (0: none held back); rounds must not overlap.
     void hold_rounds_until(Tick t) noexcept { sim_.round_floor_ = t; }
 
+    // Simulation::advance() returns (true: the run goes on) right after the current event, so
+    // that a decision can be taken outside it (a lookahead sandbox's batched decisions).
+    void pause() noexcept { sim_.pause_ = true; }
+
     void count_round() noexcept { ++sim_.result_.rounds; }
     CommStats& comm() noexcept { return sim_.result_.comm; }
 

@@ -189,6 +189,10 @@ bool Simulation::advance(Policy& policy, Tick until, EventObserver* observer) {
         handle(e, policy, observer);
         if (observer) observer->on_event(*this, e);
         finish_if_done();
+        if (pause_) {  // the rounds wait for a decision from outside (RoundKernel::pause)
+            pause_ = false;
+            return true;
+        }
     }
     result_.wait_steps = to_steps(wait_ticks_);
     result_.hold_steps = to_steps(hold_ticks_);

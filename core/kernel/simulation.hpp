@@ -128,6 +128,9 @@ public:
     // after `until`. Returns true while the run goes on. (Used by lookahead sandboxes.)
     bool advance(Policy& policy, Tick until, EventObserver* observer = nullptr);
     bool ended() const noexcept { return ended_; }
+    // The run's decision rounds (set by start() or restore()): a lookahead sandbox that made
+    // its own rounds reaches them through a copy of the Simulation (core/runtime/host_impl.cpp).
+    DecisionRounds& rounds() const noexcept { return *rounds_.operator->(); }
 
     // Read access for observers, tests and the result store.
     const ScenarioInfo& info() const noexcept { return info_; }
@@ -194,6 +197,7 @@ private:
     Tick work_ticks_done_ = 0;
     int finished_count_ = 0;
     bool ended_ = false;
+    bool pause_ = false;  // RoundKernel::pause(): advance() returns after the current event
     RunResult result_;
     // Set by start() / restore(). Copying a Simulation copies its rounds deeply (clone()),
     // so a copy goes on exactly as the original would.

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -21,8 +22,10 @@ namespace {
 // created on first use and reused for every later run.
 class Worker {
 public:
-    Worker(const std::vector<ScenarioDef>& scenarios, const std::vector<PolicySpec>& policies)
-        : scenarios_(scenarios),
+    Worker(const std::vector<ScenarioDef>& scenarios, const std::vector<PolicySpec>& policies,
+           int decision_threads = 1)
+        : host_(decision_threads),
+          scenarios_(scenarios),
           policies_(policies),
           sims_(scenarios.size()),
           instances_(policies.size()),
@@ -71,6 +74,7 @@ private:
         return est.get();
     }
 
+    KernelHost host_;  // first: the policies below may hold on to it
     const std::vector<ScenarioDef>& scenarios_;
     const std::vector<PolicySpec>& policies_;
     std::vector<ScenarioInfo> infos_;
@@ -78,7 +82,6 @@ private:
     std::vector<PolicyPtr> instances_;
     std::vector<PolicyPtr> estimators_;
     TaskField field_;
-    KernelHost host_;
 };
 
 // threads = 0: every job on the calling thread, in order.
@@ -119,9 +122,13 @@ void BatchRunner::run(const std::vector<Job>& jobs,
     bool stop = false;
     std::exception_ptr failure;
 
+    // Threads no worker can use (fewer jobs than threads) go to the decisions of each run
+    // (Host::threads: the rollout spreads a decision's sandboxes over them).
+    const std::size_t workers = std::max<std::size_t>(1, std::min<std::size_t>(threads_, n));
+    const int decision_threads = static_cast<int>(static_cast<std::size_t>(threads_) / workers);
     auto work = [&] {
         try {
-            Worker w(scenarios_, policies_);
+            Worker w(scenarios_, policies_, decision_threads);
             for (;;) {
                 std::size_t i;
                 {
@@ -148,7 +155,7 @@ void BatchRunner::run(const std::vector<Job>& jobs,
         }
     };
     std::vector<std::thread> pool;
-    for (int t = 0; t < threads_; ++t) pool.emplace_back(work);
+    for (std::size_t t = 0; t < workers; ++t) pool.emplace_back(work);
 
     std::exception_ptr sink_failure;
     try {

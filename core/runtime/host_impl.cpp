@@ -2,13 +2,90 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/kernel/decision_rounds.hpp"
 #include "core/runtime/plugin_loader.hpp"
+#include "events/comm/comm_graph.hpp"
 
 namespace seqalloc {
 
 namespace {
+
+// The ideal rounds of core/kernel/decision_rounds.cpp (every free robot decides, rear first,
+// on the true state), which can also stop before each decision: stepping, a round pauses the
+// Simulation (RoundKernel::pause) with the decider's Observation ready, and goes on when the
+// caller answers with a ranked list (KernelHost::advance_all).
+class SandboxRounds final : public DecisionRounds {
+public:
+    std::unique_ptr<DecisionRounds> clone() const override {
+        return std::make_unique<SandboxRounds>(*this);
+    }
+
+    void start_round(RoundKernel k, Policy& policy, EventObserver* observer) override {
+        const std::span<const RobotView> robots = k.robots();
+        deciders_.clear();
+        for (const RobotView& rv : robots)
+            if (rv.activity == Activity::deciding) deciders_.push_back(rv.id);
+        if (deciders_.empty()) return;
+        k.count_round();
+        comm::sort_rear_to_front(
+            deciders_, [robots](int r) { return robots[static_cast<std::size_t>(r)].position; });
+        earlier_.clear();
+        next_ = 0;
+        if (stepping_) {
+            if (find_pending(k)) k.pause();
+            return;
+        }
+        while (find_pending(k)) decide_pending(k, policy, observer);
+    }
+    void on_message(RoundKernel, const Event&) override {}
+    void on_timer(RoundKernel, Policy&, EventObserver*) override {}
+    void finish(CommStats&) const override {}
+
+    void set_stepping(bool on) noexcept { stepping_ = on; }
+    // The next robot of the round that still decides, its Observation in observation();
+    // false when the round is over.
+    bool find_pending(RoundKernel k) {
+        const std::span<const RobotView> robots = k.robots();
+        for (; next_ < deciders_.size(); ++next_) {
+            const int r = deciders_[next_];
+            if (robots[static_cast<std::size_t>(r)].activity != Activity::deciding) continue;
+            obs_.scenario = &k.info();
+            obs_.now = k.now();
+            obs_.robots = robots;
+            obs_.tasks = k.tasks();
+            obs_.self = r;
+            obs_.earlier = earlier_;
+            obs_.round_index = static_cast<int>(earlier_.size());
+            return true;
+        }
+        return false;
+    }
+    bool pending() const noexcept { return next_ < deciders_.size(); }
+    const Observation& observation() const noexcept { return obs_; }
+    // The pending robot decides with `policy` (the first action valid against the true state).
+    void decide_pending(RoundKernel k, Policy& policy, EventObserver* observer) {
+        earlier_.push_back(k.decide(deciders_[next_], obs_, policy, observer));
+        ++next_;
+    }
+
+private:
+    std::vector<int> deciders_;
+    std::vector<Action> earlier_;
+    std::size_t next_ = 0;
+    Observation obs_;
+    bool stepping_ = false;
+};
+
+// Proposes a list ranked elsewhere (by one rank_batch call for many sandboxes).
+class Ranked final : public Policy {
+public:
+    const ActionList* list = nullptr;
+    void rank(const Observation&, ActionList& out) override {
+        out.insert(out.end(), list->begin(), list->end());
+    }
+};
 
 class KernelSandbox final : public Sandbox {
 public:
@@ -16,26 +93,84 @@ public:
     KernelSandbox(const KernelSandbox&) = default;
 
     Simulation& sim() { return sim_; }
+    SandboxRounds& rounds() { return static_cast<SandboxRounds&>(sim_.rounds()); }
 
     std::unique_ptr<Sandbox> clone() const override {
         return std::make_unique<KernelSandbox>(*this);
     }
     Rejection force(int robot, const Action& a) override { return sim_.force(robot, a); }
     double advance(Policy& base, double steps) override {
-        const Tick start = sim_.now();
-        const Tick until = start + static_cast<Tick>(std::llround(steps * kTicksPerStep));
-        const double before = sim_.progress_at(start);
+        const Tick until = until_after(steps);
+        const double before = sim_.progress_at(sim_.now());
         sim_.advance(base, until);
-        return sim_.progress_at(sim_.ended() ? sim_.now() : until) - before;
+        return reward_since(before, until);
     }
     bool ended() const override { return sim_.ended(); }
     double now_steps() const override { return to_steps(sim_.now()); }
+
+    Tick until_after(double steps) const {
+        return sim_.now() + static_cast<Tick>(std::llround(steps * kTicksPerStep));
+    }
+    double reward_since(double before, Tick until) const {
+        return sim_.progress_at(sim_.ended() ? sim_.now() : until) - before;
+    }
 
 private:
     Simulation sim_;
 };
 
+// One sandbox of advance_all: where it stops and its progress at the start.
+struct Lane {
+    KernelSandbox* box = nullptr;
+    Tick until = 0;
+    double before = 0;
+};
+
 }  // namespace
+
+void KernelHost::advance_all(std::span<Sandbox* const> boxes, Policy& base, double steps,
+                             std::span<double> rewards) const {
+    if (!base.rank_batch({}, {})) {  // one by one, in order: the base may draw or keep state
+        for (std::size_t i = 0; i < boxes.size(); ++i) rewards[i] = boxes[i]->advance(base, steps);
+        return;
+    }
+    std::vector<Lane> lanes(boxes.size());
+    std::vector<std::size_t> active(boxes.size()), waiting;
+    for (std::size_t i = 0; i < boxes.size(); ++i) {
+        auto* box = static_cast<KernelSandbox*>(boxes[i]);
+        lanes[i] = {box, box->until_after(steps), box->sim().progress_at(box->sim().now())};
+        box->rounds().set_stepping(true);
+        active[i] = i;
+    }
+    std::vector<const Observation*> obs;
+    std::vector<ActionList> ranked;
+    Ranked answer;
+    while (!active.empty()) {
+        // Every lane runs to its next decision (paused) or to its end.
+        waiting.clear();
+        for (std::size_t i : active) {
+            KernelSandbox& box = *lanes[i].box;
+            if (!box.rounds().pending()) box.sim().advance(base, lanes[i].until);
+            if (box.rounds().pending() && !box.sim().ended()) waiting.push_back(i);
+        }
+        obs.clear();
+        for (std::size_t i : waiting) obs.push_back(&lanes[i].box->rounds().observation());
+        ranked.resize(std::max(ranked.size(), waiting.size()));
+        for (std::size_t j = 0; j < waiting.size(); ++j) ranked[j].clear();
+        base.rank_batch(obs, std::span<ActionList>(ranked.data(), waiting.size()));
+        for (std::size_t j = 0; j < waiting.size(); ++j) {
+            KernelSandbox& box = *lanes[waiting[j]].box;
+            answer.list = &ranked[j];
+            box.rounds().decide_pending(RoundKernel(box.sim()), answer, nullptr);
+            box.rounds().find_pending(RoundKernel(box.sim()));  // the next robot of the round
+        }
+        active.swap(waiting);
+    }
+    for (std::size_t i = 0; i < boxes.size(); ++i) {
+        lanes[i].box->rounds().set_stepping(false);
+        rewards[i] = lanes[i].box->reward_since(lanes[i].before, lanes[i].until);
+    }
+}
 
 void sample_field(const Observation& obs, Rng& rng, TaskField& out) {
     const ScenarioInfo& info = *obs.scenario;
@@ -75,8 +210,9 @@ std::unique_ptr<Sandbox> KernelHost::make_sandbox(const Observation& obs, Rng& r
     auto box = std::make_unique<KernelSandbox>(*obs.scenario);
     TaskField field;
     sample_field(obs, rng, field);
-    // A lookahead model decides on the true state of its own world: ideal rounds.
-    box->sim().restore(obs, field, ideal_rounds());
+    // A lookahead model decides on the true state of its own world: ideal rounds (that can
+    // stop at each decision for advance_all).
+    box->sim().restore(obs, field, std::make_unique<SandboxRounds>());
     return box;
 }
 

@@ -11,8 +11,15 @@ namespace seqalloc {
 
 class KernelHost final : public Host {
 public:
+    explicit KernelHost(int threads = 1) noexcept : threads_(threads < 1 ? 1 : threads) {}
+    int threads() const override { return threads_; }
     std::unique_ptr<Sandbox> make_sandbox(const Observation& obs, Rng& rng) const override;
     PolicyPtr create_policy(const std::string& spec, const PolicyConfig& config) const override;
+    void advance_all(std::span<Sandbox* const> boxes, Policy& base, double steps,
+                     std::span<double> rewards) const override;
+
+private:
+    int threads_;
 };
 
 // Draws the loads a robot that knows `obs` would expect: done tasks keep their known

@@ -206,8 +206,36 @@ const PolicyLibrary& PolicyLibrary::cached(const std::string& spec) {
 }
 
 bool PolicyLibrary::declares_options() const noexcept {
-    return plugin_->struct_size >= sizeof(seqalloc_policy_plugin_v1);
+    return plugin_->struct_size >=
+           offsetof(seqalloc_policy_plugin_v1, option_count) + sizeof(std::uint32_t);
 }
+
+bool PolicyLibrary::has_rank_batch() const noexcept {
+    return plugin_->struct_size >=
+               offsetof(seqalloc_policy_plugin_v1, features) + sizeof(std::uint64_t) &&
+           (plugin_->features & SEQALLOC_POLICY_FEATURE_RANK_BATCH) != 0;
+}
+
+namespace {
+
+// A policy of a plugin built before Policy::rank_batch: its vtable ends at rank(), so the host
+// never lets a caller reach past it: this wrapper (built with today's Policy) forwards
+// begin_run and rank, and its rank_batch is the default (false: rank one by one).
+class Legacy final : public Policy {
+public:
+    explicit Legacy(PolicyPtr inner) : inner_(std::move(inner)) {}
+    void begin_run(const RunContext& ctx) override { inner_->begin_run(ctx); }
+    void rank(const Observation& obs, ActionList& out) override { inner_->rank(obs, out); }
+
+private:
+    PolicyPtr inner_;
+};
+
+void destroy_legacy(Policy* p) {
+    delete static_cast<Legacy*>(p);
+}
+
+}  // namespace
 
 std::span<const Option> PolicyLibrary::options() const noexcept {
     if (!declares_options() || !plugin_->options) return {};
@@ -221,7 +249,9 @@ PolicyPtr PolicyLibrary::create(const PolicyConfig& config) const {
     if (!p)
         throw PluginError(
             fmt::format("policy '{}': cannot create: {}", name_, err[0] ? err : "no reason given"));
-    return PolicyPtr(p, PolicyDeleter{plugin_->destroy});
+    PolicyPtr policy(p, PolicyDeleter{plugin_->destroy});
+    if (has_rank_batch()) return policy;
+    return PolicyPtr(new Legacy(std::move(policy)), PolicyDeleter{&destroy_legacy});
 }
 
 }  // namespace seqalloc

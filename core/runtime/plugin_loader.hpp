@@ -58,6 +58,9 @@ public:
     // declared them (its options are passed on unchecked, with a warning).
     std::span<const Option> options() const noexcept;
     bool declares_options() const noexcept;
+    // Built with a Policy that has rank_batch (SEQALLOC_POLICY_FEATURE_RANK_BATCH); create()
+    // wraps the policies of older plugins so that rank_batch is safe to call on any policy.
+    bool has_rank_batch() const noexcept;
     const std::string& name() const noexcept { return name_; }
     const std::string& version() const noexcept { return version_; }
     const std::string& path() const noexcept { return path_; }

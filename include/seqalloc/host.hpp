@@ -9,12 +9,14 @@
 //   auto trial = model->clone();                           // cheap copy: same sampled loads
 //   trial->force(obs.self, candidate);                     // my candidate action
 //   double reward = trial->advance(*base, 4.0);            // 4 steps, everyone on `base`
+//   host.advance_all(trials, *base, 4.0, rewards);         // many trials, decisions batched
 //
 // A sandbox runs the same kernel as real runs. It is built from the Observation only:
 // loads of unfinished tasks and leaks are drawn from the priors, never read from the
 // real run; a task under way lasts at least past the time already spent on it.
 #pragma once
 #include <memory>
+#include <span>
 #include <string>
 
 #include "seqalloc/policy.hpp"
@@ -43,6 +45,15 @@ public:
     // options checked against its declaration as for --policy-opt. Throws std::runtime_error
     // with a one-line reason when it cannot.
     virtual PolicyPtr create_policy(const std::string& spec, const PolicyConfig& config) const = 0;
+    // rewards[i] = boxes[i]->advance(base, steps) for every i (sandboxes of this host), with
+    // the same results; when `base` offers Policy::rank_batch the boxes advance side by side
+    // and the robots that decide at the same point in several boxes are ranked in one call.
+    virtual void advance_all(std::span<Sandbox* const> boxes, Policy& base, double steps,
+                             std::span<double> rewards) const = 0;
+    // Threads a policy may use within one decision (those of --threads that no other run
+    // occupies: one run with --threads 2 gets 2). advance_all may be called from several
+    // threads at once on different sandboxes, each with its own base policy instance.
+    virtual int threads() const { return 1; }
 };
 
 }  // namespace seqalloc

@@ -147,6 +147,17 @@ public:
     // Append actions to `out`, best first. The engine takes the first valid one; when
     // none is valid the robot holds for one time step.
     virtual void rank(const Observation& obs, ActionList& out) = 0;
+    // Optional batch entry (docs/plugins.md): rank obs[i] into out[i] (empty on entry) for
+    // every i, exactly as rank() would, and return true; or return false (the default) and
+    // leave out alone: the caller then calls rank() once per observation, in its own order.
+    // Returning true promises that rank() is a function of the Observation and of begin_run's
+    // context alone (no draw from RunContext::rng, nothing carried between calls), so a caller
+    // may group and reorder the decisions of many sandboxes (Host::advance_all). Called with no
+    // observations it only says whether it offers the entry.
+    virtual bool rank_batch(std::span<const Observation* const> obs, std::span<ActionList> out) {
+        (void)obs, (void)out;
+        return false;
+    }
 };
 
 // Writes `what` into a host's error buffer of err_len bytes, always terminated: what a
@@ -191,7 +202,15 @@ typedef struct seqalloc_policy_plugin_v1 {
     // were declared: the host passes its options unchecked and warns once.
     const seqalloc::Option* options;
     std::uint32_t option_count;
+    // Appended: SEQALLOC_POLICY_FEATURES of the header the plugin was built with. Bit 0: its
+    // Policy class has rank_batch in its vtable. The host wraps the policies of a plugin whose
+    // struct_size ends before this field (built before rank_batch existed), so that calling
+    // rank_batch on them is safe (it returns false).
+    std::uint64_t features;
 } seqalloc_policy_plugin_v1;
+
+#define SEQALLOC_POLICY_FEATURE_RANK_BATCH 1ull
+#define SEQALLOC_POLICY_FEATURES           SEQALLOC_POLICY_FEATURE_RANK_BATCH
 
 typedef const seqalloc_policy_plugin_v1* (*seqalloc_policy_entry_fn)(void);
 }
@@ -238,7 +257,8 @@ constexpr std::uint32_t option_count_of() noexcept {
             &seqalloc::detail::destroy_policy<Class>,                                  \
             TrainerPtr,                                                                \
             seqalloc::detail::options_of<Class>(),                                     \
-            seqalloc::detail::option_count_of<Class>()};                               \
+            seqalloc::detail::option_count_of<Class>(),                                \
+            SEQALLOC_POLICY_FEATURES};                                                 \
         return &plugin;                                                                \
     }
 

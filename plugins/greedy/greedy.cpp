@@ -20,6 +20,12 @@ public:
         }
         if (p < obs.segments()) out.push_back({obs.last_in_reach() - p, false});
     }
+    // rank() reads nothing but the Observation: any grouping gives the same answers.
+    bool rank_batch(std::span<const seqalloc::Observation* const> obs,
+                    std::span<seqalloc::ActionList> out) override {
+        for (std::size_t i = 0; i < obs.size(); ++i) rank(*obs[i], out[i]);
+        return true;
+    }
 };
 
 }  // namespace

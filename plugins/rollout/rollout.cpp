@@ -16,16 +16,94 @@
 // come from the priors, drawn from this run's sampling stream (RunContext::sampling_rng).
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <functional>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <seqalloc/host.hpp>
 #include <seqalloc/policy.hpp>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 namespace seqalloc::rollout {
 namespace {
+
+// n - 1 helper threads that, with the caller, run job(0..n-1) of one decision and wait.
+class Helpers {
+public:
+    explicit Helpers(int n) : errors_(static_cast<std::size_t>(n)) {
+        for (int t = 1; t < n; ++t) threads_.emplace_back([this, t] { serve(t); });
+    }
+    Helpers(const Helpers&) = delete;
+    Helpers& operator=(const Helpers&) = delete;
+    ~Helpers() {
+        {
+            std::lock_guard lock(mu_);
+            stop_ = true;
+        }
+        wake_.notify_all();
+        for (auto& th : threads_) th.join();
+    }
+    int size() const noexcept { return static_cast<int>(threads_.size()) + 1; }
+
+    // job(t) for every t, t = 0 on this thread; rethrows the first failure (by t).
+    void run(const std::function<void(int)>& job) {
+        {
+            std::lock_guard lock(mu_);
+            job_ = &job;
+            pending_ = static_cast<int>(threads_.size());
+            ++generation_;
+        }
+        wake_.notify_all();
+        attempt(job, 0);
+        std::unique_lock lock(mu_);
+        done_.wait(lock, [this] { return pending_ == 0; });
+        for (auto& e : errors_)
+            if (e) std::rethrow_exception(std::exchange(e, nullptr));
+    }
+
+private:
+    void attempt(const std::function<void(int)>& job, int t) {
+        try {
+            job(t);
+        } catch (...) {
+            errors_[static_cast<std::size_t>(t)] = std::current_exception();
+        }
+    }
+    void serve(int t) {
+        std::uint64_t seen = 0;
+        for (;;) {
+            const std::function<void(int)>* job = nullptr;
+            {
+                std::unique_lock lock(mu_);
+                wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+                if (stop_) return;
+                seen = generation_;
+                job = job_;
+            }
+            attempt(*job, t);
+            {
+                std::lock_guard lock(mu_);
+                --pending_;
+            }
+            done_.notify_all();
+        }
+    }
+
+    std::vector<std::thread> threads_;
+    std::vector<std::exception_ptr> errors_;
+    std::mutex mu_;
+    std::condition_variable wake_, done_;
+    const std::function<void(int)>* job_ = nullptr;
+    std::uint64_t generation_ = 0;
+    int pending_ = 0;
+    bool stop_ = false;
+};
 
 enum class Score { reward, completion };
 
@@ -114,9 +192,22 @@ public:
         if (!ctx.host)
             throw std::runtime_error(
                 "rollout: this runner offers no host (RunContext::host): no sandbox");
-        if (!base_ || host_ != ctx.host) base_ = ctx.host->create_policy(base_spec_, base_cfg_);
+        if (!base_ || host_ != ctx.host) {
+            base_ = ctx.host->create_policy(base_spec_, base_cfg_);
+            extra_.clear();
+            helpers_.reset();
+        }
         host_ = ctx.host;
         base_->begin_run(ctx);
+        // More threads (Host::threads) only for a base that offers rank_batch: it promises
+        // answers that depend on the Observation alone, so its per-thread instances agree.
+        const int threads = base_->rank_batch({}, {}) ? ctx.host->threads() : 1;
+        while (static_cast<int>(extra_.size()) + 1 < threads)
+            extra_.push_back(ctx.host->create_policy(base_spec_, base_cfg_));
+        for (auto& b : extra_) b->begin_run(ctx);
+        if (threads > 1 && (!helpers_ || helpers_->size() != threads))
+            helpers_ = std::make_unique<Helpers>(threads);
+        threads_ = threads;
         rng_ = ctx.sampling_rng;
         steps_ =
             horizon_ > 0 ? horizon_ : static_cast<double>(ctx.scenario ? ctx.scenario->reach : 4);
@@ -147,17 +238,21 @@ public:
             return;
         }
 
-        score_sum_.assign(cands_.size(), 0.0);
-        for (std::size_t c = 0; c < cands_.size(); ++c) score_sum_[c] += evaluate(*first_trials[c]);
+        // Every trial: sample 0's are the probes; sample j's world (loads from the priors, drawn
+        // in sample order) is shared by every candidate (CRN).
+        trials_.clear();
+        for (auto& t : first_trials) trials_.push_back(std::move(t));
         for (int j = 1; j < samples_; ++j) {
-            // Sample j: one world (loads from the priors) shared by every candidate (CRN).
             const auto world = host_->make_sandbox(obs, rng_);
             for (std::size_t c = 0; c < cands_.size(); ++c) {
-                auto trial = world->clone();
-                trial->force(obs.self, cands_[c]);
-                score_sum_[c] += evaluate(*trial);
+                trials_.push_back(world->clone());
+                trials_.back()->force(obs.self, cands_[c]);
             }
         }
+        evaluate_all();
+        score_sum_.assign(cands_.size(), 0.0);
+        for (std::size_t t = 0; t < trials_.size(); ++t)
+            score_sum_[t % cands_.size()] += scores_[t];  // samples summed in order
         order_.resize(cands_.size());
         for (std::size_t c = 0; c < order_.size(); ++c) order_[c] = c;
         // Best mean score first; ties keep the base policy's order.
@@ -172,6 +267,37 @@ private:
         for (const Option& o : kOptions)
             if (o.type != OptionType::forward && k == o.name) return true;
         return false;
+    }
+
+    // scores_[t] = the score of trials_[t]: every trial advanced side by side
+    // (Host::advance_all, which batches the base's decisions when it can).
+    void evaluate_all() {
+        scores_.assign(trials_.size(), 0.0);
+        if (score_ == Score::reward && gamma_ != 1.0) {  // per step: one by one
+            for (std::size_t t = 0; t < trials_.size(); ++t) scores_[t] = evaluate(*trials_[t]);
+            return;
+        }
+        boxes_.clear();
+        for (auto& t : trials_) boxes_.push_back(t.get());
+        const double steps = score_ == Score::completion ? 1e12 : steps_;
+        const std::size_t n = boxes_.size();
+        if (threads_ <= 1 || n < 2) {
+            host_->advance_all(boxes_, *base_, steps, scores_);
+        } else {  // contiguous shares, thread t with base instance t (the scores do not change)
+            const auto parts = static_cast<std::size_t>(threads_);
+            helpers_->run([&](int t) {
+                const auto ut = static_cast<std::size_t>(t);
+                const std::size_t from = n * ut / parts, to = n * (ut + 1) / parts;
+                if (from == to) return;
+                Policy& base = t == 0 ? *base_ : *extra_[ut - 1];
+                host_->advance_all(std::span<Sandbox* const>(boxes_).subspan(from, to - from), base,
+                                   steps, std::span<double>(scores_).subspan(from, to - from));
+            });
+        }
+        if (score_ == Score::completion)
+            for (std::size_t t = 0; t < trials_.size(); ++t)
+                scores_[t] = trials_[t]->ended() ? -trials_[t]->now_steps()
+                                                 : -std::numeric_limits<double>::infinity();
     }
 
     double evaluate(Sandbox& box) {
@@ -208,10 +334,15 @@ private:
 
     const Host* host_ = nullptr;
     PolicyPtr base_;
+    std::vector<PolicyPtr> extra_;  // base instances of the helper threads
+    std::unique_ptr<Helpers> helpers_;
+    int threads_ = 1;
     Rng rng_;
     double steps_ = 4;
     ActionList proposals_, cands_;
-    std::vector<double> score_sum_;
+    std::vector<double> score_sum_, scores_;
+    std::vector<std::unique_ptr<Sandbox>> trials_;  // candidate c of sample j at j * n_c + c
+    std::vector<Sandbox*> boxes_;
     std::vector<std::size_t> order_;
 };
 
