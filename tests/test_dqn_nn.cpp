@@ -4,6 +4,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "model.hpp"
 #include "nn/mlp.hpp"
@@ -192,5 +193,34 @@ TEST_CASE("a corrupt, truncated or mismatched model is refused", "[dqn][model]")
         Model m = small_model(4, 3);
         m.header.insert_or_assign("state", std::string("something-else"));
         CHECK_THROWS_WITH(deserialize(serialize(m), "m"), Catch::Contains("state definition"));
+    }
+}
+
+TEST_CASE("forward_many gives, state by state, the bits of forward1", "[dqn][nn]") {
+    // Layer widths below, at and above 128 inputs (Eigen's matrix-vector kernel sums those in
+    // blocks of 16), output counts that are not a multiple of a SIMD packet, batches of 1..37.
+    const std::vector<std::vector<int>> shapes = {
+        {16, 128, 64, 32, 32, 10}, {7, 5, 3}, {13, 200, 130, 9}, {40, 127, 128, 129, 6}};
+    Rng rng(11);
+    for (const auto& sizes : shapes) {
+        Mlp net(sizes, 0.01f);
+        net.init(rng);
+        Mlp single = net;
+        for (int B : {1, 2, 3, 4, 8, 16, 37}) {
+            Mat X = random_mat(rng, sizes.front(), B);
+            // Values of the Fig. 7 state's kind too: exact zeros, -2, small ratios.
+            for (int s = 0; s < B; s += 2) {
+                X(0, s) = 0.0f;
+                X(sizes.front() - 1, s) = -2.0f;
+            }
+            const Mat q = net.forward_many(X);
+            REQUIRE(q.rows() == sizes.back());
+            REQUIRE(q.cols() == B);
+            for (int s = 0; s < B; ++s) {
+                const Vec y = single.forward1(X.col(s));
+                INFO("shape " << sizes.size() << " layers, B = " << B << ", state " << s);
+                REQUIRE(std::memcmp(y.data(), q.col(s).data(), sizeof(float) * y.size()) == 0);
+            }
+        }
     }
 }

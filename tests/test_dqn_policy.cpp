@@ -205,3 +205,32 @@ TEST_CASE("collected transitions carry the reward of section IV-C", "[dqn][train
     CHECK(total == Approx(static_cast<double>(f.total()) + def.model.robots * def.model.segments));
     CHECK(terminal == def.model.robots);
 }
+
+TEST_CASE("the DQN's batch entry (memoised, forward_many) gives the results of rank() one by one",
+          "[dqn][policy]") {
+    const std::string model = write_random_model("batch.dqn", 17);
+    const ScenarioDef def = default_scenario();
+    const ScenarioInfo info = def.info();
+    TaskField field;
+    field.generate(info, def.seed, 2);
+    const KernelHost host;
+    PolicyPtr batched = dqn_policy(model), single = dqn_policy(model);
+    REQUIRE(batched->rank_batch({}, {}));
+    Unbatched plain(*single);
+    for (Tick at : {Tick{0}, 150 * kTicksPerStep, 400 * kTicksPerStep}) {
+        Simulation sim(info);
+        sim.start(field, {});
+        auto g = greedy_library().create({});
+        sim.advance(*g, at);
+        for (double steps : {4.0, 32.0, 1e12}) {
+            INFO("at " << at << " steps " << steps);
+            auto a = rollout_trials(host, sim, 4, 3), b = rollout_trials(host, sim, 4, 3);
+            CHECK(advance_all(host, a, *batched, steps) == advance_all(host, b, plain, steps));
+        }
+    }
+    // With exploration the policy draws from its rng: no batch entry, rank() one by one.
+    PolicyConfig c;
+    c.values = {{"model", model}, {"epsilon", "0.1"}};
+    static const PolicyLibrary lib = PolicyLibrary::open(SEQALLOC_DQN_PLUGIN);
+    CHECK_FALSE(lib.create(c)->rank_batch({}, {}));
+}

@@ -9,6 +9,7 @@
 // claimed earlier in the round is skipped for the next action on the list.
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -21,11 +22,16 @@
 
 #include "encoder.hpp"
 #include "model.hpp"
+#include "qcache.hpp"
 
 namespace seqalloc::dqn {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Network evaluations by every DqnPolicy of the process (states not found in a cache), read by
+// bench/bench_rollout through seqalloc_dqn_forward_passes().
+std::atomic<std::uint64_t> g_forward_passes{0};
 constexpr std::uint32_t kTrain = kOptionTrain;
 
 // Options of the policy (seqalloc run) and of its trainer (seqalloc train; docs/dqn.md).
@@ -175,8 +181,8 @@ public:
 
     void rank(const Observation& obs, ActionList& out) override {
         enc_.encode(obs, x_.data());
-        const Vec& q = model_.net.forward1(x_);
-        const int n = static_cast<int>(q.size());
+        const float* q = lookup(x_.data());
+        const int n = model_.net.outputs();
         std::iota(order_.begin(), order_.begin() + n, 0);
         if (epsilon_ > 0 && rng_.uniform() < epsilon_) {
             // Exploration (training only): a uniformly random order.
@@ -185,8 +191,81 @@ public:
                           order_[rng_.below(static_cast<std::uint64_t>(i) + 1)]);
         } else {
             std::stable_sort(order_.begin(), order_.begin() + n,
-                             [&q](int a, int b) { return q(a) > q(b); });
+                             [q](int a, int b) { return q[a] > q[b]; });
         }
+        propose(obs, n, out);
+    }
+
+    // Without exploration rank() is a function of the Observation: the states of many
+    // sandboxes are encoded together, those not remembered evaluated in one forward_many.
+    bool rank_batch(std::span<const Observation* const> obs, std::span<ActionList> out) override {
+        if (epsilon_ > 0) return false;  // draws from the run's rng: rank one by one
+        const auto B = static_cast<Eigen::Index>(obs.size());
+        const int in = enc_.size();
+        xs_.resize(in, B);
+        qs_.resize(obs.size());
+        misses_.clear();
+        cache_.room_for(obs.size());
+        for (Eigen::Index i = 0; i < B; ++i) {
+            float* x = xs_.col(i).data();
+            enc_.encode(*obs[static_cast<std::size_t>(i)], x);
+            qs_[static_cast<std::size_t>(i)] = cache_.find(x, QCache::hash(x, in));
+            if (!qs_[static_cast<std::size_t>(i)]) misses_.push_back(i);
+        }
+        if (!misses_.empty()) {
+            miss_x_.resize(in, static_cast<Eigen::Index>(misses_.size()));
+            for (std::size_t m = 0; m < misses_.size(); ++m)
+                miss_x_.col(static_cast<Eigen::Index>(m)) = xs_.col(misses_[m]);
+            const Mat& q = model_.net.forward_many(miss_x_);
+            g_forward_passes.fetch_add(misses_.size(), std::memory_order_relaxed);
+            for (std::size_t m = 0; m < misses_.size(); ++m) {
+                const float* x = xs_.col(misses_[m]).data();
+                const std::uint64_t h = QCache::hash(x, in);
+                const float* known = cache_.find(x, h);  // the same state twice in this batch
+                if (!known) {
+                    float* slot = cache_.insert(x, h);
+                    std::copy_n(q.col(static_cast<Eigen::Index>(m)).data(), q.rows(), slot);
+                    known = slot;
+                }
+                qs_[static_cast<std::size_t>(misses_[m])] = known;
+            }
+        }
+        const int n = model_.net.outputs();
+        for (std::size_t i = 0; i < obs.size(); ++i) {
+            const float* q = qs_[i];
+            std::iota(order_.begin(), order_.begin() + n, 0);
+            std::stable_sort(order_.begin(), order_.begin() + n,
+                             [q](int a, int b) { return q[a] > q[b]; });
+            propose(*obs[i], n, out[i]);
+        }
+        return true;
+    }
+
+    const Model& model() const noexcept { return model_; }
+
+private:
+    void setup() {
+        enc_ = Fig7Encoder(model_.k(), model_.load_scale());
+        x_ = Vec::Zero(enc_.size());
+        if (model_.net.outputs() > static_cast<int>(order_.size()))
+            throw std::invalid_argument(what_ + ": too many actions");
+        cache_ = QCache(enc_.size(), model_.net.outputs());
+    }
+
+    // The network's outputs for input x: remembered, or evaluated and remembered.
+    const float* lookup(const float* x) {
+        const std::uint64_t h = QCache::hash(x, enc_.size());
+        if (const float* q = cache_.find(x, h)) return q;
+        cache_.room_for(1);
+        const Vec& q = model_.net.forward1(Eigen::Map<const Vec>(x, enc_.size()));
+        g_forward_passes.fetch_add(1, std::memory_order_relaxed);
+        float* slot = cache_.insert(x, h);
+        std::copy_n(q.data(), q.size(), slot);
+        return slot;
+    }
+
+    // The actions in order_[0..n), as the engine should try them.
+    void propose(const Observation& obs, int n, ActionList& out) const {
         // End of the pipeline (docs/dqn.md): a move past the last segment stops at the last
         // segment, so "go forward" keeps its meaning where fewer than k segments remain.
         const int room = obs.segments() - obs.position();
@@ -200,16 +279,6 @@ public:
         }
     }
 
-    Model& model() noexcept { return model_; }
-
-private:
-    void setup() {
-        enc_ = Fig7Encoder(model_.k(), model_.load_scale());
-        x_ = Vec::Zero(enc_.size());
-        if (model_.net.outputs() > static_cast<int>(order_.size()))
-            throw std::invalid_argument(what_ + ": too many actions");
-    }
-
     Model model_;
     std::string what_;
     double epsilon_ = 0;
@@ -217,6 +286,10 @@ private:
     Vec x_;
     std::array<int, 256> order_{};
     Rng rng_;
+    QCache cache_;
+    Mat xs_, miss_x_;  // rank_batch scratch
+    std::vector<const float*> qs_;
+    std::vector<Eigen::Index> misses_;
 };
 
 // ---------------------------------------------------------------- training
@@ -498,3 +571,8 @@ const seqalloc_trainer_v1 kTrainer = {SEQALLOC_TRAINER_API_VERSION, sizeof(seqal
 
 SEQALLOC_POLICY_PLUGIN_WITH_TRAINER(seqalloc::dqn::DqnPolicy, "dqn", "1.0.0",
                                     &seqalloc::dqn::kTrainer)
+
+// Network evaluations so far in this process (benchmarks: forward passes per decision).
+extern "C" __attribute__((visibility("default"))) std::uint64_t seqalloc_dqn_forward_passes(void) {
+    return seqalloc::dqn::g_forward_passes.load(std::memory_order_relaxed);
+}

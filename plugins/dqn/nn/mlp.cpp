@@ -1,5 +1,6 @@
 #include "nn/mlp.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -49,6 +50,66 @@ const Vec& Mlp::forward1(const Eigen::Ref<const Vec>& x) {
         if (l + 1 < L) out = out.cwiseMax(leak_ * out);  // LeakyReLU (0 < leak < 1)
     }
     return a1_.back();
+}
+
+namespace {
+
+// One layer of forward_many: out = W in + b (then LeakyReLU unless last) for B states, one
+// per column (in: cols x B, out: rows x B, column-major). Per output and state the sum runs
+// over the inputs in the order of Eigen 3.4's column-major matrix-vector product: a partial
+// sum per block of columns (all of them when fewer than 128, else 16), each block's sum then
+// added to the result (0 + c for the first block), then the bias; mul and add rounded
+// separately, as Eigen's pmadd without FMA (and both fused with -mfma: the compiler contracts
+// these too). Vectorised over the outputs, as Eigen's kernel; a column of W serves all B.
+void layer_many(const float* w, const float* bias, int rows, int cols, int B, const float* in,
+                float* out, float* sum, bool relu, float leak) {
+    const auto ur = static_cast<std::size_t>(rows), uc = static_cast<std::size_t>(cols);
+    const std::size_t n = ur * static_cast<std::size_t>(B);
+    std::fill(out, out + n, 0.0f);
+    const int block = cols < 128 ? cols : (rows * static_cast<int>(sizeof(float)) < 32000 ? 16 : 4);
+    for (int j2 = 0; j2 < cols; j2 += block) {
+        const int jend = std::min(j2 + block, cols);
+        std::fill(sum, sum + n, 0.0f);
+        for (int j = j2; j < jend; ++j) {
+            const float* wj = w + static_cast<std::size_t>(j) * ur;
+            for (int s = 0; s < B; ++s) {
+                const float x = in[static_cast<std::size_t>(s) * uc + static_cast<std::size_t>(j)];
+                float* c = sum + static_cast<std::size_t>(s) * ur;
+                for (std::size_t i = 0; i < ur; ++i) c[i] = c[i] + wj[i] * x;
+            }
+        }
+        for (std::size_t k = 0; k < n; ++k) out[k] = sum[k] + out[k];
+    }
+    for (int s = 0; s < B; ++s) {
+        float* o = out + static_cast<std::size_t>(s) * ur;
+        for (std::size_t i = 0; i < ur; ++i) {
+            const float y = o[i] + bias[i];
+            o[i] = relu ? std::max(y, leak * y) : y;
+        }
+    }
+}
+
+}  // namespace
+
+const Mat& Mlp::forward_many(const Eigen::Ref<const Mat>& X) {
+    const int B = static_cast<int>(X.cols());
+    int widest = 0;
+    for (int s : sizes_) widest = std::max(widest, s);
+    const std::size_t cap = static_cast<std::size_t>(widest) * static_cast<std::size_t>(B);
+    if (m_in_.size() < cap) m_in_.resize(cap), m_out_.resize(cap), m_sum_.resize(cap);
+    for (int s = 0; s < B; ++s)
+        for (int j = 0; j < inputs(); ++j)
+            m_in_[static_cast<std::size_t>(s) * static_cast<std::size_t>(inputs()) +
+                  static_cast<std::size_t>(j)] = X(j, s);
+    const int L = layers();
+    for (int l = 0; l < L; ++l) {
+        const auto ul = static_cast<std::size_t>(l);
+        layer_many(theta_.data() + w_off_[ul], theta_.data() + b_off_[ul], sizes_[ul + 1],
+                   sizes_[ul], B, m_in_.data(), m_out_.data(), m_sum_.data(), l + 1 < L, leak_);
+        std::swap(m_in_, m_out_);
+    }
+    m_q_ = Eigen::Map<const Mat>(m_in_.data(), outputs(), B);
+    return m_q_;
 }
 
 const Mat& Mlp::forward(const Eigen::Ref<const Mat>& X) {

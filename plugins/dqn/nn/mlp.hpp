@@ -51,6 +51,12 @@ public:
 
     // One state (column vector); returns the output layer. Reuses internal buffers.
     const Vec& forward1(const Eigen::Ref<const Vec>& x);
+    // Many states at once, one per column of X (inputs x B): column b of the result is
+    // bit-identical to forward1(X.col(b)). Each output sums its inputs in the order of
+    // Eigen's matrix-vector kernel (sequentially, in blocks of 16 inputs for layers with 128 or
+    // more), vectorised across the B states, so the weights are read once for all B
+    // (tests/test_dqn_nn.cpp checks the identity). Reuses internal buffers.
+    const Mat& forward_many(const Eigen::Ref<const Mat>& X);
     // A batch, one state per column; keeps the activations for backward().
     const Mat& forward(const Eigen::Ref<const Mat>& X);
     // Given dLoss/dOutput for the batch of the last forward(), sets grad() (overwrites).
@@ -61,9 +67,11 @@ private:
     float leak_ = 0.01f;
     std::vector<Eigen::Index> w_off_, b_off_;
     Vec theta_, grad_;
-    std::vector<Vec> a1_;  // forward1 buffers
-    std::vector<Mat> z_;   // pre-activations per layer (batch)
-    std::vector<Mat> a_;   // activations; a_[0] = input
+    std::vector<Vec> a1_;                      // forward1 buffers
+    std::vector<float> m_in_, m_out_, m_sum_;  // forward_many buffers (feature-major)
+    Mat m_q_;
+    std::vector<Mat> z_;  // pre-activations per layer (batch)
+    std::vector<Mat> a_;  // activations; a_[0] = input
     Mat delta_;
 };
 
