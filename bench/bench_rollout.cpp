@@ -6,8 +6,14 @@
 //   n_r deciders, each simulating `candidates` futures of m = k steps in which n_r robots act.
 // * BM_RolloutRunDqn/<n_r>: the same with the DQN base (k = 4: the model's k), when
 //   SEQALLOC_BENCH_DQN_MODEL names a model file.
+// * BM_Setting/dqn:D/h32s4:H: the settings of docs/rollout.md's performance table, with the
+//   base's rankings, the DQN's forward passes and the sandboxes per decision.
 #include <benchmark/benchmark.h>
 
+#include <dlfcn.h>
+
+#include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <ctime>
 #include <seqalloc/host.hpp>
@@ -152,6 +158,107 @@ BENCHMARK(BM_RolloutRunDqn)
     ->Arg(9)
     ->Arg(15)
     ->ArgNames({"n_r"})
+    ->Unit(benchmark::kMillisecond);
+
+// The four settings on case 1 (5 robots, k = 4), one thread unless SEQALLOC_BENCH_THREADS:
+// greedy or DQN base, paper defaults or horizon = 32 with 4 samples. Counters per decision:
+// base rankings (states the base was asked about: one forward pass each before the DQN's
+// cache), forward passes (the DQN's network evaluations), sandboxes built (sampled worlds
+// plus the trials cloned from them), and the CPU time per decision and per run.
+class CountingHost final : public Host {
+public:
+    explicit CountingHost(int threads) : inner_(threads) {}
+    std::unique_ptr<Sandbox> make_sandbox(const Observation& obs, Rng& rng) const override {
+        ++worlds;
+        return inner_.make_sandbox(obs, rng);
+    }
+    PolicyPtr create_policy(const std::string& spec, const PolicyConfig& config) const override {
+        return inner_.create_policy(spec, config);
+    }
+    void advance_all(std::span<Sandbox* const> boxes, Policy& base, double steps,
+                     std::span<double> rewards) const override {
+        trials += boxes.size();
+        Counted counted(base, rankings);
+        inner_.advance_all(boxes, counted, steps, rewards);
+    }
+    int threads() const override { return inner_.threads(); }
+    mutable std::atomic<std::uint64_t> worlds{0}, trials{0}, rankings{0};
+
+private:
+    // Counts the states the base ranks, batched or one by one.
+    class Counted final : public Policy {
+    public:
+        Counted(Policy& p, std::atomic<std::uint64_t>& n) : p_(p), n_(n) {}
+        void rank(const Observation& obs, ActionList& out) override {
+            ++n_;
+            p_.rank(obs, out);
+        }
+        bool rank_batch(std::span<const Observation* const> obs,
+                        std::span<ActionList> out) override {
+            const bool ok = p_.rank_batch(obs, out);
+            if (ok) n_ += obs.size();
+            return ok;
+        }
+
+    private:
+        Policy& p_;
+        std::atomic<std::uint64_t>& n_;
+    };
+    KernelHost inner_;
+};
+
+std::uint64_t dqn_forward_passes() {
+    void* h = dlopen(SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_dqn.so", RTLD_NOW | RTLD_NOLOAD);
+    if (!h) return 0;
+    auto f = reinterpret_cast<std::uint64_t (*)()>(dlsym(h, "seqalloc_dqn_forward_passes"));
+    const std::uint64_t n = f ? f() : 0;
+    dlclose(h);
+    return n;
+}
+
+void BM_Setting(benchmark::State& state) {
+    const bool dqn = state.range(0) == 1, deep = state.range(1) == 1;
+    const char* model = std::getenv("SEQALLOC_BENCH_DQN_MODEL");
+    if (dqn && !model) {
+        state.SkipWithError("set SEQALLOC_BENCH_DQN_MODEL=FILE (a k = 4 DQN model)");
+        for (auto _ : state) {
+        }
+        return;
+    }
+    PolicyConfig cfg;
+    if (dqn) cfg.values = {{"base", "dqn"}, {"model", model}};
+    if (deep) cfg.values.insert({{"horizon", "32"}, {"samples", "4"}});
+    const char* threads = std::getenv("SEQALLOC_BENCH_THREADS");
+    const CountingHost host(threads ? std::atoi(threads) : 1);
+    auto policy = rollout().create(cfg);
+    const ScenarioDef def = scenario(5, 4);
+    const ScenarioInfo info = def.info();
+    Simulation sim(info);
+    TaskField field;
+    std::uint64_t run = 0, decisions = 0;
+    double cpu_us = 0, wall_us = 0;
+    const std::uint64_t fwd0 = dqn_forward_passes();
+    for (auto _ : state) {
+        field.generate(info, def.seed, run);
+        const RunContext ctx = sim.start(field, RunSetup{def.seed, run++, &host});
+        const std::clock_t c0 = std::clock();
+        const auto w0 = std::chrono::steady_clock::now();
+        decisions += sim.run(*policy, ctx).decisions;
+        wall_us += std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - w0)
+                       .count();
+        cpu_us += 1e6 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    }
+    const auto d = static_cast<double>(decisions);
+    state.counters["us/decision"] = cpu_us / d;
+    state.counters["rankings/decision"] = static_cast<double>(host.rankings) / d;
+    state.counters["forward/decision"] = static_cast<double>(dqn_forward_passes() - fwd0) / d;
+    state.counters["sandboxes/decision"] = static_cast<double>(host.worlds + host.trials) / d;
+    state.counters["cpu_ms/run"] = cpu_us / 1e3 / static_cast<double>(state.iterations());
+    state.counters["wall_ms/run"] = wall_us / 1e3 / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_Setting)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"dqn", "h32s4"})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
