@@ -29,15 +29,22 @@ using namespace seqalloc;
 
 namespace {
 
+// The plugin folder: the build's, or $SEQALLOC_BENCH_PLUGINS (another build's plugins, e.g. the
+// previous release's, run on this kernel: a before/after comparison in one binary).
+std::string plugin_dir() {
+    const char* dir = std::getenv("SEQALLOC_BENCH_PLUGINS");
+    return dir ? dir : SEQALLOC_BENCH_PLUGIN_DIR;
+}
+
 PolicyLibrary& greedy() {
-    static PolicyLibrary lib = PolicyLibrary::open(SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_greedy.so");
+    static PolicyLibrary lib = PolicyLibrary::open(plugin_dir() + "/seqalloc_greedy.so");
     return lib;
 }
 PolicyLibrary& rollout() {
     static PolicyLibrary lib = [] {
-        setenv("SEQALLOC_PLUGIN_PATH", SEQALLOC_BENCH_PLUGIN_DIR,
+        setenv("SEQALLOC_PLUGIN_PATH", plugin_dir().c_str(),
                0);  // the rollout finds its base by name
-        return PolicyLibrary::open(SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_rollout.so");
+        return PolicyLibrary::open(plugin_dir() + "/seqalloc_rollout.so");
     }();
     return lib;
 }
@@ -208,7 +215,8 @@ private:
 };
 
 std::uint64_t dqn_forward_passes() {
-    void* h = dlopen(SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_dqn.so", RTLD_NOW | RTLD_NOLOAD);
+    // 0 for a DQN plugin without the counter (older ones: one forward pass per ranking).
+    void* h = dlopen((plugin_dir() + "/seqalloc_dqn.so").c_str(), RTLD_NOW | RTLD_NOLOAD);
     if (!h) return 0;
     auto f = reinterpret_cast<std::uint64_t (*)()>(dlsym(h, "seqalloc_dqn_forward_passes"));
     const std::uint64_t n = f ? f() : 0;

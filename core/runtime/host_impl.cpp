@@ -98,6 +98,9 @@ public:
     std::unique_ptr<Sandbox> clone() const override {
         return std::make_unique<KernelSandbox>(*this);
     }
+    void assign(const Sandbox& other) override {
+        sim_ = static_cast<const KernelSandbox&>(other).sim_;
+    }
     Rejection force(int robot, const Action& a) override { return sim_.force(robot, a); }
     double advance(Policy& base, double steps) override {
         const Tick until = until_after(steps);

@@ -7,6 +7,7 @@
 //   auto base = host.create_policy("greedy", {});          // any plugin, by name or path
 //   auto model = host.make_sandbox(obs, rng);              // the world as obs knows it
 //   auto trial = model->clone();                           // cheap copy: same sampled loads
+//   trial->assign(*model);                                 // the same into a used sandbox
 //   trial->force(obs.self, candidate);                     // my candidate action
 //   double reward = trial->advance(*base, 4.0);            // 4 steps, everyone on `base`
 //   host.advance_all(trials, *base, 4.0, rewards);         // many trials, decisions batched
@@ -35,6 +36,9 @@ public:
     virtual double advance(Policy& base, double steps) = 0;
     virtual bool ended() const = 0;
     virtual double now_steps() const = 0;  // the completion time once ended()
+    // Becomes what other.clone() would be (`other` from the same host), reusing this
+    // sandbox's storage: no allocation once it has held a world of that size.
+    virtual void assign(const Sandbox& other) = 0;
 };
 
 class Host {

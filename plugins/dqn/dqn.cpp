@@ -190,8 +190,7 @@ public:
                 std::swap(order_[static_cast<std::size_t>(i)],
                           order_[rng_.below(static_cast<std::uint64_t>(i) + 1)]);
         } else {
-            std::stable_sort(order_.begin(), order_.begin() + n,
-                             [q](int a, int b) { return q[a] > q[b]; });
+            sort_by(q, n);
         }
         propose(obs, n, out);
     }
@@ -234,8 +233,7 @@ public:
         for (std::size_t i = 0; i < obs.size(); ++i) {
             const float* q = qs_[i];
             std::iota(order_.begin(), order_.begin() + n, 0);
-            std::stable_sort(order_.begin(), order_.begin() + n,
-                             [q](int a, int b) { return q[a] > q[b]; });
+            sort_by(q, n);
             propose(*obs[i], n, out[i]);
         }
         return true;
@@ -262,6 +260,18 @@ private:
         float* slot = cache_.insert(x, h);
         std::copy_n(q.data(), q.size(), slot);
         return slot;
+    }
+
+    // order_[0..n) by decreasing q, ties in index order: a stable insertion sort (the order
+    // std::stable_sort gives, without its buffer: n = 2(k+1) is small).
+    void sort_by(const float* q, int n) noexcept {
+        for (int i = 1; i < n; ++i) {
+            const int v = order_[static_cast<std::size_t>(i)];
+            int j = i;
+            for (; j > 0 && q[v] > q[order_[static_cast<std::size_t>(j - 1)]]; --j)
+                order_[static_cast<std::size_t>(j)] = order_[static_cast<std::size_t>(j - 1)];
+            order_[static_cast<std::size_t>(j)] = v;
+        }
     }
 
     // The actions in order_[0..n), as the engine should try them.

@@ -223,35 +223,35 @@ public:
         // refused force changes nothing (Simulation::force checks first), so the probe is reused.
         auto root = host_->make_sandbox(obs, rng_);
         cands_.clear();
-        std::vector<std::unique_ptr<Sandbox>> first_trials;  // root with each candidate forced
-        std::unique_ptr<Sandbox> probe;
+        boxes_.clear();  // the trials: root with each candidate forced first
+        Sandbox* probe = nullptr;
         for (const Action& a : proposals_) {
             if (static_cast<int>(cands_.size()) == candidates_) break;
             if (std::find(cands_.begin(), cands_.end(), a) != cands_.end()) continue;
-            if (!probe) probe = root->clone();
+            if (!probe) probe = &trial(boxes_.size(), *root);
             if (probe->force(obs.self, a) != Rejection::none) continue;  // invalid: skip it
             cands_.push_back(a);
-            first_trials.push_back(std::move(probe));
+            boxes_.push_back(probe);
+            probe = nullptr;
         }
         if (cands_.size() <= 1) {  // nothing to compare (the engine holds when the list is empty)
             out.insert(out.end(), cands_.begin(), cands_.end());
             return;
         }
 
-        // Every trial: sample 0's are the probes; sample j's world (loads from the priors, drawn
-        // in sample order) is shared by every candidate (CRN).
-        trials_.clear();
-        for (auto& t : first_trials) trials_.push_back(std::move(t));
+        // Sample j's world (loads from the priors, drawn in sample order) is shared by every
+        // candidate (CRN): candidate c of sample j is trial j * n_c + c.
         for (int j = 1; j < samples_; ++j) {
             const auto world = host_->make_sandbox(obs, rng_);
-            for (std::size_t c = 0; c < cands_.size(); ++c) {
-                trials_.push_back(world->clone());
-                trials_.back()->force(obs.self, cands_[c]);
+            for (const Action& a : cands_) {
+                Sandbox& t = trial(boxes_.size(), *world);
+                t.force(obs.self, a);
+                boxes_.push_back(&t);
             }
         }
         evaluate_all();
         score_sum_.assign(cands_.size(), 0.0);
-        for (std::size_t t = 0; t < trials_.size(); ++t)
+        for (std::size_t t = 0; t < boxes_.size(); ++t)
             score_sum_[t % cands_.size()] += scores_[t];  // samples summed in order
         order_.resize(cands_.size());
         for (std::size_t c = 0; c < order_.size(); ++c) order_[c] = c;
@@ -269,16 +269,25 @@ private:
         return false;
     }
 
-    // scores_[t] = the score of trials_[t]: every trial advanced side by side
+    // Trial i of this decision: a copy of `from` in the i-th kept sandbox (its storage reused:
+    // no allocation once a decision of this size has been seen).
+    Sandbox& trial(std::size_t i, const Sandbox& from) {
+        if (i < pool_.size()) {
+            pool_[i]->assign(from);
+        } else {
+            pool_.push_back(from.clone());
+        }
+        return *pool_[i];
+    }
+
+    // scores_[t] = the score of boxes_[t]: every trial advanced side by side
     // (Host::advance_all, which batches the base's decisions when it can).
     void evaluate_all() {
-        scores_.assign(trials_.size(), 0.0);
+        scores_.assign(boxes_.size(), 0.0);
         if (score_ == Score::reward && gamma_ != 1.0) {  // per step: one by one
-            for (std::size_t t = 0; t < trials_.size(); ++t) scores_[t] = evaluate(*trials_[t]);
+            for (std::size_t t = 0; t < boxes_.size(); ++t) scores_[t] = evaluate(*boxes_[t]);
             return;
         }
-        boxes_.clear();
-        for (auto& t : trials_) boxes_.push_back(t.get());
         const double steps = score_ == Score::completion ? 1e12 : steps_;
         const std::size_t n = boxes_.size();
         if (threads_ <= 1 || n < 2) {
@@ -295,9 +304,9 @@ private:
             });
         }
         if (score_ == Score::completion)
-            for (std::size_t t = 0; t < trials_.size(); ++t)
-                scores_[t] = trials_[t]->ended() ? -trials_[t]->now_steps()
-                                                 : -std::numeric_limits<double>::infinity();
+            for (std::size_t t = 0; t < boxes_.size(); ++t)
+                scores_[t] = boxes_[t]->ended() ? -boxes_[t]->now_steps()
+                                                : -std::numeric_limits<double>::infinity();
     }
 
     double evaluate(Sandbox& box) {
@@ -341,8 +350,8 @@ private:
     double steps_ = 4;
     ActionList proposals_, cands_;
     std::vector<double> score_sum_, scores_;
-    std::vector<std::unique_ptr<Sandbox>> trials_;  // candidate c of sample j at j * n_c + c
-    std::vector<Sandbox*> boxes_;
+    std::vector<std::unique_ptr<Sandbox>> pool_;  // the trials' sandboxes, kept across decisions
+    std::vector<Sandbox*> boxes_;                 // this decision's trials (in pool_)
     std::vector<std::size_t> order_;
 };
 
