@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace seqalloc::dqn {
@@ -61,24 +62,59 @@ namespace {
 // added to the result (0 + c for the first block), then the bias; mul and add rounded
 // separately, as Eigen's pmadd without FMA (and both fused with -mfma: the compiler contracts
 // these too). Vectorised over the outputs, as Eigen's kernel; a column of W serves all B.
-void layer_many(const float* w, const float* bias, int rows, int cols, int B, const float* in,
-                float* out, float* sum, bool relu, float leak) {
-    const auto ur = static_cast<std::size_t>(rows), uc = static_cast<std::size_t>(cols);
-    const std::size_t n = ur * static_cast<std::size_t>(B);
-    std::fill(out, out + n, 0.0f);
-    const int block = cols < 128 ? cols : (rows * static_cast<int>(sizeof(float)) < 32000 ? 16 : 4);
+using F4 = float __attribute__((vector_size(16)));  // GCC vector extension: one SSE packet
+
+// Rows i0 .. i0 + 4P - 1 of one state: out += sum over j in [j2, jend) of W(i, j) x[j], the sum
+// kept in 4P lanes (registers) as Eigen's kernel keeps it: c = c + w * x, lane by lane, from 0.
+template <int P>
+inline void rows(const float* w, std::size_t ur, int j2, int jend, const float* x, float* out,
+                 std::size_t i0) noexcept {
+    F4 acc[P] = {};
+    for (int j = j2; j < jend; ++j) {
+        const F4 xv = {x[j], x[j], x[j], x[j]};
+        const float* wj = w + static_cast<std::size_t>(j) * ur + i0;
+        for (int p = 0; p < P; ++p) {
+            F4 wv;
+            std::memcpy(&wv, wj + 4 * p, sizeof wv);
+            acc[p] = acc[p] + wv * xv;
+        }
+    }
+    for (int p = 0; p < P; ++p) {
+        F4 o;
+        std::memcpy(&o, out + i0 + 4 * p, sizeof o);
+        o = acc[p] + o;
+        std::memcpy(out + i0 + 4 * p, &o, sizeof o);
+    }
+}
+
+// One layer of forward_many: out = W in + b (then LeakyReLU unless last) for B states, one
+// per column (in: cols x B, out: rows x B, column-major). Per output and state the sum runs
+// over the inputs in the order of Eigen 3.4's column-major matrix-vector product: a partial
+// sum per block of columns (all of them when fewer than 128, else 16), each block's sum then
+// added to the result (0 + c for the first block), then the bias; mul and add rounded
+// separately, as Eigen's pmadd without FMA (and both fused with -mfma: the compiler contracts
+// these too). Rows in chunks of 32 and 4 kept in registers, as in Eigen's kernel.
+void layer_many(const float* w, const float* bias, int rows_, int cols, int B, const float* in,
+                float* out, bool relu, float leak) {
+    const auto ur = static_cast<std::size_t>(rows_), uc = static_cast<std::size_t>(cols);
+    std::fill(out, out + ur * static_cast<std::size_t>(B), 0.0f);
+    const int block =
+        cols < 128 ? cols : (rows_ * static_cast<int>(sizeof(float)) < 32000 ? 16 : 4);
     for (int j2 = 0; j2 < cols; j2 += block) {
         const int jend = std::min(j2 + block, cols);
-        std::fill(sum, sum + n, 0.0f);
-        for (int j = j2; j < jend; ++j) {
-            const float* wj = w + static_cast<std::size_t>(j) * ur;
-            for (int s = 0; s < B; ++s) {
-                const float x = in[static_cast<std::size_t>(s) * uc + static_cast<std::size_t>(j)];
-                float* c = sum + static_cast<std::size_t>(s) * ur;
-                for (std::size_t i = 0; i < ur; ++i) c[i] = c[i] + wj[i] * x;
+        for (int s = 0; s < B; ++s) {
+            const float* x = in + static_cast<std::size_t>(s) * uc;
+            float* o = out + static_cast<std::size_t>(s) * ur;
+            std::size_t i = 0;
+            for (; i + 32 <= ur; i += 32) rows<8>(w, ur, j2, jend, x, o, i);
+            for (; i + 4 <= ur; i += 4) rows<1>(w, ur, j2, jend, x, o, i);
+            for (; i < ur; ++i) {
+                float c = 0.0f;
+                for (int j = j2; j < jend; ++j)
+                    c = c + w[static_cast<std::size_t>(j) * ur + i] * x[j];
+                o[i] = c + o[i];
             }
         }
-        for (std::size_t k = 0; k < n; ++k) out[k] = sum[k] + out[k];
     }
     for (int s = 0; s < B; ++s) {
         float* o = out + static_cast<std::size_t>(s) * ur;
@@ -96,7 +132,7 @@ const Mat& Mlp::forward_many(const Eigen::Ref<const Mat>& X) {
     int widest = 0;
     for (int s : sizes_) widest = std::max(widest, s);
     const std::size_t cap = static_cast<std::size_t>(widest) * static_cast<std::size_t>(B);
-    if (m_in_.size() < cap) m_in_.resize(cap), m_out_.resize(cap), m_sum_.resize(cap);
+    if (m_in_.size() < cap) m_in_.resize(cap), m_out_.resize(cap);
     for (int s = 0; s < B; ++s)
         for (int j = 0; j < inputs(); ++j)
             m_in_[static_cast<std::size_t>(s) * static_cast<std::size_t>(inputs()) +
@@ -105,7 +141,7 @@ const Mat& Mlp::forward_many(const Eigen::Ref<const Mat>& X) {
     for (int l = 0; l < L; ++l) {
         const auto ul = static_cast<std::size_t>(l);
         layer_many(theta_.data() + w_off_[ul], theta_.data() + b_off_[ul], sizes_[ul + 1],
-                   sizes_[ul], B, m_in_.data(), m_out_.data(), m_sum_.data(), l + 1 < L, leak_);
+                   sizes_[ul], B, m_in_.data(), m_out_.data(), l + 1 < L, leak_);
         std::swap(m_in_, m_out_);
     }
     m_q_ = Eigen::Map<const Mat>(m_in_.data(), outputs(), B);

@@ -67,8 +67,8 @@ private:
     float leak_ = 0.01f;
     std::vector<Eigen::Index> w_off_, b_off_;
     Vec theta_, grad_;
-    std::vector<Vec> a1_;                      // forward1 buffers
-    std::vector<float> m_in_, m_out_, m_sum_;  // forward_many buffers (feature-major)
+    std::vector<Vec> a1_;              // forward1 buffers
+    std::vector<float> m_in_, m_out_;  // forward_many buffers (one state after another)
     Mat m_q_;
     std::vector<Mat> z_;  // pre-activations per layer (batch)
     std::vector<Mat> a_;  // activations; a_[0] = input
