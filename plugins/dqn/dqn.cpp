@@ -183,14 +183,14 @@ public:
         enc_.encode(obs, x_.data());
         const float* q = lookup(x_.data());
         const int n = model_.net.outputs();
-        std::iota(order_.begin(), order_.begin() + n, 0);
         if (epsilon_ > 0 && rng_.uniform() < epsilon_) {
             // Exploration (training only): a uniformly random order.
+            std::iota(order_.begin(), order_.begin() + n, 0);
             for (int i = n - 1; i > 0; --i)
                 std::swap(order_[static_cast<std::size_t>(i)],
                           order_[rng_.below(static_cast<std::uint64_t>(i) + 1)]);
         } else {
-            sort_by(q, n);
+            std::copy_n(cache_.order(q), n, order_.begin());  // by decreasing q
         }
         propose(obs, n, out);
     }
@@ -221,19 +221,13 @@ public:
                 const float* x = xs_.col(misses_[m]).data();
                 const std::uint64_t h = QCache::hash(x, in);
                 const float* known = cache_.find(x, h);  // the same state twice in this batch
-                if (!known) {
-                    float* slot = cache_.insert(x, h);
-                    std::copy_n(q.col(static_cast<Eigen::Index>(m)).data(), q.rows(), slot);
-                    known = slot;
-                }
+                if (!known) known = remember(x, h, q.col(static_cast<Eigen::Index>(m)).data());
                 qs_[static_cast<std::size_t>(misses_[m])] = known;
             }
         }
         const int n = model_.net.outputs();
         for (std::size_t i = 0; i < obs.size(); ++i) {
-            const float* q = qs_[i];
-            std::iota(order_.begin(), order_.begin() + n, 0);
-            sort_by(q, n);
+            std::copy_n(cache_.order(qs_[i]), n, order_.begin());
             propose(*obs[i], n, out[i]);
         }
         return true;
@@ -257,8 +251,19 @@ private:
         cache_.room_for(1);
         const Vec& q = model_.net.forward1(Eigen::Map<const Vec>(x, enc_.size()));
         g_forward_passes.fetch_add(1, std::memory_order_relaxed);
+        return remember(x, h, q.data());
+    }
+
+    // Stores input x's outputs q and their ranking (decreasing q, ties in index order).
+    const float* remember(const float* x, std::uint64_t h, const float* q) {
+        const int n = model_.net.outputs();
         float* slot = cache_.insert(x, h);
-        std::copy_n(q.data(), q.size(), slot);
+        std::copy_n(q, n, slot);
+        std::iota(order_.begin(), order_.begin() + n, 0);
+        sort_by(slot, n);
+        std::uint8_t* order = cache_.order(slot);
+        for (int i = 0; i < n; ++i)
+            order[i] = static_cast<std::uint8_t>(order_[static_cast<std::size_t>(i)]);
         return slot;
     }
 

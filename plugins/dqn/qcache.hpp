@@ -28,7 +28,8 @@ public:
           mask_((std::size_t{1} << slots_log2) - 1),
           tags_(mask_ + 1, 0),
           keys_((mask_ + 1) * in_),
-          values_((mask_ + 1) * out_) {}
+          values_((mask_ + 1) * out_),
+          orders_((mask_ + 1) * out_) {}
 
     static std::uint64_t hash(const float* x, int n) noexcept {
         std::uint64_t h = 0x9e3779b97f4a7c15ULL;
@@ -65,10 +66,17 @@ public:
         return &values_[s * out_];
     }
 
+    // Room for the outputs' ranking next to outputs `q` (a pointer from find or insert): the
+    // inserter fills it, so that a hit needs no sort.
+    std::uint8_t* order(const float* q) noexcept {
+        return &orders_[static_cast<std::size_t>(q - values_.data())];
+    }
+
 private:
     std::size_t in_ = 0, out_ = 0, mask_ = 0, used_ = 0;
     std::vector<std::uint64_t> tags_;
     std::vector<float> keys_, values_;
+    std::vector<std::uint8_t> orders_;
 };
 
 }  // namespace seqalloc::dqn
