@@ -6,8 +6,9 @@
 //   n_r deciders, each simulating `candidates` futures of m = k steps in which n_r robots act.
 // * BM_RolloutRunDqn/<n_r>: the same with the DQN base (k = 4: the model's k), when
 //   SEQALLOC_BENCH_DQN_MODEL names a model file.
-// * BM_Setting/dqn:D/h32s4:H: the settings of docs/rollout.md's performance table, with the
-//   base's rankings, the DQN's forward passes and the sandboxes per decision.
+// * BM_Setting/dqn:D/h32s4:H/batch:B: the settings of docs/rollout.md's performance table, with
+//   the base's rankings, the DQN's forward passes and the sandboxes per decision (batch:1: the
+//   rollout's batch=1, trials side by side).
 #include <benchmark/benchmark.h>
 
 #include <dlfcn.h>
@@ -236,6 +237,7 @@ void BM_Setting(benchmark::State& state) {
     PolicyConfig cfg;
     if (dqn) cfg.values = {{"base", "dqn"}, {"model", model}};
     if (deep) cfg.values.insert({{"horizon", "32"}, {"samples", "4"}});
+    if (state.range(2) == 1) cfg.values["batch"] = "1";  // trials side by side, rank_batch
     const char* threads = std::getenv("SEQALLOC_BENCH_THREADS");
     const CountingHost host(threads ? std::atoi(threads) : 1);
     auto policy = rollout().create(cfg);
@@ -265,8 +267,10 @@ void BM_Setting(benchmark::State& state) {
     state.counters["wall_ms/run"] = wall_us / 1e3 / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_Setting)
-    ->ArgsProduct({{0, 1}, {0, 1}})
-    ->ArgNames({"dqn", "h32s4"})
+    ->ArgsProduct({{0, 1}, {0, 1}, {0}})
+    ->Args({0, 1, 1})
+    ->Args({1, 1, 1})
+    ->ArgNames({"dqn", "h32s4", "batch"})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -155,23 +155,27 @@ TEST_CASE("one run's decisions spread over 1, 2 or 3 threads give the same run")
     TaskField field;
     field.generate(info, d.seed, 1);
     std::vector<std::uint64_t> hashes;
+    // hashes[((threads - 1) * 2 + batch) * 2 + score]: one run whatever the threads and batch.
     for (int threads : {1, 2, 3}) {
         const KernelHost host(threads);
         REQUIRE(host.threads() == threads);
-        for (const char* score : {"reward", "completion"}) {
-            auto p = rollout_library().create(
-                opts({{"horizon", "32"}, {"samples", "3"}, {"score", score}}));
-            Simulation sim(info);
-            const RunContext ctx = sim.start(field, RunSetup{d.seed, 1, &host});
-            const RunResult r = sim.run(*p, ctx);
-            REQUIRE(r.status == RunStatus::ok);
-            hashes.push_back(r.trace_hash);
-        }
+        for (const char* batch : {"0", "1"})
+            for (const char* score : {"reward", "completion"}) {
+                auto p = rollout_library().create(opts(
+                    {{"horizon", "32"}, {"samples", "3"}, {"score", score}, {"batch", batch}}));
+                Simulation sim(info);
+                const RunContext ctx = sim.start(field, RunSetup{d.seed, 1, &host});
+                const RunResult r = sim.run(*p, ctx);
+                REQUIRE(r.status == RunStatus::ok);
+                hashes.push_back(r.trace_hash);
+            }
     }
-    CHECK(hashes[0] == hashes[2]);
-    CHECK(hashes[0] == hashes[4]);
-    CHECK(hashes[1] == hashes[3]);
-    CHECK(hashes[1] == hashes[5]);
+    REQUIRE(hashes.size() == 12);
+    CHECK(hashes[0] != hashes[1]);  // the two scores choose differently here
+    for (std::size_t i = 2; i < hashes.size(); ++i) {
+        INFO("variant " << i);
+        CHECK(hashes[i] == hashes[i % 2]);
+    }
     // Through the batch runner: one job with --threads 2 gives its decisions both threads.
     PolicySpec spec;
     spec.library = &rollout_library();

@@ -156,6 +156,11 @@ public:
          .type = OptionType::boolean,
          .fallback = "1",
          .help = "also compare the actions the base does not propose"},
+        {.name = "batch",
+         .type = OptionType::boolean,
+         .help = "1: advance a decision's trials side by side and rank the base's simultaneous "
+                 "decisions in one rank_batch call (same results; slower with the DQN's cache, "
+                 "docs/rollout.md; default 0)"},
         {.name = "base.*",
          .type = OptionType::forward,
          .choices = "base",
@@ -177,6 +182,7 @@ public:
         samples_ = cfg.integer("samples");
         gamma_ = cfg.real("gamma");
         extend_ = cfg.boolean("extend");
+        batch_ = cfg.get_bool("batch", false);  // no declared default: unset unless given
         score_ = cfg.get("score", preset == "exact" ? "completion" : "reward") == "completion"
                      ? Score::completion
                      : Score::reward;
@@ -280,45 +286,50 @@ private:
         return *pool_[i];
     }
 
-    // scores_[t] = the score of boxes_[t]: every trial advanced side by side
-    // (Host::advance_all, which batches the base's decisions when it can).
+    // scores_[t] = the score of boxes_[t]. With threads (a base that offers rank_batch) the
+    // trials are split into contiguous shares, thread t ranking with base instance t; the
+    // scores depend neither on the split nor on batch_.
     void evaluate_all() {
-        scores_.assign(boxes_.size(), 0.0);
-        if (score_ == Score::reward && gamma_ != 1.0) {  // per step: one by one
-            for (std::size_t t = 0; t < boxes_.size(); ++t) scores_[t] = evaluate(*boxes_[t]);
+        const std::size_t n = boxes_.size();
+        scores_.assign(n, 0.0);
+        if (threads_ <= 1 || n < 2) {
+            evaluate_share(*base_, 0, n);
             return;
         }
-        const double steps = score_ == Score::completion ? 1e12 : steps_;
-        const std::size_t n = boxes_.size();
-        if (threads_ <= 1 || n < 2) {
-            host_->advance_all(boxes_, *base_, steps, scores_);
-        } else {  // contiguous shares, thread t with base instance t (the scores do not change)
-            const auto parts = static_cast<std::size_t>(threads_);
-            helpers_->run([&](int t) {
-                const auto ut = static_cast<std::size_t>(t);
-                const std::size_t from = n * ut / parts, to = n * (ut + 1) / parts;
-                if (from == to) return;
-                Policy& base = t == 0 ? *base_ : *extra_[ut - 1];
-                host_->advance_all(std::span<Sandbox* const>(boxes_).subspan(from, to - from), base,
-                                   steps, std::span<double>(scores_).subspan(from, to - from));
-            });
+        const auto parts = static_cast<std::size_t>(threads_);
+        helpers_->run([&](int t) {
+            const auto ut = static_cast<std::size_t>(t);
+            const std::size_t from = n * ut / parts, to = n * (ut + 1) / parts;
+            if (from < to) evaluate_share(t == 0 ? *base_ : *extra_[ut - 1], from, to);
+        });
+    }
+
+    // Trials [from, to): one after the other, or with batch=1 side by side (Host::advance_all:
+    // the base's simultaneous decisions ranked in one rank_batch call).
+    void evaluate_share(Policy& base, std::size_t from, std::size_t to) {
+        if (!batch_ || (score_ == Score::reward && gamma_ != 1.0)) {
+            for (std::size_t t = from; t < to; ++t) scores_[t] = evaluate(base, *boxes_[t]);
+            return;
         }
+        host_->advance_all(std::span<Sandbox* const>(boxes_).subspan(from, to - from), base,
+                           score_ == Score::completion ? 1e12 : steps_,
+                           std::span<double>(scores_).subspan(from, to - from));
         if (score_ == Score::completion)
-            for (std::size_t t = 0; t < boxes_.size(); ++t)
+            for (std::size_t t = from; t < to; ++t)
                 scores_[t] = boxes_[t]->ended() ? -boxes_[t]->now_steps()
                                                 : -std::numeric_limits<double>::infinity();
     }
 
-    double evaluate(Sandbox& box) {
+    double evaluate(Policy& base, Sandbox& box) const {
         if (score_ == Score::completion) {
-            box.advance(*base_, 1e12);
+            box.advance(base, 1e12);
             return box.ended() ? -box.now_steps() : -std::numeric_limits<double>::infinity();
         }
-        if (gamma_ == 1.0) return box.advance(*base_, steps_);
+        if (gamma_ == 1.0) return box.advance(base, steps_);
         // Discounted per time step: sum_j gamma^j r_{t+j}.
         double total = 0, w = 1;
         for (double done = 0; done < steps_ && !box.ended(); done += 1.0, w *= gamma_)
-            total += w * box.advance(*base_, std::min(1.0, steps_ - done));
+            total += w * box.advance(base, std::min(1.0, steps_ - done));
         return total;
     }
 
@@ -339,6 +350,7 @@ private:
     int samples_ = 1;
     double gamma_ = 1.0;
     bool extend_ = true;
+    bool batch_ = false;
     Score score_ = Score::reward;
 
     const Host* host_ = nullptr;
