@@ -237,7 +237,7 @@ void BM_Setting(benchmark::State& state) {
     PolicyConfig cfg;
     if (dqn) cfg.values = {{"base", "dqn"}, {"model", model}};
     if (deep) cfg.values.insert({{"horizon", "32"}, {"samples", "4"}});
-    if (state.range(2) == 1) cfg.values["batch"] = "1";  // trials side by side, rank_batch
+    if (state.range(2) == 1) cfg.values.insert({{"batch", "1"}});  // trials side by side
     const char* threads = std::getenv("SEQALLOC_BENCH_THREADS");
     const CountingHost host(threads ? std::atoi(threads) : 1);
     auto policy = rollout().create(cfg);
