@@ -16,16 +16,94 @@
 // come from the priors, drawn from this run's sampling stream (RunContext::sampling_rng).
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <functional>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <seqalloc/host.hpp>
 #include <seqalloc/policy.hpp>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 namespace seqalloc::rollout {
 namespace {
+
+// n - 1 helper threads that, with the caller, run job(0..n-1) of one decision and wait.
+class Helpers {
+public:
+    explicit Helpers(int n) : errors_(static_cast<std::size_t>(n)) {
+        for (int t = 1; t < n; ++t) threads_.emplace_back([this, t] { serve(t); });
+    }
+    Helpers(const Helpers&) = delete;
+    Helpers& operator=(const Helpers&) = delete;
+    ~Helpers() {
+        {
+            std::lock_guard lock(mu_);
+            stop_ = true;
+        }
+        wake_.notify_all();
+        for (auto& th : threads_) th.join();
+    }
+    int size() const noexcept { return static_cast<int>(threads_.size()) + 1; }
+
+    // job(t) for every t, t = 0 on this thread; rethrows the first failure (by t).
+    void run(const std::function<void(int)>& job) {
+        {
+            std::lock_guard lock(mu_);
+            job_ = &job;
+            pending_ = static_cast<int>(threads_.size());
+            ++generation_;
+        }
+        wake_.notify_all();
+        attempt(job, 0);
+        std::unique_lock lock(mu_);
+        done_.wait(lock, [this] { return pending_ == 0; });
+        for (auto& e : errors_)
+            if (e) std::rethrow_exception(std::exchange(e, nullptr));
+    }
+
+private:
+    void attempt(const std::function<void(int)>& job, int t) {
+        try {
+            job(t);
+        } catch (...) {
+            errors_[static_cast<std::size_t>(t)] = std::current_exception();
+        }
+    }
+    void serve(int t) {
+        std::uint64_t seen = 0;
+        for (;;) {
+            const std::function<void(int)>* job = nullptr;
+            {
+                std::unique_lock lock(mu_);
+                wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+                if (stop_) return;
+                seen = generation_;
+                job = job_;
+            }
+            attempt(*job, t);
+            {
+                std::lock_guard lock(mu_);
+                --pending_;
+            }
+            done_.notify_all();
+        }
+    }
+
+    std::vector<std::thread> threads_;
+    std::vector<std::exception_ptr> errors_;
+    std::mutex mu_;
+    std::condition_variable wake_, done_;
+    const std::function<void(int)>* job_ = nullptr;
+    std::uint64_t generation_ = 0;
+    int pending_ = 0;
+    bool stop_ = false;
+};
 
 enum class Score { reward, completion };
 
@@ -78,6 +156,11 @@ public:
          .type = OptionType::boolean,
          .fallback = "1",
          .help = "also compare the actions the base does not propose"},
+        {.name = "batch",
+         .type = OptionType::boolean,
+         .help = "1: advance a decision's trials side by side and rank the base's simultaneous "
+                 "decisions in one rank_batch call (same results; slower with the DQN's cache, "
+                 "docs/rollout.md; default 0)"},
         {.name = "base.*",
          .type = OptionType::forward,
          .choices = "base",
@@ -99,6 +182,7 @@ public:
         samples_ = cfg.integer("samples");
         gamma_ = cfg.real("gamma");
         extend_ = cfg.boolean("extend");
+        batch_ = cfg.get_bool("batch", false);  // no declared default: unset unless given
         score_ = cfg.get("score", preset == "exact" ? "completion" : "reward") == "completion"
                      ? Score::completion
                      : Score::reward;
@@ -114,9 +198,22 @@ public:
         if (!ctx.host)
             throw std::runtime_error(
                 "rollout: this runner offers no host (RunContext::host): no sandbox");
-        if (!base_ || host_ != ctx.host) base_ = ctx.host->create_policy(base_spec_, base_cfg_);
+        if (!base_ || host_ != ctx.host) {
+            base_ = ctx.host->create_policy(base_spec_, base_cfg_);
+            extra_.clear();
+            helpers_.reset();
+        }
         host_ = ctx.host;
         base_->begin_run(ctx);
+        // More threads (Host::threads) only for a base that offers rank_batch: it promises
+        // answers that depend on the Observation alone, so its per-thread instances agree.
+        const int threads = base_->rank_batch({}, {}) ? ctx.host->threads() : 1;
+        while (static_cast<int>(extra_.size()) + 1 < threads)
+            extra_.push_back(ctx.host->create_policy(base_spec_, base_cfg_));
+        for (auto& b : extra_) b->begin_run(ctx);
+        if (threads > 1 && (!helpers_ || helpers_->size() != threads))
+            helpers_ = std::make_unique<Helpers>(threads);
+        threads_ = threads;
         rng_ = ctx.sampling_rng;
         steps_ =
             horizon_ > 0 ? horizon_ : static_cast<double>(ctx.scenario ? ctx.scenario->reach : 4);
@@ -132,32 +229,36 @@ public:
         // refused force changes nothing (Simulation::force checks first), so the probe is reused.
         auto root = host_->make_sandbox(obs, rng_);
         cands_.clear();
-        std::vector<std::unique_ptr<Sandbox>> first_trials;  // root with each candidate forced
-        std::unique_ptr<Sandbox> probe;
+        boxes_.clear();  // the trials: root with each candidate forced first
+        Sandbox* probe = nullptr;
         for (const Action& a : proposals_) {
             if (static_cast<int>(cands_.size()) == candidates_) break;
             if (std::find(cands_.begin(), cands_.end(), a) != cands_.end()) continue;
-            if (!probe) probe = root->clone();
+            if (!probe) probe = &trial(boxes_.size(), *root);
             if (probe->force(obs.self, a) != Rejection::none) continue;  // invalid: skip it
             cands_.push_back(a);
-            first_trials.push_back(std::move(probe));
+            boxes_.push_back(probe);
+            probe = nullptr;
         }
         if (cands_.size() <= 1) {  // nothing to compare (the engine holds when the list is empty)
             out.insert(out.end(), cands_.begin(), cands_.end());
             return;
         }
 
-        score_sum_.assign(cands_.size(), 0.0);
-        for (std::size_t c = 0; c < cands_.size(); ++c) score_sum_[c] += evaluate(*first_trials[c]);
+        // Sample j's world (loads from the priors, drawn in sample order) is shared by every
+        // candidate (CRN): candidate c of sample j is trial j * n_c + c.
         for (int j = 1; j < samples_; ++j) {
-            // Sample j: one world (loads from the priors) shared by every candidate (CRN).
             const auto world = host_->make_sandbox(obs, rng_);
-            for (std::size_t c = 0; c < cands_.size(); ++c) {
-                auto trial = world->clone();
-                trial->force(obs.self, cands_[c]);
-                score_sum_[c] += evaluate(*trial);
+            for (const Action& a : cands_) {
+                Sandbox& t = trial(boxes_.size(), *world);
+                t.force(obs.self, a);
+                boxes_.push_back(&t);
             }
         }
+        evaluate_all();
+        score_sum_.assign(cands_.size(), 0.0);
+        for (std::size_t t = 0; t < boxes_.size(); ++t)
+            score_sum_[t % cands_.size()] += scores_[t];  // samples summed in order
         order_.resize(cands_.size());
         for (std::size_t c = 0; c < order_.size(); ++c) order_[c] = c;
         // Best mean score first; ties keep the base policy's order.
@@ -174,16 +275,61 @@ private:
         return false;
     }
 
-    double evaluate(Sandbox& box) {
+    // Trial i of this decision: a copy of `from` in the i-th kept sandbox (its storage reused:
+    // no allocation once a decision of this size has been seen).
+    Sandbox& trial(std::size_t i, const Sandbox& from) {
+        if (i < pool_.size()) {
+            pool_[i]->assign(from);
+        } else {
+            pool_.push_back(from.clone());
+        }
+        return *pool_[i];
+    }
+
+    // scores_[t] = the score of boxes_[t]. With threads (a base that offers rank_batch) the
+    // trials are split into contiguous shares, thread t ranking with base instance t; the
+    // scores depend neither on the split nor on batch_.
+    void evaluate_all() {
+        const std::size_t n = boxes_.size();
+        scores_.assign(n, 0.0);
+        if (threads_ <= 1 || n < 2) {
+            evaluate_share(*base_, 0, n);
+            return;
+        }
+        const auto parts = static_cast<std::size_t>(threads_);
+        helpers_->run([&](int t) {
+            const auto ut = static_cast<std::size_t>(t);
+            const std::size_t from = n * ut / parts, to = n * (ut + 1) / parts;
+            if (from < to) evaluate_share(t == 0 ? *base_ : *extra_[ut - 1], from, to);
+        });
+    }
+
+    // Trials [from, to): one after the other, or with batch=1 side by side (Host::advance_all:
+    // the base's simultaneous decisions ranked in one rank_batch call).
+    void evaluate_share(Policy& base, std::size_t from, std::size_t to) {
+        if (!batch_ || (score_ == Score::reward && gamma_ != 1.0)) {
+            for (std::size_t t = from; t < to; ++t) scores_[t] = evaluate(base, *boxes_[t]);
+            return;
+        }
+        host_->advance_all(std::span<Sandbox* const>(boxes_).subspan(from, to - from), base,
+                           score_ == Score::completion ? 1e12 : steps_,
+                           std::span<double>(scores_).subspan(from, to - from));
+        if (score_ == Score::completion)
+            for (std::size_t t = from; t < to; ++t)
+                scores_[t] = boxes_[t]->ended() ? -boxes_[t]->now_steps()
+                                                : -std::numeric_limits<double>::infinity();
+    }
+
+    double evaluate(Policy& base, Sandbox& box) const {
         if (score_ == Score::completion) {
-            box.advance(*base_, 1e12);
+            box.advance(base, 1e12);
             return box.ended() ? -box.now_steps() : -std::numeric_limits<double>::infinity();
         }
-        if (gamma_ == 1.0) return box.advance(*base_, steps_);
+        if (gamma_ == 1.0) return box.advance(base, steps_);
         // Discounted per time step: sum_j gamma^j r_{t+j}.
         double total = 0, w = 1;
         for (double done = 0; done < steps_ && !box.ended(); done += 1.0, w *= gamma_)
-            total += w * box.advance(*base_, std::min(1.0, steps_ - done));
+            total += w * box.advance(base, std::min(1.0, steps_ - done));
         return total;
     }
 
@@ -204,14 +350,20 @@ private:
     int samples_ = 1;
     double gamma_ = 1.0;
     bool extend_ = true;
+    bool batch_ = false;
     Score score_ = Score::reward;
 
     const Host* host_ = nullptr;
     PolicyPtr base_;
+    std::vector<PolicyPtr> extra_;  // base instances of the helper threads
+    std::unique_ptr<Helpers> helpers_;
+    int threads_ = 1;
     Rng rng_;
     double steps_ = 4;
     ActionList proposals_, cands_;
-    std::vector<double> score_sum_;
+    std::vector<double> score_sum_, scores_;
+    std::vector<std::unique_ptr<Sandbox>> pool_;  // the trials' sandboxes, kept across decisions
+    std::vector<Sandbox*> boxes_;                 // this decision's trials (in pool_)
     std::vector<std::size_t> order_;
 };
 
