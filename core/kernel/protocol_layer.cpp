@@ -6,6 +6,7 @@
 // built from what has been delivered to it.
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "core/kernel/decision_rounds.hpp"
@@ -61,6 +62,7 @@ private:
     Tick busy_until_ = -1;       // end of the round under way
     int pending_ = 0;            // deciders of that round that have not decided yet
     comm::ChainRound round_;     // the round's schedule
+    comm::AlohaRound aloha_;     // ALOHA mode: the exchange's storage, reused
     comm::RoundKnowledge held_;  // what each robot holds so far in the round (delivered messages)
     std::vector<int> deciders_;
     std::vector<Action> actions_;         // the round's actions, in decision order
@@ -94,11 +96,12 @@ void ProtocolRounds::start_round(RoundKernel k, Policy&, EventObserver*) {
     ++k.comm().rounds;
     graph_.rebuild(k.committed(), k.info().reach);
     const comm::ChainRequest req{k.committed(), deciders_, now, 0};
+    // Into the storage of the rounds before (no allocation once it has grown).
     if (cfg_.mode == comm::CommMode::chain) {
-        round_ = comm::run_chain_round(req, graph_, channel_);
+        comm::run_chain_round(req, graph_, channel_, round_);
     } else {
-        comm::AlohaRound a = comm::run_aloha_round(req, graph_, channel_, access_);
-        round_ = std::move(a.round);
+        comm::run_aloha_round(req, graph_, channel_, access_, aloha_);
+        std::swap(round_, aloha_.round);
     }
     held_ = round_.before;  // each robot's own state (ALOHA: what the exchange brought)
     snap_robots_.assign(k.robots().begin(), k.robots().end());

@@ -102,15 +102,45 @@ double ml_contenders(const std::vector<int>& idle, int slots_per_frame, int n_ma
 
 namespace {
 
+// log(1 − (1−q_f)^n) for q_f = 2^(−f−1), by frame f and n = 0 .. n_max: the only
+// transcendental part of the likelihood, the same for every call with as many frames.
+// Computed once per thread by the very expressions the likelihood used to evaluate per
+// call (−1e300 where the probability underflows to 0), so the sums, and the maximum,
+// are bit for bit the same.
+struct BusyLogTable {
+    std::vector<double> lq;   // per frame: log(1 − q_f)
+    std::vector<double> log;  // [f · (n_max + 1) + n]
+    int n_max = -1;
+
+    const double* frame(std::size_t f) const noexcept {
+        return log.data() + f * static_cast<std::size_t>(n_max + 1);
+    }
+    void ensure(std::size_t frames, int n) {
+        if (frames <= lq.size() && n <= n_max) return;
+        const std::size_t nf = std::max(frames, lq.size());
+        n_max = std::max(n, n_max);
+        lq.clear();
+        double q = 1.0;
+        for (std::size_t f = 0; f < nf; ++f) {
+            q *= 0.5;
+            lq.push_back(std::log1p(-q));
+        }
+        log.assign(nf * static_cast<std::size_t>(n_max + 1), 0.0);
+        for (std::size_t f = 0; f < nf; ++f)
+            for (int k = 0; k <= n_max; ++k) {
+                const double pb = -std::expm1(k * lq[f]);  // 1 − (1−q)^k
+                log[f * static_cast<std::size_t>(n_max + 1) + static_cast<std::size_t>(k)] =
+                    pb > 0 ? std::log(pb) : -1e300;
+            }
+    }
+};
+
 int ml_contenders_uncached(const std::vector<int>& idle, int slots_per_frame, int n_max) {
     // log L(n) = Σ_f idle_f·n·ln(1−q_f) + (L − idle_f)·ln(1 − (1−q_f)^n): a sum of concave
     // functions of n, so an integer ternary search finds the maximum.
-    std::vector<double> lqs;
-    double q = 1.0;
-    for (std::size_t f = 0; f < idle.size(); ++f) {
-        q *= 0.5;
-        lqs.push_back(std::log1p(-q));
-    }
+    thread_local BusyLogTable table;
+    table.ensure(idle.size(), std::max(1, n_max));
+    const std::vector<double>& lqs = table.lq;
     auto loglik = [&](int n) {
         double ll = 0;
         for (std::size_t f = 0; f < idle.size(); ++f) {
@@ -118,10 +148,7 @@ int ml_contenders_uncached(const std::vector<int>& idle, int slots_per_frame, in
             const double lq = lqs[f];
             const int busy = slots_per_frame - i;
             ll += i * n * lq;
-            if (busy > 0) {
-                const double pb = -std::expm1(n * lq);  // 1 − (1−q)^n
-                ll += busy * (pb > 0 ? std::log(pb) : -1e300);
-            }
+            if (busy > 0) ll += busy * table.frame(f)[n];
         }
         return ll;
     };
@@ -175,14 +202,22 @@ struct BeaconListener {
         if (!self && others == 1) heard_other = true;
     }
 
+    // A station that decoded another's beacon knows it is not alone: n̂ ≥ 2, so p ≤ 1/2.
+    // Without this a robot estimating n̂ = 1 would send in every slot and, being half
+    // duplex, never hear its neighbours.
+    double n_hat(const CommConfig& cfg) const {
+        return std::max(ml_contenders(idle, cfg.beacon_slots), heard_other ? 2.0 : 1.0);
+    }
+    void reset() noexcept {
+        std::fill(idle.begin(), idle.end(), 0);
+        heard_other = false;
+    }
+
     BeaconEstimate estimate(const CommConfig& cfg) const {
         BeaconEstimate e;
         e.idle = idle;
         e.slots = cfg.beacon_frames * cfg.beacon_slots;
-        // A station that decoded another's beacon knows it is not alone: n̂ ≥ 2, so p ≤ 1/2.
-        // Without this a robot estimating n̂ = 1 would send in every slot and, being half
-        // duplex, never hear its neighbours.
-        e.n_hat = std::max(ml_contenders(idle, cfg.beacon_slots), heard_other ? 2.0 : 1.0);
+        e.n_hat = n_hat(cfg);
         e.p = std::min(1.0, 1.0 / e.n_hat);
         return e;
     }
@@ -203,18 +238,35 @@ BeaconEstimate estimate_contenders(int n, const CommConfig& cfg, Rng& rng) {
 }
 
 namespace {
-using Neighbours = std::vector<std::vector<int>>;
 
 std::size_t cell(std::size_t n, int r, int s) {
     return static_cast<std::size_t>(r) * n + static_cast<std::size_t>(s);
 }
 
+// One exchange's working storage on this thread, reused from round to round.
+struct ExchangeScratch {
+    std::vector<std::uint8_t> tx;
+    std::vector<BeaconListener> listener;
+    std::vector<int> pending, missing;
+};
+ExchangeScratch& exchange_scratch() {
+    thread_local ExchangeScratch s;
+    return s;
+}
+
 // Beacon phase: all robots in the same slots; robot r hears its neighbours, so it counts a
 // slot idle when nobody in its closed neighbourhood beaconed. Sets every robot's n_hat and p.
-void beacon_phase(const Neighbours& nb, const CommConfig& cfg, Rng& rng, AlohaExchange& x) {
-    const std::size_t N = nb.size();
-    std::vector<std::uint8_t> tx(N, 0);
-    std::vector<BeaconListener> listener(N, BeaconListener(cfg));
+void beacon_phase(const CommGraph& nb, const CommConfig& cfg, Rng& rng, AlohaExchange& x) {
+    const auto N = static_cast<std::size_t>(nb.size());
+    ExchangeScratch& sc = exchange_scratch();
+    std::vector<std::uint8_t>& tx = sc.tx;
+    tx.assign(N, 0);
+    std::vector<BeaconListener>& listener = sc.listener;
+    if (listener.empty() ||
+        listener.front().idle.size() != static_cast<std::size_t>(std::max(cfg.beacon_frames, 0)))
+        listener.clear();
+    listener.resize(N, BeaconListener(cfg));
+    for (BeaconListener& l : listener) l.reset();
     beacon_draws(cfg, rng, tx, [&](std::size_t f) {
         for (std::size_t r = 0; r < N; ++r) {
             if (tx[r]) {
@@ -222,33 +274,39 @@ void beacon_phase(const Neighbours& nb, const CommConfig& cfg, Rng& rng, AlohaEx
                 x.counters.bytes += static_cast<std::uint64_t>(cfg.header_bytes);
             }
             int others = 0;
-            for (int o : nb[r]) others += tx[static_cast<std::size_t>(o)];
+            for (int o : nb.neighbours(static_cast<int>(r)))
+                others += tx[static_cast<std::size_t>(o)];
             listener[r].hear(f, tx[r] != 0, others);
         }
     });
     x.beacon_slots = cfg.beacon_frames * cfg.beacon_slots;
     for (std::size_t r = 0; r < N; ++r) {
-        const BeaconEstimate e = listener[r].estimate(cfg);
-        x.n_hat[r] = e.n_hat;
-        x.p[r] = e.p;
+        x.n_hat[r] = listener[r].n_hat(cfg);
+        x.p[r] = std::min(1.0, 1.0 / x.n_hat[r]);
     }
 }
 
 // Data phase: each robot with a neighbour still missing its state transmits with its p; a
 // receiver hears a slot with exactly one transmitting neighbour (half duplex).
-void data_phase(const Neighbours& nb, const CommConfig& cfg, Rng& rng, Channel* channel,
+void data_phase(const CommGraph& nb, const CommConfig& cfg, Rng& rng, Channel* channel,
                 AlohaExchange& x) {
-    const std::size_t N = nb.size();
-    const int n = static_cast<int>(N);
+    const auto N = static_cast<std::size_t>(nb.size());
+    const int n = nb.size();
     const int state_bytes = cfg.header_bytes + cfg.state_bytes;
     // pending[r]: neighbours still missing r's state; missing[r]: neighbours whose state r lacks.
-    std::vector<int> pending(N), missing(N);
-    std::vector<std::uint8_t> tx(N, 0);
+    ExchangeScratch& sc = exchange_scratch();
+    std::vector<int>& pending = sc.pending;
+    std::vector<int>& missing = sc.missing;
+    pending.resize(N);
+    missing.resize(N);
+    std::vector<std::uint8_t>& tx = sc.tx;
+    tx.assign(N, 0);
     int open = 0;  // robots still missing some neighbour's state
     for (std::size_t r = 0; r < N; ++r) {
-        pending[r] = missing[r] = static_cast<int>(nb[r].size());
+        const auto deg = static_cast<std::size_t>(nb.degree(static_cast<int>(r)));
+        pending[r] = missing[r] = static_cast<int>(deg);
         open += missing[r] > 0;
-        x.counters.messages += nb[r].size();
+        x.counters.messages += deg;
     }
     int slot_no = 0;
     while (open > 0 && slot_no < cfg.max_slots) {
@@ -267,7 +325,7 @@ void data_phase(const Neighbours& nb, const CommConfig& cfg, Rng& rng, Channel* 
             if (tx[J] || missing[J] == 0) continue;  // half duplex; or nothing left to hear
             int senders = 0, from = -1;
             bool wanted = false;
-            for (int o : nb[J]) {
+            for (int o : nb.neighbours(j)) {
                 if (!tx[static_cast<std::size_t>(o)]) continue;
                 ++senders;
                 from = o;
@@ -296,45 +354,56 @@ void data_phase(const Neighbours& nb, const CommConfig& cfg, Rng& rng, Channel* 
 }
 }  // namespace
 
-AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel,
-                       Tick start) {
-    AlohaExchange x;
+void exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel, Tick start,
+              AlohaExchange& x) {
     const int n = graph.size();
     const auto N = static_cast<std::size_t>(n);
     x.start = x.end = start;
+    x.beacon_slots = x.data_slots = 0;
+    x.complete = true;
+    x.counters = RoundCounters{};
     x.p.assign(N, 1.0);
     x.n_hat.assign(N, 1.0);
     x.heard_all_slot.assign(N, 0);
     x.state_known.assign(N * N, 0);
     x.neighbour.assign(N * N, 0);
-    Neighbours nb(N);
     for (int r = 0; r < n; ++r) {
-        nb[static_cast<std::size_t>(r)] = graph.neighbors(r);
         x.state_known[cell(N, r, r)] = 1;
         x.neighbour[cell(N, r, r)] = 1;
-        for (int s : nb[static_cast<std::size_t>(r)]) x.neighbour[cell(N, r, s)] = 1;
+        for (int s : graph.neighbours(r)) x.neighbour[cell(N, r, s)] = 1;
     }
-    beacon_phase(nb, cfg, rng, x);
-    data_phase(nb, cfg, rng, channel, x);
+    beacon_phase(graph, cfg, rng, x);
+    data_phase(graph, cfg, rng, channel, x);
     x.counters.messages_lost = x.counters.messages - x.counters.messages_delivered;
     x.end =
         start + static_cast<Tick>(x.beacon_slots + x.data_slots) * steps_to_ticks(cfg.slot_time);
+}
+
+AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel,
+                       Tick start) {
+    AlohaExchange x;
+    exchange(graph, cfg, rng, channel, start, x);
     return x;
 }
 
 }  // namespace aloha
 
-AlohaRound run_aloha_round(const ChainRequest& req, const CommGraph& graph, Channel& channel,
-                           Rng& access) {
-    AlohaRound out;
-    out.exchange = aloha::exchange(graph, channel.config(), access, &channel, req.start);
+void run_aloha_round(const ChainRequest& req, const CommGraph& graph, Channel& channel, Rng& access,
+                     AlohaRound& out) {
+    aloha::exchange(graph, channel.config(), access, &channel, req.start, out.exchange);
     ChainRequest after = req;
     after.start = out.exchange.end;
-    out.round =
-        run_action_passing(after, graph, channel, out.exchange.state_known, out.exchange.neighbour);
+    run_action_passing(after, graph, channel, out.exchange.state_known, out.exchange.neighbour,
+                       out.round);
     out.round.start = req.start;
     if (out.round.decide_order.empty()) out.round.end = out.exchange.end;
     out.round.counters += out.exchange.counters;
+}
+
+AlohaRound run_aloha_round(const ChainRequest& req, const CommGraph& graph, Channel& channel,
+                           Rng& access) {
+    AlohaRound out;
+    run_aloha_round(req, graph, channel, access, out);
     return out;
 }
 

@@ -94,6 +94,9 @@ double ml_contenders(const std::vector<int>& idle, int slots_per_frame, int n_ma
 // loss) filters receptions in collision-free slots. Slot length cfg.slot_time.
 AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel,
                        Tick start);
+// The same into `x` (its storage reused).
+void exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel, Tick start,
+              AlohaExchange& x);
 
 }  // namespace aloha
 
@@ -106,5 +109,8 @@ struct AlohaRound {
 };
 AlohaRound run_aloha_round(const ChainRequest& req, const CommGraph& graph, Channel& channel,
                            Rng& access);
+// The same into `out` (its storage reused: no allocation once it has grown).
+void run_aloha_round(const ChainRequest& req, const CommGraph& graph, Channel& channel, Rng& access,
+                     AlohaRound& out);
 
 }  // namespace seqalloc::comm

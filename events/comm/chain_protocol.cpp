@@ -49,8 +49,8 @@ struct Builder {
         // Direct link (the usual case: chain neighbours) without a BFS; else fewest hops.
         const bool linked = graph.linked(src, dst);
         const std::array<int, 2> direct{src, dst};
-        std::vector<int> routed;
-        if (!linked) routed = graph.route(src, dst);
+        thread_local std::vector<int> routed;  // storage reused from message to message
+        if (!linked) graph.route(src, dst, routed);
         const std::span<const int> path = linked ? std::span<const int>(direct) : routed;
         if (path.size() < 2) {
             // No route (the graph is split): nothing is sent; the receiver waits out the
@@ -87,12 +87,17 @@ struct Builder {
     }
 };
 
+// Every field of `r` reset for a round of n robots from `start`, its storage kept.
 void init_round(ChainRound& r, int n, Tick start) {
     r.robots = n;
     r.start = r.aggregation_done = r.end = start;
+    r.messages.clear();
     r.decide_at.assign(static_cast<std::size_t>(n), -1);
+    r.decide_order.clear();
     r.state_known.assign(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0);
     r.action_known.assign(r.state_known.size(), 0);
+    r.state_expected.clear();
+    r.counters = RoundCounters{};
 }
 
 // Phase 2 over `chain` (robot ids, rear to front), head ready at `t`; `know` holds what
@@ -130,32 +135,33 @@ void pass_actions(Builder& b, const std::vector<int>& chain, RoundKnowledge& kno
     }
 }
 
-std::vector<std::uint8_t> decider_mask(const ChainRequest& req, int n) {
-    std::vector<std::uint8_t> d(static_cast<std::size_t>(n), req.deciders.empty() ? 1 : 0);
-    for (int r : req.deciders)
-        if (r >= 0 && r < n) d[static_cast<std::size_t>(r)] = 1;
-    return d;
-}
-
-std::vector<int> ranks(const std::vector<int>& order) {
-    std::vector<int> rank(order.size());
-    for (std::size_t i = 0; i < order.size(); ++i)
-        rank[static_cast<std::size_t>(order[i])] = static_cast<int>(i);
-    return rank;
-}
-
-// Each robot holds its own state and nothing else (`state_known`, when given, instead).
-RoundKnowledge start_knowledge(const ChainRequest& req, int n, const std::vector<int>& order,
-                               Matrix state_known) {
-    RoundKnowledge k;
+// Each robot holds its own state and nothing else (`state_known`, when given, instead),
+// written into `k` (its storage reused).
+void start_knowledge(const ChainRequest& req, int n, const std::vector<int>& order,
+                     std::span<const std::uint8_t> state_known, RoundKnowledge& k) {
     k.robots = n;
     const std::size_t nn = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
-    k.state = state_known.size() == nn ? std::move(state_known) : Matrix(nn, 0);
+    if (state_known.size() == nn)
+        k.state.assign(state_known.begin(), state_known.end());
+    else
+        k.state.assign(nn, 0);
     for (int r = 0; r < n; ++r) k.state[k.idx(r, r)] = 1;
     k.action.assign(nn, 0);
-    k.rank = ranks(order);
-    k.decides = decider_mask(req, n);
-    return k;
+    k.rank.resize(order.size());
+    for (std::size_t i = 0; i < order.size(); ++i)
+        k.rank[static_cast<std::size_t>(order[i])] = static_cast<int>(i);
+    k.decides.assign(static_cast<std::size_t>(n), req.deciders.empty() ? 1 : 0);
+    for (int r : req.deciders)
+        if (r >= 0 && r < n) k.decides[static_cast<std::size_t>(r)] = 1;
+}
+
+// Scratch of one round on this thread: the rear-to-front order and the action chain.
+struct RoundScratch {
+    std::vector<int> order, chain;
+};
+RoundScratch& scratch() {
+    thread_local RoundScratch s;
+    return s;
 }
 
 // The builder's working copy of what robots hold, starting from `start`. Its storage is
@@ -186,15 +192,17 @@ void RoundKnowledge::deliver(const MessageHop& m) noexcept {
     if (decides[static_cast<std::size_t>(m.src)]) to_action[static_cast<std::size_t>(m.src)] = 1;
 }
 
-ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Channel& channel) {
-    ChainRound round;
+void run_chain_round(const ChainRequest& req, const CommGraph& graph, Channel& channel,
+                     ChainRound& round) {
     const int n = static_cast<int>(req.positions.size());
     init_round(round, n, req.start);
-    if (n == 0) return round;
+    if (n == 0) return;
     round.state_expected.assign(round.state_known.size(), 1);
     Builder b{graph, channel, round, n};
-    const std::vector<int> order = rear_to_front(req.positions);
-    round.before = start_knowledge(req, n, order, {});
+    RoundScratch& sc = scratch();
+    rear_to_front(req.positions, sc.order);
+    const std::vector<int>& order = sc.order;
+    start_knowledge(req, n, order, {}, round.before);
     RoundKnowledge& know = working_copy(round.before);
 
     // Phase 1: front → rear, each forwarding every state it holds.
@@ -214,31 +222,46 @@ ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Chan
 
     // Phase 2: the rear robot heads the chain even when it does not decide (it holds the
     // aggregate); then every decider, rear to front.
-    std::vector<int> chain{order[0]};
+    sc.chain.assign(1, order[0]);
     for (std::size_t i = 1; i < order.size(); ++i)
-        if (know.decides[static_cast<std::size_t>(order[i])]) chain.push_back(order[i]);
-    pass_actions(b, chain, know, t, req.decide_ticks);
+        if (know.decides[static_cast<std::size_t>(order[i])]) sc.chain.push_back(order[i]);
+    pass_actions(b, sc.chain, know, t, req.decide_ticks);
+}
+
+ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Channel& channel) {
+    ChainRound round;
+    run_chain_round(req, graph, channel, round);
     return round;
+}
+
+void run_action_passing(const ChainRequest& req, const CommGraph& graph, Channel& channel,
+                        std::span<const std::uint8_t> state_known,
+                        std::span<const std::uint8_t> state_expected, ChainRound& round) {
+    const int n = static_cast<int>(req.positions.size());
+    init_round(round, n, req.start);
+    if (n == 0) return;
+    const std::size_t nn = round.state_known.size();
+    if (state_expected.size() == nn)
+        round.state_expected.assign(state_expected.begin(), state_expected.end());
+    else
+        round.state_expected.assign(nn, 1);
+    Builder b{graph, channel, round, n};
+    RoundScratch& sc = scratch();
+    rear_to_front(req.positions, sc.order);
+    start_knowledge(req, n, sc.order, state_known, round.before);
+    RoundKnowledge& know = working_copy(round.before);
+    sc.chain.clear();
+    for (int r : sc.order)
+        if (know.decides[static_cast<std::size_t>(r)]) sc.chain.push_back(r);
+    if (sc.chain.empty()) return;
+    pass_actions(b, sc.chain, know, req.start, req.decide_ticks);
 }
 
 ChainRound run_action_passing(const ChainRequest& req, const CommGraph& graph, Channel& channel,
                               std::vector<std::uint8_t> state_known,
                               std::vector<std::uint8_t> state_expected) {
     ChainRound round;
-    const int n = static_cast<int>(req.positions.size());
-    init_round(round, n, req.start);
-    if (n == 0) return round;
-    const std::size_t nn = round.state_known.size();
-    round.state_expected = state_expected.size() == nn ? std::move(state_expected) : Matrix(nn, 1);
-    Builder b{graph, channel, round, n};
-    const std::vector<int> order = rear_to_front(req.positions);
-    round.before = start_knowledge(req, n, order, std::move(state_known));
-    RoundKnowledge& know = working_copy(round.before);
-    std::vector<int> chain;
-    for (int r : order)
-        if (know.decides[static_cast<std::size_t>(r)]) chain.push_back(r);
-    if (chain.empty()) return round;
-    pass_actions(b, chain, know, req.start, req.decide_ticks);
+    run_action_passing(req, graph, channel, state_known, state_expected, round);
     return round;
 }
 

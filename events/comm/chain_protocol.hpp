@@ -148,6 +148,9 @@ struct ChainRequest {
 
 // Phases 1 and 2 above.
 ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Channel& channel);
+// The same into `round` (its storage reused: no allocation once it has grown).
+void run_chain_round(const ChainRequest& req, const CommGraph& graph, Channel& channel,
+                     ChainRound& round);
 
 // Phase 2 alone, starting at `start` from a given knowledge matrix (robots × robots,
 // [r·n + s] = r holds s's state): the action passing after an ALOHA state exchange.
@@ -156,5 +159,9 @@ ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Chan
 ChainRound run_action_passing(const ChainRequest& req, const CommGraph& graph, Channel& channel,
                               std::vector<std::uint8_t> state_known,
                               std::vector<std::uint8_t> state_expected = {});
+// The same into `round` (its storage reused).
+void run_action_passing(const ChainRequest& req, const CommGraph& graph, Channel& channel,
+                        std::span<const std::uint8_t> state_known,
+                        std::span<const std::uint8_t> state_expected, ChainRound& round);
 
 }  // namespace seqalloc::comm

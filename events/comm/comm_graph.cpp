@@ -5,19 +5,18 @@
 #include <cstdlib>
 #include <numeric>
 
-#include <boost/graph/breadth_first_search.hpp>
 #include <boost/graph/connected_components.hpp>
 
 namespace seqalloc::comm {
 
 void CommGraph::rebuild(std::span<const int> positions, int reach) {
-    const bool same_size = positions.size() == positions_.size() && built_;
+    const bool same_size =
+        positions.size() == positions_.size() && offset_.size() == positions.size() + 1;
     positions_.assign(positions.begin(), positions.end());
     reach_ = reach;
     const auto n = positions_.size();
     // Sweep in position order: each robot links to those ahead within reach, so the cost is
-    // O(n log n + edges) rather than all pairs. Edges are added in (lower id, higher id)
-    // order of a fixed sort, so adjacency order (and BFS tie-breaks) is reproducible.
+    // O(n log n + edges) rather than all pairs.
     rear_to_front(positions_, order_);
     scratch_.clear();
     for (std::size_t a = 0; a < n; ++a) {
@@ -31,14 +30,23 @@ void CommGraph::rebuild(std::span<const int> positions, int reach) {
         }
     }
     std::sort(scratch_.begin(), scratch_.end());
-    // Robots mostly work in place between rounds: the same links give the same graph, built
-    // in the same order, so the Boost graph (a list node per edge) is kept as it is.
+    // Robots mostly work in place between rounds: the same links give the same adjacency.
     if (same_size && scratch_ == edges_) return;
     edges_.swap(scratch_);
-    g_ = Graph(n);
-    for (auto [u, v] : edges_)
-        boost::add_edge(static_cast<std::size_t>(u), static_cast<std::size_t>(v), g_);
-    built_ = true;
+    // Adjacency from the sorted links: vertex x meets its links (a, x), a < x, before its
+    // links (x, b), each group ascending, so every neighbour list comes out ascending.
+    offset_.assign(n + 1, 0);
+    for (auto [u, v] : edges_) {
+        ++offset_[static_cast<std::size_t>(u) + 1];
+        ++offset_[static_cast<std::size_t>(v) + 1];
+    }
+    for (std::size_t i = 0; i < n; ++i) offset_[i + 1] += offset_[i];
+    adj_.resize(edges_.size() * 2);
+    order_.assign(offset_.begin(), offset_.end() - 1);  // fill cursor per vertex
+    for (auto [u, v] : edges_) {
+        adj_[static_cast<std::size_t>(order_[static_cast<std::size_t>(u)]++)] = v;
+        adj_[static_cast<std::size_t>(order_[static_cast<std::size_t>(v)]++)] = u;
+    }
 }
 
 bool CommGraph::linked(int a, int b) const noexcept {
@@ -47,71 +55,69 @@ bool CommGraph::linked(int a, int b) const noexcept {
 }
 
 std::vector<int> CommGraph::neighbors(int v) const {
-    std::vector<int> out;
-    for (auto [it, end] = boost::adjacent_vertices(static_cast<std::size_t>(v), g_); it != end;
-         ++it)
-        out.push_back(static_cast<int>(*it));
-    std::sort(out.begin(), out.end());
-    return out;
+    const std::span<const int> nb = neighbours(v);
+    return std::vector<int>(nb.begin(), nb.end());
 }
 
-int CommGraph::degree(int v) const noexcept {
-    return static_cast<int>(boost::degree(static_cast<std::size_t>(v), g_));
-}
-
-namespace {
-
-// Records each vertex's BFS parent and depth as it is discovered.
-struct Recorder : boost::default_bfs_visitor {
-    std::vector<int>* parent;
-    std::vector<int>* depth;
-    template <class E, class G>
-    void tree_edge(E e, const G& g) const {
-        const auto s = boost::source(e, g), t = boost::target(e, g);
-        (*parent)[t] = static_cast<int>(s);
-        (*depth)[t] = (*depth)[s] + 1;
+// Breadth-first search over the ascending neighbour lists: a vertex's parent is the first
+// discovered vertex next to it, so ties go to the lower id, as in Boost.Graph's
+// breadth_first_search over the same adjacency.
+void CommGraph::bfs(int from) const {
+    const auto n = positions_.size();
+    parent_.assign(n, -1);
+    depth_.assign(n, -1);
+    queue_.clear();
+    depth_[static_cast<std::size_t>(from)] = 0;
+    queue_.push_back(from);
+    for (std::size_t head = 0; head < queue_.size(); ++head) {
+        const int u = queue_[head];
+        for (int v : neighbours(u)) {
+            const auto vi = static_cast<std::size_t>(v);
+            if (depth_[vi] >= 0) continue;
+            parent_[vi] = u;
+            depth_[vi] = depth_[static_cast<std::size_t>(u)] + 1;
+            queue_.push_back(v);
+        }
     }
-};
-
-void bfs(const CommGraph::Graph& g, int from, std::vector<int>& parent, std::vector<int>& depth) {
-    const auto n = boost::num_vertices(g);
-    parent.assign(n, -1);
-    depth.assign(n, -1);
-    depth[static_cast<std::size_t>(from)] = 0;
-    std::vector<boost::default_color_type> color(n);
-    Recorder vis;
-    vis.parent = &parent;
-    vis.depth = &depth;
-    boost::breadth_first_search(g, static_cast<std::size_t>(from),
-                                boost::visitor(vis).color_map(boost::make_iterator_property_map(
-                                    color.begin(), boost::get(boost::vertex_index, g))));
 }
 
-}  // namespace
+bool CommGraph::route(int from, int to, std::vector<int>& path) const {
+    path.clear();
+    if (from < 0 || to < 0 || from >= size() || to >= size()) return false;
+    if (from == to) {
+        path.push_back(from);
+        return true;
+    }
+    bfs(from);
+    if (depth_[static_cast<std::size_t>(to)] < 0) return false;
+    for (int v = to; v != -1; v = parent_[static_cast<std::size_t>(v)]) path.push_back(v);
+    std::reverse(path.begin(), path.end());
+    return true;
+}
 
 std::vector<int> CommGraph::route(int from, int to) const {
-    if (from < 0 || to < 0 || from >= size() || to >= size()) return {};
-    if (from == to) return {from};
-    std::vector<int> parent, depth;
-    bfs(g_, from, parent, depth);
-    if (depth[static_cast<std::size_t>(to)] < 0) return {};
     std::vector<int> path;
-    for (int v = to; v != -1; v = parent[static_cast<std::size_t>(v)]) path.push_back(v);
-    std::reverse(path.begin(), path.end());
+    route(from, to, path);
     return path;
 }
 
 std::vector<int> CommGraph::hops_from(int from) const {
-    std::vector<int> parent, depth;
     if (from < 0 || from >= size()) return std::vector<int>(static_cast<std::size_t>(size()), -1);
-    bfs(g_, from, parent, depth);
-    return depth;
+    bfs(from);
+    return depth_;
+}
+
+CommGraph::Graph CommGraph::boost_graph() const {
+    Graph g(positions_.size());
+    for (auto [u, v] : edges_)
+        boost::add_edge(static_cast<std::size_t>(u), static_cast<std::size_t>(v), g);
+    return g;
 }
 
 std::vector<int> CommGraph::components() const {
     std::vector<int> comp(static_cast<std::size_t>(size()), 0);
     if (comp.empty()) return comp;
-    boost::connected_components(g_, comp.data());
+    boost::connected_components(boost_graph(), comp.data());
     return comp;
 }
 

@@ -1,8 +1,12 @@
 // events/comm/comm_graph.hpp — the communication graph: robots are vertices, a link joins
 // two robots within l_wc (k segments); shortest-hop routes and connected components.
 //
-// Built on Boost.Graph (adjacency_list, breadth_first_search, connected_components),
-// header-only. Rebuild it from positions whenever robots move: `rebuild` reuses storage.
+// Links are kept as a compressed adjacency (every vertex's neighbours ascending, the order
+// a Boost.Graph adjacency_list built from the sorted links has), so `rebuild` allocates
+// nothing in the steady state and routes are a breadth-first search over reused scratch.
+// components() runs Boost.Graph's connected_components on a graph built on demand.
+// Rebuild it from positions whenever robots move: `rebuild` reuses storage. The const
+// queries use the graph's own scratch: one graph is for one thread at a time.
 //
 //   CommGraph g;
 //   g.rebuild(std::vector<int>{0, 3, 5, 12}, /*reach=*/4);   // segments, k
@@ -36,12 +40,24 @@ public:
     int position(int v) const noexcept { return positions_[static_cast<std::size_t>(v)]; }
     bool linked(int a, int b) const noexcept;
     std::vector<int> neighbors(int v) const;
-    int degree(int v) const noexcept;
-    std::size_t edges() const noexcept { return boost::num_edges(g_); }
+    // The same without a copy: valid until the next rebuild.
+    std::span<const int> neighbours(int v) const noexcept {
+        const auto i = static_cast<std::size_t>(v);
+        return std::span<const int>(adj_).subspan(
+            static_cast<std::size_t>(offset_[i]),
+            static_cast<std::size_t>(offset_[i + 1] - offset_[i]));
+    }
+    int degree(int v) const noexcept {
+        const auto i = static_cast<std::size_t>(v);
+        return offset_[i + 1] - offset_[i];
+    }
+    std::size_t edges() const noexcept { return edges_.size(); }
 
     // Vertices from `from` to `to` inclusive along a fewest-hop path (BFS; ties broken by
     // the lower vertex id, so routes are reproducible); empty when unreachable.
     std::vector<int> route(int from, int to) const;
+    // The same into `path` (its storage reused); false (path empty) when unreachable.
+    bool route(int from, int to, std::vector<int>& path) const;
     // Hop distance from `from` to every vertex, -1 when unreachable.
     std::vector<int> hops_from(int from) const;
 
@@ -51,13 +67,17 @@ public:
     bool connected() const { return size() <= 1 || component_count() == 1; }
 
 private:
-    Graph g_;
+    void bfs(int from) const;  // parent_ and depth_ from `from`
+    Graph boost_graph() const;
+
     std::vector<int> positions_;
     int reach_ = 0;
-    bool built_ = false;
-    std::vector<std::pair<int, int>> edges_;    // the links of g_, sorted
-    std::vector<std::pair<int, int>> scratch_;  // rebuild's new links (storage reused)
-    std::vector<int> order_;                    // rebuild's rear-to-front order (reused)
+    std::vector<std::pair<int, int>> edges_;           // the links, sorted
+    std::vector<int> offset_{0};                       // vertex v's neighbours: adj_[offset_[v] ..
+    std::vector<int> adj_;                             //   offset_[v + 1]), ascending
+    mutable std::vector<int> parent_, depth_, queue_;  // bfs scratch
+    std::vector<std::pair<int, int>> scratch_;         // rebuild's new links (storage reused)
+    std::vector<int> order_;                           // rebuild's rear-to-front order (reused)
 };
 
 // Positions of the kernel's robots by id. `committed` = true takes hop_target (where a
