@@ -99,4 +99,33 @@ static void BM_QueueEvent(benchmark::State& state) {
 }
 BENCHMARK(BM_QueueEvent);
 
+// How a run's cost grows with the robot count: n_r robots on a pipeline of 60 segments per
+// robot (the case-1 task model otherwise), greedy. The ns/event counter must stay flat or
+// grow at most logarithmically in n_r: no per-event work may be linear in the robot count.
+static void BM_GreedyScaling(benchmark::State& state) {
+    ScenarioDef def = default_scenario();
+    def.model.robots = static_cast<int>(state.range(0));
+    def.model.segments = 60 * def.model.robots;
+    const ScenarioInfo info = def.info();
+    auto policy = greedy().create(PolicyConfig{});
+    Simulation sim(info);
+    TaskField field;
+    std::uint64_t run = 0;
+    std::uint64_t events = 0;
+    for (auto _ : state) {
+        field.generate(info, def.seed, run);
+        const RunContext ctx = sim.start(field, RunSetup{def.seed, run++});
+        const RunResult r = sim.run(*policy, ctx);
+        events += r.events;
+        benchmark::DoNotOptimize(r.completion_steps);
+    }
+    const auto runs = static_cast<double>(state.iterations());
+    state.counters["events/run"] = static_cast<double>(events) / runs;
+    // Seconds per event (Google Benchmark prints it as a time with kIsRate | kInvert).
+    state.counters["ns/event"] =
+        benchmark::Counter(static_cast<double>(events) * 1e-9,
+                           benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_GreedyScaling)->Arg(5)->Arg(20)->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond);
+
 BENCHMARK_MAIN();

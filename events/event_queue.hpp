@@ -46,17 +46,22 @@ constexpr bool runs_before(const Event& a, const Event& b) noexcept {
     return a.time < b.time || (a.time == b.time && a.order < b.order);
 }
 
-// The pending events are kept sorted, earliest first, in a buffer read from `head_`:
-// pop takes the front, push walks back from the end. A new event is usually the latest
-// (a hop or a task ends after everything already queued), so it moves past few others,
-// and the list holds O(n_r) events (one pending action event per robot, plus rounds and
-// messages in flight). Cheaper than a binary heap's sift at these sizes; same order.
+// Two layouts, the same order. With few pending events (one action event per robot, plus
+// rounds and messages in flight) they are kept sorted, earliest first, in a buffer read
+// from `head_`: pop takes the front, push walks back from the end past the few later
+// events; at these sizes that beats a heap's sifts. With many (clear(expected) with
+// expected > kSortedMax) they form a binary min-heap: push and pop O(log n), so an event
+// costs about the same whatever the robot count. Buffers are reused from run to run.
 class EventQueue {
 public:
-    void clear() noexcept {
+    static constexpr std::size_t kSortedMax = 16;
+
+    // Empty the queue; `expected` pending events at a time choose the layout.
+    void clear(std::size_t expected = 0) noexcept {
         buf_.clear();
         head_ = 0;
         next_seq_ = 0;
+        heap_ = expected > kSortedMax;
     }
     bool empty() const noexcept { return head_ == buf_.size(); }
     std::size_t size() const noexcept { return buf_.size() - head_; }
@@ -65,6 +70,16 @@ public:
     void push(Tick time, EventType type, std::int32_t robot = -1, std::int32_t arg = 0) {
         const Event e{time, (static_cast<std::uint64_t>(priority_of(type)) << 48) | next_seq_++,
                       type, robot, arg};
+        if (heap_)
+            heap_push(e);
+        else
+            sorted_push(e);
+    }
+
+    Event pop() noexcept { return heap_ ? heap_pop() : sorted_pop(); }
+
+private:
+    void sorted_push(const Event& e) {
         if (head_ > 32 && head_ * 2 > buf_.size()) {  // drop the consumed prefix now and then
             buf_.erase(buf_.begin(), buf_.begin() + static_cast<std::ptrdiff_t>(head_));
             head_ = 0;
@@ -77,8 +92,7 @@ public:
         }
         buf_[i] = e;
     }
-
-    Event pop() noexcept {
+    Event sorted_pop() noexcept {
         const Event e = buf_[head_++];
         if (head_ == buf_.size()) {
             buf_.clear();
@@ -87,10 +101,40 @@ public:
         return e;
     }
 
-private:
+    void heap_push(const Event& e) {  // head_ stays 0
+        buf_.push_back(e);
+        std::size_t i = buf_.size() - 1;
+        while (i > 0) {  // sift up
+            const std::size_t parent = (i - 1) / 2;
+            if (!runs_before(e, buf_[parent])) break;
+            buf_[i] = buf_[parent];
+            i = parent;
+        }
+        buf_[i] = e;
+    }
+    Event heap_pop() noexcept {
+        const Event top = buf_.front();
+        const Event last = buf_.back();
+        buf_.pop_back();
+        const std::size_t n = buf_.size();
+        if (n == 0) return top;
+        std::size_t i = 0;  // sift the last event down from the root
+        for (;;) {
+            std::size_t child = 2 * i + 1;
+            if (child >= n) break;
+            if (child + 1 < n && runs_before(buf_[child + 1], buf_[child])) ++child;
+            if (!runs_before(buf_[child], last)) break;
+            buf_[i] = buf_[child];
+            i = child;
+        }
+        buf_[i] = last;
+        return top;
+    }
+
     std::vector<Event> buf_;
     std::size_t head_ = 0;
     std::uint64_t next_seq_ = 0;
+    bool heap_ = false;
 };
 
 }  // namespace seqalloc

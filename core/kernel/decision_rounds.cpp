@@ -2,6 +2,7 @@
 // the deep-copying holder of a Simulation's rounds.
 #include "core/kernel/decision_rounds.hpp"
 
+#include <algorithm>
 #include <vector>
 
 #include "events/comm/comm_graph.hpp"
@@ -20,13 +21,17 @@ public:
 
     void start_round(RoundKernel k, Policy& policy, EventObserver* observer) override {
         const std::span<const RobotView> robots = k.robots();
+        // Every robot deciding now became free since the last round (an ideal round decides
+        // for all of them): no scan of the robots.
         deciders_.clear();
-        for (const RobotView& rv : robots)
-            if (rv.activity == Activity::deciding) deciders_.push_back(rv.id);
+        for (int r : k.fresh_deciders())
+            if (robots[static_cast<std::size_t>(r)].activity == Activity::deciding)
+                deciders_.push_back(r);
         if (deciders_.empty()) return;
         k.count_round();
         comm::sort_rear_to_front(
             deciders_, [robots](int r) { return robots[static_cast<std::size_t>(r)].position; });
+        deciders_.erase(std::unique(deciders_.begin(), deciders_.end()), deciders_.end());
         earlier_.clear();
         Observation obs;
         obs.scenario = &k.info();

@@ -33,6 +33,10 @@ public:
     std::span<const RobotView> robots() const noexcept { return sim_.robots_; }
     std::span<const TaskView> tasks() const noexcept { return sim_.tasks_; }
     std::span<const int> committed() const noexcept { return sim_.committed_; }
+    // The robots that became free (deciding) between the last decision round and this one,
+    // any order, possibly some no longer deciding: every robot deciding now that has not
+    // decided since it became free is among them.
+    std::span<const int> fresh_deciders() const noexcept { return sim_.round_deciders_; }
 
     // Robot r (deciding now) ranks with `policy` on `obs`; the first action valid against
     // the true state is applied (a hold when none is). Returns the action applied.

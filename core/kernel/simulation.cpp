@@ -30,9 +30,18 @@ void Simulation::clear_run(const TaskField& field, Tick start) {
     const auto n = robots_.size();
     committed_.resize(n);
     for (std::size_t i = 0; i < n; ++i) committed_[i] = robots_[i].hop_target;
+    committed_at_.build(committed_, info_.segments);
+    wake_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) wake_[i] = robots_[i].action_target;
+    target_at_.build(wake_, info_.segments);
+    pause_head_.assign(static_cast<std::size_t>(info_.segments) + 1, -1);
+    pause_next_.assign(n, -1);
+    fresh_deciders_.clear();
+    round_deciders_.clear();
     pause_since_.assign(n, 0);
     resume_pending_.assign(n, 0);
-    queue_.clear();
+    // Pending events: about one per robot (the queue's layout follows).
+    queue_.clear(n + 2);
     now_ = start;
     round_at_ = -1;
     round_floor_ = 0;
@@ -111,14 +120,19 @@ void Simulation::restore(const Observation& obs, const TaskField& field,
                             rv.task_segment);
                 break;
             }
-            case Activity::paused:
+            case Activity::paused: {
                 pause_since_[i] = now_;  // waiting is counted from the copy's start
                 ++paused_count_;
+                const int p = std::clamp(rv.position, 0, info_.segments);
+                pause_next_[i] = pause_head_[static_cast<std::size_t>(p)];
+                pause_head_[static_cast<std::size_t>(p)] = r;
                 break;
+            }
             case Activity::holding:
                 queue_.push(std::max(now_, rv.since + kTicksPerStep), EventType::hold_end, r);
                 break;
             case Activity::deciding:
+                fresh_deciders_.push_back(r);
                 schedule_round();
                 break;
             case Activity::finished:
@@ -250,11 +264,15 @@ void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer)
             if (rv.activity == Activity::paused && can_stand(r, rv.position + 1)) {
                 wait_ticks_ += now_ - pause_since_[static_cast<std::size_t>(r)];
                 --paused_count_;
+                pause_list_remove(r);
                 commit_hop(r);
             }
             break;
         case EventType::decision_round:
             round_at_ = -1;
+            // The robots freed since the last round; those freed from now on join the next.
+            round_deciders_.swap(fresh_deciders_);
+            fresh_deciders_.clear();
             rounds_->start_round(RoundKernel(*this), policy, observer);
             break;
         case EventType::message_deliver:
@@ -266,16 +284,24 @@ void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer)
     }
 }
 
+void Simulation::AtOrBelow::build(std::span<const int> values, int segments) {
+    top_ = segments < 0 ? 0 : segments;
+    le_.assign(static_cast<std::size_t>(top_) + 1, 0);
+    for (int v : values)
+        if (v <= top_) ++le_[static_cast<std::size_t>(v < 0 ? 0 : v)];
+    for (std::size_t x = 1; x < le_.size(); ++x) le_[x] += le_[x - 1];
+}
+
 bool Simulation::can_stand(int r, int x) const noexcept {
-    // Only the gap behind the moving robot can grow: find the nearest other robot at or
-    // behind x - 1 (its previous segment).
-    int behind = -1;  // positions are >= 0: -1 means nobody is behind (r is the rear robot)
-    const int n = static_cast<int>(committed_.size());
-    for (int j = 0; j < n; ++j) {
-        const int c = committed_[static_cast<std::size_t>(j)];
-        if (j != r && c <= x - 1 && c > behind) behind = c;
-    }
-    return behind < 0 || x - behind <= info_.reach;
+    // Only the gap behind the moving robot can grow: the nearest other robot at or behind
+    // x - 1 (its previous segment) must be within reach, unless there is none (r is the
+    // rear robot). Counted, not searched: O(1) whatever the robot count.
+    const int mine = committed_[static_cast<std::size_t>(r)];
+    const int behind = committed_at_.count(x - 1) - (mine <= x - 1 ? 1 : 0);
+    if (behind == 0) return true;
+    const int too_far =
+        committed_at_.count(x - 1 - info_.reach) - (mine <= x - 1 - info_.reach ? 1 : 0);
+    return behind > too_far;
 }
 
 Rejection Simulation::local_rejection(int position, const Action& a,
@@ -306,13 +332,9 @@ Rejection Simulation::check(int r, const Action& a) const noexcept {
             ++lowest;
     }
     if (lowest <= info_.segments && target > lowest) {
-        bool someone_behind = false;
-        for (const RobotView& o : robots_)
-            if (o.id != r && o.action_target <= lowest) {
-                someone_behind = true;
-                break;
-            }
-        if (!someone_behind) return Rejection::abandons_task;
+        // Someone else's action ends at or behind it?
+        const int mine = me.action_target <= lowest ? 1 : 0;
+        if (target_at_.count(lowest) - mine == 0) return Rejection::abandons_task;
     }
     return Rejection::none;
 }
@@ -328,6 +350,7 @@ void Simulation::schedule_round() {
 
 void Simulation::become_free(int r) {
     RobotView& rv = robots_[static_cast<std::size_t>(r)];
+    target_at_.move(rv.action_target, rv.position);
     rv.action_target = rv.position;
     if (rv.position == info_.segments &&
         tasks_[static_cast<std::size_t>(info_.segments)].status != TaskStatus::free) {
@@ -337,6 +360,7 @@ void Simulation::become_free(int r) {
     }
     rv.activity = Activity::deciding;
     rv.since = now_;
+    fresh_deciders_.push_back(r);
     schedule_round();
 }
 
@@ -368,6 +392,7 @@ void Simulation::commit_decision(int r, const Action& a) {
 void Simulation::apply(int r, const Action& a) {
     RobotView& rv = robots_[static_cast<std::size_t>(r)];
     const int target = rv.position + a.forward;
+    target_at_.move(rv.action_target, target);
     rv.action_target = target;
     if (a.take_task) {
         TaskView& t = tasks_[static_cast<std::size_t>(target)];
@@ -396,6 +421,9 @@ void Simulation::try_hop(int r) {
         rv.since = now_;
         pause_since_[static_cast<std::size_t>(r)] = now_;
         ++paused_count_;
+        pause_next_[static_cast<std::size_t>(r)] =
+            pause_head_[static_cast<std::size_t>(rv.position)];
+        pause_head_[static_cast<std::size_t>(rv.position)] = r;
     }
 }
 
@@ -404,6 +432,7 @@ void Simulation::commit_hop(int r) {
     rv.activity = Activity::moving;
     rv.since = now_;
     rv.hop_target = rv.position + 1;
+    committed_at_.move(committed_[static_cast<std::size_t>(r)], rv.hop_target);
     committed_[static_cast<std::size_t>(r)] = rv.hop_target;
     queue_.push(now_ + static_cast<Tick>(info_.move_steps) * kTicksPerStep, EventType::hop_arrive,
                 r);
@@ -412,17 +441,32 @@ void Simulation::commit_hop(int r) {
 
 void Simulation::wake_paused(int c) {
     if (paused_count_ == 0) return;
-    for (const RobotView& o : robots_) {
-        const auto j = static_cast<std::size_t>(o.id);
-        // Only a robot paused on p with p + 1 - k <= c <= p can be unblocked by a robot
-        // newly committed to c: it must land behind the paused robot and within reach.
-        if (o.activity != Activity::paused || c > o.position || c < o.position + 1 - info_.reach)
-            continue;
-        if (!resume_pending_[j] && can_stand(o.id, o.position + 1)) {
-            resume_pending_[j] = 1;
-            queue_.push(now_, EventType::resume, o.id);
+    // Only a robot paused on p with p + 1 - k <= c <= p can be unblocked by a robot newly
+    // committed to c: it must land behind the paused robot and within reach. Those are on
+    // the pause lists of segments c .. c + k - 1; they are woken in id order.
+    wake_.clear();
+    const int last = std::min(c + info_.reach - 1, info_.segments);
+    for (int p = std::max(c, 0); p <= last; ++p)
+        for (int j = pause_head_[static_cast<std::size_t>(p)]; j >= 0;
+             j = pause_next_[static_cast<std::size_t>(j)])
+            wake_.push_back(j);
+    if (wake_.empty()) return;
+    std::sort(wake_.begin(), wake_.end());
+    for (int j : wake_) {
+        const RobotView& o = robots_[static_cast<std::size_t>(j)];
+        if (!resume_pending_[static_cast<std::size_t>(j)] && can_stand(j, o.position + 1)) {
+            resume_pending_[static_cast<std::size_t>(j)] = 1;
+            queue_.push(now_, EventType::resume, j);
         }
     }
+}
+
+void Simulation::pause_list_remove(int r) noexcept {
+    const int p = std::clamp(robots_[static_cast<std::size_t>(r)].position, 0, info_.segments);
+    int* link = &pause_head_[static_cast<std::size_t>(p)];
+    while (*link >= 0 && *link != r) link = &pause_next_[static_cast<std::size_t>(*link)];
+    if (*link == r) *link = pause_next_[static_cast<std::size_t>(r)];
+    pause_next_[static_cast<std::size_t>(r)] = -1;
 }
 
 void Simulation::start_task(int r) {

@@ -170,6 +170,7 @@ private:
     void become_free(int r);
     void hold(int r);
     void wake_paused(int committed_to);
+    void pause_list_remove(int r) noexcept;
     void schedule_round();
     void trace(std::uint64_t a, std::uint64_t b) noexcept;
     void finish_if_done() noexcept;
@@ -179,6 +180,43 @@ private:
     std::vector<RobotView> robots_;
     std::vector<TaskView> tasks_;
     std::vector<int> committed_;  // hop_target of every robot, packed for can_stand
+    // How many robots have a value at or below a segment, for values that move forward a
+    // few segments at a time: a query is O(1), moving one value by d segments O(d). It
+    // keeps the per-hop connectivity check and the per-decision "someone behind" check
+    // independent of the robot count.
+    class AtOrBelow {
+    public:
+        void build(std::span<const int> values, int segments);
+        int count(int x) const noexcept {  // values <= x
+            if (x < 0) return 0;
+            return le_[static_cast<std::size_t>(x < top_ ? x : top_)];
+        }
+        // One value moves from `from` to `to` (values above the last segment count nowhere).
+        void move(int from, int to) noexcept {
+            const int cap = top_ + 1;
+            if (from < to) {
+                for (int x = from < 0 ? 0 : from, end = to < cap ? to : cap; x < end; ++x)
+                    --le_[static_cast<std::size_t>(x)];
+            } else {
+                for (int x = to < 0 ? 0 : to, end = from < cap ? from : cap; x < end; ++x)
+                    ++le_[static_cast<std::size_t>(x)];
+            }
+        }
+
+    private:
+        std::vector<int> le_;  // le_[x]: values <= x, x = 0 .. segments
+        int top_ = 0;
+    };
+    AtOrBelow committed_at_;  // of committed_
+    AtOrBelow target_at_;     // of every robot's action_target
+    // Paused robots by segment (a list through pause_next_, -1 ends it), so a hop wakes only
+    // the robots paused within reach ahead of it.
+    std::vector<int> pause_head_;
+    std::vector<int> pause_next_;
+    std::vector<int> wake_;  // scratch of wake_paused
+    // Robots that became free since the last decision round (ideal rounds decide for these).
+    std::vector<int> fresh_deciders_;
+    std::vector<int> round_deciders_;  // the ones of the round under way
     std::vector<Tick> pause_since_;
     std::vector<std::uint8_t> resume_pending_;
     EventQueue queue_;
