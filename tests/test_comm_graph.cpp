@@ -1,9 +1,11 @@
 // tests/test_comm_graph.cpp — communication graph: links, fewest-hop routes, components.
 #include <catch2/catch.hpp>
 
+#include <cstdlib>
 #include <vector>
 
 #include "events/comm/comm_graph.hpp"
+#include "seqalloc/random.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;
@@ -76,4 +78,42 @@ TEST_CASE("Large line: components and hop counts", "[comm][graph]") {
     CHECK(g.component_count() == 2);
     CHECK(g.hops_from(0)[99] == 99);
     CHECK(g.route(100, 199).size() == 100);
+}
+
+TEST_CASE("Neighbour lists are ascending and survive rebuilds; routes reuse their vector",
+          "[comm][graph]") {
+    Rng rng(17);
+    CommGraph g;
+    std::vector<int> path;
+    for (int trial = 0; trial < 200; ++trial) {
+        const int n = 1 + static_cast<int>(rng.below(30));
+        V pos(static_cast<std::size_t>(n));
+        for (int& x : pos) x = static_cast<int>(rng.below(40));
+        const int reach = 1 + static_cast<int>(rng.below(5));
+        g.rebuild(pos, reach);
+        std::size_t ends = 0;
+        for (int v = 0; v < n; ++v) {
+            V expect;
+            for (int u = 0; u < n; ++u)
+                if (u != v && std::abs(pos[static_cast<std::size_t>(u)] -
+                                       pos[static_cast<std::size_t>(v)]) <= reach)
+                    expect.push_back(u);
+            const auto nb = g.neighbours(v);
+            CHECK(V(nb.begin(), nb.end()) == expect);  // every link, ascending
+            CHECK(g.neighbors(v) == expect);
+            CHECK(g.degree(v) == static_cast<int>(expect.size()));
+            ends += expect.size();
+        }
+        CHECK(g.edges() * 2 == ends);
+        const int a = static_cast<int>(rng.below(static_cast<std::uint64_t>(n)));
+        const int b = static_cast<int>(rng.below(static_cast<std::uint64_t>(n)));
+        const bool found = g.route(a, b, path);
+        CHECK(path == g.route(a, b));
+        CHECK(found == !path.empty());
+        const V hops = g.hops_from(a);
+        CHECK(found == (hops[static_cast<std::size_t>(b)] >= 0));
+        if (found) CHECK(static_cast<int>(path.size()) == hops[static_cast<std::size_t>(b)] + 1);
+        const V comp = g.components();
+        CHECK(found == (comp[static_cast<std::size_t>(a)] == comp[static_cast<std::size_t>(b)]));
+    }
 }

@@ -4,6 +4,7 @@
 
 #include "core/config/scenario.hpp"
 #include "core/runtime/batch_runner.hpp"
+#include "events/event_queue.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;
@@ -176,4 +177,91 @@ TEST_CASE("a policy that only holds ends as timeout, not a hang") {
     const RunResult r = sim.run(idle, ctx);
     CHECK(r.status == RunStatus::timeout);
     CHECK(r.tasks_done == 0);
+}
+
+namespace {
+// On every event: the kernel's counted connectivity check against a search of the robots'
+// committed positions (the rule of can_stand), for every robot and its next segment.
+struct StandChecker final : EventObserver {
+    long checks = 0;
+    void on_event(const Simulation& sim, const Event&) override {
+        const auto robots = sim.robots();
+        for (const RobotView& me : robots) {
+            const int x = me.position + 1;
+            int behind = -1;
+            for (const RobotView& o : robots)
+                if (o.id != me.id && o.hop_target <= x - 1 && o.hop_target > behind)
+                    behind = o.hop_target;
+            const bool expect = behind < 0 || x - behind <= sim.info().reach;
+            REQUIRE(sim.can_stand(me.id, x) == expect);
+            ++checks;
+        }
+    }
+};
+}  // namespace
+
+TEST_CASE(
+    "the counted connectivity check agrees with a search on every event, few and many robots") {
+    Rng pick(99);
+    auto greedy = greedy_library().create({});
+    RandomPolicy random;
+    long checks = 0;
+    for (int run = 0; run < 40; ++run) {
+        ScenarioDef d = default_scenario();
+        d.model.robots = run % 2 == 0 ? 2 + static_cast<int>(pick.below(6))
+                                      : 17 + static_cast<int>(pick.below(30));  // heap queue
+        d.model.segments = 8 * d.model.robots + static_cast<int>(pick.below(40));
+        const int k = 1 + static_cast<int>(pick.below(5));
+        d.comm_range = d.segment_length * k;
+        d.seed = pick.next_u64() >> 1;
+        validate(d);
+        Policy& p = (run % 4 < 2) ? static_cast<Policy&>(*greedy) : random;
+        StandChecker chk;
+        const RunResult r = simulate_one(d, p, static_cast<std::uint64_t>(run), &chk);
+        INFO("run " << run << " robots " << d.model.robots << " k " << k);
+        REQUIRE(r.status == RunStatus::ok);
+        checks += chk.checks;
+    }
+    CHECK(checks > 100000);
+}
+
+TEST_CASE("the event queue pops in (time, priority, sequence) order in both layouts") {
+    // The same pushes and pops on the sorted layout (few events) and the heap (many).
+    auto play = [](std::size_t expected) {
+        EventQueue q;
+        q.clear(expected);
+        Rng rng(5);
+        std::vector<Event> popped, pending;  // pending: a plain list, searched for the earliest
+        std::uint64_t pushes = 0;
+        auto pop = [&] {
+            const auto it = std::min_element(pending.begin(), pending.end(), runs_before);
+            const Event e = q.pop();
+            REQUIRE(e.order == it->order);  // the earliest pending event, every time
+            pending.erase(it);
+            popped.push_back(e);
+        };
+        for (int step = 0; step < 20000; ++step) {
+            if (q.empty() || rng.below(3) != 0) {
+                const Tick base = popped.empty() ? 0 : popped.back().time;
+                const auto type = static_cast<EventType>(rng.below(7));
+                const Tick t = base + static_cast<Tick>(rng.below(50));
+                q.push(t, type, static_cast<int>(rng.below(9)));
+                pending.push_back(
+                    Event{t, (std::uint64_t{priority_of(type)} << 48) | pushes++, type, 0, 0});
+            } else {
+                pop();
+            }
+        }
+        while (!q.empty()) pop();
+        return popped;
+    };
+    const std::vector<Event> sorted = play(0), heap = play(1000);
+    REQUIRE(sorted.size() == heap.size());
+    CHECK(sorted.size() > 13000);
+    for (std::size_t i = 0; i < sorted.size(); ++i) {
+        REQUIRE(sorted[i].time == heap[i].time);
+        REQUIRE(sorted[i].order == heap[i].order);
+        REQUIRE(sorted[i].robot == heap[i].robot);
+        if (i > 0) REQUIRE(sorted[i].time >= sorted[i - 1].time);  // pushes never go back
+    }
 }
