@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <vector>
 
 #include "events/comm/aloha.hpp"
@@ -208,4 +209,23 @@ TEST_CASE("ALOHA round: exchange, then action passing on local knowledge", "[com
     CHECK(r.round.stale_decisions() == 0);  // every robot had its neighbours' states
     CHECK(r.round.latency() == r.exchange.latency() + 15);
     CHECK(r.round.counters.collisions == r.exchange.counters.collisions);
+}
+
+TEST_CASE("Local ALOHA exchange beyond 64 robots (no bit masks) hears every neighbour",
+          "[comm][aloha]") {
+    CommConfig cfg;
+    cfg.slot_time = 0.002;
+    std::vector<int> pos(70);
+    for (std::size_t i = 0; i < pos.size(); ++i) pos[i] = 2 * static_cast<int>(i);
+    CommGraph g(pos, 4);  // each robot hears up to two on each side
+    Rng a(8), b(8);
+    const AlohaExchange x = aloha::exchange(g, cfg, a, nullptr, 0);
+    CHECK(x.complete);
+    for (int r = 0; r < 70; ++r)
+        for (int s = 0; s < 70; ++s) {
+            const bool nb = std::abs(r - s) <= 2;
+            CHECK(x.state_known[static_cast<std::size_t>(r * 70 + s)] == (nb ? 1 : 0));
+        }
+    CHECK(x.counters.messages == x.counters.messages_delivered);
+    CHECK(aloha::exchange(g, cfg, b, nullptr, 0).data_slots == x.data_slots);  // reproducible
 }

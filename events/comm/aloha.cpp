@@ -2,6 +2,8 @@
 #include "events/comm/aloha.hpp"
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <unordered_map>
@@ -352,6 +354,118 @@ void data_phase(const CommGraph& nb, const CommConfig& cfg, Rng& rng, Channel* c
     x.data_slots = slot_no;
     x.complete = open == 0;
 }
+// Up to 64 robots: the same two phases on bit masks (bit s of a mask = robot s), so a
+// slot costs the draws and a mask test per robot instead of a walk over every neighbour
+// list. The draws, their order and every outcome are those of the loops above.
+using Mask = std::uint64_t;
+constexpr std::size_t kMaskRobots = 64;
+
+Mask bit(int r) noexcept {
+    return Mask{1} << static_cast<unsigned>(r);
+}
+// 0, 1, or 2 for two or more bits set: all a listener needs (no popcount instruction in
+// the baseline x86-64 target).
+int none_one_many(Mask m) noexcept {
+    return m == 0 ? 0 : (m & (m - 1)) == 0 ? 1 : 2;
+}
+
+void beacon_phase_masks(const std::vector<Mask>& nb, const CommConfig& cfg, Rng& rng,
+                        AlohaExchange& x) {
+    const int n = static_cast<int>(nb.size());
+    ExchangeScratch& sc = exchange_scratch();
+    std::vector<BeaconListener>& listener = sc.listener;
+    if (listener.empty() ||
+        listener.front().idle.size() != static_cast<std::size_t>(std::max(cfg.beacon_frames, 0)))
+        listener.clear();
+    listener.resize(nb.size(), BeaconListener(cfg));
+    for (BeaconListener& l : listener) l.reset();
+    double q = 1.0;
+    for (int f = 0; f < cfg.beacon_frames; ++f) {
+        q *= 0.5;
+        for (int slot_no = 0; slot_no < cfg.beacon_slots; ++slot_no) {
+            Mask tx = 0;
+            std::uint64_t sent = 0;
+            for (int r = 0; r < n; ++r)
+                if (rng.bernoulli(q)) {
+                    tx |= bit(r);
+                    ++sent;
+                }
+            x.counters.transmissions += sent;
+            x.counters.bytes += sent * static_cast<std::uint64_t>(cfg.header_bytes);
+            for (int r = 0; r < n; ++r)
+                listener[static_cast<std::size_t>(r)].hear(
+                    static_cast<std::size_t>(f), (tx & bit(r)) != 0,
+                    none_one_many(tx & nb[static_cast<std::size_t>(r)]));
+        }
+    }
+    x.beacon_slots = cfg.beacon_frames * cfg.beacon_slots;
+    for (std::size_t r = 0; r < nb.size(); ++r) {
+        x.n_hat[r] = listener[r].n_hat(cfg);
+        x.p[r] = std::min(1.0, 1.0 / x.n_hat[r]);
+    }
+}
+
+void data_phase_masks(const std::vector<Mask>& nb, const CommConfig& cfg, Rng& rng,
+                      Channel* channel, AlohaExchange& x) {
+    const std::size_t N = nb.size();
+    const int n = static_cast<int>(N);
+    const int state_bytes = cfg.header_bytes + cfg.state_bytes;
+    ExchangeScratch& sc = exchange_scratch();
+    std::vector<int>& pending = sc.pending;  // as in data_phase
+    std::vector<int>& missing = sc.missing;
+    pending.resize(N);
+    missing.resize(N);
+    std::array<Mask, kMaskRobots> known{};  // per robot: the states it holds
+    int open = 0;
+    for (std::size_t r = 0; r < N; ++r) {
+        const int deg = std::popcount(nb[r]);
+        pending[r] = missing[r] = deg;
+        open += deg > 0;
+        x.counters.messages += static_cast<std::uint64_t>(deg);
+        known[r] = bit(static_cast<int>(r));
+    }
+    int slot_no = 0;
+    while (open > 0 && slot_no < cfg.max_slots) {
+        ++slot_no;
+        Mask tx = 0;
+        std::uint64_t sent = 0;
+        for (int r = 0; r < n; ++r)
+            if (pending[static_cast<std::size_t>(r)] > 0 &&
+                rng.bernoulli(x.p[static_cast<std::size_t>(r)])) {
+                tx |= bit(r);
+                ++sent;
+            }
+        x.counters.transmissions += sent;
+        x.counters.bytes += sent * static_cast<std::uint64_t>(state_bytes);
+        for (int j = 0; j < n; ++j) {
+            const auto J = static_cast<std::size_t>(j);
+            if ((tx & bit(j)) || missing[J] == 0) continue;  // half duplex; or nothing to hear
+            const Mask heard = tx & nb[J];
+            if (heard == 0) continue;
+            if ((heard & (heard - 1)) != 0) {  // two or more senders: a collision
+                if (heard & ~known[J]) ++x.counters.collisions;
+                continue;
+            }
+            const int from = std::countr_zero(heard);
+            if (known[J] & heard) continue;
+            if (channel && !channel->try_link(from, j, state_bytes)) {
+                ++x.counters.lost_tries;
+                continue;
+            }
+            known[J] |= heard;
+            x.state_known[cell(N, j, from)] = 1;
+            ++x.counters.messages_delivered;
+            --pending[static_cast<std::size_t>(from)];
+            if (--missing[J] == 0) {
+                x.heard_all_slot[J] = slot_no;
+                --open;
+            }
+        }
+    }
+    x.data_slots = slot_no;
+    x.complete = open == 0;
+}
+
 }  // namespace
 
 void exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel, Tick start,
@@ -372,8 +486,17 @@ void exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* 
         x.neighbour[cell(N, r, r)] = 1;
         for (int s : graph.neighbours(r)) x.neighbour[cell(N, r, s)] = 1;
     }
-    beacon_phase(graph, cfg, rng, x);
-    data_phase(graph, cfg, rng, channel, x);
+    if (N <= kMaskRobots) {
+        thread_local std::vector<Mask> nb;
+        nb.assign(N, 0);
+        for (int r = 0; r < n; ++r)
+            for (int s : graph.neighbours(r)) nb[static_cast<std::size_t>(r)] |= bit(s);
+        beacon_phase_masks(nb, cfg, rng, x);
+        data_phase_masks(nb, cfg, rng, channel, x);
+    } else {
+        beacon_phase(graph, cfg, rng, x);
+        data_phase(graph, cfg, rng, channel, x);
+    }
     x.counters.messages_lost = x.counters.messages - x.counters.messages_delivered;
     x.end =
         start + static_cast<Tick>(x.beacon_slots + x.data_slots) * steps_to_ticks(cfg.slot_time);
