@@ -70,13 +70,17 @@ public:
     void push(Tick time, EventType type, std::int32_t robot = -1, std::int32_t arg = 0) {
         const Event e{time, (static_cast<std::uint64_t>(priority_of(type)) << 48) | next_seq_++,
                       type, robot, arg};
-        if (heap_)
+        if (heap_) [[unlikely]]
             heap_push(e);
         else
             sorted_push(e);
     }
 
-    Event pop() noexcept { return heap_ ? heap_pop() : sorted_pop(); }
+    Event pop() noexcept {
+        if (heap_) [[unlikely]]
+            return heap_pop();
+        return sorted_pop();
+    }
 
 private:
     void sorted_push(const Event& e) {
@@ -101,7 +105,8 @@ private:
         return e;
     }
 
-    void heap_push(const Event& e) {  // head_ stays 0
+    // Out of line, so the sorted layout's push and pop stay small enough to inline.
+    [[gnu::noinline]] void heap_push(const Event& e) {  // head_ stays 0
         buf_.push_back(e);
         std::size_t i = buf_.size() - 1;
         while (i > 0) {  // sift up
@@ -112,7 +117,7 @@ private:
         }
         buf_[i] = e;
     }
-    Event heap_pop() noexcept {
+    [[gnu::noinline]] Event heap_pop() noexcept {
         const Event top = buf_.front();
         const Event last = buf_.back();
         buf_.pop_back();

@@ -432,7 +432,10 @@ void Simulation::commit_hop(int r) {
     rv.activity = Activity::moving;
     rv.since = now_;
     rv.hop_target = rv.position + 1;
-    committed_at_.move(committed_[static_cast<std::size_t>(r)], rv.hop_target);
+    if (committed_[static_cast<std::size_t>(r)] == rv.position)
+        committed_at_.step(rv.position);  // the usual case: one segment on
+    else
+        committed_at_.move(committed_[static_cast<std::size_t>(r)], rv.hop_target);
     committed_[static_cast<std::size_t>(r)] = rv.hop_target;
     queue_.push(now_ + static_cast<Tick>(info_.move_steps) * kTicksPerStep, EventType::hop_arrive,
                 r);

@@ -191,6 +191,10 @@ private:
             if (x < 0) return 0;
             return le_[static_cast<std::size_t>(x < top_ ? x : top_)];
         }
+        // One value moves from x to x + 1 (a hop): the common case, one decrement.
+        void step(int x) noexcept {
+            if (x >= 0 && x <= top_) --le_[static_cast<std::size_t>(x)];
+        }
         // One value moves from `from` to `to` (values above the last segment count nowhere).
         void move(int from, int to) noexcept {
             const int cap = top_ + 1;
