@@ -6,6 +6,7 @@
 // built from what has been delivered to it.
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -39,7 +40,18 @@ public:
     }
 
     std::unique_ptr<DecisionRounds> clone() const override {
-        return std::make_unique<ProtocolRounds>(*this);
+        auto copy = std::make_unique<ProtocolRounds>(*this);
+        // Copied during a decision (a lookahead policy): the copy's knowledge without the
+        // decision's marks, as if copied between decisions.
+        if (marked_ >= 0) {
+            auto& tasks = copy->known_tasks_[static_cast<std::size_t>(marked_)];
+            for (auto it = undo_.rbegin(); it != undo_.rend(); ++it)
+                tasks[static_cast<std::size_t>(it->first)] = it->second;
+            copy->undo_.clear();
+            copy->marked_ = -1;
+        }
+        copy->obs_tasks_ = {};
+        return copy;
     }
     void start_round(RoundKernel k, Policy& policy, EventObserver* observer) override;
     void on_message(RoundKernel k, const Event& e) override;
@@ -52,6 +64,12 @@ private:
                     EventObserver* observer);
     bool take_states(RoundKernel k, int d);
     bool take_actions(RoundKernel k, int d, const Observation& base, Policy& policy);
+    void mark_assigned(int seg, int holder) {
+        TaskView& t = obs_tasks_[static_cast<std::size_t>(seg)];
+        undo_.emplace_back(seg, t);
+        t.status = TaskStatus::assigned;
+        t.holder = holder;
+    }
     void estimate_action(RoundKernel k, int s, const Observation& base, Policy& policy);
 
     comm::CommConfig cfg_;
@@ -80,7 +98,11 @@ private:
     std::vector<Tick> timer_ticks_;     // scratch: the round's distinct decision ticks
     std::vector<double> latencies_;
     std::vector<RobotView> obs_robots_;
-    std::vector<TaskView> obs_tasks_;
+    // The decider's Observation reads its known_tasks_ in place; the round's assignments it
+    // learns (or estimates) are marked there for the decision and undone after it.
+    std::span<TaskView> obs_tasks_;
+    std::vector<std::pair<int, TaskView>> undo_;  // segment, view before the mark
+    int marked_ = -1;                             // the robot deciding on them, -1 when none
     std::vector<Action> obs_earlier_;
     ActionList guesses_;
 };
@@ -174,6 +196,8 @@ void ProtocolRounds::decide_one(RoundKernel k, int d, Observation& obs, Policy& 
     obs_robots_ = known_robots_[di];
     obs_robots_[di] = k.robots()[di];
     obs_tasks_ = known_tasks_[di];
+    undo_.clear();
+    marked_ = d;
     stale = take_actions(k, d, obs, policy) || stale;
     obs.robots = obs_robots_;
     obs.tasks = obs_tasks_;
@@ -185,6 +209,11 @@ void ProtocolRounds::decide_one(RoundKernel k, int d, Observation& obs, Policy& 
     round_action_of_[di] = static_cast<int>(actions_.size());
     actions_.push_back(k.decide(d, obs, policy, observer));
     decided_view_[di] = k.robots()[di];
+    // What d knows stays what was delivered to it: the marks were for this decision only.
+    for (auto it = undo_.rbegin(); it != undo_.rend(); ++it)
+        obs_tasks_[static_cast<std::size_t>(it->first)] = it->second;
+    undo_.clear();
+    marked_ = -1;
 }
 
 // The states delivered to d this round replace what it knew of their senders. Returns
@@ -249,8 +278,7 @@ bool ProtocolRounds::take_actions(RoundKernel k, int d, const Observation& base,
         known_r[si] = decided_view_[si];
         const int seg = decided_view_[si].task_segment;
         if (seg >= 0) {
-            obs_tasks_[static_cast<std::size_t>(seg)].status = TaskStatus::assigned;
-            obs_tasks_[static_cast<std::size_t>(seg)].holder = s;
+            mark_assigned(seg, s);
         }
         obs_earlier_.push_back(actions_[static_cast<std::size_t>(round_action_of_[si])]);
     }
@@ -277,8 +305,7 @@ void ProtocolRounds::estimate_action(RoundKernel k, int s, const Observation& ba
         view.action_target = target;
         if (a.take_task) {
             view.task_segment = target;
-            obs_tasks_[static_cast<std::size_t>(target)].status = TaskStatus::assigned;
-            obs_tasks_[static_cast<std::size_t>(target)].holder = s;
+            mark_assigned(target, s);
         }
         break;
     }
