@@ -1,5 +1,6 @@
 // bench_kernel — greedy runs per second on case 1, one thread, simulation alone.
 // Target: >= 50,000 runs/s (<= 20 us a run) on one core of the 2-core machine.
+// BM_GreedyScaling: the cost per event against the robot count (README, "Speed").
 #include <benchmark/benchmark.h>
 
 #include "core/config/scenario.hpp"
@@ -121,7 +122,7 @@ static void BM_GreedyScaling(benchmark::State& state) {
     }
     const auto runs = static_cast<double>(state.iterations());
     state.counters["events/run"] = static_cast<double>(events) / runs;
-    // Seconds per event (Google Benchmark prints it as a time with kIsRate | kInvert).
+    // CPU time per event in ns (an inverted rate: Google Benchmark prints it with an "s").
     state.counters["ns/event"] =
         benchmark::Counter(static_cast<double>(events) * 1e-9,
                            benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
