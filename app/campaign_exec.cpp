@@ -232,13 +232,11 @@ void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads
                Progress& progress) {
     const auto& todo = writer.todo();
     if (todo.empty()) return;
-    std::vector<Job> jobs;
-    jobs.reserve(todo.size());
-    for (std::size_t i : todo) jobs.push_back(prep.job_of(i));
     BatchRunner runner(prep.scenarios, prep.policies, threads);
     std::size_t k = 0;
     runner.run(
-        jobs, [&](const JobResult& r) { writer.add(todo[k++], r.result, r.wall_time_s); },
+        todo.size(), [&](std::size_t i) { return prep.job_of(todo[i]); },
+        [&](const JobResult& r) { writer.add(todo[k++], r.result, r.wall_time_s); },
         [&](std::size_t done, std::size_t) { progress.update(done); });
 }
 

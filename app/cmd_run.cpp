@@ -234,13 +234,15 @@ int cmd_run(const std::vector<std::string>& args) {
         writer.emplace(vm["db"].as<std::string>(), run_campaign_info(vm, def, rec, runs));
 
     BatchRunner runner({def}, {policy.spec}, threads);
-    std::vector<Job> jobs(runs);
-    for (std::size_t i = 0; i < runs; ++i) jobs[i] = Job{0, 0, first + i};
     Tally tally;
     const double t0 = now_seconds();
     Progress progress("run", runs, !json && !vm.count("quiet") && runs >= 1000);
+    // Jobs are made as workers take them: memory does not grow with --runs.
     runner.run(
-        jobs,
+        runs,
+        [first](std::size_t i) {
+            return Job{0, 0, first + i};
+        },
         [&](const JobResult& r) {
             ++tally.by_status[static_cast<std::size_t>(r.result.status)];
             if (r.result.status == RunStatus::ok) {

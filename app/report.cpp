@@ -94,7 +94,19 @@ constexpr const char* kRunColumns =
 // Copies the runs in scope into an in-memory database with this build's schema, so the
 // report reads the schema's views whatever the file holds and whichever runs are chosen.
 void copy_scope(SQLite::Database& mem, const std::string& db_path, const std::string& campaign) {
-    mem.exec(kSchemaSql);
+    // The tables the summary views read, as version 2 has them (version 3 stores them
+    // normalised behind views of these names), then the views.
+    mem.exec(
+        "CREATE TABLE run (run_id INTEGER PRIMARY KEY, campaign_id INTEGER, run_number INTEGER, "
+        "seed INTEGER, scenario TEXT, scenario_hash TEXT, robots INTEGER, policy TEXT, "
+        "policy_version TEXT, policy_sha256 TEXT, policy_config TEXT, status TEXT, "
+        "completion_time REAL, wait_steps REAL, events INTEGER, decisions INTEGER, "
+        "invalid_actions INTEGER, trace_hash TEXT, wall_time REAL);"
+        "CREATE TABLE run_param (run_id INTEGER NOT NULL, name TEXT NOT NULL, value NOT NULL, "
+        "PRIMARY KEY (run_id, name)) WITHOUT ROWID;"
+        "CREATE TABLE lower_bound (run_id INTEGER NOT NULL, name TEXT NOT NULL, value REAL NOT "
+        "NULL, PRIMARY KEY (run_id, name)) WITHOUT ROWID;");
+    mem.exec(kViewsSql);
     SQLite::Statement att(mem, "ATTACH DATABASE ? AS src");
     att.bind(1, db_path);
     att.exec();

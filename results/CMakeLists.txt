@@ -1,7 +1,8 @@
-# SQLite result store. The schema lives in schema.sql and is compiled in.
+# SQLite result store. The schema lives in schema.sql and views.sql and is compiled in.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/schema.sql SEQALLOC_SCHEMA_SQL)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/views.sql SEQALLOC_VIEWS_SQL)
 configure_file(schema_sql.hpp.in ${CMAKE_BINARY_DIR}/generated/results/schema_sql.hpp @ONLY)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS schema.sql)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS schema.sql views.sql)
 
 add_custom_target(seqalloc_build_info
   COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/build_info.hpp.in

@@ -14,7 +14,13 @@ int check_result_db(const std::string& path) {
     try {
         SQLite::Database db(path, SQLite::OPEN_READONLY);
         const int version = db.execAndGet("PRAGMA user_version").getInt();
-        if (!db.tableExists("run") || !db.tableExists("campaign"))
+        // Version 3 has views named run, run_param, ... where older versions have tables.
+        const bool has_run =
+            db.execAndGet(
+                  "SELECT count(*) FROM sqlite_master WHERE name = 'run' AND type IN "
+                  "('table', 'view')")
+                .getInt() > 0;
+        if (!has_run || !db.tableExists("campaign"))
             throw std::runtime_error(fmt::format("{}: not a seqalloc results database", path));
         if (version < kOldestSchemaVersion || version > kSchemaVersion)
             throw std::runtime_error(
@@ -78,7 +84,7 @@ std::size_t map_campaigns(SQLite::Database& db) {
 // (campaign, key) main lacks, and other runs main holds no identical copy of.
 void pick_runs(SQLite::Database& db, bool src_has_links) {
     const std::int64_t offset =
-        db.execAndGet("SELECT COALESCE(MAX(run_id), 0) FROM main.run").getInt64();
+        db.execAndGet("SELECT COALESCE(MAX(run_id), 0) FROM main.run_data").getInt64();
     const std::string off = std::to_string(offset);
     if (src_has_links) {
         db.exec("INSERT INTO temp.merge_pick (old, new) SELECT l.run_id, l.run_id + " + off +
@@ -99,41 +105,14 @@ void pick_runs(SQLite::Database& db, bool src_has_links) {
             "AND m.completion_time = r.completion_time)");
 }
 
-// The columns of run every schema version has, but the ids (renumbered).
-constexpr const char* kRunColumns[] = {
-    "run_number",      "seed",           "scenario",      "scenario_hash", "robots",
-    "policy",          "policy_version", "policy_sha256", "policy_config", "status",
-    "completion_time", "wait_steps",     "events",        "decisions",     "invalid_actions",
-    "trace_hash",      "wall_time"};
-
-std::string run_columns(const char* prefix) {
-    std::string out;
-    for (const char* c : kRunColumns)
-        out += fmt::format("{}{}{}", out.empty() ? "" : ", ", prefix, c);
-    return out;
-}
-
-// The picked runs with their child rows and campaign links. A version-1 source has no
-// policy_path ('' as its migration gives) and text run_param values (typed on the way).
+// The picked runs with their child rows and campaign links. Every source version is read
+// through its run, run_param, lower_bound and scalar (tables, or version 3's views): a
+// version-1 source has no policy_path ('' as its migration gives) and text run_param values
+// (typed on the way). Parameter sets and setups main holds already are shared, not copied.
 void copy_picked(SQLite::Database& db, bool src_has_links, int src_version) {
-    db.exec(
-        fmt::format("INSERT INTO main.run (run_id, campaign_id, {0}, policy_path) "
-                    "SELECT p.new, c.new, {1}, {2} FROM src.run r "
-                    "JOIN temp.merge_pick p ON p.old = r.run_id JOIN temp.merge_cmap c ON c.old = "
-                    "r.campaign_id ORDER BY r.run_id",
-                    run_columns(""), run_columns("r."), src_version >= 2 ? "r.policy_path" : "''"));
-    if (src_version >= 2)
-        db.exec(
-            "INSERT INTO main.run_param (run_id, name, value) SELECT p.new, x.name, x.value "
-            "FROM src.run_param x JOIN temp.merge_pick p ON p.old = x.run_id");
-    else
-        db.exec(v1_params_copy_sql("src.run_param", "main.run_param", "temp.merge_pick"));
-    for (const char* t : {"lower_bound", "scalar"})
-        db.exec(
-            fmt::format("INSERT INTO main.{0} (run_id, name, value) SELECT p.new, x.name, x.value "
-                        "FROM src.{0} x "
-                        "JOIN temp.merge_pick p ON p.old = x.run_id",
-                        t));
+    copy_runs(db,
+              RunSource{"src.run", "src.run_param", "src.lower_bound", "src.scalar", src_version},
+              "temp.merge_pick", "temp.merge_cmap");
     if (src_has_links)
         db.exec(
             "INSERT INTO main.campaign_run (campaign_name, run_key, run_id, run_index, experiment) "

@@ -5,10 +5,11 @@
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <ctime>
-#include <span>
+#include <iterator>
 #include <stdexcept>
 #include <type_traits>
 
@@ -36,24 +37,112 @@ const char* BuildInfo::version() {
 }
 
 namespace {
+// The scalars, as run_data columns in schema order: the first kFixedScalars for every run, the
+// others only when comm != ideal (NULL otherwise).
 constexpr std::size_t kFixedScalars = 6;
-constexpr std::size_t kCommScalars = 12;  // stored only when comm != ideal
+constexpr const char* kScalarNames[] = {"hold_steps",
+                                        "rounds",
+                                        "total_load",
+                                        "rejected_out_of_range",
+                                        "rejected_task_not_free",
+                                        "rejected_abandons_task",
+                                        "comm_rounds",
+                                        "messages_sent",
+                                        "messages_delivered",
+                                        "messages_lost",
+                                        "transmissions",
+                                        "collisions",
+                                        "bytes",
+                                        "round_latency_mean",
+                                        "round_latency_p95",
+                                        "protocol_wait_steps",
+                                        "stale_decisions",
+                                        "estimated_actions"};
+constexpr std::size_t kScalars = std::size(kScalarNames);
+constexpr const char* kBoundNames[] = {"ideal", "greedy", "dqn"};
 
-// Binds (run_id, name, value) for every row, in order, to a multi-row INSERT and runs it.
-void insert_rows(SQLite::Statement& st, std::int64_t run_id,
-                 std::span<const std::pair<const char*, double>> rows) {
-    int i = 1;
-    for (const auto& [k, v] : rows) {
-        st.bind(i++, run_id);
-        st.bindNoCopy(i++, k);
-        st.bind(i++, v);
-    }
-    st.exec();
-    st.reset();
+// run_data's columns but run_id, in schema order.
+std::string run_data_columns() {
+    std::string out =
+        "campaign_id, setup_id, run_number, status, completion_time, wait_steps, events, "
+        "decisions, invalid_actions, trace_hash, wall_time";
+    for (const char* c : kScalarNames) out += fmt::format(", {}", c);
+    return out;
 }
 
-std::string rows_sql(const char* table, std::size_t n) {
-    std::string sql = fmt::format("INSERT INTO {} (run_id, name, value) VALUES ", table);
+// The setup columns but setup_id, in schema order, each prefixed.
+std::string setup_columns(const char* prefix) {
+    std::string out;
+    for (const char* c : {"scenario_hash", "scenario", "seed", "robots", "policy", "policy_version",
+                          "policy_sha256", "policy_config", "policy_path", "param_set_id",
+                          "bound_ideal", "bound_greedy", "bound_dqn"})
+        out += fmt::format("{}{}{}", out.empty() ? "" : ", ", prefix, c);
+    return out;
+}
+
+// "s.c IS k.c AND ..." over every setup column: the setup row of a key (NULL bounds match).
+std::string setup_match(const char* s, const char* k) {
+    std::string out;
+    for (const char* c : {"scenario_hash", "scenario", "seed", "robots", "policy", "policy_version",
+                          "policy_sha256", "policy_config", "policy_path", "param_set_id",
+                          "bound_ideal", "bound_greedy", "bound_dqn"})
+        out += fmt::format("{}{}.{} IS {}.{}", out.empty() ? "" : " AND ", s, c, k, c);
+    return out;
+}
+
+// One row's canonical text in param_set_hash: lengths first, so no two row lists share a text.
+void append_row_text(std::string& out, const StoredParam& p) {
+    out += fmt::format("{}:{}", p.name.size(), p.name);
+    if (const auto* i = std::get_if<std::int64_t>(&p.value))
+        out += fmt::format("i{};", *i);
+    else if (const auto* d = std::get_if<double>(&p.value))
+        out += fmt::format("r{};", *d);  // the shortest text that reads back as the same double
+    else {
+        const auto& t = std::get<std::string>(p.value);
+        out += fmt::format("t{}:{};", t.size(), t);
+    }
+}
+
+// seqalloc_param_hash(name, value): the aggregate param_set_hash of a run's rows, in SQL.
+void param_hash_step(sqlite3_context* ctx, int, sqlite3_value** argv) {
+    auto** rows = static_cast<StoredParams**>(sqlite3_aggregate_context(ctx, sizeof(void*)));
+    if (!rows) {
+        sqlite3_result_error_nomem(ctx);
+        return;
+    }
+    try {
+        if (!*rows) *rows = new StoredParams;
+        StoredParam p;
+        const auto* name = sqlite3_value_text(argv[0]);
+        p.name = name ? reinterpret_cast<const char*>(name) : "";
+        if (sqlite3_value_type(argv[1]) == SQLITE_INTEGER)
+            p.value = static_cast<std::int64_t>(sqlite3_value_int64(argv[1]));
+        else if (sqlite3_value_type(argv[1]) == SQLITE_FLOAT)
+            p.value = sqlite3_value_double(argv[1]);
+        else {
+            const auto* text = static_cast<const char*>(sqlite3_value_blob(argv[1]));
+            p.value = std::string(text ? text : "",
+                                  static_cast<std::size_t>(sqlite3_value_bytes(argv[1])));
+        }
+        (*rows)->push_back(std::move(p));
+    } catch (...) {
+        sqlite3_result_error_nomem(ctx);
+    }
+}
+
+void param_hash_final(sqlite3_context* ctx) {
+    auto** rows = static_cast<StoredParams**>(sqlite3_aggregate_context(ctx, 0));
+    const std::unique_ptr<StoredParams> owned(rows ? *rows : nullptr);
+    try {
+        const std::string h = param_set_hash(owned ? std::move(*owned) : StoredParams{});
+        sqlite3_result_text(ctx, h.c_str(), static_cast<int>(h.size()), SQLITE_TRANSIENT);
+    } catch (...) {
+        sqlite3_result_error_nomem(ctx);
+    }
+}
+
+std::string rows_sql(const char* table, const char* id, std::size_t n) {
+    std::string sql = fmt::format("INSERT INTO {} ({}, name, value) VALUES ", table, id);
     for (std::size_t i = 0; i < n; ++i) sql += i ? ",(?,?,?)" : "(?,?,?)";
     return sql;
 }
@@ -146,18 +235,153 @@ std::string v1_params_copy_sql(const std::string& src, const std::string& dst,
         src, dst, id, join);
 }
 
+std::string param_set_hash(StoredParams params) {
+    std::sort(params.begin(), params.end(),
+              [](const StoredParam& a, const StoredParam& b) { return a.name < b.name; });
+    std::string text;
+    for (const auto& p : params) append_row_text(text, p);
+    return sha256_hex(text);
+}
+
 namespace {
-// Version 1 -> 2 inside the caller's write transaction: run gains policy_path (last, as in the
-// schema), run_param is rebuilt without a declared type and typed, the views are redefined.
-void migrate_v1(SQLite::Database& db) {
+// Step 1 of copy_runs: each picked run's parameter rows (typed) in temp.cp_param and the hash
+// of its set in temp.cp_set; the sets main lacks are added with their rows.
+void copy_param_sets(SQLite::Database& db, const RunSource& src, const std::string& pick) {
+    if (src.version >= 2)
+        db.exec(fmt::format(
+            "INSERT INTO temp.cp_param (run_id, name, value) SELECT p.new, x.name, x.value "
+            "FROM {} x JOIN {} p ON p.old = x.run_id",
+            src.run_param, pick));
+    else
+        db.exec(v1_params_copy_sql(src.run_param, "temp.cp_param", pick));
+    db.exec(fmt::format(
+        "INSERT INTO temp.cp_set (run_id, hash) SELECT p.new, (SELECT seqalloc_param_hash(x.name, "
+        "x.value) FROM temp.cp_param x WHERE x.run_id = p.new) FROM {} p;"
+        "INSERT OR IGNORE INTO main.param_set (hash) SELECT hash FROM temp.cp_set ORDER BY run_id;"
+        "INSERT INTO temp.cp_newset (param_set_id, run_id) SELECT s.param_set_id, h.rid FROM "
+        "(SELECT hash, MIN(run_id) AS rid FROM temp.cp_set GROUP BY hash) h JOIN main.param_set s "
+        "ON s.hash = h.hash WHERE NOT EXISTS (SELECT 1 FROM main.param_set_row q WHERE "
+        "q.param_set_id = s.param_set_id);"
+        "INSERT INTO main.param_set_row (param_set_id, name, value) SELECT n.param_set_id, x.name, "
+        "x.value FROM temp.cp_newset n JOIN temp.cp_param x ON x.run_id = n.run_id;",
+        pick));
+}
+
+// Step 2: the bounds and scalars of each picked run as columns (temp.cp_bound, temp.cp_scalar);
+// names without a column go to lower_bound_extra and scalar_extra.
+void copy_pivots(SQLite::Database& db, const RunSource& src, const std::string& pick) {
+    std::string bounds, bound_names, scalars, scalar_names;
+    for (const char* b : kBoundNames) {
+        bounds += fmt::format(", MAX(CASE WHEN x.name = '{0}' THEN x.value END)", b);
+        bound_names += fmt::format("{}'{}'", bound_names.empty() ? "" : ", ", b);
+    }
+    for (const char* c : kScalarNames) {
+        scalars += fmt::format(", MAX(CASE WHEN x.name = '{0}' THEN x.value END)", c);
+        scalar_names += fmt::format("{}'{}'", scalar_names.empty() ? "" : ", ", c);
+    }
+    db.exec(fmt::format(
+        "INSERT INTO temp.cp_bound SELECT p.new{2} FROM {0} x JOIN {1} p ON p.old = x.run_id "
+        "GROUP BY p.new;"
+        "INSERT INTO main.lower_bound_extra (run_id, name, value) SELECT p.new, x.name, x.value "
+        "FROM {0} x JOIN {1} p ON p.old = x.run_id WHERE x.name NOT IN ({3});",
+        src.lower_bound, pick, bounds, bound_names));
+    db.exec(fmt::format(
+        "INSERT INTO temp.cp_scalar SELECT p.new{2} FROM {0} x JOIN {1} p ON p.old = x.run_id "
+        "GROUP BY p.new;"
+        "INSERT INTO main.scalar_extra (run_id, name, value) SELECT p.new, x.name, x.value "
+        "FROM {0} x JOIN {1} p ON p.old = x.run_id WHERE x.name NOT IN ({3});",
+        src.scalar, pick, scalars, scalar_names));
+}
+
+// Step 3: each picked run's setup (added to main when missing) in temp.cp_setup.
+void copy_setups(SQLite::Database& db, const RunSource& src, const std::string& pick) {
+    db.exec(fmt::format(
+        "INSERT INTO temp.cp_key SELECT p.new, r.scenario_hash, r.scenario, r.seed, r.robots, "
+        "r.policy, r.policy_version, r.policy_sha256, r.policy_config, {2}, s.param_set_id, "
+        "b.ideal, b.greedy, b.dqn FROM {0} r JOIN {1} p ON p.old = r.run_id JOIN temp.cp_set h "
+        "ON h.run_id = p.new JOIN main.param_set s ON s.hash = h.hash LEFT JOIN temp.cp_bound b "
+        "ON b.run_id = p.new;",
+        src.run, pick, src.version >= 2 ? "r.policy_path" : "''"));
+    db.exec(fmt::format(
+        "INSERT INTO main.setup ({0}) SELECT {1} FROM temp.cp_key k WHERE NOT EXISTS "
+        "(SELECT 1 FROM main.setup s WHERE {2}) GROUP BY {1} ORDER BY MIN(k.run_id);"
+        "INSERT INTO temp.cp_setup SELECT k.run_id, (SELECT MIN(s.setup_id) FROM main.setup s "
+        "WHERE {2}) FROM temp.cp_key k;",
+        setup_columns(""), setup_columns("k."), setup_match("s", "k")));
+}
+
+constexpr const char* kCopyTables[] = {"cp_param",  "cp_set", "cp_newset", "cp_bound",
+                                       "cp_scalar", "cp_key", "cp_setup"};
+
+void create_copy_tables(SQLite::Database& db) {
+    std::string scalar_cols;
+    for (const char* c : kScalarNames) scalar_cols += fmt::format(", {} REAL", c);
+    for (const char* t : kCopyTables) db.exec(fmt::format("DROP TABLE IF EXISTS temp.{}", t));
+    db.exec(fmt::format(
+        "CREATE TEMP TABLE cp_param (run_id INTEGER NOT NULL, name TEXT NOT NULL, value, "
+        "PRIMARY KEY (run_id, name)) WITHOUT ROWID;"
+        "CREATE TEMP TABLE cp_set (run_id INTEGER PRIMARY KEY, hash TEXT NOT NULL);"
+        "CREATE TEMP TABLE cp_newset (param_set_id INTEGER PRIMARY KEY, run_id INTEGER);"
+        "CREATE TEMP TABLE cp_bound (run_id INTEGER PRIMARY KEY, ideal REAL, greedy REAL, "
+        "dqn REAL);"
+        "CREATE TEMP TABLE cp_scalar (run_id INTEGER PRIMARY KEY{});"
+        "CREATE TEMP TABLE cp_key (run_id INTEGER PRIMARY KEY, scenario_hash, scenario, seed, "
+        "robots, policy, policy_version, policy_sha256, policy_config, policy_path, "
+        "param_set_id, bound_ideal, bound_greedy, bound_dqn);"
+        "CREATE TEMP TABLE cp_setup (run_id INTEGER PRIMARY KEY, setup_id INTEGER NOT NULL);",
+        scalar_cols));
+}
+}  // namespace
+
+void copy_runs(SQLite::Database& db, const RunSource& src, const std::string& pick,
+               const std::string& campaign_map) {
+    create_copy_tables(db);
+    copy_param_sets(db, src, pick);
+    copy_pivots(db, src, pick);
+    copy_setups(db, src, pick);
+    std::string scalars;
+    for (const char* c : kScalarNames) scalars += fmt::format(", x.{}", c);
+    db.exec(fmt::format(
+        "INSERT INTO main.run_data (run_id, {0}) SELECT p.new, {1}, u.setup_id, r.run_number, "
+        "r.status, r.completion_time, r.wait_steps, r.events, r.decisions, r.invalid_actions, "
+        "r.trace_hash, r.wall_time{2} FROM {3} r JOIN {4} p ON p.old = r.run_id JOIN "
+        "temp.cp_setup u ON u.run_id = p.new {5} LEFT JOIN temp.cp_scalar x ON x.run_id = p.new "
+        "ORDER BY p.new",
+        run_data_columns(), campaign_map.empty() ? "r.campaign_id" : "c.new", scalars, src.run,
+        pick, campaign_map.empty() ? "" : "JOIN " + campaign_map + " c ON c.old = r.campaign_id"));
+    for (const char* t : kCopyTables) db.exec(fmt::format("DROP TABLE temp.{}", t));
+}
+
+namespace {
+// Version 1 or 2 -> 3 inside the caller's write transaction: the old tables are renamed, the
+// new schema created, every run copied with its id (so campaign_run keeps pointing at it).
+void migrate(SQLite::Database& db, int version) {
+    const bool links = db.tableExists("campaign_run");
     db.exec(
         "DROP VIEW IF EXISTS run_vs_bound; DROP VIEW IF EXISTS summary; "
-        "DROP VIEW IF EXISTS summary_bounds;"
-        "ALTER TABLE run ADD COLUMN policy_path TEXT NOT NULL DEFAULT '';"
-        "ALTER TABLE run_param RENAME TO run_param_v1;");
-    db.exec(kSchemaSql);  // the new run_param and the views
-    db.exec(v1_params_copy_sql("run_param_v1", "run_param", ""));
-    db.exec("DROP TABLE run_param_v1");
+        "DROP VIEW IF EXISTS summary_bounds; DROP VIEW IF EXISTS run_config;"
+        "DROP INDEX IF EXISTS run_by_campaign; DROP INDEX IF EXISTS run_by_key;"
+        "DROP INDEX IF EXISTS campaign_run_by_index;"
+        "ALTER TABLE run RENAME TO old_run; ALTER TABLE run_param RENAME TO old_run_param;"
+        "ALTER TABLE lower_bound RENAME TO old_lower_bound; ALTER TABLE scalar RENAME TO "
+        "old_scalar;");
+    if (links) db.exec("ALTER TABLE campaign_run RENAME TO old_campaign_run");
+    db.exec(kSchemaSql);
+    db.exec(
+        "CREATE TEMP TABLE mig_pick (old INTEGER PRIMARY KEY, new INTEGER NOT NULL);"
+        "INSERT INTO temp.mig_pick SELECT run_id, run_id FROM main.old_run;");
+    copy_runs(db,
+              RunSource{"main.old_run", "main.old_run_param", "main.old_lower_bound",
+                        "main.old_scalar", version},
+              "temp.mig_pick", "");
+    if (links)
+        db.exec(
+            "INSERT INTO campaign_run (campaign_name, run_key, run_id, run_index, experiment) "
+            "SELECT campaign_name, run_key, run_id, run_index, experiment FROM old_campaign_run;"
+            "DROP TABLE old_campaign_run;");
+    db.exec(
+        "DROP TABLE old_scalar; DROP TABLE old_lower_bound; DROP TABLE old_run_param; "
+        "DROP TABLE old_run; DROP TABLE temp.mig_pick;");
 }
 }  // namespace
 
@@ -167,6 +391,8 @@ ResultStore::ResultStore(const std::string& path) : path_(path) {
             std::make_unique<SQLite::Database>(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
         db_->setBusyTimeout(10000);
         db_->createFunction("seqalloc_typed_param", 2, true, nullptr, &typed_param_sql);
+        db_->createFunction("seqalloc_param_hash", 2, true, nullptr, nullptr, &param_hash_step,
+                            &param_hash_final);
         // Identify the file before changing anything in it (WAL mode is written to the file).
         const int version = db_->execAndGet("PRAGMA user_version").getInt();
         const int tables = db_->execAndGet("SELECT count(*) FROM sqlite_master").getInt();
@@ -193,8 +419,8 @@ void ResultStore::open_schema() {
     SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
     const int version = db_->execAndGet("PRAGMA user_version").getInt();
     if (version == kSchemaVersion) return;
-    if (version == 1)
-        migrate_v1(*db_);
+    if (version == 1 || version == 2)
+        migrate(*db_, version);
     else
         db_->exec(kSchemaSql);
     db_->exec(fmt::format("PRAGMA user_version = {}", kSchemaVersion));
@@ -204,15 +430,25 @@ void ResultStore::open_schema() {
 ResultStore::~ResultStore() = default;
 
 void ResultStore::prepare() {
+    std::string marks = "?";
+    for (std::size_t i = 0; i < 11 + kScalars; ++i) marks += ",?";
     ins_run_ = std::make_unique<SQLite::Statement>(
-        *db_,
-        "INSERT INTO run (campaign_id, run_number, seed, scenario, scenario_hash, robots, policy, "
-        "policy_version, "
-        "policy_sha256, policy_config, status, completion_time, wait_steps, events, decisions, "
-        "invalid_actions, "
-        "trace_hash, wall_time, policy_path) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
-    ins_bound_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("lower_bound", 3));
-    ins_scalar_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", kFixedScalars));
+        *db_, fmt::format("INSERT INTO run_data (run_id, {}) VALUES (NULL,{})", run_data_columns(),
+                          marks.substr(2)));
+    find_set_ = std::make_unique<SQLite::Statement>(
+        *db_, "SELECT param_set_id FROM param_set WHERE hash = ?");
+    ins_set_ = std::make_unique<SQLite::Statement>(*db_, "INSERT INTO param_set (hash) VALUES (?)");
+    std::string match = setup_match("s", "k");
+    for (std::size_t at = match.find("k."); at != std::string::npos; at = match.find("k.", at)) {
+        const std::size_t end = match.find(' ', at);
+        match.replace(at, (end == std::string::npos ? match.size() : end) - at, "?");
+    }
+    find_setup_ = std::make_unique<SQLite::Statement>(
+        *db_, fmt::format("SELECT MIN(setup_id) FROM setup s WHERE {}", match));
+    std::string setup_marks = "?";
+    for (int i = 1; i < 13; ++i) setup_marks += ",?";
+    ins_setup_ = std::make_unique<SQLite::Statement>(
+        *db_, fmt::format("INSERT INTO setup ({}) VALUES ({})", setup_columns(""), setup_marks));
 }
 
 // IMMEDIATE: the write lock is taken at BEGIN, so what a writer reads inside its transaction
@@ -225,32 +461,10 @@ void ResultStore::Tx::commit() {
     tx_->commit();
 }
 
-void ResultStore::insert_params(std::int64_t run_id, const StoredParams& params) {
-    if (ins_params_.size() <= params.size()) ins_params_.resize(params.size() + 1);
-    auto& st = ins_params_[params.size()];
-    if (!st) st = std::make_unique<SQLite::Statement>(*db_, rows_sql("run_param", params.size()));
-    int i = 1;
-    for (const auto& p : params) {
-        st->bind(i++, run_id);
-        st->bindNoCopy(i++, p.name);
-        std::visit(
-            [&](const auto& v) {
-                if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::string>)
-                    st->bindNoCopy(i, v);
-                else
-                    st->bind(i, v);
-            },
-            p.value);
-        ++i;
-    }
-    st->exec();
-    st->reset();
-}
-
 ResultStore::Tx ResultStore::begin() {
+    last_setup_ = 0;
     return Tx(*db_);
 }
-
 std::int64_t ResultStore::add_campaign(const CampaignInfo& info) {
     SQLite::Statement st(
         *db_,
@@ -271,76 +485,163 @@ std::int64_t ResultStore::add_campaign(const CampaignInfo& info) {
     return db_->getLastInsertRowid();
 }
 
-std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec) {
+namespace {
+// Binds a parameter value (a number or a text) to column i.
+void bind_value(SQLite::Statement& st, int i, const StoredParam& p) {
+    std::visit(
+        [&](const auto& v) {
+            if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::string>)
+                st.bindNoCopy(i, v);
+            else
+                st.bind(i, v);
+        },
+        p.value);
+}
+
+bool same_params(const StoredParams& key, const StoredParams& a, const StoredParams* b) {
+    const std::size_t nb = b ? b->size() : 0;
+    if (key.size() != a.size() + nb) return false;
+    for (std::size_t i = 0; i < a.size(); ++i)
+        if (!(key[i] == a[i])) return false;
+    for (std::size_t i = 0; i < nb; ++i)
+        if (!(key[a.size() + i] == (*b)[i])) return false;
+    return true;
+}
+}  // namespace
+
+std::int64_t ResultStore::param_set_id(const StoredParams& params) {
+    const std::string hash = param_set_hash(params);
+    find_set_->bind(1, hash);
+    if (find_set_->executeStep()) {
+        const std::int64_t id = find_set_->getColumn(0).getInt64();
+        find_set_->reset();
+        return id;
+    }
+    find_set_->reset();
+    ins_set_->bind(1, hash);
+    ins_set_->exec();
+    ins_set_->reset();
+    const std::int64_t id = db_->getLastInsertRowid();
+    if (params.empty()) return id;
+    SQLite::Statement rows(*db_, rows_sql("param_set_row", "param_set_id", params.size()));
+    int i = 1;
+    for (const auto& p : params) {
+        rows.bind(i++, id);
+        rows.bindNoCopy(i++, p.name);
+        bind_value(rows, i++, p);
+    }
+    rows.exec();
+    return id;
+}
+
+// The setup row of a run: the previous run's when nothing differs, else found or added.
+std::int64_t ResultStore::setup_id(const RunRecord& rec) {
     const ScenarioDef& s = *rec.scenario;
+    StoredParams own;
+    const StoredParams& sp = rec.scenario_params ? *rec.scenario_params : (own = stored_params(s));
+    const double bounds[3] = {rec.bounds.ideal, rec.bounds.greedy, rec.bounds.dqn};
+    SetupKey& k = last_key_;
+    if (last_setup_ != 0 && k.scenario_hash == rec.scenario_hash && k.scenario == s.name &&
+        k.seed == static_cast<std::int64_t>(s.seed) && k.robots == s.model.robots &&
+        k.policy == rec.policy && k.policy_version == rec.policy_version &&
+        k.policy_sha256 == rec.policy_sha256 && k.policy_config == rec.policy_config &&
+        k.policy_path == rec.policy_path && std::equal(bounds, bounds + 3, k.bounds) &&
+        same_params(k.params, sp, rec.policy_params))
+        return last_setup_;
+    last_setup_ = 0;
+    k = SetupKey{rec.scenario_hash,
+                 s.name,
+                 rec.policy,
+                 rec.policy_version,
+                 rec.policy_sha256,
+                 rec.policy_config,
+                 rec.policy_path,
+                 static_cast<std::int64_t>(s.seed),
+                 s.model.robots,
+                 {bounds[0], bounds[1], bounds[2]},
+                 sp};
+    if (rec.policy_params)
+        k.params.insert(k.params.end(), rec.policy_params->begin(), rec.policy_params->end());
+    const std::int64_t set = param_set_id(k.params);
+    auto bind_key = [&](SQLite::Statement& st) {
+        st.bindNoCopy(1, k.scenario_hash);
+        st.bindNoCopy(2, k.scenario);
+        st.bind(3, k.seed);
+        st.bind(4, k.robots);
+        st.bindNoCopy(5, k.policy);
+        st.bindNoCopy(6, k.policy_version);
+        st.bindNoCopy(7, k.policy_sha256);
+        st.bindNoCopy(8, k.policy_config);
+        st.bindNoCopy(9, k.policy_path);
+        st.bind(10, set);
+        for (int i = 0; i < 3; ++i) st.bind(11 + i, k.bounds[i]);  // NaN binds as NULL
+    };
+    bind_key(*find_setup_);
+    std::int64_t id = 0;
+    if (find_setup_->executeStep() && !find_setup_->getColumn(0).isNull())
+        id = find_setup_->getColumn(0).getInt64();
+    find_setup_->reset();
+    if (id == 0) {
+        bind_key(*ins_setup_);
+        ins_setup_->exec();
+        ins_setup_->reset();
+        id = db_->getLastInsertRowid();
+    }
+    last_setup_ = id;
+    return id;
+}
+
+std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec) {
     const RunResult& r = rec.result;
+    const std::int64_t setup = setup_id(rec);
     auto& st = *ins_run_;
     st.bind(1, static_cast<std::int64_t>(campaign_id));
-    st.bind(2, static_cast<std::int64_t>(rec.run_number));
-    st.bind(3, static_cast<std::int64_t>(s.seed));
-    st.bindNoCopy(4, s.name);
-    st.bindNoCopy(5, rec.scenario_hash);
-    st.bind(6, s.model.robots);
-    st.bindNoCopy(7, rec.policy);
-    st.bindNoCopy(8, rec.policy_version);
-    st.bindNoCopy(9, rec.policy_sha256);
-    st.bindNoCopy(10, rec.policy_config);
-    st.bind(11, to_string(r.status));
-    st.bind(12, r.completion_steps);
-    st.bind(13, r.wait_steps);
-    st.bind(14, static_cast<std::int64_t>(r.events));
-    st.bind(15, static_cast<std::int64_t>(r.decisions));
-    st.bind(16, static_cast<std::int64_t>(r.invalid_actions));
+    st.bind(2, setup);
+    st.bind(3, static_cast<std::int64_t>(rec.run_number));
+    st.bind(4, to_string(r.status));
+    st.bind(5, r.completion_steps);
+    st.bind(6, r.wait_steps);
+    st.bind(7, static_cast<std::int64_t>(r.events));
+    st.bind(8, static_cast<std::int64_t>(r.decisions));
+    st.bind(9, static_cast<std::int64_t>(r.invalid_actions));
     char hash[17];
     fmt::format_to_n(hash, sizeof hash, "{:016x}", r.trace_hash);
     hash[16] = '\0';
-    st.bind(17, hash);
-    st.bind(18, rec.wall_time_s);
-    st.bindNoCopy(19, rec.policy_path);
+    st.bind(10, hash);
+    st.bind(11, rec.wall_time_s);
+    // The scalars, in kScalarNames order; the communication ones only when comm != ideal.
+    const CommStats& c = r.comm;
+    const double scalars[kScalars] = {
+        r.hold_steps,
+        static_cast<double>(r.rounds),
+        static_cast<double>(r.total_load),
+        static_cast<double>(r.rejections[1]),
+        static_cast<double>(r.rejections[2] + r.rejections[3]),
+        static_cast<double>(r.rejections[4]),
+        double(c.rounds),
+        double(c.messages),
+        double(c.messages_delivered),
+        double(c.messages_lost),
+        double(c.transmissions),
+        double(c.collisions),
+        double(c.bytes),
+        c.latency_mean_steps,
+        c.latency_p95_steps,
+        c.protocol_wait_steps,
+        double(c.stale_decisions),
+        double(c.estimated_actions),
+    };
+    const bool comm = rec.scenario->comm.mode != comm::CommMode::ideal;
+    for (std::size_t i = 0; i < kScalars; ++i) {
+        const int col = 12 + static_cast<int>(i);
+        if (i < kFixedScalars || comm)
+            st.bind(col, scalars[i]);
+        else
+            st.bind(col);  // NULL
+    }
     st.exec();
     st.reset();
-    const std::int64_t run_id = db_->getLastInsertRowid();
-
-    // One multi-row INSERT per table and run: a third of the statement executions of
-    // row-by-row inserts (the bulk of the storage cost at tens of thousands of runs/s).
-    // The parameters are the same for every run of a scenario: the caller types them once.
-    StoredParams own_params;
-    insert_params(run_id,
-                  rec.scenario_params ? *rec.scenario_params : (own_params = stored_params(s)));
-    if (rec.policy_params && !rec.policy_params->empty()) insert_params(run_id, *rec.policy_params);
-    const std::pair<const char*, double> bounds[3] = {
-        {"ideal", rec.bounds.ideal}, {"greedy", rec.bounds.greedy}, {"dqn", rec.bounds.dqn}};
-    insert_rows(*ins_bound_, run_id, bounds);
-    const std::pair<const char*, double> scalars[kFixedScalars] = {
-        {"hold_steps", r.hold_steps},
-        {"rounds", static_cast<double>(r.rounds)},
-        {"total_load", static_cast<double>(r.total_load)},
-        {"rejected_out_of_range", static_cast<double>(r.rejections[1])},
-        {"rejected_task_not_free", static_cast<double>(r.rejections[2] + r.rejections[3])},
-        {"rejected_abandons_task", static_cast<double>(r.rejections[4])},
-    };
-    insert_rows(*ins_scalar_, run_id, scalars);
-    if (s.comm.mode != comm::CommMode::ideal) {
-        const CommStats& c = r.comm;
-        const std::pair<const char*, double> comm_scalars[kCommScalars] = {
-            {"comm_rounds", double(c.rounds)},
-            {"messages_sent", double(c.messages)},
-            {"messages_delivered", double(c.messages_delivered)},
-            {"messages_lost", double(c.messages_lost)},
-            {"transmissions", double(c.transmissions)},
-            {"collisions", double(c.collisions)},
-            {"bytes", double(c.bytes)},
-            {"round_latency_mean", c.latency_mean_steps},
-            {"round_latency_p95", c.latency_p95_steps},
-            {"protocol_wait_steps", c.protocol_wait_steps},
-            {"stale_decisions", double(c.stale_decisions)},
-            {"estimated_actions", double(c.estimated_actions)},
-        };
-        if (!ins_comm_)
-            ins_comm_ = std::make_unique<SQLite::Statement>(*db_, rows_sql("scalar", kCommScalars));
-        insert_rows(*ins_comm_, run_id, comm_scalars);
-    }
-    return run_id;
+    return db_->getLastInsertRowid();
 }
 
 }  // namespace seqalloc

@@ -33,16 +33,20 @@ namespace seqalloc {
 class PolicyLibrary;
 class PolicyConfig;
 
-// Version 2: typed run_param values, every scenario and communication key of every run, the
-// files a policy read (model_sha256, ...) and run.policy_path. Version 1 files are migrated
-// when opened for writing, and read (merged, reported) as they are.
-inline constexpr int kSchemaVersion = 2;
+// Version 3: what the runs of one configuration share is stored once (a parameter set keyed by
+// the SHA-256 of its rows; a setup row with the scenario, policy and lower bounds), the scalars
+// are columns of run_data, and views named run, run_param, lower_bound and scalar give version
+// 2's rows. Version 2 had typed run_param values, every scenario and communication key of
+// every run, the files a policy read (model_sha256, ...) and run.policy_path. Versions 1 and 2
+// are migrated when opened for writing, and read (merged, reported) as they are.
+inline constexpr int kSchemaVersion = 3;
 inline constexpr int kOldestSchemaVersion = 1;
 
 // One run_param row: integer and real keys as numbers, so SQL compares them as numbers.
 struct StoredParam {
     std::string name;
     std::variant<std::int64_t, double, std::string> value;
+    bool operator==(const StoredParam&) const = default;
 };
 using StoredParams = std::vector<StoredParam>;
 
@@ -59,6 +63,22 @@ StoredParam typed_param(const std::string& name, const std::string& text);
 // Runs on a ResultStore's connection (it defines the SQL function this uses).
 std::string v1_params_copy_sql(const std::string& src, const std::string& dst,
                                const std::string& id_map);
+
+// param_set.hash of a run's run_param rows: SHA-256 of their canonical text (each row's name,
+// type and value, in name order), so the same rows give the same hash in any order.
+std::string param_set_hash(StoredParams params);
+
+// The version-2 shaped relations (tables or views) of a database, to copy runs out of.
+struct RunSource {
+    std::string run, run_param, lower_bound, scalar;  // e.g. "src.run"
+    int version = kSchemaVersion;                     // 1: text run_param values, no policy_path
+};
+// Copies the runs of `src` listed in table `pick` (old INTEGER PRIMARY KEY, new) into this
+// schema's tables of `main` as run `new`, sharing (or adding) parameter sets and setups.
+// `campaign_map` is "" (campaign ids kept) or a table (old, new). Runs on a ResultStore's
+// connection (it defines the SQL functions this uses), inside the caller's transaction.
+void copy_runs(SQLite::Database& db, const RunSource& src, const std::string& pick,
+               const std::string& campaign_map);
 
 struct CampaignInfo {
     std::string name;
@@ -100,7 +120,7 @@ public:
     private:
         std::unique_ptr<SQLite::Transaction> tx_;
     };
-    Tx begin();
+    Tx begin();  // forgets the setup remembered by add_run (a rollback may have removed it)
 
     std::int64_t add_campaign(const CampaignInfo& info);
     std::int64_t add_run(std::int64_t campaign_id, const RunRecord& rec);
@@ -109,14 +129,24 @@ public:
     const std::string& path() const noexcept { return path_; }
 
 private:
+    // What makes a run's setup row: the last one is remembered with its id.
+    struct SetupKey {
+        std::string scenario_hash, scenario, policy, policy_version, policy_sha256, policy_config,
+            policy_path;
+        std::int64_t seed = 0, robots = 0;
+        double bounds[3] = {0, 0, 0};
+        StoredParams params;
+        bool operator==(const SetupKey&) const = default;
+    };
     void open_schema();
     void prepare();
-    void insert_params(std::int64_t run_id, const StoredParams& params);
+    std::int64_t setup_id(const RunRecord& rec);
+    std::int64_t param_set_id(const StoredParams& params);
     std::string path_;
     std::unique_ptr<SQLite::Database> db_;
-    // ins_comm_ and the run_param statements (one per row count) are prepared when first needed.
-    std::unique_ptr<SQLite::Statement> ins_run_, ins_bound_, ins_scalar_, ins_comm_;
-    std::vector<std::unique_ptr<SQLite::Statement>> ins_params_;  // index: rows per statement
+    std::unique_ptr<SQLite::Statement> ins_run_, find_set_, ins_set_, find_setup_, ins_setup_;
+    SetupKey last_key_;
+    std::int64_t last_setup_ = 0;  // 0: none remembered
 };
 
 // The run_param rows naming the files a policy reads (options declared as paths, its own or

@@ -82,12 +82,12 @@ private:
 };
 
 // threads = 0: every job on the calling thread, in order.
-void run_here(Worker& w, const std::vector<Job>& jobs,
+void run_here(Worker& w, std::size_t n, const std::function<Job(std::size_t)>& job,
               const std::function<void(const JobResult&)>& sink,
               const std::function<void(std::size_t, std::size_t)>& progress) {
-    for (std::size_t i = 0; i < jobs.size(); ++i) {
-        sink(w.run(jobs[i]));
-        if (progress) progress(i + 1, jobs.size());
+    for (std::size_t i = 0; i < n; ++i) {
+        sink(w.run(job(i)));
+        if (progress) progress(i + 1, n);
     }
 }
 
@@ -102,10 +102,16 @@ BatchRunner::BatchRunner(std::vector<ScenarioDef> scenarios, std::vector<PolicyS
 void BatchRunner::run(const std::vector<Job>& jobs,
                       const std::function<void(const JobResult&)>& sink,
                       const std::function<void(std::size_t, std::size_t)>& progress) {
-    const std::size_t n = jobs.size();
+    run(
+        jobs.size(), [&](std::size_t i) { return jobs[i]; }, sink, progress);
+}
+
+void BatchRunner::run(std::size_t n, const std::function<Job(std::size_t)>& job,
+                      const std::function<void(const JobResult&)>& sink,
+                      const std::function<void(std::size_t, std::size_t)>& progress) {
     if (threads_ == 0) {
         Worker w(scenarios_, policies_);
-        run_here(w, jobs, sink, progress);
+        run_here(w, n, job, sink, progress);
         return;
     }
 
@@ -132,7 +138,7 @@ void BatchRunner::run(const std::vector<Job>& jobs,
                     if (stop || next_claim >= n) return;
                     i = next_claim++;
                 }
-                JobResult r = w.run(jobs[i]);
+                JobResult r = w.run(job(i));
                 {
                     std::lock_guard lock(mu);
                     slots[i % window] = std::move(r);

@@ -7,6 +7,7 @@
 //
 //   BatchRunner runner(scenarios, policies, threads);
 //   runner.run(jobs, [&](const JobResult& r) { store.add_run(...); });
+//   runner.run(n, [&](std::size_t i) { return Job{0, 0, first + i}; }, sink);  // streamed
 #pragma once
 #include <cstdint>
 #include <functional>
@@ -47,6 +48,12 @@ public:
     // Simulates every job; calls `sink` in job order on this thread. A policy exception
     // stops the batch and is rethrown here (after the workers have stopped).
     void run(const std::vector<Job>& jobs, const std::function<void(const JobResult&)>& sink,
+             const std::function<void(std::size_t done, std::size_t total)>& progress = {});
+    // Same for the jobs job(0) .. job(n - 1), made when a worker takes them (from any worker
+    // thread, so `job` must be safe to call concurrently): nothing is held per job but the
+    // bounded window of finished results waiting for their turn, however large n is.
+    void run(std::size_t n, const std::function<Job(std::size_t)>& job,
+             const std::function<void(const JobResult&)>& sink,
              const std::function<void(std::size_t done, std::size_t total)>& progress = {});
 
     const std::vector<ScenarioDef>& scenarios() const noexcept { return scenarios_; }
