@@ -34,7 +34,8 @@ rows() {  # rows CASE ROBOTS MODEL_CASE
       --policy-opt horizon=32 --policy-opt samples=4
 }
 if [ "$("$B" bounds --scenario scenarios/case1.ini --json >/dev/null && sqlite3 "$DB" 'SELECT count(*) FROM run' 2>/dev/null || echo 0)" -lt 960 ]; then
-  sqlite3 "$DB" "DELETE FROM scalar; DELETE FROM lower_bound; DELETE FROM run_param; DELETE FROM run; DELETE FROM campaign WHERE kind = 'run';" 2>/dev/null || true
+  # Schema 3 (docs/results.md): runs live in run_data, what they share in setup and param_set.
+  sqlite3 "$DB" "DELETE FROM scalar_extra; DELETE FROM lower_bound_extra; DELETE FROM campaign_run; DELETE FROM run_data; DELETE FROM setup; DELETE FROM param_set_row; DELETE FROM param_set; DELETE FROM campaign WHERE kind = 'run';" 2>/dev/null || true
   for c in 1 2 3 4; do rows $c 5 $c; done
   rows 1 7 1
   rows 1 9 1

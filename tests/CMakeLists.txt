@@ -92,7 +92,7 @@ if(SEQALLOC_CLANG_FORMAT)
   add_test(NAME clang_format COMMAND ${SEQALLOC_CLANG_FORMAT} --dry-run -Werror ${_formatted})
 endif()
 # The results database: typed parameters, provenance, version-1 files, plugin folders, queries.
-seqalloc_add_test(test_store SOURCES test_store.cpp LIBS SQLiteCpp SQLite::SQLite3)
+seqalloc_add_test(test_store SOURCES test_store.cpp LIBS seqalloc_results SQLiteCpp SQLite::SQLite3)
 target_compile_definitions(test_store PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_store seqalloc seqalloc_rollout seqalloc_dqn)
 # Every bad input refused (docs/bad_input.md), and the file parsers under mutation; both run

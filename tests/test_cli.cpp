@@ -46,7 +46,11 @@ Outcome cli(const std::string& args) {
 
 long count_rows(const fs::path& db, const char* table) {
     if (!fs::exists(db)) return 0;
-    if (!SQLite::Database(db.string(), SQLite::OPEN_READONLY).tableExists(table)) return 0;
+    // A table, or a view of that name (schema 3's run, run_param, lower_bound, scalar).
+    if (seqalloc::test::sql_scalar(db, std::string("SELECT count(*) FROM sqlite_master WHERE "
+                                                   "type IN ('table', 'view') AND name = '") +
+                                           table + "'") == 0)
+        return 0;
     return static_cast<long>(
         seqalloc::test::sql_scalar(db, std::string("SELECT count(*) FROM ") + table));
 }
@@ -167,7 +171,7 @@ TEST_CASE("run --json prints the summary with the three bounds and stores every 
     CHECK(count_rows(db, "lower_bound") == 60);
     CHECK(count_rows(db, "run_param") == 20 * (13 + 19));  // every scenario and comm key
     SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
-    CHECK(d.execAndGet("PRAGMA user_version").getInt() == 2);
+    CHECK(d.execAndGet("PRAGMA user_version").getInt() == 3);
     CHECK(d.execAndGet("SELECT n FROM summary").getInt() == 20);
     CHECK(d.execAndGet("SELECT mean FROM summary").getDouble() == Approx(j["mean"].get<double>()));
     CHECK(d.execAndGet("SELECT count(*) FROM run_vs_bound WHERE bound = 'ideal' AND ratio > 1")

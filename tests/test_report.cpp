@@ -13,6 +13,7 @@
 namespace fs = std::filesystem;
 using seqalloc::test::fresh_temp_dir;
 using seqalloc::test::seqalloc_exe;
+using seqalloc::test::set_run_column;
 
 namespace {
 int sh(const std::string& cmd) {
@@ -34,11 +35,8 @@ void make_db(const fs::path& db, const std::vector<std::string>& names) {
                 SEQALLOC_SOURCE_DIR, 3 * names.size(), db.string())) == 0);
     SQLite::Database d(db.string(), SQLite::OPEN_READWRITE);
     for (std::size_t i = 0; i < names.size(); ++i) {
-        SQLite::Statement u(d, "UPDATE run SET policy = ? WHERE run_number BETWEEN ? AND ?");
-        u.bind(1, names[i]);
-        u.bind(2, static_cast<int64_t>(3 * i));
-        u.bind(3, static_cast<int64_t>(3 * i + 2));
-        REQUIRE(u.exec() == 3);
+        REQUIRE(set_run_column(d, "policy", names[i],
+                               fmt::format("run_number BETWEEN {} AND {}", 3 * i, 3 * i + 2)) == 3);
     }
 }
 }  // namespace
@@ -77,7 +75,7 @@ TEST_CASE("report: two configurations of one policy are two labelled groups") {
     make_db(d / "r.db", {"greedy", "greedy"});
     {
         SQLite::Database db((d / "r.db").string(), SQLite::OPEN_READWRITE);
-        db.exec("UPDATE run SET policy_config = 'variant=b' WHERE run_number >= 3");
+        REQUIRE(set_run_column(db, "policy_config", "variant=b", "run_number >= 3") == 3);
     }
     REQUIRE(sh(fmt::format("{} report --db {} --out {}", seqalloc_exe(), (d / "r.db").string(),
                            (d / "fig").string())) == 0);

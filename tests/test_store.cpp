@@ -20,7 +20,9 @@
 #include "cli_helpers.hpp"
 #include "core/campaign/campaign.hpp"
 #include "core/config/scenario.hpp"
+#include "core/config/scenario_io.hpp"
 #include "core/config/sha256.hpp"
+#include "results/result_store.hpp"
 
 namespace fs = std::filesystem;
 using namespace seqalloc;
@@ -159,6 +161,18 @@ void make_v1_db(const fs::path& from, const fs::path& to) {
     d.exec("DETACH DATABASE n");
 }
 
+// A database as schema version 2 holds the runs of `from` (all of them, every column): built
+// from that schema's SQL, rows copied through version 3's views.
+void make_v2_db(const fs::path& from, const fs::path& to) {
+    SQLite::Database d(to.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    d.exec(slurp(source("tests/data/schema_v2.sql")));
+    d.exec("PRAGMA user_version = 2");
+    d.exec("ATTACH DATABASE '" + from.string() + "' AS n");
+    for (const char* t : {"campaign", "run", "run_param", "lower_bound", "scalar", "campaign_run"})
+        d.exec(fmt::format("INSERT INTO {0} SELECT * FROM n.{0}", t));
+    d.exec("DETACH DATABASE n");
+}
+
 std::vector<std::string> split(const std::string& text, char sep) {
     std::vector<std::string> out;
     std::size_t at = 0;
@@ -231,7 +245,7 @@ TEST_CASE("store: run_param holds every scenario and communication key, numbers 
     CHECK(test::sql_scalar(db,
                            "SELECT count(*) FROM run_param WHERE name = 'loss_rate' AND "
                            "value = 0.1") == 2);
-    CHECK(test::sql_scalar(db, "PRAGMA user_version") == 2);
+    CHECK(test::sql_scalar(db, "PRAGMA user_version") == 3);
     fs::remove_all(d);
 }
 
@@ -301,7 +315,7 @@ TEST_CASE("store: a version-1 database is read as it is, and migrated when writt
     REQUIRE(resumed.code == 0);
     CHECK(resumed.out.find("\"runs_done\":3") != std::string::npos);
     CHECK(resumed.out.find("\"runs_skipped\":3") != std::string::npos);
-    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 2);
+    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 3);
     const auto full = dump(d / "full.db"), old = dump(d / "old.db"), merged = dump(d / "merged.db");
     REQUIRE(full.size() == 6);
     REQUIRE(old.size() == 6);
@@ -324,12 +338,85 @@ TEST_CASE("store: a version-1 database is read as it is, and migrated when writt
     fs::remove_all(d);
 }
 
+TEST_CASE("store: schema 3 stores a parameter set and a setup once for all their runs") {
+    const fs::path d = test::fresh_temp_dir("store_v3");
+    const std::string run = exe() + " run -q --db t.db --policy greedy --scenario " + case1();
+    REQUIRE(sh(run + " --runs 40", d).code == 0);
+    REQUIRE(sh(run + " --runs 10 --first-run 40", d).code == 0);  // same configuration
+    REQUIRE(sh(run + " --runs 20 --comm chain --hop_delay 0.01", d).code == 0);
+    const fs::path db = d / "t.db";
+    const long long keys =
+        static_cast<long long>(scenario_table().size() + comm::comm_keys().size());
+    // Rows are stored per distinct set, not per run: 2 sets x 32 keys for 70 runs.
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM param_set") == 2);
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM param_set_row") == 2 * keys);
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM setup") == 2);
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM run_data") == 70);
+    // The views give version 2's rows: every key of every run, 3 bounds each, 6 scalars and
+    // 12 more for the chain runs.
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM run") == 70);
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM run_param") == 70 * keys);
+    CHECK(test::sql_scalar(db, "SELECT count(DISTINCT run_id) FROM run_param") == 70);
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM lower_bound") == 70 * 3);
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM scalar") == 70 * 6 + 20 * 12);
+    CHECK(sql_text(db, "SELECT group_concat(DISTINCT typeof(value)) FROM scalar") == "real");
+    CHECK(sql_text(db, "SELECT group_concat(DISTINCT typeof(value)) FROM lower_bound") == "real");
+    CHECK(test::sql_scalar(db,
+                           "SELECT count(*) FROM scalar WHERE name = 'messages_sent' AND "
+                           "value > 0") == 20);
+    // The hash is of the rows, whatever their order.
+    StoredParams rows = stored_params(ScenarioDef{});
+    StoredParams reversed(rows.rbegin(), rows.rend());
+    CHECK(param_set_hash(rows) == param_set_hash(reversed));
+    rows[0].value = std::string("other");
+    CHECK(param_set_hash(rows) != param_set_hash(reversed));
+    CHECK(sql_text(db, "SELECT hash FROM param_set WHERE param_set_id = 1") ==
+          param_set_hash(stored_params(read_scenario_file(case1()))));
+    fs::remove_all(d);
+}
+
+TEST_CASE("store: a version-2 database is read as it is, migrated when written to, merged") {
+    const fs::path d = test::fresh_temp_dir("store_v2");
+    write_campaign(d / "c.ini");
+    REQUIRE(sh(exe() + " campaign c.ini -q --db full.db", d).code == 0);
+    make_v2_db(d / "full.db", d / "old.db");
+    fs::copy_file(d / "old.db", d / "merge_in.db");
+    fs::copy_file(d / "old.db", d / "report_in.db");
+    REQUIRE(sh(exe() + " report --db report_in.db --out fig", d).code == 0);
+    CHECK(fs::exists(d / "fig" / "report.md"));
+    CHECK(test::sql_scalar(d / "report_in.db", "PRAGMA user_version") == 2);
+    // Merged with a version-3 copy of the same runs: nothing twice, not even a parameter set.
+    REQUIRE(sh(exe() + " merge merged.db merge_in.db full.db", d).code == 0);
+    CHECK(test::sql_scalar(d / "merge_in.db", "PRAGMA user_version") == 2);
+    // Written to: migrated; a finished campaign is resumed with nothing to do.
+    const Outcome resumed = sh(exe() + " campaign c.ini --json --db old.db", d);
+    REQUIRE(resumed.code == 0);
+    CHECK(resumed.out.find("\"runs_done\":0") != std::string::npos);
+    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 3);
+    const auto full = dump(d / "full.db");
+    REQUIRE(full.size() == 6);
+    CHECK(dump(d / "old.db") == full);
+    CHECK(dump(d / "merged.db") == full);
+    for (const char* db : {"old.db", "merged.db", "full.db"}) {
+        INFO(db);
+        CHECK(test::sql_scalar(d / db, "SELECT count(*) FROM param_set") == 2);  // ideal, chain
+        CHECK(test::sql_scalar(d / db, "SELECT count(*) FROM setup") == 2);
+        CHECK(test::sql_scalar(d / db, "SELECT count(*) FROM run_data") == 6);
+    }
+    // Further runs go on the migrated file's parameter sets.
+    REQUIRE(
+        sh(exe() + " run -q --db old.db --policy greedy --runs 2 --scenario " + case1(), d).code ==
+        0);
+    CHECK(test::sql_scalar(d / "old.db", "SELECT count(*) FROM param_set") == 2);
+    fs::remove_all(d);
+}
+
 TEST_CASE("store: a database of a newer schema is refused, unchanged") {
     const fs::path d = test::fresh_temp_dir("store_newer");
     {
         SQLite::Database db((d / "new.db").string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
         db.exec(slurp(source("tests/data/schema_v1.sql")));
-        db.exec("PRAGMA user_version = 3");
+        db.exec("PRAGMA user_version = 4");
     }
     for (const std::string& cmd :
          {" run --policy greedy --runs 1 --db new.db --scenario " + case1(),
@@ -337,10 +424,10 @@ TEST_CASE("store: a database of a newer schema is refused, unchanged") {
         const Outcome o = sh(exe() + cmd, d);
         INFO(cmd << "\nstderr: " << o.err);
         CHECK(o.code == 2);
-        CHECK(o.err.find("schema version 3") != std::string::npos);
+        CHECK(o.err.find("schema version 4") != std::string::npos);
         CHECK(o.err.find("newer") != std::string::npos);
     }
-    CHECK(test::sql_scalar(d / "new.db", "PRAGMA user_version") == 3);
+    CHECK(test::sql_scalar(d / "new.db", "PRAGMA user_version") == 4);
     CHECK(test::sql_scalar(d / "new.db", "SELECT count(*) FROM run") == 0);
     fs::remove_all(d);
 }
@@ -468,7 +555,8 @@ TEST_CASE("queries: every query file gives one labelled row per configuration") 
     REQUIRE(sh(run + chain + " --loss_rate 0.1 --runs 4", d).code == 0);
     REQUIRE(sh(run + chain + " --loss_rate 0.1 --runs 5", d).code == 0);
     SQLite::Database db((d / "q.db").string(), SQLite::OPEN_READWRITE);
-    db.exec("UPDATE run SET policy_config = 'variant=b' WHERE campaign_id IN (2, 4)");
+    REQUIRE(test::set_run_column(db, "policy_config", "variant=b", "campaign_id = 2") == 3);
+    REQUIRE(test::set_run_column(db, "policy_config", "variant=b", "campaign_id = 4") == 5);
     std::vector<fs::path> files;
     for (const auto& e : fs::directory_iterator(source("results/queries")))
         if (e.path().extension() == ".sql") files.push_back(e.path());

@@ -1,0 +1,50 @@
+#!/bin/bash
+# Store size and speed, side by side (README "Performance", docs/results.md "Size").
+#
+#   scripts/store_bench.sh size BEFORE AFTER [RUNS] [REPS]
+#       case 1, greedy, --threads 1, RUNS (20000) runs into a fresh file, REPS (5) times,
+#       alternating the two seqalloc binaries: median bytes a run and stored runs/s of each.
+#   scripts/store_bench.sh rss BIN RUNS [THREADS]
+#       one `seqalloc run` of RUNS greedy runs on a small scenario (20 segments, 2 robots,
+#       THREADS = 2), under nice and /usr/bin/time -v: peak RSS, file size, wall time.
+set -eu
+mode=$1
+here=$(cd "$(dirname "$0")/.." && pwd)
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+median() { sort -g | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR+1)/2] : (a[NR/2] + a[NR/2+1]) / 2}'; }
+
+if [ "$mode" = size ]; then
+  before=$2 after=$3 runs=${4:-20000} reps=${5:-5}
+  for i in $(seq "$reps"); do
+    for which in before after; do
+      bin=${!which}
+      rm -f "$tmp/r.db"*
+      rate=$(nice "$bin" run --scenario "$here/scenarios/case1.ini" --policy greedy \
+        --runs "$runs" --threads 1 --db "$tmp/r.db" --json -q |
+        sed -n 's/.*"runs_per_second":\([0-9.e+]*\).*/\1/p')
+      bytes=$(stat -c %s "$tmp/r.db")
+      echo "$which $rate $bytes" | tee -a "$tmp/samples"
+    done
+  done
+  echo "| binary | bytes a run (median) | stored runs/s (median of $reps) |"
+  echo "| --- | --- | --- |"
+  for which in before after; do
+    r=$(awk -v w=$which '$1 == w {print $2}' "$tmp/samples" | median)
+    b=$(awk -v w=$which -v n="$runs" '$1 == w {print $3 / n}' "$tmp/samples" | median)
+    printf '| %s (%s) | %.1f | %.0f |\n' "$which" "${!which}" "$b" "$r"
+  done
+elif [ "$mode" = rss ]; then
+  bin=$2 runs=$3 threads=${4:-2}
+  /usr/bin/time -v nice "$bin" run --segments 20 --robots 2 --policy greedy --runs "$runs" \
+    --threads "$threads" --db "$tmp/r.db" -q > "$tmp/out" 2> "$tmp/time"
+  rss=$(sed -n 's/.*Maximum resident set size (kbytes): //p' "$tmp/time")
+  wall=$(sed -n 's/.*Elapsed (wall clock) time (h:mm:ss or m:ss): //p' "$tmp/time")
+  size=$(stat -c %s "$tmp/r.db")
+  stored=$(sqlite3 "$tmp/r.db" "SELECT count(*) FROM run_data" 2>/dev/null ||
+           sqlite3 "$tmp/r.db" "SELECT count(*) FROM run")
+  echo "runs $runs stored $stored peak_rss_kb $rss file_bytes $size bytes_a_run $((size / runs)) wall $wall"
+else
+  echo "usage: $0 size BEFORE AFTER [RUNS] [REPS] | rss BIN RUNS [THREADS]" >&2
+  exit 2
+fi
