@@ -14,7 +14,7 @@
 namespace seqalloc::cli {
 
 Job PreparedCampaign::job_of(std::size_t run_index) const {
-    const CampaignRun& r = campaign.runs[run_index];
+    const CampaignRun r = campaign.runs.locate(run_index);
     return Job{point_scenario[r.point], point_policy[r.point], r.run_number};
 }
 
@@ -104,7 +104,7 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
         p.point_policy.push_back(pit->second);
     }
     for (std::size_t i : shard_runs(c, shard)) {
-        if (p.point_policy[c.runs[i].point] < 0)
+        if (p.point_policy[c.runs.locate(i).point] < 0)
             ++p.runs_unavailable;
         else
             p.in_scope.push_back(i);
@@ -118,9 +118,11 @@ CampaignWriter::CampaignWriter(const PreparedCampaign& prep, ResultStore& store,
       store_(store),
       links_((ensure_campaign_schema(store.db()), store.db())),
       uncaught_(std::uncaught_exceptions()) {
-    const auto done = stored_run_keys(store.db(), prep.campaign.name);
+    // Resuming: each run is looked up (its key is its identity), so nothing grows with the
+    // number of stored runs; a campaign with none stored yet computes no key.
+    const bool any_stored = stored_run_count(store.db(), prep.campaign.name) > 0;
     for (std::size_t i : prep.in_scope) {
-        if (done.count(prep.campaign.runs[i].key))
+        if (any_stored && links_.has(prep.campaign.name, prep.campaign.runs[i].key))
             ++skipped_;
         else
             todo_.push_back(i);

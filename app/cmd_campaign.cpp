@@ -29,7 +29,7 @@ namespace {
 int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard shard, bool json) {
     const Campaign& c = prep.campaign;
     std::map<std::string, std::size_t> per_exp;
-    for (std::size_t i : prep.in_scope) ++per_exp[c.points[c.runs[i].point].experiment];
+    for (std::size_t i : prep.in_scope) ++per_exp[c.points[c.runs.locate(i).point].experiment];
     std::size_t stored = 0;
     // Read only: a dry run writes nothing, not even the schema (an empty file holds no runs).
     if (std::filesystem::exists(db) && std::filesystem::file_size(db) > 0) {

@@ -21,6 +21,13 @@ std::unordered_set<std::string> stored_run_keys(SQLite::Database& db,
     return keys;
 }
 
+std::size_t stored_run_count(SQLite::Database& db, const std::string& campaign_name) {
+    SQLite::Statement q(db, "SELECT count(*) FROM campaign_run WHERE campaign_name = ?");
+    q.bind(1, campaign_name);
+    q.executeStep();
+    return static_cast<std::size_t>(q.getColumn(0).getInt64());
+}
+
 CampaignRunWriter::CampaignRunWriter(SQLite::Database& db)
     : ins_(
           std::make_unique<SQLite::Statement>(db,

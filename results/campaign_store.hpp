@@ -25,6 +25,7 @@ namespace seqalloc {
 void ensure_campaign_schema(SQLite::Database& db);
 std::unordered_set<std::string> stored_run_keys(SQLite::Database& db,
                                                 const std::string& campaign_name);
+std::size_t stored_run_count(SQLite::Database& db, const std::string& campaign_name);
 
 class CampaignRunWriter {
 public:

@@ -145,6 +145,29 @@ std::string run_identity(const CampaignPoint& p, std::uint64_t run_number) {
     return with_run(point_identity(p), run_number);
 }
 
+void CampaignRuns::add_point(std::string point_id) {
+    point_ids_.push_back(std::move(point_id));
+}
+
+void CampaignRuns::add(std::size_t point, std::uint64_t first, std::uint64_t count) {
+    if (count == 0) return;
+    segments_.push_back({size_, point, first});
+    size_ += static_cast<std::size_t>(count);
+}
+
+CampaignRun CampaignRuns::locate(std::size_t index) const {
+    const auto it = std::upper_bound(segments_.begin(), segments_.end(), index,
+                                     [](std::size_t i, const Segment& s) { return i < s.start; });
+    const Segment& s = *std::prev(it);
+    return {index, s.point, s.first + (index - s.start), {}};
+}
+
+CampaignRun CampaignRuns::operator[](std::size_t index) const {
+    CampaignRun r = locate(index);
+    r.key = sha256_hex(with_run(point_ids_[r.point], r.run_number));
+    return r;
+}
+
 Campaign load_campaign(const std::string& path) {
     const std::string text = read_input_file(path, "campaign file " + path);
     Campaign c = parse_campaign(text, fs::path(path).parent_path().string(), path);
@@ -322,10 +345,41 @@ CampaignPoint base_point(const std::string& experiment, const Plan& plan,
     return p;
 }
 
+// The run numbers [lo, hi) a point identity has had, disjoint and in order.
+using Covered = std::vector<std::pair<std::uint64_t, std::uint64_t>>;
+
+// [lo, hi) less what `covered` holds, as ordered intervals.
+Covered subtract(const Covered& covered, std::uint64_t lo, std::uint64_t hi) {
+    Covered out;
+    std::uint64_t at = lo;
+    for (const auto& [a, b] : covered) {
+        if (b <= at) continue;
+        if (a >= hi) break;
+        if (a > at) out.emplace_back(at, a);
+        at = std::max(at, b);
+        if (at >= hi) break;
+    }
+    if (at < hi) out.emplace_back(at, hi);
+    return out;
+}
+
+void cover(Covered& covered, std::uint64_t lo, std::uint64_t hi) {
+    covered.emplace_back(lo, hi);
+    std::sort(covered.begin(), covered.end());
+    Covered merged;
+    for (const auto& iv : covered) {
+        if (!merged.empty() && iv.first <= merged.back().second)
+            merged.back().second = std::max(merged.back().second, iv.second);
+        else
+            merged.push_back(iv);
+    }
+    covered = std::move(merged);
+}
+
 // The points of the policy's own options (a second product) and their runs; a run asked
 // for before (by an earlier experiment) is dropped.
 void add_points(Campaign& c, const CampaignPoint& base, const Plan& plan,
-                const std::string& base_dir, std::set<std::string>& seen_keys) {
+                const std::string& base_dir, std::map<std::string, Covered>& seen) {
     static const std::vector<Dim> kNone;
     const auto own = plan.own.find(base.policy);
     const std::vector<Dim>& pdims = own == plan.own.end() ? kNone : own->second;
@@ -343,18 +397,19 @@ void add_points(Campaign& c, const CampaignPoint& base, const Plan& plan,
         }
         p.policy_config_text = join_options(opts);
         const std::size_t point_index = c.points.size();
-        const std::string point_id = point_identity(p);
-        bool any = false;
-        for (std::uint64_t r = plan.first_run; r < plan.first_run + plan.replications; ++r) {
-            const std::string key = sha256_hex(with_run(point_id, r));
-            if (!seen_keys.insert(key).second) {
-                ++c.duplicates_dropped;
-                continue;
-            }
-            any = true;
-            c.runs.push_back({c.runs.size(), point_index, r, key});
-        }
-        if (any) c.points.push_back(std::move(p));
+        std::string point_id = point_identity(p);
+        // The run numbers of this identity no earlier point has (a run's key is its identity
+        // and run number, so these are the runs not asked for before), in order.
+        Covered& covered = seen[point_id];
+        const auto fresh = subtract(covered, plan.first_run, plan.first_run + plan.replications);
+        c.duplicates_dropped += static_cast<std::size_t>(plan.replications);
+        for (const auto& [lo, hi] : fresh)
+            c.duplicates_dropped -= static_cast<std::size_t>(hi - lo);
+        if (fresh.empty()) continue;
+        for (const auto& [lo, hi] : fresh) c.runs.add(point_index, lo, hi - lo);
+        cover(covered, plan.first_run, plan.first_run + plan.replications);
+        c.runs.add_point(std::move(point_id));
+        c.points.push_back(std::move(p));
     }
 }
 
@@ -382,7 +437,7 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir,
     // Policies named anywhere: "<policy>.KEY" of a policy another experiment uses is not an error.
     std::set<std::string> all_policies;
     for (const auto& ex : experiments) add_policies(ex.entries, all_policies);
-    std::set<std::string> seen_keys;
+    std::map<std::string, Covered> seen;  // point identity -> run numbers it has
     std::uint64_t planned = 0;
     for (const auto& ex : experiments) {
         const Plan plan = plan_experiment(ex, all_policies, sections[0].line, where);
@@ -395,8 +450,7 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir,
         // Cartesian product of the generic dimensions, first dimension outermost.
         std::vector<std::size_t> idx(plan.dims.size(), 0);
         for (bool more = true; more; more = next_combination(idx, plan.dims))
-            add_points(c, base_point(ex.name, plan, idx, base_dir, where), plan, base_dir,
-                       seen_keys);
+            add_points(c, base_point(ex.name, plan, idx, base_dir, where), plan, base_dir, seen);
     }
     return c;
 }
@@ -422,8 +476,8 @@ bool in_shard(std::size_t run_index, Shard s) noexcept {
 
 std::vector<std::size_t> shard_runs(const Campaign& c, Shard s) {
     std::vector<std::size_t> out;
-    for (const auto& r : c.runs)
-        if (in_shard(r.index, s)) out.push_back(r.index);
+    for (std::size_t i = 0; i < c.runs.size(); ++i)
+        if (in_shard(i, s)) out.push_back(i);
     return out;
 }
 

@@ -26,6 +26,7 @@
 //   Campaign c = load_campaign("scenarios/paper.ini");
 //   for (std::size_t i : shard_runs(c, parse_shard("0/4"))) { const CampaignRun& r = c.runs[i]; }
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -60,12 +61,67 @@ struct CampaignRun {
     std::string key;               // SHA-256 (hex) of the run identity; unique within a campaign
 };
 
+// The runs of a campaign in expansion order, made when asked for: what is stored is one
+// segment per point (its run numbers, less those an earlier point with the same identity has),
+// so a campaign of ten million replications holds a few bytes, and a run's key (one SHA-256)
+// is computed when the run is read. Indexing is O(log points).
+class CampaignRuns {
+public:
+    class const_iterator {
+    public:
+        using value_type = CampaignRun;
+        using difference_type = std::ptrdiff_t;
+        const_iterator() = default;
+        const_iterator(const CampaignRuns* runs, std::size_t i) : runs_(runs), i_(i) {}
+        CampaignRun operator*() const { return (*runs_)[i_]; }
+        const_iterator& operator++() {
+            ++i_;
+            return *this;
+        }
+        const_iterator operator++(int) {
+            const_iterator old = *this;
+            ++i_;
+            return old;
+        }
+        bool operator==(const const_iterator& o) const { return i_ == o.i_; }
+
+    private:
+        const CampaignRuns* runs_ = nullptr;
+        std::size_t i_ = 0;
+    };
+
+    std::size_t size() const noexcept { return size_; }
+    bool empty() const noexcept { return size_ == 0; }
+    CampaignRun operator[](std::size_t index) const;
+    // The run without its key (no SHA-256): index, point and run number.
+    CampaignRun locate(std::size_t index) const;
+    CampaignRun front() const { return (*this)[0]; }
+    CampaignRun back() const { return (*this)[size_ - 1]; }
+    const_iterator begin() const { return {this, 0}; }
+    const_iterator end() const { return {this, size_}; }
+
+    // Point `point` (identity text `point_id`, see run_identity) runs run numbers first ..
+    // first + count - 1 next. Points are added in order, each once.
+    void add_point(std::string point_id);
+    void add(std::size_t point, std::uint64_t first, std::uint64_t count);
+
+private:
+    struct Segment {
+        std::size_t start = 0;  // the index of its first run
+        std::size_t point = 0;
+        std::uint64_t first = 0;
+    };
+    std::vector<Segment> segments_;
+    std::vector<std::string> point_ids_;
+    std::size_t size_ = 0;
+};
+
 struct Campaign {
     std::string name;
     std::string path;  // the campaign file ("" when parsed from text)
     std::string text;  // the file verbatim
     std::vector<CampaignPoint> points;
-    std::vector<CampaignRun> runs;
+    CampaignRuns runs;
     std::size_t duplicates_dropped = 0;  // runs asked for twice (by two experiments)
 };
 
