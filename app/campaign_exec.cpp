@@ -103,11 +103,13 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
             pit = spec_index.emplace(skey, add_spec(p, pt, lit->second, file)).first;
         p.point_policy.push_back(pit->second);
     }
-    for (std::size_t i : shard_runs(c, shard)) {
+    p.in_scope = RunIndexSet(c.runs.size());
+    for (std::size_t i = 0; i < c.runs.size(); ++i) {
+        if (!in_shard(i, shard)) continue;
         if (p.point_policy[c.runs.locate(i).point] < 0)
             ++p.runs_unavailable;
         else
-            p.in_scope.push_back(i);
+            p.in_scope.insert(i);
     }
     return p;
 }
@@ -121,11 +123,12 @@ CampaignWriter::CampaignWriter(const PreparedCampaign& prep, ResultStore& store,
     // Resuming: each run is looked up (its key is its identity), so nothing grows with the
     // number of stored runs; a campaign with none stored yet computes no key.
     const bool any_stored = stored_run_count(store.db(), prep.campaign.name) > 0;
+    todo_ = RunIndexSet(prep.campaign.runs.size());
     for (std::size_t i : prep.in_scope) {
         if (any_stored && links_.has(prep.campaign.name, prep.campaign.runs[i].key))
             ++skipped_;
         else
-            todo_.push_back(i);
+            todo_.insert(i);
     }
     info_.name = prep.campaign.name;
     info_.kind = "campaign";
@@ -235,10 +238,11 @@ void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads
     const auto& todo = writer.todo();
     if (todo.empty()) return;
     BatchRunner runner(prep.scenarios, prep.policies, threads);
-    std::size_t k = 0;
+    // Jobs are made in order as workers take them, results come back in that order.
+    auto next = todo.begin(), stored = todo.begin();
     runner.run(
-        todo.size(), [&](std::size_t i) { return prep.job_of(todo[i]); },
-        [&](const JobResult& r) { writer.add(todo[k++], r.result, r.wall_time_s); },
+        todo.size(), [&](std::size_t) { return prep.job_of(*next++); },
+        [&](const JobResult& r) { writer.add(*stored++, r.result, r.wall_time_s); },
         [&](std::size_t done, std::size_t) { progress.update(done); });
 }
 

@@ -4,7 +4,9 @@
 //
 // Shared by the threaded runner (cmd_campaign.cpp) and the MPI launcher (campaign_mpi.cpp).
 #pragma once
+#include <cstddef>
 #include <cstdint>
+#include <iterator>
 #include <map>
 #include <memory>
 #include <optional>
@@ -21,6 +23,58 @@
 
 namespace seqalloc::cli {
 
+// A set of a campaign's run indices, one bit each (10^7 runs: 1.25 MB), read in order.
+class RunIndexSet {
+public:
+    class const_iterator {
+    public:
+        using iterator_category = std::forward_iterator_tag;
+        using value_type = std::size_t;
+        using difference_type = std::ptrdiff_t;
+        using pointer = const std::size_t*;
+        using reference = std::size_t;
+        const_iterator() = default;
+        const_iterator(const std::vector<bool>* bits, std::size_t i) : bits_(bits), i_(i) {
+            skip();
+        }
+        std::size_t operator*() const { return i_; }
+        const_iterator& operator++() {
+            ++i_;
+            skip();
+            return *this;
+        }
+        const_iterator operator++(int) {
+            const_iterator old = *this;
+            ++*this;
+            return old;
+        }
+        bool operator==(const const_iterator& o) const { return i_ == o.i_; }
+
+    private:
+        void skip() {
+            while (bits_ && i_ < bits_->size() && !(*bits_)[i_]) ++i_;
+        }
+        const std::vector<bool>* bits_ = nullptr;
+        std::size_t i_ = 0;
+    };
+
+    RunIndexSet() = default;
+    explicit RunIndexSet(std::size_t runs) : bits_(runs) {}
+    void insert(std::size_t i) {
+        if (!bits_[i]) ++count_;
+        bits_[i] = true;
+    }
+    bool contains(std::size_t i) const { return i < bits_.size() && bits_[i]; }
+    std::size_t size() const noexcept { return count_; }
+    bool empty() const noexcept { return count_ == 0; }
+    const_iterator begin() const { return {&bits_, 0}; }
+    const_iterator end() const { return {&bits_, bits_.size()}; }
+
+private:
+    std::vector<bool> bits_;
+    std::size_t count_ = 0;
+};
+
 struct PreparedCampaign {
     Campaign campaign;
     Shard shard;
@@ -33,8 +87,8 @@ struct PreparedCampaign {
     std::vector<StoredParams> policy_params;  // policy_file_params() of each (model_sha256)
     std::vector<int> point_scenario, point_policy;  // per point; point_policy = -1 when unavailable
     std::vector<std::string> missing_policies;      // optional policies whose plugin was not found
-    std::vector<std::size_t> in_scope;  // run indices of this shard with an available policy
-    std::size_t runs_unavailable = 0;   // runs of this shard skipped for a missing optional plugin
+    RunIndexSet in_scope;              // run indices of this shard with an available policy
+    std::size_t runs_unavailable = 0;  // runs of this shard skipped for a missing optional plugin
 
     Job job_of(std::size_t run_index) const;
 };
@@ -54,7 +108,7 @@ public:
                    const std::string& command_line);
     ~CampaignWriter();
     // The runs of `prep.in_scope` that are not stored yet, in campaign order.
-    const std::vector<std::size_t>& todo() const noexcept { return todo_; }
+    const RunIndexSet& todo() const noexcept { return todo_; }
     std::size_t skipped() const noexcept { return skipped_; }
     // Runs of todo() that another process stored while this one ran (not stored again).
     std::size_t taken_by_others() const noexcept { return taken_; }
@@ -71,7 +125,7 @@ private:
     ResultStore& store_;
     CampaignRunWriter links_;
     std::optional<ResultStore::Tx> tx_;
-    std::vector<std::size_t> todo_;
+    RunIndexSet todo_;
     std::size_t skipped_ = 0, written_ = 0, pending_ = 0, taken_ = 0;
     CampaignInfo info_;  // the campaign row, inserted with the first run written
     int uncaught_ = 0;   // std::uncaught_exceptions() at construction

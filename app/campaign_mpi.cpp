@@ -72,6 +72,7 @@ void worker(const PreparedCampaign& prep, int threads) {
 // Rank 0 with workers: hands out chunks of writer.todo() on demand and writes what comes back.
 void serve_workers(CampaignWriter& writer, int workers, int threads, Progress& progress) {
     const auto& todo = writer.todo();
+    auto cursor = todo.begin();  // the next run to hand out
     std::size_t next = 0, done = 0;
     int stopped = 0;
     std::vector<Packed> in;
@@ -88,8 +89,8 @@ void serve_workers(CampaignWriter& writer, int workers, int threads, Progress& p
         const std::size_t n = std::min<std::size_t>(
             left, std::clamp<std::size_t>(left / (4 * static_cast<std::size_t>(workers)), 1,
                                           64 * static_cast<std::size_t>(threads)));
-        std::vector<std::uint64_t> chunk(todo.begin() + static_cast<std::ptrdiff_t>(next),
-                                         todo.begin() + static_cast<std::ptrdiff_t>(next + n));
+        std::vector<std::uint64_t> chunk(n);
+        for (auto& run : chunk) run = *cursor++;
         next += n;
         MPI_Send(chunk.data(), static_cast<int>(chunk.size()), MPI_UINT64_T, st.MPI_SOURCE,
                  kTagChunk, MPI_COMM_WORLD);

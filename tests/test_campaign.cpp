@@ -91,6 +91,39 @@ TEST_CASE("campaign: lists and ranges expand in file order, replications innermo
 }
 
 TEST_CASE(
+    "campaign: runs are made when read; an overlap of run numbers is dropped, the rest kept") {
+    // [b] asks for runs 3..7 of [a]'s point (runs 0..4): 3 and 4 are dropped, 5..7 kept.
+    const Campaign c = parse_campaign(
+        "[campaign]\nname = o\npolicy = greedy\n[a]\nreplications = 5\n[b]\nfirst_run = 3\n"
+        "replications = 5\n[c]\nrobots = 7\nreplications = 2\n",
+        "", "o.ini");
+    REQUIRE(c.runs.size() == 10);
+    CHECK(c.duplicates_dropped == 2);
+    REQUIRE(c.points.size() == 3);  // [b]'s point has runs of its own
+    CHECK(c.points[1].experiment == "b");
+    std::vector<std::uint64_t> numbers;
+    std::set<std::string> keys;
+    for (const CampaignRun r : c.runs) {
+        CHECK(r.index == numbers.size());
+        CHECK(r.key == sha256_hex(run_identity(c.points[r.point], r.run_number)));
+        CHECK(c.runs.locate(r.index).run_number == r.run_number);
+        numbers.push_back(r.run_number);
+        keys.insert(r.key);
+    }
+    CHECK(numbers == std::vector<std::uint64_t>{0, 1, 2, 3, 4, 5, 6, 7, 0, 1});
+    CHECK(keys.size() == 10);
+    CHECK(c.runs[4].point == 0);
+    CHECK(c.runs[5].point == 1);
+    CHECK(c.runs[9].point == 2);
+    // Ten million replications: one segment, nothing per run.
+    const Campaign big = parse_campaign(
+        "[campaign]\nname = big\npolicy = greedy\nreplications = 10000000\n", "", "big.ini");
+    REQUIRE(big.runs.size() == 10'000'000);
+    CHECK(big.runs.back().run_number == 9'999'999);
+    CHECK(big.runs[1234567].key == sha256_hex(run_identity(big.points[0], 1234567)));
+}
+
+TEST_CASE(
     "campaign: experiments inherit [campaign], shared runs are stored once, errors name the line") {
     const Campaign c = parse_campaign(
         "[campaign]\nname = e\npolicy = greedy, dqn?\ndqn.model = m.bin\nreplications = 3\n"

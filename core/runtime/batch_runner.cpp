@@ -130,6 +130,7 @@ void BatchRunner::run(std::size_t n, const std::function<Job(std::size_t)>& job,
             Worker w(scenarios_, policies_);
             for (;;) {
                 std::size_t i;
+                Job next;
                 {
                     std::unique_lock lock(mu);
                     slot_free.wait(lock, [&] {
@@ -137,8 +138,9 @@ void BatchRunner::run(std::size_t n, const std::function<Job(std::size_t)>& job,
                     });
                     if (stop || next_claim >= n) return;
                     i = next_claim++;
+                    next = job(i);
                 }
-                JobResult r = w.run(job(i));
+                JobResult r = w.run(next);
                 {
                     std::lock_guard lock(mu);
                     slots[i % window] = std::move(r);

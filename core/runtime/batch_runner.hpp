@@ -49,9 +49,9 @@ public:
     // stops the batch and is rethrown here (after the workers have stopped).
     void run(const std::vector<Job>& jobs, const std::function<void(const JobResult&)>& sink,
              const std::function<void(std::size_t done, std::size_t total)>& progress = {});
-    // Same for the jobs job(0) .. job(n - 1), made when a worker takes them (from any worker
-    // thread, so `job` must be safe to call concurrently): nothing is held per job but the
-    // bounded window of finished results waiting for their turn, however large n is.
+    // Same for the jobs job(0) .. job(n - 1), made when a worker takes them: called in order,
+    // one call at a time (under the runner's lock, so it may keep a cursor). Nothing is held
+    // per job but the bounded window of finished results waiting their turn, however large n is.
     void run(std::size_t n, const std::function<Job(std::size_t)>& job,
              const std::function<void(const JobResult&)>& sink,
              const std::function<void(std::size_t done, std::size_t total)>& progress = {});
