@@ -4,9 +4,10 @@
 #   scripts/store_bench.sh size BEFORE AFTER [RUNS] [REPS]
 #       case 1, greedy, --threads 1, RUNS (20000) runs into a fresh file, REPS (5) times,
 #       alternating the two seqalloc binaries: median bytes a run and stored runs/s of each.
-#   scripts/store_bench.sh rss BIN RUNS [THREADS]
-#       one `seqalloc run` of RUNS greedy runs on a small scenario (20 segments, 2 robots,
-#       THREADS = 2), under nice and /usr/bin/time -v: peak RSS, file size, wall time.
+#   scripts/store_bench.sh rss BIN RUNS [THREADS] [run|campaign]
+#       RUNS greedy runs on a small scenario (case 1 with 20 segments, 2 robots; THREADS = 2)
+#       by one `seqalloc run` or one `seqalloc campaign` (replications = RUNS), under nice and
+#       /usr/bin/time -v: peak RSS, file size, wall time.
 set -eu
 mode=$1
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -35,16 +36,23 @@ if [ "$mode" = size ]; then
     printf '| %s (%s) | %.1f | %.0f |\n' "$which" "${!which}" "$b" "$r"
   done
 elif [ "$mode" = rss ]; then
-  bin=$2 runs=$3 threads=${4:-2}
-  /usr/bin/time -v nice "$bin" run --segments 20 --robots 2 --policy greedy --runs "$runs" \
-    --threads "$threads" --db "$tmp/r.db" -q > "$tmp/out" 2> "$tmp/time"
+  bin=$2 runs=$3 threads=${4:-2} how=${5:-run}
+  if [ "$how" = campaign ]; then
+    printf '[campaign]\nname = big\nscenario = %s\nsegments = 20\nrobots = 2\npolicy = greedy\nreplications = %s\n' \
+      "$here/scenarios/case1.ini" "$runs" > "$tmp/c.ini"
+    set -- campaign "$tmp/c.ini"
+  else
+    set -- run --scenario "$here/scenarios/case1.ini" --segments 20 --robots 2 --policy greedy \
+      --runs "$runs"
+  fi
+  /usr/bin/time -v nice "$bin" "$@" --threads "$threads" --db "$tmp/r.db" -q > "$tmp/out" 2> "$tmp/time"
   rss=$(sed -n 's/.*Maximum resident set size (kbytes): //p' "$tmp/time")
   wall=$(sed -n 's/.*Elapsed (wall clock) time (h:mm:ss or m:ss): //p' "$tmp/time")
   size=$(stat -c %s "$tmp/r.db")
   stored=$(sqlite3 "$tmp/r.db" "SELECT count(*) FROM run_data" 2>/dev/null ||
            sqlite3 "$tmp/r.db" "SELECT count(*) FROM run")
-  echo "runs $runs stored $stored peak_rss_kb $rss file_bytes $size bytes_a_run $((size / runs)) wall $wall"
+  echo "$how runs $runs stored $stored peak_rss_kb $rss file_bytes $size bytes_a_run $((size / runs)) wall $wall"
 else
-  echo "usage: $0 size BEFORE AFTER [RUNS] [REPS] | rss BIN RUNS [THREADS]" >&2
+  echo "usage: $0 size BEFORE AFTER [RUNS] [REPS] | rss BIN RUNS [THREADS] [run|campaign]" >&2
   exit 2
 fi
