@@ -2,8 +2,10 @@
 //
 // The schema follows OMNeT++'s SQLite result files: a campaign row per invocation,
 // a run row per Monte Carlo run, and name/value tables for parameters, bounds and
-// further scalars. Writes happen inside a transaction the caller opens and commits,
-// so an interrupted invocation leaves no half-written run.
+// further scalars (in version 3 views over what is stored once per configuration: a
+// parameter set and a setup row, and one run_data row per run). Writes happen inside a
+// transaction the caller opens and commits, so an interrupted invocation leaves no
+// half-written run.
 //
 //   ResultStore db("results/seqalloc.db");
 //   auto tx = db.begin();
@@ -135,8 +137,7 @@ private:
             policy_path;
         std::int64_t seed = 0, robots = 0;
         double bounds[3] = {0, 0, 0};
-        StoredParams params;
-        bool operator==(const SetupKey&) const = default;
+        StoredParams params;  // the scenario's rows, then the policy's
     };
     void open_schema();
     void prepare();
