@@ -114,7 +114,6 @@ void BatchRunner::run(std::size_t n, const std::function<Job(std::size_t)>& job,
         run_here(w, n, job, sink, progress);
         return;
     }
-
     // A window of slots: worker may claim job i only while i < delivered + window, so
     // memory stays bounded however many jobs there are.
     const std::size_t window = 4096;
