@@ -14,7 +14,7 @@
 namespace seqalloc::cli {
 
 Job PreparedCampaign::job_of(std::size_t run_index) const {
-    const CampaignRun& r = campaign.runs[run_index];
+    const CampaignRun r = campaign.runs.locate(run_index);
     return Job{point_scenario[r.point], point_policy[r.point], r.run_number};
 }
 
@@ -103,11 +103,13 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
             pit = spec_index.emplace(skey, add_spec(p, pt, lit->second, file)).first;
         p.point_policy.push_back(pit->second);
     }
-    for (std::size_t i : shard_runs(c, shard)) {
-        if (p.point_policy[c.runs[i].point] < 0)
+    p.in_scope = RunIndexSet(c.runs.size());
+    for (std::size_t i = 0; i < c.runs.size(); ++i) {
+        if (!in_shard(i, shard)) continue;
+        if (p.point_policy[c.runs.locate(i).point] < 0)
             ++p.runs_unavailable;
         else
-            p.in_scope.push_back(i);
+            p.in_scope.insert(i);
     }
     return p;
 }
@@ -118,12 +120,15 @@ CampaignWriter::CampaignWriter(const PreparedCampaign& prep, ResultStore& store,
       store_(store),
       links_((ensure_campaign_schema(store.db()), store.db())),
       uncaught_(std::uncaught_exceptions()) {
-    const auto done = stored_run_keys(store.db(), prep.campaign.name);
+    // Resuming: each run is looked up (its key is its identity), so nothing grows with the
+    // number of stored runs; a campaign with none stored yet computes no key.
+    const bool any_stored = stored_run_count(store.db(), prep.campaign.name) > 0;
+    todo_ = RunIndexSet(prep.campaign.runs.size());
     for (std::size_t i : prep.in_scope) {
-        if (done.count(prep.campaign.runs[i].key))
+        if (any_stored && links_.has(prep.campaign.name, prep.campaign.runs[i].key))
             ++skipped_;
         else
-            todo_.push_back(i);
+            todo_.insert(i);
     }
     info_.name = prep.campaign.name;
     info_.kind = "campaign";
@@ -232,13 +237,12 @@ void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads
                Progress& progress) {
     const auto& todo = writer.todo();
     if (todo.empty()) return;
-    std::vector<Job> jobs;
-    jobs.reserve(todo.size());
-    for (std::size_t i : todo) jobs.push_back(prep.job_of(i));
     BatchRunner runner(prep.scenarios, prep.policies, threads);
-    std::size_t k = 0;
+    // Jobs are made in order as workers take them, results come back in that order.
+    auto next = todo.begin(), stored = todo.begin();
     runner.run(
-        jobs, [&](const JobResult& r) { writer.add(todo[k++], r.result, r.wall_time_s); },
+        todo.size(), [&](std::size_t) { return prep.job_of(*next++); },
+        [&](const JobResult& r) { writer.add(*stored++, r.result, r.wall_time_s); },
         [&](std::size_t done, std::size_t) { progress.update(done); });
 }
 
