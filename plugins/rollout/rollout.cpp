@@ -15,6 +15,8 @@
 // (common random numbers). The sandbox is built from the Observation only: unknown loads
 // come from the priors, drawn from this run's sampling stream (RunContext::sampling_rng).
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <exception>
@@ -34,6 +36,10 @@ namespace seqalloc::rollout {
 namespace {
 
 // n - 1 helper threads that, with the caller, run job(0..n-1) of one decision and wait.
+// A decision's work is ~0.1 ms and the kernel's work between two decisions a few µs, while
+// waking a thread blocked on a condition variable costs tens of µs on a virtual machine: so
+// both sides spin for up to kSpin before they block (a helper that found no work for that long
+// sleeps until the next decision).
 class Helpers {
 public:
     explicit Helpers(int n) : errors_(static_cast<std::size_t>(n)) {
@@ -44,7 +50,7 @@ public:
     ~Helpers() {
         {
             std::lock_guard lock(mu_);
-            stop_ = true;
+            stop_.store(true, std::memory_order_release);
         }
         wake_.notify_all();
         for (auto& th : threads_) th.join();
@@ -53,21 +59,34 @@ public:
 
     // job(t) for every t, t = 0 on this thread; rethrows the first failure (by t).
     void run(const std::function<void(int)>& job) {
+        job_ = &job;
+        pending_.store(static_cast<int>(threads_.size()), std::memory_order_relaxed);
         {
             std::lock_guard lock(mu_);
-            job_ = &job;
-            pending_ = static_cast<int>(threads_.size());
-            ++generation_;
+            generation_.fetch_add(1, std::memory_order_release);
         }
         wake_.notify_all();
         attempt(job, 0);
-        std::unique_lock lock(mu_);
-        done_.wait(lock, [this] { return pending_ == 0; });
+        spin_until([this] { return pending_.load(std::memory_order_acquire) == 0; }, done_);
         for (auto& e : errors_)
             if (e) std::rethrow_exception(std::exchange(e, nullptr));
     }
 
 private:
+    static constexpr std::chrono::microseconds kSpin{200};
+
+    // Spins until ready(), for at most kSpin, then waits on `cv` (notified under mu_).
+    template <class Ready>
+    void spin_until(const Ready& ready, std::condition_variable& cv) {
+        const auto until = std::chrono::steady_clock::now() + kSpin;
+        for (unsigned i = 1; !ready(); ++i) {
+            if (i % 64 == 0 && std::chrono::steady_clock::now() > until) {
+                std::unique_lock lock(mu_);
+                cv.wait(lock, ready);
+                return;
+            }
+        }
+    }
     void attempt(const std::function<void(int)>& job, int t) {
         try {
             job(t);
@@ -78,20 +97,19 @@ private:
     void serve(int t) {
         std::uint64_t seen = 0;
         for (;;) {
-            const std::function<void(int)>* job = nullptr;
-            {
-                std::unique_lock lock(mu_);
-                wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
-                if (stop_) return;
-                seen = generation_;
-                job = job_;
+            spin_until(
+                [&] {
+                    return stop_.load(std::memory_order_acquire) ||
+                           generation_.load(std::memory_order_acquire) != seen;
+                },
+                wake_);
+            if (stop_.load(std::memory_order_acquire)) return;
+            seen = generation_.load(std::memory_order_acquire);
+            attempt(*job_, t);
+            if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+                std::lock_guard lock(mu_);  // a caller between its check and its wait sees it
+                done_.notify_all();
             }
-            attempt(*job, t);
-            {
-                std::lock_guard lock(mu_);
-                --pending_;
-            }
-            done_.notify_all();
         }
     }
 
@@ -99,10 +117,10 @@ private:
     std::vector<std::exception_ptr> errors_;
     std::mutex mu_;
     std::condition_variable wake_, done_;
-    const std::function<void(int)>* job_ = nullptr;
-    std::uint64_t generation_ = 0;
-    int pending_ = 0;
-    bool stop_ = false;
+    const std::function<void(int)>* job_ = nullptr;  // published by generation_'s release
+    std::atomic<std::uint64_t> generation_{0};
+    std::atomic<int> pending_{0};
+    std::atomic<bool> stop_{false};
 };
 
 enum class Score { reward, completion };
