@@ -95,8 +95,10 @@ def main():
     rows = [
         ("rollout_dqn_h32", "rollout, DQN base, horizon=32 samples=4, ms a run (1 thread)",
          ms_per_run(4, dqn + h32 + ["--threads", "1"])),
-        ("rollout_dqn_h32_t2", "the same, one run at a time with --threads 2, ms a run",
-         ms_per_run(4, dqn + h32 + ["--threads", "2"])),
+        ("rollout_dqn_h32_1run", "the same, run 0 alone, 1 thread, ms",
+         ms_per_run(1, dqn + h32 + ["--threads", "1"])),
+        ("rollout_dqn_h32_t2", "the same, run 0 alone with --threads 2 (one run: its decisions "
+         "get both), ms", ms_per_run(1, dqn + h32 + ["--threads", "2"])),
         ("rollout_greedy_h32", "rollout, greedy base, horizon=32 samples=4, ms a run",
          ms_per_run(4, ["--policy", "rollout", "--base", "greedy", "--threads", "1"] + h32)),
         ("rollout_dqn_paper", "rollout, DQN base, paper defaults, ms a run",
