@@ -11,6 +11,7 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <utility>
 
 #include "core/runtime/host_impl.hpp"
 
@@ -109,6 +110,16 @@ void BatchRunner::run(const std::vector<Job>& jobs,
         jobs.size(), [&](std::size_t i) { return jobs[i]; }, sink, progress);
 }
 
+namespace {
+// Worker threads for n jobs, and the threads each run's decisions get: those no worker can
+// use (fewer jobs than threads) go to the decisions of each run (Host::threads: the rollout
+// spreads a decision's sandboxes over them).
+std::pair<std::size_t, int> split_threads(int threads, std::size_t n) {
+    const std::size_t workers = std::max<std::size_t>(1, std::min<std::size_t>(threads, n));
+    return {workers, static_cast<int>(static_cast<std::size_t>(threads) / workers)};
+}
+}  // namespace
+
 void BatchRunner::run(std::size_t n, const std::function<Job(std::size_t)>& job,
                       const std::function<void(const JobResult&)>& sink,
                       const std::function<void(std::size_t, std::size_t)>& progress) {
@@ -127,10 +138,7 @@ void BatchRunner::run(std::size_t n, const std::function<Job(std::size_t)>& job,
     bool stop = false;
     std::exception_ptr failure;
 
-    // Threads no worker can use (fewer jobs than threads) go to the decisions of each run
-    // (Host::threads: the rollout spreads a decision's sandboxes over them).
-    const std::size_t workers = std::max<std::size_t>(1, std::min<std::size_t>(threads_, n));
-    const int decision_threads = static_cast<int>(static_cast<std::size_t>(threads_) / workers);
+    const auto [workers, decision_threads] = split_threads(threads_, n);
     auto work = [&] {
         try {
             Worker w(scenarios_, policies_, decision_threads);
