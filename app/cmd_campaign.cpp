@@ -39,7 +39,7 @@ int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard sha
             throw InputError(fmt::format("--db {}", e.what()));
         }
         SQLite::Database ro(db, SQLite::OPEN_READONLY);
-        if (ro.tableExists("campaign_run")) {
+        if (has_campaign_links(ro)) {
             const auto keys = stored_run_keys(ro, c.name);
             for (std::size_t i : prep.in_scope) stored += keys.count(c.runs[i].key);
         }

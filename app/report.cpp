@@ -112,8 +112,8 @@ void copy_scope(SQLite::Database& mem, const std::string& db_path, const std::st
     att.exec();
     if (!campaign.empty()) {
         const bool links = mem.execAndGet(
-                                  "SELECT count(*) FROM src.sqlite_master WHERE type = 'table' AND "
-                                  "name = 'campaign_run'")
+                                  "SELECT count(*) FROM src.sqlite_master WHERE type IN ('table', "
+                                  "'view') AND name = 'campaign_run'")
                                .getInt() > 0;
         if (links) {
             SQLite::Statement ins(

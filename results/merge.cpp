@@ -88,8 +88,9 @@ void pick_runs(SQLite::Database& db, bool src_has_links) {
     const std::string off = std::to_string(offset);
     if (src_has_links) {
         db.exec("INSERT INTO temp.merge_pick (old, new) SELECT l.run_id, l.run_id + " + off +
-                " FROM src.campaign_run l WHERE NOT EXISTS (SELECT 1 FROM main.campaign_run m "
-                "WHERE m.campaign_name = l.campaign_name AND m.run_key = l.run_key)");
+                " FROM src.campaign_run l WHERE NOT EXISTS (SELECT 1 FROM main.campaign_run_data m "
+                "JOIN main.campaign_run_name n ON n.name_id = m.name_id WHERE n.name = "
+                "l.campaign_name AND m.run_key = seqalloc_run_key(l.run_key))");
     }
     db.exec("INSERT INTO temp.merge_pick (old, new) SELECT r.run_id, r.run_id + " + off +
             " FROM src.run r WHERE " +
@@ -114,11 +115,10 @@ void copy_picked(SQLite::Database& db, bool src_has_links, int src_version) {
               RunSource{"src.run", "src.run_param", "src.lower_bound", "src.scalar", src_version},
               "temp.merge_pick", "temp.merge_cmap");
     if (src_has_links)
-        db.exec(
-            "INSERT INTO main.campaign_run (campaign_name, run_key, run_id, run_index, experiment) "
-            "SELECT l.campaign_name, l.run_key, p.new, l.run_index, l.experiment FROM "
-            "src.campaign_run l "
-            "JOIN temp.merge_pick p ON p.old = l.run_id");
+        insert_campaign_links(
+            db,
+            "SELECT l.campaign_name, l.run_key, p.new AS run_id, l.run_index, l.experiment FROM "
+            "src.campaign_run l JOIN temp.merge_pick p ON p.old = l.run_id");
 }
 }  // namespace
 
@@ -141,10 +141,7 @@ MergeStats merge_into(ResultStore& out, const std::string& in_path) {
         }
     } detach{db};
     const int src_version = db.execAndGet("PRAGMA src.user_version").getInt();
-    const bool src_has_links = db.execAndGet(
-                                     "SELECT count(*) FROM src.sqlite_master WHERE type = 'table' "
-                                     "AND name = 'campaign_run'")
-                                   .getInt() > 0;
+    const bool src_has_links = has_campaign_links(db, "src");
     SQLite::Transaction tx(db);
     db.exec(
         "DROP TABLE IF EXISTS temp.merge_cmap; DROP TABLE IF EXISTS temp.merge_pick;"

@@ -16,6 +16,7 @@
 #include "core/config/sha256.hpp"
 #include "core/runtime/plugin_loader.hpp"
 #include "results/build_info.hpp"
+#include "results/campaign_store.hpp"
 #include "results/schema_sql.hpp"
 
 namespace seqalloc {
@@ -374,14 +375,27 @@ void migrate(SQLite::Database& db, int version) {
               RunSource{"main.old_run", "main.old_run_param", "main.old_lower_bound",
                         "main.old_scalar", version},
               "temp.mig_pick", "");
-    if (links)
-        db.exec(
-            "INSERT INTO campaign_run (campaign_name, run_key, run_id, run_index, experiment) "
-            "SELECT campaign_name, run_key, run_id, run_index, experiment FROM old_campaign_run;"
-            "DROP TABLE old_campaign_run;");
+    if (links) {
+        insert_campaign_links(db,
+                              "SELECT campaign_name, run_key, run_id, run_index, experiment "
+                              "FROM main.old_campaign_run");
+        db.exec("DROP TABLE old_campaign_run");
+    }
     db.exec(
         "DROP TABLE old_scalar; DROP TABLE old_lower_bound; DROP TABLE old_run_param; "
         "DROP TABLE old_run; DROP TABLE temp.mig_pick;");
+}
+// Version 3 -> 4 inside the caller's write transaction: campaign_run becomes the view of
+// campaign_run_data (names as ids, the key as its 32 bytes) with the same rows.
+void migrate_links(SQLite::Database& db) {
+    db.exec(
+        "DROP INDEX IF EXISTS campaign_run_by_index;"
+        "ALTER TABLE campaign_run RENAME TO old_campaign_run;");
+    db.exec(kSchemaSql);
+    insert_campaign_links(db,
+                          "SELECT campaign_name, run_key, run_id, run_index, experiment "
+                          "FROM main.old_campaign_run");
+    db.exec("DROP TABLE old_campaign_run");
 }
 }  // namespace
 
@@ -393,6 +407,7 @@ ResultStore::ResultStore(const std::string& path) : path_(path) {
         db_->createFunction("seqalloc_typed_param", 2, true, nullptr, &typed_param_sql);
         db_->createFunction("seqalloc_param_hash", 2, true, nullptr, nullptr, &param_hash_step,
                             &param_hash_final);
+        define_run_key_function(*db_);
         // Identify the file before changing anything in it (WAL mode is written to the file).
         const int version = db_->execAndGet("PRAGMA user_version").getInt();
         const int tables = db_->execAndGet("SELECT count(*) FROM sqlite_master").getInt();
@@ -421,6 +436,8 @@ void ResultStore::open_schema() {
     if (version == kSchemaVersion) return;
     if (version == 1 || version == 2)
         migrate(*db_, version);
+    else if (version == 3 && db_->tableExists("campaign_run"))
+        migrate_links(*db_);
     else
         db_->exec(kSchemaSql);
     db_->exec(fmt::format("PRAGMA user_version = {}", kSchemaVersion));

@@ -41,7 +41,9 @@ class PolicyConfig;
 // 2's rows. Version 2 had typed run_param values, every scenario and communication key of
 // every run, the files a policy read (model_sha256, ...) and run.policy_path. Versions 1 and 2
 // are migrated when opened for writing, and read (merged, reported) as they are.
-inline constexpr int kSchemaVersion = 3;
+// Version 4: campaign_run is a view of campaign_run_data (campaign and experiment names as ids,
+// the run key as its 32 bytes), with version 3's rows; version 3 is migrated on write open too.
+inline constexpr int kSchemaVersion = 4;
 inline constexpr int kOldestSchemaVersion = 1;
 
 // One run_param row: integer and real keys as numbers, so SQL compares them as numbers.

@@ -1,5 +1,5 @@
--- seqalloc result schema, version 3 (PRAGMA user_version). Documented in docs/results.md.
--- Versions 1 and 2 are migrated when opened for writing (results/result_store.cpp).
+-- seqalloc result schema, version 4 (PRAGMA user_version). Documented in docs/results.md.
+-- Versions 1 to 3 are migrated when opened for writing (results/result_store.cpp).
 --
 -- What every run of one configuration shares is stored once: its parameters (param_set, keyed
 -- by the SHA-256 of its rows), its scenario, policy and lower bounds (setup). A run (run_data)
@@ -100,17 +100,32 @@ CREATE TABLE IF NOT EXISTS lower_bound_extra (
     value  REAL NOT NULL,
     PRIMARY KEY (run_id, name)
 ) WITHOUT ROWID;
--- Campaign bookkeeping: which stored run answers which run of a campaign. The
--- primary key makes storing a run twice impossible; resuming fills in the missing keys.
-CREATE TABLE IF NOT EXISTS campaign_run (
-    campaign_name TEXT NOT NULL,          -- the campaign file's name key
-    run_key       TEXT NOT NULL,          -- SHA-256 of the run identity (core/campaign/campaign.hpp)
-    run_id        INTEGER NOT NULL UNIQUE REFERENCES run_data(run_id),
+-- Campaign bookkeeping: which stored run answers which run of a campaign (version 4: the
+-- campaign and experiment names as ids, the run key as its 32 bytes; the view campaign_run
+-- gives version 3's rows). UNIQUE (name_id, run_key) makes storing a run twice impossible;
+-- resuming fills in the missing keys.
+CREATE TABLE IF NOT EXISTS campaign_run_name (
+    name_id INTEGER PRIMARY KEY,
+    name    TEXT NOT NULL UNIQUE          -- the campaign file's name key
+);
+CREATE TABLE IF NOT EXISTS campaign_run_experiment (
+    experiment_id INTEGER PRIMARY KEY,
+    name          TEXT NOT NULL UNIQUE    -- the section that asked for the run
+);
+CREATE TABLE IF NOT EXISTS campaign_run_data (
+    run_id        INTEGER PRIMARY KEY REFERENCES run_data(run_id),
+    name_id       INTEGER NOT NULL REFERENCES campaign_run_name(name_id),
+    run_key       BLOB NOT NULL,          -- SHA-256 of the run identity (core/campaign/campaign.hpp)
     run_index     INTEGER NOT NULL,       -- position in the campaign's expansion
-    experiment    TEXT NOT NULL,          -- the section that asked for the run
-    PRIMARY KEY (campaign_name, run_key)
-) WITHOUT ROWID;
-CREATE INDEX IF NOT EXISTS campaign_run_by_index ON campaign_run(campaign_name, run_index);
+    experiment_id INTEGER NOT NULL REFERENCES campaign_run_experiment(experiment_id),
+    UNIQUE (name_id, run_key)
+);
+CREATE INDEX IF NOT EXISTS campaign_run_by_index ON campaign_run_data(name_id, run_index);
+CREATE VIEW IF NOT EXISTS campaign_run AS
+    SELECT n.name AS campaign_name, lower(hex(d.run_key)) AS run_key, d.run_id, d.run_index,
+           e.name AS experiment
+    FROM campaign_run_data d JOIN campaign_run_name n ON n.name_id = d.name_id
+    JOIN campaign_run_experiment e ON e.experiment_id = d.experiment_id;
 -- The version-2 tables, as views: same names, columns, rows and value types.
 CREATE VIEW IF NOT EXISTS run AS
     SELECT r.run_id, r.campaign_id, r.run_number, s.seed, s.scenario, s.scenario_hash, s.robots,

@@ -173,6 +173,19 @@ void make_v2_db(const fs::path& from, const fs::path& to) {
     d.exec("DETACH DATABASE n");
 }
 
+// A database as schema version 3 holds the runs of `from` (all of them): built from that
+// schema's SQL, campaign_run (a table there) copied from version 4's view.
+void make_v3_db(const fs::path& from, const fs::path& to) {
+    SQLite::Database d(to.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    d.exec(slurp(source("tests/data/schema_v3.sql")));
+    d.exec("PRAGMA user_version = 3");
+    d.exec("ATTACH DATABASE '" + from.string() + "' AS n");
+    for (const char* t : {"campaign", "param_set", "param_set_row", "setup", "run_data",
+                          "scalar_extra", "lower_bound_extra", "campaign_run"})
+        d.exec(fmt::format("INSERT INTO {0} SELECT * FROM n.{0}", t));
+    d.exec("DETACH DATABASE n");
+}
+
 std::vector<std::string> split(const std::string& text, char sep) {
     std::vector<std::string> out;
     std::size_t at = 0;
@@ -245,7 +258,7 @@ TEST_CASE("store: run_param holds every scenario and communication key, numbers 
     CHECK(test::sql_scalar(db,
                            "SELECT count(*) FROM run_param WHERE name = 'loss_rate' AND "
                            "value = 0.1") == 2);
-    CHECK(test::sql_scalar(db, "PRAGMA user_version") == 3);
+    CHECK(test::sql_scalar(db, "PRAGMA user_version") == 4);
     fs::remove_all(d);
 }
 
@@ -315,7 +328,7 @@ TEST_CASE("store: a version-1 database is read as it is, and migrated when writt
     REQUIRE(resumed.code == 0);
     CHECK(resumed.out.find("\"runs_done\":3") != std::string::npos);
     CHECK(resumed.out.find("\"runs_skipped\":3") != std::string::npos);
-    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 3);
+    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 4);
     const auto full = dump(d / "full.db"), old = dump(d / "old.db"), merged = dump(d / "merged.db");
     REQUIRE(full.size() == 6);
     REQUIRE(old.size() == 6);
@@ -392,7 +405,7 @@ TEST_CASE("store: a version-2 database is read as it is, migrated when written t
     const Outcome resumed = sh(exe() + " campaign c.ini --json --db old.db", d);
     REQUIRE(resumed.code == 0);
     CHECK(resumed.out.find("\"runs_done\":0") != std::string::npos);
-    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 3);
+    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 4);
     const auto full = dump(d / "full.db");
     REQUIRE(full.size() == 6);
     CHECK(dump(d / "old.db") == full);
@@ -411,12 +424,80 @@ TEST_CASE("store: a version-2 database is read as it is, migrated when written t
     fs::remove_all(d);
 }
 
+TEST_CASE("store: a version-3 database is read as it is, migrated when written to, merged") {
+    const fs::path d = test::fresh_temp_dir("store_v3_links");
+    write_campaign(d / "c.ini");
+    REQUIRE(sh(exe() + " campaign c.ini -q --db full.db", d).code == 0);
+    make_v3_db(d / "full.db", d / "old.db");
+    REQUIRE(test::sql_scalar(d / "old.db", "SELECT count(*) FROM campaign_run") == 6);
+    fs::copy_file(d / "old.db", d / "merge_in.db");
+    fs::copy_file(d / "old.db", d / "report_in.db");
+    REQUIRE(sh(exe() + " report --db report_in.db --campaign old --out fig", d).code == 0);
+    CHECK(fs::exists(d / "fig" / "report.md"));
+    CHECK(test::sql_scalar(d / "report_in.db", "PRAGMA user_version") == 3);
+    // Merged with a version-4 copy of the same runs: nothing twice.
+    REQUIRE(sh(exe() + " merge merged.db merge_in.db full.db", d).code == 0);
+    CHECK(test::sql_scalar(d / "merge_in.db", "PRAGMA user_version") == 3);
+    CHECK(test::sql_scalar(d / "merged.db", "SELECT count(*) FROM run_data") == 6);
+    // Written to: migrated (campaign_run becomes the view, same rows); nothing left to do.
+    const Outcome resumed = sh(exe() + " campaign c.ini --json --db old.db", d);
+    REQUIRE(resumed.code == 0);
+    CHECK(resumed.out.find("\"runs_done\":0") != std::string::npos);
+    CHECK(resumed.out.find("\"runs_skipped\":6") != std::string::npos);
+    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 4);
+    CHECK(sql_text(d / "old.db", "SELECT type FROM sqlite_master WHERE name = 'campaign_run'") ==
+          "view");
+    const auto full = dump(d / "full.db");
+    REQUIRE(full.size() == 6);
+    CHECK(dump(d / "old.db") == full);
+    CHECK(dump(d / "merged.db") == full);
+    fs::remove_all(d);
+}
+
+TEST_CASE("store: schema 4 keeps a campaign run's key as 32 bytes, stored once") {
+    const fs::path d = test::fresh_temp_dir("store_v4_links");
+    write_campaign(d / "c.ini");
+    REQUIRE(sh(exe() + " campaign c.ini -q --db t.db", d).code == 0);
+    const fs::path db = d / "t.db";
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM campaign_run_data") == 6);
+    CHECK(test::sql_scalar(db,
+                           "SELECT count(*) FROM campaign_run_data WHERE typeof(run_key) = "
+                           "'blob' AND length(run_key) = 32") == 6);
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM campaign_run_name") == 1);
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM campaign_run_experiment") == 2);
+    // The view gives the key in hex, the names as text: the run identity's SHA-256.
+    const Campaign c = load_campaign((d / "c.ini").string());
+    const std::string last = c.runs.back().key;
+    CHECK(sql_text(db,
+                   "SELECT campaign_name || ' ' || experiment || ' ' || run_index FROM "
+                   "campaign_run WHERE run_key = '" +
+                       last + "'") == "old chain 5");
+    CHECK(last ==
+          sha256_hex(run_identity(c.points[c.runs.back().point], c.runs.back().run_number)));
+    // The database refuses a second row for one (campaign, key), and a second for one run.
+    SQLite::Database w(db.string(), SQLite::OPEN_READWRITE);
+    CHECK_THROWS(
+        w.exec("INSERT INTO campaign_run_data SELECT run_id + 100, name_id, run_key, "
+               "run_index, experiment_id FROM campaign_run_data LIMIT 1"));
+    CHECK_THROWS(
+        w.exec("INSERT INTO campaign_run_data SELECT run_id, name_id, randomblob(32), "
+               "run_index, experiment_id FROM campaign_run_data LIMIT 1"));
+    // Resumed after losing two links (and their runs): exactly those two are run again.
+    w.exec("DELETE FROM campaign_run_data WHERE run_index IN (1, 4)");
+    const Outcome resumed = sh(exe() + " campaign c.ini --json --db t.db", d);
+    REQUIRE(resumed.code == 0);
+    CHECK(resumed.out.find("\"runs_done\":2") != std::string::npos);
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM campaign_run") == 6);
+    CHECK(test::sql_scalar(db, "SELECT count(DISTINCT run_index) FROM campaign_run") == 6);
+    fs::remove_all(d);
+}
+
 TEST_CASE("store: a database of a newer schema is refused, unchanged") {
     const fs::path d = test::fresh_temp_dir("store_newer");
     {
         SQLite::Database db((d / "new.db").string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
         db.exec(slurp(source("tests/data/schema_v1.sql")));
-        db.exec("PRAGMA user_version = 4");
+        db.exec("PRAGMA user_version = 5");
     }
     for (const std::string& cmd :
          {" run --policy greedy --runs 1 --db new.db --scenario " + case1(),
@@ -424,10 +505,10 @@ TEST_CASE("store: a database of a newer schema is refused, unchanged") {
         const Outcome o = sh(exe() + cmd, d);
         INFO(cmd << "\nstderr: " << o.err);
         CHECK(o.code == 2);
-        CHECK(o.err.find("schema version 4") != std::string::npos);
+        CHECK(o.err.find("schema version 5") != std::string::npos);
         CHECK(o.err.find("newer") != std::string::npos);
     }
-    CHECK(test::sql_scalar(d / "new.db", "PRAGMA user_version") == 4);
+    CHECK(test::sql_scalar(d / "new.db", "PRAGMA user_version") == 5);
     CHECK(test::sql_scalar(d / "new.db", "SELECT count(*) FROM run") == 0);
     fs::remove_all(d);
 }

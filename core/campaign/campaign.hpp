@@ -29,11 +29,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "core/config/scenario.hpp"
+#include "core/config/sha256.hpp"
 
 namespace seqalloc {
 
@@ -63,8 +65,8 @@ struct CampaignRun {
 
 // The runs of a campaign in expansion order, made when asked for: what is stored is one
 // segment per point (its run numbers, less those an earlier point with the same identity has),
-// so a campaign of ten million replications holds a few bytes, and a run's key (one SHA-256)
-// is computed when the run is read. Indexing is O(log points).
+// so a campaign of ten million replications holds a few bytes, and a run's key (a SHA-256
+// continued from its point's saved prefix state) is computed when the run is read. Indexing is O(log points).
 class CampaignRuns {
 public:
     class const_iterator {
@@ -112,7 +114,8 @@ private:
         std::uint64_t first = 0;
     };
     std::vector<Segment> segments_;
-    std::vector<std::string> point_ids_;
+    // Per point, the SHA-256 state after its identity text: a key hashes only "run=N\n".
+    std::vector<std::shared_ptr<const Sha256Prefix>> point_ids_;
     std::size_t size_ = 0;
 };
 
