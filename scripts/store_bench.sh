@@ -8,6 +8,9 @@
 #       RUNS greedy runs on a small scenario (case 1 with 20 segments, 2 robots; THREADS = 2)
 #       by one `seqalloc run` or one `seqalloc campaign` (replications = RUNS), under nice and
 #       /usr/bin/time -v: peak RSS, file size, wall time.
+#   scripts/store_bench.sh campaign BEFORE AFTER [RUNS] [REPS] [THREADS]
+#       the same campaign (RUNS = 100000 replications, THREADS = 2) into a fresh file, REPS (5)
+#       times, alternating the two binaries: median bytes a run, runs/s and peak RSS of each.
 set -eu
 mode=$1
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -52,7 +55,31 @@ elif [ "$mode" = rss ]; then
   stored=$(sqlite3 "$tmp/r.db" "SELECT count(*) FROM run_data" 2>/dev/null ||
            sqlite3 "$tmp/r.db" "SELECT count(*) FROM run")
   echo "$how runs $runs stored $stored peak_rss_kb $rss file_bytes $size bytes_a_run $((size / runs)) wall $wall"
+elif [ "$mode" = campaign ]; then
+  before=$2 after=$3 runs=${4:-100000} reps=${5:-5} threads=${6:-2}
+  printf '[campaign]\nname = big\nscenario = %s\nsegments = 20\nrobots = 2\npolicy = greedy\nreplications = %s\n' \
+    "$here/scenarios/case1.ini" "$runs" > "$tmp/c.ini"
+  for i in $(seq "$reps"); do
+    for which in before after; do
+      bin=${!which}
+      rm -f "$tmp/r.db"*
+      /usr/bin/time -f '%e %M' -o "$tmp/time" nice "$bin" campaign "$tmp/c.ini" \
+        --threads "$threads" --db "$tmp/r.db" -q > /dev/null
+      read -r wall rss < "$tmp/time"
+      echo "$which $(awk -v n="$runs" -v w="$wall" 'BEGIN {print n / w}') $(stat -c %s "$tmp/r.db") $rss" |
+        tee -a "$tmp/samples"
+    done
+  done
+  echo "| binary | bytes a run (median) | campaign runs/s (median of $reps) | peak RSS MiB (median) |"
+  echo "| --- | --- | --- | --- |"
+  for which in before after; do
+    r=$(awk -v w=$which '$1 == w {print $2}' "$tmp/samples" | median)
+    b=$(awk -v w=$which -v n="$runs" '$1 == w {print $3 / n}' "$tmp/samples" | median)
+    m=$(awk -v w=$which '$1 == w {print $4 / 1024}' "$tmp/samples" | median)
+    printf '| %s (%s) | %.1f | %.0f | %.1f |\n' "$which" "${!which}" "$b" "$r" "$m"
+  done
 else
-  echo "usage: $0 size BEFORE AFTER [RUNS] [REPS] | rss BIN RUNS [THREADS] [run|campaign]" >&2
+  echo "usage: $0 size BEFORE AFTER [RUNS] [REPS] | rss BIN RUNS [THREADS] [run|campaign] |" \
+    "campaign BEFORE AFTER [RUNS] [REPS] [THREADS]" >&2
   exit 2
 fi

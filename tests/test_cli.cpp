@@ -171,7 +171,7 @@ TEST_CASE("run --json prints the summary with the three bounds and stores every 
     CHECK(count_rows(db, "lower_bound") == 60);
     CHECK(count_rows(db, "run_param") == 20 * (13 + 19));  // every scenario and comm key
     SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
-    CHECK(d.execAndGet("PRAGMA user_version").getInt() == 3);
+    CHECK(d.execAndGet("PRAGMA user_version").getInt() == 4);
     CHECK(d.execAndGet("SELECT n FROM summary").getInt() == 20);
     CHECK(d.execAndGet("SELECT mean FROM summary").getDouble() == Approx(j["mean"].get<double>()));
     CHECK(d.execAndGet("SELECT count(*) FROM run_vs_bound WHERE bound = 'ideal' AND ratio > 1")
