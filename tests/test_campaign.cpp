@@ -16,6 +16,7 @@
 #include <set>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "cli_helpers.hpp"
 #include "core/campaign/campaign.hpp"
@@ -62,6 +63,33 @@ Rows rows(const fs::path& db, std::size_t* count = nullptr) {
     return out;
 }
 }  // namespace
+
+TEST_CASE("campaign: a key hashed from a saved prefix state is the identity's SHA-256") {
+    // Prefixes around SHA-256's 64-byte blocks, suffixes empty to longer than a block.
+    for (std::size_t n : {0, 1, 55, 63, 64, 65, 127, 128, 400}) {
+        const std::string prefix(n, 'p');
+        const Sha256Prefix state(prefix);
+        for (const std::string& suffix :
+             {std::string(), std::string("run=7\n"), std::string(70, 's')}) {
+            INFO(n << " + " << suffix.size());
+            CHECK(state.hex(suffix) == sha256_hex(prefix + suffix));
+            CHECK(state.hex(suffix) == sha256_hex(prefix + suffix));  // the state is kept
+        }
+    }
+    // From several threads at once, one state.
+    const Sha256Prefix state(std::string(300, 'q'));
+    std::vector<std::thread> threads;
+    std::vector<int> wrong(4, 0);
+    for (int t = 0; t < 4; ++t)
+        threads.emplace_back([&, t] {
+            for (int i = 0; i < 500; ++i) {
+                const std::string suffix = "run=" + std::to_string(t * 1000 + i) + "\n";
+                wrong[t] += state.hex(suffix) != sha256_hex(std::string(300, 'q') + suffix);
+            }
+        });
+    for (auto& th : threads) th.join();
+    CHECK(wrong == std::vector<int>(4, 0));
+}
 
 TEST_CASE("campaign: lists and ranges expand in file order, replications innermost") {
     const Campaign c = parse_campaign(

@@ -146,7 +146,7 @@ std::string run_identity(const CampaignPoint& p, std::uint64_t run_number) {
 }
 
 void CampaignRuns::add_point(std::string point_id) {
-    point_ids_.push_back(std::make_shared<const Sha256Prefix>(point_id));
+    point_prefixes_.push_back(std::make_shared<const Sha256Prefix>(point_id));
 }
 
 void CampaignRuns::add(std::size_t point, std::uint64_t first, std::uint64_t count) {
@@ -164,7 +164,7 @@ CampaignRun CampaignRuns::locate(std::size_t index) const {
 
 CampaignRun CampaignRuns::operator[](std::size_t index) const {
     CampaignRun r = locate(index);
-    r.key = point_ids_[r.point]->hex("run=" + std::to_string(r.run_number) + "\n");
+    r.key = point_prefixes_[r.point]->hex("run=" + std::to_string(r.run_number) + "\n");
     return r;
 }
 

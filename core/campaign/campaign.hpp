@@ -66,7 +66,8 @@ struct CampaignRun {
 // The runs of a campaign in expansion order, made when asked for: what is stored is one
 // segment per point (its run numbers, less those an earlier point with the same identity has),
 // so a campaign of ten million replications holds a few bytes, and a run's key (a SHA-256
-// continued from its point's saved prefix state) is computed when the run is read. Indexing is O(log points).
+// continued from its point's saved prefix state) is computed when the run is read. Indexing is
+// O(log points).
 class CampaignRuns {
 public:
     class const_iterator {
@@ -114,8 +115,8 @@ private:
         std::uint64_t first = 0;
     };
     std::vector<Segment> segments_;
-    // Per point, the SHA-256 state after its identity text: a key hashes only "run=N\n".
-    std::vector<std::shared_ptr<const Sha256Prefix>> point_ids_;
+    // Per point, the SHA-256 state after its identity text: a key adds only "run=N\n".
+    std::vector<std::shared_ptr<const Sha256Prefix>> point_prefixes_;
     std::size_t size_ = 0;
 };
 

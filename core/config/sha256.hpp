@@ -1,6 +1,5 @@
 // core/config/sha256.hpp — SHA-256 of strings and files through OpenSSL's EVP interface.
 #pragma once
-#include <memory>
 #include <string>
 #include <string_view>
 
