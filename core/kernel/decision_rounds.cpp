@@ -9,56 +9,54 @@
 
 namespace seqalloc {
 
-namespace {
+std::unique_ptr<DecisionRounds> IdealRounds::clone() const {
+    return std::make_unique<IdealRounds>(*this);
+}
 
-// Every robot free at this tick decides now, one after the other, on the true state and
-// the actions already chosen in the round.
-class IdealRounds final : public DecisionRounds {
-public:
-    std::unique_ptr<DecisionRounds> clone() const override {
-        return std::make_unique<IdealRounds>(*this);
+void IdealRounds::start_round(RoundKernel k, Policy& policy, EventObserver* observer) {
+    const std::span<const RobotView> robots = k.robots();
+    // Every robot deciding now became free since the last round (an ideal round decides
+    // for all of them): no scan of the robots.
+    deciders_.clear();
+    for (int r : k.fresh_deciders())
+        if (robots[static_cast<std::size_t>(r)].activity == Activity::deciding)
+            deciders_.push_back(r);
+    if (deciders_.empty()) return;
+    k.count_round();
+    comm::sort_rear_to_front(
+        deciders_, [robots](int r) { return robots[static_cast<std::size_t>(r)].position; });
+    deciders_.erase(std::unique(deciders_.begin(), deciders_.end()), deciders_.end());
+    earlier_.clear();
+    next_ = 0;
+    if (stepping_) {
+        if (find_pending(k)) k.pause();
+        return;
     }
+    while (find_pending(k)) decide_pending(k, policy, observer);
+}
 
-    void start_round(RoundKernel k, Policy& policy, EventObserver* observer) override {
-        const std::span<const RobotView> robots = k.robots();
-        // Every robot deciding now became free since the last round (an ideal round decides
-        // for all of them): no scan of the robots.
-        deciders_.clear();
-        for (int r : k.fresh_deciders())
-            if (robots[static_cast<std::size_t>(r)].activity == Activity::deciding)
-                deciders_.push_back(r);
-        if (deciders_.empty()) return;
-        k.count_round();
-        comm::sort_rear_to_front(
-            deciders_, [robots](int r) { return robots[static_cast<std::size_t>(r)].position; });
-        deciders_.erase(std::unique(deciders_.begin(), deciders_.end()), deciders_.end());
-        earlier_.clear();
-        Observation obs;
-        obs.scenario = &k.info();
-        obs.now = k.now();
-        obs.robots = robots;
-        obs.tasks = k.tasks();
-        for (int r : deciders_) {
-            // A robot that became finished or busy earlier in this round no longer decides.
-            if (robots[static_cast<std::size_t>(r)].activity != Activity::deciding) continue;
-            obs.self = r;
-            obs.earlier = earlier_;
-            obs.round_index = static_cast<int>(earlier_.size());
-            earlier_.push_back(k.decide(r, obs, policy, observer));
-        }
+bool IdealRounds::find_pending(RoundKernel k) {
+    const std::span<const RobotView> robots = k.robots();
+    for (; next_ < deciders_.size(); ++next_) {
+        const int r = deciders_[next_];
+        // A robot that became finished or busy earlier in this round no longer decides.
+        if (robots[static_cast<std::size_t>(r)].activity != Activity::deciding) continue;
+        obs_.scenario = &k.info();
+        obs_.now = k.now();
+        obs_.robots = robots;
+        obs_.tasks = k.tasks();
+        obs_.self = r;
+        obs_.earlier = earlier_;
+        obs_.round_index = static_cast<int>(earlier_.size());
+        return true;
     }
+    return false;
+}
 
-    void on_message(RoundKernel, const Event&) override {}  // ideal rounds send none
-    void on_timer(RoundKernel, Policy&, EventObserver*) override {}
-    void finish(CommStats&) const override {}
-
-private:
-    // Scratch reused across rounds (no allocation in the steady state).
-    std::vector<int> deciders_;
-    std::vector<Action> earlier_;
-};
-
-}  // namespace
+void IdealRounds::decide_pending(RoundKernel k, Policy& policy, EventObserver* observer) {
+    earlier_.push_back(k.decide(deciders_[next_], obs_, policy, observer));
+    ++next_;
+}
 
 std::unique_ptr<DecisionRounds> ideal_rounds() {
     return std::make_unique<IdealRounds>();

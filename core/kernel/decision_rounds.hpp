@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <vector>
 
 #include "core/kernel/simulation.hpp"
 
@@ -81,7 +82,37 @@ public:
     virtual void finish(CommStats& stats) const = 0;
 };
 
-std::unique_ptr<DecisionRounds> ideal_rounds();
+// Every robot free at this tick decides now, one after the other, rear first, on the true
+// state and the actions already chosen in the round. Stepping (a lookahead sandbox's
+// Host::advance_all), a round instead pauses the Simulation (RoundKernel::pause) before each
+// decision with the decider's Observation ready, and goes on when the caller decides it.
+class IdealRounds final : public DecisionRounds {
+public:
+    std::unique_ptr<DecisionRounds> clone() const override;
+    void start_round(RoundKernel k, Policy& policy, EventObserver* observer) override;
+    void on_message(RoundKernel, const Event&) override {}  // ideal rounds send none
+    void on_timer(RoundKernel, Policy&, EventObserver*) override {}
+    void finish(CommStats&) const override {}
+
+    void set_stepping(bool on) noexcept { stepping_ = on; }
+    // The next robot of the round that still decides, its Observation in observation();
+    // false when the round is over.
+    bool find_pending(RoundKernel k);
+    bool pending() const noexcept { return next_ < deciders_.size(); }
+    const Observation& observation() const noexcept { return obs_; }
+    // The pending robot decides with `policy` (the first action valid against the true state).
+    void decide_pending(RoundKernel k, Policy& policy, EventObserver* observer);
+
+private:
+    // Scratch reused across rounds (no allocation in the steady state).
+    std::vector<int> deciders_;
+    std::vector<Action> earlier_;
+    std::size_t next_ = 0;
+    Observation obs_;
+    bool stepping_ = false;
+};
+
+std::unique_ptr<DecisionRounds> ideal_rounds();  // an IdealRounds
 
 // The chain or ALOHA protocol of `config` (mode != ideal) for run `run` of `seed`. Every
 // robot starts knowing the world `k` shows now. `estimator` (may be null: the live policy

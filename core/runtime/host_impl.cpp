@@ -6,77 +6,10 @@
 
 #include "core/kernel/decision_rounds.hpp"
 #include "core/runtime/plugin_loader.hpp"
-#include "events/comm/comm_graph.hpp"
 
 namespace seqalloc {
 
 namespace {
-
-// The ideal rounds of core/kernel/decision_rounds.cpp (every free robot decides, rear first,
-// on the true state), which can also stop before each decision: stepping, a round pauses the
-// Simulation (RoundKernel::pause) with the decider's Observation ready, and goes on when the
-// caller answers with a ranked list (KernelHost::advance_all).
-class SandboxRounds final : public DecisionRounds {
-public:
-    std::unique_ptr<DecisionRounds> clone() const override {
-        return std::make_unique<SandboxRounds>(*this);
-    }
-
-    void start_round(RoundKernel k, Policy& policy, EventObserver* observer) override {
-        const std::span<const RobotView> robots = k.robots();
-        deciders_.clear();
-        for (const RobotView& rv : robots)
-            if (rv.activity == Activity::deciding) deciders_.push_back(rv.id);
-        if (deciders_.empty()) return;
-        k.count_round();
-        comm::sort_rear_to_front(
-            deciders_, [robots](int r) { return robots[static_cast<std::size_t>(r)].position; });
-        earlier_.clear();
-        next_ = 0;
-        if (stepping_) {
-            if (find_pending(k)) k.pause();
-            return;
-        }
-        while (find_pending(k)) decide_pending(k, policy, observer);
-    }
-    void on_message(RoundKernel, const Event&) override {}
-    void on_timer(RoundKernel, Policy&, EventObserver*) override {}
-    void finish(CommStats&) const override {}
-
-    void set_stepping(bool on) noexcept { stepping_ = on; }
-    // The next robot of the round that still decides, its Observation in observation();
-    // false when the round is over.
-    bool find_pending(RoundKernel k) {
-        const std::span<const RobotView> robots = k.robots();
-        for (; next_ < deciders_.size(); ++next_) {
-            const int r = deciders_[next_];
-            if (robots[static_cast<std::size_t>(r)].activity != Activity::deciding) continue;
-            obs_.scenario = &k.info();
-            obs_.now = k.now();
-            obs_.robots = robots;
-            obs_.tasks = k.tasks();
-            obs_.self = r;
-            obs_.earlier = earlier_;
-            obs_.round_index = static_cast<int>(earlier_.size());
-            return true;
-        }
-        return false;
-    }
-    bool pending() const noexcept { return next_ < deciders_.size(); }
-    const Observation& observation() const noexcept { return obs_; }
-    // The pending robot decides with `policy` (the first action valid against the true state).
-    void decide_pending(RoundKernel k, Policy& policy, EventObserver* observer) {
-        earlier_.push_back(k.decide(deciders_[next_], obs_, policy, observer));
-        ++next_;
-    }
-
-private:
-    std::vector<int> deciders_;
-    std::vector<Action> earlier_;
-    std::size_t next_ = 0;
-    Observation obs_;
-    bool stepping_ = false;
-};
 
 // Proposes a list ranked elsewhere (by one rank_batch call for many sandboxes).
 class Ranked final : public Policy {
@@ -93,7 +26,7 @@ public:
     KernelSandbox(const KernelSandbox&) = default;
 
     Simulation& sim() { return sim_; }
-    SandboxRounds& rounds() { return static_cast<SandboxRounds&>(sim_.rounds()); }
+    IdealRounds& rounds() { return static_cast<IdealRounds&>(sim_.rounds()); }
 
     std::unique_ptr<Sandbox> clone() const override {
         return std::make_unique<KernelSandbox>(*this);
@@ -215,7 +148,7 @@ std::unique_ptr<Sandbox> KernelHost::make_sandbox(const Observation& obs, Rng& r
     sample_field(obs, rng, field);
     // A lookahead model decides on the true state of its own world: ideal rounds (that can
     // stop at each decision for advance_all).
-    box->sim().restore(obs, field, std::make_unique<SandboxRounds>());
+    box->sim().restore(obs, field, std::make_unique<IdealRounds>());
     return box;
 }
 
