@@ -122,7 +122,7 @@ CampaignWriter::CampaignWriter(const PreparedCampaign& prep, ResultStore& store,
       uncaught_(std::uncaught_exceptions()) {
     // Resuming: each run is looked up (its key is its identity), so nothing grows with the
     // number of stored runs; a campaign with none stored yet computes no key.
-    const bool any_stored = stored_run_count(store.db(), prep.campaign.name) > 0;
+    const bool any_stored = any_stored_runs(store.db(), prep.campaign.name);
     todo_ = RunIndexSet(prep.campaign.runs.size());
     for (std::size_t i : prep.in_scope) {
         if (any_stored && links_.has(prep.campaign.name, prep.campaign.runs[i].key))

@@ -64,7 +64,6 @@ public:
         if (!bits_[i]) ++count_;
         bits_[i] = true;
     }
-    bool contains(std::size_t i) const { return i < bits_.size() && bits_[i]; }
     std::size_t size() const noexcept { return count_; }
     bool empty() const noexcept { return count_ == 0; }
     const_iterator begin() const { return {&bits_, 0}; }

@@ -12,6 +12,7 @@
 
 #include "app/gnuplot.hpp"
 #include "core/config/scenario.hpp"
+#include "results/campaign_store.hpp"
 #include "results/merge.hpp"
 #include "results/schema_sql.hpp"
 
@@ -111,11 +112,7 @@ void copy_scope(SQLite::Database& mem, const std::string& db_path, const std::st
     att.bind(1, db_path);
     att.exec();
     if (!campaign.empty()) {
-        const bool links = mem.execAndGet(
-                                  "SELECT count(*) FROM src.sqlite_master WHERE type IN ('table', "
-                                  "'view') AND name = 'campaign_run'")
-                               .getInt() > 0;
-        if (links) {
+        if (has_campaign_links(mem, "src")) {
             SQLite::Statement ins(
                 mem, fmt::format("INSERT INTO main.run ({0}) SELECT {0} FROM src.run WHERE run_id "
                                  "IN (SELECT run_id FROM src.campaign_run WHERE campaign_name = ?)",

@@ -34,11 +34,11 @@ std::unordered_set<std::string> stored_run_keys(SQLite::Database& db,
     return keys;
 }
 
-std::size_t stored_run_count(SQLite::Database& db, const std::string& campaign_name) {
-    SQLite::Statement q(db, "SELECT count(*) FROM campaign_run WHERE campaign_name = ?");
+bool any_stored_runs(SQLite::Database& db, const std::string& campaign_name) {
+    SQLite::Statement q(db, "SELECT EXISTS (SELECT 1 FROM campaign_run WHERE campaign_name = ?)");
     q.bind(1, campaign_name);
     q.executeStep();
-    return static_cast<std::size_t>(q.getColumn(0).getInt64());
+    return q.getColumn(0).getInt() != 0;
 }
 
 namespace {

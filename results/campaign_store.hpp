@@ -29,7 +29,8 @@ void ensure_campaign_schema(SQLite::Database& db);
 bool has_campaign_links(SQLite::Database& db, const std::string& schema = "main");
 std::unordered_set<std::string> stored_run_keys(SQLite::Database& db,
                                                 const std::string& campaign_name);
-std::size_t stored_run_count(SQLite::Database& db, const std::string& campaign_name);
+// Whether the campaign has a stored run (stops at the first).
+bool any_stored_runs(SQLite::Database& db, const std::string& campaign_name);
 
 // A run key's 64 hex digits as its 32 bytes; throws std::invalid_argument when it is not one.
 std::string run_key_bytes(const std::string& hex);

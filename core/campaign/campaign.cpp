@@ -136,8 +136,12 @@ std::string point_identity(const CampaignPoint& p) {
     for (const auto& [k, v] : p.policy_options) id += "policy." + k + "=" + v + "\n";
     return id;
 }
+// The identity's last line: what a run adds to its point's identity.
+std::string run_line(std::uint64_t run_number) {
+    return "run=" + std::to_string(run_number) + "\n";
+}
 std::string with_run(const std::string& point_id, std::uint64_t run_number) {
-    return point_id + "run=" + std::to_string(run_number) + "\n";
+    return point_id + run_line(run_number);
 }
 }  // namespace
 
@@ -164,7 +168,7 @@ CampaignRun CampaignRuns::locate(std::size_t index) const {
 
 CampaignRun CampaignRuns::operator[](std::size_t index) const {
     CampaignRun r = locate(index);
-    r.key = point_prefixes_[r.point]->hex("run=" + std::to_string(r.run_number) + "\n");
+    r.key = point_prefixes_[r.point]->hex(run_line(r.run_number));
     return r;
 }
 

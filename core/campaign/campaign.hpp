@@ -98,7 +98,6 @@ public:
     CampaignRun operator[](std::size_t index) const;
     // The run without its key (no SHA-256): index, point and run number.
     CampaignRun locate(std::size_t index) const;
-    CampaignRun front() const { return (*this)[0]; }
     CampaignRun back() const { return (*this)[size_ - 1]; }
     const_iterator begin() const { return {this, 0}; }
     const_iterator end() const { return {this, size_}; }

@@ -333,15 +333,18 @@ private:
                            score_ == Score::completion ? 1e12 : steps_,
                            std::span<double>(scores_).subspan(from, to - from));
         if (score_ == Score::completion)
-            for (std::size_t t = from; t < to; ++t)
-                scores_[t] = boxes_[t]->ended() ? -boxes_[t]->now_steps()
-                                                : -std::numeric_limits<double>::infinity();
+            for (std::size_t t = from; t < to; ++t) scores_[t] = completion_score(*boxes_[t]);
+    }
+
+    // The completion score of a sandbox run to the end: minus its completion time.
+    static double completion_score(const Sandbox& box) {
+        return box.ended() ? -box.now_steps() : -std::numeric_limits<double>::infinity();
     }
 
     double evaluate(Policy& base, Sandbox& box) const {
         if (score_ == Score::completion) {
             box.advance(base, 1e12);
-            return box.ended() ? -box.now_steps() : -std::numeric_limits<double>::infinity();
+            return completion_score(box);
         }
         if (gamma_ == 1.0) return box.advance(base, steps_);
         // Discounted per time step: sum_j gamma^j r_{t+j}.
