@@ -6,7 +6,7 @@ seqalloc_warnings(seqalloc)
 # The CLI loads plugins at run time; build them with it.
 add_dependencies(seqalloc seqalloc_greedy seqalloc_dqn)
 # Campaigns, merge, report; the MPI launcher only when MPI is found.
-target_sources(seqalloc PRIVATE campaign_exec.cpp cmd_campaign.cpp cmd_merge.cpp cmd_report.cpp report.cpp gnuplot.cpp)
+target_sources(seqalloc PRIVATE campaign_exec.cpp cmd_campaign.cpp cmd_merge.cpp cmd_report.cpp report.cpp report_scaling.cpp gnuplot.cpp)
 target_link_libraries(seqalloc PRIVATE SQLiteCpp)
 set(MPI_CXX_SKIP_MPICXX ON)
 find_package(MPI COMPONENTS CXX QUIET)

@@ -41,6 +41,9 @@ int cmd_report(const std::vector<std::string>& args) {
             "Fig. 12: the three lower bounds against the robot count for n_sh = 60 (case 1) and 30 "
             "(case 2);\n"
             "Fig. 13: T_greedy - T_dqn bound against the robot count.\n"
+            "Partitioned rollout (Fig. 14, scenarios/scaling.ini): a table of every rollout with\n"
+            "partition=groups beside its base on the same pipelines, and scaling_diff, "
+            "scaling_wall.\n"
             "Groups are whole configurations (scenario parameters, policy and its options, "
             "robots);\n"
             "variants of one policy are labelled by their options. gnuplot runs without a shell."))
@@ -67,7 +70,8 @@ int cmd_report(const std::vector<std::string>& args) {
         "& Ofori (blank where "
         "the paper gives none).\n\n",
         db_path, campaign.empty() ? "" : " (campaign `" + campaign + "`)");
-    const ReportFiles files = write_report(groups, out, header, gnuplot);
+    const ReportFiles files =
+        write_report(groups, out, header, gnuplot, load_scaling_rows(db_path, campaign));
     if (vm.count("json")) {
         print_json(nlohmann::json{{"written", files.written},
                                   {"missing", files.missing},

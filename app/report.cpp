@@ -446,11 +446,17 @@ std::string all_groups_table(const std::vector<ReportGroup>& groups) {
 }  // namespace
 
 ReportFiles write_report(const std::vector<ReportGroup>& groups, const fs::path& out,
-                         const std::string& header, const std::optional<fs::path>& gnuplot) {
+                         const std::string& header, const std::optional<fs::path>& gnuplot,
+                         const std::vector<ScalingRow>& scaling) {
     Writer w(out, gnuplot);
     std::string md = header;
     for (const auto& f : kBarFigures) bar_figure(f, groups, w, md);
     bound_figures(groups, w, md);
+    md += scaling_markdown(scaling);
+    for (const ScalingPlot& p : scaling_plots(scaling)) {
+        w.text(p.name + ".dat", p.data);
+        w.plot(p.name, p.gnuplot);
+    }
     md += all_groups_table(groups);
     w.text("report.md", md);
     return w.files;

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "app/report_scaling.hpp"
+
 namespace seqalloc::cli {
 
 // One configuration: scenario (by hash), policy with its options, robot count.
@@ -39,9 +41,11 @@ struct ReportFiles {
 };
 
 // Writes NAME.dat and NAME.gp per figure, NAME.svg and NAME.png when `gnuplot` is given, and
-// report.md (which opens with `header`) into `out`.
+// report.md (which opens with `header`) into `out`; the partitioned rollout's section and
+// figures when `scaling` has rows (load_scaling_rows).
 ReportFiles write_report(const std::vector<ReportGroup>& groups, const std::filesystem::path& out,
                          const std::string& header,
-                         const std::optional<std::filesystem::path>& gnuplot);
+                         const std::optional<std::filesystem::path>& gnuplot,
+                         const std::vector<ScalingRow>& scaling = {});
 
 }  // namespace seqalloc::cli

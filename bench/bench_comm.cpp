@@ -102,6 +102,53 @@ static void BM_AlohaRound(benchmark::State& state) {
 }
 BENCHMARK(BM_AlohaRound)->DenseRange(5, 50, 15)->ArgName("n_r");
 
+// The same round partitioned as in Fig. 14 (ChainRequest::groups): every robot decides, each
+// improving with probability p0 (P / 100) else opening a group, drawn anew each round (the
+// kernel's rule, core/kernel/decision_rounds.cpp). Counters: the exchange's latency, the
+// round's, the longest group (robots), all in the round's mean.
+static void BM_PartitionedAlohaRound(benchmark::State& state) {
+    const int n = static_cast<int>(state.range(0));
+    const double p0 = static_cast<double>(state.range(1)) / 100.0;
+    CommConfig cfg = chain_config(delay_only);
+    cfg.mode = CommMode::aloha;
+    cfg.slot_time = 0.002;
+    std::vector<int> pos(static_cast<std::size_t>(n)), groups(pos.size());
+    for (int i = 0; i < n; ++i) pos[static_cast<std::size_t>(i)] = 3 * i;
+    const CommGraph graph(pos, 4);
+    Channel ch(cfg, n, 1, static_cast<std::uint64_t>(n));
+    Rng access = stream(1, static_cast<std::uint64_t>(n), Purpose::medium_access);
+    Rng draws = stream(1, static_cast<std::uint64_t>(n), Purpose::partition);
+    std::vector<double> lat;
+    double msgs = 0, bytes = 0, exchange = 0, longest = 0;
+    AlohaRound r;
+    for (auto _ : state) {
+        int g = 0, run = 0, most = 0;
+        for (int i = 0; i < n; ++i) {
+            const bool maintain = !draws.bernoulli(p0);
+            if (i > 0 && maintain) ++g;
+            run = i > 0 && maintain ? 1 : run + 1;
+            most = std::max(most, run);
+            groups[static_cast<std::size_t>(i)] = g;
+        }
+        ChainRequest req{pos, {}, 0, 0};
+        req.groups = groups;
+        run_aloha_round(req, graph, ch, access, r);
+        lat.push_back(static_cast<double>(r.round.latency()));
+        exchange += static_cast<double>(r.exchange.latency());
+        longest += most;
+        msgs += static_cast<double>(r.round.counters.messages);
+        bytes += static_cast<double>(r.round.counters.bytes);
+        benchmark::DoNotOptimize(r.round.end);
+    }
+    report(state, lat, msgs, bytes);
+    const auto rounds = static_cast<double>(std::max<std::size_t>(lat.size(), 1));
+    state.counters["exchange"] = exchange / rounds;
+    state.counters["longest_group"] = longest / rounds;
+}
+BENCHMARK(BM_PartitionedAlohaRound)
+    ->ArgsProduct({{5, 10, 20, 50, 100, 200}, {0, 50, 75, 100}})
+    ->ArgNames({"n_r", "p0"});
+
 // Slotted ALOHA throughput at offered load G = range/10 (10^5 contenders).
 static void BM_AlohaThroughput(benchmark::State& state) {
     const double G = static_cast<double>(state.range(0)) / 10.0;

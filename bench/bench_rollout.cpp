@@ -6,6 +6,9 @@
 //   n_r deciders, each simulating `candidates` futures of m = k steps in which n_r robots act.
 // * BM_RolloutRunDqn/<n_r>: the same with the DQN base (k = 4: the model's k), when
 //   SEQALLOC_BENCH_DQN_MODEL names a model file.
+// * BM_Partitioned/n_r/p0:P/local:L/dqn:D: one run of the partitioned rollout (partition=groups,
+//   p0 = P / 100, sandbox=local when L) on a pipeline of 60 segments a robot, 5 to 200 robots
+//   (docs/rollout.md, "The partitioned rollout"); D = 1 needs SEQALLOC_BENCH_DQN_MODEL.
 // * BM_Setting/dqn:D/h32s4:H/batch:B: the settings of docs/rollout.md's performance table, with
 //   the base's rankings, the DQN's forward passes and the sandboxes per decision (batch:1: the
 //   rollout's batch=1, trials side by side).
@@ -135,6 +138,8 @@ void run_rollout(benchmark::State& state, const ScenarioDef& def, const PolicyCo
     state.counters["cpu_us/decision"] = cpu_us / static_cast<double>(decisions);
     state.counters["cpu_us/round"] = cpu_us / static_cast<double>(rounds);
     state.counters["decisions/run"] = static_cast<double>(decisions) / n;
+    state.counters["decisions/round"] =
+        static_cast<double>(decisions) / static_cast<double>(rounds);
     state.counters["completion"] = completion / n;
 }
 
@@ -160,6 +165,39 @@ void BM_RolloutRunDqn(benchmark::State& state) {
     cfg.values = {{"base", "dqn"}, {"model", model}};
     run_rollout(state, scenario(static_cast<int>(state.range(0)), 4), cfg);
 }
+void BM_Partitioned(benchmark::State& state) {
+    const int robots = static_cast<int>(state.range(0));
+    PolicyConfig cfg;
+    cfg.values = {{"partition", "groups"},
+                  {"p0", std::to_string(static_cast<double>(state.range(1)) / 100.0)},
+                  {"sandbox", state.range(2) ? "local" : "full"}};
+    if (state.range(3)) {
+        const char* model = std::getenv("SEQALLOC_BENCH_DQN_MODEL");
+        if (!model) {
+            state.SkipWithError("set SEQALLOC_BENCH_DQN_MODEL=FILE (a k = 4 DQN model)");
+            for (auto _ : state) {
+            }
+            return;
+        }
+        cfg.values["base"] = "dqn";
+        cfg.values["model"] = model;
+    }
+    ScenarioDef def = scenario(robots, 4);
+    def.model.segments = 60 * robots;
+    run_rollout(state, def, cfg);
+}
+BENCHMARK(BM_Partitioned)
+    ->Apply([](benchmark::internal::Benchmark* b) {
+        for (int dqn : {0, 1})
+            for (int n : {5, 10, 20, 50, 100, 200})
+                for (int p0 : {0, 50, 100})
+                    for (int local : {1, 0})
+                        if (local || n <= 50) b->Args({n, p0, local, dqn});
+    })
+    ->ArgNames({"n_r", "p0", "local", "dqn"})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+
 BENCHMARK(BM_RolloutRunDqn)
     ->Arg(2)
     ->Arg(5)

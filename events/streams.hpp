@@ -23,6 +23,7 @@ enum class Purpose : std::uint64_t {
     training = 6,       // minibatch sampling, weight initialisation (TrainerHost::training_rng)
     rollout = 7,        // lookahead sampling of unknown loads (RunContext::sampling_rng)
     medium_access = 8,  // slotted ALOHA transmit decisions
+    partition = 9,      // policy improvement / maintain group draws (RoundControl::partition)
 };
 
 constexpr std::uint64_t mix64(std::uint64_t x) noexcept {

@@ -66,6 +66,8 @@ endforeach()
 # Rollout plugin.
 seqalloc_add_test(test_rollout SOURCES test_rollout.cpp)
 add_dependencies(test_rollout seqalloc_rollout seqalloc_greedy)
+seqalloc_add_test(test_partition SOURCES test_partition.cpp)
+add_dependencies(test_partition seqalloc_rollout seqalloc_greedy)
 seqalloc_add_test(test_protocol SOURCES test_protocol.cpp)
 # No policy can regenerate the hidden loads: an attacking plugin on the public API only.
 seqalloc_add_policy(peek SOURCES plugins/peek.cpp)

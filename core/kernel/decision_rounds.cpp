@@ -28,6 +28,12 @@ void IdealRounds::start_round(RoundKernel k, Policy& policy, EventObserver* obse
     deciders_.erase(std::unique(deciders_.begin(), deciders_.end()), deciders_.end());
     earlier_.clear();
     next_ = 0;
+    if (partition_.on) {
+        partition_.draw(deciders_.size(), group_, maintain_);
+        decided_.clear();
+        hidden_ = 0;
+        hidden_improving_ = 0;
+    }
     if (stepping_) {
         if (find_pending(k)) k.pause();
         return;
@@ -48,14 +54,59 @@ bool IdealRounds::find_pending(RoundKernel k) {
         obs_.self = r;
         obs_.earlier = earlier_;
         obs_.round_index = static_cast<int>(earlier_.size());
+        obs_.group = -1;
+        obs_.maintain = false;
+        if (partition_.on) partitioned_view(k);
         return true;
     }
     return false;
 }
 
 void IdealRounds::decide_pending(RoundKernel k, Policy& policy, EventObserver* observer) {
-    earlier_.push_back(k.decide(deciders_[next_], obs_, policy, observer));
+    const int r = deciders_[next_];
+    if (partition_.on)  // as it was before its decision
+        decided_.push_back(
+            {r, group_[next_], maintain_[next_] != 0, k.robots()[static_cast<std::size_t>(r)]});
+    earlier_.push_back(k.decide(r, obs_, policy, observer));
     ++next_;
+}
+
+// The pending decider's view: the true state, with the improving robots of earlier groups
+// (deciding at the same time as its group, so unknown to it) as they were when the round
+// began, and without their actions. The tasks they took stay taken: the task status is
+// global information (§V-B 2: "robots still need the global task information to ensure
+// that a task will not be allocated to multiple robots"). Decisions of its own group and of
+// every maintaining robot stay (the base policy is known to all).
+void IdealRounds::partitioned_view(RoundKernel k) {
+    obs_.group = group_[next_];
+    obs_.maintain = maintain_[next_] != 0;
+    for (; hidden_ < decided_.size() && decided_[hidden_].group < obs_.group; ++hidden_)
+        hidden_improving_ += decided_[hidden_].maintain ? 0 : 1;
+    if (hidden_improving_ == 0) return;  // nothing hidden: the true state, every action
+    view_robots_.assign(k.robots().begin(), k.robots().end());
+    view_earlier_.clear();
+    for (std::size_t j = 0; j < decided_.size(); ++j) {
+        const Decided& d = decided_[j];
+        if (j < hidden_ && !d.maintain)
+            view_robots_[static_cast<std::size_t>(d.robot)] = d.before;
+        else
+            view_earlier_.push_back(earlier_[j]);
+    }
+    obs_.robots = view_robots_;
+    obs_.earlier = view_earlier_;
+    obs_.round_index = static_cast<int>(view_earlier_.size());
+}
+
+void Partition::draw(std::size_t deciders, std::vector<int>& group,
+                     std::vector<std::uint8_t>& maintain) {
+    group.resize(deciders);
+    maintain.resize(deciders);
+    int g = 0;
+    for (std::size_t i = 0; i < deciders; ++i) {
+        maintain[i] = rng.bernoulli(p0) ? 0 : 1;
+        if (i > 0 && maintain[i]) ++g;
+        group[i] = g;
+    }
 }
 
 std::unique_ptr<DecisionRounds> ideal_rounds() {

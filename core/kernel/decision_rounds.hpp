@@ -67,6 +67,19 @@ private:
     Simulation& sim_;
 };
 
+// The groups of partitioned rounds (§V-B, Fig. 14; RoundControl::partition). Each decider of
+// a round, rear first, is improving (PIG) with probability p0, else maintaining (PMG): one
+// draw per decider from the run's `partition` stream. A maintaining robot opens a new group;
+// an improving one joins the group before it (the first decider is in group 0 either way).
+struct Partition {
+    bool on = false;
+    double p0 = 1;
+    Rng rng;
+
+    // group[i], maintain[i] for the deciders of a round, rear first (their count).
+    void draw(std::size_t deciders, std::vector<int>& group, std::vector<std::uint8_t>& maintain);
+};
+
 class DecisionRounds {
 public:
     virtual ~DecisionRounds() = default;
@@ -80,6 +93,8 @@ public:
     virtual void on_timer(RoundKernel k, Policy& policy, EventObserver* observer) = 0;
     // The run ended: the figures only known at the end (round latency statistics).
     virtual void finish(CommStats& stats) const = 0;
+    // Partition the rounds from now on (RoundControl::partition); `p` off: unpartitioned.
+    virtual void set_partition(const Partition& p) = 0;
 };
 
 // Every robot free at this tick decides now, one after the other, rear first, on the true
@@ -93,6 +108,7 @@ public:
     void on_message(RoundKernel, const Event&) override {}  // ideal rounds send none
     void on_timer(RoundKernel, Policy&, EventObserver*) override {}
     void finish(CommStats&) const override {}
+    void set_partition(const Partition& p) override { partition_ = p; }
 
     void set_stepping(bool on) noexcept { stepping_ = on; }
     // The next robot of the round that still decides, its Observation in observation();
@@ -104,12 +120,32 @@ public:
     void decide_pending(RoundKernel k, Policy& policy, EventObserver* observer);
 
 private:
+    // A decision of the round under way (partitioned rounds hide it from later groups).
+    struct Decided {
+        int robot = 0;
+        int group = 0;
+        bool maintain = false;
+        RobotView before;  // the robot as it was when the round started
+    };
+    void partitioned_view(RoundKernel k);
+
     // Scratch reused across rounds (no allocation in the steady state).
     std::vector<int> deciders_;
     std::vector<Action> earlier_;
     std::size_t next_ = 0;
     Observation obs_;
     bool stepping_ = false;
+    // Partitioned rounds: per decider its group and role, the decisions so far, and the
+    // view of the current decider (the true state with earlier groups' improving robots as
+    // they were before the round).
+    Partition partition_;
+    std::vector<int> group_;
+    std::vector<std::uint8_t> maintain_;
+    std::vector<Decided> decided_;
+    std::size_t hidden_ = 0;    // decided_[0, hidden_) are of earlier groups than the decider's
+    int hidden_improving_ = 0;  // improving robots among them: hidden from the decider
+    std::vector<Action> view_earlier_;
+    std::vector<RobotView> view_robots_;
 };
 
 std::unique_ptr<DecisionRounds> ideal_rounds();  // an IdealRounds

@@ -57,8 +57,10 @@ public:
     void on_message(RoundKernel k, const Event& e) override;
     void on_timer(RoundKernel k, Policy& policy, EventObserver* observer) override;
     void finish(CommStats& stats) const override;
+    void set_partition(const Partition& p) override { partition_ = p; }
 
 private:
+    void draw_groups(RoundKernel k);
     void schedule_round_events(RoundKernel k);
     void decide_one(RoundKernel k, int d, Observation& obs, Policy& policy,
                     EventObserver* observer);
@@ -105,7 +107,30 @@ private:
     int marked_ = -1;                             // the robot deciding on them, -1 when none
     std::vector<Action> obs_earlier_;
     ActionList guesses_;
+    // Partitioned rounds: per robot id its group this round (-1: not deciding) and role.
+    Partition partition_;
+    std::vector<int> group_of_;
+    std::vector<std::uint8_t> maintain_of_;
+    std::vector<int> rear_first_;   // scratch: the round's deciders, rear first
+    std::vector<int> drawn_group_;  // scratch of Partition::draw
+    std::vector<std::uint8_t> drawn_role_;
 };
+
+// Each decider's group and role (Partition::draw over the deciders, rear first by committed
+// position then id, the order of the comm library's chains).
+void ProtocolRounds::draw_groups(RoundKernel k) {
+    const std::span<const int> committed = k.committed();
+    rear_first_.assign(deciders_.begin(), deciders_.end());
+    comm::sort_rear_to_front(rear_first_,
+                             [committed](int r) { return committed[static_cast<std::size_t>(r)]; });
+    partition_.draw(rear_first_.size(), drawn_group_, drawn_role_);
+    group_of_.assign(k.robots().size(), -1);
+    maintain_of_.assign(k.robots().size(), 0);
+    for (std::size_t i = 0; i < rear_first_.size(); ++i) {
+        group_of_[static_cast<std::size_t>(rear_first_[i])] = drawn_group_[i];
+        maintain_of_[static_cast<std::size_t>(rear_first_[i])] = drawn_role_[i];
+    }
+}
 
 void ProtocolRounds::start_round(RoundKernel k, Policy&, EventObserver*) {
     const Tick now = k.now();
@@ -117,7 +142,11 @@ void ProtocolRounds::start_round(RoundKernel k, Policy&, EventObserver*) {
     k.count_round();
     ++k.comm().rounds;
     graph_.rebuild(k.committed(), k.info().reach);
-    const comm::ChainRequest req{k.committed(), deciders_, now, 0};
+    comm::ChainRequest req{k.committed(), deciders_, now, 0};
+    if (partition_.on) {
+        draw_groups(k);
+        req.groups = group_of_;
+    }
     // Into the storage of the rounds before (no allocation once it has grown).
     if (cfg_.mode == comm::CommMode::chain) {
         comm::run_chain_round(req, graph_, channel_, round_);
@@ -204,6 +233,8 @@ void ProtocolRounds::decide_one(RoundKernel k, int d, Observation& obs, Policy& 
     obs.self = d;
     obs.earlier = obs_earlier_;
     obs.round_index = static_cast<int>(obs_earlier_.size());
+    obs.group = partition_.on ? group_of_[di] : -1;
+    obs.maintain = partition_.on && maintain_of_[di] != 0;
     k.comm().stale_decisions += stale ? 1 : 0;
     k.comm().protocol_wait_steps += to_steps(k.now() - k.robots()[di].since);
     round_action_of_[di] = static_cast<int>(actions_.size());
@@ -267,6 +298,14 @@ bool ProtocolRounds::take_actions(RoundKernel k, int d, const Observation& base,
     for (int s : round_.decide_order) {
         const auto si = static_cast<std::size_t>(s);
         if (round_action_of_[si] < 0) continue;  // not decided yet
+        if (partition_.on && !held_.knows_action(d, s) &&
+            group_of_[si] != group_of_[static_cast<std::size_t>(d)]) {
+            // Another group's robot, deciding at the same time: unknown to d, unless it is
+            // an earlier group's maintaining robot (the base policy, which d can compute).
+            if (group_of_[si] < group_of_[static_cast<std::size_t>(d)] && maintain_of_[si])
+                estimate_action(k, s, base, policy);
+            continue;
+        }
         if (!held_.knows_action(d, s)) {
             // The action did not arrive: estimate it with the policy itself, from what d
             // knows (§IV-B: robot i estimates the others' actions with the base policy).
@@ -294,6 +333,8 @@ void ProtocolRounds::estimate_action(RoundKernel k, int s, const Observation& ba
     est.self = s;
     est.earlier = {};
     est.round_index = 0;
+    est.group = partition_.on ? group_of_[si] : -1;
+    est.maintain = partition_.on && maintain_of_[si] != 0;
     RobotView& view = obs_robots_[si];
     view.activity = Activity::deciding;  // as d last knew it, about to decide
     view.action_target = view.position;

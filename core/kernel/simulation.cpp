@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <iterator>
 #include <limits>
+#include <stdexcept>
 
 #include "core/kernel/decision_rounds.hpp"
 
@@ -18,11 +19,19 @@ Simulation::Simulation(const ScenarioInfo& info) : info_(info) {}
 
 RunContext Simulation::start(const TaskField& field, const RunSetup& setup) {
     reset(field);
-    const RunContext ctx = run_context(*this, setup.seed, setup.run, setup.host);
+    RunContext ctx = run_context(*this, setup.seed, setup.run, setup.host);
+    ctx.rounds = this;
     rounds_ = make_rounds(setup.comm, RoundKernel(*this), setup.seed, setup.run, setup.estimator,
                           rounds_.take());
+    partition_rng_ = stream(setup.seed, setup.run, Purpose::partition);
+    rounds_->set_partition(Partition{false, 1.0, partition_rng_});  // until a policy asks
     if (setup.estimator) setup.estimator->begin_run(ctx);
     return ctx;
+}
+
+void Simulation::partition(double p0) {
+    if (!(p0 >= 0 && p0 <= 1)) throw std::invalid_argument("partition: p0 must lie in [0, 1]");
+    rounds_->set_partition(Partition{true, p0, partition_rng_});
 }
 
 void Simulation::clear_run(const TaskField& field, Tick start) {

@@ -98,7 +98,7 @@ struct RunSetup {
     Policy* estimator = nullptr;
 };
 
-class Simulation {
+class Simulation : private RoundControl {
 public:
     // Holds no run until start() or restore() sets one up.
     explicit Simulation(const ScenarioInfo& info);
@@ -156,6 +156,8 @@ public:
 
 private:
     friend class RoundKernel;  // the rounds' view of the kernel (core/kernel/decision_rounds.hpp)
+
+    void partition(double p0) override;  // RunContext::rounds (the run's rounds)
 
     void reset(const TaskField& field);  // every robot at segment 0, every task free
     void clear_run(const TaskField& field, Tick start);  // counters, queue, derived state
@@ -231,6 +233,7 @@ private:
     Tick round_at_ = -1;    // tick of the scheduled decision round, -1 when none
     Tick round_floor_ = 0;  // no round before this tick (a protocol round under way)
     Tick time_cap_ = 0;
+    Rng partition_rng_;  // the run's `partition` stream (RoundControl::partition)
     Tick wait_ticks_ = 0;
     Tick hold_ticks_ = 0;
     int lowest_free_ = 1;  // lowest segment whose task nobody holds; n_s + 1 when none

@@ -117,7 +117,7 @@ void pass_actions(Builder& b, const std::vector<int>& chain, RoundKnowledge& kno
                 round.state_known[b.at(r, s)] = know.state[b.at(r, s)];
                 round.action_known[b.at(r, s)] = know.action[b.at(r, s)];
             }
-            round.end = t;
+            round.end = std::max(round.end, t);
         }
         if (j + 1 == chain.size()) break;
         const int to = chain[j + 1];
@@ -133,6 +133,32 @@ void pass_actions(Builder& b, const std::vector<int>& chain, RoundKnowledge& kno
             know.deliver(round.messages.back());
         t = done;
     }
+}
+
+// Phase 2 over the deciders of `order` (rear to front), from `t`: one chain per group of
+// req.groups (empty: one chain), side by side; `head` (-1: none) heads the first chain.
+void pass_groups(Builder& b, const ChainRequest& req, std::span<const int> order, int head,
+                 RoundKnowledge& know, Tick t, std::vector<int>& chain) {
+    auto group_of = [&req](int r) {
+        return req.groups.empty() ? 0 : req.groups[static_cast<std::size_t>(r)];
+    };
+    chain.clear();
+    int group = -1;  // of the chain under way, -1 before its first decider
+    if (head >= 0) {
+        chain.push_back(head);
+        if (know.decides[static_cast<std::size_t>(head)]) group = group_of(head);
+    }
+    for (int r : order) {
+        if (r == head || !know.decides[static_cast<std::size_t>(r)]) continue;
+        const int g = group_of(r);
+        if (g != group && group >= 0 && !chain.empty()) {
+            pass_actions(b, chain, know, t, req.decide_ticks);
+            chain.clear();
+        }
+        group = g;
+        chain.push_back(r);
+    }
+    if (!chain.empty()) pass_actions(b, chain, know, t, req.decide_ticks);
 }
 
 // Each robot holds its own state and nothing else (`state_known`, when given, instead),
@@ -220,12 +246,9 @@ void run_chain_round(const ChainRequest& req, const CommGraph& graph, Channel& c
     round.aggregation_done = t;
     round.end = t;
 
-    // Phase 2: the rear robot heads the chain even when it does not decide (it holds the
-    // aggregate); then every decider, rear to front.
-    sc.chain.assign(1, order[0]);
-    for (std::size_t i = 1; i < order.size(); ++i)
-        if (know.decides[static_cast<std::size_t>(order[i])]) sc.chain.push_back(order[i]);
-    pass_actions(b, sc.chain, know, t, req.decide_ticks);
+    // Phase 2: the rear robot heads the (first group's) chain even when it does not decide
+    // (it holds the aggregate); then every decider, rear to front.
+    pass_groups(b, req, order, order[0], know, t, sc.chain);
 }
 
 ChainRound run_chain_round(const ChainRequest& req, const CommGraph& graph, Channel& channel) {
@@ -250,11 +273,7 @@ void run_action_passing(const ChainRequest& req, const CommGraph& graph, Channel
     rear_to_front(req.positions, sc.order);
     start_knowledge(req, n, sc.order, state_known, round.before);
     RoundKnowledge& know = working_copy(round.before);
-    sc.chain.clear();
-    for (int r : sc.order)
-        if (know.decides[static_cast<std::size_t>(r)]) sc.chain.push_back(r);
-    if (sc.chain.empty()) return;
-    pass_actions(b, sc.chain, know, req.start, req.decide_ticks);
+    pass_groups(b, req, sc.order, -1, know, req.start, sc.chain);
 }
 
 ChainRound run_action_passing(const ChainRequest& req, const CommGraph& graph, Channel& channel,

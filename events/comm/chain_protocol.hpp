@@ -27,6 +27,8 @@
 //     has those ahead from phase 1) and every action of the round so far. Consecutive
 //     chain members that are not linked are joined by the fewest-hop route; relays forward
 //     without reading.
+//  Partitioned rounds (ChainRequest::groups): phase 2 runs one chain per group, side by
+//  side from the same tick; the rear robot heads the first group's chain only.
 //  A lost message (every try on some hop lost) or an unreachable receiver leaves the
 //  receiver with what it had; it proceeds when the sender gives up (max_tries · timeout
 //  after the failing hop began — as if told by a reliable abort notice; a simplification).
@@ -144,6 +146,10 @@ struct ChainRequest {
     std::span<const int> deciders;   // robot ids deciding this round, any order; empty = all
     Tick start = 0;
     Tick decide_ticks = 0;  // computing time of one decision (0: the policy is instant)
+    // Partitioned rounds (Fig. 14): per robot id the group of each decider, non-decreasing
+    // rear to front. Each group passes its actions along its own chain, all groups from the
+    // same tick (the round ends with the longest). Empty: one group.
+    std::span<const int> groups = {};
 };
 
 // Phases 1 and 2 above.

@@ -78,6 +78,11 @@ struct Observation {
     std::span<const TaskView> tasks;    // index = segment, 0..n_s (segment 0 holds no task)
     std::span<const Action> earlier;    // actions already chosen in this decision round
     int round_index = 0;                // how many robots decided before this one in the round
+    // Partitioned rounds (RoundControl::partition): the decider's group, 0 = the rear-most
+    // group of the round, and whether it is in the policy maintain group (it should decide
+    // as the base policy would). Unpartitioned rounds: group -1, maintain false.
+    int group = -1;
+    bool maintain = false;
 
     const RobotView& me() const noexcept { return robots[static_cast<std::size_t>(self)]; }
     int position() const noexcept { return me().position; }

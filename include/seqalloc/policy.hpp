@@ -130,6 +130,21 @@ inline void fill_defaults(std::span<const Option> declared, PolicyConfig& config
             config.values[o.name] = o.fallback;
 }
 
+// What a policy may ask of the run's decision rounds (RunContext::rounds), in begin_run.
+class RoundControl {
+public:
+    // Partition every decision round into groups (§V-B, Fig. 14): each deciding robot is in
+    // the policy improvement group with probability p0 (drawn from the run's own `partition`
+    // stream), else in the policy maintain group; every improving robot joins the group of
+    // the maintaining robot before it (rear first). A robot then learns, besides the state,
+    // the actions of its own group's earlier robots and those of every earlier maintaining
+    // robot (they follow the base policy, which every robot knows), never those of the
+    // improving robots of earlier groups (they decide at the same time).
+    // Observation::group and ::maintain tell the decider where it stands. For the run only.
+    virtual void partition(double p0) = 0;
+    virtual ~RoundControl() = default;
+};
+
 // Given to a policy at the start of every run: streams of its own, never the keys of the
 // world's streams (the task loads and leaks cannot be regenerated from anything here).
 struct RunContext {
@@ -137,6 +152,8 @@ struct RunContext {
     Rng rng;                     // exploration / tie-breaking, this run's own stream
     Rng sampling_rng;            // lookahead sampling of unknown loads (sandboxes), this run's own
     const Host* host = nullptr;  // kernel services (sandbox simulation, other policies)
+    // Appended: the run's decision rounds (null in a sandbox and for hosts that offer none).
+    RoundControl* rounds = nullptr;
 };
 
 class Policy {

@@ -32,6 +32,8 @@
 #include <utility>
 #include <vector>
 
+#include "neighbourhood.hpp"
+
 namespace seqalloc::rollout {
 namespace {
 
@@ -174,6 +176,29 @@ public:
          .type = OptionType::boolean,
          .fallback = "1",
          .help = "also compare the actions the base does not propose"},
+        {.name = "partition",
+         .type = OptionType::choice,
+         .fallback = "none",
+         .choices = "none|groups",
+         .help = "groups: each round's robots improve with probability p0, else follow the base, "
+                 "in groups (Fig. 14; docs/rollout.md)"},
+        {.name = "p0",
+         .type = OptionType::real,
+         .lo = 0,
+         .hi = 1,
+         .help = "with partition=groups: probability that a robot improves (default 0.5)"},
+        {.name = "sandbox",
+         .type = OptionType::choice,
+         .choices = "full|local",
+         .help = "full: the whole pipeline; local: the robots and segments the horizon can reach "
+                 "(default local with partition=groups and score=reward, else full)"},
+        {.name = "neighbours",
+         .type = OptionType::integer,
+         .fallback = "0",
+         .lo = 0,
+         .hi = 1000,
+         .help = "sandbox=local: robots kept on each side of the decider, the nearest within the "
+                 "horizon's reach (0: max(4, moves in the horizon / k), 4 at m = k, 8 at m = 32)"},
         {.name = "batch",
          .type = OptionType::boolean,
          .help = "1: advance a decision's trials side by side and rank the base's simultaneous "
@@ -206,6 +231,17 @@ public:
                      : Score::reward;
         if (base_spec_ == "rollout")
             throw std::invalid_argument("rollout: base=rollout would recurse");
+        groups_ = cfg.text("partition") == "groups";
+        if (cfg.has("p0") && !groups_)
+            throw std::invalid_argument("rollout: p0 needs partition=groups");
+        p0_ = cfg.get_double("p0", 0.5);
+        hood_ = Neighbourhood(cfg.integer("neighbours"));
+        local_ =
+            cfg.get("sandbox", groups_ && score_ == Score::reward ? "local" : "full") == "local";
+        if (local_ && score_ == Score::completion)
+            throw std::invalid_argument(
+                "rollout: sandbox=local needs score=reward (a neighbourhood is not run to the "
+                "end)");
         for (const auto& [k, v] : cfg.values)
             if (!declared(k) && k.rfind("base.", 0) != 0) base_cfg_.values[k] = v;
         for (const auto& [k, v] : cfg.values)
@@ -235,12 +271,24 @@ public:
         rng_ = ctx.sampling_rng;
         steps_ =
             horizon_ > 0 ? horizon_ : static_cast<double>(ctx.scenario ? ctx.scenario->reach : 4);
+        if (groups_) {
+            if (!ctx.rounds)
+                throw std::runtime_error(
+                    "rollout: partition=groups needs a runner with decision rounds "
+                    "(RunContext::rounds)");
+            ctx.rounds->partition(p0_);
+        }
     }
 
-    void rank(const Observation& obs, ActionList& out) override {
+    void rank(const Observation& full, ActionList& out) override {
+        if (full.maintain) {  // the policy maintain group: the base's own ranking
+            base_->rank(full, out);
+            return;
+        }
         proposals_.clear();
-        base_->rank(obs, proposals_);
-        if (extend_) append_fill(obs);
+        base_->rank(full, proposals_);
+        if (extend_) append_fill(full);
+        const Observation& obs = local_ ? hood_.view(full, steps_) : full;
 
         // The first `candidates_` distinct actions the engine would accept, base order first.
         // Sample 0's world is `root`: a candidate's accepted probe is its sample-0 trial. A
@@ -373,6 +421,10 @@ private:
     bool extend_ = true;
     bool batch_ = false;
     Score score_ = Score::reward;
+    bool groups_ = false;  // partition=groups
+    double p0_ = 0.5;
+    bool local_ = false;  // sandbox=local
+    Neighbourhood hood_;
 
     const Host* host_ = nullptr;
     PolicyPtr base_;

@@ -1,0 +1,311 @@
+#include "app/report_scaling.hpp"
+
+#include <fmt/format.h>
+
+#include <SQLiteCpp/SQLiteCpp.h>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <tuple>
+
+#include "results/campaign_store.hpp"
+
+namespace seqalloc::cli {
+
+namespace {
+
+// One stored run and the figures the tables need.
+struct RunFacts {
+    std::string hash, policy, config, comm;
+    double loss = 0;
+    int robots = 0;
+    long long number = 0;
+    double completion = 0, wall = 0, invalid = 0, decisions = 0;
+    std::map<std::string, double> scalars;
+};
+
+double scalar(const RunFacts& r, const char* name) {
+    const auto it = r.scalars.find(name);
+    return it == r.scalars.end() ? 0.0 : it->second;
+}
+
+// KEY=VALUE of a stored policy_config ("a=1;b=2"), `fallback` when absent.
+std::string option(const std::string& config, const std::string& key, const std::string& fallback) {
+    std::size_t at = 0;
+    while (at < config.size()) {
+        const std::size_t end = std::min(config.find(';', at), config.size());
+        if (config.compare(at, key.size() + 1, key + "=") == 0)
+            return config.substr(at + key.size() + 1, end - at - key.size() - 1);
+        at = end + 1;
+    }
+    return fallback;
+}
+
+// The options of a stored policy_config other than those the table has columns for.
+std::string other_options(const std::string& config) {
+    static const char* const shown[] = {"base", "model", "p0", "partition", "sandbox"};
+    std::string out;
+    std::size_t at = 0;
+    while (at < config.size()) {
+        const std::size_t end = std::min(config.find(';', at), config.size());
+        const std::string kv = config.substr(at, end - at);
+        const std::string k = kv.substr(0, kv.find('='));
+        if (std::find(std::begin(shown), std::end(shown), k) == std::end(shown))
+            out += (out.empty() ? "" : " ") + kv;
+        at = end + 1;
+    }
+    return out;
+}
+
+struct Moments {
+    long long n = 0;
+    double sum = 0, sq = 0;
+    void add(double x) {
+        ++n;
+        sum += x;
+        sq += x * x;
+    }
+    double mean() const { return n ? sum / static_cast<double>(n) : 0.0; }
+    double sd() const {  // sample standard deviation, 0 below two values
+        if (n < 2) return 0.0;
+        const double m = mean();
+        return std::sqrt(
+            std::max(0.0, (sq - static_cast<double>(n) * m * m) / static_cast<double>(n - 1)));
+    }
+};
+
+constexpr const char* kScalars =
+    "'rounds', 'comm_rounds', 'messages_sent', 'bytes', 'round_latency_mean', 'stale_decisions'";
+
+std::vector<RunFacts> load_runs(SQLite::Database& db, const std::string& campaign) {
+    const std::string scope =
+        "r.status = 'ok' AND (r.policy IN ('greedy', 'dqn') OR (r.policy = 'rollout' AND "
+        "r.policy_config LIKE '%partition=groups%'))" +
+        std::string(campaign.empty() ? ""
+                                     : " AND r.run_id IN (SELECT run_id FROM campaign_run WHERE "
+                                       "campaign_name = ?1)");
+    SQLite::Statement q(
+        db,
+        "SELECT r.run_id, r.scenario_hash, r.robots, r.run_number, r.policy, r.policy_config, "
+        "r.completion_time, r.wall_time, r.invalid_actions, r.decisions, "
+        "(SELECT value FROM run_param p WHERE p.run_id = r.run_id AND p.name = 'comm'), "
+        "(SELECT value FROM run_param p WHERE p.run_id = r.run_id AND p.name = 'loss_rate') "
+        "FROM run r WHERE " +
+            scope + " ORDER BY r.run_id");
+    if (!campaign.empty()) q.bind(1, campaign);
+    std::vector<RunFacts> runs;
+    std::map<long long, std::size_t> index;
+    while (q.executeStep()) {
+        RunFacts f;
+        f.hash = q.getColumn(1).getString();
+        f.robots = q.getColumn(2).getInt();
+        f.number = q.getColumn(3).getInt64();
+        f.policy = q.getColumn(4).getString();
+        f.config = q.getColumn(5).getString();
+        f.completion = q.getColumn(6).getDouble();
+        f.wall = q.getColumn(7).getDouble();
+        f.invalid = q.getColumn(8).getDouble();
+        f.decisions = q.getColumn(9).getDouble();
+        f.comm = q.getColumn(10).isNull() ? "ideal" : q.getColumn(10).getString();
+        f.loss = q.getColumn(11).getDouble();
+        index[q.getColumn(0).getInt64()] = runs.size();
+        runs.push_back(std::move(f));
+    }
+    SQLite::Statement s(db, fmt::format("SELECT s.run_id, s.name, s.value FROM scalar s JOIN run r "
+                                        "ON r.run_id = s.run_id WHERE s.name IN ({}) AND {}",
+                                        kScalars, scope));
+    if (!campaign.empty()) s.bind(1, campaign);
+    while (s.executeStep()) {
+        const auto it = index.find(s.getColumn(0).getInt64());
+        if (it != index.end())
+            runs[it->second].scalars[s.getColumn(1).getString()] = s.getColumn(2).getDouble();
+    }
+    return runs;
+}
+
+// The base runs by (scenario, policy, run number).
+using BaseRuns = std::map<std::tuple<std::string, std::string, long long>, const RunFacts*>;
+
+// One row from the runs of one configuration, paired with the base's runs.
+ScalingRow make_row(const std::vector<const RunFacts*>& runs, const BaseRuns& base) {
+    const RunFacts& first = *runs.front();
+    ScalingRow row;
+    row.scenario_hash = first.hash;
+    row.base = option(first.config, "base", "greedy");
+    row.options = other_options(first.config);
+    row.p0 = std::stod(option(first.config, "p0", "0.5"));
+    const bool to_end = option(first.config, "score", "") == "completion" ||
+                        option(first.config, "preset", "") == "exact";
+    row.sandbox = option(first.config, "sandbox", to_end ? "full" : "local");
+    row.comm = first.comm;
+    row.loss_rate = first.loss;
+    row.robots = first.robots;
+    Moments t, d, base_t, refused, base_latency;
+    double rounds = 0, wall = 0, decisions = 0, latency = 0, stale = 0, comm_rounds = 0, msgs = 0,
+           bytes = 0;
+    for (const RunFacts* r : runs) {
+        t.add(r->completion);
+        const auto it = base.find({r->hash, row.base, r->number});
+        if (it != base.end()) {
+            const RunFacts& b = *it->second;
+            d.add(r->completion - b.completion);
+            base_t.add(b.completion);
+            refused.add(r->invalid - b.invalid);
+            base_latency.add(scalar(b, "round_latency_mean"));
+        }
+        rounds += scalar(*r, "rounds");
+        wall += r->wall;
+        decisions += r->decisions;
+        latency += scalar(*r, "round_latency_mean");
+        stale += scalar(*r, "stale_decisions");
+        comm_rounds += scalar(*r, "comm_rounds");
+        msgs += scalar(*r, "messages_sent");
+        bytes += scalar(*r, "bytes");
+    }
+    const double n = static_cast<double>(runs.size());
+    row.n = t.n;
+    row.mean = t.mean();
+    row.sd = t.sd();
+    row.paired = d.n;
+    row.base_mean = base_t.mean();
+    row.diff = d.mean();
+    row.diff_sd = d.sd();
+    row.extra_refused = refused.mean();
+    row.rounds = rounds / n;
+    row.decisions = rounds > 0 ? decisions / rounds : 0.0;
+    row.wall_run_ms = 1e3 * wall / n;
+    row.wall_round_us = rounds > 0 ? 1e6 * wall / rounds : 0.0;
+    row.wall_decision_us = decisions > 0 ? 1e6 * wall / decisions : 0.0;
+    row.latency = latency / n;
+    row.base_latency = base_latency.mean();
+    row.stale = stale / n;
+    row.messages = comm_rounds > 0 ? msgs / comm_rounds : 0.0;
+    row.bytes = comm_rounds > 0 ? bytes / comm_rounds : 0.0;
+    return row;
+}
+
+std::string fixed(double v, int digits) {
+    return fmt::format("{:.{}f}", v, digits);
+}
+
+}  // namespace
+
+std::vector<ScalingRow> load_scaling_rows(const std::string& db_path, const std::string& campaign) {
+    SQLite::Database db(db_path, SQLite::OPEN_READONLY);
+    if (!campaign.empty() && !has_campaign_links(db)) return {};
+    const std::vector<RunFacts> runs = load_runs(db, campaign);
+    // The base runs by (scenario, policy, run number): the first stored one of each.
+    BaseRuns base;
+    std::map<std::tuple<std::string, std::string, int>, std::vector<const RunFacts*>> configs;
+    for (const RunFacts& r : runs) {
+        if (r.policy != "rollout")
+            base.emplace(std::tuple(r.hash, r.policy, r.number), &r);
+        else
+            configs[{r.hash, r.config, r.robots}].push_back(&r);
+    }
+    std::vector<ScalingRow> rows;
+    for (const auto& [key, group] : configs) rows.push_back(make_row(group, base));
+    std::sort(rows.begin(), rows.end(), [](const ScalingRow& a, const ScalingRow& b) {
+        return std::tie(a.comm, a.loss_rate, a.base, a.options, a.sandbox, a.robots, a.p0) <
+               std::tie(b.comm, b.loss_rate, b.base, b.options, b.sandbox, b.robots, b.p0);
+    });
+    return rows;
+}
+
+std::string scaling_markdown(const std::vector<ScalingRow>& rows) {
+    if (rows.empty()) return "";
+    auto key = [](const ScalingRow& r) {
+        return fmt::format("| {} | {} | {}{} | {} | {} | {} |", r.comm, r.loss_rate, r.base,
+                           r.options.empty() ? "" : " (" + r.options + ")", r.sandbox, r.robots,
+                           r.p0);
+    };
+    std::string md =
+        "## Partitioned rollout (§V-B, Fig. 14)\n\n"
+        "Rollout with `partition=groups`: each robot of a round improves with probability p0, "
+        "else follows the base. *diff*: rollout − base on the same pipelines (run r of both; mean "
+        "± sd over the *paired* runs; negative = faster). *extra refusals*: proposals the engine "
+        "refused a run, less the base's on the same pipeline (mostly tasks an earlier group "
+        "took). *stale*: decisions without an expected state or an action of the robot's own "
+        "group.\n\n"
+        "| comm | loss | base | sandbox | robots | p0 | n | completion | base | diff | paired | "
+        "extra refusals | stale |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const ScalingRow& r : rows)
+        md += fmt::format("{} {} | {} ± {} | {} | {} | {} | {} | {} |\n", key(r), r.n,
+                          fixed(r.mean, 1), fixed(r.sd, 1), r.paired ? fixed(r.base_mean, 1) : "",
+                          r.paired ? fixed(r.diff, 1) + " ± " + fixed(r.diff_sd, 1) : "", r.paired,
+                          r.paired ? fixed(r.extra_refused, 1) : "", fixed(r.stale, 1));
+    md +=
+        "\nWhat it costs: wall time (of the runs as they ran: a campaign's threads share the "
+        "machine), round latency in simulated time steps and the messages of the partitioned "
+        "rounds beside the base's unpartitioned ones (comm chain | aloha).\n\n"
+        "| comm | loss | base | sandbox | robots | p0 | rounds a run | decisions a round | ms a "
+        "run | µs a round | µs a decision | latency | base latency | messages a round | bytes a "
+        "round |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const ScalingRow& r : rows)
+        md += fmt::format("{} {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", key(r),
+                          fixed(r.rounds, 0), fixed(r.decisions, 2), fixed(r.wall_run_ms, 1),
+                          fixed(r.wall_round_us, 1), fixed(r.wall_decision_us, 1),
+                          fixed(r.latency, 3), r.paired ? fixed(r.base_latency, 3) : "",
+                          fixed(r.messages, 1), fixed(r.bytes, 0));
+    return md + "\n";
+}
+
+std::vector<ScalingPlot> scaling_plots(const std::vector<ScalingRow>& rows) {
+    // Ideal rounds, paper preset: one series per (base, sandbox, p0) against the robot count.
+    struct Series {
+        std::string base, sandbox;
+        double p0;
+        bool operator==(const Series&) const = default;
+    };
+    std::vector<Series> series;
+    std::set<int> robots;
+    auto plotted = [](const ScalingRow& r) {
+        return r.comm == "ideal" && r.options.empty() && (r.sandbox == "local" || r.p0 == 1.0);
+    };
+    for (const ScalingRow& r : rows)
+        if (plotted(r)) {
+            const Series s{r.base, r.sandbox, r.p0};
+            if (std::find(series.begin(), series.end(), s) == series.end()) series.push_back(s);
+            robots.insert(r.robots);
+        }
+    if (series.empty()) return {};
+    auto data = [&](const char* what, auto value) {
+        std::string d = fmt::format("# {} against n_r (ideal rounds, paper preset)\nrobots", what);
+        for (const Series& s : series)
+            d += s.sandbox == "local"
+                     ? fmt::format(" \"{} p0={}\"", s.base, s.p0)
+                     : fmt::format(" \"{} one group ({} sandbox)\"", s.base, s.sandbox);
+        d += "\n";
+        for (int n : robots) {
+            d += std::to_string(n);
+            for (const Series& s : series) {
+                const ScalingRow* hit = nullptr;
+                for (const ScalingRow& r : rows)
+                    if (plotted(r) && r.robots == n && Series{r.base, r.sandbox, r.p0} == s)
+                        hit = &r;
+                d += hit ? " " + fmt::format("{:.6g}", value(*hit)) : " NaN";
+            }
+            d += "\n";
+        }
+        return d;
+    };
+    const std::string plot = fmt::format(
+        "set logscale x\nset xrange [4:250]\nset xlabel 'robots n_r'\nplot for [i=2:{}] "
+        "'{{}}.dat' using 1:i with linespoints title columnheader(i)\n",
+        series.size() + 1);
+    return {
+        {"scaling_diff",
+         data("completion time, rollout - base (paired)",
+              [](const ScalingRow& r) { return r.paired ? r.diff : NAN; }),
+         "set title 'Partitioned rollout: completion time minus the base'\nset ylabel "
+         "'time steps'\n" +
+             fmt::format(fmt::runtime(plot), "scaling_diff")},
+        {"scaling_wall",
+         data("wall time a decision, µs", [](const ScalingRow& r) { return r.wall_decision_us; }),
+         "set title 'Partitioned rollout: wall time a decision'\nset logscale y\nset "
+         "ylabel 'µs'\n" +
+             fmt::format(fmt::runtime(plot), "scaling_wall")}};
+}
+
+}  // namespace seqalloc::cli
