@@ -17,10 +17,10 @@ namespace {
 
 // One stored run and the figures the tables need.
 struct RunFacts {
-    std::string hash, policy, config, comm;
+    std::string hash, policy, config, comm, model;  // model: the `model` option, "" for none
     double loss = 0;
     int robots = 0;
-    long long number = 0;
+    long long seed = 0, number = 0;
     double completion = 0, wall = 0, invalid = 0, decisions = 0;
     std::map<std::string, double> scalars;
 };
@@ -30,31 +30,33 @@ double scalar(const RunFacts& r, const char* name) {
     return it == r.scalars.end() ? 0.0 : it->second;
 }
 
-// KEY=VALUE of a stored policy_config ("a=1;b=2"), `fallback` when absent.
-std::string option(const std::string& config, const std::string& key, const std::string& fallback) {
-    std::size_t at = 0;
-    while (at < config.size()) {
-        const std::size_t end = std::min(config.find(';', at), config.size());
-        if (config.compare(at, key.size() + 1, key + "=") == 0)
-            return config.substr(at + key.size() + 1, end - at - key.size() - 1);
-        at = end + 1;
-    }
-    return fallback;
-}
-
-// The options of a stored policy_config other than those the table has columns for.
-std::string other_options(const std::string& config) {
-    static const char* const shown[] = {"base", "model", "p0", "partition", "sandbox"};
-    std::string out;
+// The KEY=VALUE pairs of a stored policy_config ("a=1;b=2"), in order.
+std::vector<std::pair<std::string, std::string>> options_of(const std::string& config) {
+    std::vector<std::pair<std::string, std::string>> out;
     std::size_t at = 0;
     while (at < config.size()) {
         const std::size_t end = std::min(config.find(';', at), config.size());
         const std::string kv = config.substr(at, end - at);
-        const std::string k = kv.substr(0, kv.find('='));
-        if (std::find(std::begin(shown), std::end(shown), k) == std::end(shown))
-            out += (out.empty() ? "" : " ") + kv;
+        const std::size_t eq = kv.find('=');
+        out.emplace_back(kv.substr(0, eq), eq == std::string::npos ? "" : kv.substr(eq + 1));
         at = end + 1;
     }
+    return out;
+}
+
+std::string option(const std::string& config, const std::string& key, const std::string& fallback) {
+    for (const auto& [k, v] : options_of(config))
+        if (k == key) return v;
+    return fallback;
+}
+
+// The options other than those the table has columns for, "k=v k=v".
+std::string other_options(const std::string& config) {
+    static const char* const shown[] = {"base", "p0", "partition", "sandbox"};
+    std::string out;
+    for (const auto& [k, v] : options_of(config))
+        if (std::find(std::begin(shown), std::end(shown), k) == std::end(shown))
+            out += (out.empty() ? "" : " ") + k + "=" + v;
     return out;
 }
 
@@ -81,14 +83,14 @@ constexpr const char* kScalars =
 std::vector<RunFacts> load_runs(SQLite::Database& db, const std::string& campaign) {
     const std::string scope =
         "r.status = 'ok' AND (r.policy IN ('greedy', 'dqn') OR (r.policy = 'rollout' AND "
-        "r.policy_config LIKE '%partition=groups%'))" +
+        "';' || r.policy_config || ';' LIKE '%;partition=groups;%'))" +
         std::string(campaign.empty() ? ""
                                      : " AND r.run_id IN (SELECT run_id FROM campaign_run WHERE "
                                        "campaign_name = ?1)");
     SQLite::Statement q(
         db,
         "SELECT r.run_id, r.scenario_hash, r.robots, r.run_number, r.policy, r.policy_config, "
-        "r.completion_time, r.wall_time, r.invalid_actions, r.decisions, "
+        "r.completion_time, r.wall_time, r.invalid_actions, r.decisions, r.seed, "
         "(SELECT value FROM run_param p WHERE p.run_id = r.run_id AND p.name = 'comm'), "
         "(SELECT value FROM run_param p WHERE p.run_id = r.run_id AND p.name = 'loss_rate') "
         "FROM run r WHERE " +
@@ -107,8 +109,10 @@ std::vector<RunFacts> load_runs(SQLite::Database& db, const std::string& campaig
         f.wall = q.getColumn(7).getDouble();
         f.invalid = q.getColumn(8).getDouble();
         f.decisions = q.getColumn(9).getDouble();
-        f.comm = q.getColumn(10).isNull() ? "ideal" : q.getColumn(10).getString();
-        f.loss = q.getColumn(11).getDouble();
+        f.seed = q.getColumn(10).getInt64();
+        f.comm = q.getColumn(11).isNull() ? "ideal" : q.getColumn(11).getString();
+        f.loss = q.getColumn(12).getDouble();
+        f.model = option(f.config, "model", "");
         index[q.getColumn(0).getInt64()] = runs.size();
         runs.push_back(std::move(f));
     }
@@ -124,8 +128,9 @@ std::vector<RunFacts> load_runs(SQLite::Database& db, const std::string& campaig
     return runs;
 }
 
-// The base runs by (scenario, policy, run number).
-using BaseRuns = std::map<std::tuple<std::string, std::string, long long>, const RunFacts*>;
+// The base runs by (scenario, seed, policy, model, run number): run r of the same pipeline.
+using BaseKey = std::tuple<std::string, long long, std::string, std::string, long long>;
+using BaseRuns = std::map<BaseKey, const RunFacts*>;
 
 // One row from the runs of one configuration, paired with the base's runs.
 ScalingRow make_row(const std::vector<const RunFacts*>& runs, const BaseRuns& base) {
@@ -146,7 +151,7 @@ ScalingRow make_row(const std::vector<const RunFacts*>& runs, const BaseRuns& ba
            bytes = 0;
     for (const RunFacts* r : runs) {
         t.add(r->completion);
-        const auto it = base.find({r->hash, row.base, r->number});
+        const auto it = base.find({r->hash, r->seed, row.base, r->model, r->number});
         if (it != base.end()) {
             const RunFacts& b = *it->second;
             d.add(r->completion - b.completion);
@@ -197,12 +202,13 @@ std::vector<ScalingRow> load_scaling_rows(const std::string& db_path, const std:
     const std::vector<RunFacts> runs = load_runs(db, campaign);
     // The base runs by (scenario, policy, run number): the first stored one of each.
     BaseRuns base;
-    std::map<std::tuple<std::string, std::string, int>, std::vector<const RunFacts*>> configs;
+    std::map<std::tuple<std::string, long long, std::string, int>, std::vector<const RunFacts*>>
+        configs;
     for (const RunFacts& r : runs) {
         if (r.policy != "rollout")
-            base.emplace(std::tuple(r.hash, r.policy, r.number), &r);
+            base.emplace(BaseKey(r.hash, r.seed, r.policy, r.model, r.number), &r);
         else
-            configs[{r.hash, r.config, r.robots}].push_back(&r);
+            configs[{r.hash, r.seed, r.config, r.robots}].push_back(&r);
     }
     std::vector<ScalingRow> rows;
     for (const auto& [key, group] : configs) rows.push_back(make_row(group, base));
@@ -242,12 +248,15 @@ std::string scaling_markdown(const std::vector<ScalingRow>& rows) {
         "| comm | loss | base | sandbox | robots | p0 | rounds a run | decisions a round | ms a "
         "run | µs a round | µs a decision | latency | base latency | messages a round | bytes a "
         "round |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const ScalingRow& r : rows)
+    for (const ScalingRow& r : rows) {
+        const bool comm = r.comm != "ideal";  // ideal rounds send no messages
         md += fmt::format("{} {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", key(r),
                           fixed(r.rounds, 0), fixed(r.decisions, 2), fixed(r.wall_run_ms, 1),
                           fixed(r.wall_round_us, 1), fixed(r.wall_decision_us, 1),
-                          fixed(r.latency, 3), r.paired ? fixed(r.base_latency, 3) : "",
-                          fixed(r.messages, 1), fixed(r.bytes, 0));
+                          comm ? fixed(r.latency, 3) : "",
+                          comm && r.paired ? fixed(r.base_latency, 3) : "",
+                          comm ? fixed(r.messages, 1) : "", comm ? fixed(r.bytes, 0) : "");
+    }
     return md + "\n";
 }
 
@@ -290,10 +299,11 @@ std::vector<ScalingPlot> scaling_plots(const std::vector<ScalingRow>& rows) {
         }
         return d;
     };
+    // A little room either side of the robot counts present (log x).
     const std::string plot = fmt::format(
-        "set logscale x\nset xrange [4:250]\nset xlabel 'robots n_r'\nplot for [i=2:{}] "
+        "set logscale x\nset xrange [{}:{}]\nset xlabel 'robots n_r'\nplot for [i=2:{}] "
         "'{{}}.dat' using 1:i with linespoints title columnheader(i)\n",
-        series.size() + 1);
+        0.8 * *robots.begin(), 1.25 * *robots.rbegin(), series.size() + 1);
     return {
         {"scaling_diff",
          data("completion time, rollout - base (paired)",

@@ -95,9 +95,10 @@ TEST_CASE(
         TaskField field;
         field.generate(info, d.seed, 2);
         Recorder rec(p0);
-        InvariantChecker inv;
-        const RunResult r = run_with(info, field, rec, d.seed, 2, &inv);
+        Applied applied;
+        const RunResult r = run_with(info, field, rec, d.seed, 2, &applied);
         REQUIRE(r.status == RunStatus::ok);
+        REQUIRE(applied.recs.size() == rec.seen.size());
         // Replay the draws: the deciders of one tick form one round, rear first.
         Rng draws = stream(d.seed, 2, Purpose::partition);
         int rounds_with_groups = 0;
@@ -112,10 +113,14 @@ TEST_CASE(
                 INFO("p0 " << p0 << " decision " << x);
                 REQUIRE(s.maintain == maintain);
                 REQUIRE(s.group == group);
-                // It knows the actions of its own group and of every earlier maintaining robot.
+                // It knows the actions of its own group, of every earlier maintaining robot
+                // and of every robot that took a task (the task status is global).
                 std::size_t known = 0;
                 for (std::size_t y = i; y < x; ++y)
-                    known += rec.seen[y].group == group || rec.seen[y].maintain ? 1 : 0;
+                    known += rec.seen[y].group == group || rec.seen[y].maintain ||
+                                     applied.recs[y].a.take_task
+                                 ? 1
+                                 : 0;
                 REQUIRE(s.earlier == known);
             }
             rounds_with_groups += group > 0 ? 1 : 0;
@@ -128,7 +133,7 @@ TEST_CASE(
 
 TEST_CASE(
     "an improving robot of a later group sees earlier groups' improving robots as they "
-    "were before the round, and the tasks they took as taken (global task information)") {
+    "were before the round, unless they took a task (global task information)") {
     const ScenarioDef d = scenario(9, 150);
     const ScenarioInfo info = d.info();
     TaskField field;
@@ -147,20 +152,21 @@ TEST_CASE(
                 const auto& me = rec.seen[x];
                 const auto& other = rec.seen[y];
                 if (other.group == me.group || other.maintain) continue;
-                // Hidden: as it saw itself when it decided.
                 const RobotView& view = me.robots[static_cast<std::size_t>(other.self)];
                 const RobotView& then = other.robots[static_cast<std::size_t>(other.self)];
+                const Action& a = applied.recs[y].a;
+                if (a.take_task) {  // known to all: the task is taken, the robot on its way
+                    const int seg = then.position + a.forward;
+                    REQUIRE(me.tasks[static_cast<std::size_t>(seg)].status != TaskStatus::free);
+                    REQUIRE(view.task_segment == seg);
+                    ++claims;
+                    continue;
+                }
+                // Hidden: as it saw itself when it decided.
                 REQUIRE(view.activity == Activity::deciding);
                 REQUIRE(view.position == then.position);
                 REQUIRE(view.action_target == then.action_target);
                 REQUIRE(view.task_segment == then.task_segment);
-                // The task it took is taken for everyone.
-                const Action& a = applied.recs[y].a;
-                if (a.take_task) {
-                    const int seg = then.position + a.forward;
-                    REQUIRE(me.tasks[static_cast<std::size_t>(seg)].status != TaskStatus::free);
-                    ++claims;
-                }
                 ++checked;
             }
         i = j;
@@ -346,11 +352,56 @@ TEST_CASE("partitioned rollout: the same runs whatever the thread count") {
     CHECK(hashes[0] == hashes[1]);
 }
 
+// Asks for groups in the middle of a round (a misuse: RoundControl is for begin_run).
+class LatePartition final : public Policy {
+public:
+    void begin_run(const RunContext& ctx) override {
+        rounds_ = ctx.rounds;
+        calls_ = 0;
+    }
+    void rank(const Observation& obs, ActionList& out) override {
+        if (++calls_ == 3) rounds_->partition(0.5);
+        if (calls_ > 3) groups += obs.group >= 0 ? 1 : 0;
+        for (int s : obs.free_tasks_within_reach()) {
+            out.push_back({s - obs.position(), true});
+            return;
+        }
+        out.push_back({obs.last_in_reach() - obs.position(), false});
+    }
+    int groups = 0;
+
+private:
+    RoundControl* rounds_ = nullptr;
+    int calls_ = 0;
+};
+
+TEST_CASE("groups asked for during a round apply from the next round on") {
+    for (const char* comm : {"ideal", "aloha"}) {
+        ScenarioDef d = scenario(6, 60);
+        REQUIRE(comm::set_key(d.comm, "comm", comm));
+        LatePartition p;
+        INFO(comm);
+        CHECK(simulate_one(d, p, 0).status == RunStatus::ok);
+        CHECK(p.groups > 0);
+    }
+}
+
 TEST_CASE("partition options are checked") {
     CHECK_THROWS(rollout_library().create(opts({{"p0", "0.5"}})));  // needs partition=groups
     CHECK_THROWS(rollout_library().create(opts({{"partition", "groups"}, {"p0", "1.5"}})));
     CHECK_THROWS(rollout_library().create(opts({{"partition", "rings"}})));
     CHECK_THROWS(rollout_library().create(opts({{"sandbox", "local"}, {"score", "completion"}})));
     CHECK_THROWS(rollout_library().create(opts({{"neighbours", "-1"}})));
+    CHECK_THROWS(rollout_library().create(opts({{"neighbours", "6"}})));  // needs sandbox=local
+    CHECK_NOTHROW(rollout_library().create(opts({{"sandbox", "local"}, {"neighbours", "6"}})));
+    // A rollout loaded as the base (by path) cannot partition the run's rounds.
+    auto nested = rollout_library().create(
+        opts({{"base", std::string(SEQALLOC_TEST_PLUGIN_DIR) + "/seqalloc_rollout.so"},
+              {"base.partition", "groups"}}));
+    CHECK_THROWS(simulate_one(scenario(4, 40), *nested, 0));
+    // A horizon beyond the pipeline: the neighbourhood is capped by the pipeline.
+    auto far =
+        rollout_library().create(opts({{"partition", "groups"}, {"horizon", "3e9"}, {"p0", "1"}}));
+    CHECK(simulate_one(scenario(3, 30), *far, 0).status == RunStatus::ok);
     CHECK_NOTHROW(rollout_library().create(opts({{"partition", "groups"}})));
 }

@@ -91,10 +91,12 @@ TEST_CASE("report: partitioned rollouts are paired with their base on the same p
     const fs::path d = fresh_temp_dir("report_scaling");
     const std::string b = seqalloc_exe();
     auto args = [&](const char* db) {
-        return fmt::format("--scenario {}/scenarios/case1.ini --segments 60 --runs 4 --db {} -q",
-                           SEQALLOC_SOURCE_DIR, (d / db).string());
+        return fmt::format(
+            "--scenario {}/scenarios/case1.ini --robots 3 --segments 60 --runs 4 --db {} -q",
+            SEQALLOC_SOURCE_DIR, (d / db).string());
     };
     const std::string common = args("r.db");
+    REQUIRE(sh(fmt::format("{} run --policy greedy {} --seed 2", b, common)) == 0);  // not paired
     REQUIRE(sh(fmt::format("{} run --policy greedy {}", b, common)) == 0);
     for (const char* p0 : {"0", "1"})
         REQUIRE(sh(fmt::format("{} run --policy rollout --policy-opt partition=groups "
@@ -104,9 +106,9 @@ TEST_CASE("report: partitioned rollouts are paired with their base on the same p
     const std::string md = slurp(d / "fig" / "report.md");
     REQUIRE(md.find("## Partitioned rollout") != std::string::npos);
     // p0 = 0 is the base's run: every pair differs by exactly nothing.
-    CHECK(md.find("| ideal | 0 | greedy | local | 5 | 0 | 4 |") != std::string::npos);
+    CHECK(md.find("| ideal | 0 | greedy | local | 3 | 0 | 4 |") != std::string::npos);
     CHECK(md.find("| 0.0 ± 0.0 | 4 | 0.0 |") != std::string::npos);
-    CHECK(md.find("| ideal | 0 | greedy | local | 5 | 1 | 4 |") != std::string::npos);
+    CHECK(md.find("| ideal | 0 | greedy | local | 3 | 1 | 4 |") != std::string::npos);
     for (const char* f : {"scaling_diff.dat", "scaling_wall.dat", "scaling_diff.gp"}) {
         INFO(f);
         CHECK(fs::exists(d / "fig" / f));

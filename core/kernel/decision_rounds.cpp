@@ -14,6 +14,7 @@ std::unique_ptr<DecisionRounds> IdealRounds::clone() const {
 }
 
 void IdealRounds::start_round(RoundKernel k, Policy& policy, EventObserver* observer) {
+    partition_ = next_partition_;  // a change asked for during a round applies from here
     const std::span<const RobotView> robots = k.robots();
     // Every robot deciding now became free since the last round (an ideal round decides
     // for all of them): no scan of the robots.
@@ -30,9 +31,10 @@ void IdealRounds::start_round(RoundKernel k, Policy& policy, EventObserver* obse
     next_ = 0;
     if (partition_.on) {
         partition_.draw(deciders_.size(), group_, maintain_);
+        next_partition_.rng = partition_.rng;  // the stream goes on where this round left it
         decided_.clear();
         hidden_ = 0;
-        hidden_improving_ = 0;
+        hidden_count_ = 0;
     }
     if (stepping_) {
         if (find_pending(k)) k.pause();
@@ -64,30 +66,32 @@ bool IdealRounds::find_pending(RoundKernel k) {
 
 void IdealRounds::decide_pending(RoundKernel k, Policy& policy, EventObserver* observer) {
     const int r = deciders_[next_];
-    if (partition_.on)  // as it was before its decision
-        decided_.push_back(
-            {r, group_[next_], maintain_[next_] != 0, k.robots()[static_cast<std::size_t>(r)]});
-    earlier_.push_back(k.decide(r, obs_, policy, observer));
+    const RobotView before = k.robots()[static_cast<std::size_t>(r)];
+    const Action a = k.decide(r, obs_, policy, observer);
+    earlier_.push_back(a);
+    if (partition_.on)
+        decided_.push_back({r, group_[next_], !maintain_[next_] && !a.take_task, before});
     ++next_;
 }
 
 // The pending decider's view: the true state, with the improving robots of earlier groups
 // (deciding at the same time as its group, so unknown to it) as they were when the round
-// began, and without their actions. The tasks they took stay taken: the task status is
-// global information (§V-B 2: "robots still need the global task information to ensure
-// that a task will not be allocated to multiple robots"). Decisions of its own group and of
-// every maintaining robot stay (the base policy is known to all).
+// began, and without their actions — unless they took a task: the task status is global
+// information (§V-B 2: "robots still need the global task information to ensure that a task
+// will not be allocated to multiple robots"), and a robot that took a task is on its way to
+// it. Decisions of its own group and of every maintaining robot stay (the base policy is
+// known to all).
 void IdealRounds::partitioned_view(RoundKernel k) {
     obs_.group = group_[next_];
     obs_.maintain = maintain_[next_] != 0;
     for (; hidden_ < decided_.size() && decided_[hidden_].group < obs_.group; ++hidden_)
-        hidden_improving_ += decided_[hidden_].maintain ? 0 : 1;
-    if (hidden_improving_ == 0) return;  // nothing hidden: the true state, every action
+        hidden_count_ += decided_[hidden_].hidden ? 1 : 0;
+    if (hidden_count_ == 0) return;  // nothing hidden: the true state, every action
     view_robots_.assign(k.robots().begin(), k.robots().end());
     view_earlier_.clear();
     for (std::size_t j = 0; j < decided_.size(); ++j) {
         const Decided& d = decided_[j];
-        if (j < hidden_ && !d.maintain)
+        if (j < hidden_ && d.hidden)
             view_robots_[static_cast<std::size_t>(d.robot)] = d.before;
         else
             view_earlier_.push_back(earlier_[j]);

@@ -93,7 +93,8 @@ public:
     virtual void on_timer(RoundKernel k, Policy& policy, EventObserver* observer) = 0;
     // The run ended: the figures only known at the end (round latency statistics).
     virtual void finish(CommStats& stats) const = 0;
-    // Partition the rounds from now on (RoundControl::partition); `p` off: unpartitioned.
+    // Partition the rounds from the next round on (RoundControl::partition; a round under way
+    // keeps its groups); `p` off: unpartitioned.
     virtual void set_partition(const Partition& p) = 0;
 };
 
@@ -108,7 +109,7 @@ public:
     void on_message(RoundKernel, const Event&) override {}  // ideal rounds send none
     void on_timer(RoundKernel, Policy&, EventObserver*) override {}
     void finish(CommStats&) const override {}
-    void set_partition(const Partition& p) override { partition_ = p; }
+    void set_partition(const Partition& p) override { next_partition_ = p; }
 
     void set_stepping(bool on) noexcept { stepping_ = on; }
     // The next robot of the round that still decides, its Observation in observation();
@@ -124,8 +125,8 @@ private:
     struct Decided {
         int robot = 0;
         int group = 0;
-        bool maintain = false;
-        RobotView before;  // the robot as it was when the round started
+        bool hidden = false;  // from later groups: improving, and it took no task
+        RobotView before;     // the robot as it was when the round started
     };
     void partitioned_view(RoundKernel k);
 
@@ -136,14 +137,14 @@ private:
     Observation obs_;
     bool stepping_ = false;
     // Partitioned rounds: per decider its group and role, the decisions so far, and the
-    // view of the current decider (the true state with earlier groups' improving robots as
-    // they were before the round).
-    Partition partition_;
+    // view of the current decider (the true state with earlier groups' improving robots that
+    // took no task as they were before the round).
+    Partition partition_, next_partition_;  // the round's; from the next round on
     std::vector<int> group_;
     std::vector<std::uint8_t> maintain_;
     std::vector<Decided> decided_;
-    std::size_t hidden_ = 0;    // decided_[0, hidden_) are of earlier groups than the decider's
-    int hidden_improving_ = 0;  // improving robots among them: hidden from the decider
+    std::size_t hidden_ = 0;  // decided_[0, hidden_) are of earlier groups than the decider's
+    int hidden_count_ = 0;    // how many of them are hidden from the decider
     std::vector<Action> view_earlier_;
     std::vector<RobotView> view_robots_;
 };

@@ -37,9 +37,12 @@ public:
     const Observation& view(const Observation& obs, double horizon) {
         const ScenarioInfo& info = *obs.scenario;
         const int k = info.reach;
-        const int moves = static_cast<int>(std::ceil(horizon / std::max(1, info.move_steps)));
+        // Segments a robot can move within the horizon (no more than the pipeline has).
+        const double reach_steps = std::ceil(horizon / std::max(1, info.move_steps));
+        const int moves =
+            reach_steps < info.segments ? static_cast<int>(reach_steps) : info.segments;
         const int per_side = neighbours_ > 0 ? neighbours_ : std::max(4, (moves + k - 1) / k);
-        select(obs, k * (moves + 2), per_side);
+        select(obs, static_cast<long long>(k) * (moves + 2), per_side);
         int rear = obs.me().hop_target, front = rear;
         local_of_.assign(obs.robots.size(), -1);
         robots_.clear();
@@ -66,6 +69,7 @@ public:
             if (r.task_segment >= 0) r.task_segment -= base;
         }
         tasks_.assign(static_cast<std::size_t>(info_.segments) + 1, TaskView{});
+        tasks_[0].status = TaskStatus::done;  // segment 0 holds no task, as in the kernel
         for (int s = 1; s <= info_.segments; ++s) {
             TaskView t = obs.tasks[static_cast<std::size_t>(s + base)];
             if (t.holder >= 0) t.holder = local_of_[static_cast<std::size_t>(t.holder)];
@@ -82,7 +86,7 @@ public:
 private:
     // keep_[id]: the decider and, on each side, its `per_side` nearest robots (by
     // committed position, then id) within `radius` segments.
-    void select(const Observation& obs, int radius, int per_side) {
+    void select(const Observation& obs, long long radius, int per_side) {
         const RobotView& me = obs.me();
         auto key = [](const RobotView& r) {
             return static_cast<long>(r.hop_target) * 65536 + r.id;

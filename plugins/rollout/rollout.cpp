@@ -194,11 +194,11 @@ public:
                  "(default local with partition=groups and score=reward, else full)"},
         {.name = "neighbours",
          .type = OptionType::integer,
-         .fallback = "0",
          .lo = 0,
          .hi = 1000,
          .help = "sandbox=local: robots kept on each side of the decider, the nearest within the "
-                 "horizon's reach (0: max(4, moves in the horizon / k), 4 at m = k, 8 at m = 32)"},
+                 "horizon's reach (default or 0: max(4, moves in the horizon / k), 4 at m = k, 8 "
+                 "at m = 32)"},
         {.name = "batch",
          .type = OptionType::boolean,
          .help = "1: advance a decision's trials side by side and rank the base's simultaneous "
@@ -235,9 +235,11 @@ public:
         if (cfg.has("p0") && !groups_)
             throw std::invalid_argument("rollout: p0 needs partition=groups");
         p0_ = cfg.get_double("p0", 0.5);
-        hood_ = Neighbourhood(cfg.integer("neighbours"));
         local_ =
             cfg.get("sandbox", groups_ && score_ == Score::reward ? "local" : "full") == "local";
+        if (cfg.has("neighbours") && !local_)
+            throw std::invalid_argument("rollout: neighbours needs sandbox=local");
+        hood_ = Neighbourhood(cfg.get_int("neighbours", 0));  // no declared default: 0, automatic
         if (local_ && score_ == Score::completion)
             throw std::invalid_argument(
                 "rollout: sandbox=local needs score=reward (a neighbourhood is not run to the "
@@ -258,13 +260,17 @@ public:
             helpers_.reset();
         }
         host_ = ctx.host;
-        base_->begin_run(ctx);
+        // The base decides inside this policy and in its sandboxes: the run's rounds are not its
+        // to partition (a rollout loaded as the base by path then refuses partition=groups).
+        RunContext base_ctx = ctx;
+        base_ctx.rounds = nullptr;
+        base_->begin_run(base_ctx);
         // More threads (Host::threads) only for a base that offers rank_batch: it promises
         // answers that depend on the Observation alone, so its per-thread instances agree.
         const int threads = base_->rank_batch({}, {}) ? ctx.host->threads() : 1;
         while (static_cast<int>(extra_.size()) + 1 < threads)
             extra_.push_back(ctx.host->create_policy(base_spec_, base_cfg_));
-        for (auto& b : extra_) b->begin_run(ctx);
+        for (auto& b : extra_) b->begin_run(base_ctx);
         if (threads > 1 && (!helpers_ || helpers_->size() != threads))
             helpers_ = std::make_unique<Helpers>(threads);
         threads_ = threads;
@@ -281,7 +287,7 @@ public:
     }
 
     void rank(const Observation& full, ActionList& out) override {
-        if (full.maintain) {  // the policy maintain group: the base's own ranking
+        if (groups_ && full.maintain) {  // the policy maintain group: the base's own ranking
             base_->rank(full, out);
             return;
         }
