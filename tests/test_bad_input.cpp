@@ -143,7 +143,8 @@ std::string nul(const std::string& before, const std::string& after) {
     return before + std::string(1, '\0') + after;
 }
 
-std::vector<Case> run_cases() {
+// The policies' options (dqn, rollout): each refused by the policy's declaration or constructor.
+std::vector<Case> policy_cases() {
     const std::string opt = "--policy-opt";
     const std::vector<std::string> dqn = {"run", "--policy", "dqn", "--model", "out/none.dqn"},
                                    rollout = {"run", "--policy", "rollout"};
@@ -152,29 +153,6 @@ std::vector<Case> run_cases() {
         return a;
     };
     return {
-        {{"run", "--runs", "0"}, "runs"},
-        {{"run", "--runs", "-1"}, "runs"},
-        {{"run", "--runs", "abc"}, "runs"},
-        {{"run", "--runs", "1.5"}, "runs"},
-        {{"run", "--runs", "1e3"}, "runs"},
-        {{"run", "--runs", ""}, "runs"},
-        {{"run", "--runs", " 5"}, "runs"},
-        {{"run", "--runs", "0x10"}, "runs"},
-        {{"run", "--runs", "100000001"}, "runs"},
-        {{"run", "--first-run", "-1"}, "first-run"},
-        {{"run", "--first-run", "4611686018427387905"}, "first-run"},
-        {{"run", "--first-run", "x"}, "first-run"},
-        {{"run", "--threads", "0"}, "threads"},
-        {{"run", "--threads", "257"}, "threads"},
-        {{"run", "--threads", "two"}, "threads"},
-        {{"run", "--threads", ""}, "threads"},
-        {{"run", "--policy", "nosuch"}, "nosuch"},
-        {{"run", "--policy", ""}, "policy ''"},
-        {{"run", "--policy", "scenarios"}, "scenarios"},
-        {{"run", "--policy", "scenarios/case1.ini"}, "scenarios/case1.ini"},
-        {{"run", opt, "bogus=1"}, "greedy.bogus"},
-        {{"run", opt, "=1"}, "--policy-opt"},
-        {{"run", opt, "nokey"}, "--policy-opt"},
         {plus(dqn, {opt, "epsilon=2"}), "dqn.epsilon"},
         {plus(dqn, {opt, "epsilon=-0.5"}), "dqn.epsilon"},
         {plus(dqn, {opt, "epsilon=abc"}), "dqn.epsilon"},
@@ -203,6 +181,39 @@ std::vector<Case> run_cases() {
         {plus(rollout, {opt, "neighbours=1001"}), "rollout.neighbours"},
         {plus(rollout, {opt, "neighbours=4"}), "neighbours"},
         {plus(rollout, {"--base", "dqn", "--model", "out/none.dqn"}), "none.dqn"},
+    };
+}
+
+std::vector<Case> run_cases() {
+    const std::string opt = "--policy-opt";
+    std::vector<Case> cases = {
+        {{"run", "--runs", "0"}, "runs"},
+        {{"run", "--runs", "-1"}, "runs"},
+        {{"run", "--runs", "abc"}, "runs"},
+        {{"run", "--runs", "1.5"}, "runs"},
+        {{"run", "--runs", "1e3"}, "runs"},
+        {{"run", "--runs", ""}, "runs"},
+        {{"run", "--runs", " 5"}, "runs"},
+        {{"run", "--runs", "0x10"}, "runs"},
+        {{"run", "--runs", "100000001"}, "runs"},
+        {{"run", "--first-run", "-1"}, "first-run"},
+        {{"run", "--first-run", "4611686018427387905"}, "first-run"},
+        {{"run", "--first-run", "x"}, "first-run"},
+        {{"run", "--threads", "0"}, "threads"},
+        {{"run", "--threads", "257"}, "threads"},
+        {{"run", "--threads", "two"}, "threads"},
+        {{"run", "--threads", ""}, "threads"},
+        {{"run", "--policy", "nosuch"}, "nosuch"},
+        {{"run", "--policy", ""}, "policy ''"},
+        {{"run", "--policy", "scenarios"}, "scenarios"},
+        {{"run", "--policy", "scenarios/case1.ini"}, "scenarios/case1.ini"},
+        {{"run", opt, "bogus=1"}, "greedy.bogus"},
+        {{"run", opt, "=1"}, "--policy-opt"},
+        {{"run", opt, "nokey"}, "--policy-opt"},
+    };
+    const std::vector<Case> policies = policy_cases();
+    cases.insert(cases.end(), policies.begin(), policies.end());
+    const std::vector<Case> rest = {
         {{"run", "--db", ""}, "--db"},
         {{"run", "--db", "out/missing/r.db"}, "--db"},
         {{"run", "--db", "notes.txt/r.db"}, "--db"},
@@ -227,6 +238,8 @@ std::vector<Case> run_cases() {
          "loss_rate"},
         {{"run", "--loss_model", "gilbert", "--loss_rate", "0.9"}, "burst_length"},
     };
+    cases.insert(cases.end(), rest.begin(), rest.end());
+    return cases;
 }
 
 std::vector<Case> file_cases() {
