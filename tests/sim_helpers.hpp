@@ -114,6 +114,13 @@ inline RunResult run_with(const ScenarioInfo& info, const TaskField& field, Poli
     return sim.run(policy, ctx, obs);
 }
 
+// Policy options from key = value pairs.
+inline PolicyConfig opts(std::initializer_list<std::pair<const std::string, std::string>> kv) {
+    PolicyConfig c;
+    c.values = kv;
+    return c;
+}
+
 // Every job of a BatchRunner with `threads` workers, in job order.
 inline std::vector<JobResult> run_jobs(std::vector<ScenarioDef> scenarios,
                                        std::vector<PolicySpec> policies, int threads,
@@ -122,6 +129,24 @@ inline std::vector<JobResult> run_jobs(std::vector<ScenarioDef> scenarios,
     std::vector<JobResult> out;
     runner.run(jobs, [&](const JobResult& r) { out.push_back(r); });
     return out;
+}
+
+// Runs `jobs` with 1 and with 2 worker threads; requires the same runs (status ok, trace hash,
+// completion time) job by job, and returns the one-thread results.
+inline std::vector<JobResult> same_across_threads(std::vector<ScenarioDef> scenarios,
+                                                  const PolicySpec& spec,
+                                                  const std::vector<Job>& jobs) {
+    const auto one = run_jobs(scenarios, {spec}, 1, jobs);
+    const auto two = run_jobs(scenarios, {spec}, 2, jobs);
+    REQUIRE(one.size() == jobs.size());
+    REQUIRE(two.size() == jobs.size());
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+        INFO("job " << i);
+        REQUIRE(one[i].result.status == RunStatus::ok);
+        REQUIRE(one[i].result.trace_hash == two[i].result.trace_hash);
+        REQUIRE(one[i].result.completion_steps == two[i].result.completion_steps);
+    }
+    return one;
 }
 
 // Records every decision of a run, and the first time a task in [from, ∞) completes.

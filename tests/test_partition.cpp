@@ -2,6 +2,7 @@
 // groups formed as the paper says, what a robot of a group may know, the two limits p0 = 0
 // and p0 = 1, the local sandbox, determinism.
 #include <catch2/catch.hpp>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -15,12 +16,6 @@ using namespace seqalloc;
 using namespace seqalloc::test;
 
 namespace {
-
-PolicyConfig opts(std::initializer_list<std::pair<const std::string, std::string>> kv) {
-    PolicyConfig c;
-    c.values = kv;
-    return c;
-}
 
 // Greedy on a partitioned run, recording what every decider was told and saw.
 class Recorder final : public Policy {
@@ -62,21 +57,6 @@ private:
     } greedy_;
 };
 
-// The decisions (robot, action) applied in a run, in order.
-class Applied final : public EventObserver {
-public:
-    void on_event(const Simulation&, const Event&) override {}
-    void on_decision(const Simulation& sim, int robot, const Action& a) override {
-        recs.push_back({sim.now(), robot, a});
-    }
-    struct Rec {
-        Tick t;
-        int robot;
-        Action a;
-    };
-    std::vector<Rec> recs;
-};
-
 ScenarioDef scenario(int robots, int segments) {
     ScenarioDef d = default_scenario();
     d.model.robots = robots;
@@ -95,7 +75,7 @@ TEST_CASE(
         TaskField field;
         field.generate(info, d.seed, 2);
         Recorder rec(p0);
-        Applied applied;
+        DecisionLog applied(std::numeric_limits<int>::max());
         const RunResult r = run_with(info, field, rec, d.seed, 2, &applied);
         REQUIRE(r.status == RunStatus::ok);
         REQUIRE(applied.recs.size() == rec.seen.size());
@@ -139,7 +119,7 @@ TEST_CASE(
     TaskField field;
     field.generate(info, d.seed, 0);
     Recorder rec(0.5);
-    Applied applied;
+    DecisionLog applied(std::numeric_limits<int>::max());
     const RunResult r = run_with(info, field, rec, d.seed, 0, &applied);
     REQUIRE(r.status == RunStatus::ok);
     REQUIRE(applied.recs.size() == rec.seen.size());  // one applied action per decision
@@ -328,15 +308,7 @@ TEST_CASE("partitioned rollout: the same runs whatever the thread count") {
     REQUIRE(comm::set_key(b.comm, "comm", "aloha"));
     std::vector<Job> jobs;
     for (std::uint64_t r = 0; r < 8; ++r) jobs.push_back(Job{static_cast<int>(r % 2), 0, r / 2});
-    const auto one = run_jobs({a, b}, {spec}, 1, jobs);
-    const auto two = run_jobs({a, b}, {spec}, 2, jobs);
-    REQUIRE(one.size() == jobs.size());
-    REQUIRE(two.size() == jobs.size());
-    for (std::size_t i = 0; i < jobs.size(); ++i) {
-        INFO("job " << i);
-        REQUIRE(one[i].result.status == RunStatus::ok);
-        CHECK(one[i].result.trace_hash == two[i].result.trace_hash);
-    }
+    same_across_threads({a, b}, spec, jobs);
     // One run with its decisions' trials on 2 threads (a base with rank_batch).
     const ScenarioInfo info = a.info();
     TaskField field;

@@ -10,15 +10,7 @@
 using namespace seqalloc;
 using namespace seqalloc::test;
 
-namespace {
-
-PolicyConfig opts(std::initializer_list<std::pair<const std::string, std::string>> kv) {
-    PolicyConfig c;
-    c.values = kv;
-    return c;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 TEST_CASE(
     "options: bad values are refused, unknown ones go to the base policy and are checked there") {
@@ -133,16 +125,7 @@ TEST_CASE("the rollout is deterministic across thread counts and equals a run al
     b.model.robots = 6;
     std::vector<Job> jobs;
     for (std::uint64_t r = 0; r < 12; ++r) jobs.push_back(Job{static_cast<int>(r % 2), 0, r / 2});
-    const auto one = run_jobs({a, b}, {spec}, 1, jobs);
-    const auto two = run_jobs({a, b}, {spec}, 2, jobs);
-    REQUIRE(one.size() == jobs.size());
-    REQUIRE(two.size() == jobs.size());
-    for (std::size_t i = 0; i < jobs.size(); ++i) {
-        INFO("job " << i);
-        REQUIRE(one[i].result.status == RunStatus::ok);
-        REQUIRE(one[i].result.trace_hash == two[i].result.trace_hash);
-        REQUIRE(one[i].result.completion_steps == two[i].result.completion_steps);
-    }
+    const auto one = same_across_threads({a, b}, spec, jobs);
     auto alone = rollout_library().create(spec.config);
     const RunResult r3 = simulate_one(a, *alone, 3);
     CHECK(r3.trace_hash == one[6].result.trace_hash);  // job 6 = scenario a, run 3
