@@ -376,4 +376,7 @@ TEST_CASE("partition options are checked") {
         rollout_library().create(opts({{"partition", "groups"}, {"horizon", "3e9"}, {"p0", "1"}}));
     CHECK(simulate_one(scenario(3, 30), *far, 0).status == RunStatus::ok);
     CHECK_NOTHROW(rollout_library().create(opts({{"partition", "groups"}})));
+    // A subnormal value is a number (the option's range decides), an overflow is not.
+    CHECK_NOTHROW(rollout_library().create(opts({{"partition", "groups"}, {"p0", "4.9e-324"}})));
+    CHECK_THROWS(rollout_library().create(opts({{"horizon", "1e400"}})));
 }

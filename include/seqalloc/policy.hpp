@@ -14,8 +14,11 @@
 //
 // and in CMake: seqalloc_add_policy(mine SOURCES mine.cpp)
 #pragma once
+#include <cerrno>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <iterator>
@@ -106,14 +109,12 @@ private:
         return it->second;
     }
     static double parse_double(const std::string& key, const std::string& text) {
-        std::size_t used = 0;
-        double v = 0;
-        try {
-            v = std::stod(text, &used);
-        } catch (const std::exception&) {
-            used = 0;
-        }
-        if (used != text.size() || text.empty())
+        // strtod, not stod: a subnormal value (4.9e-324) is a number; an overflow is not.
+        errno = 0;
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        const bool overflow = errno == ERANGE && std::fabs(v) == HUGE_VAL;
+        if (text.empty() || end != text.c_str() + text.size() || overflow)
             throw std::invalid_argument("policy option " + key + " = '" + text +
                                         "' is not a number");
         return v;
