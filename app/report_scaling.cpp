@@ -269,8 +269,11 @@ std::vector<ScalingPlot> scaling_plots(const std::vector<ScalingRow>& rows) {
     };
     std::vector<Series> series;
     std::set<int> robots;
+    // The paper preset: no option beyond the base's model.
     auto plotted = [](const ScalingRow& r) {
-        return r.comm == "ideal" && r.options.empty() && (r.sandbox == "local" || r.p0 == 1.0);
+        const bool preset = r.options.empty() || (r.options.rfind("model=", 0) == 0 &&
+                                                  r.options.find(' ') == std::string::npos);
+        return r.comm == "ideal" && preset && (r.sandbox == "local" || r.p0 == 1.0);
     };
     for (const ScalingRow& r : rows)
         if (plotted(r)) {

@@ -113,6 +113,7 @@ TEST_CASE("report: partitioned rollouts are paired with their base on the same p
         INFO(f);
         CHECK(fs::exists(d / "fig" / f));
     }
+    CHECK(slurp(d / "fig" / "scaling_diff.dat").find("\"greedy p0=1\"") != std::string::npos);
     // Without partitioned runs there is no such section.
     REQUIRE(sh(fmt::format("{} run --policy greedy {}", b, args("g.db"))) == 0);
     REQUIRE(sh(fmt::format("cd {} && {} report --db g.db --out gfig", d.string(), b)) == 0);

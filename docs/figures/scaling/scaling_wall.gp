@@ -10,7 +10,7 @@ set ylabel 'µs'
 set logscale x
 set xrange [4:250]
 set xlabel 'robots n_r'
-plot for [i=2:7] 'scaling_wall.dat' using 1:i with linespoints title columnheader(i)
+plot for [i=2:12] 'scaling_wall.dat' using 1:i with linespoints title columnheader(i)
 set terminal pngcairo size 800,500 enhanced font 'Sans,10'
 set output 'scaling_wall.png'
 replot
