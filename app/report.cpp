@@ -171,14 +171,8 @@ constexpr std::pair<const char*, double ReportGroup::*> kRealColumns[] = {
 // scenario name and robot count would otherwise read alike.
 // " (base NAME)" for a policy run over a base policy (base=NAME in its options), else "".
 std::string base_of(const std::string& config) {
-    std::size_t at = 0;
-    while (at < config.size()) {
-        const std::size_t end = std::min(config.find(';', at), config.size());
-        if (config.compare(at, 5, "base=") == 0 && end > at + 5)
-            return " (base " + plain(config.substr(at + 5, end - at - 5)) + ")";
-        at = end + 1;
-    }
-    return "";
+    const std::string base = policy_option(config, "base");
+    return base.empty() ? "" : " (base " + plain(base) + ")";
 }
 
 void label_groups(std::vector<ReportGroup>& groups) {

@@ -44,12 +44,6 @@ std::vector<std::pair<std::string, std::string>> options_of(const std::string& c
     return out;
 }
 
-std::string option(const std::string& config, const std::string& key, const std::string& fallback) {
-    for (const auto& [k, v] : options_of(config))
-        if (k == key) return v;
-    return fallback;
-}
-
 // The options other than those the table has columns for, "k=v k=v".
 std::string other_options(const std::string& config) {
     static const char* const shown[] = {"base", "p0", "partition", "sandbox"};
@@ -112,7 +106,7 @@ std::vector<RunFacts> load_runs(SQLite::Database& db, const std::string& campaig
         f.seed = q.getColumn(10).getInt64();
         f.comm = q.getColumn(11).isNull() ? "ideal" : q.getColumn(11).getString();
         f.loss = q.getColumn(12).getDouble();
-        f.model = option(f.config, "model", "");
+        f.model = policy_option(f.config, "model");
         index[q.getColumn(0).getInt64()] = runs.size();
         runs.push_back(std::move(f));
     }
@@ -137,12 +131,12 @@ ScalingRow make_row(const std::vector<const RunFacts*>& runs, const BaseRuns& ba
     const RunFacts& first = *runs.front();
     ScalingRow row;
     row.scenario_hash = first.hash;
-    row.base = option(first.config, "base", "greedy");
+    row.base = policy_option(first.config, "base", "greedy");
     row.options = other_options(first.config);
-    row.p0 = std::stod(option(first.config, "p0", "0.5"));
-    const bool to_end = option(first.config, "score", "") == "completion" ||
-                        option(first.config, "preset", "") == "exact";
-    row.sandbox = option(first.config, "sandbox", to_end ? "full" : "local");
+    row.p0 = std::stod(policy_option(first.config, "p0", "0.5"));
+    const bool to_end = policy_option(first.config, "score", "") == "completion" ||
+                        policy_option(first.config, "preset", "") == "exact";
+    row.sandbox = policy_option(first.config, "sandbox", to_end ? "full" : "local");
     row.comm = first.comm;
     row.loss_rate = first.loss;
     row.robots = first.robots;
@@ -195,6 +189,13 @@ std::string fixed(double v, int digits) {
 }
 
 }  // namespace
+
+std::string policy_option(const std::string& config, const std::string& key,
+                          const std::string& fallback) {
+    for (const auto& [k, v] : options_of(config))
+        if (k == key) return v;
+    return fallback;
+}
 
 std::vector<ScalingRow> load_scaling_rows(const std::string& db_path, const std::string& campaign) {
     SQLite::Database db(db_path, SQLite::OPEN_READONLY);

@@ -34,6 +34,10 @@ struct ScalingRow {
     double stale = 0;                // stale decisions a run
 };
 
+// Option `key` of a stored policy_config ("a=1;b=2"), `fallback` when it has none.
+std::string policy_option(const std::string& config, const std::string& key,
+                          const std::string& fallback = "");
+
 // The partitioned runs of `db_path` (of `campaign` only unless empty), one row per scenario,
 // options and robot count, sorted by comm, loss, base, sandbox, robots, p0.
 std::vector<ScalingRow> load_scaling_rows(const std::string& db_path, const std::string& campaign);

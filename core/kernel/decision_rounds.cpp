@@ -3,6 +3,7 @@
 #include "core/kernel/decision_rounds.hpp"
 
 #include <algorithm>
+#include <utility>
 #include <vector>
 
 #include "events/comm/comm_graph.hpp"
@@ -14,7 +15,7 @@ std::unique_ptr<DecisionRounds> IdealRounds::clone() const {
 }
 
 void IdealRounds::start_round(RoundKernel k, Policy& policy, EventObserver* observer) {
-    partition_ = next_partition_;  // a change asked for during a round applies from here
+    if (asked_) partition_ = *std::exchange(asked_, std::nullopt);
     const std::span<const RobotView> robots = k.robots();
     // Every robot deciding now became free since the last round (an ideal round decides
     // for all of them): no scan of the robots.
@@ -31,7 +32,6 @@ void IdealRounds::start_round(RoundKernel k, Policy& policy, EventObserver* obse
     next_ = 0;
     if (partition_.on) {
         partition_.draw(deciders_.size(), group_, maintain_);
-        next_partition_.rng = partition_.rng;  // the stream goes on where this round left it
         decided_.clear();
         hidden_ = 0;
         hidden_count_ = 0;
@@ -66,11 +66,11 @@ bool IdealRounds::find_pending(RoundKernel k) {
 
 void IdealRounds::decide_pending(RoundKernel k, Policy& policy, EventObserver* observer) {
     const int r = deciders_[next_];
-    const RobotView before = k.robots()[static_cast<std::size_t>(r)];
-    const Action a = k.decide(r, obs_, policy, observer);
-    earlier_.push_back(a);
-    if (partition_.on)
-        decided_.push_back({r, group_[next_], !maintain_[next_] && !a.take_task, before});
+    if (partition_.on)  // as it is before its decision; hidden unless it takes a task
+        decided_.push_back(
+            {r, group_[next_], !maintain_[next_], k.robots()[static_cast<std::size_t>(r)]});
+    earlier_.push_back(k.decide(r, obs_, policy, observer));
+    if (partition_.on && earlier_.back().take_task) decided_.back().hidden = false;
     ++next_;
 }
 

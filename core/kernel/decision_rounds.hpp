@@ -15,6 +15,7 @@
 #pragma once
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -109,7 +110,7 @@ public:
     void on_message(RoundKernel, const Event&) override {}  // ideal rounds send none
     void on_timer(RoundKernel, Policy&, EventObserver*) override {}
     void finish(CommStats&) const override {}
-    void set_partition(const Partition& p) override { next_partition_ = p; }
+    void set_partition(const Partition& p) override { asked_ = p; }
 
     void set_stepping(bool on) noexcept { stepping_ = on; }
     // The next robot of the round that still decides, its Observation in observation();
@@ -139,7 +140,8 @@ private:
     // Partitioned rounds: per decider its group and role, the decisions so far, and the
     // view of the current decider (the true state with earlier groups' improving robots that
     // took no task as they were before the round).
-    Partition partition_, next_partition_;  // the round's; from the next round on
+    Partition partition_;             // the round's (its stream goes on from round to round)
+    std::optional<Partition> asked_;  // set_partition: applies from the next round on
     std::vector<int> group_;
     std::vector<std::uint8_t> maintain_;
     std::vector<Decided> decided_;

@@ -57,7 +57,7 @@ public:
     void on_message(RoundKernel k, const Event& e) override;
     void on_timer(RoundKernel k, Policy& policy, EventObserver* observer) override;
     void finish(CommStats& stats) const override;
-    void set_partition(const Partition& p) override { next_partition_ = p; }
+    void set_partition(const Partition& p) override { asked_ = p; }
 
 private:
     void draw_groups(RoundKernel k);
@@ -108,7 +108,8 @@ private:
     std::vector<Action> obs_earlier_;
     ActionList guesses_;
     // Partitioned rounds: per robot id its group this round (-1: not deciding) and role.
-    Partition partition_, next_partition_;  // the round's; from the next round on
+    Partition partition_;             // the round's (its stream goes on from round to round)
+    std::optional<Partition> asked_;  // set_partition: applies from the next round on
     std::vector<int> group_of_;
     std::vector<std::uint8_t> maintain_of_;
     std::vector<int> rear_first_;   // scratch: the round's deciders, rear first
@@ -124,7 +125,6 @@ void ProtocolRounds::draw_groups(RoundKernel k) {
     comm::sort_rear_to_front(rear_first_,
                              [committed](int r) { return committed[static_cast<std::size_t>(r)]; });
     partition_.draw(rear_first_.size(), drawn_group_, drawn_role_);
-    next_partition_.rng = partition_.rng;  // the stream goes on where this round left it
     group_of_.assign(k.robots().size(), -1);
     maintain_of_.assign(k.robots().size(), 0);
     for (std::size_t i = 0; i < rear_first_.size(); ++i) {
@@ -134,7 +134,7 @@ void ProtocolRounds::draw_groups(RoundKernel k) {
 }
 
 void ProtocolRounds::start_round(RoundKernel k, Policy&, EventObserver*) {
-    partition_ = next_partition_;  // a change asked for during a round applies from here
+    if (asked_) partition_ = *std::exchange(asked_, std::nullopt);
     const Tick now = k.now();
     deciders_.clear();
     for (const RobotView& rv : k.robots())

@@ -151,7 +151,7 @@ void pass_groups(Builder& b, const ChainRequest& req, std::span<const int> order
     for (int r : order) {
         if (r == head || !know.decides[static_cast<std::size_t>(r)]) continue;
         const int g = group_of(r);
-        if (g != group && group >= 0 && !chain.empty()) {
+        if (g != group && group >= 0) {  // group >= 0: the chain holds its decider
             pass_actions(b, chain, know, t, req.decide_ticks);
             chain.clear();
         }
