@@ -121,7 +121,7 @@ po::options_description train_options() {
         ("updates", po::value<std::string>()->value_name("N"),
          "minibatch updates (dqn default 20000)")
         ("preset", po::value<std::string>()->value_name("P"),
-         "training preset of the plugin (dqn: paper | iterated)")
+         "training preset of the plugin (dqn: robust | paper | iterated | value)")
         ("from-policy", po::value<std::string>()->value_name("P"),
          "collect the experience with policy P instead of greedy (policy iteration: rollout)")
         ("base-model", po::value<std::string>()->value_name("MODEL"),

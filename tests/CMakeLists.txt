@@ -56,12 +56,13 @@ if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
 endif()
 
 # DQN plugin.
-foreach(_t test_dqn_nn test_dqn_policy)
+foreach(_t test_dqn_nn test_dqn_policy test_learning)
   seqalloc_add_test(${_t} SOURCES ${_t}.cpp LIBS seqalloc_dqn_nn)
   target_compile_definitions(${_t} PRIVATE SEQALLOC_DQN_PLUGIN="$<TARGET_FILE:seqalloc_dqn>"
                              SEQALLOC_GREEDY_PLUGIN="$<TARGET_FILE:seqalloc_greedy>")
   add_dependencies(${_t} seqalloc_dqn seqalloc_greedy)
 endforeach()
+add_dependencies(test_learning seqalloc_rollout)
 
 # Rollout plugin.
 seqalloc_add_test(test_rollout SOURCES test_rollout.cpp)

@@ -143,6 +143,7 @@ ExperienceCollector::ExperienceCollector(const ScenarioDef& def, std::uint64_t t
 double ExperienceCollector::run_one(Policy& behaviour, const StateEncoder& encoder,
                                     std::uint64_t run, double gamma, std::vector<Transition>& out) {
     Recorder rec(behaviour, encoder, def_.info(), gamma, run, out);
+    simulated_.push_back(run);
     const RunResult res = simulate(def_, seed_, run, host_, rec, &rec, &rec.estimator());
     rec.finish(res.completion_steps);
     return res.status == RunStatus::ok ? res.completion_steps : -1.0;
@@ -172,6 +173,7 @@ CollectStats ExperienceCollector::evaluate(Policy& behaviour, int runs) {
     double sum = 0;
     for (int i = 0; i < runs; ++i) {
         const std::uint64_t run = kEvalRunBase + static_cast<std::uint64_t>(i);
+        simulated_.push_back(run);
         const RunResult res = simulate(def_, seed_, run, host_, behaviour, nullptr, nullptr);
         ++st.runs;
         if (res.status != RunStatus::ok)

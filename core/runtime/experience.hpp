@@ -43,6 +43,9 @@ public:
                    std::vector<Transition>& out);
 
     std::uint64_t seed() const noexcept { return seed_; }
+    // Every run number simulated so far (collect and evaluate), in order: all are training-stream
+    // runs of seed(), >= kTrainingRunBase, so none is a run `seqalloc run` can give (< 2^62).
+    const std::vector<std::uint64_t>& simulated() const noexcept { return simulated_; }
     // The trainer's stream (TrainerHost::training_rng): (train_seed, 0, training).
     Rng training_rng() const noexcept { return stream(seed_, 0, Purpose::training); }
 
@@ -50,6 +53,7 @@ private:
     ScenarioDef def_;
     std::uint64_t seed_;
     std::uint64_t next_run_ = kTrainingRunBase;
+    std::vector<std::uint64_t> simulated_;
     KernelHost
         host_;  // RunContext::host of every run (the rollout builds its sandboxes through it)
 };
@@ -74,6 +78,7 @@ public:
     void log(const std::string&) override {}
     void model_info(const std::string& header) override { header_ = header; }
     const std::string& model_header() const noexcept { return header_; }
+    const ExperienceCollector& collector() const noexcept { return collector_; }
 
 private:
     ExperienceCollector collector_;

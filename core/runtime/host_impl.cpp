@@ -43,6 +43,50 @@ public:
     }
     bool ended() const override { return sim_.ended(); }
     double now_steps() const override { return to_steps(sim_.now()); }
+    // Sandbox::value (seqalloc/host.hpp): a robot's value at its next decision.
+    bool value(Policy& valuer, int robot, double& v) override {
+        Observation obs;
+        obs.scenario = &sim_.info();
+        obs.now = sim_.now();
+        std::vector<RobotView> robots(sim_.robots().begin(), sim_.robots().end());
+        std::vector<TaskView> tasks(sim_.tasks().begin(), sim_.tasks().end());
+        obs.robots = robots;
+        obs.tasks = tasks;
+        v = 0;
+        if (sim_.ended()) {  // nothing left to gather; still says whether valuer has a value
+            double unused = 0;
+            return valuer.value(obs, unused);
+        }
+        for (RobotView& me : robots) {
+            if (me.activity == Activity::finished || (robot >= 0 && me.id != robot)) continue;
+            const RobotView was = me;
+            double rest = std::max(0, was.action_target - was.position);
+            TaskView* task = nullptr;
+            TaskView task_was;
+            if (was.task_segment >= 0) {
+                task = &tasks[static_cast<std::size_t>(was.task_segment)];
+                task_was = *task;
+                const double load = sim_.field().load[static_cast<std::size_t>(was.task_segment)];
+                const double worked =
+                    was.activity == Activity::working ? to_steps(sim_.now() - was.work_started) : 0;
+                rest += std::max(0.0, load - worked);
+                task->status = TaskStatus::done;
+                task->done_load = static_cast<float>(load);
+            }
+            me.position = me.hop_target = std::max(was.position, was.action_target);
+            me.action_target = me.position;
+            me.task_segment = -1;
+            me.activity = Activity::deciding;
+            obs.self = me.id;
+            double one = 0;
+            const bool has = valuer.value(obs, one);
+            me = was;
+            if (task) *task = task_was;
+            if (!has) return false;
+            v += rest + one;
+        }
+        return true;
+    }
 
     Tick until_after(double steps) const {
         return sim_.now() + static_cast<Tick>(std::llround(steps * kTicksPerStep));

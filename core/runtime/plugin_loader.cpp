@@ -210,10 +210,14 @@ bool PolicyLibrary::declares_options() const noexcept {
            offsetof(seqalloc_policy_plugin_v1, option_count) + sizeof(std::uint32_t);
 }
 
-bool PolicyLibrary::has_rank_batch() const noexcept {
+bool PolicyLibrary::has_feature(std::uint64_t bit) const noexcept {
     return plugin_->struct_size >=
                offsetof(seqalloc_policy_plugin_v1, features) + sizeof(std::uint64_t) &&
-           (plugin_->features & SEQALLOC_POLICY_FEATURE_RANK_BATCH) != 0;
+           (plugin_->features & bit) != 0;
+}
+
+bool PolicyLibrary::has_rank_batch() const noexcept {
+    return has_feature(SEQALLOC_POLICY_FEATURE_RANK_BATCH);
 }
 
 namespace {
@@ -235,6 +239,25 @@ void destroy_legacy(Policy* p) {
     delete static_cast<Legacy*>(p);
 }
 
+// A policy of a plugin built with rank_batch but before Policy::value: its vtable ends at
+// rank_batch, so this wrapper forwards the three and its value() is the default (false).
+class NoValue final : public Policy {
+public:
+    explicit NoValue(PolicyPtr inner) : inner_(std::move(inner)) {}
+    void begin_run(const RunContext& ctx) override { inner_->begin_run(ctx); }
+    void rank(const Observation& obs, ActionList& out) override { inner_->rank(obs, out); }
+    bool rank_batch(std::span<const Observation* const> obs, std::span<ActionList> out) override {
+        return inner_->rank_batch(obs, out);
+    }
+
+private:
+    PolicyPtr inner_;
+};
+
+void destroy_no_value(Policy* p) {
+    delete static_cast<NoValue*>(p);
+}
+
 }  // namespace
 
 std::span<const Option> PolicyLibrary::options() const noexcept {
@@ -250,7 +273,9 @@ PolicyPtr PolicyLibrary::create(const PolicyConfig& config) const {
         throw PluginError(
             fmt::format("policy '{}': cannot create: {}", name_, err[0] ? err : "no reason given"));
     PolicyPtr policy(p, PolicyDeleter{plugin_->destroy});
-    if (has_rank_batch()) return policy;
+    if (has_feature(SEQALLOC_POLICY_FEATURE_VALUE)) return policy;
+    if (has_rank_batch())
+        return PolicyPtr(new NoValue(std::move(policy)), PolicyDeleter{&destroy_no_value});
     return PolicyPtr(new Legacy(std::move(policy)), PolicyDeleter{&destroy_legacy});
 }
 

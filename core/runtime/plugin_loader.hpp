@@ -61,6 +61,8 @@ public:
     // Built with a Policy that has rank_batch (SEQALLOC_POLICY_FEATURE_RANK_BATCH); create()
     // wraps the policies of older plugins so that rank_batch is safe to call on any policy.
     bool has_rank_batch() const noexcept;
+    // Bit `bit` of the plugin's SEQALLOC_POLICY_FEATURES (false for a plugin built before them).
+    bool has_feature(std::uint64_t bit) const noexcept;
     const std::string& name() const noexcept { return name_; }
     const std::string& version() const noexcept { return version_; }
     const std::string& path() const noexcept { return path_; }

@@ -10,6 +10,7 @@
 //   trial->assign(*model);                                 // the same into a used sandbox
 //   trial->force(obs.self, candidate);                     // my candidate action
 //   double reward = trial->advance(*base, 4.0);            // 4 steps, everyone on `base`
+//   double v; trial->value(*base, obs.self, v);            // V(s^{t+4}), if base has one
 //   host.advance_all(trials, *base, 4.0, rewards);         // many trials, decisions batched
 //
 // A sandbox runs the same kernel as real runs. It is built from the Observation only:
@@ -39,6 +40,13 @@ public:
     // Becomes what other.clone() would be (`other` from the same host), reusing this
     // sandbox's storage: no allocation once it has held a world of that size.
     virtual void assign(const Sandbox& other) = 0;
+    // Appended: a terminal value of the sandbox's state (the rollout's V(s^{t+m})): robot
+    // `robot`'s value at its next decision (-1: the sum over the robots that have not
+    // finished), that is the reward left in its current action (segments still to move, the
+    // sampled work still to do) plus valuer.value() of the Observation in which it decides next
+    // (at its action's end, its task done, the others as they are, no earlier actions).
+    // Returns false when `valuer` has no value().
+    virtual bool value(Policy& valuer, int robot, double& v) = 0;
 };
 
 class Host {

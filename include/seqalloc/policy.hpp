@@ -176,6 +176,15 @@ public:
         (void)obs, (void)out;
         return false;
     }
+    // Optional value entry (docs/plugins.md): set `v` to the policy's estimate of the reward
+    // (§IV-C units: task units worked plus segments moved) robot obs.self gathers from the
+    // observed state on, when it acts by this policy, and return true; or return false (the
+    // default: no estimate). A function of the Observation alone. The rollout's terminal value
+    // V(s^{t+m}) (eq. 15) is the sum of it over the robots of a sandbox (Sandbox::value).
+    virtual bool value(const Observation& obs, double& v) {
+        (void)obs, (void)v;
+        return false;
+    }
 };
 
 // Writes `what` into a host's error buffer of err_len bytes, always terminated: what a
@@ -223,12 +232,15 @@ typedef struct seqalloc_policy_plugin_v1 {
     // Appended: SEQALLOC_POLICY_FEATURES of the header the plugin was built with. Bit 0: its
     // Policy class has rank_batch in its vtable. The host wraps the policies of a plugin whose
     // struct_size ends before this field (built before rank_batch existed), so that calling
-    // rank_batch on them is safe (it returns false).
+    // rank_batch on them is safe (it returns false). Bit 1: it has value() as well; the host
+    // wraps the policies of a plugin without that bit so that value() returns false.
     std::uint64_t features;
 } seqalloc_policy_plugin_v1;
 
 #define SEQALLOC_POLICY_FEATURE_RANK_BATCH 1ull
-#define SEQALLOC_POLICY_FEATURES           SEQALLOC_POLICY_FEATURE_RANK_BATCH
+#define SEQALLOC_POLICY_FEATURE_VALUE      2ull
+#define SEQALLOC_POLICY_FEATURES \
+    (SEQALLOC_POLICY_FEATURE_RANK_BATCH | SEQALLOC_POLICY_FEATURE_VALUE)
 
 typedef const seqalloc_policy_plugin_v1* (*seqalloc_policy_entry_fn)(void);
 }

@@ -48,9 +48,11 @@ constexpr Option kDqnOptions[] = {
      .help = "probability of a uniformly random action order (exploration)"},
     {.name = "preset",
      .type = OptionType::choice,
-     .fallback = "paper",
-     .choices = "paper|iterated",
-     .help = "paper: greedy tuples, offline training (§IV-D); iterated: then epsilon-greedy rounds",
+     .fallback = "robust",
+     .choices = "robust|paper|iterated|value",
+     .help = "robust: iterated with gamma 0.75 (docs/dqn.md); paper: greedy tuples, offline "
+             "training (§IV-D); iterated: then epsilon-greedy rounds; value: a state-value "
+             "network of greedy (the rollout's value=FILE)",
      .flags = kTrain},
     {.name = "experiences",
      .type = OptionType::integer,
@@ -87,10 +89,9 @@ constexpr Option kDqnOptions[] = {
      .flags = kTrain},
     {.name = "round_tuples",
      .type = OptionType::integer,
-     .fallback = "10000",
      .lo = 1,
      .hi = 1e8,
-     .help = "tuples collected per round",
+     .help = "tuples collected per round (default 10000; robust: as many as experiences)",
      .flags = kTrain},
     {.name = "buffer",
      .type = OptionType::integer,
@@ -107,16 +108,22 @@ constexpr Option kDqnOptions[] = {
      .flags = kTrain},
     {.name = "gamma",
      .type = OptionType::real,
-     .fallback = "0.25",
      .lo = 0,
      .hi = 1,
-     .help = "discount (§IV-D)",
+     .help = "discount (§IV-D: 0.25, the default of paper, iterated and value; robust: 0.75)",
      .flags = kTrain | kOptionHighOpen},
     {.name = "discount",
      .type = OptionType::choice,
      .fallback = "decision",
      .choices = "decision|smdp",
      .help = "decision: y = R + gamma Q'; smdp: y = R_disc + gamma^tau Q'",
+     .flags = kTrain},
+    {.name = "nstep",
+     .type = OptionType::integer,
+     .fallback = "1",
+     .lo = 1,
+     .hi = 64,
+     .help = "n-step returns: bootstrap after n of the robot's own decisions (1: one-step)",
      .flags = kTrain},
     {.name = "lr",
      .type = OptionType::real,
@@ -180,6 +187,7 @@ public:
     }
 
     void rank(const Observation& obs, ActionList& out) override {
+        if (model_.is_value()) throw std::runtime_error(value_only());
         enc_.encode(obs, x_.data());
         const float* q = lookup(x_.data());
         const int n = model_.net.outputs();
@@ -199,6 +207,10 @@ public:
     // sandboxes are encoded together, those not remembered evaluated in one forward_many.
     bool rank_batch(std::span<const Observation* const> obs, std::span<ActionList> out) override {
         if (epsilon_ > 0) return false;  // draws from the run's rng: rank one by one
+        if (model_.is_value()) {
+            if (obs.empty()) return true;
+            throw std::runtime_error(value_only());
+        }
         const auto B = static_cast<Eigen::Index>(obs.size());
         const int in = enc_.size();
         xs_.resize(in, B);
@@ -233,11 +245,28 @@ public:
         return true;
     }
 
+    // The rollout's terminal value (docs/rollout.md): the network's max Q of the observed
+    // robot's state, in the reward's units (Q is trained on rewards times reward_scale).
+    bool value(const Observation& obs, double& v) override {
+        if (!(reward_scale_ != 0 && std::isfinite(reward_scale_))) return false;  // no units
+        enc_.encode(obs, x_.data());
+        const float* q = lookup(x_.data());
+        v = *std::max_element(q, q + model_.net.outputs()) / reward_scale_;
+        return true;
+    }
+
     const Model& model() const noexcept { return model_; }
 
 private:
+    std::string value_only() const {
+        return what_ +
+               " is a value network (preset=value): it ranks no actions; give it to the "
+               "rollout as value=FILE";
+    }
+
     void setup() {
         enc_ = Fig7Encoder(model_.k(), model_.load_scale());
+        reward_scale_ = model_.reward_scale();
         x_ = Vec::Zero(enc_.size());
         if (model_.net.outputs() > static_cast<int>(order_.size()))
             throw std::invalid_argument(what_ + ": too many actions");
@@ -297,6 +326,7 @@ private:
     Model model_;
     std::string what_;
     double epsilon_ = 0;
+    double reward_scale_ = 0.1;
     Fig7Encoder enc_{4, 25.0};
     Vec x_;
     std::array<int, 256> order_{};
@@ -324,7 +354,9 @@ struct TrainConfig {
     int rounds = 0;          // epsilon-greedy collection rounds with the current network
     std::size_t round_tuples = 0;
     double epsilon = 0;
-    int eval_runs = 0;  // >0: keep the best network by mean completion on training-eval runs
+    int eval_runs = 0;   // >0: keep the best network by mean completion on training-eval runs
+    int nstep = 1;       // decisions of the same robot summed before the bootstrap
+    bool value = false;  // preset=value: one output, V(s), trained by TD(0)
     std::vector<int> hidden;
     float leak = 0;
 };
@@ -365,39 +397,100 @@ TrainConfig config_from(const PolicyConfig& given) {
     fill_defaults(kDqnOptions, c, kOptionTrain);
     TrainConfig t;
     t.preset = c.text("preset");
-    if (t.preset == "iterated") {
+    t.gamma = 0.25;
+    if (t.preset == "robust") {
+        // iterated with a longer view: the best of the means measured in docs/dqn.md.
+        t.rounds = 6;
+        t.updates = 40000;
+        t.eval_runs = 10;
+        t.gamma = 0.75;
+    } else if (t.preset == "iterated") {
         // Offline greedy tuples, then epsilon-greedy rounds with the current network.
         t.rounds = 6;
         t.updates = 40000;
         t.eval_runs = 10;
+    } else if (t.preset == "value") {
+        // V(s) of the greedy tuples' policy by TD(0) (policy evaluation): one output, no
+        // rounds, no selection (a value network does not act).
+        t.value = true;
     } else if (t.preset !=
                "paper") {  // paper: §IV-D as written, 10,000 greedy tuples, offline only
-        throw std::invalid_argument("preset '" + t.preset + "': known presets are paper, iterated");
+        throw std::invalid_argument("preset '" + t.preset +
+                                    "': known presets are robust, paper, iterated, value");
     }
     t.tuples = static_cast<std::size_t>(c.integer("experiences"));
     t.updates = c.get_int("updates", static_cast<int>(t.updates));
     t.batch = c.integer("batch");
     t.target_every = c.integer("target_every");
     t.rounds = c.get_int("rounds", t.rounds);
-    t.round_tuples = static_cast<std::size_t>(c.integer("round_tuples"));
+    t.round_tuples = static_cast<std::size_t>(
+        c.get_int("round_tuples", t.preset == "robust" ? static_cast<int>(t.tuples) : 10000));
     t.buffer = static_cast<std::size_t>(c.integer("buffer"));
     t.eval_runs = c.get_int("eval_runs", t.eval_runs);
-    t.gamma = c.real("gamma");
+    t.gamma = c.get_double("gamma", t.gamma);
     t.lr = c.real("lr");
     t.epsilon = c.real("epsilon");
     t.reward_scale = c.real("reward_scale");
     t.leak = static_cast<float>(c.real("leak"));
     t.discount = c.text("discount");
+    t.nstep = c.integer("nstep");
     t.hidden = parse_hidden(c.text("hidden"));
+    if (t.value && (t.rounds > 0 || t.eval_runs > 0))
+        throw std::invalid_argument(
+            "preset=value: a value network does not act, so rounds and eval_runs must be 0");
     return t;
 }
 
-// Replay buffer of transitions; minibatches are drawn uniformly with replacement.
+// One learning target: y = reward + disc * Q'(next_state), disc = 0 when the run ended within.
+struct Sample {
+    std::vector<float> state, next_state;
+    int action = 0;
+    double reward = 0;
+    double disc = 0;
+};
+
+// The host's transitions as n-step samples (docs/dqn.md): for each decision of a robot, the
+// rewards of its next n decisions, discounted (decision: gamma a decision; smdp: gamma^tau),
+// bootstrapped from the state of the n-th next decision. A robot's transitions come in its own
+// time order (the host closes one when the robot next decides), runs one after the other.
+std::vector<Sample> n_step(std::vector<Transition>&& ts, const TrainConfig& tc) {
+    const bool smdp = tc.discount == "smdp";
+    std::map<std::pair<std::uint64_t, int>, std::vector<std::size_t>> chains;
+    for (std::size_t i = 0; i < ts.size(); ++i) chains[{ts[i].run, ts[i].robot}].push_back(i);
+    std::vector<Sample> out(ts.size());
+    for (const auto& [key, chain] : chains) {
+        for (std::size_t c = 0; c < chain.size(); ++c) {
+            Sample& s = out[chain[c]];
+            const Transition& first = ts[chain[c]];
+            s.state = first.state;
+            s.action = first.action;
+            double w = 1;
+            std::size_t last = c;
+            for (std::size_t j = c; j < chain.size() && j < c + static_cast<std::size_t>(tc.nstep);
+                 ++j) {
+                const Transition& t = ts[chain[j]];
+                s.reward += w * (smdp ? t.reward_disc : t.reward);
+                w *= smdp ? std::pow(tc.gamma, t.duration) : tc.gamma;
+                last = j;
+                if (t.terminal) {
+                    w = 0;
+                    break;
+                }
+            }
+            s.disc = w;
+            s.next_state = ts[chain[last]].next_state;
+        }
+    }
+    ts.clear();
+    return out;
+}
+
+// Replay buffer of samples; minibatches are drawn uniformly with replacement.
 class Replay {
 public:
     explicit Replay(std::size_t capacity) : cap_(capacity) {}
-    void add(std::vector<Transition>&& ts) {
-        for (auto& t : ts) {
+    void add(std::vector<Sample>&& ss) {
+        for (auto& t : ss) {
             if (data_.size() < cap_) {
                 data_.push_back(std::move(t));
             } else {
@@ -405,31 +498,28 @@ public:
                 head_ = (head_ + 1) % cap_;
             }
         }
-        ts.clear();
+        ss.clear();
     }
     std::size_t size() const noexcept { return data_.size(); }
-    const Transition& at(std::size_t i) const { return data_[i]; }
+    const Sample& at(std::size_t i) const { return data_[i]; }
 
 private:
     std::size_t cap_, head_ = 0;
-    std::vector<Transition> data_;
+    std::vector<Sample> data_;
 };
 
 void fill_batch(const Replay& replay, const TrainConfig& tc, Rng& rng, Batch& b) {
     const int B = tc.batch;
-    const bool smdp = tc.discount == "smdp";
     for (int j = 0; j < B; ++j) {
-        const Transition& t = replay.at(rng.below(replay.size()));
+        const Sample& t = replay.at(rng.below(replay.size()));
         const auto uj = static_cast<std::size_t>(j);
         for (int i = 0; i < b.s.rows(); ++i) {
             b.s(i, j) = t.state[static_cast<std::size_t>(i)];
             b.s2(i, j) = t.next_state[static_cast<std::size_t>(i)];
         }
-        b.a[uj] = t.action;
-        b.r[uj] = static_cast<float>(tc.reward_scale * (smdp ? t.reward_disc : t.reward));
-        b.disc[uj] = t.terminal
-                         ? 0.0f
-                         : static_cast<float>(smdp ? std::pow(tc.gamma, t.duration) : tc.gamma);
+        b.a[uj] = tc.value ? 0 : t.action;  // a value network's one output
+        b.r[uj] = static_cast<float>(tc.reward_scale * t.reward);
+        b.disc[uj] = static_cast<float>(t.disc);
     }
 }
 
@@ -438,7 +528,7 @@ std::map<std::string, std::string> model_header(const TrainConfig& tc, const Sce
                                                 const PolicyConfig& cfg) {
     return {{"format", "seqalloc-dqn"},
             {"state", kStateDef},
-            {"actions", kActionDef},
+            {"actions", tc.value ? kValueDef : kActionDef},
             {"k", std::to_string(info.reach)},
             {"load_scale", std::to_string(info.mu_high)},
             {"leak", std::to_string(tc.leak)},
@@ -468,7 +558,7 @@ std::string one_decimal(double v) {
 DoubleDqn make_learner(const TrainConfig& tc, const Fig7Encoder& enc, int k, Rng& rng) {
     std::vector<int> sizes{enc.size()};
     sizes.insert(sizes.end(), tc.hidden.begin(), tc.hidden.end());
-    sizes.push_back(2 * (k + 1));
+    sizes.push_back(tc.value ? 1 : 2 * (k + 1));
     Mlp net(sizes, tc.leak);
     net.init(rng);
     AdamConfig adam;
@@ -495,6 +585,7 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
 
     Model model;
     model.header = model_header(tc, info, cfg);
+    if (tc.nstep != 1) model.header["nstep"] = std::to_string(tc.nstep);  // paper files unchanged
 
     Replay replay(tc.buffer);
     std::vector<Transition> fresh;
@@ -504,7 +595,7 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
     host.log("collected " + std::to_string(fresh.size()) + " greedy tuples from " +
              std::to_string(g.runs) + " training runs (greedy mean " +
              one_decimal(g.mean_completion) + " steps)");
-    replay.add(std::move(fresh));
+    replay.add(n_step(std::move(fresh), tc));
 
     Batch batch = make_batch(enc.size(), tc.batch);
     const int phases = tc.rounds + 1;
@@ -536,7 +627,7 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
                      std::to_string(fresh.size()) + " epsilon-greedy tuples (behaviour mean " +
                      one_decimal(c.mean_completion) + " steps, " + std::to_string(c.runs_not_ok) +
                      " runs not finished)");
-            replay.add(std::move(fresh));
+            replay.add(n_step(std::move(fresh), tc));
         }
         const std::int64_t upto = tc.updates * (phase + 1) / phases;
         for (; done < upto; ++done) {

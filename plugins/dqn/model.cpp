@@ -116,9 +116,11 @@ Model deserialize(const std::string& s, const std::string& what) {
     if (m.header["state"] != kStateDef)
         throw std::runtime_error(what + ": state definition '" + m.header["state"] +
                                  "', this plugin encodes '" + kStateDef + "'");
-    if (m.header["actions"] != kActionDef)
+    const bool value = m.header["actions"] == kValueDef;
+    if (m.header["actions"] != kActionDef && !value)
         throw std::runtime_error(what + ": action definition '" + m.header["actions"] +
-                                 "', this plugin uses '" + kActionDef + "'");
+                                 "', this plugin uses '" + kActionDef + "' (or '" + kValueDef +
+                                 "')");
     const std::vector<int> sizes = parse_layers(m.header["layers"], what);
     int k = 0;
     try {
@@ -128,10 +130,11 @@ Model deserialize(const std::string& s, const std::string& what) {
     } catch (const std::exception&) {
         throw std::runtime_error(what + ": bad k, load_scale or leak in header");
     }
-    if (k < 1 || sizes.front() != 3 * k + 4 || sizes.back() != 2 * (k + 1))
+    const int outputs = value ? 1 : 2 * (k + 1);
+    if (k < 1 || sizes.front() != 3 * k + 4 || sizes.back() != outputs)
         throw std::runtime_error(what + ": layer shapes " + m.header["layers"] + " do not fit k=" +
                                  std::to_string(k) + " (need " + std::to_string(3 * k + 4) +
-                                 " inputs, " + std::to_string(2 * (k + 1)) + " outputs)");
+                                 " inputs, " + std::to_string(outputs) + " outputs)");
     m.net = Mlp(sizes, std::stof(m.header["leak"]));
     const auto n = get<std::uint64_t>(s, at, what);
     if (n != static_cast<std::uint64_t>(m.net.parameter_count()))

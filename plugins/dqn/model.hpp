@@ -20,6 +20,8 @@ namespace seqalloc::dqn {
 inline constexpr std::uint32_t kModelFormat = 1;
 inline constexpr const char* kStateDef = "fig7-v1";
 inline constexpr const char* kActionDef = "index=2*eta1+eta2";
+// A state-value network (preset=value): one output, V(s) of the policy that made its tuples.
+inline constexpr const char* kValueDef = "value";
 
 struct Model {
     std::map<std::string, std::string>
@@ -27,7 +29,13 @@ struct Model {
     Mlp net;
 
     int k() const { return std::stoi(header.at("k")); }
+    bool is_value() const { return header.at("actions") == kValueDef; }
     double load_scale() const { return std::stod(header.at("load_scale")); }
+    // The factor on the rewards the network was trained with (0.1 when the header predates it).
+    double reward_scale() const {
+        const auto it = header.find("reward_scale");
+        return it == header.end() ? 0.1 : std::stod(it->second);
+    }
     std::string header_text() const;
 };
 

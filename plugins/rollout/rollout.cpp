@@ -126,6 +126,8 @@ private:
 };
 
 enum class Score { reward, completion };
+// V(s^{t+m}) of eq. (15): zero, or the value network's (value=FILE) or the base's.
+enum class Terminal { zero, base };
 
 class Rollout final : public Policy {
 public:
@@ -172,6 +174,21 @@ public:
          .hi = 1,
          .help = "per-step discount of the reward score",
          .flags = kOptionRun | kOptionLowOpen},
+        {.name = "terminal",
+         .type = OptionType::choice,
+         .choices = "zero|base",
+         .help = "V(s^{t+m}) added to the reward score: zero (the paper's simplest), or base: the "
+                 "value of the decider's state at the horizon, from value=FILE or the base's own "
+                 "(DQN: its max Q) (default base with value=FILE, else zero)"},
+        {.name = "terminal_of",
+         .type = OptionType::choice,
+         .fallback = "decider",
+         .choices = "decider|all",
+         .help = "with terminal=base: the value of the deciding robot, or the sum over all robots"},
+        {.name = "value",
+         .type = OptionType::path,
+         .help = "with terminal=base: the terminal value from this value network instead of the "
+                 "base (seqalloc train --policy dqn --preset value; a greedy base has no value)"},
         {.name = "extend",
          .type = OptionType::boolean,
          .fallback = "1",
@@ -229,6 +246,16 @@ public:
         score_ = cfg.get("score", preset == "exact" ? "completion" : "reward") == "completion"
                      ? Score::completion
                      : Score::reward;
+        value_model_ = cfg.get("value", "");
+        terminal_ = cfg.get("terminal", value_model_.empty() ? "zero" : "base") == "base"
+                        ? Terminal::base
+                        : Terminal::zero;
+        all_robots_ = cfg.text("terminal_of") == "all";
+        if (terminal_ == Terminal::base && score_ == Score::completion)
+            throw std::invalid_argument(
+                "rollout: terminal=base needs score=reward (a run to the end has no horizon)");
+        if (!value_model_.empty() && terminal_ == Terminal::zero)
+            throw std::invalid_argument("rollout: value=FILE needs terminal=base (or unset)");
         if (base_spec_ == "rollout")
             throw std::invalid_argument("rollout: base=rollout would recurse");
         groups_ = cfg.text("partition") == "groups";
@@ -256,7 +283,9 @@ public:
                 "rollout: this runner offers no host (RunContext::host): no sandbox");
         if (!base_ || host_ != ctx.host) {
             base_ = ctx.host->create_policy(base_spec_, base_cfg_);
+            value_known_ = false;
             extra_.clear();
+            valuers_.clear();
             helpers_.reset();
         }
         host_ = ctx.host;
@@ -271,6 +300,11 @@ public:
         while (static_cast<int>(extra_.size()) + 1 < threads)
             extra_.push_back(ctx.host->create_policy(base_spec_, base_cfg_));
         for (auto& b : extra_) b->begin_run(base_ctx);
+        if (!value_model_.empty()) {  // one value network per thread, like the base
+            while (static_cast<int>(valuers_.size()) < threads)
+                valuers_.push_back(ctx.host->create_policy("dqn", {{{"model", value_model_}}}));
+            for (auto& v : valuers_) v->begin_run(base_ctx);
+        }
         if (threads > 1 && (!helpers_ || helpers_->size() != threads))
             helpers_ = std::make_unique<Helpers>(threads);
         threads_ = threads;
@@ -300,6 +334,8 @@ public:
         // Sample 0's world is `root`: a candidate's accepted probe is its sample-0 trial. A
         // refused force changes nothing (Simulation::force checks first), so the probe is reused.
         auto root = host_->make_sandbox(obs, rng_);
+        decide_terminal(*root);
+        self_ = obs.self;
         cands_.clear();
         boxes_.clear();  // the trials: root with each candidate forced first
         Sandbox* probe = nullptr;
@@ -365,22 +401,22 @@ private:
         const std::size_t n = boxes_.size();
         scores_.assign(n, 0.0);
         if (threads_ <= 1 || n < 2) {
-            evaluate_share(*base_, 0, n);
+            evaluate_share(*base_, valuer(0), 0, n);
             return;
         }
         const auto parts = static_cast<std::size_t>(threads_);
         helpers_->run([&](int t) {
             const auto ut = static_cast<std::size_t>(t);
             const std::size_t from = n * ut / parts, to = n * (ut + 1) / parts;
-            if (from < to) evaluate_share(t == 0 ? *base_ : *extra_[ut - 1], from, to);
+            if (from < to) evaluate_share(t == 0 ? *base_ : *extra_[ut - 1], valuer(t), from, to);
         });
     }
 
     // Trials [from, to): one after the other, or with batch=1 side by side (Host::advance_all:
     // the base's simultaneous decisions ranked in one rank_batch call).
-    void evaluate_share(Policy& base, std::size_t from, std::size_t to) {
+    void evaluate_share(Policy& base, Policy& value, std::size_t from, std::size_t to) {
         if (!batch_ || (score_ == Score::reward && gamma_ != 1.0)) {
-            for (std::size_t t = from; t < to; ++t) scores_[t] = evaluate(base, *boxes_[t]);
+            for (std::size_t t = from; t < to; ++t) scores_[t] = evaluate(base, value, *boxes_[t]);
             return;
         }
         host_->advance_all(std::span<Sandbox* const>(boxes_).subspan(from, to - from), base,
@@ -388,6 +424,38 @@ private:
                            std::span<double>(scores_).subspan(from, to - from));
         if (score_ == Score::completion)
             for (std::size_t t = from; t < to; ++t) scores_[t] = completion_score(*boxes_[t]);
+        else
+            for (std::size_t t = from; t < to; ++t) scores_[t] += terminal_value(value, *boxes_[t]);
+    }
+
+    // Whose value() thread t's terminal values come from: the value network, else the base.
+    Policy& valuer(int t) const {
+        if (!valuers_.empty()) return *valuers_[static_cast<std::size_t>(t)];
+        return t == 0 ? *base_ : *extra_[static_cast<std::size_t>(t) - 1];
+    }
+
+    // V(s^{t+m}): the base's value of the sandbox's state at the horizon (0 when unused),
+    // discounted like the reward's last step.
+    double terminal_value(Policy& valuer, Sandbox& box) const {
+        if (!use_value_) return 0;
+        double v = 0;
+        if (!box.value(valuer, all_robots_ ? -1 : self_, v))
+            throw std::runtime_error("rollout: the base stopped giving a value (terminal=base)");
+        return std::pow(gamma_, steps_) * v;
+    }
+
+    // Whether this run adds the base's terminal value: asked of the base once, on the first
+    // decision's root sandbox (on this thread, before any trial).
+    void decide_terminal(Sandbox& root) {
+        if (value_known_) return;
+        value_known_ = true;
+        double v = 0;
+        const bool has = terminal_ == Terminal::base && root.value(valuer(0), -1, v);
+        if (terminal_ == Terminal::base && !has)
+            throw std::runtime_error(
+                "rollout: terminal=base, but the base '" + base_spec_ +
+                "' has no value (Policy::value: the dqn policy has one; or give value=FILE)");
+        use_value_ = has;
     }
 
     // The completion score of a sandbox run to the end: minus its completion time.
@@ -395,17 +463,17 @@ private:
         return box.ended() ? -box.now_steps() : -std::numeric_limits<double>::infinity();
     }
 
-    double evaluate(Policy& base, Sandbox& box) const {
+    double evaluate(Policy& base, Policy& value, Sandbox& box) const {
         if (score_ == Score::completion) {
             box.advance(base, 1e12);
             return completion_score(box);
         }
-        if (gamma_ == 1.0) return box.advance(base, steps_);
+        if (gamma_ == 1.0) return box.advance(base, steps_) + terminal_value(value, box);
         // Discounted per time step: sum_j gamma^j r_{t+j}.
         double total = 0, w = 1;
         for (double done = 0; done < steps_ && !box.ended(); done += 1.0, w *= gamma_)
             total += w * box.advance(base, std::min(1.0, steps_ - done));
-        return total;
+        return total + terminal_value(value, box);
     }
 
     // Candidates beyond the base policy's own list (greedy proposes a single action):
@@ -427,6 +495,12 @@ private:
     bool extend_ = true;
     bool batch_ = false;
     Score score_ = Score::reward;
+    Terminal terminal_ = Terminal::zero;
+    bool use_value_ = false;  // the scores add the base's terminal value
+    bool value_known_ = false;
+    int self_ = 0;  // the decider, whose terminal value counts
+    bool all_robots_ =
+        false;  // terminal_of=all  // use_value_ decided (on the first decision with candidates)
     bool groups_ = false;  // partition=groups
     double p0_ = 0.5;
     bool local_ = false;  // sandbox=local
@@ -434,7 +508,9 @@ private:
 
     const Host* host_ = nullptr;
     PolicyPtr base_;
-    std::vector<PolicyPtr> extra_;  // base instances of the helper threads
+    std::vector<PolicyPtr> extra_;    // base instances of the helper threads
+    std::string value_model_;         // value=FILE
+    std::vector<PolicyPtr> valuers_;  // its networks, one per thread
     std::unique_ptr<Helpers> helpers_;
     int threads_ = 1;
     Rng rng_;
