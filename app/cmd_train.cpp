@@ -164,6 +164,13 @@ PolicyConfig trainer_config(const po::variables_map& vm, const PolicyLibrary& li
     if (vm.count("preset")) cfg.values["preset"] = vm["preset"].as<std::string>();
     text = join_options(cfg.values);
     cfg = lib.checked(cfg, kOptionTrain);  // unknown keys, ranges: before anything runs
+    if (cfg.has("init")) {  // the parent of a fine-tuned model (policy iteration), by content
+        const std::string init = cfg.get("init");
+        if (!std::ifstream(init, std::ios::binary))
+            throw InputError(fmt::format("policy option {}.init = {}: cannot open", lib.name(),
+                                         keys::escaped(init)));
+        cfg.values["init_sha256"] = sha256_file_hex(init);
+    }
     cfg.values["scenario_name"] = def.name;
     cfg.values["scenario_hash"] = def.hash();
     return cfg;
@@ -238,7 +245,8 @@ Trained run_trainer(const seqalloc_trainer_v1& trainer, const PolicyLibrary& lib
 // The model row and every experience tuple, in one transaction. Returns the model id.
 std::int64_t store_model(ResultStore& store, const po::variables_map& vm, const PolicyLibrary& lib,
                          const ScenarioDef& def, const CliHost& host, const std::string& out,
-                         const Trained& t, const std::string& config_text) {
+                         const Trained& t, const std::string& config_text,
+                         const PolicyConfig& config) {
     auto tx = store.begin();
     CampaignInfo info;
     info.name = fmt::format("train {} {}", lib.name(), def.name);
@@ -260,6 +268,7 @@ std::int64_t store_model(ResultStore& store, const po::variables_map& vm, const 
     m.updates = host.updates();
     m.train_seconds = t.seconds;
     m.header = host.header();
+    m.parent_sha256 = config.get("init_sha256");
     const std::int64_t model_id = xs.add_model(campaign_id, m);
     xs.add_experience(model_id, def.seed, host.recorded());
     tx.commit();
@@ -322,7 +331,8 @@ int cmd_train(const std::vector<std::string>& args) {
     const PolicyLibrary lib = PolicyLibrary::open(vm["policy"].as<std::string>());
     const seqalloc_trainer_v1& trainer = trainer_of(lib);
     std::string config_text;
-    const PolicyConfig cfg = trainer_config(vm, lib, def, config_text);
+    PolicyConfig cfg = trainer_config(vm, lib, def, config_text);
+    if (vm.count("from-policy")) cfg.values["from"] = vm["from-policy"].as<std::string>();
     PolicyPtr behaviour = behaviour_policy(vm, def, config_text);
     const bool store_it = !vm.count("no-store");
     if (store_it) check_store_target(vm["db"].as<std::string>());
@@ -334,7 +344,7 @@ int cmd_train(const std::vector<std::string>& args) {
     std::int64_t model_id = 0;
     if (store_it) {
         store = open_store(vm["db"].as<std::string>());
-        model_id = store_model(*store, vm, lib, def, host, out, t, config_text);
+        model_id = store_model(*store, vm, lib, def, host, out, t, config_text, cfg);
     }
     print_trained(json, lib, def, host, out, t, store.get(), model_id);
     return kExitOk;

@@ -297,7 +297,7 @@ std::vector<ScalingPlot> scaling_plots(const std::vector<ScalingRow>& rows) {
                 for (const ScalingRow& r : rows)
                     if (plotted(r) && r.robots == n && Series{r.base, r.sandbox, r.p0} == s)
                         hit = &r;
-                d += hit ? " " + fmt::format("{:.6g}", value(*hit)) : " NaN";
+                d += hit ? fmt::format(" {:.6g}", value(*hit)) : std::string(" NaN");
             }
             d += "\n";
         }

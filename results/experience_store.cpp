@@ -20,7 +20,8 @@ CREATE TABLE IF NOT EXISTS model (
     tuples         INTEGER NOT NULL,
     updates        INTEGER NOT NULL,
     train_seconds  REAL NOT NULL,
-    header         TEXT NOT NULL
+    header         TEXT NOT NULL,
+    parent_sha256  TEXT                  -- of the model it was fine-tuned from (init=), or NULL
 );
 CREATE TABLE IF NOT EXISTS experience (
     experience_id  INTEGER PRIMARY KEY,
@@ -43,14 +44,18 @@ CREATE INDEX IF NOT EXISTS experience_by_model ON experience(model_id);
 
 ExperienceStore::ExperienceStore(SQLite::Database& db) : db_(db) {
     db_.exec(kSchema);
+    // A model table made before parent_sha256 existed gets the column (NULL for its rows).
+    SQLite::Statement has(db_,
+                          "SELECT 1 FROM pragma_table_info('model') WHERE name = 'parent_sha256'");
+    if (!has.executeStep()) db_.exec("ALTER TABLE model ADD COLUMN parent_sha256 TEXT");
 }
 
 std::int64_t ExperienceStore::add_model(std::int64_t campaign_id, const ModelRecord& m) {
     SQLite::Statement st(db_,
                          "INSERT INTO model (campaign_id, path, sha256, policy, policy_version, "
                          "policy_config, scenario, "
-                         "scenario_hash, seed, tuples, updates, train_seconds, header) VALUES "
-                         "(?,?,?,?,?,?,?,?,?,?,?,?,?)");
+                         "scenario_hash, seed, tuples, updates, train_seconds, header, "
+                         "parent_sha256) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
     int i = 1;
     st.bind(i++, static_cast<std::int64_t>(campaign_id));
     st.bind(i++, m.path);
@@ -65,6 +70,10 @@ std::int64_t ExperienceStore::add_model(std::int64_t campaign_id, const ModelRec
     st.bind(i++, static_cast<std::int64_t>(m.updates));
     st.bind(i++, m.train_seconds);
     st.bind(i++, m.header);
+    if (m.parent_sha256.empty())
+        st.bind(i++);  // NULL: trained from scratch
+    else
+        st.bind(i++, m.parent_sha256);
     st.exec();
     return db_.getLastInsertRowid();
 }

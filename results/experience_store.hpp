@@ -26,7 +26,8 @@ struct ModelRecord {
     std::uint64_t seed = 0;
     std::int64_t tuples = 0, updates = 0;
     double train_seconds = 0;
-    std::string header;  // the model's own header text
+    std::string header;         // the model's own header text
+    std::string parent_sha256;  // the model it was fine-tuned from (init=); empty: none
 };
 
 class ExperienceStore {

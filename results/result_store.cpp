@@ -1,6 +1,7 @@
 #include "results/result_store.hpp"
 
 #include <fmt/format.h>
+#include <thread>
 
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <sqlite3.h>
@@ -11,6 +12,7 @@
 #include <ctime>
 #include <iterator>
 #include <stdexcept>
+#include <thread>
 #include <type_traits>
 
 #include "core/config/sha256.hpp"
@@ -397,6 +399,30 @@ void migrate_links(SQLite::Database& db) {
                           "FROM main.old_campaign_run");
     db.exec("DROP TABLE old_campaign_run");
 }
+
+// An empty file, or one with a schema version, or with seqalloc's `run` (a table before
+// version 4, a view since): the file's user_version into `version`.
+bool looks_like_results(SQLite::Database& db, int& version) {
+    version = db.execAndGet("PRAGMA user_version").getInt();
+    if (version != 0) return true;
+    return db.execAndGet("SELECT count(*) FROM sqlite_master").getInt() == 0 ||
+           db.execAndGet("SELECT count(*) FROM sqlite_master WHERE name = 'run'").getInt() != 0;
+}
+// Switches the file to WAL. A connection that reads while another writes gets SQLITE_BUSY at
+// once, not after the busy timeout (SQLite's rule against deadlock when a reader would upgrade),
+// so two processes opening a new file together retry for up to the busy timeout.
+void wal_mode(SQLite::Database& db) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    for (;;) {
+        try {
+            db.exec("PRAGMA journal_mode = WAL");
+            return;
+        } catch (const SQLite::Exception& e) {
+            if (e.getErrorCode() != SQLITE_BUSY || std::chrono::steady_clock::now() > until) throw;
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+    }
+}
 }  // namespace
 
 ResultStore::ResultStore(const std::string& path) : path_(path) {
@@ -409,15 +435,19 @@ ResultStore::ResultStore(const std::string& path) : path_(path) {
                             &param_hash_final);
         define_run_key_function(*db_);
         // Identify the file before changing anything in it (WAL mode is written to the file).
-        const int version = db_->execAndGet("PRAGMA user_version").getInt();
-        const int tables = db_->execAndGet("SELECT count(*) FROM sqlite_master").getInt();
-        if (version == 0 && tables != 0 && !db_->tableExists("run"))
-            throw std::runtime_error(fmt::format("{}: not a seqalloc results database", path));
+        int version = 0;
+        if (!looks_like_results(*db_, version)) {
+            // Another process may be creating the schema this moment (its tables are there, its
+            // version not yet): look again under the write lock, which waits for its commit.
+            SQLite::Transaction look(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+            if (!looks_like_results(*db_, version))
+                throw std::runtime_error(fmt::format("{}: not a seqalloc results database", path));
+        }
         if (version != 0 && (version < kOldestSchemaVersion || version > kSchemaVersion))
             throw std::runtime_error(
                 fmt::format("{}: schema version {}, this seqalloc reads versions {} to {}", path,
                             version, kOldestSchemaVersion, kSchemaVersion));
-        db_->exec("PRAGMA journal_mode = WAL");
+        wal_mode(*db_);
         db_->exec("PRAGMA synchronous = NORMAL");
         db_->exec("PRAGMA foreign_keys = ON");
         if (version != kSchemaVersion) open_schema();

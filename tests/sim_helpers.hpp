@@ -1,9 +1,12 @@
 // tests/sim_helpers.hpp — policies, runs and checks shared by the kernel tests.
 #pragma once
+#include <unistd.h>
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/connected_components.hpp>
 #include <catch2/catch.hpp>
+
 #include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <seqalloc/host.hpp>
 #include <seqalloc/policy.hpp>
@@ -112,6 +115,14 @@ inline RunResult run_with(const ScenarioInfo& info, const TaskField& field, Poli
     const KernelHost host;
     const RunContext ctx = sim.start(field, RunSetup{seed, run, &host});
     return sim.run(policy, ctx, obs);
+}
+
+// A file `name` in <temp>/seqalloc_test_<suite>_<pid> (the folder made when missing).
+inline std::string temp_file(const std::string& suite, const std::string& name) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                      ("seqalloc_test_" + suite + "_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    return (dir / name).string();
 }
 
 // Policy options from key = value pairs.

@@ -149,6 +149,43 @@ TEST_CASE("Double DQN learns the optimal policy of a chain whose myopic choice i
     }
 }
 
+TEST_CASE("the demonstrations' margin loss makes the shown action lead by the margin (DQfD)",
+          "[dqn][nn]") {
+    // One state, the shown action 3 with reward 0 and no bootstrap: the Huber loss pulls
+    // Q(s, 3) to 0 and never sees the other actions; the margin loss pushes them below it.
+    const int N = 4, A = 6;
+    for (const float margin : {0.0f, 0.5f}) {
+        Rng rng(5);
+        Mlp net({N, 16, A}, 0.01f);
+        net.init(rng);
+        AdamConfig cfg;
+        cfg.lr = 3e-3f;
+        DoubleDqn learner(net, cfg, 10);
+        Batch b;
+        const int B = 8;
+        b.s = Mat::Constant(N, B, 0.5f);
+        b.s2 = Mat::Zero(N, B);
+        b.a.assign(B, 3);
+        b.r.assign(B, 0.0f);
+        b.disc.assign(B, 0.0f);
+        b.demo.assign(B, 1);
+        b.margin = margin;
+        // Start from a network that prefers action 0 by far.
+        learner.policy().b(1)(0) = 2.0f;
+        for (int u = 0; u < 600; ++u) learner.update(b);
+        const Vec q = learner.policy().forward1(Vec::Constant(N, 0.5f));
+        float other = -1e9f;
+        for (int a = 0; a < A; ++a)
+            if (a != 3) other = std::max(other, q(a));
+        INFO("margin " << margin << ": Q = " << q.transpose());
+        CHECK(q(3) == Approx(0.0).margin(0.05));
+        if (margin > 0)
+            CHECK(q(3) - other >= 0.9f * margin);
+        else
+            CHECK(other > q(3));  // nothing teaches the other actions: action 0 stays ahead
+    }
+}
+
 TEST_CASE("save then load gives bit-identical outputs", "[dqn][model]") {
     const Model m = small_model(4, 3);
     const std::string bytes = serialize(m);

@@ -21,13 +21,9 @@ using namespace seqalloc;
 using namespace seqalloc::test;
 
 namespace {
-namespace fs = std::filesystem;
 
 std::string temp_path(const std::string& name) {
-    const fs::path dir =
-        fs::temp_directory_path() / ("seqalloc_test_dqn_" + std::to_string(::getpid()));
-    fs::create_directories(dir);
-    return (dir / name).string();
+    return temp_file("dqn", name);
 }
 
 std::string write_random_model(const std::string& name, std::uint64_t seed, int k = 4) {

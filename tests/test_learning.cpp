@@ -2,6 +2,7 @@
 // rollout's terminal value, and the stream keys training and selection may use.
 #include <catch2/catch.hpp>
 #include <filesystem>
+#include <fstream>
 #include <seqalloc/host.hpp>
 
 #include "core/config/scenario.hpp"
@@ -18,13 +19,9 @@ using namespace seqalloc;
 using namespace seqalloc::test;
 
 namespace {
-namespace fs = std::filesystem;
 
 std::string temp_path(const std::string& name) {
-    const fs::path dir =
-        fs::temp_directory_path() / ("seqalloc_test_learning_" + std::to_string(::getpid()));
-    fs::create_directories(dir);
-    return (dir / name).string();
+    return temp_file("learning", name);
 }
 
 const PolicyLibrary& dqn_library() {
@@ -250,4 +247,55 @@ TEST_CASE("a short default training beats greedy on evaluation runs it never saw
     const double g = mean_completion(d, *greedy, 30), q = mean_completion(d, *dqn, 30);
     INFO("greedy " << g << ", dqn " << q);
     CHECK(q < g);
+}
+
+TEST_CASE(
+    "fine-tuning: init starts from the parent, which selection scores first and keeps "
+    "when nothing beats it",
+    "[learning]") {
+    const ScenarioDef d = small_case1(60);
+    const std::string m0 = temp_path("parent.dqn");
+    train(d, opts({{"preset", "paper"}, {"experiences", "600"}, {"updates", "300"}}), m0);
+    const std::string m1 = temp_path("child.dqn");
+    // No updates: every candidate is the parent's network; the first scored (the parent) stays.
+    train(d,
+          opts({{"preset", "iterated"},
+                {"init", m0},
+                {"experiences", "300"},
+                {"parent_tuples", "300"},
+                {"updates", "0"},
+                {"rounds", "1"},
+                {"round_tuples", "300"},
+                {"eval_runs", "2"}}),
+          m1);
+    const dqn::Model parent = dqn::load_model(m0), child = dqn::load_model(m1);
+    CHECK(child.header.at("kept") == "parent (init)");
+    CHECK(child.header.at("init") == m0);
+    CHECK(child.net.theta() == parent.net.theta());
+    // With updates the child moves away from the parent (fine-tuned, not retrained).
+    const std::string m2 = temp_path("child2.dqn");
+    train(d, opts({{"preset", "paper"}, {"init", m0}, {"experiences", "300"}, {"updates", "50"}}),
+          m2);
+    const dqn::Model tuned = dqn::load_model(m2);
+    CHECK(tuned.net.theta() != parent.net.theta());
+    CHECK((tuned.net.theta() - parent.net.theta()).norm() < 0.5 * parent.net.theta().norm());
+    // A parent of another kind or k is refused before any training.
+    LocalTrainerHost host(d, SEQALLOC_GREEDY_PLUGIN);
+    PolicyConfig bad = opts({{"preset", "paper"}, {"init", value_model()}});
+    char err[256] = {0};
+    CHECK(dqn_library().plugin().trainer->train(&host, &bad, temp_path("x.dqn").c_str(), err,
+                                                sizeof err) == 2);
+    CHECK(std::string(err).find("is a value network") != std::string::npos);
+    const std::string junk = temp_path("junk.dqn");
+    std::ofstream(junk) << "not a model";
+    for (const auto& [cfg, says] : std::vector<std::pair<PolicyConfig, std::string>>{
+             {opts({{"preset", "paper"}, {"init", junk}}), "dqn.init = " + junk + ": "},
+             {opts({{"preset", "paper"}, {"init", "a\nb"}}), "without line breaks"},
+             {opts({{"preset", "paper"}, {"margin", "1"}}), "dqn.margin: needs demonstrations"}}) {
+        char e2[256] = {0};
+        CHECK(dqn_library().plugin().trainer->train(&host, &cfg, temp_path("y.dqn").c_str(), e2,
+                                                    sizeof e2) == 2);
+        INFO(e2);
+        CHECK(std::string(e2).find(says) != std::string::npos);
+    }
 }

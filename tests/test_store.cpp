@@ -294,6 +294,28 @@ TEST_CASE("store: every run records the SHA-256 of the model it read and its plu
     fs::remove_all(d);
 }
 
+TEST_CASE("store: a fine-tuned model's row names its parent by SHA-256 (policy iteration)") {
+    const fs::path d = test::fresh_temp_dir("store_parent");
+    const std::string train = exe() + " train --policy dqn --preset paper --scenario " + case1() +
+                              " --experiences 300 --updates 50 -q --db t.db ";
+    REQUIRE(sh(train + "--out m0.dqn", d).code == 0);
+    REQUIRE(sh(train + "--out m1.dqn --policy-opt init=m0.dqn --from-policy rollout --base-model "
+                       "m0.dqn",
+               d)
+                .code == 0);
+    const fs::path db = d / "t.db";
+    CHECK(sql_text(db, "SELECT coalesce(parent_sha256, 'none') FROM model ORDER BY model_id") ==
+          "none");  // the first row; sql_text returns the first value
+    CHECK(sql_text(db, "SELECT parent_sha256 FROM model WHERE path LIKE '%m1.dqn'") ==
+          sha256_file_hex((d / "m0.dqn").string()));
+    CHECK(sql_text(db, "SELECT count(*) FROM model WHERE header LIKE '%parent_sha256=%'") == "1");
+    const auto missing = sh(train + "--out m2.dqn --policy-opt init=nosuch.dqn", d);
+    CHECK(missing.code == 2);
+    CHECK(missing.err.find("dqn.init = nosuch.dqn: cannot open") != std::string::npos);
+    CHECK(!fs::exists(d / "m2.dqn"));
+    fs::remove_all(d);
+}
+
 TEST_CASE("store: merge copies every row and column of every run") {
     const fs::path d = test::fresh_temp_dir("store_merge");
     write_campaign(d / "c.ini");

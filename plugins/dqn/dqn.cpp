@@ -16,6 +16,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <seqalloc/policy.hpp>
 #include <seqalloc/trainer.hpp>
 #include <stdexcept>
@@ -124,6 +125,26 @@ constexpr Option kDqnOptions[] = {
      .lo = 1,
      .hi = 64,
      .help = "n-step returns: bootstrap after n of the robot's own decisions (1: one-step)",
+     .flags = kTrain},
+    {.name = "init",
+     .type = OptionType::path,
+     .help = "start from this model's network (fine-tuning; policy iteration: the previous "
+             "round's model, which selection also scores first)",
+     .flags = kTrain},
+    {.name = "parent_tuples",
+     .type = OptionType::integer,
+     .lo = 0,
+     .hi = 1e8,
+     .help = "with init: tuples collected with the init network (epsilon-greedy) and mixed with "
+             "the new ones (default: as many as experiences)",
+     .flags = kTrain},
+    {.name = "margin",
+     .type = OptionType::real,
+     .fallback = "0",
+     .lo = 0,
+     .hi = 100,
+     .help = "with --from-policy: DQfD's large-margin loss on the behaviour's tuples, this margin "
+             "in Q units (0: none; policy iteration: the rollout's choices taught to the network)",
      .flags = kTrain},
     {.name = "lr",
      .type = OptionType::real,
@@ -357,6 +378,9 @@ struct TrainConfig {
     int eval_runs = 0;   // >0: keep the best network by mean completion on training-eval runs
     int nstep = 1;       // decisions of the same robot summed before the bootstrap
     bool value = false;  // preset=value: one output, V(s), trained by TD(0)
+    std::string init;    // start from this model (fine-tuning)
+    std::size_t parent_tuples = 0;
+    double margin = 0;  // DQfD margin on the --from-policy behaviour's tuples
     std::vector<int> hidden;
     float leak = 0;
 };
@@ -434,6 +458,11 @@ TrainConfig config_from(const PolicyConfig& given) {
     t.leak = static_cast<float>(c.real("leak"));
     t.discount = c.text("discount");
     t.nstep = c.integer("nstep");
+    t.init = c.get("init");
+    t.margin = c.real("margin");
+    if (!t.init.empty())
+        t.parent_tuples =
+            static_cast<std::size_t>(c.get_int("parent_tuples", static_cast<int>(t.tuples)));
     t.hidden = parse_hidden(c.text("hidden"));
     if (t.value && (t.rounds > 0 || t.eval_runs > 0))
         throw std::invalid_argument(
@@ -447,13 +476,14 @@ struct Sample {
     int action = 0;
     double reward = 0;
     double disc = 0;
+    bool demo = false;  // a demonstration (the margin loss applies)
 };
 
 // The host's transitions as n-step samples (docs/dqn.md): for each decision of a robot, the
 // rewards of its next n decisions, discounted (decision: gamma a decision; smdp: gamma^tau),
 // bootstrapped from the state of the n-th next decision. A robot's transitions come in its own
 // time order (the host closes one when the robot next decides), runs one after the other.
-std::vector<Sample> n_step(std::vector<Transition>&& ts, const TrainConfig& tc) {
+std::vector<Sample> n_step(std::vector<Transition>&& ts, const TrainConfig& tc, bool demo) {
     const bool smdp = tc.discount == "smdp";
     std::map<std::pair<std::uint64_t, int>, std::vector<std::size_t>> chains;
     for (std::size_t i = 0; i < ts.size(); ++i) chains[{ts[i].run, ts[i].robot}].push_back(i);
@@ -464,6 +494,7 @@ std::vector<Sample> n_step(std::vector<Transition>&& ts, const TrainConfig& tc) 
             const Transition& first = ts[chain[c]];
             s.state = first.state;
             s.action = first.action;
+            s.demo = demo;
             double w = 1;
             std::size_t last = c;
             for (std::size_t j = c; j < chain.size() && j < c + static_cast<std::size_t>(tc.nstep);
@@ -518,6 +549,7 @@ void fill_batch(const Replay& replay, const TrainConfig& tc, Rng& rng, Batch& b)
             b.s2(i, j) = t.next_state[static_cast<std::size_t>(i)];
         }
         b.a[uj] = tc.value ? 0 : t.action;  // a value network's one output
+        b.demo[uj] = t.demo ? 1 : 0;
         b.r[uj] = static_cast<float>(tc.reward_scale * t.reward);
         b.disc[uj] = static_cast<float>(t.disc);
     }
@@ -555,15 +587,19 @@ std::string one_decimal(double v) {
 
 // The online network (the Fig. 7 state in, one Q-value per action out: 2(k+1)),
 // initialised from the trainer's stream, and its Double DQN learner.
+AdamConfig adam_of(const TrainConfig& tc) {
+    AdamConfig adam;
+    adam.lr = static_cast<float>(tc.lr);
+    return adam;
+}
+
 DoubleDqn make_learner(const TrainConfig& tc, const Fig7Encoder& enc, int k, Rng& rng) {
     std::vector<int> sizes{enc.size()};
     sizes.insert(sizes.end(), tc.hidden.begin(), tc.hidden.end());
     sizes.push_back(tc.value ? 1 : 2 * (k + 1));
     Mlp net(sizes, tc.leak);
     net.init(rng);
-    AdamConfig adam;
-    adam.lr = static_cast<float>(tc.lr);
-    return DoubleDqn(std::move(net), adam, tc.target_every);
+    return DoubleDqn(std::move(net), adam_of(tc), tc.target_every);
 }
 
 Batch make_batch(int state_size, int n) {
@@ -573,61 +609,145 @@ Batch make_batch(int state_size, int n) {
     batch.a.resize(static_cast<std::size_t>(n));
     batch.r.resize(static_cast<std::size_t>(n));
     batch.disc.resize(static_cast<std::size_t>(n));
+    batch.demo.resize(static_cast<std::size_t>(n));
     return batch;
+}
+
+// The network the trainer starts from: init=MODEL's (fine-tuning: policy iteration, Fig. 8), whose
+// kind (Q or value) and k must be this training's; its layers replace `hidden`.
+Model load_parent(const TrainConfig& tc, const ScenarioInfo& info) {
+    if (tc.init.find_first_of("\n\r") != std::string::npos)
+        throw std::invalid_argument("policy option dqn.init: a file name without line breaks");
+    Model parent;
+    try {
+        parent = load_model(tc.init);
+    } catch (const std::runtime_error& e) {
+        throw std::invalid_argument("policy option dqn.init = " + tc.init + ": " + e.what());
+    }
+    const auto what = [](bool value) { return value ? "a value network" : "a Q-network"; };
+    if (parent.is_value() != tc.value)
+        throw std::invalid_argument("policy option dqn.init = " + tc.init + ": is " +
+                                    what(parent.is_value()) + ", this training makes " +
+                                    what(tc.value));
+    if (parent.k() != info.reach)
+        throw std::invalid_argument("policy option dqn.init = " + tc.init +
+                                    ": trained for k = " + std::to_string(parent.k()) +
+                                    ", this scenario has k = " + std::to_string(info.reach));
+    // The state divides loads by the load scale: the parent's must be this scenario's mu_h.
+    if (std::abs(parent.load_scale() - info.mu_high) > 1e-6 * std::max(1.0, info.mu_high))
+        throw std::invalid_argument("policy option dqn.init = " + tc.init + ": load scale " +
+                                    one_decimal(parent.load_scale()) +
+                                    ", this scenario has mu_h = " + one_decimal(info.mu_high));
+    return parent;
+}
+
+// Keeps the best network by mean completion on the host's held-out training-evaluation runs
+// (never evaluation runs): the parent's first when there is one, so a round never ends worse
+// on them than it began.
+class Selection {
+public:
+    Selection(TrainerHost& host, const TrainConfig& tc) : host_(host), tc_(tc) {}
+    void consider(const Model& as, const Mlp& net, const std::string& label) {
+        if (tc_.eval_runs <= 0 || tc_.value) return;
+        Model m = as;
+        m.net = net;
+        DqnPolicy greedy_net(m, 0.0);
+        const CollectStats e = host_.evaluate(greedy_net, tc_.eval_runs);
+        const double score = e.runs_not_ok ? INFINITY : e.mean_completion;
+        host_.log(label + ": mean completion " + one_decimal(e.mean_completion) + " on " +
+                  std::to_string(tc_.eval_runs) + " training-eval runs" +
+                  (e.runs_not_ok ? " (some runs did not finish)" : ""));
+        if (score < best_) {
+            best_ = score;
+            theta_ = net.theta();
+            label_ = label;
+        }
+    }
+    // The best network's parameters into `net` (unchanged when nothing was scored).
+    void apply(Mlp& net) const {
+        if (theta_.size()) net.theta() = theta_;
+    }
+    const std::string& label() const noexcept { return label_; }
+
+private:
+    TrainerHost& host_;
+    const TrainConfig& tc_;
+    double best_ = INFINITY;
+    Vec theta_;
+    std::string label_ = "last";
+};
+
+// Collects `n` tuples with `behaviour` into the replay and logs what was collected.
+std::size_t collect_into(TrainerHost& host, Policy& behaviour, const Fig7Encoder& enc,
+                         std::size_t n, const TrainConfig& tc, Replay& replay,
+                         const std::string& what, bool demo = false) {
+    std::vector<Transition> fresh;
+    const CollectStats c = host.collect(behaviour, enc, n, tc.gamma, fresh);
+    const std::size_t got = fresh.size();
+    host.log("collected " + std::to_string(got) + " " + what + " tuples from " +
+             std::to_string(c.runs) + " training runs (" + what + " mean " +
+             one_decimal(c.mean_completion) + " steps, " + std::to_string(c.runs_not_ok) +
+             " runs not finished)");
+    replay.add(n_step(std::move(fresh), tc, demo));
+    return got;
+}
+
+void finish_header(Model& model, const TrainConfig& tc, std::size_t tuples, double loss,
+                   const std::string& kept) {
+    model.header["tuples"] = std::to_string(tuples);
+    model.header["updates"] = std::to_string(tc.updates);
+    model.header["final_loss"] = std::to_string(loss);
+    model.header["format_version"] = std::to_string(kModelFormat);
+    model.header["layers"] = layers_text(model.net.sizes());
+    if (!tc.init.empty()) model.header["kept"] = kept;  // which network selection kept
 }
 
 int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& out_path) {
     const TrainConfig tc = config_from(cfg);
+    if (tc.margin > 0 && !cfg.has("from"))
+        throw std::invalid_argument(
+            "policy option dqn.margin: needs demonstrations, i.e. --from-policy P (policy "
+            "iteration)");
     const ScenarioInfo& info = host.scenario();
     Fig7Encoder enc(info.reach, info.mu_high);
     Rng rng = host.training_rng();
     DoubleDqn learner = make_learner(tc, enc, info.reach, rng);
-
     Model model;
     model.header = model_header(tc, info, cfg);
     if (tc.nstep != 1) model.header["nstep"] = std::to_string(tc.nstep);  // paper files unchanged
+    if (tc.margin > 0) model.header["margin"] = std::to_string(tc.margin);
+    std::optional<Model> parent;
+    if (!tc.init.empty()) {
+        parent = load_parent(tc, info);
+        learner = DoubleDqn(parent->net, adam_of(tc), tc.target_every);
+        model.header["init"] = tc.init;
+        model.header["leak"] = parent->header.at("leak");  // the parent's network, its slope
+        if (cfg.has("init_sha256")) model.header["parent_sha256"] = cfg.get("init_sha256");
+    }
 
     Replay replay(tc.buffer);
-    std::vector<Transition> fresh;
-    std::size_t tuples = 0;
-    const CollectStats g = host.collect(host.baseline(), enc, tc.tuples, tc.gamma, fresh);
-    tuples += fresh.size();
-    host.log("collected " + std::to_string(fresh.size()) + " greedy tuples from " +
-             std::to_string(g.runs) + " training runs (greedy mean " +
-             one_decimal(g.mean_completion) + " steps)");
-    replay.add(n_step(std::move(fresh), tc));
+    std::size_t tuples = collect_into(host, host.baseline(), enc, tc.tuples, tc, replay,
+                                      cfg.has("from") ? cfg.get("from") : "greedy",
+                                      cfg.has("from") && tc.margin > 0);
+    if (parent && tc.parent_tuples > 0 && !tc.value) {  // the parent's own, mixed with the new
+        DqnPolicy old(*parent, tc.epsilon);
+        tuples += collect_into(host, old, enc, tc.parent_tuples, tc, replay, "parent");
+    }
+    Selection selection(host, tc);
+    if (parent) selection.consider(model, parent->net, "parent (init)");
 
     Batch batch = make_batch(enc.size(), tc.batch);
+    batch.margin = tc.value ? 0.0f : static_cast<float>(tc.margin);
     const int phases = tc.rounds + 1;
     std::int64_t done = 0;
     double loss_avg = 0;
-    Vec best_theta;
-    double best = INFINITY;
-    auto selection = [&](const char* label) {
-        if (tc.eval_runs <= 0) return;
-        model.net = learner.policy();
-        DqnPolicy greedy_net(model, 0.0);
-        const CollectStats e = host.evaluate(greedy_net, tc.eval_runs);
-        const double score = e.runs_not_ok ? INFINITY : e.mean_completion;
-        host.log(std::string(label) + ": mean completion " + one_decimal(e.mean_completion) +
-                 " on " + std::to_string(tc.eval_runs) + " training-eval runs" +
-                 (e.runs_not_ok ? " (some runs did not finish)" : ""));
-        if (score < best) {
-            best = score;
-            best_theta = learner.policy().theta();
-        }
-    };
     for (int phase = 0; phase < phases; ++phase) {
+        const std::string label = phase == 0 ? "offline" : "round " + std::to_string(phase);
         if (phase > 0) {
             model.net = learner.policy();
             DqnPolicy behaviour(model, tc.epsilon);
-            const CollectStats c = host.collect(behaviour, enc, tc.round_tuples, tc.gamma, fresh);
-            tuples += fresh.size();
-            host.log("round " + std::to_string(phase) + ": collected " +
-                     std::to_string(fresh.size()) + " epsilon-greedy tuples (behaviour mean " +
-                     one_decimal(c.mean_completion) + " steps, " + std::to_string(c.runs_not_ok) +
-                     " runs not finished)");
-            replay.add(n_step(std::move(fresh), tc));
+            tuples += collect_into(host, behaviour, enc, tc.round_tuples, tc, replay,
+                                   label + " epsilon-greedy");
         }
         const std::int64_t upto = tc.updates * (phase + 1) / phases;
         for (; done < upto; ++done) {
@@ -637,16 +757,11 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
             if (done % 256 == 0 || done + 1 == tc.updates)
                 host.progress(done + 1, tc.updates, loss_avg);
         }
-        selection(phase == 0 ? "offline (greedy tuples)"
-                             : ("round " + std::to_string(phase)).c_str());
+        selection.consider(model, learner.policy(), label);
     }
-    if (best_theta.size()) learner.policy().theta() = best_theta;
+    selection.apply(learner.policy());
     model.net = learner.policy();
-    model.header["tuples"] = std::to_string(tuples);
-    model.header["updates"] = std::to_string(tc.updates);
-    model.header["final_loss"] = std::to_string(loss_avg);
-    model.header["format_version"] = std::to_string(kModelFormat);
-    model.header["layers"] = layers_text(model.net.sizes());
+    finish_header(model, tc, tuples, loss_avg, selection.label());
     save_model(model, out_path);
     host.model_info(model.header_text());
     return 0;

@@ -302,7 +302,7 @@ public:
         for (auto& b : extra_) b->begin_run(base_ctx);
         if (!value_model_.empty()) {  // one value network per thread, like the base
             while (static_cast<int>(valuers_.size()) < threads)
-                valuers_.push_back(ctx.host->create_policy("dqn", {{{"model", value_model_}}}));
+                valuers_.push_back(value_network(*ctx.host));
             for (auto& v : valuers_) v->begin_run(base_ctx);
         }
         if (threads > 1 && (!helpers_ || helpers_->size() != threads))
@@ -428,6 +428,15 @@ private:
             for (std::size_t t = from; t < to; ++t) scores_[t] += terminal_value(value, *boxes_[t]);
     }
 
+    // The value network of value=FILE (a dqn model made with preset=value).
+    PolicyPtr value_network(const Host& host) const {
+        try {
+            return host.create_policy("dqn", {{{"model", value_model_}}});
+        } catch (const std::exception& e) {
+            throw std::invalid_argument("rollout: value = " + value_model_ + ": " + e.what());
+        }
+    }
+
     // Whose value() thread t's terminal values come from: the value network, else the base.
     Policy& valuer(int t) const {
         if (!valuers_.empty()) return *valuers_[static_cast<std::size_t>(t)];
@@ -468,7 +477,10 @@ private:
             box.advance(base, 1e12);
             return completion_score(box);
         }
-        if (gamma_ == 1.0) return box.advance(base, steps_) + terminal_value(value, box);
+        if (gamma_ == 1.0) {
+            const double reward = box.advance(base, steps_);  // first: the value is at the horizon
+            return reward + terminal_value(value, box);
+        }
         // Discounted per time step: sum_j gamma^j r_{t+j}.
         double total = 0, w = 1;
         for (double done = 0; done < steps_ && !box.ended(); done += 1.0, w *= gamma_)

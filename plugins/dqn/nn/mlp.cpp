@@ -194,6 +194,30 @@ DoubleDqn::DoubleDqn(Mlp policy, AdamConfig adam, int target_every)
       adam_(policy_.parameter_count(), adam),
       target_every_(target_every) {}
 
+// The large-margin loss of the demonstrations and its gradient (added to dout_).
+float DoubleDqn::margin_loss(const Batch& batch, const Mat& q, float invB) {
+    float loss = 0;
+    for (Eigen::Index j = 0; j < q.cols(); ++j) {
+        const auto uj = static_cast<std::size_t>(j);
+        if (!batch.demo[uj]) continue;
+        const int shown = batch.a[uj];
+        Eigen::Index top = shown;
+        float best = q(shown, j);
+        for (Eigen::Index a = 0; a < q.rows(); ++a) {
+            const float v = q(a, j) + (a == shown ? 0.0f : batch.margin);
+            if (v > best) {
+                best = v;
+                top = a;
+            }
+        }
+        if (top == shown) continue;  // the shown action leads by the margin: no loss
+        loss += best - q(shown, j);
+        dout_(top, j) += invB;
+        dout_(shown, j) -= invB;
+    }
+    return loss;
+}
+
 float DoubleDqn::update(const Batch& batch) {
     const auto B = batch.s.cols();
     // Double Q: the policy network picks a', the target network values it.
@@ -220,6 +244,7 @@ float DoubleDqn::update(const Batch& batch) {
         loss += huber(d);
         dout_(batch.a[uj], j) = huber_grad(d) * invB;
     }
+    if (batch.margin > 0 && !batch.demo.empty()) loss += margin_loss(batch, q, invB);
     policy_.backward(dout_);
     adam_.step(policy_.theta(), policy_.grad());
     ++updates_;

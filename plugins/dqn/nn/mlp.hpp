@@ -110,11 +110,16 @@ struct Batch {
     std::vector<int> a;       // action index
     std::vector<float> r;     // (discounted) reward accumulated over the action
     std::vector<float> disc;  // discount applied to the bootstrap: gamma^tau (0 when terminal)
+    // Demonstrations (DQfD, Hester et al. 2018): with margin > 0, the large-margin loss
+    // max_a [Q(s,a) + margin (a != a_E)] - Q(s, a_E) is added for every entry with demo != 0.
+    std::vector<std::uint8_t> demo;
+    float margin = 0;
 };
 
 // Double DQN (van Hasselt, Guez, Silver 2016):
 //   y = r + disc * Q_target(s', argmax_a Q_policy(s', a)).
-// One Adam step on the mean Huber loss of Q_policy(s, a) - y. Returns the loss.
+// One Adam step on the mean Huber loss of Q_policy(s, a) - y (plus the demonstrations' margin
+// loss, Batch::margin). Returns the loss.
 class DoubleDqn {
 public:
     DoubleDqn(Mlp policy, AdamConfig adam, int target_every = 10);
@@ -124,6 +129,8 @@ public:
     std::int64_t updates() const noexcept { return updates_; }
 
 private:
+    float margin_loss(const Batch& batch, const Mat& q, float invB);
+
     Mlp policy_, target_;
     Adam adam_;
     int target_every_;
