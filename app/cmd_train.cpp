@@ -87,6 +87,9 @@ public:
         std::fprintf(stderr, "train  %s (%.1fs)\n", line.c_str(), now_seconds() - start_);
     }
     void model_info(const std::string& text) override { header_ = text; }
+    PolicyPtr create_policy(const std::string& spec, const PolicyConfig& config) override {
+        return collector_.host().create_policy(spec, config);
+    }
     void end_line() {
         if (line_open_) std::fprintf(stderr, "\n");
         line_open_ = false;
@@ -171,6 +174,7 @@ PolicyConfig trainer_config(const po::variables_map& vm, const PolicyLibrary& li
                                          keys::escaped(init)));
         cfg.values["init_sha256"] = sha256_file_hex(init);
     }
+    cfg.values.insert_or_assign(kHostApiKey, std::string("2"));  // this host has create_policy
     cfg.values["scenario_name"] = def.name;
     cfg.values["scenario_hash"] = def.hash();
     return cfg;

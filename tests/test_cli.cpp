@@ -260,7 +260,10 @@ TEST_CASE("train checks --out, the behaviour policy's options and --db before it
     CHECK(!fs::exists(d / "sub"));  // the folder of --out is not created
     // A good run leaves the model and no partial file.
     fs::create_directories(d / "sub");
-    const Outcome ok = cli(base + "--no-store --out " + (d / "sub" / "m.dqn").string());
+    // The default preset end to end (its improve round creates the rollout through the CLI's
+    // host), with few selection runs.
+    const Outcome ok =
+        cli(base + "--no-store --policy-opt eval_runs=2 --out " + (d / "sub" / "m.dqn").string());
     CHECK(ok.code == 0);
     CHECK(fs::exists(d / "sub" / "m.dqn"));
     CHECK(!fs::exists(d / "sub" / "m.dqn.partial"));
@@ -426,7 +429,7 @@ TEST_CASE("run: two runs on one database at once both store everything") {
 TEST_CASE("the training log prints mean completion times with one decimal") {
     const fs::path out = scratch() / "log.dqn";
     const Outcome o =
-        cli("train --policy dqn --scenario scenarios/case1.ini --experiences 300 "
+        cli("train --policy dqn --preset paper --scenario scenarios/case1.ini --experiences 300 "
             "--updates 20 --no-store --out " +
             out.string());
     INFO("stderr: " << o.err);

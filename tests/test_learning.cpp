@@ -25,6 +25,7 @@ std::string temp_path(const std::string& name) {
 }
 
 const PolicyLibrary& dqn_library() {
+    (void)rollout_library();  // the plugin folder on SEQALLOC_PLUGIN_PATH: the trainer loads it
     static const PolicyLibrary lib = PolicyLibrary::open(SEQALLOC_DQN_PLUGIN);
     return lib;
 }
@@ -34,8 +35,10 @@ std::string train(const ScenarioDef& def, const PolicyConfig& cfg, const std::st
                   LocalTrainerHost* keep = nullptr) {
     LocalTrainerHost local(def, SEQALLOC_GREEDY_PLUGIN);
     LocalTrainerHost& host = keep ? *keep : local;
+    PolicyConfig c = cfg;
+    c.values[kHostApiKey] = "2";  // LocalTrainerHost has create_policy (the improve rounds)
     char err[256] = {0};
-    const int rc = dqn_library().plugin().trainer->train(&host, &cfg, out.c_str(), err, sizeof err);
+    const int rc = dqn_library().plugin().trainer->train(&host, &c, out.c_str(), err, sizeof err);
     INFO(err);
     REQUIRE(rc == 0);
     return sha256_file_hex(out);
@@ -72,7 +75,7 @@ const std::string& value_model() {
 TEST_CASE("n-step returns: nstep = 1 is the one-step trainer, more steps another network",
           "[learning]") {
     const ScenarioDef d = small_case1(60);
-    const auto base = opts({{"experiences", "600"}, {"updates", "300"}});
+    const auto base = opts({{"preset", "paper"}, {"experiences", "600"}, {"updates", "300"}});
     auto with = [&](const char* k, const char* v) {
         PolicyConfig c = base;
         c.values[k] = v;
@@ -291,7 +294,12 @@ TEST_CASE(
     for (const auto& [cfg, says] : std::vector<std::pair<PolicyConfig, std::string>>{
              {opts({{"preset", "paper"}, {"init", junk}}), "dqn.init = " + junk + ": "},
              {opts({{"preset", "paper"}, {"init", "a\nb"}}), "without line breaks"},
-             {opts({{"preset", "paper"}, {"margin", "1"}}), "dqn.margin: needs demonstrations"}}) {
+             {opts({{"preset", "paper"}, {"margin", "1"}}), "dqn.margin: needs demonstrations"},
+             {opts({{"improve", "1"}, {"improve_rollout", "horizon"}, {kHostApiKey, "2"}}),
+              "K=V items"},
+             {opts({{"improve", "1"}, {"improve_rollout", "bogus=1"}, {kHostApiKey, "2"}}),
+              "dqn.bogus: unknown"},
+             {opts({{"improve", "1"}}), "this host cannot create the rollout"}}) {
         char e2[256] = {0};
         CHECK(dqn_library().plugin().trainer->train(&host, &cfg, temp_path("y.dqn").c_str(), e2,
                                                     sizeof e2) == 2);

@@ -265,7 +265,7 @@ TEST_CASE("store: run_param holds every scenario and communication key, numbers 
 TEST_CASE("store: every run records the SHA-256 of the model it read and its plugin's path") {
     const fs::path d = test::fresh_temp_dir("store_model");
     fs::create_directories(d / "sub");
-    REQUIRE(sh(exe() + " train --policy dqn --scenario " + case1() +
+    REQUIRE(sh(exe() + " train --policy dqn --preset paper --scenario " + case1() +
                    " --experiences 300 --updates 50 --no-store --out m.dqn -q",
                d)
                 .code == 0);

@@ -43,6 +43,9 @@ public:
                    std::vector<Transition>& out);
 
     std::uint64_t seed() const noexcept { return seed_; }
+    // The host of the collection runs (RunContext::host): it creates the policies a trainer asks
+    // for (TrainerHost::create_policy).
+    const KernelHost& host() const noexcept { return host_; }
     // Every run number simulated so far (collect and evaluate), in order: all are training-stream
     // runs of seed(), >= kTrainingRunBase, so none is a run `seqalloc run` can give (< 2^62).
     const std::vector<std::uint64_t>& simulated() const noexcept { return simulated_; }
@@ -77,6 +80,9 @@ public:
     void progress(std::int64_t, std::int64_t, double) override {}
     void log(const std::string&) override {}
     void model_info(const std::string& header) override { header_ = header; }
+    PolicyPtr create_policy(const std::string& spec, const PolicyConfig& config) override {
+        return collector_.host().create_policy(spec, config);
+    }
     const std::string& model_header() const noexcept { return header_; }
     const ExperienceCollector& collector() const noexcept { return collector_; }
 

@@ -84,7 +84,16 @@ public:
     virtual void log(const std::string& line) = 0;
     // A text description of the model written (its header), stored with the model row.
     virtual void model_info(const std::string& text) = 0;
+    // Appended, so only present when the trainer's PolicyConfig has kHostApiKey >= 2 (a plugin
+    // must check before calling): another plugin's policy, e.g. the rollout over a model the
+    // trainer just wrote, as a behaviour for collect() (policy iteration). Its options are
+    // checked as --policy-opt's; throws std::invalid_argument with a one-line reason.
+    virtual PolicyPtr create_policy(const std::string& spec, const PolicyConfig& config) = 0;
 };
+
+// The key a host sets in the trainer's PolicyConfig to say which TrainerHost it offers: "2"
+// has create_policy; absent, the first version.
+inline constexpr const char* kHostApiKey = "host_api";
 
 }  // namespace seqalloc
 

@@ -51,7 +51,8 @@ constexpr Option kDqnOptions[] = {
      .type = OptionType::choice,
      .fallback = "robust",
      .choices = "robust|paper|iterated|value",
-     .help = "robust: iterated with gamma 0.75 (docs/dqn.md); paper: greedy tuples, offline "
+     .help = "robust: iterated with gamma 0.75, 50 selection runs, one improve round "
+             "(docs/dqn.md); paper: greedy tuples, offline "
              "training (§IV-D); iterated: then epsilon-greedy rounds; value: a state-value "
              "network of greedy (the rollout's value=FILE)",
      .flags = kTrain},
@@ -105,7 +106,8 @@ constexpr Option kDqnOptions[] = {
      .type = OptionType::integer,
      .lo = 0,
      .hi = 100000,
-     .help = "keep the best network by mean completion on this many runs (default 0; iterated: 10)",
+     .help = "keep the best network by mean completion on this many runs (default 0; iterated: 10; "
+             "robust: 50)",
      .flags = kTrain},
     {.name = "gamma",
      .type = OptionType::real,
@@ -145,6 +147,25 @@ constexpr Option kDqnOptions[] = {
      .hi = 100,
      .help = "with --from-policy: DQfD's large-margin loss on the behaviour's tuples, this margin "
              "in Q units (0: none; policy iteration: the rollout's choices taught to the network)",
+     .flags = kTrain},
+    {.name = "improve",
+     .type = OptionType::integer,
+     .lo = 0,
+     .hi = 16,
+     .help = "policy-iteration rounds at the end of training: collect with the rollout over the "
+             "network so far, learn its choices (margin loss), keep the best (default 0; robust: "
+             "1)",
+     .flags = kTrain},
+    {.name = "improve_updates",
+     .type = OptionType::integer,
+     .lo = 0,
+     .hi = 1e9,
+     .help = "minibatch updates in each improve round (default: as many as updates)",
+     .flags = kTrain},
+    {.name = "improve_rollout",
+     .type = OptionType::text,
+     .fallback = "horizon=32 samples=4",
+     .help = "the rollout's options in the improve rounds, K=V separated by spaces",
      .flags = kTrain},
     {.name = "lr",
      .type = OptionType::real,
@@ -381,6 +402,9 @@ struct TrainConfig {
     std::string init;    // start from this model (fine-tuning)
     std::size_t parent_tuples = 0;
     double margin = 0;  // DQfD margin on the --from-policy behaviour's tuples
+    int improve = 0;    // policy-iteration rounds at the end (the rollout over the network)
+    std::string improve_rollout;
+    std::int64_t improve_updates = 0;
     std::vector<int> hidden;
     float leak = 0;
 };
@@ -426,7 +450,7 @@ TrainConfig config_from(const PolicyConfig& given) {
         // iterated with a longer view: the best of the means measured in docs/dqn.md.
         t.rounds = 6;
         t.updates = 40000;
-        t.eval_runs = 10;
+        t.eval_runs = 50;
         t.gamma = 0.75;
     } else if (t.preset == "iterated") {
         // Offline greedy tuples, then epsilon-greedy rounds with the current network.
@@ -460,6 +484,12 @@ TrainConfig config_from(const PolicyConfig& given) {
     t.nstep = c.integer("nstep");
     t.init = c.get("init");
     t.margin = c.real("margin");
+    t.improve = c.get_int("improve", t.preset == "robust" ? 1 : 0);
+    t.improve_rollout = c.text("improve_rollout");
+    t.improve_updates = c.get_int("improve_updates", static_cast<int>(t.updates));
+    if (t.value && t.improve > 0)
+        throw std::invalid_argument(
+            "preset=value: a value network does not act, so improve must be 0");
     if (!t.init.empty())
         t.parent_tuples =
             static_cast<std::size_t>(c.get_int("parent_tuples", static_cast<int>(t.tuples)));
@@ -668,6 +698,12 @@ public:
         if (theta_.size()) net.theta() = theta_;
     }
     const std::string& label() const noexcept { return label_; }
+    // Forgets every network scored so far (a policy-iteration round starts its own selection).
+    void restart() {
+        best_ = INFINITY;
+        theta_.resize(0);
+        label_ = "last";
+    }
 
 private:
     TrainerHost& host_;
@@ -692,6 +728,101 @@ std::size_t collect_into(TrainerHost& host, Policy& behaviour, const Fig7Encoder
     return got;
 }
 
+// What a policy-iteration round works on (improve=N): the trainer's state at the end of training.
+struct Learning {
+    DoubleDqn& learner;
+    Model& model;
+    Replay& replay;
+    Selection& selection;
+    Rng& rng;
+    Batch& batch;
+    std::size_t& tuples;
+    std::int64_t& done;
+    double& loss;
+};
+
+// improve_rollout's "K=V K=V" as the rollout's options, over the DQN model at `model_path`.
+PolicyConfig improve_rollout_config(const TrainConfig& tc, const std::string& model_path) {
+    PolicyConfig c;
+    std::size_t at = 0;
+    const std::string& s = tc.improve_rollout;
+    while (at < s.size()) {
+        const std::size_t end = std::min(s.find(' ', at), s.size());
+        const std::string item = s.substr(at, end - at);
+        at = end + 1;
+        if (item.empty()) continue;
+        const std::size_t eq = item.find('=');
+        if (eq == std::string::npos || eq == 0)
+            throw std::invalid_argument("policy option dqn.improve_rollout = " + s +
+                                        ": K=V items separated by spaces");
+        c.values[item.substr(0, eq)] = item.substr(eq + 1);
+    }
+    c.values["base"] = "dqn";
+    c.values["model"] = model_path;
+    return c;
+}
+
+// The training phases: offline updates on the replay, then `rounds` epsilon-greedy rounds, each
+// followed by model selection; `total` updates in all, from l.done on. Labels start `prefix`.
+void run_phases(TrainerHost& host, const TrainConfig& tc, const Fig7Encoder& enc, Learning& l,
+                std::int64_t total, const std::string& prefix) {
+    const int phases = tc.rounds + 1;
+    const std::int64_t start = l.done, end = start + total;
+    for (int phase = 0; phase < phases; ++phase) {
+        const std::string label =
+            prefix + (phase == 0 ? "offline" : "round " + std::to_string(phase));
+        if (phase > 0) {
+            l.model.net = l.learner.policy();
+            DqnPolicy behaviour(l.model, tc.epsilon);
+            l.tuples += collect_into(host, behaviour, enc, tc.round_tuples, tc, l.replay,
+                                     label + " epsilon-greedy");
+        }
+        const std::int64_t upto = start + total * (phase + 1) / phases;
+        for (; l.done < upto; ++l.done) {
+            fill_batch(l.replay, tc, l.rng, l.batch);
+            const float loss = l.learner.update(l.batch);
+            l.loss = l.done == 0 ? loss : 0.99 * l.loss + 0.01 * loss;
+            if (l.done % 256 == 0 || l.done + 1 == end) host.progress(l.done + 1, end, l.loss);
+        }
+        l.selection.consider(l.model, l.learner.policy(), label);
+    }
+}
+
+// The rollout of the improve rounds over the model at `scratch` (its options checked when it is
+// made; the model is read at its first run).
+PolicyPtr improve_rollout(TrainerHost& host, const TrainConfig& tc, const std::string& scratch) {
+    try {
+        return host.create_policy("rollout", improve_rollout_config(tc, scratch));
+    } catch (const std::exception& e) {
+        throw std::invalid_argument("policy option dqn.improve_rollout = " + tc.improve_rollout +
+                                    ": " + e.what());
+    }
+}
+
+// One policy-iteration round (Fig. 8) at the end of training, as scripts/policy_iteration.sh
+// runs it: from the best network so far (a fresh optimiser and target), the rollout over it
+// collects demonstrations, mixed with the network's own epsilon-greedy tuples in a new replay;
+// the phases run again with the margin loss on the demonstrations, and selection, which scores
+// the starting network first, keeps the best.
+void improve_round(TrainerHost& host, const TrainConfig& tc, const Fig7Encoder& enc, Learning& l,
+                   const std::string& scratch, int round) {
+    l.selection.apply(l.learner.policy());
+    l.model.net = l.learner.policy();
+    save_model(l.model, scratch);
+    PolicyPtr rollout = improve_rollout(host, tc, scratch);
+    const std::string label = "improve " + std::to_string(round) + " ";
+    l.learner = DoubleDqn(l.model.net, adam_of(tc), tc.target_every);
+    l.replay = Replay(tc.buffer);
+    l.tuples += collect_into(host, *rollout, enc, tc.tuples, tc, l.replay, label + "rollout", true);
+    DqnPolicy own(l.model, tc.epsilon);
+    l.tuples += collect_into(host, own, enc, tc.tuples, tc, l.replay, label + "own");
+    l.selection.restart();
+    l.selection.consider(l.model, l.model.net, label + "start");
+    l.batch.margin = static_cast<float>(tc.margin > 0 ? tc.margin : 1.0);
+    run_phases(host, tc, enc, l, tc.improve_updates, label);
+    l.batch.margin = 0;
+}
+
 void finish_header(Model& model, const TrainConfig& tc, std::size_t tuples, double loss,
                    const std::string& kept) {
     model.header["tuples"] = std::to_string(tuples);
@@ -708,6 +839,13 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
         throw std::invalid_argument(
             "policy option dqn.margin: needs demonstrations, i.e. --from-policy P (policy "
             "iteration)");
+    if (tc.improve > 0) {  // before any training: the host can, and the rollout's options are good
+        if (cfg.get(kHostApiKey, "1") == "1")
+            throw std::invalid_argument(
+                "policy option dqn.improve: this host cannot create the rollout (an older "
+                "seqalloc); give improve=0");
+        (void)improve_rollout(host, tc, out_path + ".improve");
+    }
     const ScenarioInfo& info = host.scenario();
     Fig7Encoder enc(info.reach, info.mu_high);
     Rng rng = host.training_rng();
@@ -738,26 +876,15 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
 
     Batch batch = make_batch(enc.size(), tc.batch);
     batch.margin = tc.value ? 0.0f : static_cast<float>(tc.margin);
-    const int phases = tc.rounds + 1;
     std::int64_t done = 0;
     double loss_avg = 0;
-    for (int phase = 0; phase < phases; ++phase) {
-        const std::string label = phase == 0 ? "offline" : "round " + std::to_string(phase);
-        if (phase > 0) {
-            model.net = learner.policy();
-            DqnPolicy behaviour(model, tc.epsilon);
-            tuples += collect_into(host, behaviour, enc, tc.round_tuples, tc, replay,
-                                   label + " epsilon-greedy");
-        }
-        const std::int64_t upto = tc.updates * (phase + 1) / phases;
-        for (; done < upto; ++done) {
-            fill_batch(replay, tc, rng, batch);
-            const float loss = learner.update(batch);
-            loss_avg = done == 0 ? loss : 0.99 * loss_avg + 0.01 * loss;
-            if (done % 256 == 0 || done + 1 == tc.updates)
-                host.progress(done + 1, tc.updates, loss_avg);
-        }
-        selection.consider(model, learner.policy(), label);
+    Learning l{learner, model, replay, selection, rng, batch, tuples, done, loss_avg};
+    run_phases(host, tc, enc, l, tc.updates, "");
+    if (tc.improve > 0) {
+        const std::string scratch = out_path + ".improve";
+        for (int r = 1; r <= tc.improve; ++r) improve_round(host, tc, enc, l, scratch, r);
+        std::remove(scratch.c_str());
+        model.header["improve"] = std::to_string(tc.improve);
     }
     selection.apply(learner.policy());
     model.net = learner.policy();
