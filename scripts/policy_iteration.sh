@@ -1,6 +1,6 @@
 #!/bin/sh
 # Policy iteration (Fig. 8 of Guo & Ofori; docs/rollout.md): round 0 is a DQN trained with the
-# default preset; round i fine-tunes round i-1's network (init=) on the tuples of
+# default preset without its improve round; round i fine-tunes round i-1's network (init=) on the tuples of
 # rollout(DQN_{i-1}) mixed with DQN_{i-1}'s own, and keeps the best network on held-out training
 # runs, DQN_{i-1} included, so no round ends worse than it began on them. Every round's DQN and
 # its rollout are then run on evaluation runs (disjoint from all training and selection runs) and
@@ -53,8 +53,11 @@ paired() {
         sqrt((avg(x * x) - avg(x) * avg(x)) / (count(*) - 1)), sum(x < 0), count(*)) FROM d"
 }
 
+# Round 0: the default preset without its own improve round (which is what the rounds below
+# repeat), with the 10 selection runs of the tables in docs/rollout.md.
 [ -f "$OUT/pi0.dqn" ] ||
-    "$B" train --policy dqn --scenario "$SCENARIO" --seed "$SEED" --db "$DB" --out "$OUT/pi0.dqn" -q
+    "$B" train --policy dqn --scenario "$SCENARIO" --seed "$SEED" --db "$DB" --out "$OUT/pi0.dqn" \
+        --policy-opt improve=0 --policy-opt eval_runs=10 -q
 i=1
 while [ "$i" -le "$ROUNDS" ]; do
     prev="$OUT/pi$((i - 1)).dqn"
@@ -63,6 +66,7 @@ while [ "$i" -le "$ROUNDS" ]; do
         "$B" train --policy dqn --scenario "$SCENARIO" --seed "$((SEED + i))" --db "$DB" \
             --from-policy rollout --base-model "$prev" $(from_opts) \
             --policy-opt init="$prev" --policy-opt eval_runs="$SELECT" --policy-opt margin="$MARGIN" \
+            --policy-opt improve=0 \
             --out "$OUT/pi$i.dqn" -q
     fi
     i=$((i + 1))
