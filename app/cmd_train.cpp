@@ -169,9 +169,10 @@ PolicyConfig trainer_config(const po::variables_map& vm, const PolicyLibrary& li
     cfg = lib.checked(cfg, kOptionTrain);  // unknown keys, ranges: before anything runs
     if (cfg.has("init")) {  // the parent of a fine-tuned model (policy iteration), by content
         const std::string init = cfg.get("init");
-        if (!std::ifstream(init, std::ios::binary))
-            throw InputError(fmt::format("policy option {}.init = {}: cannot open", lib.name(),
-                                         keys::escaped(init)));
+        std::error_code ec;  // a regular file: hashing a device such as /dev/zero never ends
+        if (!std::filesystem::is_regular_file(init, ec) || !std::ifstream(init, std::ios::binary))
+            throw InputError(fmt::format("policy option {}.init = {}: cannot open (a model file)",
+                                         lib.name(), keys::escaped(init)));
         cfg.values["init_sha256"] = sha256_file_hex(init);
     }
     cfg.values.insert_or_assign(kHostApiKey, std::string("2"));  // this host has create_policy

@@ -313,6 +313,9 @@ TEST_CASE("store: a fine-tuned model's row names its parent by SHA-256 (policy i
     CHECK(missing.code == 2);
     CHECK(missing.err.find("dqn.init = nosuch.dqn: cannot open") != std::string::npos);
     CHECK(!fs::exists(d / "m2.dqn"));
+    const auto device = sh(train + "--out m3.dqn --policy-opt init=/dev/zero", d);  // not hashed
+    CHECK(device.code == 2);
+    CHECK(device.err.find("dqn.init = /dev/zero: cannot open") != std::string::npos);
     fs::remove_all(d);
 }
 
