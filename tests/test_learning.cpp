@@ -299,6 +299,12 @@ TEST_CASE(
               "K=V items"},
              {opts({{"improve", "1"}, {"improve_rollout", "bogus=1"}, {kHostApiKey, "2"}}),
               "dqn.bogus: unknown"},
+             {opts({{"improve", "1"}, {"improve_rollout", "base=greedy"}, {kHostApiKey, "2"}}),
+              "base is set by the trainer"},
+             {opts({{"improve", "1"},
+                    {"improve_rollout", "value=/nonexistent"},
+                    {kHostApiKey, "2"}}),
+              "value = /nonexistent: cannot open"},
              {opts({{"improve", "1"}}), "this host cannot create the rollout"}}) {
         char e2[256] = {0};
         CHECK(dqn_library().plugin().trainer->train(&host, &cfg, temp_path("y.dqn").c_str(), e2,
@@ -306,4 +312,13 @@ TEST_CASE(
         INFO(e2);
         CHECK(std::string(e2).find(says) != std::string::npos);
     }
+    // The default preset on a host without create_policy: no improve round, one log line.
+    PolicyConfig old_host = opts(
+        {{"experiences", "300"}, {"updates", "50"}, {"round_tuples", "300"}, {"eval_runs", "1"}});
+    char e3[256] = {0};
+    const std::string m3 = temp_path("old_host.dqn");
+    REQUIRE(dqn_library().plugin().trainer->train(&host, &old_host, m3.c_str(), e3, sizeof e3) ==
+            0);
+    CHECK(dqn::load_model(m3).header.count("improve") == 0);
+    CHECK(!std::filesystem::exists(m3 + ".improve"));
 }

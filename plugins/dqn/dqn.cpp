@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <map>
 #include <numeric>
@@ -67,7 +68,7 @@ constexpr Option kDqnOptions[] = {
      .type = OptionType::integer,
      .lo = 0,
      .hi = 1e9,
-     .help = "minibatch updates in all (default 20000; iterated: 40000)",
+     .help = "minibatch updates in all (default 20000; iterated and robust: 40000)",
      .flags = kTrain},
     {.name = "batch",
      .type = OptionType::integer,
@@ -746,6 +747,11 @@ PolicyConfig improve_rollout_config(const TrainConfig& tc, const std::string& mo
     PolicyConfig c;
     std::size_t at = 0;
     const std::string& s = tc.improve_rollout;
+    for (const char ch : s)
+        if (static_cast<unsigned char>(ch) < 0x20)
+            throw std::invalid_argument(
+                "policy option dqn.improve_rollout: K=V items separated by spaces, no control "
+                "characters");
     while (at < s.size()) {
         const std::size_t end = std::min(s.find(' ', at), s.size());
         const std::string item = s.substr(at, end - at);
@@ -755,8 +761,16 @@ PolicyConfig improve_rollout_config(const TrainConfig& tc, const std::string& mo
         if (eq == std::string::npos || eq == 0)
             throw std::invalid_argument("policy option dqn.improve_rollout = " + s +
                                         ": K=V items separated by spaces");
-        c.values[item.substr(0, eq)] = item.substr(eq + 1);
+        const std::string key = item.substr(0, eq);
+        if (key == "base" || key == "model")
+            throw std::invalid_argument("policy option dqn.improve_rollout: " + key +
+                                        " is set by the trainer (the network being improved)");
+        c.values[key] = item.substr(eq + 1);
     }
+    std::error_code ec;  // a value network is read at the first run: check it is there now
+    if (c.has("value") && !std::filesystem::is_regular_file(c.get("value"), ec))
+        throw std::invalid_argument("policy option dqn.improve_rollout: value = " + c.get("value") +
+                                    ": cannot open (a value network file)");
     c.values["base"] = "dqn";
     c.values["model"] = model_path;
     return c;
@@ -834,18 +848,21 @@ void finish_header(Model& model, const TrainConfig& tc, std::size_t tuples, doub
 }
 
 int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& out_path) {
-    const TrainConfig tc = config_from(cfg);
-    if (tc.margin > 0 && !cfg.has("from"))
+    TrainConfig tc = config_from(cfg);
+    if (tc.margin > 0 && !cfg.has("from") && tc.improve == 0)
         throw std::invalid_argument(
             "policy option dqn.margin: needs demonstrations, i.e. --from-policy P (policy "
-            "iteration)");
-    if (tc.improve > 0) {  // before any training: the host can, and the rollout's options are good
-        if (cfg.get(kHostApiKey, "1") == "1")
+            "iteration) or improve > 0");
+    if (tc.improve > 0 && std::atoi(cfg.get(kHostApiKey, "1").c_str()) < 2) {
+        if (cfg.has("improve"))
             throw std::invalid_argument(
                 "policy option dqn.improve: this host cannot create the rollout (an older "
                 "seqalloc); give improve=0");
-        (void)improve_rollout(host, tc, out_path + ".improve");
+        host.log("this host cannot create the rollout (an older seqalloc): no improve round");
+        tc.improve = 0;  // the preset's default, not asked for
     }
+    if (tc.improve > 0)  // before any training: the rollout's options are good
+        (void)improve_rollout(host, tc, out_path + ".improve");
     const ScenarioInfo& info = host.scenario();
     Fig7Encoder enc(info.reach, info.mu_high);
     Rng rng = host.training_rng();
@@ -881,10 +898,14 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
     Learning l{learner, model, replay, selection, rng, batch, tuples, done, loss_avg};
     run_phases(host, tc, enc, l, tc.updates, "");
     if (tc.improve > 0) {
-        const std::string scratch = out_path + ".improve";
-        for (int r = 1; r <= tc.improve; ++r) improve_round(host, tc, enc, l, scratch, r);
-        std::remove(scratch.c_str());
+        struct Scratch {  // the rollout's base model, removed however the rounds end
+            std::string path;
+            ~Scratch() { std::remove(path.c_str()); }
+        } scratch{out_path + ".improve"};
+        for (int r = 1; r <= tc.improve; ++r) improve_round(host, tc, enc, l, scratch.path, r);
         model.header["improve"] = std::to_string(tc.improve);
+        model.header["improve_updates"] = std::to_string(tc.improve_updates);
+        model.header["improve_rollout"] = tc.improve_rollout;
     }
     selection.apply(learner.policy());
     model.net = learner.policy();
