@@ -233,22 +233,22 @@ TEST_CASE(
 
 TEST_CASE("a short default training beats greedy on evaluation runs it never saw",
           "[learning][slow]") {
-    // Fixed seed, about 10 s in a release build: 100 segments, the trainer's default preset
+    // Fixed seed, about 5 s in a release build: 100 segments, the trainer's default preset
     // with fewer tuples and updates. The evaluation runs 0..29 are `seqalloc run` numbers,
     // disjoint from every training and selection run (>= 2^63).
     const ScenarioDef d = small_case1(100);
     const std::string model = temp_path("smoke.dqn");
     train(d,
-          opts({{"experiences", "3000"},
-                {"updates", "8000"},
-                {"rounds", "3"},
-                {"round_tuples", "2000"},
+          opts({{"experiences", "2000"},
+                {"updates", "4000"},
+                {"rounds", "2"},
+                {"round_tuples", "1500"},
                 {"eval_runs", "5"}}),
           model);
     PolicyPtr dqn = dqn_library().create(opts({{"model", model}}));
     PolicyPtr greedy = greedy_library().create({});
     const double g = mean_completion(d, *greedy, 30), q = mean_completion(d, *dqn, 30);
-    INFO("greedy " << g << ", dqn " << q);
+    WARN("smoke training: greedy " << g << ", dqn " << q << " on 30 evaluation runs");
     CHECK(q < g);
 }
 
