@@ -508,12 +508,11 @@ private:
     bool batch_ = false;
     Score score_ = Score::reward;
     Terminal terminal_ = Terminal::zero;
-    bool use_value_ = false;  // the scores add the base's terminal value
-    bool value_known_ = false;
-    int self_ = 0;  // the decider, whose terminal value counts
-    bool all_robots_ =
-        false;  // terminal_of=all  // use_value_ decided (on the first decision with candidates)
-    bool groups_ = false;  // partition=groups
+    bool use_value_ = false;    // the scores add the base's terminal value
+    bool value_known_ = false;  // use_value_ decided (on the first decision with candidates)
+    int self_ = 0;              // the decider, whose terminal value counts
+    bool all_robots_ = false;   // terminal_of=all
+    bool groups_ = false;       // partition=groups
     double p0_ = 0.5;
     bool local_ = false;  // sandbox=local
     Neighbourhood hood_;
