@@ -25,6 +25,7 @@ const Command kCommands[] = {
     {"merge", "combine result databases (e.g. campaign shards) into one", &cmd_merge},
     {"report", "the paper's figures (gnuplot SVG/PNG) and a Markdown table from a database",
      &cmd_report},
+    {"export", "every run of a database as one wide table: CSV or JSON lines", &cmd_export},
     {"keys", "every scenario key with its default, range and unit (Markdown)", &cmd_keys},
 };
 
@@ -78,6 +79,9 @@ int main(int argc, char** argv) {
             say(e.what());
             std::cerr << "\n";
         } catch (const PluginError& e) {
+            say(e.what());
+            std::cerr << "\n";
+        } catch (const PolicyError& e) {
             say(e.what());
             std::cerr << "\n";
         } catch (const boost::program_options::error& e) {

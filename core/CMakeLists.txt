@@ -20,7 +20,8 @@ target_link_libraries(seqalloc_config PUBLIC seqalloc_api seqalloc_comm Boost::p
                       PRIVATE OpenSSL::Crypto)
 
 add_library(seqalloc_runtime STATIC
-  runtime/plugin_loader.cpp runtime/host_impl.cpp runtime/batch_runner.cpp runtime/experience.cpp)
+  runtime/plugin_loader.cpp runtime/host_impl.cpp runtime/batch_runner.cpp runtime/experience.cpp
+  runtime/stepper.cpp)
 target_link_libraries(seqalloc_runtime PUBLIC seqalloc_kernel seqalloc_config
                       PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
 

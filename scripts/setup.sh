@@ -8,6 +8,7 @@ PKGS=(
   libeigen3-dev libsqlite3-dev libsqlitecpp-dev sqlite3 libssl-dev
   libfmt-dev libspdlog-dev nlohmann-json3-dev catch2 libbenchmark-dev
   gnuplot-nox openmpi-bin libopenmpi-dev clang-format
+  python3 python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pandas python3-pytest
 )
 missing=()
 for p in "${PKGS[@]}"; do

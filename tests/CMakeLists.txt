@@ -70,6 +70,7 @@ add_dependencies(test_rollout seqalloc_rollout seqalloc_greedy)
 seqalloc_add_test(test_partition SOURCES test_partition.cpp)
 add_dependencies(test_partition seqalloc_rollout seqalloc_greedy)
 seqalloc_add_test(test_protocol SOURCES test_protocol.cpp)
+seqalloc_add_test(test_stepper SOURCES test_stepper.cpp)
 # No policy can regenerate the hidden loads: an attacking plugin on the public API only.
 seqalloc_add_policy(peek SOURCES plugins/peek.cpp)
 set_target_properties(seqalloc_peek PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${_test_plugin_dir})
@@ -92,7 +93,8 @@ if(SEQALLOC_CLANG_FORMAT)
   file(GLOB_RECURSE _formatted CONFIGURE_DEPENDS
        ${PROJECT_SOURCE_DIR}/core/*.?pp ${PROJECT_SOURCE_DIR}/events/*.?pp ${PROJECT_SOURCE_DIR}/include/*.?pp
        ${PROJECT_SOURCE_DIR}/plugins/*.?pp ${PROJECT_SOURCE_DIR}/app/*.?pp ${PROJECT_SOURCE_DIR}/results/*.?pp
-       ${PROJECT_SOURCE_DIR}/tests/*.?pp ${PROJECT_SOURCE_DIR}/bench/*.?pp ${PROJECT_SOURCE_DIR}/examples/*.?pp)
+       ${PROJECT_SOURCE_DIR}/tests/*.?pp ${PROJECT_SOURCE_DIR}/bench/*.?pp ${PROJECT_SOURCE_DIR}/examples/*.?pp
+       ${PROJECT_SOURCE_DIR}/python/*.?pp)
   add_test(NAME clang_format COMMAND ${SEQALLOC_CLANG_FORMAT} --dry-run -Werror ${_formatted})
 endif()
 # The results database: typed parameters, provenance, version-1 files, plugin folders, queries.
@@ -107,3 +109,12 @@ add_dependencies(test_bad_input seqalloc seqalloc_greedy seqalloc_rollout seqall
 seqalloc_add_test(test_fuzz_input SOURCES test_fuzz_input.cpp)
 target_compile_definitions(test_fuzz_input PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_fuzz_input seqalloc seqalloc_greedy seqalloc_rollout seqalloc_dqn)
+
+# The Python package's tests (pytest): the environment against the kernel's runs, the python
+# plugin, seqalloc.run / read_results / export against the CLI and the SQL (python/tests/).
+if(SEQALLOC_BUILD_PYTHON)
+  add_test(NAME python_pytest
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
+  set_tests_properties(python_pytest PROPERTIES LABELS python ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SEQALLOC_BUILD_DIR=${CMAKE_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
+endif()

@@ -97,12 +97,26 @@ public:
     // Partition the rounds from the next round on (RoundControl::partition; a round under way
     // keeps its groups); `p` off: unpartitioned.
     virtual void set_partition(const Partition& p) = 0;
+
+    // Stepping: instead of deciding, a round pauses the Simulation (RoundKernel::pause) before
+    // each decision with the decider's Observation ready, and goes on when the caller decides
+    // it (a lookahead sandbox's Host::advance_all, the Python environment):
+    //   rounds.set_stepping(true);
+    //   while (sim.advance(p, until)) while (rounds.pending()) {
+    //       rounds.decide_pending(k, answer, obs);  rounds.find_pending(k);  }
+    virtual void set_stepping(bool on) noexcept = 0;
+    // The next robot of the decisions under way that still decides, its Observation in
+    // observation(); false when there is none.
+    virtual bool find_pending(RoundKernel k) = 0;
+    virtual bool pending() const noexcept = 0;
+    virtual int pending_robot() const noexcept = 0;  // -1 when none
+    virtual const Observation& observation() const noexcept = 0;
+    // The pending robot decides with `policy` (the first action valid against the true state).
+    virtual void decide_pending(RoundKernel k, Policy& policy, EventObserver* observer) = 0;
 };
 
 // Every robot free at this tick decides now, one after the other, rear first, on the true
-// state and the actions already chosen in the round. Stepping (a lookahead sandbox's
-// Host::advance_all), a round instead pauses the Simulation (RoundKernel::pause) before each
-// decision with the decider's Observation ready, and goes on when the caller decides it.
+// state and the actions already chosen in the round (or, stepping, pauses before each).
 class IdealRounds final : public DecisionRounds {
 public:
     std::unique_ptr<DecisionRounds> clone() const override;
@@ -112,14 +126,12 @@ public:
     void finish(CommStats&) const override {}
     void set_partition(const Partition& p) override { asked_ = p; }
 
-    void set_stepping(bool on) noexcept { stepping_ = on; }
-    // The next robot of the round that still decides, its Observation in observation();
-    // false when the round is over.
-    bool find_pending(RoundKernel k);
-    bool pending() const noexcept { return next_ < deciders_.size(); }
-    const Observation& observation() const noexcept { return obs_; }
-    // The pending robot decides with `policy` (the first action valid against the true state).
-    void decide_pending(RoundKernel k, Policy& policy, EventObserver* observer);
+    void set_stepping(bool on) noexcept override { stepping_ = on; }
+    bool find_pending(RoundKernel k) override;
+    bool pending() const noexcept override { return next_ < deciders_.size(); }
+    int pending_robot() const noexcept override { return pending() ? deciders_[next_] : -1; }
+    const Observation& observation() const noexcept override { return obs_; }
+    void decide_pending(RoundKernel k, Policy& policy, EventObserver* observer) override;
 
 private:
     // A decision of the round under way (partitioned rounds hide it from later groups).

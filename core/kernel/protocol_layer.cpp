@@ -51,6 +51,10 @@ public:
             copy->marked_ = -1;
         }
         copy->obs_tasks_ = {};
+        // A decision prepared for a stepping caller is not copied (its view points into this
+        // object's knowledge): the copy has none pending.
+        copy->obs_ = Observation{};
+        copy->pending_robot_ = -1;
         return copy;
     }
     void start_round(RoundKernel k, Policy& policy, EventObserver* observer) override;
@@ -59,11 +63,18 @@ public:
     void finish(CommStats& stats) const override;
     void set_partition(const Partition& p) override { asked_ = p; }
 
+    void set_stepping(bool on) noexcept override { stepping_ = on; }
+    bool find_pending(RoundKernel k) override;
+    bool pending() const noexcept override { return pending_robot_ >= 0; }
+    int pending_robot() const noexcept override { return pending_robot_; }
+    const Observation& observation() const noexcept override { return obs_; }
+    void decide_pending(RoundKernel k, Policy& policy, EventObserver* observer) override;
+
 private:
     void draw_groups(RoundKernel k);
     void schedule_round_events(RoundKernel k);
-    void decide_one(RoundKernel k, int d, Observation& obs, Policy& policy,
-                    EventObserver* observer);
+    void prepare_decision(RoundKernel k, int d, Policy& policy);  // obs_ of decider d
+    void finish_decision(RoundKernel k, int d, Policy& policy, EventObserver* observer);
     bool take_states(RoundKernel k, int d);
     bool take_actions(RoundKernel k, int d, const Observation& base, Policy& policy);
     void mark_assigned(int seg, int holder) {
@@ -115,6 +126,13 @@ private:
     std::vector<int> rear_first_;   // scratch: the round's deciders, rear first
     std::vector<int> drawn_group_;  // scratch of Partition::draw
     std::vector<std::uint8_t> drawn_role_;
+    // The decisions of the protocol_timer under way: the next index into round_.decide_order,
+    // the robot whose decision is prepared in obs_ (-1: none), the policy that estimates.
+    std::size_t timer_next_ = 0;
+    int pending_robot_ = -1;
+    Policy* timer_policy_ = nullptr;
+    bool stepping_ = false;
+    Observation obs_;
 };
 
 // Each decider's group and role (Partition::draw over the deciders, rear first by committed
@@ -204,43 +222,70 @@ void ProtocolRounds::on_message(RoundKernel, const Event& e) {
 }
 
 void ProtocolRounds::on_timer(RoundKernel k, Policy& policy, EventObserver* observer) {
+    timer_next_ = 0;
+    timer_policy_ = &policy;
+    if (stepping_) {
+        if (find_pending(k)) k.pause();
+        return;
+    }
+    while (find_pending(k)) decide_pending(k, policy, observer);
+}
+
+// The next robot of round_.decide_order whose decision falls on this tick.
+bool ProtocolRounds::find_pending(RoundKernel k) {
     const Tick now = k.now();
-    Observation obs;
-    obs.scenario = &k.info();
-    obs.now = now;
-    for (int d : round_.decide_order) {
+    pending_robot_ = -1;
+    for (; timer_next_ < round_.decide_order.size(); ++timer_next_) {
+        const int d = round_.decide_order[timer_next_];
         const auto di = static_cast<std::size_t>(d);
         if (!in_round_[di] || std::max(now, round_.decide_at[di]) != now) continue;
         in_round_[di] = 0;
         if (--pending_ == 0) k.hold_rounds_until(0);
         if (k.robots()[di].activity != Activity::deciding) continue;
-        decide_one(k, d, obs, policy, observer);
+        prepare_decision(k, d, *timer_policy_);
+        pending_robot_ = d;
+        return true;
     }
+    return false;
+}
+
+void ProtocolRounds::decide_pending(RoundKernel k, Policy& policy, EventObserver* observer) {
+    const int d = pending_robot_;
+    pending_robot_ = -1;
+    ++timer_next_;
+    finish_decision(k, d, policy, observer);
 }
 
 // Robot d decides on what has been delivered to it: fresh states where they arrived,
 // stale ones where not, and the actions of earlier deciders whose messages reached it.
-void ProtocolRounds::decide_one(RoundKernel k, int d, Observation& obs, Policy& policy,
-                                EventObserver* observer) {
+// Missing actions are estimated by the estimator (else `policy`).
+void ProtocolRounds::prepare_decision(RoundKernel k, int d, Policy& policy) {
     const auto di = static_cast<std::size_t>(d);
+    obs_.scenario = &k.info();
+    obs_.now = k.now();
     bool stale = take_states(k, d);
     obs_robots_ = known_robots_[di];
     obs_robots_[di] = k.robots()[di];
     obs_tasks_ = known_tasks_[di];
     undo_.clear();
     marked_ = d;
-    stale = take_actions(k, d, obs, policy) || stale;
-    obs.robots = obs_robots_;
-    obs.tasks = obs_tasks_;
-    obs.self = d;
-    obs.earlier = obs_earlier_;
-    obs.round_index = static_cast<int>(obs_earlier_.size());
-    obs.group = partition_.on ? group_of_[di] : -1;
-    obs.maintain = partition_.on && maintain_of_[di] != 0;
+    stale = take_actions(k, d, obs_, policy) || stale;
+    obs_.robots = obs_robots_;
+    obs_.tasks = obs_tasks_;
+    obs_.self = d;
+    obs_.earlier = obs_earlier_;
+    obs_.round_index = static_cast<int>(obs_earlier_.size());
+    obs_.group = partition_.on ? group_of_[di] : -1;
+    obs_.maintain = partition_.on && maintain_of_[di] != 0;
     k.comm().stale_decisions += stale ? 1 : 0;
     k.comm().protocol_wait_steps += to_steps(k.now() - k.robots()[di].since);
+}
+
+void ProtocolRounds::finish_decision(RoundKernel k, int d, Policy& policy,
+                                     EventObserver* observer) {
+    const auto di = static_cast<std::size_t>(d);
     round_action_of_[di] = static_cast<int>(actions_.size());
-    actions_.push_back(k.decide(d, obs, policy, observer));
+    actions_.push_back(k.decide(d, obs_, policy, observer));
     decided_view_[di] = k.robots()[di];
     // What d knows stays what was delivered to it: the marks were for this decision only.
     for (auto it = undo_.rbegin(); it != undo_.rend(); ++it)

@@ -128,6 +128,8 @@ public:
     // after `until`. Returns true while the run goes on. (Used by lookahead sandboxes.)
     bool advance(Policy& policy, Tick until, EventObserver* observer = nullptr);
     bool ended() const noexcept { return ended_; }
+    // The figures so far; final (those of run()) once ended().
+    const RunResult& result() const noexcept { return result_; }
     // The run's decision rounds (set by start() or restore()): a lookahead sandbox that made
     // its own rounds reaches them through a copy of the Simulation (core/runtime/host_impl.cpp).
     DecisionRounds& rounds() const noexcept { return *rounds_.operator->(); }

@@ -54,8 +54,13 @@ std::vector<std::string> env_plugin_dirs() {
     return dirs;
 }
 
+std::string& plugin_home() {
+    static std::string home;  // "" = the executable's folder
+    return home;
+}
+
 std::vector<std::string> builtin_plugin_dirs() {
-    const std::string exe = executable_dir();
+    const std::string exe = plugin_home().empty() ? executable_dir() : plugin_home();
     return {exe + "/plugins", exe + "/../lib/seqalloc/plugins"};
 }
 
@@ -78,6 +83,10 @@ void note_foreign_plugin(const std::string& name, const std::string& path) {
 }
 
 }  // namespace
+
+void PolicyLibrary::set_home(const std::string& dir) {
+    plugin_home() = dir;
+}
 
 std::vector<std::string> PolicyLibrary::plugin_dirs() {
     std::vector<std::string> dirs = env_plugin_dirs();

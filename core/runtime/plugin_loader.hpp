@@ -34,6 +34,9 @@ public:
     // Plugin folders: $SEQALLOC_PLUGIN_PATH (colon separated, absolute folders only: a
     // relative entry throws InputError), <exe dir>/plugins, <exe dir>/../lib/seqalloc/plugins.
     static std::vector<std::string> plugin_dirs();
+    // The folder that stands for <exe dir> above: a host that is not the seqalloc executable
+    // (the Python module) says where the seqalloc executable is or would be.
+    static void set_home(const std::string& dir);
     // Every loadable plugin in plugin_dirs(), first found wins per name.
     static std::vector<std::string> discover();
     // open(spec), loaded once per process and kept (the host's create_policy, forwarded options).

@@ -36,6 +36,14 @@ namespace seqalloc {
 
 class Host;  // services the kernel offers to policies (seqalloc/host.hpp)
 
+// Thrown by a policy's begin_run or rank when it cannot go on because of what it was given (a
+// user's Python code raised, returned something that is not a list of actions): the host stops
+// the runs, prints the message as one line and exits 2 (bad input), not 1 (internal failure).
+class __attribute__((visibility("default"))) PolicyError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
 // One option a policy accepts. A plugin lists them in `static constexpr Option kOptions[]`
 // of its policy class; the host checks every `--policy-opt key=value` (or `policy.key = value`
 // in a campaign) against that list before it creates the policy, refuses unknown keys and

@@ -1,0 +1,131 @@
+// seqalloc export — every run of a results database as one wide table (CSV or JSON lines).
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "app/cli.hpp"
+#include "events/key_table.hpp"
+#include "results/wide_table.hpp"
+
+namespace seqalloc::cli {
+
+namespace {
+
+// RFC 4180: a field with a comma, a quote or a line break is quoted, quotes doubled.
+std::string csv_field(const std::string& s) {
+    if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+    std::string out = "\"";
+    for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+    return out + "\"";
+}
+
+std::string csv_value(const WideValue& v) {
+    if (std::holds_alternative<std::int64_t>(v)) return std::to_string(std::get<std::int64_t>(v));
+    if (std::holds_alternative<double>(v)) {
+        const double d = std::get<double>(v);
+        return std::isfinite(d) ? fmt::format("{}", d) : std::string();  // shortest exact form
+    }
+    if (std::holds_alternative<std::string>(v)) return csv_field(std::get<std::string>(v));
+    return {};  // NULL: an empty field
+}
+
+nlohmann::json json_value(const WideValue& v) {
+    if (std::holds_alternative<std::int64_t>(v)) return std::get<std::int64_t>(v);
+    if (std::holds_alternative<double>(v)) {
+        const double d = std::get<double>(v);
+        return std::isfinite(d) ? nlohmann::json(d) : nlohmann::json(nullptr);
+    }
+    if (std::holds_alternative<std::string>(v)) return std::get<std::string>(v);
+    return nullptr;
+}
+
+}  // namespace
+
+int cmd_export(const std::vector<std::string>& args) {
+    po::options_description desc("export options");
+    // clang-format off
+    desc.add_options()
+        ("db", po::value<std::string>()->default_value("results/seqalloc.db"), "results database (read only)")
+        ("format", po::value<std::string>()->default_value("csv"), "csv | jsonl (one JSON object a line)")
+        ("campaign", po::value<std::string>()->default_value(""),
+         "only the runs of this campaign (campaign file name, or the name of a `seqalloc run`'s campaign row)")
+        ("where", po::value<std::string>()->default_value(""),
+         "only the runs for which this SQL condition over the columns holds, e.g. \"policy = 'dqn'\"")
+        ("out", po::value<std::string>(), "output file (- for stdout); written whole or not at all");
+    // clang-format on
+    po::variables_map vm;
+    if (parse_or_help(
+            args, desc, vm,
+            "seqalloc export --db F --format csv|jsonl [--campaign NAME] [--where SQL] --out FILE",
+            "One row per run: the run columns, every parameter, every scalar and every lower\n"
+            "bound (bound_<name>) as a column, typed as stored (docs/results.md). The same\n"
+            "table as seqalloc.read_results in Python. The file is written to FILE.partial and\n"
+            "renamed when complete."))
+        return kExitOk;
+    const std::string format = vm["format"].as<std::string>();
+    if (format != "csv" && format != "jsonl")
+        throw InputError(fmt::format("--format {}: must be csv or jsonl", keys::escaped(format)));
+    if (!vm.count("out")) throw InputError("--out: required (a file, or - for stdout)");
+    const std::string out = vm["out"].as<std::string>();
+    if (out.empty()) throw InputError("--out: must name a file (or - for stdout)");
+    if (out != "-") require_folder_of(out, "--out");
+    const WideQuery query{vm["campaign"].as<std::string>(), vm["where"].as<std::string>()};
+
+    const std::string partial = out + ".partial";
+    std::ofstream file;
+    if (out != "-") {
+        file.open(partial, std::ios::binary | std::ios::trunc);
+        if (!file) throw InputError(fmt::format("--out {}: cannot be written", keys::escaped(out)));
+    }
+    std::ostream& os = out == "-" ? std::cout : file;
+    WideColumns names;
+    std::size_t rows = 0;
+    try {
+        for_each_wide_row(
+            vm["db"].as<std::string>(), query,
+            [&](const WideColumns& cols) {
+                names = cols;
+                if (format != "csv") return;
+                for (std::size_t i = 0; i < cols.size(); ++i)
+                    os << (i ? "," : "") << csv_field(cols[i]);
+                os << "\r\n";
+            },
+            [&](const WideRow& row) {
+                ++rows;
+                if (format == "csv") {
+                    for (std::size_t i = 0; i < row.size(); ++i)
+                        os << (i ? "," : "") << csv_value(row[i]);
+                    os << "\r\n";
+                    return;
+                }
+                nlohmann::ordered_json j;
+                for (std::size_t i = 0; i < row.size(); ++i) j[names[i]] = json_value(row[i]);
+                os << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+            });
+        os.flush();
+        if (!os)
+            throw InputError(
+                fmt::format("--out {}: write failed (disk full?)", keys::escaped(out)));
+    } catch (...) {
+        if (out != "-") {
+            file.close();
+            std::error_code ec;
+            std::filesystem::remove(partial, ec);
+        }
+        throw;
+    }
+    if (out != "-") {
+        file.close();
+        std::filesystem::rename(partial, out);
+        std::cerr << fmt::format("exported {} runs, {} columns to {}\n", rows, names.size(),
+                                 keys::escaped(out));
+    }
+    return kExitOk;
+}
+
+}  // namespace seqalloc::cli

@@ -1,0 +1,103 @@
+#include "core/runtime/stepper.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+
+#include "core/kernel/decision_rounds.hpp"
+#include "core/kernel/task_field.hpp"
+
+namespace seqalloc {
+
+// The action given to step(), proposed alone: the kernel applies it when valid, else a hold.
+class Stepper::Given final : public Policy {
+public:
+    explicit Given(const Action& a) : a_(a) {}
+    void rank(const Observation&, ActionList& out) override { out.push_back(a_); }
+
+private:
+    Action a_;
+};
+
+namespace {
+// Advances a stepping run: it never decides (its rounds pause first); under a protocol without
+// an estimator it is asked for the action of a robot that did not arrive and has no guess.
+class NoGuess final : public Policy {
+public:
+    void rank(const Observation&, ActionList&) override {}
+};
+}  // namespace
+
+Stepper::Stepper(const ScenarioDef& def, Policy* estimator)
+    : def_(def), estimator_(estimator), sim_(def.info()) {
+    rewards_.assign(static_cast<std::size_t>(def.model.robots), 0.0);
+}
+
+void Stepper::reset(std::uint64_t seed, std::uint64_t run) {
+    const ScenarioInfo info = def_.info();
+    TaskField field;
+    field.generate(info, seed, run);
+    sim_.start(field, RunSetup{seed, run, &host_, def_.comm, estimator_});
+    sim_.rounds().set_stepping(true);
+    std::fill(rewards_.begin(), rewards_.end(), 0.0);
+    started_ = true;
+    to_next_decision();
+}
+
+void Stepper::to_next_decision() {
+    NoGuess none;
+    while (!sim_.rounds().pending() && !sim_.ended())
+        sim_.advance(none, std::numeric_limits<Tick>::max(), this);
+}
+
+int Stepper::agent() const noexcept {
+    if (!started_ || sim_.ended()) return -1;
+    return sim_.rounds().pending_robot();
+}
+
+const Observation& Stepper::observation() const {
+    if (agent() < 0) throw std::logic_error("Stepper: no decision pending (the run ended)");
+    return sim_.rounds().observation();
+}
+
+Rejection Stepper::check(const Action& a) const {
+    return sim_.check(agent(), a);
+}
+
+void Stepper::mask(std::span<std::int8_t> out) const {
+    const int r = agent();
+    for (std::size_t i = 0; i < out.size(); ++i)
+        out[i] = r >= 0 && i < static_cast<std::size_t>(actions()) &&
+                         sim_.check(r, Action::from_index(static_cast<int>(i))) == Rejection::none
+                     ? 1
+                     : 0;
+}
+
+Rejection Stepper::step(const Action& a) {
+    const int r = agent();
+    if (r < 0) throw std::logic_error("Stepper: step() after the run ended");
+    const Rejection why = sim_.check(r, a);
+    std::fill(rewards_.begin(), rewards_.end(), 0.0);
+    Given given(a);
+    DecisionRounds& rounds = sim_.rounds();
+    rounds.decide_pending(RoundKernel(sim_), given, this);
+    rounds.find_pending(RoundKernel(sim_));  // the next robot of the same round, if any
+    to_next_decision();
+    return why;
+}
+
+const RunResult& Stepper::result() const noexcept {
+    return sim_.result();
+}
+
+void Stepper::on_event(const Simulation& sim, const Event& e) {
+    if (e.robot < 0) return;
+    const auto r = static_cast<std::size_t>(e.robot);
+    if (e.type == EventType::hop_arrive) {
+        rewards_[r] += 1.0;  // one segment moved
+    } else if (e.type == EventType::task_complete) {
+        rewards_[r] += to_steps(sim.now()) - sim.robots()[r].work_started_steps();  // units worked
+    }
+}
+
+}  // namespace seqalloc

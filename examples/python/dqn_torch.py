@@ -1,0 +1,118 @@
+"""A Double DQN trained through seqalloc.env.PipelineEnv with PyTorch (optional: python3-torch).
+
+    PYTHONPATH=build/python python3 examples/python/dqn_torch.py [scenario.ini] [updates]
+
+The built-in trainer's recipe, in Python: the Fig. 7 state, an MLP 3k+4 -> 64 -> 64 -> 2(k+1),
+SMDP transitions from one decision of a robot to its next with reward r = x + eta and gamma =
+0.75 per decision, epsilon-greedy collection over the allowed actions (the mask also bounds the
+target's max), a target network synchronised every 500 updates, Adam 1e-3, Huber loss. The
+greedy network is then evaluated on runs 0-99 of seed 900001, the evaluation runs of docs/dqn.md,
+beside Algorithm 1 on the same runs.
+"""
+import sys
+import time
+
+import numpy as np
+
+try:
+    import torch
+    import torch.nn as nn
+except ImportError:
+    sys.exit("dqn_torch.py needs PyTorch: apt-get install python3-torch")
+
+import seqalloc
+from seqalloc.env import PipelineEnv
+
+scenario = sys.argv[1] if len(sys.argv) > 1 else "scenarios/case1.ini"
+updates = int(sys.argv[2]) if len(sys.argv) > 2 else 20000
+GAMMA, BATCH, EPS, SYNC = 0.75, 64, 0.2, 500
+torch.manual_seed(1)
+rng = np.random.default_rng(1)
+train_env = PipelineEnv(scenario, seed=12345)  # training pipelines: another seed than evaluation
+n_in, n_out = train_env.observation_space(None)["observation"].shape[0], train_env.action_space(None).n
+
+
+def mlp():
+    return nn.Sequential(nn.Linear(n_in, 64), nn.ReLU(), nn.Linear(64, 64), nn.ReLU(), nn.Linear(64, n_out))
+
+
+q, target = mlp(), mlp()
+target.load_state_dict(q.state_dict())
+opt = torch.optim.Adam(q.parameters(), lr=1e-3)
+buffer = []  # (state, action, reward, next_state, next_mask, done)
+
+
+def choose(obs, eps):
+    allowed = np.flatnonzero(obs["action_mask"])
+    if rng.random() < eps:
+        return int(rng.choice(allowed))
+    with torch.no_grad():
+        values = q(torch.from_numpy(obs["observation"])).numpy()
+    values[obs["action_mask"] == 0] = -np.inf
+    return int(values.argmax())
+
+
+def collect_episode():
+    train_env.reset()
+    pending = {}  # agent -> (state, action): its open transition
+    for agent in train_env.agent_iter():
+        obs, reward, term, trunc, _ = train_env.last()
+        if agent in pending:
+            s, a = pending.pop(agent)
+            buffer.append((s, a, reward, obs["observation"], obs["action_mask"], term or trunc))
+        if term or trunc:
+            train_env.step(None)
+            continue
+        a = choose(obs, EPS)
+        pending[agent] = (obs["observation"], a)
+        train_env.step(a)
+
+
+def update():
+    idx = rng.integers(len(buffer), size=BATCH)
+    s, a, r, s2, m2, d = zip(*(buffer[i] for i in idx))
+    s, s2 = torch.from_numpy(np.stack(s)), torch.from_numpy(np.stack(s2))
+    a = torch.tensor(a)
+    r, d = torch.tensor(r, dtype=torch.float32), torch.tensor(d, dtype=torch.float32)
+    m2 = torch.from_numpy(np.stack(m2)).bool()
+    with torch.no_grad():  # Double DQN: the online network picks, the target network values
+        best = q(s2).masked_fill(~m2, -1e9).argmax(1, keepdim=True)
+        y = r + GAMMA * (1 - d) * target(s2).gather(1, best).squeeze(1)
+    loss = nn.functional.smooth_l1_loss(q(s).gather(1, a.unsqueeze(1)).squeeze(1), y)
+    opt.zero_grad()
+    loss.backward()
+    opt.step()
+
+
+start = time.perf_counter()
+done = 0
+while done < updates:
+    collect_episode()
+    for _ in range(min(500, updates - done)):
+        update()
+        done += 1
+        if done % SYNC == 0:
+            target.load_state_dict(q.state_dict())
+    buffer = buffer[-100000:]
+print(f"trained {updates} updates in {time.perf_counter() - start:.0f} s")
+
+sys.path.insert(0, "examples/python")
+from greedy import Greedy  # noqa: E402
+
+greedy = Greedy()
+results = {"dqn (torch)": [], "greedy": []}
+for name in results:
+    env = PipelineEnv(scenario, seed=900001)
+    for run in range(100):
+        env.reset(options={"run": run})
+        for agent in env.agent_iter():
+            obs, _, term, trunc, info = env.last()
+            if term or trunc:
+                env.step(None)
+            elif name == "greedy":
+                env.step(greedy.act(info["observation"]))
+            else:
+                env.step(choose(obs, 0.0))
+        results[name].append(env.result()["completion_time"])
+for name, times in results.items():
+    print(f"{name:12s} mean completion {np.mean(times):.1f} +- {np.std(times, ddof=1) / 10:.1f} (runs 0-99, seed 900001)")

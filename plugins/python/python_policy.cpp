@@ -1,0 +1,202 @@
+// plugins/python — a policy written in Python:
+//
+//   seqalloc run --policy python --policy-opt module=greedy --policy-opt class=Greedy
+//                --policy-opt path=examples/python
+//
+// The class is made once per policy instance: cls() (or cls(args) with `args=TEXT`); per run
+// its optional begin_run(context) gets {"seed": a 64-bit number from the run's own policy
+// stream, "scenario": the priors}; at every decision rank(obs) gets a seqalloc.Observation (what
+// a C++ policy sees, copied) and returns the actions best first: a list whose items are action
+// indices (forward * 2 + take_task) or (forward, take_task) pairs. The engine applies the first
+// valid one, as for any policy.
+//
+// The interpreter is started by the first python policy in a process that has none (the
+// seqalloc executable) and kept until the process ends; inside Python (seqalloc.run) the
+// running interpreter is used. Each call holds the GIL, so worker threads take turns.
+#include <dlfcn.h>
+#include <pybind11/embed.h>
+
+#include <filesystem>
+#include <mutex>
+#include <seqalloc/policy.hpp>
+#include <string>
+
+namespace py = pybind11;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Starts the interpreter when the process has none; the GIL is then released so that any
+// thread can take it.
+void ensure_interpreter() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        if (Py_IsInitialized()) return;
+        // The host loaded this plugin with its symbols private: make libpython's global, so
+        // that extension modules (seqalloc._core, numpy) find the interpreter they run in.
+        if (!dlopen(SEQALLOC_LIBPYTHON, RTLD_NOW | RTLD_GLOBAL | RTLD_NOLOAD))
+            throw std::runtime_error(std::string("python policy: cannot share ") +
+                                     SEQALLOC_LIBPYTHON + ": " + dlerror());
+        Py_InitializeEx(0);  // no signal handlers: Ctrl-C stays the host's
+        PyEval_SaveThread();
+    });
+}
+
+// Where the seqalloc package is, next to this plugin: build/plugins -> build/python, or
+// <prefix>/lib/seqalloc/plugins -> <prefix>/lib/python3/dist-packages.
+std::vector<std::string> package_dirs() {
+    Dl_info info{};
+    std::vector<std::string> dirs;
+    if (!dladdr(reinterpret_cast<void*>(&package_dirs), &info) || !info.dli_fname) return dirs;
+    std::error_code ec;
+    const fs::path here = fs::weakly_canonical(info.dli_fname, ec).parent_path();
+    for (const fs::path& d : {here.parent_path() / "python",
+                              here.parent_path().parent_path() / "python3" / "dist-packages"})
+        if (fs::exists(d / "seqalloc" / "__init__.py", ec)) dirs.push_back(d.string());
+    return dirs;
+}
+
+// The Python exception under way as one line: "TypeError: message".
+std::string one_line(const py::error_already_set& e) {
+    std::string s = e.what();
+    const auto nl = s.find('\n');
+    if (nl != std::string::npos) s.resize(nl);
+    return s;
+}
+
+class PythonPolicy final : public seqalloc::Policy {
+public:
+    static constexpr seqalloc::Option kOptions[] = {
+        {.name = "module",
+         .type = seqalloc::OptionType::text,
+         .help = "the Python module that holds the policy class (an import name)"},
+        {.name = "class",
+         .type = seqalloc::OptionType::text,
+         .help = "the policy class: rank(obs) -> actions best first; optional begin_run(context)"},
+        {.name = "path",
+         .type = seqalloc::OptionType::text,
+         .fallback = "",
+         .help = "a folder put first on sys.path before the import (e.g. examples/python)"},
+        {.name = "args",
+         .type = seqalloc::OptionType::text,
+         .fallback = "",
+         .help = "text given to the class when it is made: cls(args); empty: cls()"},
+    };
+
+    explicit PythonPolicy(const seqalloc::PolicyConfig& c)
+        : module_(c.get("module")), class_(c.get("class")) {
+        if (module_.empty() || class_.empty())
+            throw std::invalid_argument(
+                "python policy: give module=NAME and class=NAME (--policy-opt module=mypolicies "
+                "--policy-opt class=Greedy)");
+        ensure_interpreter();
+        py::gil_scoped_acquire gil;
+        // The members are Python objects: let go of them with the GIL held if making fails.
+        try {
+            make(c.get("path"), c.get("args"));
+        } catch (const py::error_already_set& e) {
+            instance_ = rank_ = begin_ = from_capsule_ = py::object();
+            throw std::invalid_argument(fmt("", e));
+        } catch (...) {
+            instance_ = rank_ = begin_ = from_capsule_ = py::object();
+            throw;
+        }
+    }
+    ~PythonPolicy() override {
+        if (!Py_IsInitialized()) {  // the host's interpreter has ended: nothing to give back
+            for (py::object* o : {&instance_, &rank_, &begin_, &from_capsule_}) o->release();
+            return;
+        }
+        py::gil_scoped_acquire gil;
+        instance_ = rank_ = begin_ = from_capsule_ = py::object();
+    }
+
+    void begin_run(const seqalloc::RunContext& ctx) override {
+        seqalloc::Rng rng = ctx.rng;
+        const std::uint64_t seed = rng.next_u64();
+        py::gil_scoped_acquire gil;
+        if (!begin_) return;
+        try {
+            py::dict context;
+            context["seed"] = seed;
+            context["segments"] = ctx.scenario->segments;
+            context["robots"] = ctx.scenario->robots;
+            context["reach"] = ctx.scenario->reach;
+            begin_(context);
+        } catch (const py::error_already_set& e) {
+            throw seqalloc::PolicyError(fmt("begin_run: ", e));
+        }
+    }
+
+    void rank(const seqalloc::Observation& obs, seqalloc::ActionList& out) override {
+        py::gil_scoped_acquire gil;
+        py::object answer;
+        try {
+            py::capsule view(const_cast<seqalloc::Observation*>(&obs), "seqalloc.Observation");
+            answer = rank_(from_capsule_(view));
+        } catch (const py::error_already_set& e) {
+            throw seqalloc::PolicyError(fmt("rank: ", e));
+        }
+        read_actions(answer, obs.reach(), out);
+    }
+
+private:
+    std::string fmt(const char* where, const py::error_already_set& e) const {
+        return "python policy " + module_ + "." + class_ + ": " + where + one_line(e);
+    }
+
+    void make(const std::string& path, const std::string& args) {
+        py::list sys_path = py::module_::import("sys").attr("path");
+        for (const auto& d : package_dirs()) sys_path.insert(0, d);
+        if (!path.empty()) {
+            std::error_code ec;
+            if (!fs::is_directory(path, ec))
+                throw std::invalid_argument("python policy: path = " + path + ": no such folder");
+            sys_path.insert(0, fs::absolute(path).string());
+        }
+        from_capsule_ =
+            py::module_::import("seqalloc._core").attr("Observation").attr("_from_capsule");
+        py::object cls = py::module_::import(module_.c_str()).attr(class_.c_str());
+        instance_ = args.empty() ? cls() : cls(args);
+        if (!py::hasattr(instance_, "rank"))
+            throw std::invalid_argument("python policy " + module_ + "." + class_ +
+                                        ": the class has no rank(obs) method");
+        rank_ = instance_.attr("rank");
+        if (py::hasattr(instance_, "begin_run")) begin_ = instance_.attr("begin_run");
+    }
+
+    // A list of actions: indices or (forward, take_task) pairs.
+    void read_actions(const py::object& answer, int reach, seqalloc::ActionList& out) const {
+        const auto bad = [&](const std::string& what) {
+            return seqalloc::PolicyError(
+                "python policy " + module_ + "." + class_ + ": rank returned " + what +
+                "; expected a list of actions, each an index in [0, " +
+                std::to_string(2 * reach + 1) + "] or a (forward, take_task) pair");
+        };
+        if (!py::isinstance<py::list>(answer) && !py::isinstance<py::tuple>(answer))
+            throw bad(py::str(py::type::of(answer).attr("__name__")).cast<std::string>());
+        for (const py::handle item : answer) {
+            if (py::isinstance<py::bool_>(item)) throw bad("a bool in the list");
+            if (py::isinstance<py::int_>(item)) {
+                const long i = item.cast<long>();
+                if (i < 0 || i > 2L * reach + 1) throw bad("the index " + std::to_string(i));
+                out.push_back(seqalloc::Action::from_index(static_cast<int>(i)));
+                continue;
+            }
+            if ((py::isinstance<py::tuple>(item) || py::isinstance<py::list>(item)) &&
+                py::len(item) == 2 && py::isinstance<py::int_>(item[py::int_(0)]) &&
+                !py::isinstance<py::bool_>(item[py::int_(0)])) {
+                out.push_back({item[py::int_(0)].cast<int>(), py::bool_(item[py::int_(1)])});
+                continue;
+            }
+            throw bad(py::repr(item).cast<std::string>() + " in the list");
+        }
+    }
+
+    std::string module_, class_;
+    py::object instance_, rank_, begin_, from_capsule_;
+};
+
+}  // namespace
+
+SEQALLOC_POLICY_PLUGIN(PythonPolicy, "python", "1.0.0")

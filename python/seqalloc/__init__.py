@@ -1,0 +1,122 @@
+"""seqalloc from Python: scenarios, lower bounds, Monte Carlo runs as pandas DataFrames, the
+results of any seqalloc database, and a PettingZoo-style multi-agent environment
+(seqalloc.env.PipelineEnv). See docs/python.md.
+
+    import seqalloc
+    sc = seqalloc.Scenario.from_file("scenarios/case1.ini", robots=7)
+    df = seqalloc.run(sc, policy="greedy", runs=20)      # one row per run
+    df.completion_time.mean(), seqalloc.bounds(sc)["greedy"]
+"""
+import json as _json
+import os as _os
+import shlex as _shlex
+import tempfile as _tempfile
+
+from . import _core
+from ._core import Observation, Robot, InputError, PluginError
+
+__all__ = ["Scenario", "bounds", "run", "read_results", "Observation", "Robot", "InputError",
+           "PluginError", "action_index", "FREE", "ASSIGNED", "DONE"]
+
+FREE, ASSIGNED, DONE = 0, 1, 2  # Observation.status / task_status
+
+
+def action_index(forward, take_task):
+    """The index of action (forward, take_task) among the 2(k+1) actions: forward * 2 + take."""
+    return int(forward) * 2 + (1 if take_task else 0)
+
+
+def _text(key, value):
+    if isinstance(value, bool):
+        raise ValueError(f"{key} = {value!r}: scenario keys take numbers or text, not bool")
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+class Scenario:
+    """A validated scenario: the defaults (case 1 of Table II), a file, and keys over them,
+    parsed and checked by the same code as the CLI (a bad value raises ValueError naming the
+    key and its range)."""
+
+    def __init__(self, path="", **overrides):
+        pairs = [(k, _text(k, v)) for k, v in overrides.items()]
+        self._core = _core.Scenario(str(path) if path else "", pairs)
+
+    @classmethod
+    def from_file(cls, path, **overrides):
+        return cls(path, **overrides)
+
+    def with_(self, **overrides):
+        """The same scenario with more keys set."""
+        merged = dict(self._core.overrides)
+        merged.update({k: _text(k, v) for k, v in overrides.items()})
+        return Scenario(self._core.path, **merged)
+
+    name = property(lambda self: self._core.name)
+    seed = property(lambda self: self._core.seed)
+    robots = property(lambda self: self._core.robots)
+    segments = property(lambda self: self._core.segments)
+    reach = property(lambda self: self._core.reach)
+    comm = property(lambda self: self._core.comm)
+    hash = property(lambda self: self._core.hash)
+    path = property(lambda self: self._core.path)
+    info = property(lambda self: self._core.info)
+
+    def params(self):
+        """Every key and its value as text, in the order of the key tables."""
+        return dict(self._core.params())
+
+    def cli_args(self):
+        """The `seqalloc run` arguments that give this scenario."""
+        args = ["--scenario", self._core.path] if self._core.path else []
+        for k, v in self._core.overrides:
+            args += [f"--{k}", v]
+        return args
+
+    def __repr__(self):
+        extra = "".join(f", {k}={v}" for k, v in self._core.overrides)
+        return f"Scenario({self._core.path or 'case 1 defaults'!r}{extra})"
+
+
+def bounds(scenario):
+    """The lower bounds of eqs. (2), (3), (13) (ideal, greedy, dqn) and their parts."""
+    return _core.bounds(_as_scenario(scenario)._core)
+
+
+def _as_scenario(s):
+    if isinstance(s, Scenario):
+        return s
+    if isinstance(s, (str, _os.PathLike)):
+        return Scenario.from_file(s)
+    raise TypeError(f"scenario: a seqalloc.Scenario or a file name, not {type(s).__name__}")
+
+
+def run(scenario, policy="greedy", runs=20, seed=None, threads=1, options=None, db=None,
+        first_run=0):
+    """`seqalloc run` in this process: the same runs, stored the same way (in `db`, or in a
+    temporary database when None), returned as the wide DataFrame of read_results (one row per
+    run). Bad input raises ValueError with the CLI's message; nothing is written then."""
+    sc = _as_scenario(scenario)
+    args = sc.cli_args() + ["--policy", str(policy), "--runs", str(runs), "--threads",
+                            str(threads), "--first-run", str(first_run), "--json"]
+    if seed is not None:
+        args += ["--seed", str(seed)]
+    for k, v in (options or {}).items():
+        args += ["--policy-opt", f"{k}={v}"]
+    with _tempfile.TemporaryDirectory(prefix="seqalloc-") as tmp:
+        path = str(db) if db is not None else _os.path.join(tmp, "runs.db")
+        args += ["--db", path]
+        code, out = _core.cli_run(args, "seqalloc.run: seqalloc run " + _shlex.join(args))
+        summary = _json.loads(out.strip().splitlines()[-1]) if out.strip() else {}
+        campaign = summary.get("campaign_id", 0)
+        return read_results(path, where=f"campaign_id = {int(campaign)}")
+
+
+def read_results(db, where=None, campaign=None):
+    """Every run of a results database as one wide DataFrame: the run columns, every parameter,
+    every scalar and every lower bound (bound_<name>) as columns, typed as stored; `where` is an
+    SQL condition over those columns, `campaign` a campaign name. The table of `seqalloc export`."""
+    import pandas as pd
+    cols, rows = _core.read_wide(str(db), campaign or "", where or "")
+    return pd.DataFrame.from_records(rows, columns=cols)

@@ -1,0 +1,151 @@
+// python/src/module.cpp — seqalloc._core: the kernel, the scenario keys, the CLI's run and the
+// results table for Python. The Python package (python/seqalloc/) builds the user-facing API
+// (Scenario.from_file, run, read_results, env.PipelineEnv) on these.
+#include <dlfcn.h>
+#include <fmt/format.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <SQLiteCpp/Exception.h>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "app/cli.hpp"
+#include "core/config/scenario_io.hpp"
+#include "core/kernel/lower_bounds.hpp"
+#include "core/runtime/plugin_loader.hpp"
+#include "py_bindings.hpp"
+#include "results/wide_table.hpp"
+
+namespace py = pybind11;
+namespace fs = std::filesystem;
+
+namespace seqalloc::py_module {
+
+namespace {
+
+// The folder the seqalloc executable is in, or would be: the build tree's (this module in
+// build/python/seqalloc/) or the install's (<prefix>/lib/python3/dist-packages/seqalloc/).
+std::string home_of_this_module() {
+    Dl_info info{};
+    if (!dladdr(reinterpret_cast<void*>(&home_of_this_module), &info) || !info.dli_fname) return "";
+    std::error_code ec;
+    const fs::path dir = fs::weakly_canonical(info.dli_fname, ec).parent_path();
+    const fs::path build = dir.parent_path().parent_path();
+    if (fs::exists(build / "plugins", ec)) return build.string();
+    const fs::path prefix = dir.parent_path().parent_path().parent_path().parent_path();
+    return (prefix / "bin").string();
+}
+
+// Runs a CLI command's entry point with `args`; returns what it printed on stdout and its exit
+// code. Bad input raises ValueError with the CLI's one line; a database error RuntimeError.
+std::pair<int, std::string> call_cli(int (*command)(const std::vector<std::string>&),
+                                     const std::vector<std::string>& args,
+                                     const std::string& provenance) {
+    std::ostringstream out;
+    int code = 0;
+    std::string error;
+    bool input = true;
+    {
+        py::gil_scoped_release release;  // a Python policy plugin takes the GIL when it ranks
+        std::streambuf* old = std::cout.rdbuf(out.rdbuf());
+        cli::command_line() = provenance;
+        try {
+            code = command(args);
+        } catch (const InputError& e) {
+            error = e.what();
+        } catch (const PluginError& e) {
+            error = e.what();
+        } catch (const PolicyError& e) {
+            error = e.what();
+        } catch (const boost::program_options::error& e) {
+            error = e.what();
+        } catch (const SQLite::Exception& e) {
+            error = fmt::format("database error: {}", e.what());
+            input = false;
+        } catch (const std::exception& e) {
+            error = fmt::format("internal failure: {}", e.what());
+            input = false;
+        }
+        std::cout.rdbuf(old);
+    }
+    if (!error.empty()) {
+        if (input) throw py::value_error(keys::escaped(error, 1 << 16));
+        throw std::runtime_error(keys::escaped(error, 1 << 16));
+    }
+    return {code, out.str()};
+}
+
+py::object wide_value(const WideValue& v) {
+    if (std::holds_alternative<std::int64_t>(v)) return py::int_(std::get<std::int64_t>(v));
+    if (std::holds_alternative<double>(v)) return py::float_(std::get<double>(v));
+    if (std::holds_alternative<std::string>(v)) return py::str(std::get<std::string>(v));
+    return py::none();
+}
+
+// (columns, rows as tuples): the wide table of results/wide_table.hpp.
+py::tuple read_wide(const std::string& db, const std::string& campaign, const std::string& where) {
+    py::list cols, rows;
+    try {
+        for_each_wide_row(
+            db, WideQuery{campaign, where},
+            [&](const WideColumns& c) {
+                for (const auto& name : c) cols.append(name);
+            },
+            [&](const WideRow& row) {
+                py::tuple t(row.size());
+                for (std::size_t i = 0; i < row.size(); ++i) t[i] = wide_value(row[i]);
+                rows.append(t);
+            });
+    } catch (const InputError& e) {
+        throw py::value_error(e.what());
+    } catch (const SQLite::Exception& e) {
+        throw std::runtime_error(fmt::format("database error: {}", e.what()));
+    }
+    return py::make_tuple(cols, rows);
+}
+
+py::dict bounds_of(const PyScenario& s) {
+    const LowerBounds b = lower_bounds(s.def.info());
+    py::dict d;
+    d["ideal"] = b.ideal;
+    d["greedy"] = b.greedy;
+    d["dqn"] = b.dqn;
+    d["expected_load"] = b.expected_load;
+    d["xi_greedy"] = b.xi_greedy;
+    d["xi_dqn"] = b.xi_dqn;
+    d["high_tasks"] = b.high_tasks;
+    d["low_tasks"] = b.low_tasks;
+    return d;
+}
+
+}  // namespace
+
+}  // namespace seqalloc::py_module
+
+PYBIND11_MODULE(_core, m) {
+    using namespace seqalloc;
+    using namespace seqalloc::py_module;
+    m.doc() = "seqalloc's C++ core (use the seqalloc package, not this module directly)";
+    PolicyLibrary::set_home(home_of_this_module());
+    py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
+    py::register_exception<PluginError>(m, "PluginError", PyExc_ValueError);
+    bind_observation(m);
+    bind_scenario(m);
+    bind_engine(m);
+    m.def("bounds", &bounds_of, py::arg("scenario"),
+          "The lower bounds of eqs. (2), (3), (13) and their parts, as `seqalloc bounds`.");
+    m.def(
+        "cli_run",
+        [](const std::vector<std::string>& args, const std::string& provenance) {
+            return call_cli(&cli::cmd_run, args, provenance);
+        },
+        py::arg("args"), py::arg("provenance"),
+        "`seqalloc run ARGS` in this process: (exit code, what it printed on stdout).");
+    m.def("read_wide", &read_wide, py::arg("db"), py::arg("campaign") = "", py::arg("where") = "",
+          "The wide results table: (columns, rows).");
+    m.def("plugin_dirs", &PolicyLibrary::plugin_dirs,
+          "The folders searched for policy plugins by name.");
+}

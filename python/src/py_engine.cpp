@@ -1,0 +1,163 @@
+// seqalloc._core.Engine: a Stepper (core/runtime/stepper.hpp) for seqalloc.env.PipelineEnv.
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+
+#include "core/runtime/plugin_loader.hpp"
+#include "core/runtime/stepper.hpp"
+#include "plugins/dqn/encoder.hpp"
+#include "py_bindings.hpp"
+#include "py_observation.hpp"
+
+namespace py = pybind11;
+
+namespace seqalloc::py_module {
+
+namespace {
+
+const char* rejection_name(Rejection r) {
+    switch (r) {
+        case Rejection::none:
+            return "";
+        case Rejection::out_of_range:
+            return "out_of_range";
+        case Rejection::task_not_free:
+            return "task_not_free";
+        case Rejection::no_task_here:
+            return "no_task_here";
+        case Rejection::abandons_task:
+            return "abandons_task";
+    }
+    return "?";
+}
+
+class Engine {
+public:
+    Engine(const PyScenario& s, const std::string& estimator)
+        : def_(s.def),
+          encoder_(s.def.reach(), s.def.model.mu_high > 0 ? s.def.model.mu_high : 1.0) {
+        if (!estimator.empty() && def_.comm.mode != comm::CommMode::ideal) {
+            const PolicyLibrary& lib = PolicyLibrary::cached(estimator);
+            estimator_ = lib.create(lib.checked(PolicyConfig{}, kOptionRun));
+        }
+        stepper_ = std::make_unique<Stepper>(def_, estimator_.get());
+    }
+
+    void reset(std::uint64_t seed, std::uint64_t run) { stepper_->reset(seed, run); }
+    int agent() const { return stepper_->agent(); }
+    bool ended() const { return !stepper_->started() || stepper_->ended(); }
+    int actions() const { return stepper_->actions(); }
+    int state_size() const { return encoder_.size(); }
+
+    // The Fig. 7 state of the decider (the DQN plugin's encoding), float32[3k + 4].
+    py::array_t<float> state() const {
+        py::array_t<float> a(encoder_.size());
+        if (agent() >= 0) {
+            encoder_.encode(stepper_->observation(), a.mutable_data());
+        } else {
+            std::fill(a.mutable_data(), a.mutable_data() + encoder_.size(), 0.0f);
+        }
+        return a;
+    }
+    py::array_t<std::int8_t> mask() const {
+        py::array_t<std::int8_t> a(actions());
+        stepper_->mask(
+            std::span<std::int8_t>(a.mutable_data(), static_cast<std::size_t>(actions())));
+        return a;
+    }
+    // Applies action index i; returns the refusal's name ("" when applied) and every robot's
+    // reward since the previous step.
+    py::tuple step(int i) {
+        if (ended()) throw py::value_error("step: the episode is over (reset first)");
+        if (i < 0 || i >= actions())
+            throw py::value_error(fmt::format(
+                "action {}: must be an index in [0, {}] (2(k+1) actions)", i, actions() - 1));
+        const Rejection why = stepper_->step(Action::from_index(i));
+        const auto r = stepper_->rewards();
+        py::tuple rewards(r.size());
+        for (std::size_t j = 0; j < r.size(); ++j) rewards[j] = r[j];
+        return py::make_tuple(rejection_name(why), rewards);
+    }
+    pyobs::OwnedObservation observation() const {
+        if (agent() < 0)
+            throw py::value_error("observation: no robot decides (the episode is over)");
+        return pyobs::OwnedObservation::copy(stepper_->observation());
+    }
+    py::dict result() const;
+    std::string render() const;
+    double now() const { return to_steps(stepper_->simulation().now()); }
+
+private:
+    ScenarioDef def_;
+    dqn::Fig7Encoder encoder_;
+    PolicyPtr estimator_;
+    std::unique_ptr<Stepper> stepper_;
+};
+
+py::dict Engine::result() const {
+    const RunResult& r = stepper_->result();
+    py::dict d;
+    d["status"] = to_string(r.status);
+    d["completion_time"] = r.completion_steps;
+    d["wait_steps"] = r.wait_steps;
+    d["hold_steps"] = r.hold_steps;
+    d["events"] = r.events;
+    d["decisions"] = r.decisions;
+    d["rounds"] = r.rounds;
+    d["invalid_actions"] = r.invalid_actions;
+    d["trace_hash"] = fmt::format("{:016x}", r.trace_hash);
+    d["tasks_done"] = r.tasks_done;
+    d["total_load"] = r.total_load;
+    d["stale_decisions"] = r.comm.stale_decisions;
+    d["estimated_actions"] = r.comm.estimated_actions;
+    return d;
+}
+
+// One line per robot and a strip of the pipeline around the robots: task status per segment
+// ('.' done, 'o' free, '#' assigned), robots as digits.
+std::string Engine::render() const {
+    const Simulation& sim = stepper_->simulation();
+    std::string out = fmt::format(
+        "t = {:.3f}  tasks done {}/{}  deciding: {}\n", now(), sim.result().tasks_done,
+        def_.model.segments, agent() < 0 ? std::string("-") : fmt::format("robot_{}", agent()));
+    int lo = def_.model.segments, hi = 0;
+    for (const RobotView& r : sim.robots()) {
+        lo = std::min(lo, r.position);
+        hi = std::max(hi, r.hop_target);
+        out += fmt::format("  robot_{:<3} segment {:>5}  {:<8}  task {}\n", r.id, r.position,
+                           std::string(r.activity == Activity::deciding ? "deciding" : "busy"),
+                           r.task_segment);
+    }
+    const int from = std::max(1, lo - def_.reach()),
+              to = std::min(def_.model.segments, hi + 2 * def_.reach());
+    out += fmt::format("  segments {}..{}: ", from, to);
+    for (int s = from; s <= to; ++s) {
+        const TaskStatus t = sim.tasks()[static_cast<std::size_t>(s)].status;
+        out += t == TaskStatus::done ? '.' : t == TaskStatus::free ? 'o' : '#';
+    }
+    return out + "\n";
+}
+
+}  // namespace
+
+void bind_engine(py::module_& m) {
+    py::class_<Engine>(m, "Engine",
+                       "One run at a time, decision by decision (the environment's engine).")
+        .def(py::init<const PyScenario&, const std::string&>(), py::arg("scenario"),
+             py::arg("estimator") = "greedy")
+        .def("reset", &Engine::reset, py::arg("seed"), py::arg("run"))
+        .def_property_readonly("agent", &Engine::agent)
+        .def_property_readonly("ended", &Engine::ended)
+        .def_property_readonly("actions", &Engine::actions)
+        .def_property_readonly("state_size", &Engine::state_size)
+        .def_property_readonly("now", &Engine::now)
+        .def("state", &Engine::state)
+        .def("mask", &Engine::mask)
+        .def("step", &Engine::step, py::arg("action"))
+        .def("observation", &Engine::observation)
+        .def("result", &Engine::result)
+        .def("render", &Engine::render);
+}
+
+}  // namespace seqalloc::py_module

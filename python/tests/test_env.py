@@ -1,0 +1,157 @@
+"""The environment: greedy through it is the greedy plugin's run; the mask is the engine's rule;
+PettingZoo's api_test checks; determinism under reset(seed)."""
+import sys
+
+import numpy as np
+import pytest
+
+import seqalloc
+from seqalloc.env import PipelineEnv
+
+sys.path.insert(0, str(__import__("conftest").ROOT / "examples" / "python"))
+from greedy import Greedy  # noqa: E402
+
+
+def play(env, choose):
+    """One episode; returns the number of agent steps."""
+    steps = 0
+    for agent in env.agent_iter():
+        obs, _, term, trunc, info = env.last()
+        if term or trunc:
+            env.step(None)
+            continue
+        env.step(choose(obs, info))
+        steps += 1
+    return steps
+
+
+@pytest.mark.parametrize("comm", ["ideal", "chain"])
+def test_python_greedy_through_env_is_the_greedy_plugin(case1, comm):
+    sc = case1.with_(comm=comm)
+    want = seqalloc.run(sc, policy="greedy", runs=20)
+    env = PipelineEnv(sc)
+    g = Greedy()
+    got = []
+    for run in range(20):
+        env.reset(options={"run": run})
+        play(env, lambda obs, info: g.act(info["observation"]))
+        r = env.result()
+        got.append((run, r["completion_time"], r["trace_hash"], r["decisions"]))
+    expect = list(zip(want.run_number, want.completion_time, want.trace_hash, want.decisions))
+    assert got == expect
+
+
+def test_mask_is_exactly_what_the_engine_accepts():
+    """Random agents that also try masked actions: the engine refuses an action exactly when
+    the mask forbids it (its refusal counter moves), on 200 episodes of 2-9 robots, k 1-6."""
+    rng = np.random.default_rng(5)
+    episodes = 0
+    for robots in range(2, 10):
+        for k in range(1, 7):
+            for rep in range(4 if k <= 2 else 5):
+                sc = seqalloc.Scenario(robots=robots, comm_range=3.0 * k, segments=int(rng.integers(8, 40)),
+                                       seed=int(rng.integers(1, 1000)))
+                env = PipelineEnv(sc)
+                env.reset(options={"run": rep})
+                n = env.action_space(None).n
+                assert n == 2 * (k + 1)
+
+                def choose(obs, info):
+                    mask = obs["action_mask"]
+                    assert mask.dtype == np.int8 and mask.shape == (n,)
+                    assert mask.any(), "a deciding robot always has an action the engine accepts (hold)"
+                    if rng.random() < 0.3:
+                        return int(rng.integers(n))
+                    return int(rng.choice(np.flatnonzero(mask)))
+
+                refused = 0
+                for agent in env.agent_iter():
+                    obs, _, term, trunc, _ = env.last()
+                    if term or trunc:
+                        env.step(None)
+                        continue
+                    a = choose(obs, None)
+                    before = env.result()["invalid_actions"]
+                    env.step(a)
+                    moved = env.result()["invalid_actions"] - before
+                    assert moved == (0 if obs["action_mask"][a] else 1)
+                    refused += moved
+                r = env.result()
+                assert r["status"] == "ok", (robots, k)
+                assert r["invalid_actions"] == refused
+                episodes += 1
+    assert episodes >= 200
+
+
+def test_api_conformance(case1):
+    """The checks of PettingZoo's api_test, done here (PettingZoo is not installed)."""
+    env = PipelineEnv(case1.with_(segments=40))
+    env.reset(seed=3)
+    assert env.agents == env.possible_agents and env.num_agents == case1.robots
+    for a in env.possible_agents:
+        space = env.observation_space(a)
+        assert space.contains(env.observe(a)), a
+        assert env.action_space(a).contains(0) and not env.action_space(a).contains(env.action_space(a).n)
+    seen_done = False
+    total = {a: 0.0 for a in env.possible_agents}
+    while env.agents:
+        agent = env.agent_selection
+        assert agent in env.agents
+        obs, rew, term, trunc, info = env.last()
+        assert (obs["action_mask"] == env.observe(agent)["action_mask"]).all()
+        assert rew == env._cumulative_rewards[agent]
+        assert term == env.terminations[agent] and trunc == env.truncations[agent]
+        assert info is env.infos[agent]
+        assert env.observation_space(agent).contains(obs)
+        total[agent] += rew
+        if term or trunc:
+            seen_done = True
+            before = list(env.agents)
+            env.step(None)
+            assert agent not in env.agents and len(env.agents) == len(before) - 1
+            continue
+        assert not seen_done, "no live agent after the first termination"
+        for other in env.agents:
+            if other != agent:
+                assert not env.observe(other)["action_mask"].any(), "only the decider may act"
+        assert set(env.rewards) == set(env.agents)
+        env.step(env.action_space(agent).sample(obs["action_mask"]))
+    result = env.result()
+    # Rewards are r = x + eta: every robot walks n_s segments, every task unit is worked once.
+    assert sum(total.values()) == pytest.approx(case1.robots * 40 + result["total_load"])
+    assert isinstance(env.render(), str)
+    with pytest.raises(ValueError):
+        env.reset()
+        env.step(10 ** 6)
+
+
+def test_determinism_under_reset_seed(case1):
+    sc = case1.with_(segments=60)
+
+    def episode(env, seed):
+        env.reset(seed=seed)
+        rng = np.random.default_rng(11)
+        trace = []
+        play(env, lambda obs, info: trace.append(obs["observation"].tobytes()) or
+             int(rng.choice(np.flatnonzero(obs["action_mask"]))))
+        return trace, env.result()["trace_hash"]
+
+    a = episode(PipelineEnv(sc), 4)
+    b = episode(PipelineEnv(sc), 4)
+    c = episode(PipelineEnv(sc), 5)
+    assert a == b
+    assert a[1] != c[1]
+
+
+def test_observation_is_the_dqn_encoding(case1):
+    env = PipelineEnv(case1)
+    env.reset()
+    obs = env.observe(env.agent_selection)["observation"]
+    k = case1.reach
+    assert obs.dtype == np.float32 and obs.shape == (3 * k + 4,)
+    # At the start every robot stands on segment 0: nobody ahead or behind by position...
+    full = env.infos[env.agent_selection]["observation"]
+    assert full.position == 0 and len(full.robots) == case1.robots
+    assert full.task_status.shape == (case1.segments + 1,)
+    # ... and the k segments ahead of segment 0 are free tasks at their prior (÷ mu_h).
+    assert obs[4 + k + 1] == pytest.approx(full.expected_load(1) / case1.info["mu_high"], rel=1e-6)

@@ -1,0 +1,111 @@
+"""seqalloc.run and read_results give the CLI's rows; export gives the SQL's; bad input is a
+ValueError naming the field."""
+import csv
+import io
+import json
+import sqlite3
+import subprocess
+
+import pytest
+
+import seqalloc
+
+# What differs between two stores of the same runs: ids, provenance and timing.
+VOLATILE = {"run_id", "campaign", "campaign_id", "wall_time"}
+
+
+def cli_run(cli, db, *args):
+    subprocess.run([cli, "run", "--db", str(db), *args], check=True, capture_output=True)
+
+
+def test_run_and_read_results_equal_the_cli_rows(cli, case1, tmp_path):
+    db = tmp_path / "cli.db"
+    cli_run(cli, db, "--scenario", case1.path, "--robots", "7", "--policy", "greedy", "--runs", "12",
+            "--seed", "5", "--threads", "2")
+    ours = seqalloc.run(case1.with_(robots=7), policy="greedy", runs=12, seed=5, threads=1)
+    theirs = seqalloc.read_results(db)
+    assert len(ours) == 12 and list(ours.columns) == list(theirs.columns)
+    keep = [c for c in ours.columns if c not in VOLATILE]
+    assert ours[keep].to_dict("records") == theirs[keep].to_dict("records")
+    # Typed columns: parameters and scalars keep their SQLite types.
+    assert ours.segments.dtype.kind == "i" and ours.alpha.dtype.kind == "f"
+    assert ours.comm.iloc[0] == "ideal" and ours.robots.iloc[0] == 7
+    # read_results(where=...) over the wide columns; the frame of one run of the database.
+    one = seqalloc.read_results(db, where="run_number = 3")
+    assert list(one.run_number) == [3]
+
+
+def test_run_with_db_appends_and_options_reach_the_policy(case1, tmp_path):
+    db = tmp_path / "py.db"
+    a = seqalloc.run(case1.with_(segments=50), policy="rollout", runs=2, db=db,
+                     options={"candidates": 2})
+    b = seqalloc.run(case1.with_(segments=50), policy="greedy", runs=2, db=db)
+    both = seqalloc.read_results(db)
+    assert len(both) == 4 and set(both.policy) == {"rollout", "greedy"}
+    assert "candidates=2" in a.policy_config.iloc[0]
+    assert list(b.campaign_id.unique()) != list(a.campaign_id.unique())
+
+
+def test_export_equals_the_sql(cli, case1, tmp_path):
+    db = tmp_path / "e.db"
+    cli_run(cli, db, "--policy", "greedy", "--runs", "5", "--segments", "40")
+    cli_run(cli, db, "--policy", "greedy", "--runs", "3", "--segments", "40", "--comm", "chain")
+    out_csv, out_jsonl = tmp_path / "e.csv", tmp_path / "e.jsonl"
+    subprocess.run([cli, "export", "--db", str(db), "--out", str(out_csv)], check=True, capture_output=True)
+    subprocess.run([cli, "export", "--db", str(db), "--format", "jsonl", "--out", str(out_jsonl)],
+                   check=True, capture_output=True)
+    con = sqlite3.connect(db)
+    runs = con.execute("SELECT run_id, run_number, completion_time, trace_hash, policy FROM run ORDER BY run_id").fetchall()
+    params = {(r, n): v for r, n, v in con.execute("SELECT run_id, name, value FROM run_param")}
+    scalars = {(r, n): v for r, n, v in con.execute("SELECT run_id, name, value FROM scalar")}
+    bounds = {(r, n): v for r, n, v in con.execute("SELECT run_id, name, value FROM lower_bound")}
+    lines = [json.loads(l) for l in out_jsonl.read_text().splitlines()]
+    rows = list(csv.DictReader(io.StringIO(out_csv.read_text())))
+    assert len(lines) == len(rows) == len(runs) == 8
+    for (run_id, number, completion, trace, policy), j, c in zip(runs, lines, rows):
+        assert (j["run_id"], j["run_number"], j["completion_time"], j["trace_hash"], j["policy"]) == \
+            (run_id, number, completion, trace, policy)
+        assert int(c["run_id"]) == run_id and float(c["completion_time"]) == completion
+        for (r, name), v in params.items():
+            if r == run_id and name not in ("robots", "seed", "name"):
+                assert j[name] == v and type(j[name]) is type(v), name
+        for (r, name), v in scalars.items():
+            if r == run_id:
+                assert j[name] == v, name
+        for (r, name), v in bounds.items():
+            if r == run_id:
+                assert j["bound_" + name] == v
+    frame = seqalloc.read_results(db)
+    assert list(frame.columns) == list(lines[0].keys()) == list(rows[0].keys())
+    chain = subprocess.run([cli, "export", "--db", str(db), "--where", "comm = 'chain'", "--out", "-"],
+                           check=True, capture_output=True, text=True).stdout
+    assert len(chain.strip().splitlines()) == 1 + 3
+
+
+def test_bad_input_is_a_value_error_naming_the_field(case1, tmp_path):
+    with pytest.raises(ValueError, match="robots"):
+        seqalloc.Scenario.from_file(case1.path, robots=1)
+    with pytest.raises(ValueError, match="no_such_key"):
+        seqalloc.Scenario(no_such_key=3)
+    with pytest.raises(ValueError, match="no such file"):
+        seqalloc.Scenario.from_file(tmp_path / "missing.ini")
+    db = tmp_path / "never.db"
+    with pytest.raises(ValueError, match="runs"):
+        seqalloc.run(case1, runs=0, db=db)
+    with pytest.raises(ValueError, match="policy"):
+        seqalloc.run(case1, policy="no_such_policy", runs=2, db=db)
+    assert not db.exists(), "nothing is written on bad input"
+    with pytest.raises(ValueError, match="no such file"):
+        seqalloc.read_results(tmp_path / "missing.db")
+    with pytest.raises(ValueError, match="no such column"):
+        seqalloc.run(case1.with_(segments=20), runs=1, db=db)
+        seqalloc.read_results(db, where="nope = 1")
+
+
+def test_bounds_are_the_cli_bounds(cli, case1):
+    out = subprocess.run([cli, "bounds", "--scenario", case1.path, "--json"], check=True,
+                         capture_output=True, text=True).stdout
+    want = json.loads(out)
+    got = seqalloc.bounds(case1)
+    for name in ("ideal", "greedy", "dqn"):
+        assert got[name] == pytest.approx(want[name] if name in want else want["bounds"][name])
