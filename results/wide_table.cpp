@@ -4,6 +4,7 @@
 
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <set>
 
@@ -43,22 +44,34 @@ std::vector<std::string> distinct_names(SQLite::Database& db, const char* sql) {
 
 // The SELECT of the wide table over the views every schema version has (run, run_param,
 // scalar, lower_bound) and the campaign table.
+std::string lower(std::string s) {
+    for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+}
+
 std::string wide_select(SQLite::Database& db, WideColumns& columns) {
+    std::set<std::string> has;  // the run view's columns (version 1 has no policy_path)
+    {
+        SQLite::Statement info(db, "PRAGMA table_info(run)");
+        while (info.executeStep()) has.insert(info.getColumn(1).getString());
+    }
     std::string sql = "SELECT r.run_id AS run_id, c.name AS campaign, r.campaign_id AS campaign_id";
     for (const char* col : kRunColumns) {
         columns.emplace_back(col);
         const std::string c(col);
-        if (c != "run_id" && c != "campaign" && c != "campaign_id") sql += ", r." + c;
+        if (c == "run_id" || c == "campaign" || c == "campaign_id") continue;
+        sql += has.count(c) ? ", r." + c : ", '' AS " + c;
     }
-    std::set<std::string> used(columns.begin(), columns.end());
+    std::set<std::string> used;  // SQLite's names ignore case: so do the clashes
+    for (const auto& c : columns) used.insert(lower(c));
     auto add = [&](const std::string& name, const std::string& expr) {
         std::string col = name;
-        while (!used.insert(col).second) col = "_" + col;  // never two columns of one name
+        while (!used.insert(lower(col)).second) col = "_" + col;  // never two columns of one name
         columns.push_back(col);
         sql += fmt::format(", ({}) AS {}", expr, quoted_id(col));
     };
     for (const auto& p : distinct_names(db, "SELECT DISTINCT name FROM run_param"))
-        if (p != "robots" && p != "seed" && p != "name")
+        if (lower(p) != "robots" && lower(p) != "seed" && lower(p) != "name")
             add(p, fmt::format("SELECT value FROM run_param WHERE run_id = r.run_id AND name = {}",
                                quoted_text(p)));
     for (const auto& s : distinct_names(db, "SELECT DISTINCT name FROM scalar"))
@@ -107,6 +120,7 @@ void for_each_wide_row(const std::string& path, const WideQuery& query,
     SQLite::Database db(path, SQLite::OPEN_READONLY);
     WideColumns cols;
     std::string sql = "SELECT * FROM (" + wide_select(db, cols) + ") WHERE 1";
+    SQLite::Statement check(db, sql + " LIMIT 0");  // the table itself compiles (else: a bug)
     if (!query.campaign.empty()) {
         sql += " AND " + campaign_filter(db, query.campaign);
         if (db.execAndGet("SELECT count(*) FROM (" + sql + ")").getInt() == 0)

@@ -29,7 +29,11 @@ Action first_choice(Policy& p, const Observation& obs) {
 TEST_CASE("greedy's actions through a Stepper give greedy's run, event for event", "[stepper]") {
     for (const char* comm : {"ideal", "chain", "aloha"}) {
         ScenarioDef def = small_case(comm);
-        if (std::string(comm) == "aloha") set_scenario_key(def, "loss_rate", "0.2");
+        if (std::string(comm) == "aloha") {
+            set_scenario_key(def, "loss_model", "bernoulli");
+            set_scenario_key(def, "loss_rate", "0.2");
+            validate(def);
+        }
         auto greedy = test::greedy_library().create({});
         auto estimator = test::greedy_library().create({});
         for (std::uint64_t run = 0; run < 5; ++run) {
@@ -69,12 +73,11 @@ TEST_CASE("the mask is what the engine accepts; rewards add up to the moves and 
                 s.mask(mask);
                 const int i = static_cast<int>(rng.below(mask.size()));
                 const std::uint64_t before = s.result().invalid_actions;
-                const Rejection why = s.step(Action::from_index(i));
+                s.step(Action::from_index(i));
                 refused += mask[static_cast<std::size_t>(i)] ? 0 : 1;
                 // The engine's own count of refused proposals moves exactly when the mask says no.
                 REQUIRE((s.result().invalid_actions - before) ==
                         (mask[static_cast<std::size_t>(i)] ? 0u : 1u));
-                REQUIRE((why == Rejection::none) == (mask[static_cast<std::size_t>(i)] == 1));
                 for (double r : s.rewards()) reward += r;
             }
             REQUIRE(s.result().status == RunStatus::ok);
@@ -83,5 +86,26 @@ TEST_CASE("the mask is what the engine accepts; rewards add up to the moves and 
             CHECK(reward == Approx(static_cast<double>(def.model.robots * def.model.segments +
                                                        s.result().total_load)));
         }
+    }
+}
+
+TEST_CASE("without an estimator, actions that did not arrive are estimated as staying put",
+          "[stepper]") {
+    for (const char* comm : {"chain", "aloha"}) {
+        ScenarioDef def = small_case(comm);
+        set_scenario_key(def, "loss_model", "bernoulli");
+        set_scenario_key(def, "loss_rate", "0.5");
+        set_scenario_key(def, "max_tries", "1");
+        validate(def);
+        auto greedy = test::greedy_library().create({});
+        std::uint64_t estimated = 0;
+        for (std::uint64_t run = 0; run < 5; ++run) {
+            Stepper s(def, nullptr);
+            s.reset(def.seed, run);
+            while (!s.ended()) s.step(first_choice(*greedy, s.observation()));
+            CHECK(s.result().status == RunStatus::ok);
+            estimated += s.result().comm.estimated_actions;
+        }
+        CHECK(estimated > 0);  // the estimator path ran
     }
 }

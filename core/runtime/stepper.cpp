@@ -19,15 +19,6 @@ private:
     Action a_;
 };
 
-namespace {
-// Advances a stepping run: it never decides (its rounds pause first); under a protocol without
-// an estimator it is asked for the action of a robot that did not arrive and has no guess.
-class NoGuess final : public Policy {
-public:
-    void rank(const Observation&, ActionList&) override {}
-};
-}  // namespace
-
 Stepper::Stepper(const ScenarioDef& def, Policy* estimator)
     : def_(def), estimator_(estimator), sim_(def.info()) {
     rewards_.assign(static_cast<std::size_t>(def.model.robots), 0.0);
@@ -45,9 +36,8 @@ void Stepper::reset(std::uint64_t seed, std::uint64_t run) {
 }
 
 void Stepper::to_next_decision() {
-    NoGuess none;
     while (!sim_.rounds().pending() && !sim_.ended())
-        sim_.advance(none, std::numeric_limits<Tick>::max(), this);
+        sim_.advance(no_guess_, std::numeric_limits<Tick>::max(), this);
 }
 
 int Stepper::agent() const noexcept {

@@ -65,11 +65,19 @@ public:
 
 private:
     class Given;  // a policy that proposes the action given to step()
+    // Advances the run: it never decides (the rounds stop first); under a protocol without an
+    // estimator it is asked for the action of a robot that did not arrive and has no guess.
+    // A member: the rounds keep a pointer to it between advance() and the next find_pending().
+    class NoGuess final : public Policy {
+    public:
+        void rank(const Observation&, ActionList&) override {}
+    };
     void on_event(const Simulation& sim, const Event& e) override;
     void to_next_decision();
 
     ScenarioDef def_;
     Policy* estimator_;
+    NoGuess no_guess_;
     KernelHost host_;
     Simulation sim_;
     std::vector<double> rewards_;

@@ -165,31 +165,41 @@ private:
         if (py::hasattr(instance_, "begin_run")) begin_ = instance_.attr("begin_run");
     }
 
-    // A list of actions: indices or (forward, take_task) pairs.
+    // A list of actions: indices or (forward, take_task) pairs (any integer type: int, numpy's).
     void read_actions(const py::object& answer, int reach, seqalloc::ActionList& out) const {
         const auto bad = [&](const std::string& what) {
             return seqalloc::PolicyError(
                 "python policy " + module_ + "." + class_ + ": rank returned " + what +
                 "; expected a list of actions, each an index in [0, " +
-                std::to_string(2 * reach + 1) + "] or a (forward, take_task) pair");
+                std::to_string(2 * reach + 1) +
+                "] or a (forward, take_task) pair, forward in [0, " + std::to_string(reach) + "]");
         };
         if (!py::isinstance<py::list>(answer) && !py::isinstance<py::tuple>(answer))
             throw bad(py::str(py::type::of(answer).attr("__name__")).cast<std::string>());
-        for (const py::handle item : answer) {
-            if (py::isinstance<py::bool_>(item)) throw bad("a bool in the list");
-            if (py::isinstance<py::int_>(item)) {
-                const long i = item.cast<long>();
-                if (i < 0 || i > 2L * reach + 1) throw bad("the index " + std::to_string(i));
-                out.push_back(seqalloc::Action::from_index(static_cast<int>(i)));
-                continue;
+        const auto integer = [](py::handle h) {
+            return !py::isinstance<py::bool_>(h) && PyIndex_Check(h.ptr());
+        };
+        try {
+            for (const py::handle item : answer) {
+                if (integer(item)) {
+                    const long long i = py::int_(py::reinterpret_borrow<py::object>(item));
+                    if (i < 0 || i > 2LL * reach + 1) throw bad("the index " + std::to_string(i));
+                    out.push_back(seqalloc::Action::from_index(static_cast<int>(i)));
+                    continue;
+                }
+                if ((py::isinstance<py::tuple>(item) || py::isinstance<py::list>(item)) &&
+                    py::len(item) == 2 && integer(item[py::int_(0)])) {
+                    const long long f = py::int_(item[py::int_(0)]);
+                    if (f < 0 || f > reach) throw bad("forward = " + std::to_string(f));
+                    out.push_back({static_cast<int>(f), py::bool_(item[py::int_(1)])});
+                    continue;
+                }
+                throw bad(py::repr(item).cast<std::string>() + " in the list");
             }
-            if ((py::isinstance<py::tuple>(item) || py::isinstance<py::list>(item)) &&
-                py::len(item) == 2 && py::isinstance<py::int_>(item[py::int_(0)]) &&
-                !py::isinstance<py::bool_>(item[py::int_(0)])) {
-                out.push_back({item[py::int_(0)].cast<int>(), py::bool_(item[py::int_(1)])});
-                continue;
-            }
-            throw bad(py::repr(item).cast<std::string>() + " in the list");
+        } catch (const py::error_already_set& e) {
+            throw seqalloc::PolicyError(fmt("rank's answer: ", e));
+        } catch (const py::cast_error& e) {
+            throw bad(std::string("a number out of range (") + e.what() + ")");
         }
     }
 

@@ -33,7 +33,7 @@ except ImportError:
 
 
 class PipelineEnv(_Base):
-    metadata = {"name": "seqalloc_pipeline_v0", "render_modes": ["ansi"], "is_parallelizable": False}
+    metadata = {"name": "seqalloc_pipeline_v0", "render_modes": ["ansi", "human"], "is_parallelizable": False}
 
     def __init__(self, scenario, seed=None, comm=None, estimator="greedy", render_mode=None):
         """`scenario`: a seqalloc.Scenario or a scenario file; `seed`: the scenario seed of the
@@ -158,9 +158,15 @@ class PipelineEnv(_Base):
         return self._engine.result()
 
     def render(self):
-        text = self._engine.render()
+        """render_mode "ansi": the state as text (returned); "human": printed; None: a warning."""
         if self.render_mode is None:
+            import warnings
+            warnings.warn("PipelineEnv.render() without a render_mode: make it with render_mode='ansi'")
+            return None
+        text = self._engine.render()
+        if self.render_mode == "human":
             print(text, end="")
+            return None
         return text
 
     def close(self):

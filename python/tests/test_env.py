@@ -85,7 +85,7 @@ def test_mask_is_exactly_what_the_engine_accepts():
 
 def test_api_conformance(case1):
     """The checks of PettingZoo's api_test, done here (PettingZoo is not installed)."""
-    env = PipelineEnv(case1.with_(segments=40))
+    env = PipelineEnv(case1.with_(segments=40), render_mode="ansi")
     env.reset(seed=3)
     assert env.agents == env.possible_agents and env.num_agents == case1.robots
     for a in env.possible_agents:

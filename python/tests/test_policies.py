@@ -27,10 +27,14 @@ def test_python_policy_errors_are_one_line_and_exit_2(cli, tmp_path):
         "class Raises:\n    def rank(self, obs):\n        raise RuntimeError('boom')\n"
         "class Returns:\n    def rank(self, obs):\n        return 'left'\n"
         "class OutOfRange:\n    def rank(self, obs):\n        return [99]\n"
-        "class NoRank:\n    pass\n")
+        "class NoRank:\n    pass\n"
+        "class Pair:\n    def rank(self, obs):\n        return [(-1, False)]\n"
+        "class Truth:\n    def rank(self, obs):\n        import numpy\n        return [(1, numpy.ones(3))]\n")
     cases = {
         ("module=nope", "class=X"): "No module named 'nope'",
-        ("module=bad", "class=Missing"): "Missing",
+        ("module=bad", "class=Missing"): "has no attribute 'Missing'",
+        ("module=bad", "class=Pair"): "forward = -1",
+        ("module=bad", "class=Truth"): "rank's answer",
         ("module=bad", "class=Raises"): "RuntimeError: boom",
         ("module=bad", "class=Returns"): "rank returned str",
         ("module=bad", "class=OutOfRange"): "the index 99",
