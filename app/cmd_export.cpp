@@ -44,6 +44,18 @@ nlohmann::json json_value(const WideValue& v) {
     return nullptr;
 }
 
+// One row: CSV fields, or a JSON object keyed by the column names (JSON lines).
+void write_row(std::ostream& os, bool csv, const WideColumns& names, const WideRow& row) {
+    if (csv) {
+        for (std::size_t i = 0; i < row.size(); ++i) os << (i ? "," : "") << csv_value(row[i]);
+        os << "\r\n";
+        return;
+    }
+    nlohmann::ordered_json j;
+    for (std::size_t i = 0; i < row.size(); ++i) j[names[i]] = json_value(row[i]);
+    os << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+}
+
 }  // namespace
 
 int cmd_export(const std::vector<std::string>& args) {
@@ -74,7 +86,9 @@ int cmd_export(const std::vector<std::string>& args) {
     const std::string out = vm["out"].as<std::string>();
     if (out.empty()) throw InputError("--out: must name a file (or - for stdout)");
     if (out != "-") require_folder_of(out, "--out");
-    const WideQuery query{vm["campaign"].as<std::string>(), vm["where"].as<std::string>()};
+    WideQuery query;
+    query.campaign = vm["campaign"].as<std::string>();
+    query.where = vm["where"].as<std::string>();
 
     const std::string partial = out + ".partial";
     std::ofstream file;
@@ -97,15 +111,7 @@ int cmd_export(const std::vector<std::string>& args) {
             },
             [&](const WideRow& row) {
                 ++rows;
-                if (format == "csv") {
-                    for (std::size_t i = 0; i < row.size(); ++i)
-                        os << (i ? "," : "") << csv_value(row[i]);
-                    os << "\r\n";
-                    return;
-                }
-                nlohmann::ordered_json j;
-                for (std::size_t i = 0; i < row.size(); ++i) j[names[i]] = json_value(row[i]);
-                os << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+                write_row(os, format == "csv", names, row);
             });
         os.flush();
         if (!os)

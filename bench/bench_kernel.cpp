@@ -7,6 +7,7 @@
 #include "core/kernel/simulation.hpp"
 #include "core/kernel/task_field.hpp"
 #include "core/runtime/plugin_loader.hpp"
+#include "core/runtime/stepper.hpp"
 #include "events/event_queue.hpp"
 
 using namespace seqalloc;
@@ -128,5 +129,28 @@ static void BM_GreedyScaling(benchmark::State& state) {
                            benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_GreedyScaling)->Arg(5)->Arg(20)->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond);
+
+// A greedy run of case 1 driven from outside, one Stepper::step per decision (the Python
+// environment's engine), beside BM_GreedyRun(5): the difference per decision is what stepping
+// costs in C++ (mask and encoding not included).
+static void BM_StepperGreedyRun(benchmark::State& state) {
+    const ScenarioDef def = default_scenario();
+    auto policy = greedy().create(PolicyConfig{});
+    Stepper s(def);
+    std::uint64_t run = 0, decisions = 0;
+    ActionList out;
+    for (auto _ : state) {
+        s.reset(def.seed, run++);
+        while (!s.ended()) {
+            out.clear();
+            policy->rank(s.observation(), out);
+            s.step(out.empty() ? Action{0, false} : out.front());
+        }
+        decisions += s.result().decisions;
+    }
+    state.counters["decisions/s"] =
+        benchmark::Counter(static_cast<double>(decisions), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_StepperGreedyRun)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

@@ -1,7 +1,7 @@
 # The Python package `seqalloc` (docs/python.md): the C++ module seqalloc._core (pybind11) and the
 # pure-Python files beside it, assembled in build/python/seqalloc so that
 #   PYTHONPATH=build/python python3 -c "import seqalloc"
-# works from the build tree; `cmake --install` puts it under lib/python3/dist-packages.
+# works from the build tree; `cmake --install` puts it under lib/python3.X/dist-packages.
 pybind11_add_module(seqalloc_python_core MODULE NO_EXTRAS src/module.cpp src/py_scenario.cpp
   src/py_observation.cpp src/py_engine.cpp)
 set_target_properties(seqalloc_python_core PROPERTIES OUTPUT_NAME _core
@@ -23,7 +23,8 @@ foreach(_f ${SEQALLOC_PY_FILES})
 endforeach()
 add_custom_target(seqalloc_python_package ALL DEPENDS ${_copied} seqalloc_python_core)
 
-set(SEQALLOC_PYTHON_SITE lib/python3/dist-packages CACHE STRING
-    "Where cmake --install puts the seqalloc package, under the prefix")
+# Debian's python3 reads <prefix>/lib/python3.X/dist-packages for /usr/local and /usr.
+set(SEQALLOC_PYTHON_SITE lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages
+    CACHE STRING "Where cmake --install puts the seqalloc package, under the prefix")
 install(TARGETS seqalloc_python_core LIBRARY DESTINATION ${SEQALLOC_PYTHON_SITE}/seqalloc)
 install(FILES ${SEQALLOC_PY_FILES} DESTINATION ${SEQALLOC_PYTHON_SITE}/seqalloc)

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <sqlite3.h>
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
@@ -110,14 +111,24 @@ void for_each_wide_row(const std::string& path, const WideQuery& query,
                        const std::function<void(const WideColumns&)>& columns,
                        const std::function<void(const WideRow&)>& row) {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec))
+    if (std::filesystem::is_directory(path, ec))
+        throw InputError(fmt::format("--db {}: not a file (a folder)", keys::escaped(path)));
+    if (!std::filesystem::exists(path, ec))
         throw InputError(fmt::format("--db {}: no such file", keys::escaped(path)));
+    if (!std::filesystem::is_regular_file(path, ec))
+        throw InputError(fmt::format("--db {}: not a regular file", keys::escaped(path)));
     try {
         check_result_db(path);
     } catch (const std::runtime_error& e) {
         throw InputError(fmt::format("--db {}", e.what()));
     }
     SQLite::Database db(path, SQLite::OPEN_READONLY);
+    const auto* stop = &query.interrupted;
+    if (query.interrupted)
+        sqlite3_progress_handler(
+            db.getHandle(), 100000,
+            [](void* f) { return (*static_cast<const std::function<bool()>*>(f))() ? 1 : 0; },
+            const_cast<std::function<bool()>*>(stop));
     WideColumns cols;
     std::string sql = "SELECT * FROM (" + wide_select(db, cols) + ") WHERE 1";
     SQLite::Statement check(db, sql + " LIMIT 0");  // the table itself compiles (else: a bug)
@@ -141,10 +152,15 @@ void for_each_wide_row(const std::string& path, const WideQuery& query,
     }
     columns(cols);
     WideRow values(cols.size());
-    while (q->executeStep()) {
-        for (int i = 0; i < q->getColumnCount(); ++i)
-            values[static_cast<std::size_t>(i)] = value_of(q->getColumn(i));
-        row(values);
+    try {
+        while (q->executeStep()) {
+            for (int i = 0; i < q->getColumnCount(); ++i)
+                values[static_cast<std::size_t>(i)] = value_of(q->getColumn(i));
+            row(values);
+        }
+    } catch (const SQLite::Exception& e) {
+        if (e.getErrorCode() == SQLITE_INTERRUPT) throw InputError("read_results: interrupted");
+        throw;
     }
 }
 

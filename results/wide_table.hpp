@@ -28,6 +28,9 @@ using WideColumns = std::vector<std::string>;
 struct WideQuery {
     std::string campaign;  // the runs of this campaign (campaign file name or campaign row name)
     std::string where;     // an SQL condition over the wide columns ("" = every run)
+    // Asked now and then while SQLite works; true stops the query (InputError "interrupted"):
+    // Ctrl-C in Python, where the interpreter only sees the signal between calls.
+    std::function<bool()> interrupted;
 };
 
 // Reads `path` read-only. Throws InputError for a missing file, a database that is not a

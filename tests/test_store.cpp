@@ -346,6 +346,14 @@ TEST_CASE("store: a version-1 database is read as it is, and migrated when writt
     REQUIRE(sh(exe() + " report --db report_in.db --out fig", d).code == 0);
     CHECK(fs::exists(d / "fig" / "report.md"));
     CHECK(test::sql_scalar(d / "report_in.db", "PRAGMA user_version") == 1);
+    // The wide table of a version-1 file: its 3 runs, no plugin path (version 1 has none).
+    REQUIRE(sh(exe() + " export --db report_in.db --campaign old --format jsonl --out e.jsonl", d)
+                .code == 0);
+    const std::string wide = slurp(d / "e.jsonl");
+    CHECK(std::count(wide.begin(), wide.end(), '\n') == 3);
+    CHECK(wide.find("\"policy_path\":\"\"") != std::string::npos);
+    CHECK(wide.find("\"bound_greedy\":") != std::string::npos);
+    CHECK(test::sql_scalar(d / "report_in.db", "PRAGMA user_version") == 1);
     REQUIRE(sh(exe() + " merge merged.db merge_in.db", d).code == 0);
     CHECK(test::sql_scalar(d / "merge_in.db", "PRAGMA user_version") == 1);
     // Resumed: migrated, then the three missing runs.
@@ -423,6 +431,9 @@ TEST_CASE("store: a version-2 database is read as it is, migrated when written t
     REQUIRE(sh(exe() + " report --db report_in.db --out fig", d).code == 0);
     CHECK(fs::exists(d / "fig" / "report.md"));
     CHECK(test::sql_scalar(d / "report_in.db", "PRAGMA user_version") == 2);
+    REQUIRE(sh(exe() + " export --db report_in.db --out e.csv", d).code == 0);
+    const std::string wide = slurp(d / "e.csv");
+    CHECK(std::count(wide.begin(), wide.end(), '\n') == 1 + 6);
     // Merged with a version-3 copy of the same runs: nothing twice, not even a parameter set.
     REQUIRE(sh(exe() + " merge merged.db merge_in.db full.db", d).code == 0);
     CHECK(test::sql_scalar(d / "merge_in.db", "PRAGMA user_version") == 2);

@@ -1,6 +1,6 @@
 """A Double DQN trained through seqalloc.env.PipelineEnv with PyTorch (optional: python3-torch).
 
-    PYTHONPATH=build/python python3 examples/python/dqn_torch.py [scenario.ini] [updates]
+    PYTHONPATH=build/python /usr/bin/python3 examples/python/dqn_torch.py [scenario.ini] [updates]
 
 The built-in trainer's recipe, in Python: the Fig. 7 state, an MLP 3k+4 -> 64 -> 64 -> 2(k+1),
 SMDP transitions from one decision of a robot to its next with reward r = x + eta and gamma =

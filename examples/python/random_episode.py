@@ -1,6 +1,6 @@
 """One episode of the pipeline environment with a random policy over the allowed actions.
 
-    PYTHONPATH=build/python python3 examples/python/random_episode.py [scenario.ini] [seed]
+    PYTHONPATH=build/python /usr/bin/python3 examples/python/random_episode.py [scenario.ini] [seed]
 """
 import sys
 import time

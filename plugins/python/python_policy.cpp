@@ -43,15 +43,16 @@ void ensure_interpreter() {
 }
 
 // Where the seqalloc package is, next to this plugin: build/plugins -> build/python, or
-// <prefix>/lib/seqalloc/plugins -> <prefix>/lib/python3/dist-packages.
+// <prefix>/lib/seqalloc/plugins -> <prefix>/SEQALLOC_PYTHON_SITE (cmake --install).
 std::vector<std::string> package_dirs() {
     Dl_info info{};
     std::vector<std::string> dirs;
     if (!dladdr(reinterpret_cast<void*>(&package_dirs), &info) || !info.dli_fname) return dirs;
     std::error_code ec;
     const fs::path here = fs::weakly_canonical(info.dli_fname, ec).parent_path();
-    for (const fs::path& d : {here.parent_path() / "python",
-                              here.parent_path().parent_path() / "python3" / "dist-packages"})
+    for (const fs::path& d :
+         {here.parent_path() / "python",
+          here.parent_path().parent_path().parent_path() / SEQALLOC_PYTHON_SITE})
         if (fs::exists(d / "seqalloc" / "__init__.py", ec)) dirs.push_back(d.string());
     return dirs;
 }
@@ -179,17 +180,25 @@ private:
         const auto integer = [](py::handle h) {
             return !py::isinstance<py::bool_>(h) && PyIndex_Check(h.ptr());
         };
+        const auto whole = [&](py::handle h) {  // an integer object's value, any size
+            const py::object v = py::reinterpret_steal<py::object>(PyNumber_Index(h.ptr()));
+            if (!v) throw py::error_already_set();
+            int overflow = 0;
+            const long long x = PyLong_AsLongLongAndOverflow(v.ptr(), &overflow);
+            if (overflow) throw bad(py::repr(h).cast<std::string>().substr(0, 40) + " (too large)");
+            return x;
+        };
         try {
             for (const py::handle item : answer) {
                 if (integer(item)) {
-                    const long long i = py::int_(py::reinterpret_borrow<py::object>(item));
+                    const long long i = whole(item);
                     if (i < 0 || i > 2LL * reach + 1) throw bad("the index " + std::to_string(i));
                     out.push_back(seqalloc::Action::from_index(static_cast<int>(i)));
                     continue;
                 }
                 if ((py::isinstance<py::tuple>(item) || py::isinstance<py::list>(item)) &&
                     py::len(item) == 2 && integer(item[py::int_(0)])) {
-                    const long long f = py::int_(item[py::int_(0)]);
+                    const long long f = whole(item[py::int_(0)]);
                     if (f < 0 || f > reach) throw bad("forward = " + std::to_string(f));
                     out.push_back({static_cast<int>(f), py::bool_(item[py::int_(1)])});
                     continue;

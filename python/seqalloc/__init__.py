@@ -26,6 +26,24 @@ def action_index(forward, take_task):
     return int(forward) * 2 + (1 if take_task else 0)
 
 
+def _path(field, p):
+    """A file name as text (str, bytes or os.PathLike)."""
+    try:
+        text = _os.fsdecode(p)
+    except TypeError:
+        raise TypeError(f"{field}: a file name, not {type(p).__name__}") from None
+    _utf8(field, text)
+    return text
+
+
+def _utf8(field, text):
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        raise ValueError(f"{field} = {text!r}: must be UTF-8 text") from None
+    return text
+
+
 def _text(key, value):
     if isinstance(value, bool):
         raise ValueError(f"{key} = {value!r}: scenario keys take numbers or text, not bool")
@@ -41,7 +59,7 @@ class Scenario:
 
     def __init__(self, path="", **overrides):
         pairs = [(k, _text(k, v)) for k, v in overrides.items()]
-        self._core = _core.Scenario(str(path) if path else "", pairs)
+        self._core = _core.Scenario(_path("path", path) if path else "", pairs)
 
     @classmethod
     def from_file(cls, path, **overrides):
@@ -102,10 +120,14 @@ def run(scenario, policy="greedy", runs=20, seed=None, threads=1, options=None, 
                             str(threads), "--first-run", str(first_run), "--json"]
     if seed is not None:
         args += ["--seed", str(seed)]
+    if options is not None and not hasattr(options, "items"):
+        raise TypeError(f"options: a dict of policy options, not {type(options).__name__}")
     for k, v in (options or {}).items():
-        args += ["--policy-opt", f"{k}={v}"]
+        if not isinstance(k, str) or not k or "=" in k:
+            raise ValueError(f"options: key {k!r} must be a non-empty name without '='")
+        args += ["--policy-opt", _utf8("options", f"{k}={v}")]
     with _tempfile.TemporaryDirectory(prefix="seqalloc-") as tmp:
-        path = str(db) if db is not None else _os.path.join(tmp, "runs.db")
+        path = _path("db", db) if db is not None else _os.path.join(tmp, "runs.db")
         args += ["--db", path]
         code, out = _core.cli_run(args, "seqalloc.run: seqalloc run " + _shlex.join(args))
         summary = _json.loads(out.strip().splitlines()[-1]) if out.strip() else {}
@@ -118,5 +140,10 @@ def read_results(db, where=None, campaign=None):
     every scalar and every lower bound (bound_<name>) as columns, typed as stored; `where` is an
     SQL condition over those columns, `campaign` a campaign name. The table of `seqalloc export`."""
     import pandas as pd
-    cols, rows = _core.read_wide(str(db), campaign or "", where or "")
+    if where is not None and not isinstance(where, str):
+        raise TypeError(f"where: an SQL condition as text, not {type(where).__name__}")
+    if campaign is not None and not isinstance(campaign, str):
+        raise TypeError(f"campaign: a campaign name, not {type(campaign).__name__}")
+    cols, rows = _core.read_wide(_path("db", db), _utf8("campaign", campaign or ""),
+                                 _utf8("where", where or ""))
     return pd.DataFrame.from_records(rows, columns=cols)

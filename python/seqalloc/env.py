@@ -124,13 +124,16 @@ class PipelineEnv(_Base):
                 self.terminations[a], self.truncations[a], self.infos[a])
 
     def step(self, action):
+        if not self.agents:
+            raise ValueError("step: no agent left (reset() starts an episode)")
         agent = self.agent_selection
         if self.terminations[agent] or self.truncations[agent]:
             if action is not None:
                 raise ValueError(f"step({action!r}): {agent} is done; step it with None")
             self._dead_step(agent)
             return
-        if action is None or isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)):
+        if (action is None or isinstance(action, (bool, np.bool_))
+                or not isinstance(action, (int, np.integer)) or not 0 <= action < self._n_actions):
             raise ValueError(f"step({action!r}): an action index in [0, {self._n_actions - 1}]")
         self._cumulative_rewards[agent] = 0.0
         rejected, rewards = self._engine.step(int(action))

@@ -27,7 +27,7 @@ namespace seqalloc::py_module {
 namespace {
 
 // The folder the seqalloc executable is in, or would be: the build tree's (this module in
-// build/python/seqalloc/) or the install's (<prefix>/lib/python3/dist-packages/seqalloc/).
+// build/python/seqalloc/) or the install's (<prefix>/lib/python3.X/dist-packages/seqalloc/).
 std::string home_of_this_module() {
     Dl_info info{};
     if (!dladdr(reinterpret_cast<void*>(&home_of_this_module), &info) || !info.dli_fname) return "";
@@ -88,9 +88,10 @@ py::object wide_value(const WideValue& v) {
 // (columns, rows as tuples): the wide table of results/wide_table.hpp.
 py::tuple read_wide(const std::string& db, const std::string& campaign, const std::string& where) {
     py::list cols, rows;
+    WideQuery query{campaign, where, [] { return PyErr_CheckSignals() != 0; }};
     try {
         for_each_wide_row(
-            db, WideQuery{campaign, where},
+            db, query,
             [&](const WideColumns& c) {
                 for (const auto& name : c) cols.append(name);
             },
@@ -100,6 +101,7 @@ py::tuple read_wide(const std::string& db, const std::string& campaign, const st
                 rows.append(t);
             });
     } catch (const InputError& e) {
+        if (PyErr_Occurred()) throw py::error_already_set();  // Ctrl-C: KeyboardInterrupt
         throw py::value_error(e.what());
     } catch (const SQLite::Exception& e) {
         throw std::runtime_error(fmt::format("database error: {}", e.what()));

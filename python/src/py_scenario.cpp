@@ -18,7 +18,8 @@ PyScenario make(const std::string& path,
     for (const auto& [key, text] : overrides) {
         const auto& known = scenario_keys();
         if (std::find(known.begin(), known.end(), key) == known.end())
-            throw InputError(fmt::format("{}: not a scenario key (see seqalloc keys)", key));
+            throw InputError(
+                fmt::format("{}: not a scenario key (see seqalloc keys)", keys::escaped(key)));
         apply_scenario_key(s.def, key, text);
         s.overrides.emplace_back(key, text);
     }

@@ -155,3 +155,18 @@ def test_observation_is_the_dqn_encoding(case1):
     assert full.task_status.shape == (case1.segments + 1,)
     # ... and the k segments ahead of segment 0 are free tasks at their prior (÷ mu_h).
     assert obs[4 + k + 1] == pytest.approx(full.expected_load(1) / case1.info["mu_high"], rel=1e-6)
+
+
+def test_bad_steps_are_value_errors(case1):
+    env = PipelineEnv(case1.with_(segments=10))
+    with pytest.raises(ValueError, match="reset"):
+        env.step(0)
+    env.reset()
+    for bad in (10 ** 30, -1, 1.0, True, None, "0"):
+        with pytest.raises(ValueError, match="action index"):
+            env.step(bad)
+    env.step(np.int64(0))  # numpy integers are actions
+    play(env, lambda obs, info: int(obs["action_mask"].argmax()))
+    assert not env.agents
+    with pytest.raises(ValueError, match="reset"):
+        env.step(None)

@@ -29,12 +29,14 @@ def test_python_policy_errors_are_one_line_and_exit_2(cli, tmp_path):
         "class OutOfRange:\n    def rank(self, obs):\n        return [99]\n"
         "class NoRank:\n    pass\n"
         "class Pair:\n    def rank(self, obs):\n        return [(-1, False)]\n"
+        "class Huge:\n    def rank(self, obs):\n        return [10 ** 30]\n"
         "class Truth:\n    def rank(self, obs):\n        import numpy\n        return [(1, numpy.ones(3))]\n")
     cases = {
         ("module=nope", "class=X"): "No module named 'nope'",
         ("module=bad", "class=Missing"): "has no attribute 'Missing'",
         ("module=bad", "class=Pair"): "forward = -1",
         ("module=bad", "class=Truth"): "rank's answer",
+        ("module=bad", "class=Huge"): "(too large)",
         ("module=bad", "class=Raises"): "RuntimeError: boom",
         ("module=bad", "class=Returns"): "rank returned str",
         ("module=bad", "class=OutOfRange"): "the index 99",

@@ -109,3 +109,40 @@ def test_bounds_are_the_cli_bounds(cli, case1):
     got = seqalloc.bounds(case1)
     for name in ("ideal", "greedy", "dqn"):
         assert got[name] == pytest.approx(want[name] if name in want else want["bounds"][name])
+
+
+def test_hostile_inputs_are_one_line_errors(case1, tmp_path):
+    bad_name = tmp_path / "bin.ini"
+    bad_name.write_bytes(b"name = \xff\xfe\nrobots = 3\n")
+    with pytest.raises(ValueError, match="printable UTF-8"):
+        seqalloc.Scenario.from_file(bad_name)
+    with pytest.raises(ValueError) as e:
+        seqalloc.Scenario(**{"robots\n": 3})
+    assert "\n" not in str(e.value)
+    with pytest.raises(TypeError, match="options"):
+        seqalloc.run(case1, options=[("a", "b")], db=tmp_path / "x.db")
+    with pytest.raises(ValueError, match="without '='"):
+        seqalloc.run(case1, options={"a=b": "c"}, db=tmp_path / "x.db")
+    assert not (tmp_path / "x.db").exists()
+    with pytest.raises(ValueError, match="a folder"):
+        seqalloc.read_results(tmp_path)
+    db = tmp_path / "ok.db"
+    seqalloc.run(case1.with_(segments=20), runs=1, db=str(db).encode())  # a bytes path is a path
+    with pytest.raises(ValueError, match="UTF-8"):
+        seqalloc.read_results(db, where="scenario = '\udcff'")
+
+
+def test_a_runaway_where_can_be_interrupted(case1, tmp_path):
+    """A query that never ends stops at the next signal (Ctrl-C), as KeyboardInterrupt."""
+    import signal
+    db = tmp_path / "w.db"
+    seqalloc.run(case1.with_(segments=20), runs=1, db=db)
+    old = signal.signal(signal.SIGALRM, signal.default_int_handler)
+    signal.setitimer(signal.ITIMER_REAL, 0.5)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            seqalloc.read_results(db, where="(WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL "
+                                            "SELECT x + 1 FROM c) SELECT count(*) FROM c) > 0")
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
