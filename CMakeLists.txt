@@ -48,12 +48,10 @@ add_subdirectory(plugins/rollout)
 add_subdirectory(app)
 
 # Python: the seqalloc package (pybind11) and the `python` policy plugin, which embeds the
-# interpreter. Debian's /usr/bin/python3 is the one with python3-numpy and python3-pandas.
+# interpreter. Debian's /usr/bin/python3 is the one with python3-numpy and python3-pandas. The
+# sanitizer build has the plugin (so it is listed like every plugin) but not the package (the
+# interpreter is not instrumented, so the Python tests run in the Release build only).
 option(SEQALLOC_BUILD_PYTHON "Build the Python package and the python policy plugin" ON)
-if(SEQALLOC_BUILD_PYTHON AND SEQALLOC_SANITIZE)
-  message(STATUS "Sanitizer build: the Python package and plugin are not built (the interpreter is not instrumented)")
-  set(SEQALLOC_BUILD_PYTHON OFF)
-endif()
 if(SEQALLOC_BUILD_PYTHON)
   if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
     set(Python3_EXECUTABLE /usr/bin/python3)
@@ -62,9 +60,16 @@ if(SEQALLOC_BUILD_PYTHON)
   set(PYBIND11_FINDPYTHON ON)
   find_package(pybind11 CONFIG)
   if(Python3_FOUND AND pybind11_FOUND)
-    message(STATUS "Python ${Python3_VERSION} (${Python3_EXECUTABLE}): the seqalloc package is built")
-    add_subdirectory(python)
+    # Debian's python3 reads <prefix>/lib/python3.X/dist-packages for /usr/local and /usr.
+    set(SEQALLOC_PYTHON_SITE lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages
+        CACHE STRING "Where cmake --install puts the seqalloc package, under the prefix")
     add_subdirectory(plugins/python)
+    if(SEQALLOC_SANITIZE)
+      message(STATUS "Sanitizer build: the python plugin is built, the Python package is not")
+    else()
+      message(STATUS "Python ${Python3_VERSION} (${Python3_EXECUTABLE}): the seqalloc package is built")
+      add_subdirectory(python)
+    endif()
   else()
     message(STATUS "pybind11 or the Python headers not found: the Python package is skipped (scripts/setup.sh installs them)")
     set(SEQALLOC_BUILD_PYTHON OFF)
@@ -88,7 +93,7 @@ endif()
 install(TARGETS seqalloc RUNTIME DESTINATION bin)
 # The built-in plugins, where the installed executable (and Python module) look for them.
 install(TARGETS seqalloc_greedy seqalloc_dqn seqalloc_rollout LIBRARY DESTINATION lib/seqalloc/plugins)
-if(SEQALLOC_BUILD_PYTHON)
+if(TARGET seqalloc_python)
   install(TARGETS seqalloc_python LIBRARY DESTINATION lib/seqalloc/plugins)
 endif()
 install(DIRECTORY include/seqalloc DESTINATION include)

@@ -23,8 +23,6 @@ foreach(_f ${SEQALLOC_PY_FILES})
 endforeach()
 add_custom_target(seqalloc_python_package ALL DEPENDS ${_copied} seqalloc_python_core)
 
-# Debian's python3 reads <prefix>/lib/python3.X/dist-packages for /usr/local and /usr.
-set(SEQALLOC_PYTHON_SITE lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages
-    CACHE STRING "Where cmake --install puts the seqalloc package, under the prefix")
+
 install(TARGETS seqalloc_python_core LIBRARY DESTINATION ${SEQALLOC_PYTHON_SITE}/seqalloc)
 install(FILES ${SEQALLOC_PY_FILES} DESTINATION ${SEQALLOC_PYTHON_SITE}/seqalloc)

@@ -112,7 +112,7 @@ add_dependencies(test_fuzz_input seqalloc seqalloc_greedy seqalloc_rollout seqal
 
 # The Python package's tests (pytest): the environment against the kernel's runs, the python
 # plugin, seqalloc.run / read_results / export against the CLI and the SQL (python/tests/).
-if(SEQALLOC_BUILD_PYTHON)
+if(TARGET seqalloc_python_core)
   add_test(NAME python_pytest
     COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
   set_tests_properties(python_pytest PROPERTIES LABELS python ENVIRONMENT

@@ -2,10 +2,12 @@
 
     PYTHONPATH=build/python /usr/bin/python3 examples/python/dqn_torch.py [scenario.ini] [updates]
 
-The built-in trainer's recipe, in Python: the Fig. 7 state, an MLP 3k+4 -> 64 -> 64 -> 2(k+1),
-SMDP transitions from one decision of a robot to its next with reward r = x + eta and gamma =
-0.75 per decision, epsilon-greedy collection over the allowed actions (the mask also bounds the
-target's max), a target network synchronised every 500 updates, Adam 1e-3, Huber loss. The
+The built-in trainer's network and update, in Python (plugins/dqn, preset iterated without its
+selection runs): the Fig. 7 state, an MLP 3k+4 -> 128 -> 64 -> 32 -> 32 -> 2(k+1) with LeakyReLU
+(0.01), SMDP transitions from one decision of a robot to its next with reward r = x + eta scaled
+by 0.1 and gamma = 0.75 per decision, epsilon-greedy collection (0.1) over the allowed actions
+(the mask also bounds the target's max), Double-DQN targets with the target network copied
+every 10 updates, Adam 1e-3, Huber loss, batch 64. The
 greedy network is then evaluated on runs 0-99 of seed 900001, the evaluation runs of docs/dqn.md,
 beside Algorithm 1 on the same runs.
 """
@@ -25,15 +27,19 @@ from seqalloc.env import PipelineEnv
 
 scenario = sys.argv[1] if len(sys.argv) > 1 else "scenarios/case1.ini"
 updates = int(sys.argv[2]) if len(sys.argv) > 2 else 20000
-GAMMA, BATCH, EPS, SYNC = 0.75, 64, 0.2, 500
+GAMMA, BATCH, EPS, SYNC, SCALE = 0.75, 64, 0.1, 10, 0.1
 torch.manual_seed(1)
+torch.set_num_threads(1)
 rng = np.random.default_rng(1)
 train_env = PipelineEnv(scenario, seed=12345)  # training pipelines: another seed than evaluation
 n_in, n_out = train_env.observation_space(None)["observation"].shape[0], train_env.action_space(None).n
 
 
 def mlp():
-    return nn.Sequential(nn.Linear(n_in, 64), nn.ReLU(), nn.Linear(64, 64), nn.ReLU(), nn.Linear(64, n_out))
+    sizes, layers = [n_in, 128, 64, 32, 32], []
+    for a, b in zip(sizes, sizes[1:]):
+        layers += [nn.Linear(a, b), nn.LeakyReLU(0.01)]
+    return nn.Sequential(*layers, nn.Linear(sizes[-1], n_out))
 
 
 q, target = mlp(), mlp()
@@ -59,7 +65,7 @@ def collect_episode():
         obs, reward, term, trunc, _ = train_env.last()
         if agent in pending:
             s, a = pending.pop(agent)
-            buffer.append((s, a, reward, obs["observation"], obs["action_mask"], term or trunc))
+            buffer.append((s, a, SCALE * reward, obs["observation"], obs["action_mask"], term or trunc))
         if term or trunc:
             train_env.step(None)
             continue
