@@ -94,12 +94,15 @@ class PipelineEnv(_Base):
         if e.ended:
             self._finish()
             return
-        agent = self.possible_agents[e.agent]
+        self._selected(e.agent, e.state(), e.mask(), e.observation())
+
+    def _selected(self, index, state, mask, observation):
+        agent = self.possible_agents[index]
         self.agent_selection = agent
-        self._state = e.state()
-        self._mask = e.mask()
-        self._last_state[agent] = self._state
-        self.infos[agent]["observation"] = e.observation()
+        self._state = state
+        self._mask = mask
+        self._last_state[agent] = state
+        self.infos[agent]["observation"] = observation
 
     def _finish(self):
         result = self._engine.result()
@@ -132,16 +135,22 @@ class PipelineEnv(_Base):
                 raise ValueError(f"step({action!r}): {agent} is done; step it with None")
             self._dead_step(agent)
             return
-        if (action is None or isinstance(action, (bool, np.bool_))
-                or not isinstance(action, (int, np.integer)) or not 0 <= action < self._n_actions):
+        if type(action) is not int and (isinstance(action, (bool, np.bool_))
+                                        or not isinstance(action, (int, np.integer))):
+            raise ValueError(f"step({action!r}): an action index in [0, {self._n_actions - 1}]")
+        if not 0 <= action < self._n_actions:
             raise ValueError(f"step({action!r}): an action index in [0, {self._n_actions - 1}]")
         self._cumulative_rewards[agent] = 0.0
-        rejected, rewards = self._engine.step(int(action))
+        rejected, rewards, index, state, mask, observation = self._engine.step_and_select(int(action))
+        cumulative = self._cumulative_rewards
         for a, r in zip(self.possible_agents, rewards):
             self.rewards[a] = r
-            self._cumulative_rewards[a] += r
+            cumulative[a] += r
         self.infos[agent] = {"rejected": rejected} if rejected else {}
-        self._select()
+        if index < 0:
+            self._finish()
+        else:
+            self._selected(index, state, mask, observation)
 
     def _dead_step(self, agent):
         self.agents.remove(agent)

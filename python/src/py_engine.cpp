@@ -79,6 +79,18 @@ public:
         for (std::size_t j = 0; j < r.size(); ++j) rewards[j] = r[j];
         return py::make_tuple(rejection_name(why), rewards);
     }
+    // Everything the environment needs after a step, in one call: (refusal, rewards, agent,
+    // state, mask, Observation), agent -1 and None for the last three once the run ended.
+    py::tuple step_and_select(int i) {
+        py::tuple stepped = step(i);
+        return py::make_tuple(stepped[0], stepped[1], agent(), current_state(), current_mask(),
+                              current_observation());
+    }
+    py::object current_state() const { return agent() < 0 ? py::none() : py::object(state()); }
+    py::object current_mask() const { return agent() < 0 ? py::none() : py::object(mask()); }
+    py::object current_observation() const {
+        return agent() < 0 ? py::none() : py::cast(observation());
+    }
     pyobs::OwnedObservation observation() const {
         if (agent() < 0)
             throw py::value_error("observation: no robot decides (the episode is over)");
@@ -155,6 +167,8 @@ void bind_engine(py::module_& m) {
         .def("state", &Engine::state)
         .def("mask", &Engine::mask)
         .def("step", &Engine::step, py::arg("action"))
+        .def("step_and_select", &Engine::step_and_select, py::arg("action"),
+             "step, then (refusal, rewards, agent, state, mask, observation) of the next decision")
         .def("observation", &Engine::observation)
         .def("result", &Engine::result)
         .def("render", &Engine::render);
