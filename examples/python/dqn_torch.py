@@ -6,7 +6,8 @@ The built-in trainer's network and update, in Python (plugins/dqn, preset iterat
 selection runs): the Fig. 7 state, an MLP 3k+4 -> 128 -> 64 -> 32 -> 32 -> 2(k+1) with LeakyReLU
 (0.01), SMDP transitions from one decision of a robot to its next with reward r = x + eta scaled
 by 0.1 and gamma = 0.75 per decision, epsilon-greedy collection (0.1) over the allowed actions
-(the mask also bounds the target's max), Double-DQN targets with the target network copied
+(the mask also bounds the target's max; the first 20 episodes follow Algorithm 1, as the
+built-in trainer's first round does, then the network), Double-DQN targets with the target network copied
 every 10 updates, Adam 1e-3, Huber loss, batch 64. The
 greedy network is then evaluated on runs 0-99 of seed 900001, the evaluation runs of docs/dqn.md,
 beside Algorithm 1 on the same runs.
@@ -58,18 +59,24 @@ def choose(obs, eps):
     return int(values.argmax())
 
 
-def collect_episode():
+def collect_episode(behaviour):
+    """One episode of `behaviour` (the greedy baseline first, as the built-in trainer's first
+    round, then the network), epsilon-greedy over the allowed actions."""
     train_env.reset()
     pending = {}  # agent -> (state, action): its open transition
     for agent in train_env.agent_iter():
-        obs, reward, term, trunc, _ = train_env.last()
+        obs, reward, term, trunc, info = train_env.last()
         if agent in pending:
             s, a = pending.pop(agent)
             buffer.append((s, a, SCALE * reward, obs["observation"], obs["action_mask"], term or trunc))
         if term or trunc:
             train_env.step(None)
             continue
-        a = choose(obs, EPS)
+        if behaviour == "greedy":
+            a = (int(rng.choice(np.flatnonzero(obs["action_mask"]))) if rng.random() < EPS
+                 else baseline.act(info["observation"]))
+        else:
+            a = choose(obs, EPS)
         pending[agent] = (obs["observation"], a)
         train_env.step(a)
 
@@ -90,10 +97,16 @@ def update():
     opt.step()
 
 
+sys.path.insert(0, "examples/python")
+from greedy import Greedy  # noqa: E402
+
+baseline = Greedy()
 start = time.perf_counter()
 done = 0
+for _ in range(20):  # ~10,000 tuples of the baseline, as the built-in trainer's first round
+    collect_episode("greedy")
 while done < updates:
-    collect_episode()
+    collect_episode("network")
     for _ in range(min(500, updates - done)):
         update()
         done += 1
@@ -101,9 +114,6 @@ while done < updates:
             target.load_state_dict(q.state_dict())
     buffer = buffer[-100000:]
 print(f"trained {updates} updates in {time.perf_counter() - start:.0f} s")
-
-sys.path.insert(0, "examples/python")
-from greedy import Greedy  # noqa: E402
 
 greedy = Greedy()
 results = {"dqn (torch)": [], "greedy": []}
