@@ -164,6 +164,20 @@ inline std::size_t control_at(std::string_view t) {
         if (static_cast<unsigned char>(t[i]) < 0x20 || t[i] == 0x7f) return i;
     return std::string_view::npos;
 }
+// The first byte that does not start printable UTF-8 (a byte that is not UTF-8, a C1 control,
+// a line separator or direction override), npos when there is none.
+inline std::size_t non_utf8_at(std::string_view t) {
+    for (std::size_t i = 0; i < t.size();) {
+        if (static_cast<unsigned char>(t[i]) < 0x80) {
+            ++i;
+            continue;
+        }
+        const std::size_t n = detail::utf8_printable(t.substr(i));
+        if (n == 0) return i;
+        i += n;
+    }
+    return std::string_view::npos;
+}
 
 namespace detail {
 template <class M>
@@ -268,7 +282,8 @@ constexpr Key<detail::root_of<Path...>> choice(std::string_view name, std::strin
 }
 
 // A non-empty text key without control characters: a NUL would cut the text short where it
-// meets C strings (paths, plugins), a line break would split the messages that quote it.
+// meets C strings (paths, plugins), a line break would split the messages that quote it; and
+// printable UTF-8, as it is stored, exported (JSON) and read back as text.
 template <auto... Path>
 constexpr Key<detail::root_of<Path...>> text(std::string_view name, std::string_view help) {
     using C = detail::root_of<Path...>;
@@ -277,12 +292,15 @@ constexpr Key<detail::root_of<Path...>> text(std::string_view name, std::string_
         if (t.empty()) throw InputError(fmt::format("{}: must not be empty", key.name));
         if (control_at(t) != std::string_view::npos)
             detail::fail(key.name, t, "a text without control characters");
+        if (non_utf8_at(t) != std::string_view::npos)  // stored, printed and exported as text
+            detail::fail(key.name, t, "printable UTF-8 text");
         detail::at<Path...>(c) = std::string(t);
     };
     k.get = [](const C& c) { return detail::at<Path...>(c); };
     k.in_range = [](const C& c, const Key<C>&) {
         const std::string& t = detail::at<Path...>(c);
-        return !t.empty() && control_at(t) == std::string_view::npos;
+        return !t.empty() && control_at(t) == std::string_view::npos &&
+               non_utf8_at(t) == std::string_view::npos;
     };
     return k;
 }

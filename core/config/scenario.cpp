@@ -64,18 +64,6 @@ keys::Table<ScenarioDef> scenario_table() noexcept {
 
 void validate(const ScenarioDef& d) {
     keys::check_all(scenario_table(), d);
-    // The name is stored, printed and exported as text: printable UTF-8 only.
-    for (std::size_t i = 0; i < d.name.size();) {
-        const auto c = static_cast<unsigned char>(d.name[i]);
-        const std::size_t n =
-            c >= 0x20 && c < 0x7f
-                ? 1
-                : keys::detail::utf8_printable(std::string_view(d.name).substr(i));
-        if (n == 0)
-            throw InputError(
-                fmt::format("name = {}: must be printable UTF-8 text", keys::escaped(d.name)));
-        i += n;
-    }
     const double k = d.comm_range / d.segment_length;
     if (std::fabs(k - std::round(k)) > 1e-9 * std::max(1.0, k) || std::round(k) < 1.0)
         throw InputError(
