@@ -28,6 +28,11 @@ enum class EventType : std::uint8_t {
     resume = 4,
     decision_round = 5,
     protocol_timer = 6,
+    // Robot failures (docs/model.md): after everything else at their tick, so a robot that
+    // fails at t has done what it would have done at t; several at one tick go in the order
+    // they were scheduled (the scripted list's order, then robot id for drawn lifetimes).
+    robot_fail = 7,
+    robot_repair = 8,
 };
 
 constexpr std::uint8_t priority_of(EventType t) noexcept {
@@ -66,6 +71,11 @@ public:
     bool empty() const noexcept { return head_ == buf_.size(); }
     std::size_t size() const noexcept { return buf_.size() - head_; }
     const Event& top() const noexcept { return buf_[head_]; }
+    // The sequence number the next push gets: events with a lower one were scheduled before.
+    std::uint64_t next_sequence() const noexcept { return next_seq_; }
+    static constexpr std::uint64_t sequence_of(const Event& e) noexcept {
+        return e.order & ((std::uint64_t{1} << 48) - 1);
+    }
 
     void push(Tick time, EventType type, std::int32_t robot = -1, std::int32_t arg = 0) {
         const Event e{time, (static_cast<std::uint64_t>(priority_of(type)) << 48) | next_seq_++,

@@ -24,6 +24,7 @@ enum class Purpose : std::uint64_t {
     rollout = 7,        // lookahead sampling of unknown loads (RunContext::sampling_rng)
     medium_access = 8,  // slotted ALOHA transmit decisions
     partition = 9,      // policy improvement / maintain group draws (RoundControl::partition)
+    failure = 10,       // robot lifetimes (mtbf): one sub-stream per robot, never the policy's
 };
 
 constexpr std::uint64_t mix64(std::uint64_t x) noexcept {

@@ -53,6 +53,16 @@ constexpr keys::Key<D> kKeys[] = {
                                       "p_lek, probability that a segment leaks"),
     keys::real<&D::model, &I::alpha>("alpha", 0, 100, "",
                                      "sigma = alpha * mu, the load's standard deviation"),
+    keys::real<&D::failure, &FailureConfig::mtbf>(
+        "mtbf", 0, kMaxFailureSteps, "time steps",
+        "mean time between failures of each robot (exponential lifetimes); 0 = none drawn"),
+    keys::text<&D::failure, &FailureConfig::scripted>(
+        "failures", "scripted robot failures time:robot, comma-separated (120:3, 400:1); none = off"),
+    keys::real<&D::failure, &FailureConfig::repair>(
+        "repair", 0, kMaxFailureSteps, "time steps",
+        "time until a failed robot rejoins where it stopped; 0 = never (else >= 0.001)"),
+    keys::choice<&D::failure, &FailureConfig::work>(
+        "failure_work", "work done on a task when its robot fails: lost (start over) | kept"),
     keys::integer<&D::seed>("seed", 0, std::numeric_limits<long long>::max(), "",
                             "campaign seed; run r uses streams of (seed, r)"),
 };
@@ -60,6 +70,10 @@ constexpr keys::Key<D> kKeys[] = {
 
 keys::Table<ScenarioDef> scenario_table() noexcept {
     return kKeys;
+}
+
+bool is_failure_key(std::string_view key) noexcept {
+    return key == "mtbf" || key == "failures" || key == "repair" || key == "failure_work";
 }
 
 void validate(const ScenarioDef& d) {
@@ -73,11 +87,17 @@ void validate(const ScenarioDef& d) {
     if (std::round(k) > 1000)
         throw InputError(fmt::format("comm_range / segment_length = {}: must be at most 1000", k));
     comm::validate(d.comm);
+    if (d.failure.repair > 0 && d.failure.repair < 1e-3)
+        throw InputError(fmt::format(
+            "repair = {}: must be 0 (never) or in [0.001, 1e+09] time steps (one tick at least)",
+            keys::num(d.failure.repair)));
+    (void)parse_scripted_failures(d.failure.scripted, d.model.robots);
 }
 
 std::vector<std::pair<std::string, std::string>> ScenarioDef::params() const {
     std::vector<std::pair<std::string, std::string>> out;
-    for (const auto& k : kKeys) out.emplace_back(k.name, k.get(*this));
+    for (const auto& k : kKeys)
+        if (failure.on() || !is_failure_key(k.name)) out.emplace_back(k.name, k.get(*this));
     if (comm.mode != comm::CommMode::ideal)
         for (auto& kv : comm::params(comm)) out.push_back(std::move(kv));
     return out;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "events/comm/comm_config.hpp"
+#include "events/failure_config.hpp"
 #include "events/key_table.hpp"
 #include "seqalloc/types.hpp"
 
@@ -28,13 +29,15 @@ struct ScenarioDef {
     double comm_range = 12.0;     // l_wc, metres
     std::uint64_t seed = 1;       // campaign seed: run r uses streams of (seed, r)
     comm::CommConfig comm;        // how information travels; default ideal: it just arrives
+    FailureConfig failure;        // robot failures (mtbf, failures, repair, failure_work); off
 
     int reach() const;          // k = l_wc / l_seg (validated whole ≥ 1)
     ScenarioInfo info() const;  // `model` with its reach
 
     // Every value as (key, text) in the order of the key tables, hashed for identity (run keys,
-    // hash()). The communication keys are included only when comm != ideal, so ideal
-    // scenarios keep the identity they had before the protocol layer existed. run_param stores
+    // hash()). The communication keys are included only when comm != ideal, and the failure
+    // keys only when failures are on, so scenarios without them keep the identity they had
+    // before those layers existed. run_param stores
     // every key, typed, from the same tables (stored_params in results/result_store.hpp).
     std::vector<std::pair<std::string, std::string>> params() const;
     // SHA-256 (hex) of the model parameters (everything but name and seed).
@@ -42,11 +45,15 @@ struct ScenarioDef {
 };
 
 ScenarioDef default_scenario();
-// Every row's range, then the checks across keys (l_wc / l_seg whole, the comm checks).
+// Every row's range, then the checks across keys (l_wc / l_seg whole, the comm checks, the
+// scripted failures against the robot count).
 void validate(const ScenarioDef& def);  // throws InputError
 
 // The scenario's own keys, in the order of params(); the communication keys follow them in
 // the scenario's key list (comm::comm_keys()).
 keys::Table<ScenarioDef> scenario_table() noexcept;
+
+// Whether `key` is one of the robot-failure rows (mtbf, failures, repair, failure_work).
+bool is_failure_key(std::string_view key) noexcept;
 
 }  // namespace seqalloc

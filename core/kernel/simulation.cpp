@@ -10,7 +10,7 @@
 namespace seqalloc {
 
 const char* to_string(RunStatus s) noexcept {
-    constexpr const char* kNames[] = {"ok", "timeout", "stalled"};  // indexed by the value
+    constexpr const char* kNames[] = {"ok", "timeout", "stalled", "failed"};  // indexed by the value
     const auto i = static_cast<std::size_t>(s);
     return i < std::size(kNames) ? kNames[i] : "unknown";
 }

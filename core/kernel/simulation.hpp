@@ -28,13 +28,17 @@
 #include "core/kernel/task_field.hpp"
 #include "events/comm/comm_config.hpp"
 #include "events/event_queue.hpp"
+#include "events/failure_config.hpp"
 #include "events/streams.hpp"
 #include "seqalloc/observation.hpp"
 #include "seqalloc/policy.hpp"
 
 namespace seqalloc {
 
-enum class RunStatus : std::uint8_t { ok = 0, timeout = 1, stalled = 2 };
+// failed: the run can never finish every task: some task is lost (behind every robot that
+// could still do it) or every robot failed for good (docs/model.md, robot failures). It ends
+// once the robots still working have done what they can.
+enum class RunStatus : std::uint8_t { ok = 0, timeout = 1, stalled = 2, failed = 3 };
 const char* to_string(RunStatus s) noexcept;
 
 // Communication figures of a run (comm = chain | aloha; all zero in ideal mode).
@@ -54,6 +58,18 @@ struct CommStats {
         0;  // earlier robots' actions that did not arrive, estimated by the policy
 };
 
+// Robot-failure figures of a run (all zero without failures, docs/model.md).
+struct FailureStats {
+    std::uint64_t failures = 0;  // robots that failed (a robot failing twice counts twice)
+    std::uint64_t repairs = 0;   // robots that rejoined
+    int tasks_lost = 0;          // tasks nobody could do any more (TaskStatus::lost)
+    std::uint64_t tasks_released = 0;  // tasks a failed robot held (working or on its way)
+    double work_lost_steps = 0;        // task work undone by failures (failure_work = lost)
+    std::uint64_t splits = 0;          // times the chain split: a gap of more than k segments
+    double split_steps = 0;            // time with the chain split (some gap > k)
+    double split_max_steps = 0;        // the longest split
+};
+
 struct RunResult {
     RunStatus status = RunStatus::ok;
     double completion_steps =
@@ -69,6 +85,7 @@ struct RunResult {
     int tasks_done = 0;
     long long total_load = 0;  // Σ m_i of the realised field
     CommStats comm;
+    FailureStats failure;
 };
 
 class DecisionRounds;  // core/kernel/decision_rounds.hpp
@@ -96,6 +113,8 @@ struct RunSetup {
     // action that did not arrive, so the live policy sees only real decisions (null: the live
     // policy estimates). start() begins it with the run's context.
     Policy* estimator = nullptr;
+    // Robot failures (events/failure_config.hpp); null or off: none. Outlives the run.
+    const FailurePlan* failures = nullptr;
 };
 
 class Simulation : private RoundControl {

@@ -30,6 +30,9 @@ struct RobotView {
     // keeps its robots in RobotViews and hands them to every decision without a copy; a
     // view in steps built per decision costs 8% of a greedy run's instructions (case 1).
     double work_started_steps() const noexcept { return to_steps(work_started); }
+    // False for a failed robot: it neither works, moves nor relays, and the connectivity rule
+    // and the helpers below (gap_behind_at, nearest_behind, ...) leave it out.
+    bool alive() const noexcept { return activity != Activity::failed; }
     double since_steps() const noexcept { return to_steps(since); }
 };
 
@@ -114,7 +117,7 @@ struct Observation {
     int gap_behind_at(int x) const noexcept {
         int behind = -1;
         for (const RobotView& r : robots)
-            if (r.id != me().id && r.hop_target <= x - 1 && r.hop_target > behind)
+            if (r.id != me().id && r.alive() && r.hop_target <= x - 1 && r.hop_target > behind)
                 behind = r.hop_target;
         return behind < 0 ? -1 : x - behind;
     }
@@ -128,7 +131,8 @@ struct Observation {
         return false;
     }
 
-    // The n-th nearest robot behind (n = 1, 2, ...) by committed position, or nullptr.
+    // The n-th nearest robot behind (n = 1, 2, ...) by committed position, or nullptr; failed
+    // robots are not counted.
     // Robots on the same segment count as behind when their id is lower.
     const RobotView* nearest_behind(int n) const noexcept { return nearest(n, false); }
     const RobotView* nearest_ahead(int n) const noexcept { return nearest(n, true); }
@@ -144,6 +148,7 @@ private:
         for (int i = 0; i < n; ++i) {
             found = nullptr;
             for (const RobotView& r : robots) {
+                if (!r.alive()) continue;
                 const long kr = key(r);
                 if (ahead ? (kr > bound && (!found || kr < key(*found)))
                           : (kr < bound && (!found || kr > key(*found))))

@@ -36,7 +36,9 @@ struct ScenarioInfo {
     }
 };
 
-enum class TaskStatus : std::uint8_t { free = 0, assigned = 1, done = 2 };
+// lost: released by a failed robot (or left free) behind every robot that could still do it
+// (robots only move forward): nobody can ever do it (docs/model.md, robot failures).
+enum class TaskStatus : std::uint8_t { free = 0, assigned = 1, done = 2, lost = 3 };
 
 enum class Activity : std::uint8_t {
     deciding = 0,  // free, waiting for its turn in this decision round
@@ -45,6 +47,8 @@ enum class Activity : std::uint8_t {
     working = 3,   // working on a task at its own segment
     holding = 4,   // chose to stay (η1 = 0, η2 = 0) for one time step
     finished = 5,  // at the last segment with nothing left to do there
+    failed = 6,    // out of order (a robot failure): does not work, move or relay, and does not
+                   // count in the chain; a repair (if any) brings it back where it stopped
 };
 
 }  // namespace seqalloc
