@@ -5,6 +5,9 @@
 //   b.greedy  // eq. (3) with ξ from eq. (4)
 //   b.dqn     // eq. (13) with ξ from eq. (14)
 #pragma once
+#include <limits>
+
+#include "events/failure_config.hpp"
 #include "seqalloc/types.hpp"
 
 namespace seqalloc {
@@ -18,8 +21,14 @@ struct LowerBounds {
     double dqn = 0;
     int high_tasks = 0;  // n_sh
     int low_tasks = 0;   // n_sl
+    // The expected-value bound with robot failures (docs/model.md, "A bound with failures"):
+    // eq. (2) with the expected robot-time available; NaN when the scenario has no failures,
+    // +inf when the expected robot-time never covers the work.
+    double failure = std::numeric_limits<double>::quiet_NaN();
 };
 
 LowerBounds lower_bounds(const ScenarioInfo& info);
+// The same with the failure bound of `plan` (off: as above).
+LowerBounds lower_bounds(const ScenarioInfo& info, const FailurePlan& plan);
 
 }  // namespace seqalloc
