@@ -9,7 +9,8 @@
 # Internal headers are included as "core/<layer>/...", "events/..."; the public plugin API
 # as <seqalloc/...> (include/seqalloc/).
 add_library(seqalloc_kernel STATIC
-  kernel/task_field.cpp kernel/lower_bounds.cpp kernel/simulation.cpp kernel/decision_rounds.cpp
+  kernel/task_field.cpp kernel/lower_bounds.cpp kernel/simulation.cpp kernel/failures.cpp
+  kernel/decision_rounds.cpp
   kernel/protocol_layer.cpp)
 target_include_directories(seqalloc_kernel PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(seqalloc_kernel PUBLIC seqalloc_api seqalloc_comm fmt::fmt)

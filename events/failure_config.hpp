@@ -41,10 +41,10 @@ inline constexpr double kMaxFailureSteps = 1e9;
 inline constexpr std::size_t kMaxScriptedFailures = 100000;
 
 struct FailureConfig {
-    double mtbf = 0;                        // mtbf: mean lifetime, time steps; 0 = none drawn
-    std::string scripted = "none";          // failures: "T:R, T:R, ..." or none
-    double repair = 0;                      // repair: time steps until a failed robot rejoins
-    FailureWork work = FailureWork::lost;   // failure_work
+    double mtbf = 0;                       // mtbf: mean lifetime, time steps; 0 = none drawn
+    std::string scripted = "none";         // failures: "T:R, T:R, ..." or none
+    double repair = 0;                     // repair: time steps until a failed robot rejoins
+    FailureWork work = FailureWork::lost;  // failure_work
     bool on() const noexcept { return mtbf > 0 || scripted != "none"; }
 };
 
@@ -55,9 +55,9 @@ struct ScriptedFailure {
 
 // What the kernel runs (Simulation: RunSetup::failures), parsed and checked once per scenario.
 struct FailurePlan {
-    double mtbf_ticks = 0;   // 0: no drawn lifetimes
-    Tick repair_ticks = 0;   // 0: never repaired
-    bool keep_work = false;  // failure_work = kept
+    double mtbf_ticks = 0;                  // 0: no drawn lifetimes
+    Tick repair_ticks = 0;                  // 0: never repaired
+    bool keep_work = false;                 // failure_work = kept
     std::vector<ScriptedFailure> scripted;  // in the order written (ties at one tick keep it)
     bool on() const noexcept { return mtbf_ticks > 0 || !scripted.empty(); }
 };
@@ -97,7 +97,8 @@ inline std::vector<ScriptedFailure> parse_scripted_failures(std::string_view tex
             r < 0 || r >= robots)
             throw bad(entry, fmt::format("must have a robot id in [0, {}]", robots - 1));
         if (out.size() == kMaxScriptedFailures)
-            throw bad(entry, fmt::format("is one too many: at most {} entries", kMaxScriptedFailures));
+            throw bad(entry,
+                      fmt::format("is one too many: at most {} entries", kMaxScriptedFailures));
         out.push_back({failure_steps_to_ticks(t), static_cast<int>(r)});
         if (comma == std::string_view::npos) break;
         rest.remove_prefix(comma + 1);

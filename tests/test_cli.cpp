@@ -169,7 +169,7 @@ TEST_CASE("run --json prints the summary with the three bounds and stores every 
     CHECK(j["min"].get<double>() <= j["mean"].get<double>());
     CHECK(count_rows(db, "run") == 20);
     CHECK(count_rows(db, "lower_bound") == 60);
-    CHECK(count_rows(db, "run_param") == 20 * (13 + 19));  // every scenario and comm key
+    CHECK(count_rows(db, "run_param") == 20 * (17 + 19));  // every scenario (failure keys too) and comm key
     SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
     CHECK(d.execAndGet("PRAGMA user_version").getInt() == 4);
     CHECK(d.execAndGet("SELECT n FROM summary").getInt() == 20);

@@ -57,7 +57,8 @@ constexpr keys::Key<D> kKeys[] = {
         "mtbf", 0, kMaxFailureSteps, "time steps",
         "mean time between failures of each robot (exponential lifetimes); 0 = none drawn"),
     keys::text<&D::failure, &FailureConfig::scripted>(
-        "failures", "scripted robot failures time:robot, comma-separated (120:3, 400:1); none = off"),
+        "failures",
+        "scripted robot failures time:robot, comma-separated (120:3, 400:1); none = off"),
     keys::real<&D::failure, &FailureConfig::repair>(
         "repair", 0, kMaxFailureSteps, "time steps",
         "time until a failed robot rejoins where it stopped; 0 = never (else >= 0.001)"),

@@ -10,7 +10,8 @@
 namespace seqalloc {
 
 const char* to_string(RunStatus s) noexcept {
-    constexpr const char* kNames[] = {"ok", "timeout", "stalled", "failed"};  // indexed by the value
+    constexpr const char* kNames[] = {"ok", "timeout", "stalled",
+                                      "failed"};  // indexed by the value
     const auto i = static_cast<std::size_t>(s);
     return i < std::size(kNames) ? kNames[i] : "unknown";
 }
@@ -26,6 +27,7 @@ RunContext Simulation::start(const TaskField& field, const RunSetup& setup) {
     partition_rng_ = stream(setup.seed, setup.run, Purpose::partition);
     rounds_->set_partition(Partition{false, 1.0, partition_rng_});  // until a policy asks
     if (setup.estimator) setup.estimator->begin_run(ctx);
+    if (setup.failures && setup.failures->on()) start_failures(setup);
     return ctx;
 }
 
@@ -38,11 +40,23 @@ void Simulation::clear_run(const TaskField& field, Tick start) {
     field_ = field;
     const auto n = robots_.size();
     committed_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) committed_[i] = robots_[i].hop_target;
-    committed_at_.build(committed_, info_.segments);
     wake_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) wake_[i] = robots_[i].action_target;
+    alive_ = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        const bool alive = robots_[i].alive();  // a failed robot counts nowhere (docs/model.md)
+        alive_ += alive ? 1 : 0;
+        committed_[i] = alive ? robots_[i].hop_target : gone();
+        wake_[i] = alive ? robots_[i].action_target : gone();
+    }
+    committed_at_.build(committed_, info_.segments);
     target_at_.build(wake_, info_.segments);
+    failure_plan_ = nullptr;  // start() sets the run's; a restored sandbox has none
+    failure_rng_.clear();
+    live_since_.clear();
+    kept_work_.clear();
+    repairs_due_ = 0;
+    split_ = false;
+    split_since_ = split_ticks_ = split_max_ticks_ = work_lost_ticks_ = 0;
     pause_head_.assign(static_cast<std::size_t>(info_.segments) + 1, -1);
     pause_next_.assign(n, -1);
     fresh_deciders_.clear();
@@ -147,7 +161,13 @@ void Simulation::restore(const Observation& obs, const TaskField& field,
             case Activity::finished:
                 ++finished_count_;
                 break;
+            case Activity::failed:  // for good: a sandbox does not know of repairs
+                break;
         }
+    }
+    if (alive_ < static_cast<int>(n)) {
+        lose_unreachable(-1);
+        update_split();
     }
     // A paused robot the observer saw may already be free to go.
     for (std::size_t i = 0; i < n; ++i)
@@ -194,6 +214,8 @@ bool Simulation::advance(Policy& policy, Tick until, EventObserver* observer) {
             return true;
         }
         const Event e = queue_.pop();
+        if (!live_since_.empty() && stale(e)) [[unlikely]]
+            continue;  // its robot failed since it was scheduled
         if (e.time > time_cap_) {
             ended_ = true;
             result_.status = RunStatus::timeout;
@@ -219,14 +241,26 @@ bool Simulation::advance(Policy& policy, Tick until, EventObserver* observer) {
     }
     result_.wait_steps = to_steps(wait_ticks_);
     result_.hold_steps = to_steps(hold_ticks_);
+    if (split_) {  // the split under way ends with the run
+        split_ticks_ += now_ - split_since_;
+        split_max_ticks_ = std::max(split_max_ticks_, now_ - split_since_);
+        split_since_ = now_;
+    }
+    result_.failure.work_lost_steps = to_steps(work_lost_ticks_);
+    result_.failure.split_steps = to_steps(split_ticks_);
+    result_.failure.split_max_steps = to_steps(split_max_ticks_);
     rounds_->finish(result_.comm);
     return false;
 }
 
 void Simulation::finish_if_done() noexcept {
-    if (finished_count_ == info_.robots && result_.tasks_done == info_.segments && !ended_) {
+    // Every task done (or lost) and every robot that still works on the last segment; without
+    // failures alive_ is n_r and no task is lost. Every robot failed for good: every task not
+    // done is lost (lose_unreachable) and none is finished, so the run ends too.
+    if (finished_count_ == alive_ &&
+        result_.tasks_done + result_.failure.tasks_lost == info_.segments && !ended_) {
         ended_ = true;
-        result_.status = RunStatus::ok;
+        result_.status = result_.failure.tasks_lost > 0 ? RunStatus::failed : RunStatus::ok;
         result_.completion_steps = to_steps(now_);
     }
 }
@@ -253,6 +287,8 @@ void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer)
             t.done_load = static_cast<float>(field_.load[static_cast<std::size_t>(e.arg)]);
             work_ticks_done_ +=
                 static_cast<Tick>(field_.load[static_cast<std::size_t>(e.arg)]) * kTicksPerStep;
+            if (!kept_work_.empty())  // the part done before a failure was counted then
+                work_ticks_done_ -= kept_work_[static_cast<std::size_t>(e.arg)];
             ++result_.tasks_done;
             rv.task_segment = -1;
             become_free(r);
@@ -293,6 +329,12 @@ void Simulation::handle(const Event& e, Policy& policy, EventObserver* observer)
             break;
         case EventType::protocol_timer:
             rounds_->on_timer(RoundKernel(*this), policy, observer);
+            break;
+        case EventType::robot_fail:
+            fail(r);
+            break;
+        case EventType::robot_repair:
+            repair(r);
             break;
     }
 }
@@ -453,6 +495,8 @@ void Simulation::commit_hop(int r) {
     queue_.push(now_ + static_cast<Tick>(info_.move_steps) * kTicksPerStep, EventType::hop_arrive,
                 r);
     wake_paused(rv.hop_target);  // a committed position moved forward: a robot ahead may now go on
+    if (split_) [[unlikely]]
+        update_split();  // only a move can close a split (docs/model.md)
 }
 
 void Simulation::wake_paused(int c) {
@@ -489,8 +533,10 @@ void Simulation::start_task(int r) {
     RobotView& rv = robots_[static_cast<std::size_t>(r)];
     rv.activity = Activity::working;
     rv.work_started = rv.since = now_;
-    const Tick load =
+    Tick load =
         static_cast<Tick>(field_.load[static_cast<std::size_t>(rv.position)]) * kTicksPerStep;
+    if (!kept_work_.empty())  // failure_work = kept: the rest of a released task
+        load -= kept_work_[static_cast<std::size_t>(rv.position)];
     queue_.push(now_ + load, EventType::task_complete, r, rv.position);
 }
 

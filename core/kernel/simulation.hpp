@@ -60,9 +60,9 @@ struct CommStats {
 
 // Robot-failure figures of a run (all zero without failures, docs/model.md).
 struct FailureStats {
-    std::uint64_t failures = 0;  // robots that failed (a robot failing twice counts twice)
-    std::uint64_t repairs = 0;   // robots that rejoined
-    int tasks_lost = 0;          // tasks nobody could do any more (TaskStatus::lost)
+    std::uint64_t failures = 0;        // robots that failed (a robot failing twice counts twice)
+    std::uint64_t repairs = 0;         // robots that rejoined
+    int tasks_lost = 0;                // tasks nobody could do any more (TaskStatus::lost)
     std::uint64_t tasks_released = 0;  // tasks a failed robot held (working or on its way)
     double work_lost_steps = 0;        // task work undone by failures (failure_work = lost)
     std::uint64_t splits = 0;          // times the chain split: a gap of more than k segments
@@ -200,6 +200,18 @@ private:
     void schedule_round();
     void trace(std::uint64_t a, std::uint64_t b) noexcept;
     void finish_if_done() noexcept;
+    // Robot failures (docs/model.md, "Robot failures"); none of it runs without a plan.
+    void start_failures(const RunSetup& setup);
+    void schedule_lifetime(int r);
+    bool stale(const Event& e) const noexcept;  // scheduled before its robot's last failure
+    void fail(int r);
+    void stop_activity(int r);
+    void repair(int r);
+    void release_task(int r);
+    void lose_unreachable(int by);
+    void wake_all_paused();
+    void update_split();
+    int gone() const noexcept { return info_.segments + 1; }  // a position counted nowhere
 
     ScenarioInfo info_;
     TaskField field_;
@@ -264,6 +276,19 @@ private:
     int finished_count_ = 0;
     bool ended_ = false;
     bool pause_ = false;  // RoundKernel::pause(): advance() returns after the current event
+    // Robot failures: the run's plan (null: none; sandboxes assume none), a lifetime stream per
+    // robot (mtbf), per robot the first event sequence scheduled since its last failure (its
+    // older events are dropped), the work kept on released tasks (failure_work = kept).
+    const FailurePlan* failure_plan_ = nullptr;
+    std::vector<Rng> failure_rng_;
+    std::vector<std::uint64_t> live_since_;
+    std::vector<Tick> kept_work_;
+    std::vector<int> live_scratch_;  // update_split()
+    int alive_ = 0;        // robots not failed (the run ends when all of them are finished)
+    int repairs_due_ = 0;  // failed robots that will rejoin
+    bool split_ = false;   // some gap between consecutive live robots exceeds k
+    Tick split_since_ = 0;
+    Tick split_ticks_ = 0, split_max_ticks_ = 0, work_lost_ticks_ = 0;
     RunResult result_;
     // Set by start() / restore(). Copying a Simulation copies its rounds deeply (clone()),
     // so a copy goes on exactly as the original would.

@@ -38,6 +38,9 @@ public:
         if (!sim) {
             infos_.resize(scenarios_.size());
             infos_[static_cast<std::size_t>(job.scenario)] = def.info();
+            plans_.resize(scenarios_.size());
+            plans_[static_cast<std::size_t>(job.scenario)] =
+                make_plan(def.failure, def.model.robots);
             sim = std::make_unique<Simulation>(infos_[static_cast<std::size_t>(job.scenario)]);
         }
         auto& pol = instances_[static_cast<std::size_t>(job.policy)];
@@ -47,8 +50,9 @@ public:
         }
         const auto t0 = std::chrono::steady_clock::now();
         field_.generate(sim->info(), def.seed, job.run_number);
-        const RunContext ctx = sim->start(field_, RunSetup{def.seed, job.run_number, &host_,
-                                                           def.comm, estimator(job.policy, def)});
+        const RunContext ctx = sim->start(
+            field_, RunSetup{def.seed, job.run_number, &host_, def.comm, estimator(job.policy, def),
+                             &plans_[static_cast<std::size_t>(job.scenario)]});
         JobResult out;
         out.job = job;
         try {
@@ -79,6 +83,7 @@ private:
     const std::vector<ScenarioDef>& scenarios_;
     const std::vector<PolicySpec>& policies_;
     std::vector<ScenarioInfo> infos_;
+    std::vector<FailurePlan> plans_;  // per scenario (robot failures; off: none)
     std::vector<std::unique_ptr<Simulation>> sims_;
     std::vector<PolicyPtr> instances_;
     std::vector<PolicyPtr> estimators_;
@@ -219,7 +224,9 @@ RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run
     TaskField field;
     field.generate(info, def.seed, run_number);
     const KernelHost host;
-    const RunContext ctx = sim.start(field, RunSetup{def.seed, run_number, &host, def.comm});
+    const FailurePlan plan = make_plan(def.failure, def.model.robots);
+    const RunContext ctx =
+        sim.start(field, RunSetup{def.seed, run_number, &host, def.comm, nullptr, &plan});
     return sim.run(policy, ctx, observer);
 }
 

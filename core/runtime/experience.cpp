@@ -131,7 +131,8 @@ RunResult simulate(const ScenarioDef& def, std::uint64_t seed, std::uint64_t run
     Simulation sim(info);
     TaskField field;
     field.generate(info, seed, run);
-    const RunContext ctx = sim.start(field, RunSetup{seed, run, &host, def.comm, estimator});
+    const FailurePlan plan = make_plan(def.failure, def.model.robots);
+    const RunContext ctx = sim.start(field, RunSetup{seed, run, &host, def.comm, estimator, &plan});
     return sim.run(policy, ctx, observer);
 }
 

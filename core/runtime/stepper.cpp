@@ -20,7 +20,10 @@ private:
 };
 
 Stepper::Stepper(const ScenarioDef& def, Policy* estimator)
-    : def_(def), estimator_(estimator), sim_(def.info()) {
+    : def_(def),
+      plan_(make_plan(def.failure, def.model.robots)),
+      estimator_(estimator),
+      sim_(def.info()) {
     rewards_.assign(static_cast<std::size_t>(def.model.robots), 0.0);
 }
 
@@ -28,7 +31,7 @@ void Stepper::reset(std::uint64_t seed, std::uint64_t run) {
     const ScenarioInfo info = def_.info();
     TaskField field;
     field.generate(info, seed, run);
-    sim_.start(field, RunSetup{seed, run, &host_, def_.comm, estimator_});
+    sim_.start(field, RunSetup{seed, run, &host_, def_.comm, estimator_, &plan_});
     sim_.rounds().set_stepping(true);
     std::fill(rewards_.begin(), rewards_.end(), 0.0);
     started_ = true;

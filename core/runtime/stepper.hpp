@@ -76,6 +76,7 @@ private:
     void to_next_decision();
 
     ScenarioDef def_;
+    FailurePlan plan_;  // robot failures of def_ (off: none)
     Policy* estimator_;
     NoGuess no_guess_;
     KernelHost host_;

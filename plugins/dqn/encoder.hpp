@@ -44,6 +44,7 @@ public:
         if (s <= 0) return 0.0;
         switch (obs.status(s)) {
             case TaskStatus::done:
+            case TaskStatus::lost:  // nothing to do there (robot failures, docs/model.md)
                 return 0.0;
             case TaskStatus::assigned:
                 return -obs.scenario->expected_load(s) / load_scale_;

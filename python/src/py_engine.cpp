@@ -146,7 +146,10 @@ std::string Engine::render() const {
     out += fmt::format("  segments {}..{}: ", from, to);
     for (int s = from; s <= to; ++s) {
         const TaskStatus t = sim.tasks()[static_cast<std::size_t>(s)].status;
-        out += t == TaskStatus::done ? '.' : t == TaskStatus::free ? 'o' : '#';
+        out += t == TaskStatus::done   ? '.'
+               : t == TaskStatus::free ? 'o'
+               : t == TaskStatus::lost ? 'x'
+                                       : '#';
     }
     return out + "\n";
 }

@@ -25,6 +25,8 @@ const char* activity_name(Activity a) {
             return "holding";
         case Activity::finished:
             return "finished";
+        case Activity::failed:
+            return "failed";
     }
     return "?";
 }
