@@ -9,8 +9,10 @@
 #include <algorithm>
 #include <charconv>
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <iterator>
+#include <set>
 #include <stdexcept>
 #include <thread>
 #include <type_traits>
@@ -41,8 +43,10 @@ const char* BuildInfo::version() {
 
 namespace {
 // The scalars, as run_data columns in schema order: the first kFixedScalars for every run, the
-// others only when comm != ideal (NULL otherwise).
+// next ones up to kCommScalarsEnd only when comm != ideal, the robot-failure ones after them
+// (schema version 5) only when the scenario has failures on (NULL otherwise).
 constexpr std::size_t kFixedScalars = 6;
+constexpr std::size_t kCommScalarsEnd = 18;
 constexpr const char* kScalarNames[] = {"hold_steps",
                                         "rounds",
                                         "total_load",
@@ -60,8 +64,19 @@ constexpr const char* kScalarNames[] = {"hold_steps",
                                         "round_latency_p95",
                                         "protocol_wait_steps",
                                         "stale_decisions",
-                                        "estimated_actions"};
+                                        "estimated_actions",
+                                        "failures",
+                                        "repairs",
+                                        "tasks_lost",
+                                        "tasks_released",
+                                        "work_lost_steps",
+                                        "splits",
+                                        "split_steps",
+                                        "split_max_steps"};
 constexpr std::size_t kScalars = std::size(kScalarNames);
+static_assert(kScalars == kCommScalarsEnd + 8);
+// The failure bound's name in lower_bound (a lower_bound_extra row of each run that has one).
+constexpr const char* kFailureBound = "failure";
 constexpr const char* kBoundNames[] = {"ideal", "greedy", "dqn"};
 
 // run_data's columns but run_id, in schema order.
@@ -271,7 +286,7 @@ void copy_param_sets(SQLite::Database& db, const RunSource& src, const std::stri
 }
 
 // Step 2: the bounds and scalars of each picked run as columns (temp.cp_bound, temp.cp_scalar);
-// names without a column go to lower_bound_extra and scalar_extra.
+// names without a column wait in temp.cp_extra for lower_bound_extra and scalar_extra.
 void copy_pivots(SQLite::Database& db, const RunSource& src, const std::string& pick) {
     std::string bounds, bound_names, scalars, scalar_names;
     for (const char* b : kBoundNames) {
@@ -284,16 +299,28 @@ void copy_pivots(SQLite::Database& db, const RunSource& src, const std::string& 
     }
     db.exec(fmt::format(
         "INSERT INTO temp.cp_bound SELECT p.new{2} FROM {0} x JOIN {1} p ON p.old = x.run_id "
-        "GROUP BY p.new;"
-        "INSERT INTO main.lower_bound_extra (run_id, name, value) SELECT p.new, x.name, x.value "
-        "FROM {0} x JOIN {1} p ON p.old = x.run_id WHERE x.name NOT IN ({3});",
-        src.lower_bound, pick, bounds, bound_names));
+        "GROUP BY p.new;",
+        src.lower_bound, pick, bounds));
     db.exec(fmt::format(
         "INSERT INTO temp.cp_scalar SELECT p.new{2} FROM {0} x JOIN {1} p ON p.old = x.run_id "
-        "GROUP BY p.new;"
-        "INSERT INTO main.scalar_extra (run_id, name, value) SELECT p.new, x.name, x.value "
-        "FROM {0} x JOIN {1} p ON p.old = x.run_id WHERE x.name NOT IN ({3});",
-        src.scalar, pick, scalars, scalar_names));
+        "GROUP BY p.new;",
+        src.scalar, pick, scalars));
+    // After the run_data rows (copy_extras): lower_bound_extra and scalar_extra reference them.
+    db.exec(fmt::format(
+        "INSERT INTO temp.cp_extra (kind, run_id, name, value) SELECT 'bound', p.new, x.name, "
+        "x.value FROM {0} x JOIN {2} p ON p.old = x.run_id WHERE x.name NOT IN ({3});"
+        "INSERT INTO temp.cp_extra (kind, run_id, name, value) SELECT 'scalar', p.new, x.name, "
+        "x.value FROM {1} x JOIN {2} p ON p.old = x.run_id WHERE x.name NOT IN ({4});",
+        src.lower_bound, src.scalar, pick, bound_names, scalar_names));
+}
+
+// Step 5, once the runs are in run_data: the bounds and scalars of other names.
+void copy_extras(SQLite::Database& db) {
+    db.exec(
+        "INSERT INTO main.lower_bound_extra (run_id, name, value) SELECT run_id, name, value "
+        "FROM temp.cp_extra WHERE kind = 'bound' ORDER BY run_id, name;"
+        "INSERT INTO main.scalar_extra (run_id, name, value) SELECT run_id, name, value FROM "
+        "temp.cp_extra WHERE kind = 'scalar' ORDER BY run_id, name;");
 }
 
 // Step 3: each picked run's setup (added to main when missing) in temp.cp_setup.
@@ -313,8 +340,8 @@ void copy_setups(SQLite::Database& db, const RunSource& src, const std::string& 
         setup_columns(""), setup_columns("k."), setup_match("s", "k")));
 }
 
-constexpr const char* kCopyTables[] = {"cp_param",  "cp_set", "cp_newset", "cp_bound",
-                                       "cp_scalar", "cp_key", "cp_setup"};
+constexpr const char* kCopyTables[] = {"cp_param",  "cp_set",   "cp_newset", "cp_bound",
+                                       "cp_scalar", "cp_extra", "cp_key",    "cp_setup"};
 
 void create_copy_tables(SQLite::Database& db) {
     std::string scalar_cols;
@@ -328,6 +355,8 @@ void create_copy_tables(SQLite::Database& db) {
         "CREATE TEMP TABLE cp_bound (run_id INTEGER PRIMARY KEY, ideal REAL, greedy REAL, "
         "dqn REAL);"
         "CREATE TEMP TABLE cp_scalar (run_id INTEGER PRIMARY KEY{});"
+        "CREATE TEMP TABLE cp_extra (kind TEXT NOT NULL, run_id INTEGER NOT NULL, name TEXT NOT "
+        "NULL, value REAL NOT NULL);"
         "CREATE TEMP TABLE cp_key (run_id INTEGER PRIMARY KEY, scenario_hash, scenario, seed, "
         "robots, policy, policy_version, policy_sha256, policy_config, policy_path, "
         "param_set_id, bound_ideal, bound_greedy, bound_dqn);"
@@ -352,6 +381,7 @@ void copy_runs(SQLite::Database& db, const RunSource& src, const std::string& pi
         "ORDER BY p.new",
         run_data_columns(), campaign_map.empty() ? "r.campaign_id" : "c.new", scalars, src.run,
         pick, campaign_map.empty() ? "" : "JOIN " + campaign_map + " c ON c.old = r.campaign_id"));
+    copy_extras(db);
     for (const char* t : kCopyTables) db.exec(fmt::format("DROP TABLE temp.{}", t));
 }
 
@@ -398,6 +428,21 @@ void migrate_links(SQLite::Database& db) {
                           "SELECT campaign_name, run_key, run_id, run_index, experiment "
                           "FROM main.old_campaign_run");
     db.exec("DROP TABLE old_campaign_run");
+}
+// Version 4 (or 3, after migrate_links) -> 5 inside the caller's write transaction: the
+// robot-failure scalars become run_data columns (appended last, as schema.sql has them, NULL
+// for every stored run: none had failures) and the scalar view is redefined with them.
+void migrate_failure_scalars(SQLite::Database& db) {
+    std::set<std::string> has;
+    {
+        SQLite::Statement info(db, "PRAGMA table_info(run_data)");
+        while (info.executeStep()) has.insert(info.getColumn(1).getString());
+    }
+    for (std::size_t i = kCommScalarsEnd; i < kScalars; ++i)
+        if (!has.count(kScalarNames[i]))
+            db.exec(fmt::format("ALTER TABLE run_data ADD COLUMN {} REAL", kScalarNames[i]));
+    db.exec("DROP VIEW IF EXISTS scalar");
+    db.exec(kSchemaSql);
 }
 
 // An empty file, or one with a schema version, or with seqalloc's `run` (a table before
@@ -464,12 +509,14 @@ void ResultStore::open_schema() {
     SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
     const int version = db_->execAndGet("PRAGMA user_version").getInt();
     if (version == kSchemaVersion) return;
-    if (version == 1 || version == 2)
+    if (version == 1 || version == 2) {
         migrate(*db_, version);
-    else if (version == 3 && db_->tableExists("campaign_run"))
-        migrate_links(*db_);
-    else
+    } else if (version == 3 || version == 4) {
+        if (version == 3 && db_->tableExists("campaign_run")) migrate_links(*db_);
+        migrate_failure_scalars(*db_);
+    } else {
         db_->exec(kSchemaSql);
+    }
     db_->exec(fmt::format("PRAGMA user_version = {}", kSchemaVersion));
     tx.commit();
 }
@@ -496,6 +543,8 @@ void ResultStore::prepare() {
     for (int i = 1; i < 13; ++i) setup_marks += ",?";
     ins_setup_ = std::make_unique<SQLite::Statement>(
         *db_, fmt::format("INSERT INTO setup ({}) VALUES ({})", setup_columns(""), setup_marks));
+    ins_bound_ = std::make_unique<SQLite::Statement>(
+        *db_, "INSERT INTO lower_bound_extra (run_id, name, value) VALUES (?, ?, ?)");
 }
 
 // IMMEDIATE: the write lock is taken at BEGIN, so what a writer reads inside its transaction
@@ -656,8 +705,10 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
     hash[16] = '\0';
     st.bind(10, hash);
     st.bind(11, rec.wall_time_s);
-    // The scalars, in kScalarNames order; the communication ones only when comm != ideal.
+    // The scalars, in kScalarNames order; the communication ones only when comm != ideal, the
+    // failure ones only when the scenario has failures on.
     const CommStats& c = r.comm;
+    const FailureStats& f = r.failure;
     const double scalars[kScalars] = {
         r.hold_steps,
         static_cast<double>(r.rounds),
@@ -677,18 +728,38 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
         c.protocol_wait_steps,
         double(c.stale_decisions),
         double(c.estimated_actions),
+        double(f.failures),
+        double(f.repairs),
+        double(f.tasks_lost),
+        double(f.tasks_released),
+        f.work_lost_steps,
+        double(f.splits),
+        f.split_steps,
+        f.split_max_steps,
     };
     const bool comm = rec.scenario->comm.mode != comm::CommMode::ideal;
+    const bool failures = rec.scenario->failure.on();
     for (std::size_t i = 0; i < kScalars; ++i) {
         const int col = 12 + static_cast<int>(i);
-        if (i < kFixedScalars || comm)
+        const bool stored = i < kFixedScalars || (i < kCommScalarsEnd ? comm : failures);
+        if (stored)
             st.bind(col, scalars[i]);
         else
             st.bind(col);  // NULL
     }
     st.exec();
     st.reset();
-    return db_->getLastInsertRowid();
+    const std::int64_t id = db_->getLastInsertRowid();
+    // The failure bound depends on the scenario only, but setup's identity (its UNIQUE
+    // columns) has the three bounds of version 4: it is a lower_bound_extra row of the run.
+    if (failures && std::isfinite(rec.bounds.failure)) {
+        ins_bound_->bind(1, id);
+        ins_bound_->bind(2, kFailureBound);
+        ins_bound_->bind(3, rec.bounds.failure);
+        ins_bound_->exec();
+        ins_bound_->reset();
+    }
+    return id;
 }
 
 }  // namespace seqalloc

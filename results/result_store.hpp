@@ -43,7 +43,11 @@ class PolicyConfig;
 // are migrated when opened for writing, and read (merged, reported) as they are.
 // Version 4: campaign_run is a view of campaign_run_data (campaign and experiment names as ids,
 // the run key as its 32 bytes), with version 3's rows; version 3 is migrated on write open too.
-inline constexpr int kSchemaVersion = 4;
+// Version 5: the robot-failure scalars (failures, repairs, tasks_lost, tasks_released,
+// work_lost_steps, splits, split_steps, split_max_steps) are run_data columns, NULL for runs
+// without failures; the failure bound is lower_bound `failure` (a lower_bound_extra row) when
+// finite; status `failed`. Versions 3 and 4 are migrated by adding the columns (NULL).
+inline constexpr int kSchemaVersion = 5;
 inline constexpr int kOldestSchemaVersion = 1;
 
 // One run_param row: integer and real keys as numbers, so SQL compares them as numbers.
@@ -147,7 +151,8 @@ private:
     std::int64_t param_set_id(const StoredParams& params);
     std::string path_;
     std::unique_ptr<SQLite::Database> db_;
-    std::unique_ptr<SQLite::Statement> ins_run_, find_set_, ins_set_, find_setup_, ins_setup_;
+    std::unique_ptr<SQLite::Statement> ins_run_, find_set_, ins_set_, find_setup_, ins_setup_,
+        ins_bound_;
     SetupKey last_key_;
     std::int64_t last_setup_ = 0;  // 0: none remembered
 };

@@ -1,5 +1,5 @@
--- seqalloc result schema, version 4 (PRAGMA user_version). Documented in docs/results.md.
--- Versions 1 to 3 are migrated when opened for writing (results/result_store.cpp).
+-- seqalloc result schema, version 5 (PRAGMA user_version). Documented in docs/results.md.
+-- Versions 1 to 4 are migrated when opened for writing (results/result_store.cpp).
 --
 -- What every run of one configuration shares is stored once: its parameters (param_set, keyed
 -- by the SHA-256 of its rows), its scenario, policy and lower bounds (setup). A run (run_data)
@@ -52,13 +52,14 @@ CREATE TABLE IF NOT EXISTS setup (
             policy_config, policy_path, param_set_id, bound_ideal, bound_greedy, bound_dqn)
 );
 -- One row per Monte Carlo run. The scalars are columns (NULL when not stored: the
--- communication ones for comm = ideal); scalar_extra holds any other name.
+-- communication ones for comm = ideal, the robot-failure ones (version 5, appended last) for
+-- runs without failures); scalar_extra holds any other name.
 CREATE TABLE IF NOT EXISTS run_data (
     run_id          INTEGER PRIMARY KEY,
     campaign_id     INTEGER NOT NULL REFERENCES campaign(campaign_id),
     setup_id        INTEGER NOT NULL REFERENCES setup(setup_id),
     run_number      INTEGER NOT NULL,
-    status          TEXT NOT NULL,       -- ok | timeout | stalled
+    status          TEXT NOT NULL,       -- ok | timeout | stalled | failed
     completion_time REAL NOT NULL,       -- time steps
     wait_steps      REAL NOT NULL,       -- robot-steps paused by connectivity (measured xi)
     events          INTEGER NOT NULL,
@@ -83,7 +84,15 @@ CREATE TABLE IF NOT EXISTS run_data (
     round_latency_p95      REAL,
     protocol_wait_steps    REAL,
     stale_decisions        REAL,
-    estimated_actions      REAL
+    estimated_actions      REAL,
+    failures               REAL,
+    repairs                REAL,
+    tasks_lost             REAL,
+    tasks_released         REAL,
+    work_lost_steps        REAL,
+    splits                 REAL,
+    split_steps            REAL,
+    split_max_steps        REAL
 );
 CREATE INDEX IF NOT EXISTS run_by_campaign ON run_data(campaign_id);
 CREATE INDEX IF NOT EXISTS run_by_setup ON run_data(setup_id, run_number);
@@ -93,7 +102,9 @@ CREATE TABLE IF NOT EXISTS scalar_extra (
     value  REAL NOT NULL,
     PRIMARY KEY (run_id, name)
 ) WITHOUT ROWID;
--- Lower bounds other than ideal, greedy and dqn (none are written today; kept by migrations).
+-- Lower bounds other than ideal, greedy and dqn: `failure` (version 5, the expected-value bound
+-- with robot failures, for runs with failures on when it is finite), any other name kept by
+-- migrations and merges.
 CREATE TABLE IF NOT EXISTS lower_bound_extra (
     run_id INTEGER NOT NULL REFERENCES run_data(run_id),
     name   TEXT NOT NULL,
@@ -164,4 +175,12 @@ CREATE VIEW IF NOT EXISTS scalar AS
     UNION ALL SELECT run_id, 'protocol_wait_steps', protocol_wait_steps FROM run_data WHERE protocol_wait_steps IS NOT NULL
     UNION ALL SELECT run_id, 'stale_decisions', stale_decisions FROM run_data WHERE stale_decisions IS NOT NULL
     UNION ALL SELECT run_id, 'estimated_actions', estimated_actions FROM run_data WHERE estimated_actions IS NOT NULL
+    UNION ALL SELECT run_id, 'failures', failures FROM run_data WHERE failures IS NOT NULL
+    UNION ALL SELECT run_id, 'repairs', repairs FROM run_data WHERE repairs IS NOT NULL
+    UNION ALL SELECT run_id, 'tasks_lost', tasks_lost FROM run_data WHERE tasks_lost IS NOT NULL
+    UNION ALL SELECT run_id, 'tasks_released', tasks_released FROM run_data WHERE tasks_released IS NOT NULL
+    UNION ALL SELECT run_id, 'work_lost_steps', work_lost_steps FROM run_data WHERE work_lost_steps IS NOT NULL
+    UNION ALL SELECT run_id, 'splits', splits FROM run_data WHERE splits IS NOT NULL
+    UNION ALL SELECT run_id, 'split_steps', split_steps FROM run_data WHERE split_steps IS NOT NULL
+    UNION ALL SELECT run_id, 'split_max_steps', split_max_steps FROM run_data WHERE split_max_steps IS NOT NULL
     UNION ALL SELECT run_id, name, value FROM scalar_extra;

@@ -169,9 +169,10 @@ TEST_CASE("run --json prints the summary with the three bounds and stores every 
     CHECK(j["min"].get<double>() <= j["mean"].get<double>());
     CHECK(count_rows(db, "run") == 20);
     CHECK(count_rows(db, "lower_bound") == 60);
-    CHECK(count_rows(db, "run_param") == 20 * (13 + 19));  // every scenario and comm key
+    // Every scenario key (13, and the 4 robot-failure keys) and communication key (19).
+    CHECK(count_rows(db, "run_param") == 20 * (13 + 4 + 19));
     SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
-    CHECK(d.execAndGet("PRAGMA user_version").getInt() == 4);
+    CHECK(d.execAndGet("PRAGMA user_version").getInt() == 5);
     CHECK(d.execAndGet("SELECT n FROM summary").getInt() == 20);
     CHECK(d.execAndGet("SELECT mean FROM summary").getDouble() == Approx(j["mean"].get<double>()));
     CHECK(d.execAndGet("SELECT count(*) FROM run_vs_bound WHERE bound = 'ideal' AND ratio > 1")

@@ -11,6 +11,7 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -22,6 +23,7 @@
 #include "core/config/scenario.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/config/sha256.hpp"
+#include "core/kernel/lower_bounds.hpp"
 #include "results/result_store.hpp"
 
 namespace fs = std::filesystem;
@@ -173,16 +175,51 @@ void make_v2_db(const fs::path& from, const fs::path& to) {
     d.exec("DETACH DATABASE n");
 }
 
+// The columns of a table, in order.
+std::vector<std::string> table_columns(const fs::path& db, const std::string& table) {
+    SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
+    SQLite::Statement q(d, "PRAGMA table_info(" + table + ")");
+    std::vector<std::string> out;
+    while (q.executeStep()) out.push_back(q.getColumn(1).getString());
+    return out;
+}
+
 // A database as schema version 3 holds the runs of `from` (all of them): built from that
 // schema's SQL, campaign_run (a table there) copied from version 4's view.
 void make_v3_db(const fs::path& from, const fs::path& to) {
-    SQLite::Database d(to.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
-    d.exec(slurp(source("tests/data/schema_v3.sql")));
-    d.exec("PRAGMA user_version = 3");
+    {
+        SQLite::Database d(to.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+        d.exec(slurp(source("tests/data/schema_v3.sql")));
+        d.exec("PRAGMA user_version = 3");
+    }
+    std::string cols;  // version 3's run_data columns (version 5 appended the failure ones)
+    for (const auto& c : table_columns(to, "run_data")) cols += (cols.empty() ? "" : ", ") + c;
+    SQLite::Database d(to.string(), SQLite::OPEN_READWRITE);
     d.exec("ATTACH DATABASE '" + from.string() + "' AS n");
-    for (const char* t : {"campaign", "param_set", "param_set_row", "setup", "run_data",
-                          "scalar_extra", "lower_bound_extra", "campaign_run"})
+    for (const char* t : {"campaign", "param_set", "param_set_row", "setup", "scalar_extra",
+                          "lower_bound_extra", "campaign_run"})
         d.exec(fmt::format("INSERT INTO {0} SELECT * FROM n.{0}", t));
+    d.exec(fmt::format("INSERT INTO run_data ({0}) SELECT {0} FROM n.run_data", cols));
+    d.exec("DETACH DATABASE n");
+}
+
+// A database as schema version 4 holds the runs of `from` (all of them, every column but the
+// robot-failure scalars version 5 added): built from that schema's SQL.
+void make_v4_db(const fs::path& from, const fs::path& to) {
+    {
+        SQLite::Database d(to.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+        d.exec(slurp(source("tests/data/schema_v4.sql")));
+        d.exec("PRAGMA user_version = 4");
+    }
+    std::string cols;
+    for (const auto& c : table_columns(to, "run_data")) cols += (cols.empty() ? "" : ", ") + c;
+    SQLite::Database d(to.string(), SQLite::OPEN_READWRITE);
+    d.exec("ATTACH DATABASE '" + from.string() + "' AS n");
+    for (const char* t : {"campaign", "param_set", "param_set_row", "setup", "scalar_extra",
+                          "lower_bound_extra", "campaign_run_name", "campaign_run_experiment"})
+        d.exec(fmt::format("INSERT INTO {0} SELECT * FROM n.{0}", t));
+    d.exec(fmt::format("INSERT INTO run_data ({0}) SELECT {0} FROM n.run_data", cols));
+    d.exec("INSERT INTO campaign_run_data SELECT * FROM n.campaign_run_data");
     d.exec("DETACH DATABASE n");
 }
 
@@ -258,7 +295,7 @@ TEST_CASE("store: run_param holds every scenario and communication key, numbers 
     CHECK(test::sql_scalar(db,
                            "SELECT count(*) FROM run_param WHERE name = 'loss_rate' AND "
                            "value = 0.1") == 2);
-    CHECK(test::sql_scalar(db, "PRAGMA user_version") == 4);
+    CHECK(test::sql_scalar(db, "PRAGMA user_version") == 5);
     fs::remove_all(d);
 }
 
@@ -361,7 +398,7 @@ TEST_CASE("store: a version-1 database is read as it is, and migrated when writt
     REQUIRE(resumed.code == 0);
     CHECK(resumed.out.find("\"runs_done\":3") != std::string::npos);
     CHECK(resumed.out.find("\"runs_skipped\":3") != std::string::npos);
-    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 4);
+    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 5);
     const auto full = dump(d / "full.db"), old = dump(d / "old.db"), merged = dump(d / "merged.db");
     REQUIRE(full.size() == 6);
     REQUIRE(old.size() == 6);
@@ -441,7 +478,7 @@ TEST_CASE("store: a version-2 database is read as it is, migrated when written t
     const Outcome resumed = sh(exe() + " campaign c.ini --json --db old.db", d);
     REQUIRE(resumed.code == 0);
     CHECK(resumed.out.find("\"runs_done\":0") != std::string::npos);
-    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 4);
+    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 5);
     const auto full = dump(d / "full.db");
     REQUIRE(full.size() == 6);
     CHECK(dump(d / "old.db") == full);
@@ -480,13 +517,152 @@ TEST_CASE("store: a version-3 database is read as it is, migrated when written t
     REQUIRE(resumed.code == 0);
     CHECK(resumed.out.find("\"runs_done\":0") != std::string::npos);
     CHECK(resumed.out.find("\"runs_skipped\":6") != std::string::npos);
-    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 4);
+    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 5);
     CHECK(sql_text(d / "old.db", "SELECT type FROM sqlite_master WHERE name = 'campaign_run'") ==
           "view");
     const auto full = dump(d / "full.db");
     REQUIRE(full.size() == 6);
     CHECK(dump(d / "old.db") == full);
     CHECK(dump(d / "merged.db") == full);
+    fs::remove_all(d);
+}
+
+TEST_CASE("store: a version-4 database is read as it is, migrated when written to, merged") {
+    const fs::path d = test::fresh_temp_dir("store_v4_failures");
+    write_campaign(d / "c.ini");
+    REQUIRE(sh(exe() + " campaign c.ini -q --db full.db", d).code == 0);
+    make_v4_db(d / "full.db", d / "old.db");
+    REQUIRE(test::sql_scalar(d / "old.db", "SELECT count(*) FROM campaign_run") == 6);
+    REQUIRE(table_columns(d / "old.db", "run_data").size() + 8 ==
+            table_columns(d / "full.db", "run_data").size());
+    fs::copy_file(d / "old.db", d / "merge_in.db");
+    fs::copy_file(d / "old.db", d / "report_in.db");
+    REQUIRE(sh(exe() + " report --db report_in.db --campaign old --out fig", d).code == 0);
+    CHECK(fs::exists(d / "fig" / "report.md"));
+    CHECK(slurp(d / "fig" / "report.md").find("Robot failures") == std::string::npos);
+    REQUIRE(sh(exe() + " export --db report_in.db --out e.csv", d).code == 0);
+    const std::string wide = slurp(d / "e.csv");
+    CHECK(std::count(wide.begin(), wide.end(), '\n') == 1 + 6);
+    CHECK(test::sql_scalar(d / "report_in.db", "PRAGMA user_version") == 4);
+    // Merged with a version-5 copy of the same runs: nothing twice.
+    REQUIRE(sh(exe() + " merge merged.db merge_in.db full.db", d).code == 0);
+    CHECK(test::sql_scalar(d / "merge_in.db", "PRAGMA user_version") == 4);
+    CHECK(test::sql_scalar(d / "merged.db", "SELECT count(*) FROM run_data") == 6);
+    // Written to: migrated (the failure columns appended, NULL); nothing left to do.
+    const Outcome resumed = sh(exe() + " campaign c.ini --json --db old.db", d);
+    REQUIRE(resumed.code == 0);
+    CHECK(resumed.out.find("\"runs_done\":0") != std::string::npos);
+    CHECK(test::sql_scalar(d / "old.db", "PRAGMA user_version") == 5);
+    // The same columns in the same order as a new file's, so either file takes the same SQL.
+    CHECK(table_columns(d / "old.db", "run_data") == table_columns(d / "full.db", "run_data"));
+    CHECK(test::sql_scalar(d / "old.db",
+                           "SELECT count(*) FROM run_data WHERE failures IS NOT NULL OR "
+                           "split_max_steps IS NOT NULL") == 0);
+    const auto full = dump(d / "full.db");
+    REQUIRE(full.size() == 6);
+    CHECK(dump(d / "old.db") == full);
+    CHECK(dump(d / "merged.db") == full);
+    // A run with failures on goes into the migrated file with its eight scalars.
+    REQUIRE(sh(exe() + " run -q --db old.db --policy greedy --runs 2 --mtbf 100000 --scenario " +
+                   case1(),
+               d)
+                .code == 0);
+    CHECK(test::sql_scalar(d / "old.db",
+                           "SELECT count(*) FROM scalar WHERE name IN ('failures', 'repairs', "
+                           "'tasks_lost', 'tasks_released', 'work_lost_steps', 'splits', "
+                           "'split_steps', 'split_max_steps')") == 2 * 8);
+    fs::remove_all(d);
+}
+
+namespace {
+// Each run's status, completion time, scalars and bounds, by run number.
+std::map<long long, std::string> run_rows(const fs::path& db) {
+    SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
+    const char* rows =
+        "COALESCE((SELECT group_concat(name || '=' || typeof(value) || ':' || value, ';') FROM "
+        "(SELECT name, value FROM {} x WHERE x.run_id = r.run_id ORDER BY name)), '')";
+    SQLite::Statement q(
+        d, fmt::format("SELECT r.run_number, r.status || ' ' || printf('%.1f', r.completion_time) "
+                       "|| ' | ' || {} || ' | ' || {} FROM run r",
+                       fmt::format(fmt::runtime(rows), "scalar"),
+                       fmt::format(fmt::runtime(rows), "lower_bound")));
+    std::map<long long, std::string> out;
+    while (q.executeStep()) out[q.getColumn(0).getInt64()] = q.getColumn(1).getString();
+    return out;
+}
+}  // namespace
+
+TEST_CASE("store: robot-failure scalars and the failure bound, only for runs with failures") {
+    const fs::path d = test::fresh_temp_dir("store_failures");
+    const fs::path db = d / "f.db";
+    ScenarioDef on = read_scenario_file(case1());
+    on.failure.mtbf = 200;
+    on.failure.scripted = "120:3";
+    const ScenarioDef off = read_scenario_file(case1());
+    REQUIRE(on.failure.on());
+    REQUIRE(!off.failure.on());
+    {
+        ResultStore store(db.string());
+        auto tx = store.begin();
+        CampaignInfo info;
+        info.name = "failures";
+        const std::int64_t c = store.add_campaign(info);
+        RunRecord rec;
+        rec.policy = "greedy";
+        rec.bounds = lower_bounds(on.info());
+        auto add = [&](const ScenarioDef& s, std::uint64_t number, RunStatus status, double bound) {
+            rec.scenario = &s;
+            rec.scenario_hash = s.hash();
+            rec.run_number = number;
+            rec.result.status = status;
+            rec.result.completion_steps = 900 + static_cast<double>(number);
+            rec.result.failure = FailureStats{3, 1, 2, 4, 12.5, 2, 30.25, 20.0};
+            rec.bounds.failure = bound;
+            store.add_run(c, rec);
+        };
+        add(on, 0, RunStatus::failed, 812.5);
+        add(on, 1, RunStatus::ok, std::numeric_limits<double>::infinity());  // not stored
+        add(off, 2, RunStatus::ok, 812.5);  // failures off: neither scalars nor bound
+        tx.commit();
+    }
+    CHECK(sql_text(db,
+                   "SELECT group_concat(status) FROM (SELECT status FROM run ORDER BY "
+                   "run_number)") == "failed,ok,ok");
+    const char* failure_scalars =
+        "SELECT COALESCE(group_concat(name || '=' || value, ' '), '') FROM (SELECT s.name, "
+        "s.value FROM scalar s JOIN run r ON r.run_id = s.run_id WHERE r.run_number = {} AND "
+        "s.name IN ('failures', 'repairs', 'tasks_lost', 'tasks_released', 'work_lost_steps', "
+        "'splits', 'split_steps', 'split_max_steps') ORDER BY s.name)";
+    const std::string stored =
+        "failures=3.0 repairs=1.0 split_max_steps=20.0 split_steps=30.25 splits=2.0 "
+        "tasks_lost=2.0 tasks_released=4.0 work_lost_steps=12.5";
+    CHECK(sql_text(db, fmt::format(fmt::runtime(failure_scalars), 0)) == stored);
+    CHECK(sql_text(db, fmt::format(fmt::runtime(failure_scalars), 1)) == stored);
+    CHECK(sql_text(db, fmt::format(fmt::runtime(failure_scalars), 2)).empty());  // NULL
+    CHECK(test::sql_scalar(db,
+                           "SELECT count(*) FROM run_data WHERE run_number = 2 AND failures IS "
+                           "NULL AND repairs IS NULL AND tasks_lost IS NULL AND tasks_released "
+                           "IS NULL AND work_lost_steps IS NULL AND splits IS NULL AND "
+                           "split_steps IS NULL AND split_max_steps IS NULL") == 1);
+    CHECK(sql_text(db, "SELECT group_concat(DISTINCT typeof(value)) FROM scalar") == "real");
+    // The bound: a row `failure` of run 0 only (run 1's is not finite, run 2 has no failures).
+    CHECK(sql_text(db,
+                   "SELECT group_concat(r.run_number || ':' || b.value) FROM lower_bound b "
+                   "JOIN run r ON r.run_id = b.run_id WHERE b.name = 'failure'") == "0:812.5");
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM lower_bound") == 3 * 3 + 1);
+    CHECK(test::sql_scalar(db, "SELECT count(*) FROM setup") == 2);  // the bound is no identity
+    // Merged and exported: the same rows.
+    REQUIRE(sh(exe() + " merge m.db f.db", d).code == 0);
+    const auto rows = run_rows(db);
+    REQUIRE(rows.size() == 3);
+    CHECK(run_rows(d / "m.db") == rows);
+    CHECK(rows.at(0).rfind("failed 900.0 | ", 0) == 0);
+    CHECK(rows.at(0).find("failure=real:812.5") != std::string::npos);
+    REQUIRE(sh(exe() + " export --db f.db --format jsonl --out e.jsonl", d).code == 0);
+    const std::string wide = slurp(d / "e.jsonl");
+    CHECK(wide.find("\"bound_failure\":812.5") != std::string::npos);
+    CHECK(wide.find("\"split_steps\":30.25") != std::string::npos);
+    CHECK(wide.find("\"status\":\"failed\"") != std::string::npos);
     fs::remove_all(d);
 }
 
@@ -533,7 +709,7 @@ TEST_CASE("store: a database of a newer schema is refused, unchanged") {
     {
         SQLite::Database db((d / "new.db").string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
         db.exec(slurp(source("tests/data/schema_v1.sql")));
-        db.exec("PRAGMA user_version = 5");
+        db.exec("PRAGMA user_version = 6");
     }
     for (const std::string& cmd :
          {" run --policy greedy --runs 1 --db new.db --scenario " + case1(),
@@ -541,10 +717,10 @@ TEST_CASE("store: a database of a newer schema is refused, unchanged") {
         const Outcome o = sh(exe() + cmd, d);
         INFO(cmd << "\nstderr: " << o.err);
         CHECK(o.code == 2);
-        CHECK(o.err.find("schema version 5") != std::string::npos);
+        CHECK(o.err.find("schema version 6") != std::string::npos);
         CHECK(o.err.find("newer") != std::string::npos);
     }
-    CHECK(test::sql_scalar(d / "new.db", "PRAGMA user_version") == 5);
+    CHECK(test::sql_scalar(d / "new.db", "PRAGMA user_version") == 6);
     CHECK(test::sql_scalar(d / "new.db", "SELECT count(*) FROM run") == 0);
     fs::remove_all(d);
 }
@@ -683,6 +859,8 @@ TEST_CASE("queries: every query file gives one labelled row per configuration") 
     for (const auto& f : files) {
         INFO(f.filename().string());
         for (const auto& rows : labelled_counts(db.getHandle(), slurp(f))) {
+            // No run here has failures: that query's rows are checked in test_report.cpp.
+            if (f.filename() == "failure_table.sql" && rows.empty()) continue;
             ++tables;
             std::map<std::string, std::set<long long>> by_label;
             std::set<long long> counts;
@@ -699,6 +877,7 @@ TEST_CASE("queries: every query file gives one labelled row per configuration") 
             }
         }
     }
-    CHECK(tables == files.size() - 1);  // all but campaign_progress.sql count runs as n
+    // All but campaign_progress.sql count runs as n; failure_table.sql has no rows here.
+    CHECK(tables == files.size() - 2);
     fs::remove_all(d);
 }
