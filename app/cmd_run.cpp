@@ -40,15 +40,41 @@ struct Stats {
 }  // namespace
 
 namespace {
-// Runs by how they ended (RunStatus order: ok, timeout, stalled).
+// The robot-failure figures of every run (ok or not), when the scenario has failures on.
+struct FailureTally {
+    Stats failures, repairs, tasks_lost, tasks_released, work_lost, splits, split_steps;
+    double split_max = 0;  // the longest split of any run
+    void add(const FailureStats& f) {
+        failures.add(static_cast<double>(f.failures));
+        repairs.add(static_cast<double>(f.repairs));
+        tasks_lost.add(f.tasks_lost);
+        tasks_released.add(static_cast<double>(f.tasks_released));
+        work_lost.add(f.work_lost_steps);
+        splits.add(static_cast<double>(f.splits));
+        split_steps.add(f.split_steps);
+        split_max = std::max(split_max, f.split_max_steps);
+    }
+    // The mean duration of a split (NaN without one).
+    double split_mean() const { return splits.sum > 0 ? split_steps.sum / splits.sum : NAN; }
+};
+
+// Runs by how they ended (RunStatus order: ok, timeout, stalled, failed). The completion time
+// and the wait are over the ok runs only: a run that timed out, stalled or failed (a task
+// lost) did not finish the pipeline, so its end time is no completion time.
 struct Tally {
+    explicit Tally(bool on) : failures_on(on) {}
+    bool failures_on;  // the scenario has failures on: `failed` is counted and printed
     Stats completion, wait;
-    std::array<std::size_t, 3> by_status{};
-    std::size_t not_ok() const { return by_status[1] + by_status[2]; }
+    std::array<std::size_t, 4> by_status{};
+    FailureTally failure;
+    std::size_t not_ok() const { return by_status[1] + by_status[2] + by_status[3]; }
     std::string not_ok_text() const {
-        return fmt::format(
-            "{} timed out (the time cap), {} stalled (no event could change the state)",
-            by_status[1], by_status[2]);
+        std::string text =
+            fmt::format("{} timed out (the time cap), {} stalled (no event could change the state)",
+                        by_status[1], by_status[2]);
+        if (failures_on || by_status[3] > 0)
+            text += fmt::format(", {} failed (a task lost or every robot failed)", by_status[3]);
+        return text;
     }
 };
 
@@ -110,13 +136,34 @@ void add_run_options(po::options_description& desc) {
                        "scenario (INI keys; flags override the file)");
 }
 
+nlohmann::json json_number(double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+// The failure keys of the --json summary (failures on only): means per run over every run.
+void add_failure_json(nlohmann::json& j, const Tally& t, const LowerBounds& b) {
+    const FailureTally& f = t.failure;
+    j["runs_by_status"]["failed"] = t.by_status[3];
+    j["bounds"]["failure"] = json_number(b.failure);
+    j["failure"] = {
+        {"runs", f.failures.n},
+        {"failures_mean", json_number(f.failures.mean())},
+        {"repairs_mean", json_number(f.repairs.mean())},
+        {"tasks_lost_mean", json_number(f.tasks_lost.mean())},
+        {"tasks_released_mean", json_number(f.tasks_released.mean())},
+        {"work_lost_steps_mean", json_number(f.work_lost.mean())},
+        {"splits_mean", json_number(f.splits.mean())},
+        {"split_steps_mean", json_number(f.split_steps.mean())},
+        {"split_duration_mean", json_number(f.split_mean())},
+        {"split_max_steps", f.split_max},
+    };
+}
+
 nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
                             std::size_t runs, int threads, double rate, const RunWriter* writer) {
     const LowerBounds& b = rec.bounds;
-    auto number = [](double v) {
-        return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-    };
-    return {
+    const auto number = json_number;
+    nlohmann::json j = {
         {"scenario", def.name},
         {"policy", rec.policy},
         {"policy_version", rec.policy_version},
@@ -136,6 +183,20 @@ nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const 
         {"db", writer ? nlohmann::json(writer->path()) : nlohmann::json(nullptr)},
         {"campaign_id", writer ? writer->campaign_id() : 0},
     };
+    if (t.failures_on) add_failure_json(j, t, b);
+    return j;
+}
+
+// The summary's failure line: means per run over every run (ok or not).
+std::string failure_line(const FailureTally& f) {
+    const std::string each = f.splits.sum > 0 ? fmt::format(" (each {:.1f}, longest {:.1f})",
+                                                            f.split_mean(), f.split_max)
+                                              : "";
+    return fmt::format(
+        "  failures          {:.2f} a run ({:.2f} repaired), {:.2f} tasks lost, {:.1f} work steps "
+        "lost, {:.2f} splits, {:.1f} split steps{} (means over all {} runs)\n",
+        f.failures.mean(), f.repairs.mean(), f.tasks_lost.mean(), f.work_lost.mean(),
+        f.splits.mean(), f.split_steps.mean(), each, f.failures.n);
 }
 
 void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
@@ -145,18 +206,25 @@ void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
     std::cout << fmt::format("{}: policy {} {}, {} robots, runs {}..{} (seed {}), {} thread{}\n",
                              def.name, rec.policy, rec.policy_version, def.model.robots, first,
                              first + runs - 1, def.seed, threads, threads == 1 ? "" : "s");
+    // With failures on, the lines say which runs they are over (without, unchanged).
+    const std::string over =
+        t.failures_on ? fmt::format("   ({} ok runs)", t.completion.n) : std::string();
     if (t.completion.n > 0)
         std::cout << fmt::format(
-            "  completion time   {:.1f} +- {:.1f} (sd)   min {:.0f}   max {:.0f}\n",
-            t.completion.mean(), t.completion.sd(), t.completion.min, t.completion.max);
+            "  completion time   {:.1f} +- {:.1f} (sd)   min {:.0f}   max {:.0f}{}\n",
+            t.completion.mean(), t.completion.sd(), t.completion.min, t.completion.max, over);
     else
         std::cout << "  completion time   no run finished\n";
-    std::cout << fmt::format("  lower bounds      ideal {:.1f}   greedy {:.1f}   dqn {:.1f}\n",
-                             b.ideal, b.greedy, b.dqn);
+    std::cout << fmt::format("  lower bounds      ideal {:.1f}   greedy {:.1f}   dqn {:.1f}{}\n",
+                             b.ideal, b.greedy, b.dqn,
+                             t.failures_on && !std::isnan(b.failure)
+                                 ? fmt::format("   failure {:.1f}", b.failure)
+                                 : std::string());
     if (t.wait.n > 0)
         std::cout << fmt::format(
             "  connectivity wait {:.1f} robot-steps per run (eq. 4 bound on xi: {:.1f})\n",
             t.wait.mean(), b.xi_greedy);
+    if (t.failures_on) std::cout << failure_line(t.failure);
     if (t.not_ok())
         std::cout << fmt::format(
             "  WARNING: {} of {} runs did not finish and are left out above: {}\n", t.not_ok(),
@@ -211,8 +279,8 @@ int cmd_run(const std::vector<std::string>& args) {
             "(seed, r), so two policies with one seed meet the same pipelines, and results\n"
             "do not depend on --threads. Every run, its parameters and its three lower\n"
             "bounds are stored whole (committed in batches every 0.5 s); prints mean +- sd\n"
-            "of the completion time beside the bounds. Exits 1 when no run finished (every\n"
-            "run timed out or stalled)."))
+            "of the completion time (over the ok runs) beside the bounds. Exits 1 when no\n"
+            "run finished (every run timed out, stalled or failed)."))
         return kExitOk;
 
     // Everything is checked before anything is opened for writing.
@@ -234,7 +302,7 @@ int cmd_run(const std::vector<std::string>& args) {
         writer.emplace(vm["db"].as<std::string>(), run_campaign_info(vm, def, rec, runs));
 
     BatchRunner runner({def}, {policy.spec}, threads);
-    Tally tally;
+    Tally tally(def.failure.on());
     const double t0 = now_seconds();
     Progress progress("run", runs, !json && !vm.count("quiet") && runs >= 1000);
     // Jobs are made as workers take them: memory does not grow with --runs.
@@ -249,6 +317,7 @@ int cmd_run(const std::vector<std::string>& args) {
                 tally.completion.add(r.result.completion_steps);
                 tally.wait.add(r.result.wait_steps);
             }
+            if (tally.failures_on) tally.failure.add(r.result.failure);
             if (writer) {
                 rec.run_number = r.job.run_number;
                 rec.result = r.result;
