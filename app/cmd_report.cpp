@@ -44,6 +44,9 @@ int cmd_report(const std::vector<std::string>& args) {
             "Partitioned rollout (Fig. 14, scenarios/scaling.ini): a table of every rollout with\n"
             "partition=groups beside its base on the same pipelines, and scaling_diff, "
             "scaling_wall.\n"
+            "Robot failures (mtbf > 0 or a failures list): a table of every such configuration\n"
+            "beside the no-failure runs on the same pipelines, and failure_mtbf_N (one a "
+            "policy).\n"
             "Groups are whole configurations (scenario parameters, policy and its options, "
             "robots);\n"
             "variants of one policy are labelled by their options. gnuplot runs without a shell."))
@@ -71,7 +74,8 @@ int cmd_report(const std::vector<std::string>& args) {
         "the paper gives none).\n\n",
         db_path, campaign.empty() ? "" : " (campaign `" + campaign + "`)");
     const ReportFiles files =
-        write_report(groups, out, header, gnuplot, load_scaling_rows(db_path, campaign));
+        write_report(groups, out, header, gnuplot, load_scaling_rows(db_path, campaign),
+                     load_failure_rows(db_path, campaign));
     if (vm.count("json")) {
         print_json(nlohmann::json{{"written", files.written},
                                   {"missing", files.missing},

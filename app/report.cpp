@@ -441,13 +441,20 @@ std::string all_groups_table(const std::vector<ReportGroup>& groups) {
 
 ReportFiles write_report(const std::vector<ReportGroup>& groups, const fs::path& out,
                          const std::string& header, const std::optional<fs::path>& gnuplot,
-                         const std::vector<ScalingRow>& scaling) {
+                         const std::vector<ScalingRow>& scaling,
+                         const std::vector<FailureRow>& failures) {
     Writer w(out, gnuplot);
     std::string md = header;
     for (const auto& f : kBarFigures) bar_figure(f, groups, w, md);
     bound_figures(groups, w, md);
     md += scaling_markdown(scaling);
     for (const ScalingPlot& p : scaling_plots(scaling)) {
+        w.text(p.name + ".dat", p.data);
+        w.plot(p.name, p.gnuplot);
+    }
+    md += failure_markdown(failures);
+    for (const FailurePlot& p : failure_plots(failures)) {
+        md += fmt::format("![{0}]({0}.svg)\n\n", p.name);
         w.text(p.name + ".dat", p.data);
         w.plot(p.name, p.gnuplot);
     }

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "app/report_failures.hpp"
 #include "app/report_scaling.hpp"
 
 namespace seqalloc::cli {
@@ -42,10 +43,12 @@ struct ReportFiles {
 
 // Writes NAME.dat and NAME.gp per figure, NAME.svg and NAME.png when `gnuplot` is given, and
 // report.md (which opens with `header`) into `out`; the partitioned rollout's section and
-// figures when `scaling` has rows (load_scaling_rows).
+// figures when `scaling` has rows (load_scaling_rows), the robot-failure section and figures
+// when `failures` has rows (load_failure_rows).
 ReportFiles write_report(const std::vector<ReportGroup>& groups, const std::filesystem::path& out,
                          const std::string& header,
                          const std::optional<std::filesystem::path>& gnuplot,
-                         const std::vector<ScalingRow>& scaling = {});
+                         const std::vector<ScalingRow>& scaling = {},
+                         const std::vector<FailureRow>& failures = {});
 
 }  // namespace seqalloc::cli

@@ -79,7 +79,7 @@ target_compile_definitions(test_peek PRIVATE SEQALLOC_PEEK_PLUGIN="$<TARGET_FILE
 add_dependencies(test_peek seqalloc_peek)
 add_dependencies(test_protocol seqalloc_rollout)
 
-seqalloc_add_test(test_report SOURCES test_report.cpp LIBS SQLiteCpp)
+seqalloc_add_test(test_report SOURCES test_report.cpp LIBS seqalloc_results SQLiteCpp)
 target_compile_definitions(test_report PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_report seqalloc)
 # Scenario and communication key tables.

@@ -1,14 +1,19 @@
 // tests/test_report.cpp — seqalloc report: names from a database never run as code, and
-// variants of one policy are told apart.
+// variants of one policy are told apart; partitioned rollouts and robot failures are paired
+// with the runs they are compared with.
 #include <fmt/format.h>
 #include <catch2/catch.hpp>
 
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "cli_helpers.hpp"
+#include "core/config/scenario_io.hpp"
+#include "core/kernel/lower_bounds.hpp"
+#include "results/result_store.hpp"
 
 namespace fs = std::filesystem;
 using seqalloc::test::fresh_temp_dir;
@@ -119,4 +124,127 @@ TEST_CASE("report: partitioned rollouts are paired with their base on the same p
     REQUIRE(sh(fmt::format("cd {} && {} report --db g.db --out gfig", d.string(), b)) == 0);
     CHECK(slurp(d / "gfig" / "report.md").find("Partitioned") == std::string::npos);
     CHECK(!fs::exists(d / "gfig" / "scaling_diff.dat"));
+}
+
+namespace {
+// One synthetic run: its completion time and failure figures.
+struct FakeRun {
+    std::uint64_t number;
+    seqalloc::RunStatus status;
+    double completion;
+    seqalloc::FailureStats failure;
+};
+
+// Stores `runs` of greedy on `s` through ResultStore, with `bound` as the failure bound.
+void store_runs(seqalloc::ResultStore& store, std::int64_t campaign, const seqalloc::ScenarioDef& s,
+                const std::vector<FakeRun>& runs, double bound) {
+    seqalloc::RunRecord rec;
+    rec.scenario = &s;
+    rec.scenario_hash = s.hash();
+    rec.policy = "greedy";
+    rec.bounds = seqalloc::lower_bounds(s.info());
+    rec.bounds.failure = bound;
+    for (const FakeRun& r : runs) {
+        rec.run_number = r.number;
+        rec.result.status = r.status;
+        rec.result.completion_steps = r.completion;
+        rec.result.failure = r.failure;
+        store.add_run(campaign, rec);
+    }
+}
+
+// Case 1 with failures: mtbf (0 = none) and robots.
+seqalloc::ScenarioDef case1_with(double mtbf, int robots = 5, double alpha = -1) {
+    seqalloc::ScenarioDef s =
+        seqalloc::read_scenario_file(std::string(SEQALLOC_SOURCE_DIR) + "/scenarios/case1.ini");
+    s.failure.mtbf = mtbf;
+    s.model.robots = robots;
+    if (alpha >= 0) s.model.alpha = alpha;
+    return s;
+}
+
+// A database of failure runs at mtbf 200 and 400 beside their no-failure runs (runs 0..3), a
+// no-failure decoy of another scenario stored first, and a 7-robot failure setup without pairs.
+void make_failure_db(const fs::path& db) {
+    using seqalloc::RunStatus;
+    seqalloc::ResultStore store(db.string());
+    auto tx = store.begin();
+    seqalloc::CampaignInfo info;
+    info.name = "failures";
+    const std::int64_t c = store.add_campaign(info);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const seqalloc::FailureStats none{};
+    store_runs(store, c, case1_with(0, 5, 0.5), {{1, RunStatus::ok, 10, none}}, nan);  // decoy
+    store_runs(store, c, case1_with(0),
+               {{0, RunStatus::ok, 800, none},
+                {1, RunStatus::ok, 810, none},
+                {2, RunStatus::ok, 820, none},
+                {3, RunStatus::ok, 830, none}},
+               nan);
+    store_runs(store, c, case1_with(200),
+               {{0, RunStatus::failed, 500, {2, 0, 1, 2, 10, 1, 5, 5}},
+                {1, RunStatus::ok, 850, {1, 0, 0, 1, 20, 0, 0, 0}},
+                {2, RunStatus::ok, 870, {3, 0, 0, 2, 30, 2, 10, 6}},
+                {3, RunStatus::ok, 900, {2, 0, 0, 1, 40, 1, 5, 5}}},
+               780);
+    store_runs(store, c, case1_with(400),
+               {{0, RunStatus::ok, 820, {1, 0, 0, 1, 4, 0, 0, 0}},
+                {1, RunStatus::ok, 815, {1, 0, 0, 0, 0, 0, 0, 0}}},
+               790);
+    store_runs(store, c, case1_with(200, 7), {{0, RunStatus::ok, 700, {1, 0, 0, 0, 0, 0, 0, 0}}},
+               nan);
+    tx.commit();
+}
+}  // namespace
+
+TEST_CASE("report: robot failures beside the no-failure runs on the same pipelines") {
+    const fs::path d = fresh_temp_dir("report_failures");
+    make_failure_db(d / "f.db");
+    REQUIRE(sh(fmt::format("cd {} && {} report --db f.db --out fig", d.string(), seqalloc_exe())) ==
+            0);
+    const std::string md = slurp(d / "fig" / "report.md");
+    INFO(md);
+    REQUIRE(md.find("## Robot failures") != std::string::npos);
+    // mtbf 200: 4 runs, 1 failed; ok runs 850, 870, 900; pairs 40, 50, 70 (the decoy, another
+    // alpha, is no pair); failures 8, lost 1, work 100, splits 4 over 20 steps, longest 6.
+    CHECK(md.find("| case1 | 5 | greedy | 200 | 0 | none | lost | 4 | 1 (25.0%) | 873.3 ± 25.2 | "
+                  "820.0 | 53.3 ± 15.3 | 3 | 2.00 | 0.25 | 25.0 | 1.00 | 5.0 | 6.0 | 780.0 |") !=
+          std::string::npos);
+    CHECK(md.find("| case1 | 5 | greedy | 400 | 0 | none | lost | 2 | 0 (0.0%) | 817.5 ± 3.5 | "
+                  "805.0 | 12.5 ± 10.6 | 2 | 1.00 | 0.00 | 2.0 | 0.00 | 0.0 | 0.0 | 790.0 |") !=
+          std::string::npos);
+    // No run of 7 robots without failures: no pair, no bound stored.
+    CHECK(md.find("| case1 | 7 | greedy | 200 | 0 | none | lost | 1 | 0 (0.0%) | 700.0 ± 0.0 |  "
+                  "|  | 0 | 1.00 | 0.00 | 0.0 | 0.00 | 0.0 | 0.0 |  |") != std::string::npos);
+    // The figure: one policy, one series (5 robots) over mtbf 200 and 400.
+    const std::string dat = slurp(d / "fig" / "failure_mtbf_1.dat");
+    CHECK(dat.find("200 873.33 25.17 820.00\n400 817.50 3.54 805.00\n") != std::string::npos);
+    CHECK(!fs::exists(d / "fig" / "failure_mtbf_2.dat"));
+    CHECK(fs::exists(d / "fig" / "failure_mtbf_1.gp"));
+    // The query file gives the same numbers.
+    SQLite::Database db((d / "f.db").string(), SQLite::OPEN_READONLY);
+    SQLite::Statement q(db,
+                        slurp(fs::path(SEQALLOC_SOURCE_DIR) / "results/queries/failure_table.sql"));
+    std::vector<std::string> rows;
+    while (q.executeStep()) {
+        std::string row;
+        for (const char* c : {"robots", "mtbf", "n", "failed", "ok", "mean", "sd", "pairs", "diff",
+                              "diff_sd", "failures_run", "lost_run", "work_lost_run", "splits_run",
+                              "split_mean", "split_max", "bound"})
+            row += q.getColumn(c).getString() + " ";
+        rows.push_back(row);
+    }
+    REQUIRE(rows.size() == 3);
+    CHECK(rows[0] == "5 200.0 4 1 3 873.3 25.2 3 53.3 15.3 2.0 0.25 25.0 1.0 5.0 6.0 780.0 ");
+    CHECK(rows[1] == "5 400.0 2 0 2 817.5 3.5 2 12.5 10.6 1.0 0.0 2.0 0.0  0.0 790.0 ");
+    CHECK(rows[2] == "7 200.0 1 0 1 700.0 0.0 0   1.0 0.0 0.0 0.0  0.0  ");
+    // Without failure runs there is no such section.
+    REQUIRE(sh(fmt::format("{} run --scenario {}/scenarios/case1.ini --segments 60 --policy "
+                           "greedy --runs 2 -q --db {}",
+                           seqalloc_exe(), SEQALLOC_SOURCE_DIR, (d / "g.db").string())) == 0);
+    REQUIRE(sh(fmt::format("cd {} && {} report --db g.db --out gfig", d.string(),
+                           seqalloc_exe())) == 0);
+    CHECK(slurp(d / "gfig" / "report.md").find("Robot failures") == std::string::npos);
+    CHECK(!fs::exists(d / "gfig" / "failure_mtbf_1.dat"));
+    fs::remove_all(d);
 }
