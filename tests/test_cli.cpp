@@ -441,3 +441,31 @@ TEST_CASE("the training log prints mean completion times with one decimal") {
     CHECK(rest.find('.') == rest.size() - 2);  // "831.2", not "831.200000"
     fs::remove(out);
 }
+
+TEST_CASE("run: with failures on the summary names failed runs and the failure figures") {
+    // mtbf = 1e9 steps: failures on, none expected in runs of ~200 steps.
+    const std::string args =
+        "run --scenario scenarios/case1.ini --segments 60 --policy greedy --runs 3 --no-store";
+    const Outcome text = cli(args + " --mtbf 1e9");
+    REQUIRE(text.code == 0);
+    CHECK(text.out.find("(3 ok runs)\n") != std::string::npos);
+    CHECK(text.out.find("\n  failures          0.00 a run (0.00 repaired), 0.00 tasks lost, 0.0 "
+                        "work steps lost, 0.00 splits, 0.0 split steps (means over all 3 "
+                        "runs)\n") != std::string::npos);
+    const auto on = nlohmann::json::parse(cli(args + " --mtbf 1e9 --json").out);
+    CHECK(on["runs_by_status"]["failed"] == 0);
+    CHECK(on["failure"]["runs"] == 3);
+    CHECK(on["failure"]["failures_mean"] == 0.0);
+    CHECK(on["failure"]["split_duration_mean"].is_null());  // no split
+    CHECK(on["bounds"].contains("failure"));
+    // Without failures: the keys and lines of before, nothing more.
+    const Outcome plain = cli(args);
+    REQUIRE(plain.code == 0);
+    CHECK(plain.out.find("ok runs") == std::string::npos);
+    CHECK(plain.out.find("failures") == std::string::npos);
+    const auto off = nlohmann::json::parse(cli(args + " --json").out);
+    CHECK(!off["runs_by_status"].contains("failed"));
+    CHECK(!off.contains("failure"));
+    CHECK(!off["bounds"].contains("failure"));
+    CHECK(off["runs_by_status"].size() == 3);
+}
