@@ -169,9 +169,10 @@ TEST_CASE("run --json prints the summary with the three bounds and stores every 
     CHECK(j["min"].get<double>() <= j["mean"].get<double>());
     CHECK(count_rows(db, "run") == 20);
     CHECK(count_rows(db, "lower_bound") == 60);
-    CHECK(count_rows(db, "run_param") == 20 * (17 + 19));  // every scenario (failure keys too) and comm key
+    // Every scenario key (13, and the 4 robot-failure keys) and communication key (19).
+    CHECK(count_rows(db, "run_param") == 20 * (13 + 4 + 19));
     SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
-    CHECK(d.execAndGet("PRAGMA user_version").getInt() == 4);
+    CHECK(d.execAndGet("PRAGMA user_version").getInt() == 5);
     CHECK(d.execAndGet("SELECT n FROM summary").getInt() == 20);
     CHECK(d.execAndGet("SELECT mean FROM summary").getDouble() == Approx(j["mean"].get<double>()));
     CHECK(d.execAndGet("SELECT count(*) FROM run_vs_bound WHERE bound = 'ideal' AND ratio > 1")
@@ -439,4 +440,32 @@ TEST_CASE("the training log prints mean completion times with one decimal") {
     const std::string rest = o.err.substr(at + 12, o.err.find(' ', at + 12) - at - 12);
     CHECK(rest.find('.') == rest.size() - 2);  // "831.2", not "831.200000"
     fs::remove(out);
+}
+
+TEST_CASE("run: with failures on the summary names failed runs and the failure figures") {
+    // mtbf = 1e9 steps: failures on, none expected in runs of ~200 steps.
+    const std::string args =
+        "run --scenario scenarios/case1.ini --segments 60 --policy greedy --runs 3 --no-store";
+    const Outcome text = cli(args + " --mtbf 1e9");
+    REQUIRE(text.code == 0);
+    CHECK(text.out.find("(3 ok runs)\n") != std::string::npos);
+    CHECK(text.out.find("\n  failures          0.00 a run (0.00 repaired), 0.00 tasks lost, 0.0 "
+                        "work steps lost, 0.00 splits, 0.0 split steps (means over all 3 "
+                        "runs)\n") != std::string::npos);
+    const auto on = nlohmann::json::parse(cli(args + " --mtbf 1e9 --json").out);
+    CHECK(on["runs_by_status"]["failed"] == 0);
+    CHECK(on["failure"]["runs"] == 3);
+    CHECK(on["failure"]["failures_mean"] == 0.0);
+    CHECK(on["failure"]["split_duration_mean"].is_null());  // no split
+    CHECK(on["bounds"].contains("failure"));
+    // Without failures: the keys and lines of before, nothing more.
+    const Outcome plain = cli(args);
+    REQUIRE(plain.code == 0);
+    CHECK(plain.out.find("ok runs") == std::string::npos);
+    CHECK(plain.out.find("failures") == std::string::npos);
+    const auto off = nlohmann::json::parse(cli(args + " --json").out);
+    CHECK(!off["runs_by_status"].contains("failed"));
+    CHECK(!off.contains("failure"));
+    CHECK(!off["bounds"].contains("failure"));
+    CHECK(off["runs_by_status"].size() == 3);
 }
