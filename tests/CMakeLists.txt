@@ -71,6 +71,8 @@ seqalloc_add_test(test_partition SOURCES test_partition.cpp)
 add_dependencies(test_partition seqalloc_rollout seqalloc_greedy)
 seqalloc_add_test(test_protocol SOURCES test_protocol.cpp)
 seqalloc_add_test(test_stepper SOURCES test_stepper.cpp)
+seqalloc_add_test(test_failures SOURCES test_failures.cpp)
+add_dependencies(test_failures seqalloc_greedy)
 # No policy can regenerate the hidden loads: an attacking plugin on the public API only.
 seqalloc_add_policy(peek SOURCES plugins/peek.cpp)
 set_target_properties(seqalloc_peek PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${_test_plugin_dir})
