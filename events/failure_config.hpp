@@ -66,9 +66,10 @@ inline Tick failure_steps_to_ticks(double steps) noexcept {
     return static_cast<Tick>(std::llround(steps * static_cast<double>(kTicksPerStep)));
 }
 
-// Parses `failures` for `robots` robots: "none", or comma-separated time:robot pairs with a
-// time in [0, 10^9] time steps and a robot id in [0, robots - 1]. Throws InputError naming the
-// key and the entry.
+// Parses `failures` for `robots` robots: "none", or time:robot pairs separated by ',' or ';'
+// (in a campaign file a comma separates the values of a sweep, so one list there is written
+// with ';': `failures = none, 100:0; 300:2`), with a time in [0, 10^9] time steps and a robot
+// id in [0, robots - 1]. Throws InputError naming the key and the entry.
 inline std::vector<ScriptedFailure> parse_scripted_failures(std::string_view text, int robots) {
     std::vector<ScriptedFailure> out;
     if (text == "none") return out;
@@ -83,7 +84,7 @@ inline std::vector<ScriptedFailure> parse_scripted_failures(std::string_view tex
     };
     std::string_view rest = text;
     for (;;) {
-        const std::size_t comma = rest.find(',');
+        const std::size_t comma = rest.find_first_of(",;");
         const std::string_view entry = trim(rest.substr(0, comma));
         const std::size_t colon = entry.find(':');
         if (colon == std::string_view::npos)

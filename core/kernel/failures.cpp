@@ -22,7 +22,8 @@ constexpr int kDrawn = 1;
 
 void Simulation::start_failures(const RunSetup& setup) {
     const FailurePlan& plan = *setup.failures;
-    failure_plan_ = &plan;
+    failures_ = true;
+    failure_plan_ = plan;
     const auto n = robots_.size();
     live_since_.assign(n, 0);
     if (plan.keep_work) kept_work_.assign(tasks_.size(), 0);
@@ -39,7 +40,7 @@ void Simulation::start_failures(const RunSetup& setup) {
 
 void Simulation::schedule_lifetime(int r) {
     const double life =
-        failure_rng_[static_cast<std::size_t>(r)].exponential(failure_plan_->mtbf_ticks);  // ticks
+        failure_rng_[static_cast<std::size_t>(r)].exponential(failure_plan_.mtbf_ticks);  // ticks
     // Beyond the time cap it can never happen in this run (and the tick sum cannot overflow).
     if (life > static_cast<double>(time_cap_ - now_)) return;
     queue_.push(now_ + static_cast<Tick>(std::llround(life)), EventType::robot_fail, r, kDrawn);
@@ -74,7 +75,7 @@ void Simulation::fail(int r) {
     // not lost), else it leaves too.
     committed_at_.move(committed_[ri], gone());
     committed_[ri] = gone();
-    const bool back = failure_plan_ && failure_plan_->repair_ticks > 0;
+    const bool back = failures_ && failure_plan_.repair_ticks > 0;
     target_at_.move(rv.action_target, back ? rv.position : gone());
     rv.action_target = rv.hop_target = rv.position;
     rv.activity = Activity::failed;
@@ -82,7 +83,7 @@ void Simulation::fail(int r) {
     --alive_;
     if (back) {
         ++repairs_due_;
-        queue_.push(now_ + failure_plan_->repair_ticks, EventType::robot_repair, r);
+        queue_.push(now_ + failure_plan_.repair_ticks, EventType::robot_repair, r);
     }
     lose_unreachable(r);
     wake_all_paused();  // a robot whose only robot behind was r may go on now

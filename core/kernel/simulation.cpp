@@ -50,7 +50,8 @@ void Simulation::clear_run(const TaskField& field, Tick start) {
     }
     committed_at_.build(committed_, info_.segments);
     target_at_.build(wake_, info_.segments);
-    failure_plan_ = nullptr;  // start() sets the run's; a restored sandbox has none
+    failures_ = false;  // start() sets the run's; a restored sandbox has none
+    failure_plan_ = FailurePlan{};
     failure_rng_.clear();
     live_since_.clear();
     kept_work_.clear();

@@ -172,6 +172,11 @@ public:
         return resume_pending_[static_cast<std::size_t>(r)] != 0;
     }
 
+    // A lookahead model that expects failures (Sandbox::assume_failures): from now on every
+    // live robot fails after an exponential lifetime of mean `mtbf_ticks` drawn from `rng`,
+    // for good (failure_work = lost). A sandbox restored from an Observation has none else.
+    void assume_failures(double mtbf_ticks, Rng& rng);
+
     Tick time_cap() const noexcept { return time_cap_; }
     void set_time_cap(Tick cap) noexcept { time_cap_ = cap; }
 
@@ -278,8 +283,10 @@ private:
     bool pause_ = false;  // RoundKernel::pause(): advance() returns after the current event
     // Robot failures: the run's plan (null: none; sandboxes assume none), a lifetime stream per
     // robot (mtbf), per robot the first event sequence scheduled since its last failure (its
-    // older events are dropped), the work kept on released tasks (failure_work = kept).
-    const FailurePlan* failure_plan_ = nullptr;
+    // older events are dropped), the work kept on released tasks (failure_work = kept). A
+    // value, so a copied Simulation (a sandbox's clone) goes on with its own.
+    bool failures_ = false;
+    FailurePlan failure_plan_;
     std::vector<Rng> failure_rng_;
     std::vector<std::uint64_t> live_since_;
     std::vector<Tick> kept_work_;
