@@ -70,6 +70,8 @@ add_dependencies(test_rollout seqalloc_rollout seqalloc_greedy)
 seqalloc_add_test(test_partition SOURCES test_partition.cpp)
 add_dependencies(test_partition seqalloc_rollout seqalloc_greedy)
 seqalloc_add_test(test_protocol SOURCES test_protocol.cpp)
+seqalloc_add_test(test_failure_protocol SOURCES test_failure_protocol.cpp)
+add_dependencies(test_failure_protocol seqalloc_rollout seqalloc_greedy)
 seqalloc_add_test(test_stepper SOURCES test_stepper.cpp)
 # No policy can regenerate the hidden loads: an attacking plugin on the public API only.
 seqalloc_add_policy(peek SOURCES plugins/peek.cpp)

@@ -61,6 +61,15 @@ public:
     // that a decision can be taken outside it (a lookahead sandbox's batched decisions).
     void pause() noexcept { sim_.pause_ = true; }
 
+    // Robot failures: whether this run has them (RunSetup::failures on; false: no robot ever
+    // fails, and the rounds skip every check below). stamp() is a mark of now: robot r has
+    // failed or been repaired since it iff changed_since(r, stamp) (event sequence numbers).
+    bool failures_on() const noexcept { return !sim_.live_since_.empty(); }
+    std::uint64_t stamp() const noexcept { return sim_.queue_.next_sequence(); }
+    bool changed_since(int r, std::uint64_t stamp) const noexcept {
+        return failures_on() && sim_.live_since_[static_cast<std::size_t>(r)] > stamp;
+    }
+
     void count_round() noexcept { ++sim_.result_.rounds; }
     CommStats& comm() noexcept { return sim_.result_.comm; }
 

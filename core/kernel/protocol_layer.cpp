@@ -4,6 +4,11 @@
 // when each robot decides. Here it becomes events: a message_deliver event hands its
 // message to the receiver, and at its protocol_timer a robot decides on an Observation
 // built from what has been delivered to it.
+//
+// Robot failures (docs/protocols.md, "Robot failures"): a robot failed when a round starts is
+// absent from it (the comm library ranks, links and expects only the present robots); one that
+// fails or is repaired during a round takes no further part in it: a hop from or to it is lost
+// from then on, and it does not decide in it (a repaired robot decides in the next round).
 #include <algorithm>
 #include <cmath>
 #include <span>
@@ -84,6 +89,8 @@ private:
         t.holder = holder;
     }
     void estimate_action(RoundKernel k, int s, const Observation& base, Policy& policy);
+    bool mark_absent(RoundKernel k);
+    bool lost_to_failure(RoundKernel k, const Event& e);
 
     comm::CommConfig cfg_;
     comm::Channel channel_;
@@ -99,6 +106,12 @@ private:
     std::vector<Action> actions_;         // the round's actions, in decision order
     std::vector<RobotView> snap_robots_;  // the world when the round started (what states carry)
     std::vector<TaskView> snap_tasks_;
+    // Robot failures (only with RunSetup::failures): per robot id, failed when the round
+    // started; the kernel's stamp() then (who failed or was repaired since); per message of
+    // the round, lost to a failure during it.
+    std::vector<std::uint8_t> absent_;
+    std::uint64_t round_stamp_ = 0;
+    std::vector<std::uint8_t> broken_;
     std::vector<std::vector<RobotView>>
         known_robots_;  // per robot: last state received of each robot
     std::vector<std::vector<TaskView>> known_tasks_;  // per robot: last task status it received
@@ -161,8 +174,13 @@ void ProtocolRounds::start_round(RoundKernel k, Policy&, EventObserver*) {
     if (deciders_.empty()) return;
     k.count_round();
     ++k.comm().rounds;
-    graph_.rebuild(k.committed(), k.info().reach);
+    // Failed robots are out of the round: no links, no rank, no state expected of them.
+    const std::span<const std::uint8_t> absent = k.failures_on() && mark_absent(k)
+                                                     ? std::span<const std::uint8_t>(absent_)
+                                                     : std::span<const std::uint8_t>{};
+    graph_.rebuild(k.committed(), k.info().reach, absent);
     comm::ChainRequest req{k.committed(), deciders_, now, 0};
+    req.absent = absent;
     if (partition_.on) {
         draw_groups(k);
         req.groups = group_of_;
@@ -179,6 +197,10 @@ void ProtocolRounds::start_round(RoundKernel k, Policy&, EventObserver*) {
     snap_tasks_.assign(k.tasks().begin(), k.tasks().end());
     std::fill(round_action_of_.begin(), round_action_of_.end(), -1);
     actions_.clear();
+    if (k.failures_on()) {
+        round_stamp_ = k.stamp();
+        broken_.assign(round_.messages.size(), 0);  // by message id (< the hop records)
+    }
     schedule_round_events(k);
     auto& c = k.comm();
     c.messages += round_.counters.messages;
@@ -214,11 +236,45 @@ void ProtocolRounds::schedule_round_events(RoundKernel k) {
     k.hold_rounds_until(pending_ > 0 ? busy_until_ + 1 : 0);
 }
 
-void ProtocolRounds::on_message(RoundKernel, const Event& e) {
+void ProtocolRounds::on_message(RoundKernel k, const Event& e) {
     // Deliveries come in the order they were sent and before any decision at their tick
     // (event priorities), so a message hands over what its sender held when it sent it.
     const comm::MessageHop& m = round_.messages[static_cast<std::size_t>(e.arg)];
+    if (k.failures_on() && lost_to_failure(k, e)) return;
     if (m.hop_to == m.dst) held_.deliver(m);  // relays forward without reading
+}
+
+// Per robot id: failed now (absent from the round about to start). Whether any is.
+bool ProtocolRounds::mark_absent(RoundKernel k) {
+    absent_.assign(k.robots().size(), 0);
+    bool any = false;
+    for (const RobotView& rv : k.robots())
+        if (rv.activity == Activity::failed) {
+            absent_[static_cast<std::size_t>(rv.id)] = 1;
+            any = true;
+        }
+    return any;
+}
+
+// A hop whose sender or receiver failed (or was repaired) since the round began does not
+// arrive, nor do the later hops of its message: the message is lost (a transmission under
+// way when its sender fails is not completed). The schedule counted it delivered: recounted.
+bool ProtocolRounds::lost_to_failure(RoundKernel k, const Event& e) {
+    const auto i = static_cast<std::size_t>(e.arg);
+    const comm::MessageHop& m = round_.messages[i];
+    std::uint8_t& broken = broken_[static_cast<std::size_t>(m.message)];
+    if (broken) return true;
+    if (!k.changed_since(m.hop_from, round_stamp_) && !k.changed_since(m.hop_to, round_stamp_))
+        return false;
+    broken = 1;
+    std::size_t last = i;  // a message's hops are consecutive records
+    while (last + 1 < round_.messages.size() && round_.messages[last + 1].message == m.message)
+        ++last;
+    if (round_.messages[last].delivered && round_.messages[last].hop_to == m.dst) {
+        --k.comm().messages_delivered;
+        ++k.comm().messages_lost;
+    }
+    return true;
 }
 
 void ProtocolRounds::on_timer(RoundKernel k, Policy& policy, EventObserver* observer) {
@@ -242,6 +298,8 @@ bool ProtocolRounds::find_pending(RoundKernel k) {
         in_round_[di] = 0;
         if (--pending_ == 0) k.hold_rounds_until(0);
         if (k.robots()[di].activity != Activity::deciding) continue;
+        // Failed since the round began (and repaired: deciding again): it decides in the next.
+        if (k.changed_since(d, round_stamp_)) continue;
         prepare_decision(k, d, *timer_policy_);
         pending_robot_ = d;
         return true;
@@ -354,6 +412,10 @@ bool ProtocolRounds::take_actions(RoundKernel k, int d, const Observation& base,
             continue;
         }
         if (!held_.knows_action(d, s)) {
+            // A robot d knows to have failed takes no action: nothing to estimate. (Failed
+            // robots send nothing, so d's view of one is its last state, alive, and the
+            // robot is estimated as any other: docs/protocols.md, "Robot failures".)
+            if (obs_robots_[si].activity == Activity::failed) continue;
             // The action did not arrive: estimate it with the policy itself, from what d
             // knows (§IV-B: robot i estimates the others' actions with the base policy).
             stale = true;
@@ -374,6 +436,7 @@ bool ProtocolRounds::take_actions(RoundKernel k, int d, const Observation& base,
 void ProtocolRounds::estimate_action(RoundKernel k, int s, const Observation& base,
                                      Policy& policy) {
     const auto si = static_cast<std::size_t>(s);
+    if (obs_robots_[si].activity == Activity::failed) return;  // known failed: no action
     Observation est = base;
     est.robots = obs_robots_;
     est.tasks = obs_tasks_;

@@ -6,6 +6,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <span>
 #include <unordered_map>
 #include <vector>
 
@@ -175,15 +176,21 @@ namespace {
 // The beacon phase's draws: frame f = 0 .. beacon_frames − 1 has beacon_slots slots, in
 // each of which every station beacons with q = 2^(−(f+1)): one draw per station, in
 // station order, whatever happened before (so the stream use does not depend on the
-// outcome). After each slot's draws, heard(f) reads who beaconed from tx (one entry per
-// station).
+// outcome); an absent station (nonzero in `absent`, empty = none) neither beacons nor draws.
+// After each slot's draws, heard(f) reads who beaconed from tx (one entry per station).
 template <class Heard>
-void beacon_draws(const CommConfig& cfg, Rng& rng, std::vector<std::uint8_t>& tx, Heard&& heard) {
+void beacon_draws(const CommConfig& cfg, Rng& rng, std::vector<std::uint8_t>& tx,
+                  std::span<const std::uint8_t> absent, Heard&& heard) {
     double q = 1.0;
     for (int f = 0; f < cfg.beacon_frames; ++f) {
         q *= 0.5;
         for (int s = 0; s < cfg.beacon_slots; ++s) {
-            for (std::uint8_t& t : tx) t = rng.bernoulli(q) ? 1 : 0;
+            if (absent.empty()) {
+                for (std::uint8_t& t : tx) t = rng.bernoulli(q) ? 1 : 0;
+            } else {
+                for (std::size_t i = 0; i < tx.size(); ++i)
+                    tx[i] = !absent[i] && rng.bernoulli(q) ? 1 : 0;
+            }
             heard(static_cast<std::size_t>(f));
         }
     }
@@ -231,7 +238,7 @@ BeaconEstimate estimate_contenders(int n, const CommConfig& cfg, Rng& rng) {
     // Station 0 is the estimator; it hears the n − 1 others.
     std::vector<std::uint8_t> tx(static_cast<std::size_t>(std::max(n, 0)), 0);
     BeaconListener self(cfg);
-    beacon_draws(cfg, rng, tx, [&](std::size_t f) {
+    beacon_draws(cfg, rng, tx, {}, [&](std::size_t f) {
         int others = 0;
         for (std::size_t i = 1; i < tx.size(); ++i) others += tx[i];
         self.hear(f, !tx.empty() && tx[0], others);
@@ -269,7 +276,7 @@ void beacon_phase(const CommGraph& nb, const CommConfig& cfg, Rng& rng, AlohaExc
         listener.clear();
     listener.resize(N, BeaconListener(cfg));
     for (BeaconListener& l : listener) l.reset();
-    beacon_draws(cfg, rng, tx, [&](std::size_t f) {
+    beacon_draws(cfg, rng, tx, nb.absent_mask(), [&](std::size_t f) {
         for (std::size_t r = 0; r < N; ++r) {
             if (tx[r]) {
                 ++x.counters.transmissions;
@@ -369,7 +376,8 @@ int none_one_many(Mask m) noexcept {
     return m == 0 ? 0 : (m & (m - 1)) == 0 ? 1 : 2;
 }
 
-void beacon_phase_masks(const std::vector<Mask>& nb, const CommConfig& cfg, Rng& rng,
+// `present`: bit r set unless robot r is absent (it neither beacons nor draws).
+void beacon_phase_masks(const std::vector<Mask>& nb, Mask present, const CommConfig& cfg, Rng& rng,
                         AlohaExchange& x) {
     const int n = static_cast<int>(nb.size());
     ExchangeScratch& sc = exchange_scratch();
@@ -386,7 +394,7 @@ void beacon_phase_masks(const std::vector<Mask>& nb, const CommConfig& cfg, Rng&
             Mask tx = 0;
             std::uint64_t sent = 0;
             for (int r = 0; r < n; ++r)
-                if (rng.bernoulli(q)) {
+                if ((present & bit(r)) != 0 && rng.bernoulli(q)) {
                     tx |= bit(r);
                     ++sent;
                 }
@@ -489,14 +497,21 @@ void exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* 
     if (N <= kMaskRobots) {
         thread_local std::vector<Mask> nb;
         nb.assign(N, 0);
-        for (int r = 0; r < n; ++r)
+        Mask present = ~Mask{0};
+        for (int r = 0; r < n; ++r) {
             for (int s : graph.neighbours(r)) nb[static_cast<std::size_t>(r)] |= bit(s);
-        beacon_phase_masks(nb, cfg, rng, x);
+            if (graph.absent(r)) present &= ~bit(r);
+        }
+        beacon_phase_masks(nb, present, cfg, rng, x);
         data_phase_masks(nb, cfg, rng, channel, x);
     } else {
         beacon_phase(graph, cfg, rng, x);
         data_phase(graph, cfg, rng, channel, x);
     }
+    // An absent robot does not contend (it has no neighbour, so it never drew).
+    if (graph.any_absent())
+        for (int r = 0; r < n; ++r)
+            if (graph.absent(r)) x.p[static_cast<std::size_t>(r)] = 0.0;
     x.counters.messages_lost = x.counters.messages - x.counters.messages_delivered;
     x.end =
         start + static_cast<Tick>(x.beacon_slots + x.data_slots) * steps_to_ticks(cfg.slot_time);

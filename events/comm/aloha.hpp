@@ -92,6 +92,8 @@ double ml_contenders(const std::vector<int>& idle, int slots_per_frame, int n_ma
 // Local state exchange over the communication graph: beacon phase per closed
 // neighbourhood, then slotted ALOHA with p_i = 1/n̂_i. `channel` (may be null: no link
 // loss) filters receptions in collision-free slots. Slot length cfg.slot_time.
+// A robot absent from the graph (CommGraph::absent, a failed one) does not beacon, contend
+// or listen: it draws nothing, its p is 0 and it has no neighbour, so nobody expects its state.
 AlohaExchange exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* channel,
                        Tick start);
 // The same into `x` (its storage reused).
@@ -103,6 +105,7 @@ void exchange(const CommGraph& graph, const CommConfig& cfg, Rng& rng, Channel* 
 // comm = aloha, one decision round: the local exchange, then action passing among the
 // deciders (Fig. 14's sequential updates, here over a single group) on that knowledge.
 // The returned ChainRound starts at `req.start` and holds the exchange's counters too.
+// `req.absent` must be the mask `graph` was built with (absent robots take no part).
 struct AlohaRound {
     AlohaExchange exchange;
     ChainRound round;

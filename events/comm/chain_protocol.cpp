@@ -161,6 +161,11 @@ void pass_groups(Builder& b, const ChainRequest& req, std::span<const int> order
     if (!chain.empty()) pass_actions(b, chain, know, t, req.decide_ticks);
 }
 
+bool is_absent(const ChainRequest& req, int r) noexcept {
+    const auto i = static_cast<std::size_t>(r);
+    return i < req.absent.size() && req.absent[i] != 0;
+}
+
 // Each robot holds its own state and nothing else (`state_known`, when given, instead),
 // written into `k` (its storage reused).
 void start_knowledge(const ChainRequest& req, int n, const std::vector<int>& order,
@@ -173,12 +178,34 @@ void start_knowledge(const ChainRequest& req, int n, const std::vector<int>& ord
         k.state.assign(nn, 0);
     for (int r = 0; r < n; ++r) k.state[k.idx(r, r)] = 1;
     k.action.assign(nn, 0);
-    k.rank.resize(order.size());
+    // Every robot is ranked; an absent one (not in `order`) after every present one.
+    k.rank.assign(static_cast<std::size_t>(n), n);
     for (std::size_t i = 0; i < order.size(); ++i)
         k.rank[static_cast<std::size_t>(order[i])] = static_cast<int>(i);
     k.decides.assign(static_cast<std::size_t>(n), req.deciders.empty() ? 1 : 0);
     for (int r : req.deciders)
         if (r >= 0 && r < n) k.decides[static_cast<std::size_t>(r)] = 1;
+    if (!req.absent.empty())
+        for (int r = 0; r < n; ++r)
+            if (is_absent(req, r)) k.decides[static_cast<std::size_t>(r)] = 0;
+}
+
+// The present robots rear to front (position, then id) into `order`.
+void present_order(const ChainRequest& req, std::vector<int>& order) {
+    rear_to_front(req.positions, order);
+    if (!req.absent.empty()) std::erase_if(order, [&req](int r) { return is_absent(req, r); });
+}
+
+// No robot expects an absent robot's state: its column of `expected` cleared.
+void expect_none_of_absent(const ChainRequest& req, int n, std::vector<std::uint8_t>& expected) {
+    if (req.absent.empty()) return;
+    for (int s = 0; s < n; ++s) {
+        if (!is_absent(req, s)) continue;
+        for (int r = 0; r < n; ++r)
+            if (r != s)
+                expected[static_cast<std::size_t>(r) * static_cast<std::size_t>(n) +
+                         static_cast<std::size_t>(s)] = 0;
+    }
 }
 
 // Scratch of one round on this thread: the rear-to-front order and the action chain.
@@ -224,16 +251,18 @@ void run_chain_round(const ChainRequest& req, const CommGraph& graph, Channel& c
     init_round(round, n, req.start);
     if (n == 0) return;
     round.state_expected.assign(round.state_known.size(), 1);
+    expect_none_of_absent(req, n, round.state_expected);
     Builder b{graph, channel, round, n};
     RoundScratch& sc = scratch();
-    rear_to_front(req.positions, sc.order);
+    present_order(req, sc.order);
     const std::vector<int>& order = sc.order;
     start_knowledge(req, n, order, {}, round.before);
+    if (order.empty()) return;  // every robot absent: nobody sends or decides
     RoundKnowledge& know = working_copy(round.before);
 
-    // Phase 1: front → rear, each forwarding every state it holds.
+    // Phase 1: front → rear over the present robots, each forwarding every state it holds.
     Tick t = req.start;
-    for (int j = n - 1; j >= 1; --j) {
+    for (int j = static_cast<int>(order.size()) - 1; j >= 1; --j) {
         const int from = order[static_cast<std::size_t>(j)],
                   to = order[static_cast<std::size_t>(j - 1)];
         int states = 0;
@@ -268,9 +297,10 @@ void run_action_passing(const ChainRequest& req, const CommGraph& graph, Channel
         round.state_expected.assign(state_expected.begin(), state_expected.end());
     else
         round.state_expected.assign(nn, 1);
+    expect_none_of_absent(req, n, round.state_expected);
     Builder b{graph, channel, round, n};
     RoundScratch& sc = scratch();
-    rear_to_front(req.positions, sc.order);
+    present_order(req, sc.order);
     start_knowledge(req, n, sc.order, state_known, round.before);
     RoundKnowledge& know = working_copy(round.before);
     pass_groups(b, req, sc.order, -1, know, req.start, sc.chain);

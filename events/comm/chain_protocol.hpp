@@ -29,6 +29,10 @@
 //     without reading.
 //  Partitioned rounds (ChainRequest::groups): phase 2 runs one chain per group, side by
 //  side from the same tick; the rear robot heads the first group's chain only.
+//  Absent robots (ChainRequest::absent, failed ones): both phases rank only the present
+//  robots; the graph has no link to an absent robot, so no route runs through it, and two
+//  present robots more than k apart with no present robot between them are not linked: a
+//  message between them has no route (nothing crosses the gap).
 //  A lost message (every try on some hop lost) or an unreachable receiver leaves the
 //  receiver with what it had; it proceeds when the sender gives up (max_tries · timeout
 //  after the failing hop began — as if told by a reliable abort notice; a simplification).
@@ -150,6 +154,11 @@ struct ChainRequest {
     // rear to front. Each group passes its actions along its own chain, all groups from the
     // same tick (the round ends with the longest). Empty: one group.
     std::span<const int> groups = {};
+    // Robot failures: per robot id, nonzero = absent (failed). An absent robot is not ranked
+    // in either phase, sends, receives and relays nothing (build `graph` with the same mask,
+    // CommGraph::rebuild), does not decide even when listed in `deciders` (decide_at -1), and
+    // no robot expects its state. Empty: every robot present.
+    std::span<const std::uint8_t> absent = {};
 };
 
 // Phases 1 and 2 above.

@@ -9,23 +9,35 @@
 
 namespace seqalloc::comm {
 
-void CommGraph::rebuild(std::span<const int> positions, int reach) {
+void CommGraph::rebuild(std::span<const int> positions, int reach,
+                        std::span<const std::uint8_t> absent) {
     const bool same_size =
         positions.size() == positions_.size() && offset_.size() == positions.size() + 1;
     positions_.assign(positions.begin(), positions.end());
     reach_ = reach;
     const auto n = positions_.size();
+    absent_count_ = 0;
+    if (!absent.empty()) {
+        absent_.assign(n, 0);
+        for (std::size_t v = 0; v < n && v < absent.size(); ++v)
+            if (absent[v]) {
+                absent_[v] = 1;
+                ++absent_count_;
+            }
+    }
     // Sweep in position order: each robot links to those ahead within reach, so the cost is
-    // O(n log n + edges) rather than all pairs.
+    // O(n log n + edges) rather than all pairs. An absent robot links to none (and none to it).
     rear_to_front(positions_, order_);
     scratch_.clear();
     for (std::size_t a = 0; a < n; ++a) {
         const int u = order_[a];
+        if (absent_count_ > 0 && absent_[static_cast<std::size_t>(u)]) continue;
         for (std::size_t b = a + 1; b < n; ++b) {
             const int v = order_[b];
             if (positions_[static_cast<std::size_t>(v)] - positions_[static_cast<std::size_t>(u)] >
                 reach)
                 break;
+            if (absent_count_ > 0 && absent_[static_cast<std::size_t>(v)]) continue;
             scratch_.emplace_back(std::min(u, v), std::max(u, v));
         }
     }
@@ -51,6 +63,7 @@ void CommGraph::rebuild(std::span<const int> positions, int reach) {
 
 bool CommGraph::linked(int a, int b) const noexcept {
     if (a == b || a < 0 || b < 0 || a >= size() || b >= size()) return false;
+    if (absent(a) || absent(b)) return false;
     return std::abs(position(a) - position(b)) <= reach_;
 }
 
@@ -118,12 +131,26 @@ std::vector<int> CommGraph::components() const {
     std::vector<int> comp(static_cast<std::size_t>(size()), 0);
     if (comp.empty()) return comp;
     boost::connected_components(boost_graph(), comp.data());
+    if (absent_count_ == 0) return comp;
+    // Absent vertices are isolated: drop their labels and renumber the others, still in
+    // order of their lowest vertex.
+    std::vector<int> relabel(comp.size(), -1);
+    int next = 0;
+    for (std::size_t v = 0; v < comp.size(); ++v) {
+        if (absent_[v]) {
+            comp[v] = -1;
+            continue;
+        }
+        int& l = relabel[static_cast<std::size_t>(comp[v])];
+        if (l < 0) l = next++;
+        comp[v] = l;
+    }
     return comp;
 }
 
 int CommGraph::component_count() const {
     const auto c = components();
-    return c.empty() ? 0 : *std::max_element(c.begin(), c.end()) + 1;
+    return c.empty() ? 0 : std::max(0, *std::max_element(c.begin(), c.end()) + 1);
 }
 
 std::vector<int> positions_of(std::span<const RobotView> robots, bool committed) {

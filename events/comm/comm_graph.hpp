@@ -13,8 +13,14 @@
 //   g.connected();                // false: 5 → 12 is 7 > 4 segments
 //   g.route(0, 2);                // {0, 1, 2}: fewest hops
 //   g.components();               // {0, 0, 0, 1}
+//
+// Absent robots (failed ones, docs/protocols.md "Robot failures"): `rebuild(x, k, absent)`
+// with absent[v] != 0 leaves vertex v without links: it neither sends, receives nor relays.
+// It keeps its id (so per-robot arrays stay indexed by robot id); components() labels it -1
+// and connected() asks only whether the present robots are connected.
 #pragma once
 #include <algorithm>
+#include <cstdint>
 #include <span>
 #include <utility>
 #include <vector>
@@ -30,14 +36,30 @@ public:
     using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS>;
 
     CommGraph() = default;
-    CommGraph(std::span<const int> positions, int reach) { rebuild(positions, reach); }
+    CommGraph(std::span<const int> positions, int reach,
+              std::span<const std::uint8_t> absent = {}) {
+        rebuild(positions, reach, absent);
+    }
 
-    // Link i–j iff |x_i − x_j| ≤ reach (positions and reach in segments).
-    void rebuild(std::span<const int> positions, int reach);
+    // Link i–j iff |x_i − x_j| ≤ reach (positions and reach in segments) and neither is
+    // absent. `absent`: per robot id, nonzero = absent; empty = every robot present.
+    void rebuild(std::span<const int> positions, int reach,
+                 std::span<const std::uint8_t> absent = {});
 
     int size() const noexcept { return static_cast<int>(positions_.size()); }
     int reach() const noexcept { return reach_; }
     int position(int v) const noexcept { return positions_[static_cast<std::size_t>(v)]; }
+    // Some robot is absent (rebuild's `absent` had a nonzero entry).
+    bool any_absent() const noexcept { return absent_count_ > 0; }
+    int absent_count() const noexcept { return absent_count_; }
+    bool absent(int v) const noexcept {
+        return absent_count_ > 0 && absent_[static_cast<std::size_t>(v)] != 0;
+    }
+    // Per robot id (size() entries, nonzero = absent); empty when none is absent.
+    std::span<const std::uint8_t> absent_mask() const noexcept {
+        return absent_count_ > 0 ? std::span<const std::uint8_t>(absent_)
+                                 : std::span<const std::uint8_t>{};
+    }
     bool linked(int a, int b) const noexcept;
     std::vector<int> neighbors(int v) const;
     // The same without a copy: valid until the next rebuild.
@@ -61,10 +83,11 @@ public:
     // Hop distance from `from` to every vertex, -1 when unreachable.
     std::vector<int> hops_from(int from) const;
 
-    // Component label per vertex (0-based, labels in order of the lowest vertex).
+    // Component label per vertex (0-based, labels in order of the lowest vertex); -1 for an
+    // absent vertex (it is in no component).
     std::vector<int> components() const;
-    int component_count() const;
-    bool connected() const { return size() <= 1 || component_count() == 1; }
+    int component_count() const;  // components of the present vertices
+    bool connected() const { return size() - absent_count_ <= 1 || component_count() == 1; }
 
 private:
     void bfs(int from) const;  // parent_ and depth_ from `from`
@@ -72,6 +95,8 @@ private:
 
     std::vector<int> positions_;
     int reach_ = 0;
+    std::vector<std::uint8_t> absent_;  // per vertex when absent_count_ > 0 (else not read)
+    int absent_count_ = 0;
     std::vector<std::pair<int, int>> edges_;           // the links, sorted
     std::vector<int> offset_{0};                       // vertex v's neighbours: adj_[offset_[v] ..
     std::vector<int> adj_;                             //   offset_[v + 1]), ascending
