@@ -38,6 +38,19 @@ void Simulation::start_failures(const RunSetup& setup) {
     }
 }
 
+void Simulation::assume_failures(double mtbf_ticks, Rng& rng) {
+    if (!(mtbf_ticks > 0)) return;
+    failures_ = true;
+    failure_plan_ = FailurePlan{};
+    failure_plan_.mtbf_ticks = mtbf_ticks;
+    const auto n = robots_.size();
+    live_since_.assign(n, 0);
+    failure_rng_.clear();
+    for (std::size_t i = 0; i < n; ++i) failure_rng_.emplace_back(rng.next_u64());
+    for (std::size_t i = 0; i < n; ++i)
+        if (robots_[i].alive()) schedule_lifetime(static_cast<int>(i));
+}
+
 void Simulation::schedule_lifetime(int r) {
     const double life =
         failure_rng_[static_cast<std::size_t>(r)].exponential(failure_plan_.mtbf_ticks);  // ticks

@@ -43,6 +43,10 @@ public:
     }
     bool ended() const override { return sim_.ended(); }
     double now_steps() const override { return to_steps(sim_.now()); }
+    bool assume_failures(double mtbf_steps, Rng& rng) override {
+        sim_.assume_failures(mtbf_steps * static_cast<double>(kTicksPerStep), rng);
+        return true;
+    }
     // Sandbox::value (seqalloc/host.hpp): a robot's value at its next decision.
     bool value(Policy& valuer, int robot, double& v) override {
         Observation obs;

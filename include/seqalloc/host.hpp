@@ -47,6 +47,14 @@ public:
     // (at its action's end, its task done, the others as they are, no earlier actions).
     // Returns false when `valuer` has no value().
     virtual bool value(Policy& valuer, int robot, double& v) = 0;
+    // Appended: a lookahead that expects robot failures. From now on every robot of the
+    // sandbox that has not failed fails after an exponential lifetime of mean `mtbf_steps`
+    // drawn from `rng`, for good (the rollout's option failure_mtbf). Call it before cloning:
+    // the clones share the lifetimes. Returns false when the host does not model failures.
+    virtual bool assume_failures(double mtbf_steps, Rng& rng) {
+        (void)mtbf_steps, (void)rng;
+        return false;
+    }
 };
 
 class Host {

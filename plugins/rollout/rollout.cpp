@@ -221,6 +221,12 @@ public:
          .help = "1: advance a decision's trials side by side and rank the base's simultaneous "
                  "decisions in one rank_batch call (same results; slower with the DQN's cache, "
                  "docs/rollout.md; default 0)"},
+        {.name = "failure_mtbf",
+         .type = OptionType::real,
+         .lo = 0,
+         .hi = 1e9,
+         .help = "time steps: the sandboxes expect every robot to fail after an exponential "
+                 "lifetime of this mean (never repaired); 0 (default): they expect none"},
         {.name = "base.*",
          .type = OptionType::forward,
          .choices = "base",
@@ -262,6 +268,7 @@ public:
         if (cfg.has("p0") && !groups_)
             throw std::invalid_argument("rollout: p0 needs partition=groups");
         p0_ = cfg.get_double("p0", 0.5);
+        failure_mtbf_ = cfg.get_double("failure_mtbf", 0.0);
         local_ =
             cfg.get("sandbox", groups_ && score_ == Score::reward ? "local" : "full") == "local";
         if (cfg.has("neighbours") && !local_)
@@ -333,7 +340,7 @@ public:
         // The first `candidates_` distinct actions the engine would accept, base order first.
         // Sample 0's world is `root`: a candidate's accepted probe is its sample-0 trial. A
         // refused force changes nothing (Simulation::force checks first), so the probe is reused.
-        auto root = host_->make_sandbox(obs, rng_);
+        auto root = world_of(obs);
         decide_terminal(*root);
         self_ = obs.self;
         cands_.clear();
@@ -356,7 +363,7 @@ public:
         // Sample j's world (loads from the priors, drawn in sample order) is shared by every
         // candidate (CRN): candidate c of sample j is trial j * n_c + c.
         for (int j = 1; j < samples_; ++j) {
-            const auto world = host_->make_sandbox(obs, rng_);
+            const auto world = world_of(obs);
             for (const Action& a : cands_) {
                 Sandbox& t = trial(boxes_.size(), *world);
                 t.force(obs.self, a);
@@ -455,6 +462,16 @@ private:
 
     // Whether this run adds the base's terminal value: asked of the base once, on the first
     // decision's root sandbox (on this thread, before any trial).
+    // A sampled world (the priors' loads from the sampling stream) and, with failure_mtbf, the
+    // robots' lifetimes from the same stream, shared by every candidate's trial (CRN).
+    std::unique_ptr<Sandbox> world_of(const Observation& obs) {
+        auto world = host_->make_sandbox(obs, rng_);
+        if (failure_mtbf_ > 0 && !world->assume_failures(failure_mtbf_, rng_))
+            throw std::runtime_error(
+                "rollout: failure_mtbf: this host's sandboxes have no failures");
+        return world;
+    }
+
     void decide_terminal(Sandbox& root) {
         if (value_known_) return;
         value_known_ = true;
@@ -514,7 +531,8 @@ private:
     bool all_robots_ = false;   // terminal_of=all
     bool groups_ = false;       // partition=groups
     double p0_ = 0.5;
-    bool local_ = false;  // sandbox=local
+    double failure_mtbf_ = 0;  // failure_mtbf: the failures the sandboxes expect (0: none)
+    bool local_ = false;       // sandbox=local
     Neighbourhood hood_;
 
     const Host* host_ = nullptr;
