@@ -28,7 +28,20 @@ struct LowerBounds {
 };
 
 LowerBounds lower_bounds(const ScenarioInfo& info);
-// The same with the failure bound of `plan` (off: as above).
+// The same with the failure bound of `plan` (off: exactly as above). The cases (docs/model.md,
+// "A bound with failures"): mtbf alone, with or without repair; scripted failures alone, with
+// or without repair; mtbf and scripted failures without repair. mtbf, scripted failures and
+// repair together are not derived: NaN. NaN too when the repair case would have to follow more
+// than 2000 expected failures per robot (mtbf below about (E(Σ m_i)/n_r + n_s n_l) / 2000).
 LowerBounds lower_bounds(const ScenarioInfo& info, const FailurePlan& plan);
+
+// One robot with exponential lifetimes of mean `mtbf` and a deterministic repair time `repair`
+// (0 = never), times in time steps: the probability that it is up at t, and its expected
+// up-time in [0, t] (the alternating renewal process of the failure bound).
+struct Availability {
+    double up = 1;
+    double uptime = 0;
+};
+Availability robot_availability(double t, double mtbf, double repair);
 
 }  // namespace seqalloc
