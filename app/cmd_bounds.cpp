@@ -1,6 +1,7 @@
 // seqalloc bounds — the three lower bounds of a scenario.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -9,6 +10,31 @@
 #include "core/kernel/lower_bounds.hpp"
 
 namespace seqalloc::cli {
+
+namespace {
+
+// Why the failure bound is not a number (docs/model.md, "A bound with failures"); "" when it is.
+std::string failure_note(const ScenarioDef& def, double bound) {
+    if (std::isinf(bound)) return "the expected robot-time never covers the work";
+    if (!std::isnan(bound)) return "";
+    if (def.failure.mtbf > 0 && def.failure.repair > 0 && def.failure.scripted != "none")
+        return "not derived for mtbf, scripted failures and repair together";
+    return "more than 2000 expected failures per robot: not computed";
+}
+
+std::string failure_line(const ScenarioDef& def, double bound) {
+    const std::string what =
+        fmt::format("mtbf = {}, failures = {}, repair = {}", keys::num(def.failure.mtbf),
+                    def.failure.scripted, keys::num(def.failure.repair));
+    const std::string value = std::isfinite(bound) ? fmt::format("{:.1f}", bound)
+                              : std::isinf(bound)  ? "inf"
+                                                   : "n/a";
+    const std::string note = failure_note(def, bound);
+    return fmt::format("  failure expected    {:>8}   ({}{}{})\n", value, what,
+                       note.empty() ? "" : "; ", note);
+}
+
+}  // namespace
 
 int cmd_bounds(const std::vector<std::string>& args) {
     po::options_description desc("bounds options");
@@ -20,10 +46,15 @@ int cmd_bounds(const std::vector<std::string>& args) {
             "Prints the ideal bound (eq. 2), the greedy bound (eq. 3 with xi from eq. 4) and the\n"
             "DQN bound (eq. 13 with xi from eq. 14), in time steps. Eq. (3) is computed with n_r "
             "in\n"
-            "the denominator, as the paper's printed figures require (docs/model.md)."))
+            "the denominator, as the paper's printed figures require (docs/model.md). With robot\n"
+            "failures (mtbf, failures) also the expected-value bound with failures, eq. (2) with\n"
+            "the expected robot-time available (docs/model.md, \"A bound with failures\")."))
         return kExitOk;
     const ScenarioDef def = scenario_from(vm);
-    const LowerBounds b = lower_bounds(def.info());
+    const bool failures = def.failure.on();
+    const LowerBounds b = failures
+                              ? lower_bounds(def.info(), make_plan(def.failure, def.model.robots))
+                              : lower_bounds(def.info());
     if (vm.count("json")) {
         nlohmann::json j = {{"scenario", def.name},
                             {"robots", def.model.robots},
@@ -37,6 +68,12 @@ int cmd_bounds(const std::vector<std::string>& args) {
                             {"ideal", b.ideal},
                             {"greedy", b.greedy},
                             {"dqn", b.dqn}};
+        if (failures) {
+            // null when not finite, with the reason in failure_note
+            j["failure"] = std::isfinite(b.failure) ? nlohmann::json(b.failure) : nlohmann::json();
+            const std::string note = failure_note(def, b.failure);
+            if (!note.empty()) j["failure_note"] = note;
+        }
         print_json(j);
         return kExitOk;
     }
@@ -50,6 +87,7 @@ int cmd_bounds(const std::vector<std::string>& args) {
                              b.xi_greedy)
               << fmt::format("  dqn     eq. (13)    {:8.1f}   (xi = {:.1f}, eq. 14)\n", b.dqn,
                              b.xi_dqn);
+    if (failures) std::cout << failure_line(def, b.failure);
     return kExitOk;
 }
 

@@ -152,6 +152,28 @@ TEST_CASE("a flag on the command line overrides the scenario file") {
     CHECK(j["greedy"].get<double>() == Approx(729.3).margin(0.05));
 }
 
+TEST_CASE("bounds prints the failure bound only when the scenario has failures") {
+    Outcome o = cli("bounds --scenario scenarios/case1.ini --json");
+    REQUIRE(o.code == 0);
+    CHECK(!nlohmann::json::parse(o.out).contains("failure"));
+    o = cli("bounds --scenario scenarios/case1.ini");
+    REQUIRE(o.code == 0);
+    CHECK(o.out.find("failure") == std::string::npos);
+    o = cli("bounds --scenario scenarios/case1.ini --mtbf 2000 --json");
+    REQUIRE(o.code == 0);
+    // -2000 ln((5 * 2000 - 2045.1) / (5 * 2300)), docs/model.md "A bound with failures"
+    CHECK(nlohmann::json::parse(o.out)["failure"].get<double>() == Approx(737.118).margin(1e-3));
+    o = cli("bounds --scenario scenarios/case1.ini --mtbf 250");
+    REQUIRE(o.code == 0);
+    CHECK(o.out.find("failure expected         inf") != std::string::npos);
+    o = cli("bounds --scenario scenarios/case1.ini --mtbf 250 --json");
+    const auto j = nlohmann::json::parse(o.out);
+    CHECK(j["failure"].is_null());
+    CHECK(j["failure_note"] == "the expected robot-time never covers the work");
+    o = cli("bounds --scenario scenarios/case1.ini --mtbf 500 --repair 50 --failures 100:1");
+    CHECK(o.out.find("n/a") != std::string::npos);
+}
+
 TEST_CASE("run --json prints the summary with the three bounds and stores every run") {
     const fs::path db = scratch() / "good.db";
     fs::remove(db);
@@ -169,7 +191,7 @@ TEST_CASE("run --json prints the summary with the three bounds and stores every 
     CHECK(j["min"].get<double>() <= j["mean"].get<double>());
     CHECK(count_rows(db, "run") == 20);
     CHECK(count_rows(db, "lower_bound") == 60);
-    CHECK(count_rows(db, "run_param") == 20 * (13 + 19));  // every scenario and comm key
+    CHECK(count_rows(db, "run_param") == 20 * (17 + 19));  // every scenario and comm key
     SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
     CHECK(d.execAndGet("PRAGMA user_version").getInt() == 4);
     CHECK(d.execAndGet("SELECT n FROM summary").getInt() == 20);

@@ -110,7 +110,10 @@ py::tuple read_wide(const std::string& db, const std::string& campaign, const st
 }
 
 py::dict bounds_of(const PyScenario& s) {
-    const LowerBounds b = lower_bounds(s.def.info());
+    const bool failures = s.def.failure.on();
+    const LowerBounds b =
+        failures ? lower_bounds(s.def.info(), make_plan(s.def.failure, s.def.model.robots))
+                 : lower_bounds(s.def.info());
     py::dict d;
     d["ideal"] = b.ideal;
     d["greedy"] = b.greedy;
@@ -120,6 +123,7 @@ py::dict bounds_of(const PyScenario& s) {
     d["xi_dqn"] = b.xi_dqn;
     d["high_tasks"] = b.high_tasks;
     d["low_tasks"] = b.low_tasks;
+    if (failures) d["failure"] = b.failure;  // docs/model.md, "A bound with failures"; nan, inf
     return d;
 }
 
@@ -137,8 +141,10 @@ PYBIND11_MODULE(_core, m) {
     bind_observation(m);
     bind_scenario(m);
     bind_engine(m);
-    m.def("bounds", &bounds_of, py::arg("scenario"),
-          "The lower bounds of eqs. (2), (3), (13) and their parts, as `seqalloc bounds`.");
+    m.def(
+        "bounds", &bounds_of, py::arg("scenario"),
+        "The lower bounds of eqs. (2), (3), (13) and their parts, as `seqalloc bounds`; with robot "
+        "failures also 'failure', the expected-value bound with failures.");
     m.def(
         "cli_run",
         [](const std::vector<std::string>& args, const std::string& provenance) {
