@@ -22,6 +22,10 @@ const std::vector<std::string> kExpected = {"name",
                                             "mu_leak",
                                             "p_leak",
                                             "alpha",
+                                            "mtbf",
+                                            "failures",
+                                            "repair",
+                                            "failure_work",
                                             "seed",
                                             "comm",
                                             "loss_model",
@@ -43,10 +47,11 @@ const std::vector<std::string> kExpected = {"name",
                                             "beacon_slots",
                                             "aloha_max_slots"};
 
-// A scenario with the comm keys in its parameters.
+// A scenario with the comm keys and the failure keys in its parameters.
 ScenarioDef with_chain() {
     ScenarioDef d = default_scenario();
     d.comm.mode = comm::CommMode::chain;
+    d.failure.mtbf = 1000;
     return d;
 }
 
@@ -105,8 +110,10 @@ TEST_CASE("keys: one row per key, in the order of params()") {
     std::vector<std::string> names;
     for (const auto& [k, v] : with_chain().params()) names.push_back(k);
     CHECK(names == kExpected);
-    // Ideal scenarios keep the identity they had before the communication keys existed.
-    CHECK(default_scenario().params().size() == scenario_table().size());
+    // Ideal scenarios without failures keep the identity they had before the communication and
+    // the four failure keys existed.
+    CHECK(default_scenario().params().size() == scenario_table().size() - 4);
+    for (const auto& [k, v] : default_scenario().params()) CHECK(!is_failure_key(k));
 }
 
 TEST_CASE("keys: every row sets its own member and no other") {
@@ -123,6 +130,8 @@ TEST_CASE("keys: every row sets its own member and no other") {
                               : kExpected[i] == "segment_length"   ? "6"
                               : kExpected[i] == "gilbert_bad_loss" ? "0.5"
                               : kExpected[i] == "bitrate"          ? "2"
+                              : kExpected[i] == "failures"         ? "1:0"
+                              : kExpected[i] == "failure_work"     ? "kept"
                                                                    : "3";
         if (kExpected[i] == "loss_rate" || kExpected[i] == "p_leak" ||
             kExpected[i] == "gilbert_good_loss")
