@@ -98,7 +98,10 @@ class Scenario:
 
 
 def bounds(scenario):
-    """The lower bounds of eqs. (2), (3), (13) (ideal, greedy, dqn) and their parts."""
+    """The lower bounds of eqs. (2), (3), (13) (ideal, greedy, dqn) and their parts; with robot
+    failures also 'failure', the expected-value bound with failures (docs/model.md, "A bound
+    with failures"): inf when the expected robot-time never covers the work, nan when not
+    derived."""
     return _core.bounds(_as_scenario(scenario)._core)
 
 
