@@ -53,6 +53,36 @@ static void BM_GreedyRun(benchmark::State& state) {
 }
 BENCHMARK(BM_GreedyRun)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
 
+// The same with robot failures on (docs/model.md): mtbf = 1000 steps, repair after 50, so a
+// run of case 1 sees about four failures, as many repairs, and splits to close.
+static void BM_GreedyRunFailures(benchmark::State& state) {
+    ScenarioDef def = default_scenario();
+    def.model.robots = static_cast<int>(state.range(0));
+    def.failure.mtbf = 1000;
+    def.failure.repair = 50;
+    const ScenarioInfo info = def.info();
+    const FailurePlan plan = make_plan(def.failure, def.model.robots);
+    auto policy = greedy().create(PolicyConfig{});
+    Simulation sim(info);
+    TaskField field;
+    std::uint64_t run = 0;
+    std::uint64_t events = 0, failures = 0;
+    for (auto _ : state) {
+        field.generate(info, def.seed, run);
+        const RunContext ctx =
+            sim.start(field, RunSetup{def.seed, run++, nullptr, {}, nullptr, &plan});
+        const RunResult r = sim.run(*policy, ctx);
+        events += r.events;
+        failures += r.failure.failures;
+        benchmark::DoNotOptimize(r.completion_steps);
+    }
+    const auto n = static_cast<double>(state.iterations());
+    state.counters["runs/s"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+    state.counters["events/run"] = static_cast<double>(events) / n;
+    state.counters["failures/run"] = static_cast<double>(failures) / n;
+}
+BENCHMARK(BM_GreedyRunFailures)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
+
 // The floor under a run: what any kernel of this model must do besides its own
 // bookkeeping. A case-1 greedy run draws one task field, asks the policy ~500 times
 // (one decision per action applied) and pops ~2,300 events (1,500 of them hops: 5
