@@ -7,7 +7,8 @@
 -- failures, tasks lost, work lost and splits per run over every run; the mean duration of a
 -- split and the longest; the failure lower bound. `seqalloc report` ("Robot failures") gives
 -- the same numbers. Runs stored before schema version 5 count as runs without failures.
--- Run: sqlite3 -markdown results/failures.db < results/queries/failure_table.sql
+-- Reads run_data's failure columns: a database of schema version 5 (seqalloc migrates a file
+-- when it writes to it). Run: sqlite3 -markdown results/failures.db < results/queries/failure_table.sql
 WITH fk AS MATERIALIZED (
     SELECT r.run_id,
            COALESCE((SELECT value FROM run_param p WHERE p.run_id = r.run_id AND p.name = 'mtbf'), 0)              AS mtbf,
@@ -28,17 +29,18 @@ fr AS (  -- every failure run; x = its completion time when ok, d = x less its p
     SELECT r.run_id, r.status, f.mtbf, f.failures, f.repair, f.work,
            CASE WHEN r.status = 'ok' THEN r.completion_time END                      AS x,
            CASE WHEN r.status = 'ok' THEN r.completion_time - b.completion_time END  AS d,
-           (SELECT value FROM scalar s WHERE s.run_id = r.run_id AND s.name = 'failures')        AS n_fail,
-           (SELECT value FROM scalar s WHERE s.run_id = r.run_id AND s.name = 'tasks_lost')      AS n_lost,
-           (SELECT value FROM scalar s WHERE s.run_id = r.run_id AND s.name = 'work_lost_steps') AS work_lost,
-           (SELECT value FROM scalar s WHERE s.run_id = r.run_id AND s.name = 'splits')          AS n_split,
-           (SELECT value FROM scalar s WHERE s.run_id = r.run_id AND s.name = 'split_steps')     AS split_steps,
-           (SELECT value FROM scalar s WHERE s.run_id = r.run_id AND s.name = 'split_max_steps') AS split_max,
-           (SELECT value FROM lower_bound l WHERE l.run_id = r.run_id AND l.name = 'failure')    AS bound
+           d.failures        AS n_fail,
+           d.tasks_lost      AS n_lost,
+           d.work_lost_steps AS work_lost,
+           d.splits          AS n_split,
+           d.split_steps     AS split_steps,
+           d.split_max_steps AS split_max,
+           (SELECT value FROM lower_bound_extra l WHERE l.run_id = r.run_id AND l.name = 'failure') AS bound
     FROM run r JOIN fk f ON f.run_id = r.run_id
     LEFT JOIN base p ON p.pipeline = f.pipeline AND p.policy = r.policy
          AND p.policy_config = r.policy_config AND p.robots = r.robots AND p.run_number = r.run_number
     LEFT JOIN run b ON b.run_id = p.run_id AND b.status = 'ok'
+    JOIN run_data d ON d.run_id = r.run_id  -- the failure columns (schema 5), not the scalar view
     WHERE f.mtbf > 0 OR f.failures != 'none')
 SELECT c.scenario,
        c.robots,
