@@ -99,7 +99,8 @@ void bind_observation(py::module_& m) {
                     return static_cast<std::int8_t>(o.tasks[i].status);
                 });
             },
-            "per segment 0..n_s: 0 free, 1 assigned, 2 done (segment 0 holds no task)")
+            "per segment 0..n_s: 0 free, 1 assigned, 2 done, 3 lost (robot failures; segment 0 "
+            "holds no task)")
         .def_property_readonly("task_holder",
                                [](const O& o) {
                                    return column<std::int32_t>(o.tasks.size(), [&](std::size_t i) {
