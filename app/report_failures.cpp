@@ -18,7 +18,7 @@ namespace seqalloc::cli {
 namespace {
 
 // The robot-failure scalars (schema version 5), in FailRun::scalars order.
-constexpr const char* kFailureScalars[] = {"failures",       "repairs",         "tasks_lost",
+constexpr const char* kFailureScalars[] = {"robot_failures", "repairs",         "tasks_lost",
                                            "tasks_released", "work_lost_steps", "splits",
                                            "split_steps",    "split_max_steps"};
 constexpr std::size_t kNumScalars = std::size(kFailureScalars);

@@ -85,7 +85,7 @@ CREATE TABLE IF NOT EXISTS run_data (
     protocol_wait_steps    REAL,
     stale_decisions        REAL,
     estimated_actions      REAL,
-    failures               REAL,
+    robot_failures         REAL,
     repairs                REAL,
     tasks_lost             REAL,
     tasks_released         REAL,
@@ -175,7 +175,7 @@ CREATE VIEW IF NOT EXISTS scalar AS
     UNION ALL SELECT run_id, 'protocol_wait_steps', protocol_wait_steps FROM run_data WHERE protocol_wait_steps IS NOT NULL
     UNION ALL SELECT run_id, 'stale_decisions', stale_decisions FROM run_data WHERE stale_decisions IS NOT NULL
     UNION ALL SELECT run_id, 'estimated_actions', estimated_actions FROM run_data WHERE estimated_actions IS NOT NULL
-    UNION ALL SELECT run_id, 'failures', failures FROM run_data WHERE failures IS NOT NULL
+    UNION ALL SELECT run_id, 'robot_failures', robot_failures FROM run_data WHERE robot_failures IS NOT NULL
     UNION ALL SELECT run_id, 'repairs', repairs FROM run_data WHERE repairs IS NOT NULL
     UNION ALL SELECT run_id, 'tasks_lost', tasks_lost FROM run_data WHERE tasks_lost IS NOT NULL
     UNION ALL SELECT run_id, 'tasks_released', tasks_released FROM run_data WHERE tasks_released IS NOT NULL

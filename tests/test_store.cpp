@@ -556,7 +556,7 @@ TEST_CASE("store: a version-4 database is read as it is, migrated when written t
     // The same columns in the same order as a new file's, so either file takes the same SQL.
     CHECK(table_columns(d / "old.db", "run_data") == table_columns(d / "full.db", "run_data"));
     CHECK(test::sql_scalar(d / "old.db",
-                           "SELECT count(*) FROM run_data WHERE failures IS NOT NULL OR "
+                           "SELECT count(*) FROM run_data WHERE robot_failures IS NOT NULL OR "
                            "split_max_steps IS NOT NULL") == 0);
     const auto full = dump(d / "full.db");
     REQUIRE(full.size() == 6);
@@ -567,10 +567,11 @@ TEST_CASE("store: a version-4 database is read as it is, migrated when written t
                    case1(),
                d)
                 .code == 0);
-    CHECK(test::sql_scalar(d / "old.db",
-                           "SELECT count(*) FROM scalar WHERE name IN ('failures', 'repairs', "
-                           "'tasks_lost', 'tasks_released', 'work_lost_steps', 'splits', "
-                           "'split_steps', 'split_max_steps')") == 2 * 8);
+    CHECK(
+        test::sql_scalar(d / "old.db",
+                         "SELECT count(*) FROM scalar WHERE name IN ('robot_failures', 'repairs', "
+                         "'tasks_lost', 'tasks_released', 'work_lost_steps', 'splits', "
+                         "'split_steps', 'split_max_steps')") == 2 * 8);
     fs::remove_all(d);
 }
 
@@ -631,19 +632,21 @@ TEST_CASE("store: robot-failure scalars and the failure bound, only for runs wit
     const char* failure_scalars =
         "SELECT COALESCE(group_concat(name || '=' || value, ' '), '') FROM (SELECT s.name, "
         "s.value FROM scalar s JOIN run r ON r.run_id = s.run_id WHERE r.run_number = {} AND "
-        "s.name IN ('failures', 'repairs', 'tasks_lost', 'tasks_released', 'work_lost_steps', "
+        "s.name IN ('robot_failures', 'repairs', 'tasks_lost', 'tasks_released', "
+        "'work_lost_steps', "
         "'splits', 'split_steps', 'split_max_steps') ORDER BY s.name)";
     const std::string stored =
-        "failures=3.0 repairs=1.0 split_max_steps=20.0 split_steps=30.25 splits=2.0 "
+        "repairs=1.0 robot_failures=3.0 split_max_steps=20.0 split_steps=30.25 splits=2.0 "
         "tasks_lost=2.0 tasks_released=4.0 work_lost_steps=12.5";
     CHECK(sql_text(db, fmt::format(fmt::runtime(failure_scalars), 0)) == stored);
     CHECK(sql_text(db, fmt::format(fmt::runtime(failure_scalars), 1)) == stored);
     CHECK(sql_text(db, fmt::format(fmt::runtime(failure_scalars), 2)).empty());  // NULL
-    CHECK(test::sql_scalar(db,
-                           "SELECT count(*) FROM run_data WHERE run_number = 2 AND failures IS "
-                           "NULL AND repairs IS NULL AND tasks_lost IS NULL AND tasks_released "
-                           "IS NULL AND work_lost_steps IS NULL AND splits IS NULL AND "
-                           "split_steps IS NULL AND split_max_steps IS NULL") == 1);
+    CHECK(
+        test::sql_scalar(db,
+                         "SELECT count(*) FROM run_data WHERE run_number = 2 AND robot_failures IS "
+                         "NULL AND repairs IS NULL AND tasks_lost IS NULL AND tasks_released "
+                         "IS NULL AND work_lost_steps IS NULL AND splits IS NULL AND "
+                         "split_steps IS NULL AND split_max_steps IS NULL") == 1);
     CHECK(sql_text(db, "SELECT group_concat(DISTINCT typeof(value)) FROM scalar") == "real");
     // The bound: a row `failure` of run 0 only (run 1's is not finite, run 2 has no failures).
     CHECK(sql_text(db,

@@ -55,7 +55,8 @@ constexpr keys::Key<D> kKeys[] = {
                                      "sigma = alpha * mu, the load's standard deviation"),
     keys::real<&D::failure, &FailureConfig::mtbf>(
         "mtbf", 0, kMaxFailureSteps, "time steps",
-        "mean time between failures of each robot (exponential lifetimes); 0 = none drawn"),
+        "mean time between failures of each robot (exponential lifetimes); 0 = none drawn (else >= "
+        "0.001)"),
     keys::text<&D::failure, &FailureConfig::scripted>(
         "failures",
         "scripted robot failures time:robot, comma-separated (120:3, 400:1); none = off"),
@@ -88,6 +89,10 @@ void validate(const ScenarioDef& d) {
     if (std::round(k) > 1000)
         throw InputError(fmt::format("comm_range / segment_length = {}: must be at most 1000", k));
     comm::validate(d.comm);
+    if (d.failure.mtbf > 0 && d.failure.mtbf < 1e-3)
+        throw InputError(fmt::format(
+            "mtbf = {}: must be 0 (none) or in [0.001, 1e+09] time steps (one tick at least)",
+            keys::num(d.failure.mtbf)));
     if (d.failure.repair > 0 && d.failure.repair < 1e-3)
         throw InputError(fmt::format(
             "repair = {}: must be 0 (never) or in [0.001, 1e+09] time steps (one tick at least)",

@@ -18,6 +18,9 @@ namespace {
 // is one lifetime, dropped when the robot fails otherwise (a repair draws a new one).
 constexpr int kScripted = 0;
 constexpr int kDrawn = 1;
+// A run that reaches this many failures ends with status timeout: with tiny mtbf and repair
+// times (valid, down to one tick each) failures would otherwise fill the time cap, for hours.
+constexpr std::uint64_t kMaxFailures = 1'000'000;
 }  // namespace
 
 void Simulation::start_failures(const RunSetup& setup) {
@@ -79,7 +82,12 @@ void Simulation::fail(int r) {
     const auto ri = static_cast<std::size_t>(r);
     RobotView& rv = robots_[ri];
     if (!rv.alive()) return;  // a scripted failure of a robot that is down already
-    ++result_.failure.failures;
+    if (++result_.failure.failures > kMaxFailures) {
+        ended_ = true;
+        result_.status = RunStatus::timeout;
+        result_.completion_steps = to_steps(now_);
+        return;
+    }
     live_since_[ri] = queue_.next_sequence();  // its pending events are dropped
     stop_activity(r);
     release_task(r);

@@ -200,15 +200,21 @@ double renewal_bound(const Work& w, double mtbf, double repair) {
     while (robot_availability(hi, mtbf, repair).uptime < target) below = hi, hi *= 2;
     while (hi - below > 1e-9 * hi) {  // T_up need not be sharp: it only ends the scan
         const double mid = 0.5 * (below + hi);
+        if (mid <= below || mid >= hi) break;
         (robot_availability(mid, mtbf, repair).uptime < target ? below : hi) = mid;
     }
-    const double step = std::max(std::min(mtbf, repair) / 8, (hi - lo) / kMaxScanPoints);
+    // (Never below the doubles' spacing at hi, so the scan always advances.)
+    const double step =
+        std::max({std::min(mtbf, repair) / 8, (hi - lo) / kMaxScanPoints, hi * 1e-15});
     double prev = lo;
     for (double t = std::min(hi, lo + step);; t = std::min(hi, t + step)) {
         if (t >= hi || renewal_margin(w, t, mtbf, repair) >= 0) {
             double a = prev, b = t;  // margin(a) < 0 <= margin(b)
+            // To kTolerance, or to the doubles' own spacing once that is coarser (T above
+            // about 2^33 steps): a midpoint equal to an end ends it.
             while (b - a > kTolerance) {
                 const double mid = 0.5 * (a + b);
+                if (mid <= a || mid >= b) break;
                 (renewal_margin(w, mid, mtbf, repair) >= 0 ? b : a) = mid;
             }
             return b;

@@ -19,6 +19,8 @@ const char* to_string(RunStatus s) noexcept {
 Simulation::Simulation(const ScenarioInfo& info) : info_(info) {}
 
 RunContext Simulation::start(const TaskField& field, const RunSetup& setup) {
+    // Scripted failures are pending from the start: many of them choose the queue's heap.
+    extra_events_ = setup.failures && setup.failures->on() ? setup.failures->scripted.size() : 0;
     reset(field);
     RunContext ctx = run_context(*this, setup.seed, setup.run, setup.host);
     ctx.rounds = this;
@@ -65,7 +67,8 @@ void Simulation::clear_run(const TaskField& field, Tick start) {
     pause_since_.assign(n, 0);
     resume_pending_.assign(n, 0);
     // Pending events: about one per robot (the queue's layout follows).
-    queue_.clear(n + 2);
+    queue_.clear(n + 2 + extra_events_);
+    extra_events_ = 0;
     now_ = start;
     round_at_ = -1;
     round_floor_ = 0;

@@ -291,6 +291,7 @@ private:
     std::vector<std::uint64_t> live_since_;
     std::vector<Tick> kept_work_;
     std::vector<int> live_scratch_;  // update_split()
+    std::size_t extra_events_ = 0;   // start(): pending events besides one per robot
     int alive_ = 0;        // robots not failed (the run ends when all of them are finished)
     int repairs_due_ = 0;  // failed robots that will rejoin
     bool split_ = false;   // some gap between consecutive live robots exceeds k

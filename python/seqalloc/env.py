@@ -106,7 +106,9 @@ class PipelineEnv(_Base):
 
     def _finish(self):
         result = self._engine.result()
-        timeout = result["status"] != "ok"
+        # ok and failed (a task lost to robot failures: the pipeline can never be finished) are
+        # ends of the episode; timeout and stalled cut it short.
+        timeout = result["status"] not in ("ok", "failed")
         for a in self.agents:
             self.terminations[a] = not timeout
             self.truncations[a] = timeout

@@ -123,6 +123,15 @@ py::dict Engine::result() const {
     d["total_load"] = r.total_load;
     d["stale_decisions"] = r.comm.stale_decisions;
     d["estimated_actions"] = r.comm.estimated_actions;
+    // Robot failures (docs/model.md): the run_data scalars of the same names.
+    d["robot_failures"] = r.failure.failures;
+    d["repairs"] = r.failure.repairs;
+    d["tasks_lost"] = r.failure.tasks_lost;
+    d["tasks_released"] = r.failure.tasks_released;
+    d["work_lost_steps"] = r.failure.work_lost_steps;
+    d["splits"] = r.failure.splits;
+    d["split_steps"] = r.failure.split_steps;
+    d["split_max_steps"] = r.failure.split_max_steps;
     return d;
 }
 

@@ -29,7 +29,7 @@ fr AS (  -- every failure run; x = its completion time when ok, d = x less its p
     SELECT r.run_id, r.status, f.mtbf, f.failures, f.repair, f.work,
            CASE WHEN r.status = 'ok' THEN r.completion_time END                      AS x,
            CASE WHEN r.status = 'ok' THEN r.completion_time - b.completion_time END  AS d,
-           d.failures        AS n_fail,
+           d.robot_failures  AS n_fail,
            d.tasks_lost      AS n_lost,
            d.work_lost_steps AS work_lost,
            d.splits          AS n_split,
