@@ -1,4 +1,5 @@
 #include "app/report_failures.hpp"
+#include "app/moments.hpp"
 
 #include <fmt/format.h>
 
@@ -39,23 +40,6 @@ struct FailRun {
     double bound = NAN;
     bool on() const { return mtbf > 0 || failures != "none"; }
     bool ok() const { return status == "ok"; }
-};
-
-struct Moments {
-    long long n = 0;
-    double sum = 0, sq = 0;
-    void add(double x) {
-        ++n;
-        sum += x;
-        sq += x * x;
-    }
-    double mean() const { return n ? sum / static_cast<double>(n) : 0.0; }
-    double sd() const {  // sample standard deviation, 0 below two values
-        if (n < 2) return 0.0;
-        const double m = mean();
-        return std::sqrt(
-            std::max(0.0, (sq - static_cast<double>(n) * m * m) / static_cast<double>(n - 1)));
-    }
 };
 
 constexpr const char* kFailureKeys = "'mtbf', 'failures', 'repair', 'failure_work'";

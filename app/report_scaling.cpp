@@ -1,4 +1,5 @@
 #include "app/report_scaling.hpp"
+#include "app/moments.hpp"
 
 #include <fmt/format.h>
 
@@ -53,23 +54,6 @@ std::string other_options(const std::string& config) {
             out += (out.empty() ? "" : " ") + k + "=" + v;
     return out;
 }
-
-struct Moments {
-    long long n = 0;
-    double sum = 0, sq = 0;
-    void add(double x) {
-        ++n;
-        sum += x;
-        sq += x * x;
-    }
-    double mean() const { return n ? sum / static_cast<double>(n) : 0.0; }
-    double sd() const {  // sample standard deviation, 0 below two values
-        if (n < 2) return 0.0;
-        const double m = mean();
-        return std::sqrt(
-            std::max(0.0, (sq - static_cast<double>(n) * m * m) / static_cast<double>(n - 1)));
-    }
-};
 
 constexpr const char* kScalars =
     "'rounds', 'comm_rounds', 'messages_sent', 'bytes', 'round_latency_mean', 'stale_decisions'";
