@@ -8,6 +8,7 @@
 #include <set>
 
 #include "core/config/scenario.hpp"
+#include "core/kernel/decision_rounds.hpp"
 #include "core/runtime/batch_runner.hpp"
 #include "sim_helpers.hpp"
 
@@ -339,4 +340,52 @@ TEST_CASE("scenario keys: failure keys parse, check and stay out of the identity
     d.failure.scripted = "none";
     d.failure.repair = 1e-4;
     CHECK_THROWS_WITH(validate(d), Catch::Contains("repair"));
+}
+
+TEST_CASE(
+    "a sandbox restored after failures ends: lost tasks and failed robots carried over, "
+    "and failures assumed at a rate (Sandbox::assume_failures)") {
+    const auto policy = greedy_library().create(PolicyConfig{});
+    ScenarioDef d = small(5, 80, 4);
+    d.failure.scripted = "0:0, 20:3";  // robot 0 fails on its first task at step 0: lost
+    const ScenarioInfo info = d.info();
+    TaskField field;
+    field.generate(info, d.seed, 2);
+    const KernelHost host;
+    const FailurePlan plan = make_plan(d.failure, d.model.robots);
+    Simulation live(info);
+    live.start(field, RunSetup{d.seed, 2, &host, d.comm, nullptr, &plan});
+    policy->begin_run(run_context(live, d.seed, 2, &host));
+    REQUIRE(live.advance(*policy, 40 * kTicksPerStep));
+    int lost = 0;
+    for (const TaskView& t : live.tasks()) lost += t.status == TaskStatus::lost;
+    REQUIRE(lost > 0);
+    const Observation obs = observe(live);
+    Simulation box(info);
+    box.restore(obs, field, ideal_rounds());
+    const RunResult r = box.run(*policy, run_context(box, d.seed, 2, &host));
+    CHECK(r.status == RunStatus::failed);  // ends: the lost tasks count as such
+    CHECK(r.failure.tasks_lost == lost);
+    CHECK(r.tasks_done + r.failure.tasks_lost == d.model.segments);
+    CHECK(r.hold_steps >= 0);
+    for (int i : {0, 3}) CHECK_FALSE(box.robots()[static_cast<std::size_t>(i)].alive());
+    // The same sandbox expecting failures: the live robots fail too, for good; it still ends.
+    Simulation risky(info);
+    risky.restore(obs, field, ideal_rounds());
+    Rng rng(7);
+    risky.assume_failures(200.0 * kTicksPerStep, rng);
+    const RunResult f = risky.run(*policy, run_context(risky, d.seed, 2, &host));
+    CHECK(f.failure.failures > 0);
+    CHECK(f.status == RunStatus::failed);
+    CHECK(f.tasks_done + f.failure.tasks_lost == d.model.segments);
+    CHECK(f.hold_steps >= 0);
+    // Through the host as a policy sees it: clones share the assumed lifetimes (CRN).
+    Rng a(11);
+    auto world = host.make_sandbox(obs, a);
+    REQUIRE(world->assume_failures(200.0, a));
+    auto twin = world->clone();
+    world->advance(*policy, 1e6);
+    twin->advance(*policy, 1e6);
+    CHECK(world->ended());
+    CHECK(world->now_steps() == twin->now_steps());
 }

@@ -20,7 +20,7 @@ constexpr int kScripted = 0;
 constexpr int kDrawn = 1;
 // A run that reaches this many failures ends with status timeout: with tiny mtbf and repair
 // times (valid, down to one tick each) failures would otherwise fill the time cap, for hours.
-constexpr std::uint64_t kMaxFailures = 1'000'000;
+constexpr std::uint64_t kMaxFailuresPerRun = 1'000'000;
 }  // namespace
 
 void Simulation::start_failures(const RunSetup& setup) {
@@ -82,12 +82,13 @@ void Simulation::fail(int r) {
     const auto ri = static_cast<std::size_t>(r);
     RobotView& rv = robots_[ri];
     if (!rv.alive()) return;  // a scripted failure of a robot that is down already
-    if (++result_.failure.failures > kMaxFailures) {
+    if (result_.failure.failures == kMaxFailuresPerRun) {  // this one would be one too many
         ended_ = true;
         result_.status = RunStatus::timeout;
         result_.completion_steps = to_steps(now_);
         return;
     }
+    ++result_.failure.failures;
     live_since_[ri] = queue_.next_sequence();  // its pending events are dropped
     stop_activity(r);
     release_task(r);
@@ -103,7 +104,6 @@ void Simulation::fail(int r) {
     rv.since = now_;
     --alive_;
     if (back) {
-        ++repairs_due_;
         queue_.push(now_ + failure_plan_.repair_ticks, EventType::robot_repair, r);
     }
     lose_unreachable(r);
@@ -167,16 +167,13 @@ void Simulation::lose_unreachable(int by) {
         t.status = TaskStatus::lost;
         t.holder = by;
         ++result_.failure.tasks_lost;
-        while (lowest_free_ <= info_.segments &&
-               tasks_[static_cast<std::size_t>(lowest_free_)].status != TaskStatus::free)
-            ++lowest_free_;
+        skip_to_free();
     }
 }
 
 void Simulation::repair(int r) {
     const auto ri = static_cast<std::size_t>(r);
     RobotView& rv = robots_[ri];
-    --repairs_due_;
     ++result_.failure.repairs;
     ++alive_;
     live_since_[ri] = queue_.next_sequence();
@@ -216,9 +213,13 @@ void Simulation::update_split() {
         ++result_.failure.splits;
     } else if (!split && split_) {
         split_ = false;
-        split_ticks_ += now_ - split_since_;
-        split_max_ticks_ = std::max(split_max_ticks_, now_ - split_since_);
+        close_split();
     }
+}
+
+void Simulation::close_split() noexcept {
+    split_ticks_ += now_ - split_since_;
+    split_max_ticks_ = std::max(split_max_ticks_, now_ - split_since_);
 }
 
 }  // namespace seqalloc

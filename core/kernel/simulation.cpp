@@ -20,7 +20,11 @@ Simulation::Simulation(const ScenarioInfo& info) : info_(info) {}
 
 RunContext Simulation::start(const TaskField& field, const RunSetup& setup) {
     // Scripted failures are pending from the start: many of them choose the queue's heap.
-    extra_events_ = setup.failures && setup.failures->on() ? setup.failures->scripted.size() : 0;
+    extra_events_ = 0;
+    if (setup.failures && setup.failures->on())
+        extra_events_ =
+            setup.failures->scripted.size() +
+            (setup.failures->mtbf_ticks > 0 ? 2 * static_cast<std::size_t>(info_.robots) : 0);
     reset(field);
     RunContext ctx = run_context(*this, setup.seed, setup.run, setup.host);
     ctx.rounds = this;
@@ -57,7 +61,6 @@ void Simulation::clear_run(const TaskField& field, Tick start) {
     failure_rng_.clear();
     live_since_.clear();
     kept_work_.clear();
-    repairs_due_ = 0;
     split_ = false;
     split_since_ = split_ticks_ = split_max_ticks_ = work_lost_ticks_ = 0;
     pause_head_.assign(static_cast<std::size_t>(info_.segments) + 1, -1);
@@ -80,12 +83,12 @@ void Simulation::clear_run(const TaskField& field, Tick start) {
     result_ = RunResult{};
     result_.total_load = field_.total();
     result_.trace_hash = 0xcbf29ce484222325ULL;
-    for (std::size_t s = 1; s < tasks_.size(); ++s)
+    for (std::size_t s = 1; s < tasks_.size(); ++s) {  // a restored sandbox's, so far
         result_.tasks_done += tasks_[s].status == TaskStatus::done;
+        result_.failure.tasks_lost += tasks_[s].status == TaskStatus::lost;
+    }
     lowest_free_ = 1;
-    while (lowest_free_ <= info_.segments &&
-           tasks_[static_cast<std::size_t>(lowest_free_)].status != TaskStatus::free)
-        ++lowest_free_;
+    skip_to_free();
     // A generous cap: ten times one robot doing every task and walking the whole line
     // (saturated: extreme but valid inputs must not overflow the tick type).
     const double cap_steps =
@@ -155,7 +158,8 @@ void Simulation::restore(const Observation& obs, const TaskField& field,
                 pause_head_[static_cast<std::size_t>(p)] = r;
                 break;
             }
-            case Activity::holding:
+            case Activity::holding:  // the rest of its step, as hold() counts a whole one
+                hold_ticks_ += std::max<Tick>(0, rv.since + kTicksPerStep - now_);
                 queue_.push(std::max(now_, rv.since + kTicksPerStep), EventType::hold_end, r);
                 break;
             case Activity::deciding:
@@ -173,13 +177,7 @@ void Simulation::restore(const Observation& obs, const TaskField& field,
         lose_unreachable(-1);
         update_split();
     }
-    // A paused robot the observer saw may already be free to go.
-    for (std::size_t i = 0; i < n; ++i)
-        if (robots_[i].activity == Activity::paused &&
-            can_stand(static_cast<int>(i), robots_[i].position + 1)) {
-            resume_pending_[i] = 1;
-            queue_.push(now_, EventType::resume, static_cast<int>(i));
-        }
+    wake_all_paused();  // a paused robot the observer saw may already be free to go
 }
 
 Rejection Simulation::force(int r, const Action& a) {
@@ -246,8 +244,7 @@ bool Simulation::advance(Policy& policy, Tick until, EventObserver* observer) {
     result_.wait_steps = to_steps(wait_ticks_);
     result_.hold_steps = to_steps(hold_ticks_);
     if (split_) {  // the split under way ends with the run
-        split_ticks_ += now_ - split_since_;
-        split_max_ticks_ = std::max(split_max_ticks_, now_ - split_since_);
+        close_split();
         split_since_ = now_;
     }
     result_.failure.work_lost_steps = to_steps(work_lost_ticks_);
@@ -267,6 +264,12 @@ void Simulation::finish_if_done() noexcept {
         result_.status = result_.failure.tasks_lost > 0 ? RunStatus::failed : RunStatus::ok;
         result_.completion_steps = to_steps(now_);
     }
+}
+
+void Simulation::skip_to_free() noexcept {
+    while (lowest_free_ <= info_.segments &&
+           tasks_[static_cast<std::size_t>(lowest_free_)].status != TaskStatus::free)
+        ++lowest_free_;
 }
 
 void Simulation::trace(std::uint64_t a, std::uint64_t b) noexcept {
@@ -458,9 +461,7 @@ void Simulation::apply(int r, const Action& a) {
         t.status = TaskStatus::assigned;
         t.holder = r;
         rv.task_segment = target;
-        while (lowest_free_ <= info_.segments &&
-               tasks_[static_cast<std::size_t>(lowest_free_)].status != TaskStatus::free)
-            ++lowest_free_;
+        skip_to_free();
     }
     if (a.forward > 0) {
         try_hop(r);

@@ -216,6 +216,8 @@ private:
     void lose_unreachable(int by);
     void wake_all_paused();
     void update_split();
+    void close_split() noexcept;   // a split ends now: its time into the figures
+    void skip_to_free() noexcept;  // lowest_free_ on to the next free task (or n_s + 1)
     int gone() const noexcept { return info_.segments + 1; }  // a position counted nowhere
 
     ScenarioInfo info_;
@@ -292,9 +294,8 @@ private:
     std::vector<Tick> kept_work_;
     std::vector<int> live_scratch_;  // update_split()
     std::size_t extra_events_ = 0;   // start(): pending events besides one per robot
-    int alive_ = 0;        // robots not failed (the run ends when all of them are finished)
-    int repairs_due_ = 0;  // failed robots that will rejoin
-    bool split_ = false;   // some gap between consecutive live robots exceeds k
+    int alive_ = 0;       // robots not failed (the run ends when all of them are finished)
+    bool split_ = false;  // some gap between consecutive live robots exceeds k
     Tick split_since_ = 0;
     Tick split_ticks_ = 0, split_max_ticks_ = 0, work_lost_ticks_ = 0;
     RunResult result_;

@@ -62,7 +62,9 @@ public:
             return valuer.value(obs, unused);
         }
         for (RobotView& me : robots) {
-            if (me.activity == Activity::finished || (robot >= 0 && me.id != robot)) continue;
+            // A finished or failed robot has nothing more to gather.
+            if (me.activity == Activity::finished || !me.alive() || (robot >= 0 && me.id != robot))
+                continue;
             const RobotView was = me;
             double rest = std::max(0, was.action_target - was.position);
             TaskView* task = nullptr;

@@ -269,6 +269,9 @@ public:
             throw std::invalid_argument("rollout: p0 needs partition=groups");
         p0_ = cfg.get_double("p0", 0.5);
         failure_mtbf_ = cfg.get_double("failure_mtbf", 0.0);
+        if (failure_mtbf_ > 0 && score_ == Score::completion)
+            // A trial that loses a task ends early and would score best.
+            throw std::invalid_argument("rollout: failure_mtbf needs score=reward");
         local_ =
             cfg.get("sandbox", groups_ && score_ == Score::reward ? "local" : "full") == "local";
         if (cfg.has("neighbours") && !local_)
@@ -460,8 +463,6 @@ private:
         return std::pow(gamma_, steps_) * v;
     }
 
-    // Whether this run adds the base's terminal value: asked of the base once, on the first
-    // decision's root sandbox (on this thread, before any trial).
     // A sampled world (the priors' loads from the sampling stream) and, with failure_mtbf, the
     // robots' lifetimes from the same stream, shared by every candidate's trial (CRN).
     std::unique_ptr<Sandbox> world_of(const Observation& obs) {
@@ -472,6 +473,8 @@ private:
         return world;
     }
 
+    // Whether this run adds the base's terminal value: asked of the base once, on the first
+    // decision's root sandbox (on this thread, before any trial).
     void decide_terminal(Sandbox& root) {
         if (value_known_) return;
         value_known_ = true;
