@@ -85,8 +85,7 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
             p.scenarios.push_back(pt.scenario);
             p.scenario_hashes.push_back(pt.scenario.hash());
             p.scenario_params.push_back(stored_params(pt.scenario));
-            p.bounds.push_back(lower_bounds(
-                pt.scenario.info(), make_plan(pt.scenario.failure, pt.scenario.model.robots)));
+            p.bounds.push_back(lower_bounds(pt.scenario.info(), pt.scenario.failure_plan()));
         }
         p.point_scenario.push_back(sit->second);
 

@@ -52,9 +52,7 @@ int cmd_bounds(const std::vector<std::string>& args) {
         return kExitOk;
     const ScenarioDef def = scenario_from(vm);
     const bool failures = def.failure.on();
-    const LowerBounds b = failures
-                              ? lower_bounds(def.info(), make_plan(def.failure, def.model.robots))
-                              : lower_bounds(def.info());
+    const LowerBounds b = lower_bounds(def.info(), def.failure_plan());  // off: eqs. (2)-(14)
     if (vm.count("json")) {
         nlohmann::json j = {{"scenario", def.name},
                             {"robots", def.model.robots},

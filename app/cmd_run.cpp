@@ -250,7 +250,7 @@ RunRecord run_record(const ScenarioDef& def, const LoadedPolicy& policy,
     rec.policy_sha256 = policy.library->sha256();
     rec.policy_path = policy.library->path();
     rec.policy_config = policy.spec.config_text;
-    rec.bounds = lower_bounds(def.info(), make_plan(def.failure, def.model.robots));
+    rec.bounds = lower_bounds(def.info(), def.failure_plan());
     return rec;
 }
 

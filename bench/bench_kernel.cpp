@@ -61,7 +61,7 @@ static void BM_GreedyRunFailures(benchmark::State& state) {
     def.failure.mtbf = 1000;
     def.failure.repair = 50;
     const ScenarioInfo info = def.info();
-    const FailurePlan plan = make_plan(def.failure, def.model.robots);
+    const FailurePlan plan = def.failure_plan();
     auto policy = greedy().create(PolicyConfig{});
     Simulation sim(info);
     TaskField field;

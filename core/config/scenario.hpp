@@ -31,7 +31,10 @@ struct ScenarioDef {
     comm::CommConfig comm;        // how information travels; default ideal: it just arrives
     FailureConfig failure;        // robot failures (mtbf, failures, repair, failure_work); off
 
-    int reach() const;          // k = l_wc / l_seg (validated whole ≥ 1)
+    int reach() const;  // k = l_wc / l_seg (validated whole ≥ 1)
+    // The robot failures the kernel runs (RunSetup::failures); off: none. Throws InputError
+    // on a scripted list that validate() refuses.
+    FailurePlan failure_plan() const { return make_plan(failure, model.robots); }
     ScenarioInfo info() const;  // `model` with its reach
 
     // Every value as (key, text) in the order of the key tables, hashed for identity (run keys,

@@ -25,7 +25,6 @@ constexpr std::uint64_t kMaxFailuresPerRun = 1'000'000;
 
 void Simulation::start_failures(const RunSetup& setup) {
     const FailurePlan& plan = *setup.failures;
-    failures_ = true;
     failure_plan_ = plan;
     const auto n = robots_.size();
     live_since_.assign(n, 0);
@@ -43,7 +42,6 @@ void Simulation::start_failures(const RunSetup& setup) {
 
 void Simulation::assume_failures(double mtbf_ticks, Rng& rng) {
     if (!(mtbf_ticks > 0)) return;
-    failures_ = true;
     failure_plan_ = FailurePlan{};
     failure_plan_.mtbf_ticks = mtbf_ticks;
     const auto n = robots_.size();
@@ -97,7 +95,7 @@ void Simulation::fail(int r) {
     // not lost), else it leaves too.
     committed_at_.move(committed_[ri], gone());
     committed_[ri] = gone();
-    const bool back = failures_ && failure_plan_.repair_ticks > 0;
+    const bool back = failure_plan_.repair_ticks > 0;
     target_at_.move(rv.action_target, back ? rv.position : gone());
     rv.action_target = rv.hop_target = rv.position;
     rv.activity = Activity::failed;

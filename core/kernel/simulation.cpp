@@ -19,13 +19,13 @@ const char* to_string(RunStatus s) noexcept {
 Simulation::Simulation(const ScenarioInfo& info) : info_(info) {}
 
 RunContext Simulation::start(const TaskField& field, const RunSetup& setup) {
-    // Scripted failures are pending from the start: many of them choose the queue's heap.
-    extra_events_ = 0;
+    // Failures are pending from the start (scripted ones, a lifetime and a repair per robot):
+    // many of them choose the queue's heap.
+    std::size_t pending = 0;
     if (setup.failures && setup.failures->on())
-        extra_events_ =
-            setup.failures->scripted.size() +
-            (setup.failures->mtbf_ticks > 0 ? 2 * static_cast<std::size_t>(info_.robots) : 0);
-    reset(field);
+        pending = setup.failures->scripted.size() +
+                  (setup.failures->mtbf_ticks > 0 ? 2 * static_cast<std::size_t>(info_.robots) : 0);
+    reset(field, pending);
     RunContext ctx = run_context(*this, setup.seed, setup.run, setup.host);
     ctx.rounds = this;
     rounds_ = make_rounds(setup.comm, RoundKernel(*this), setup.seed, setup.run, setup.estimator,
@@ -42,7 +42,7 @@ void Simulation::partition(double p0) {
     rounds_->set_partition(Partition{true, p0, partition_rng_});
 }
 
-void Simulation::clear_run(const TaskField& field, Tick start) {
+void Simulation::clear_run(const TaskField& field, Tick start, std::size_t failure_events) {
     field_ = field;
     const auto n = robots_.size();
     committed_.resize(n);
@@ -56,8 +56,7 @@ void Simulation::clear_run(const TaskField& field, Tick start) {
     }
     committed_at_.build(committed_, info_.segments);
     target_at_.build(wake_, info_.segments);
-    failures_ = false;  // start() sets the run's; a restored sandbox has none
-    failure_plan_ = FailurePlan{};
+    failure_plan_ = FailurePlan{};  // start() sets the run's; a restored sandbox has none
     failure_rng_.clear();
     live_since_.clear();
     kept_work_.clear();
@@ -70,8 +69,7 @@ void Simulation::clear_run(const TaskField& field, Tick start) {
     pause_since_.assign(n, 0);
     resume_pending_.assign(n, 0);
     // Pending events: about one per robot (the queue's layout follows).
-    queue_.clear(n + 2 + extra_events_);
-    extra_events_ = 0;
+    queue_.clear(n + 2 + failure_events);
     now_ = start;
     round_at_ = -1;
     round_floor_ = 0;
@@ -100,13 +98,13 @@ void Simulation::clear_run(const TaskField& field, Tick start) {
                     : start + static_cast<Tick>(cap_steps) * kTicksPerStep;
 }
 
-void Simulation::reset(const TaskField& field) {
+void Simulation::reset(const TaskField& field, std::size_t failure_events) {
     const auto n = static_cast<std::size_t>(info_.robots);
     robots_.assign(n, RobotView{});
     for (std::size_t i = 0; i < n; ++i) robots_[i].id = static_cast<int>(i);
     tasks_.assign(static_cast<std::size_t>(info_.segments) + 1, TaskView{});
     tasks_[0].status = TaskStatus::done;  // segment 0 is the start: no task
-    clear_run(field, 0);
+    clear_run(field, 0, failure_events);
     for (std::size_t i = 0; i < n; ++i) become_free(static_cast<int>(i));
 }
 
@@ -132,7 +130,7 @@ void Simulation::restore(const Observation& obs, const TaskField& field,
             t.holder = rv.id;
         }
     }
-    clear_run(field, obs.now);
+    clear_run(field, obs.now, 0);
     const auto n = robots_.size();
     const Tick hop = static_cast<Tick>(info_.move_steps) * kTicksPerStep;
     for (std::size_t i = 0; i < n; ++i) {

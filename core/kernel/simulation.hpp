@@ -185,8 +185,10 @@ private:
 
     void partition(double p0) override;  // RunContext::rounds (the run's rounds)
 
-    void reset(const TaskField& field);  // every robot at segment 0, every task free
-    void clear_run(const TaskField& field, Tick start);  // counters, queue, derived state
+    // Every robot at segment 0, every task free; `failure_events` pending from the start.
+    void reset(const TaskField& field, std::size_t failure_events = 0);
+    // Counters, queue (sized for one event per robot plus `failure_events`), derived state.
+    void clear_run(const TaskField& field, Tick start, std::size_t failure_events);
     void handle(const Event& e, Policy& policy, EventObserver* observer);
     Action decide(int r, const Observation& obs, Policy& policy, EventObserver* observer);
     void commit_decision(int r, const Action& a);  // trace it, count it, apply it
@@ -286,14 +288,13 @@ private:
     // Robot failures: the run's plan (null: none; sandboxes assume none), a lifetime stream per
     // robot (mtbf), per robot the first event sequence scheduled since its last failure (its
     // older events are dropped), the work kept on released tasks (failure_work = kept). A
-    // value, so a copied Simulation (a sandbox's clone) goes on with its own.
-    bool failures_ = false;
+    // value, so a copied Simulation (a sandbox's clone) goes on with its own; empty (mtbf 0, no
+    // repair, nothing scripted) when the run has none.
     FailurePlan failure_plan_;
     std::vector<Rng> failure_rng_;
     std::vector<std::uint64_t> live_since_;
     std::vector<Tick> kept_work_;
     std::vector<int> live_scratch_;  // update_split()
-    std::size_t extra_events_ = 0;   // start(): pending events besides one per robot
     int alive_ = 0;       // robots not failed (the run ends when all of them are finished)
     bool split_ = false;  // some gap between consecutive live robots exceeds k
     Tick split_since_ = 0;

@@ -39,8 +39,7 @@ public:
             infos_.resize(scenarios_.size());
             infos_[static_cast<std::size_t>(job.scenario)] = def.info();
             plans_.resize(scenarios_.size());
-            plans_[static_cast<std::size_t>(job.scenario)] =
-                make_plan(def.failure, def.model.robots);
+            plans_[static_cast<std::size_t>(job.scenario)] = def.failure_plan();
             sim = std::make_unique<Simulation>(infos_[static_cast<std::size_t>(job.scenario)]);
         }
         auto& pol = instances_[static_cast<std::size_t>(job.policy)];
@@ -224,7 +223,7 @@ RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run
     TaskField field;
     field.generate(info, def.seed, run_number);
     const KernelHost host;
-    const FailurePlan plan = make_plan(def.failure, def.model.robots);
+    const FailurePlan plan = def.failure_plan();
     const RunContext ctx =
         sim.start(field, RunSetup{def.seed, run_number, &host, def.comm, nullptr, &plan});
     return sim.run(policy, ctx, observer);

@@ -131,7 +131,7 @@ RunResult simulate(const ScenarioDef& def, std::uint64_t seed, std::uint64_t run
     Simulation sim(info);
     TaskField field;
     field.generate(info, seed, run);
-    const FailurePlan plan = make_plan(def.failure, def.model.robots);
+    const FailurePlan plan = def.failure_plan();
     const RunContext ctx = sim.start(field, RunSetup{seed, run, &host, def.comm, estimator, &plan});
     return sim.run(policy, ctx, observer);
 }

@@ -20,10 +20,7 @@ private:
 };
 
 Stepper::Stepper(const ScenarioDef& def, Policy* estimator)
-    : def_(def),
-      plan_(make_plan(def.failure, def.model.robots)),
-      estimator_(estimator),
-      sim_(def.info()) {
+    : def_(def), plan_(def.failure_plan()), estimator_(estimator), sim_(def.info()) {
     rewards_.assign(static_cast<std::size_t>(def.model.robots), 0.0);
 }
 

@@ -111,9 +111,7 @@ py::tuple read_wide(const std::string& db, const std::string& campaign, const st
 
 py::dict bounds_of(const PyScenario& s) {
     const bool failures = s.def.failure.on();
-    const LowerBounds b =
-        failures ? lower_bounds(s.def.info(), make_plan(s.def.failure, s.def.model.robots))
-                 : lower_bounds(s.def.info());
+    const LowerBounds b = lower_bounds(s.def.info(), s.def.failure_plan());  // off: no failure
     py::dict d;
     d["ideal"] = b.ideal;
     d["greedy"] = b.greedy;
