@@ -147,7 +147,8 @@ CampaignWriter::~CampaignWriter() {
     }
 }
 
-void CampaignWriter::add(std::size_t run_index, const RunResult& result, double wall_time_s) {
+void CampaignWriter::add(std::size_t run_index, const RunResult& result, double wall_time_s,
+                         double instance_bound) {
     const CampaignRun& run = prep_.campaign.runs[run_index];
     const CampaignPoint& pt = prep_.campaign.points[run.point];
     const auto s = static_cast<std::size_t>(prep_.point_scenario[run.point]);
@@ -175,6 +176,7 @@ void CampaignWriter::add(std::size_t run_index, const RunResult& result, double 
     rec_.result = result;
     rec_.bounds = prep_.bounds[s];
     rec_.wall_time_s = wall_time_s;
+    rec_.instance_bound = instance_bound;
     const std::int64_t run_id = store_.add_run(campaign_id_, rec_);
     links_.add(prep_.campaign.name, run.key, run_id, run.index, pt.experiment);
     ++written_;
@@ -242,7 +244,7 @@ void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads
     auto next = todo.begin(), stored = todo.begin();
     runner.run(
         todo.size(), [&](std::size_t) { return prep.job_of(*next++); },
-        [&](const JobResult& r) { writer.add(*stored++, r.result, r.wall_time_s); },
+        [&](const JobResult& r) { writer.add(*stored++, r.result, r.wall_time_s, r.instance_bound); },
         [&](std::size_t done, std::size_t) { progress.update(done); });
 }
 

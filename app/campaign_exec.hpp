@@ -112,7 +112,8 @@ public:
     // Runs of todo() that another process stored while this one ran (not stored again).
     std::size_t taken_by_others() const noexcept { return taken_; }
     std::int64_t campaign_id() const noexcept { return campaign_id_; }  // 0 until a run is written
-    void add(std::size_t run_index, const RunResult& result, double wall_time_s);
+    void add(std::size_t run_index, const RunResult& result, double wall_time_s,
+             double instance_bound);
     void flush();  // commit what is pending
     std::size_t written() const noexcept { return written_; }
 

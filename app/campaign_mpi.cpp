@@ -30,6 +30,7 @@ static_assert(std::is_trivially_copyable_v<RunResult>);
 struct Packed {
     std::uint64_t run_index;
     double wall_time_s;
+    double instance_bound;
     RunResult result;
 };
 static_assert(std::is_trivially_copyable_v<Packed>);
@@ -65,7 +66,7 @@ void worker(const PreparedCampaign& prep, int threads) {
         out.clear();
         std::size_t k = 0;
         runner.run(jobs, [&](const JobResult& r) {
-            out.push_back(Packed{chunk[k++], r.wall_time_s, r.result});
+            out.push_back(Packed{chunk[k++], r.wall_time_s, r.instance_bound, r.result});
         });
     }
 }
@@ -95,7 +96,7 @@ void serve_workers(CampaignWriter& writer, int workers, int threads, Progress& p
         MPI_Send(chunk.data(), static_cast<int>(chunk.size()), MPI_UINT64_T, st.MPI_SOURCE,
                  kTagChunk, MPI_COMM_WORLD);
         if (chunk.empty()) ++stopped;
-        for (const Packed& p : in) writer.add(p.run_index, p.result, p.wall_time_s);
+        for (const Packed& p : in) writer.add(p.run_index, p.result, p.wall_time_s, p.instance_bound);
         done += in.size();
         progress.update(done);
     }

@@ -322,6 +322,7 @@ int cmd_run(const std::vector<std::string>& args) {
                 rec.run_number = r.job.run_number;
                 rec.result = r.result;
                 rec.wall_time_s = r.wall_time_s;
+                rec.instance_bound = r.instance_bound;
                 writer->add(rec);
             }
         },

@@ -77,6 +77,7 @@ constexpr std::size_t kScalars = std::size(kScalarNames);
 static_assert(kScalars == kCommScalarsEnd + 8);
 // The failure bound's name in lower_bound (a lower_bound_extra row of each run that has one).
 constexpr const char* kFailureBound = "failure";
+constexpr const char* kInstanceBound = "instance";
 constexpr const char* kBoundNames[] = {"ideal", "greedy", "dqn"};
 
 // run_data's columns but run_id, in schema order.
@@ -545,6 +546,8 @@ void ResultStore::prepare() {
         *db_, fmt::format("INSERT INTO setup ({}) VALUES ({})", setup_columns(""), setup_marks));
     ins_bound_ = std::make_unique<SQLite::Statement>(
         *db_, "INSERT INTO lower_bound_extra (run_id, name, value) VALUES (?, ?, ?)");
+    ins_scalar_ = std::make_unique<SQLite::Statement>(
+        *db_, "INSERT INTO scalar_extra (run_id, name, value) VALUES (?, ?, ?)");
 }
 
 // IMMEDIATE: the write lock is taken at BEGIN, so what a writer reads inside its transaction
@@ -687,6 +690,17 @@ std::int64_t ResultStore::setup_id(const RunRecord& rec) {
     return id;
 }
 
+namespace {
+// One lower_bound_extra or scalar_extra row (`st` inserts (run_id, name, value)).
+void add_extra(SQLite::Statement& st, std::int64_t run_id, const std::string& name, double value) {
+    st.bind(1, run_id);
+    st.bind(2, name);
+    st.bind(3, value);
+    st.exec();
+    st.reset();
+}
+}  // namespace
+
 std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec) {
     const RunResult& r = rec.result;
     const std::int64_t setup = setup_id(rec);
@@ -752,13 +766,10 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
     const std::int64_t id = db_->getLastInsertRowid();
     // The failure bound depends on the scenario only, but setup's identity (its UNIQUE
     // columns) has the three bounds of version 4: it is a lower_bound_extra row of the run.
-    if (failures && std::isfinite(rec.bounds.failure)) {
-        ins_bound_->bind(1, id);
-        ins_bound_->bind(2, kFailureBound);
-        ins_bound_->bind(3, rec.bounds.failure);
-        ins_bound_->exec();
-        ins_bound_->reset();
-    }
+    if (failures && std::isfinite(rec.bounds.failure)) add_extra(*ins_bound_, id, kFailureBound, rec.bounds.failure);
+    if (std::isfinite(rec.instance_bound)) add_extra(*ins_bound_, id, kInstanceBound, rec.instance_bound);
+    for (const auto& [name, value] : rec.extra_bounds) add_extra(*ins_bound_, id, name, value);
+    for (const auto& [name, value] : rec.extra_scalars) add_extra(*ins_scalar_, id, name, value);
     return id;
 }
 

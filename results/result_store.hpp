@@ -14,6 +14,7 @@
 //   tx.commit();
 #pragma once
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -106,6 +107,11 @@ struct RunRecord {
     std::string policy, policy_version, policy_sha256, policy_config, policy_path;
     RunResult result;
     LowerBounds bounds;
+    // lower_bound `instance` of this run (instance_bound(), from its realised loads); NaN: not
+    // stored (runs with robot failures, whose schedules the bound does not cover).
+    double instance_bound = std::numeric_limits<double>::quiet_NaN();
+    // Further lower_bound_extra and scalar_extra rows of this run (e.g. `optimum`, `proven`).
+    std::vector<std::pair<std::string, double>> extra_bounds, extra_scalars;
     double wall_time_s = 0;
 };
 
@@ -152,7 +158,7 @@ private:
     std::string path_;
     std::unique_ptr<SQLite::Database> db_;
     std::unique_ptr<SQLite::Statement> ins_run_, find_set_, ins_set_, find_setup_, ins_setup_,
-        ins_bound_;
+        ins_bound_, ins_scalar_;
     SetupKey last_key_;
     std::int64_t last_setup_ = 0;  // 0: none remembered
 };

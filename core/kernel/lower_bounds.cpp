@@ -1,6 +1,7 @@
 #include "core/kernel/lower_bounds.hpp"
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -273,6 +274,81 @@ LowerBounds lower_bounds(const ScenarioInfo& info, const FailurePlan& plan) {
     else if (plan.scripted.empty())
         b.failure = renewal_bound(w, mtbf, repair);
     // else: mtbf, scripted failures and repair together: not derived, NaN (docs/model.md)
+    return b;
+}
+
+
+// ---- The bound of one pipeline (docs/model.md, "A bound for every run") --------------------
+
+namespace {
+
+// Σ_{y=from}^{to} max(0, a - y k), in closed form (the terms are positive for y k < a).
+double sum_positive(long long a, long long k, long long from, long long to) {
+    if (a <= 0 || to < from) return 0;
+    const long long last = std::min(to, (a - 1) / k);  // largest y with y k < a
+    if (last < from) return 0;
+    const long long n = last - from + 1;
+    return static_cast<double>(n * a) - static_cast<double>(k) * static_cast<double>(from + last) *
+                                            static_cast<double>(n) / 2.0;
+}
+
+// A lower bound on the makespan of the loads on `robots` identical robots (P||Cmax): the mean
+// (rounded up: a robot's work is a whole number of steps), and for every j, the j + 1 smallest
+// of the jR + 1 largest loads (some robot gets j + 1 of them).
+double makespan_bound(std::vector<std::int32_t> loads, int robots) {
+    if (loads.empty()) return 0;
+    std::sort(loads.begin(), loads.end(), std::greater<>());
+    long long total = 0;
+    for (const std::int32_t m : loads) total += m;
+    double best = std::ceil(static_cast<double>(total) / robots);
+    const auto n = static_cast<long long>(loads.size());
+    for (long long j = 0; j * robots + 1 <= n; ++j) {
+        const long long top = j * robots;  // 0-based index of the (jR + 1)-th largest
+        long long sum = 0;
+        for (long long t = 0; t <= j; ++t) sum += loads[static_cast<std::size_t>(top - t)];
+        best = std::max(best, static_cast<double>(sum));
+    }
+    return best;
+}
+
+}  // namespace
+
+InstanceBound instance_bound(const ScenarioInfo& info, std::span<const std::int32_t> load) {
+    const int n = info.segments;
+    const double L = info.move_steps;
+    const int R = info.robots;
+    const long long k = info.reach;
+    const long long D = (R - 1) * k;  // the chain's longest span
+    InstanceBound b;
+    std::vector<std::int32_t> m(load.begin() + 1, load.begin() + 1 + n);
+    b.work = n * L + makespan_bound(m, R);
+    // prefix[i] = Σ_{h<=i} m_h; suffix_max[i] = max_{h>=i} m_h.
+    std::vector<long long> prefix(static_cast<std::size_t>(n) + 1, 0);
+    for (int i = 1; i <= n; ++i) prefix[i] = prefix[i - 1] + load[i];
+    std::vector<std::int32_t> suffix_max(static_cast<std::size_t>(n) + 2, 0);
+    for (int i = n; i >= 1; --i) suffix_max[i] = std::max(suffix_max[i + 1], load[i]);
+    // E(i): a bound on the completion of task i. best = max_{h <= i-D-1} E(h) - h L.
+    std::vector<double> E(static_cast<std::size_t>(n) + 1, 0);
+    double best = -std::numeric_limits<double>::infinity();
+    for (int i = 1; i <= n; ++i) {
+        const long long before = i - D - 1;  // tasks 1..before are done when task i starts
+        if (before >= 1) best = std::max(best, E[before] - before * L);
+        const double walked = i * L + L * sum_positive(i - 1, k, 1, R - 1);
+        const double start_work = (walked + (before >= 1 ? prefix[before] : 0)) / R;
+        double start = std::max(i * L, start_work);
+        if (before >= 1) start = std::max(start, (i - D) * L + best);
+        E[i] = start + load[i];
+        b.chain = std::max(b.chain, E[i] + (n - i) * L);
+        // After task i: the robots stand at most x k past it (rank x from the rear), and the
+        // tasks past i + D all start later.
+        const long long past = i + D;
+        double tail = L * sum_positive(n - i, k, 0, R - 1);
+        if (past < n) tail += static_cast<double>(prefix[n] - prefix[past]);
+        double after = tail / R;
+        if (past < n) after = std::max(after, (n - past) * L + suffix_max[past + 1]);
+        b.split = std::max(b.split, E[i] + after);
+    }
+    b.value = std::max({b.work, b.chain, b.split});
     return b;
 }
 

@@ -5,7 +5,9 @@
 //   b.greedy  // eq. (3) with ξ from eq. (4)
 //   b.dqn     // eq. (13) with ξ from eq. (14)
 #pragma once
+#include <cstdint>
 #include <limits>
+#include <span>
 
 #include "events/failure_config.hpp"
 #include "seqalloc/types.hpp"
@@ -34,6 +36,18 @@ LowerBounds lower_bounds(const ScenarioInfo& info);
 // repair together are not derived: NaN. NaN too when the repair case would have to follow more
 // than 2000 expected failures per robot (mtbf below about (E(Σ m_i)/n_r + n_s n_l) / 2000).
 LowerBounds lower_bounds(const ScenarioInfo& info, const FailurePlan& plan);
+
+// The proven bound of one pipeline (docs/model.md, "A bound for every run"): from its realised
+// loads (`load[i]` = m_i, index 0 unused), no schedule of any policy under the model's rules
+// (ideal or protocol decisions, no robot failures) completes before `value`. Each part is a
+// bound of its own; value is the largest. Known only once a run has ended, never to a policy.
+struct InstanceBound {
+    double work = 0;   // n_s n_l + a lower bound on the makespan of the loads on n_r robots
+    double chain = 0;  // the connectivity chain: tasks more than (n_r-1)k apart are sequential
+    double split = 0;  // a chain task, then the robots behind it and the work past its reach
+    double value = 0;  // max of the above
+};
+InstanceBound instance_bound(const ScenarioInfo& info, std::span<const std::int32_t> load);
 
 // One robot with exponential lifetimes of mean `mtbf` and a deterministic repair time `repair`
 // (0 = never), times in time steps: the probability that it is up at t, and its expected

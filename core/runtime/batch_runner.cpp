@@ -13,6 +13,7 @@
 #include <thread>
 #include <utility>
 
+#include "core/kernel/lower_bounds.hpp"
 #include "core/runtime/host_impl.hpp"
 
 namespace seqalloc {
@@ -64,6 +65,8 @@ public:
         }
         out.wall_time_s =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (!plans_[static_cast<std::size_t>(job.scenario)].on())
+            out.instance_bound = instance_bound(sim->info(), field_.load).value;
         return out;
     }
 

@@ -11,6 +11,7 @@
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,8 @@ struct Job {
 struct JobResult {
     Job job;
     RunResult result;
+    // The run's proven bound (instance_bound() of its loads); NaN with robot failures.
+    double instance_bound = std::numeric_limits<double>::quiet_NaN();
     double wall_time_s = 0;
 };
 
