@@ -65,6 +65,16 @@ struct Tally {
     explicit Tally(bool on) : failures_on(on) {}
     bool failures_on;  // the scenario has failures on: `failed` is counted and printed
     Stats completion, wait;
+    // Over the ok runs that have an instance bound (none with failures): the bound, the
+    // completion / bound ratio, and how many runs met it (they are optimal).
+    Stats instance, ratio;
+    std::size_t at_instance = 0;
+    void add_instance(double done_at, double bound) {
+        if (!std::isfinite(bound) || bound <= 0) return;
+        instance.add(bound);
+        ratio.add(done_at / bound);
+        if (done_at <= bound + 1e-9) ++at_instance;
+    }
     std::array<std::size_t, 4> by_status{};
     FailureTally failure;
     std::size_t not_ok() const { return by_status[1] + by_status[2] + by_status[3]; }
@@ -183,6 +193,11 @@ nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const 
         {"db", writer ? nlohmann::json(writer->path()) : nlohmann::json(nullptr)},
         {"campaign_id", writer ? writer->campaign_id() : 0},
     };
+    if (t.instance.n > 0)
+        j["instance"] = {{"bound_mean", t.instance.mean()},
+                         {"ratio_mean", t.ratio.mean()},
+                         {"gap_mean", t.completion.mean() - t.instance.mean()},
+                         {"runs_at_bound", t.at_instance}};
     if (t.failures_on) add_failure_json(j, t, b);
     return j;
 }
@@ -220,6 +235,11 @@ void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
                              t.failures_on && !std::isnan(b.failure)
                                  ? fmt::format("   failure {:.1f}", b.failure)
                                  : std::string());
+    if (t.instance.n > 0)
+        std::cout << fmt::format(
+            "  instance bound    {:.1f} (mean of each run's proven bound)   completion / instance "
+            "{:.3f}   {} run{} at the bound (optimal)\n",
+            t.instance.mean(), t.ratio.mean(), t.at_instance, t.at_instance == 1 ? "" : "s");
     if (t.wait.n > 0)
         std::cout << fmt::format(
             "  connectivity wait {:.1f} robot-steps per run (eq. 4 bound on xi: {:.1f})\n",
@@ -316,6 +336,7 @@ int cmd_run(const std::vector<std::string>& args) {
             if (r.result.status == RunStatus::ok) {
                 tally.completion.add(r.result.completion_steps);
                 tally.wait.add(r.result.wait_steps);
+                tally.add_instance(r.result.completion_steps, r.instance_bound);
             }
             if (tally.failures_on) tally.failure.add(r.result.failure);
             if (writer) {

@@ -122,3 +122,8 @@ if(TARGET seqalloc_python_core)
   set_tests_properties(python_pytest PROPERTIES LABELS python ENVIRONMENT
     "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SEQALLOC_BUILD_DIR=${CMAKE_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
 endif()
+
+# The per-run proven bound against every shipped policy (docs/model.md, "A bound for every run").
+seqalloc_add_test(test_instance_bound SOURCES test_instance_bound.cpp LIBS seqalloc_dqn_nn)
+target_compile_definitions(test_instance_bound PRIVATE SEQALLOC_DQN_PLUGIN="$<TARGET_FILE:seqalloc_dqn>")
+add_dependencies(test_instance_bound seqalloc_dqn seqalloc_greedy seqalloc_rollout)

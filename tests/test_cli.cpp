@@ -190,7 +190,10 @@ TEST_CASE("run --json prints the summary with the three bounds and stores every 
     CHECK(j["bounds"]["dqn"].get<double>() == Approx(853.02));
     CHECK(j["min"].get<double>() <= j["mean"].get<double>());
     CHECK(count_rows(db, "run") == 20);
-    CHECK(count_rows(db, "lower_bound") == 60);
+    // ideal, greedy, dqn and each run's own proven bound `instance`, never above its completion.
+    CHECK(count_rows(db, "lower_bound") == 80);
+    CHECK(j["instance"]["ratio_mean"].get<double>() > 1.0);
+    CHECK(j["instance"]["bound_mean"].get<double>() == Approx(709.5).margin(5));
     // Every scenario key (13, and the 4 robot-failure keys) and communication key (19).
     CHECK(count_rows(db, "run_param") == 20 * (13 + 4 + 19));
     SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
