@@ -4,6 +4,7 @@
 
 #include <memory>
 
+#include "core/kernel/lower_bounds.hpp"
 #include "core/runtime/plugin_loader.hpp"
 #include "core/runtime/stepper.hpp"
 #include "plugins/dqn/encoder.hpp"
@@ -132,6 +133,13 @@ py::dict Engine::result() const {
     d["splits"] = r.failure.splits;
     d["split_steps"] = r.failure.split_steps;
     d["split_max_steps"] = r.failure.split_max_steps;
+    // The run's proven bound (docs/model.md, "A bound for every run"): from the realised loads,
+    // so only once the episode is over, and only without robot failures.
+    const Simulation& sim = stepper_->simulation();
+    if (sim.ended() && !def_.failure.on())
+        d["instance_bound"] = instance_bound(sim.info(), sim.field().load).value;
+    else
+        d["instance_bound"] = py::none();
     return d;
 }
 

@@ -36,9 +36,13 @@ def test_python_greedy_through_env_is_the_greedy_plugin(case1, comm):
         env.reset(options={"run": run})
         play(env, lambda obs, info: g.act(info["observation"]))
         r = env.result()
-        got.append((run, r["completion_time"], r["trace_hash"], r["decisions"]))
-    expect = list(zip(want.run_number, want.completion_time, want.trace_hash, want.decisions))
+        got.append((run, r["completion_time"], r["trace_hash"], r["decisions"],
+                    r["instance_bound"]))
+    # The proven bound of each run is the one `seqalloc run` stored (lower_bound `instance`).
+    expect = list(zip(want.run_number, want.completion_time, want.trace_hash, want.decisions,
+                      want.bound_instance))
     assert got == expect
+    assert all(c >= b for _, c, _, _, b in got)
 
 
 def test_mask_is_exactly_what_the_engine_accepts():
