@@ -244,7 +244,9 @@ void run_local(const PreparedCampaign& prep, CampaignWriter& writer, int threads
     auto next = todo.begin(), stored = todo.begin();
     runner.run(
         todo.size(), [&](std::size_t) { return prep.job_of(*next++); },
-        [&](const JobResult& r) { writer.add(*stored++, r.result, r.wall_time_s, r.instance_bound); },
+        [&](const JobResult& r) {
+            writer.add(*stored++, r.result, r.wall_time_s, r.instance_bound);
+        },
         [&](std::size_t done, std::size_t) { progress.update(done); });
 }
 

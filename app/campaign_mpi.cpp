@@ -96,7 +96,8 @@ void serve_workers(CampaignWriter& writer, int workers, int threads, Progress& p
         MPI_Send(chunk.data(), static_cast<int>(chunk.size()), MPI_UINT64_T, st.MPI_SOURCE,
                  kTagChunk, MPI_COMM_WORLD);
         if (chunk.empty()) ++stopped;
-        for (const Packed& p : in) writer.add(p.run_index, p.result, p.wall_time_s, p.instance_bound);
+        for (const Packed& p : in)
+            writer.add(p.run_index, p.result, p.wall_time_s, p.instance_bound);
         done += in.size();
         progress.update(done);
     }

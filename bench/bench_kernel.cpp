@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include "core/config/scenario.hpp"
+#include "core/kernel/lower_bounds.hpp"
 #include "core/kernel/simulation.hpp"
 #include "core/kernel/task_field.hpp"
 #include "core/runtime/plugin_loader.hpp"
@@ -52,6 +53,18 @@ static void BM_GreedyRun(benchmark::State& state) {
         static_cast<double>(events) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_GreedyRun)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
+
+// The per-run proven bound (docs/model.md, "A bound for every run") of case 1's field: what
+// every stored run pays on top of BM_GreedyRun.
+static void BM_InstanceBound(benchmark::State& state) {
+    ScenarioDef def = default_scenario();
+    def.model.segments = static_cast<int>(state.range(0));
+    const ScenarioInfo info = def.info();
+    TaskField field;
+    field.generate(info, def.seed, 0);
+    for (auto _ : state) benchmark::DoNotOptimize(instance_bound(info, field.load).value);
+}
+BENCHMARK(BM_InstanceBound)->Arg(300)->Arg(100000)->Unit(benchmark::kMicrosecond);
 
 // The same with robot failures on (docs/model.md): mtbf = 1000 steps, repair after 50, so a
 // run of case 1 sees about four failures, as many repairs, and splits to close.

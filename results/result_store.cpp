@@ -766,8 +766,10 @@ std::int64_t ResultStore::add_run(std::int64_t campaign_id, const RunRecord& rec
     const std::int64_t id = db_->getLastInsertRowid();
     // The failure bound depends on the scenario only, but setup's identity (its UNIQUE
     // columns) has the three bounds of version 4: it is a lower_bound_extra row of the run.
-    if (failures && std::isfinite(rec.bounds.failure)) add_extra(*ins_bound_, id, kFailureBound, rec.bounds.failure);
-    if (std::isfinite(rec.instance_bound)) add_extra(*ins_bound_, id, kInstanceBound, rec.instance_bound);
+    if (failures && std::isfinite(rec.bounds.failure))
+        add_extra(*ins_bound_, id, kFailureBound, rec.bounds.failure);
+    if (std::isfinite(rec.instance_bound))
+        add_extra(*ins_bound_, id, kInstanceBound, rec.instance_bound);
     for (const auto& [name, value] : rec.extra_bounds) add_extra(*ins_bound_, id, name, value);
     for (const auto& [name, value] : rec.extra_scalars) add_extra(*ins_scalar_, id, name, value);
     return id;

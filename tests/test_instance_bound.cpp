@@ -130,8 +130,8 @@ TEST_CASE("the instance bound's parts by hand") {
     CHECK(ex.value == 12);
 
     // Work: the mean rounded up (11 / 2 -> 6) against the pair of the 2nd and 3rd largest.
-    CHECK(bound(line(3, 2, 5), {4, 4, 3}).work == 3 + 7);    // 4 + 3: two tasks share a robot
-    CHECK(bound(line(4, 3, 5), {1, 1, 1, 1}).work == 4 + 2);  // ceil(4 / 3) = 2 = 1 + 1
+    CHECK(bound(line(3, 2, 5), {4, 4, 3}).work == 3 + 7);        // 4 + 3: two tasks share a robot
+    CHECK(bound(line(4, 3, 5), {1, 1, 1, 1}).work == 4 + 2);     // ceil(4 / 3) = 2 = 1 + 1
     CHECK(bound(line(5, 2, 5), {3, 3, 3, 3, 3}).work == 5 + 9);  // ceil(15 / 2) = 8 < 3+3+3
     CHECK(bound(line(2, 2, 1, 3), {5, 1}).work == 6 + 5);        // n_l = 3
 
@@ -159,13 +159,14 @@ TEST_CASE("the instance bound never decreases when a load grows") {
     Rng rng(7);
     for (int trial = 0; trial < 2000; ++trial) {
         const int n = 1 + static_cast<int>(rng.below(25));
-        const ScenarioInfo s = line(n, 2 + static_cast<int>(rng.below(4)),
-                                    1 + static_cast<int>(rng.below(4)),
-                                    1 + static_cast<int>(rng.below(2)));
+        const ScenarioInfo s =
+            line(n, 2 + static_cast<int>(rng.below(4)), 1 + static_cast<int>(rng.below(4)),
+                 1 + static_cast<int>(rng.below(2)));
         std::vector<std::int32_t> loads(static_cast<std::size_t>(n));
         for (auto& m : loads) m = 1 + static_cast<std::int32_t>(rng.below(30));
         const double before = bound(s, loads).value;
-        loads[rng.below(static_cast<std::uint64_t>(n))] += 1 + static_cast<std::int32_t>(rng.below(9));
+        loads[rng.below(static_cast<std::uint64_t>(n))] +=
+            1 + static_cast<std::int32_t>(rng.below(9));
         CHECK(bound(s, loads).value >= before);
     }
 }
@@ -179,9 +180,8 @@ TEST_CASE("no policy completes below the instance bound (10,000 random runs each
     const Tally random = check_policy(10000, 2, comm::CommMode::ideal, [](const ScenarioInfo&) {
         return PolicyPtr(new RandomPolicy());
     });
-    const Tally dqn = check_policy(10000, 3, comm::CommMode::ideal, [](const ScenarioInfo& info) {
-        return dqn_policy(info.reach);
-    });
+    const Tally dqn = check_policy(10000, 3, comm::CommMode::ideal,
+                                   [](const ScenarioInfo& info) { return dqn_policy(info.reach); });
     const Tally rollout = check_policy(10000, 4, comm::CommMode::ideal, [](const ScenarioInfo&) {
         return rollout_library().create(opts({{"samples", "1"}}));
     });
@@ -190,8 +190,8 @@ TEST_CASE("no policy completes below the instance bound (10,000 random runs each
     });
     for (const Tally* t : {&greedy, &random, &dqn, &rollout, &chain}) {
         INFO("ok " << t->ok << " of " << t->runs << ", at the bound " << t->at_bound
-                   << ", work/chain/split largest " << t->work << "/" << t->chain << "/"
-                   << t->split << ", least margin " << t->worst);
+                   << ", work/chain/split largest " << t->work << "/" << t->chain << "/" << t->split
+                   << ", least margin " << t->worst);
         CHECK(t->ok >= t->runs * 9 / 10);  // the sample is made of finished runs
         CHECK(t->worst >= -1e-9);
     }

@@ -1,8 +1,8 @@
 #include "core/kernel/lower_bounds.hpp"
 
 #include <algorithm>
-#include <functional>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <utility>
 #include <vector>
@@ -277,38 +277,70 @@ LowerBounds lower_bounds(const ScenarioInfo& info, const FailurePlan& plan) {
     return b;
 }
 
-
 // ---- The bound of one pipeline (docs/model.md, "A bound for every run") --------------------
 
 namespace {
 
-// Σ_{y=from}^{to} max(0, a - y k), in closed form (the terms are positive for y k < a).
-double sum_positive(long long a, long long k, long long from, long long to) {
-    if (a <= 0 || to < from) return 0;
-    const long long last = std::min(to, (a - 1) / k);  // largest y with y k < a
-    if (last < from) return 0;
-    const long long n = last - from + 1;
-    return static_cast<double>(n * a) - static_cast<double>(k) * static_cast<double>(from + last) *
-                                            static_cast<double>(n) / 2.0;
+// `loads` into `sorted`, largest first: a counting sort when the loads are small (the usual
+// case: a few hundred steps at most), else std::sort.
+void sort_descending(std::span<const std::int32_t> loads, std::vector<long long>& sorted,
+                     std::vector<std::uint32_t>& counts) {
+    const std::int32_t top = *std::max_element(loads.begin(), loads.end());
+    if (top < 0 || top > 4 * static_cast<std::int64_t>(loads.size()) + 1024) {
+        sorted.assign(loads.begin(), loads.end());
+        std::sort(sorted.begin(), sorted.end(), std::greater<>());
+        return;
+    }
+    counts.assign(static_cast<std::size_t>(top) + 1, 0);
+    for (const std::int32_t m : loads) ++counts[static_cast<std::size_t>(m)];
+    sorted.clear();
+    for (std::int32_t v = top; v >= 0; --v)
+        sorted.insert(sorted.end(), counts[static_cast<std::size_t>(v)], v);
 }
 
 // A lower bound on the makespan of the loads on `robots` identical robots (P||Cmax): the mean
 // (rounded up: a robot's work is a whole number of steps), and for every j, the j + 1 smallest
-// of the jR + 1 largest loads (some robot gets j + 1 of them).
-double makespan_bound(std::vector<std::int32_t> loads, int robots) {
+// of the jR + 1 largest loads (some robot gets j + 1 of them). `sorted` is scratch space.
+double makespan_bound(std::span<const std::int32_t> loads, int robots,
+                      std::vector<long long>& sorted, std::vector<std::uint32_t>& counts) {
     if (loads.empty()) return 0;
-    std::sort(loads.begin(), loads.end(), std::greater<>());
-    long long total = 0;
-    for (const std::int32_t m : loads) total += m;
-    double best = std::ceil(static_cast<double>(total) / robots);
-    const auto n = static_cast<long long>(loads.size());
+    sort_descending(loads, sorted, counts);
+    // sorted[i] becomes the sum of the i + 1 largest loads.
+    for (std::size_t i = 1; i < sorted.size(); ++i) sorted[i] += sorted[i - 1];
+    double best = std::ceil(static_cast<double>(sorted.back()) / robots);
+    const auto n = static_cast<long long>(sorted.size());
     for (long long j = 0; j * robots + 1 <= n; ++j) {
-        const long long top = j * robots;  // 0-based index of the (jR + 1)-th largest
-        long long sum = 0;
-        for (long long t = 0; t <= j; ++t) sum += loads[static_cast<std::size_t>(top - t)];
+        const long long top = j * robots;     // 0-based index of the (jR + 1)-th largest
+        const long long below = top - j - 1;  // the loads top - j .. top are summed
+        const long long sum = sorted[static_cast<std::size_t>(top)] -
+                              (below >= 0 ? sorted[static_cast<std::size_t>(below)] : 0);
         best = std::max(best, static_cast<double>(sum));
     }
     return best;
+}
+
+// Scratch space of instance_bound(), kept per thread: a run's bound allocates nothing.
+struct InstanceScratch {
+    std::vector<long long> sorted, prefix;
+    std::vector<std::uint32_t> counts;
+    std::vector<std::int32_t> suffix_max;
+    std::vector<double> E, ranks;
+};
+
+// ranks[a] = Σ_{y=1}^{R-1} max(0, a - y k) for a = 0..n: the segments the robots behind (or
+// ahead of) one on segment a are at least from it, summed. It grows by the number of y with
+// y k <= a - 1, counted as a passes the multiples of k (no division per segment).
+void rank_sums(int n, long long k, int robots, std::vector<double>& ranks) {
+    ranks.assign(static_cast<std::size_t>(n) + 1, 0);
+    long long count = 0, next = k;
+    for (int a = 1; a <= n; ++a) {
+        if (a - 1 == next && count < robots - 1) {
+            ++count;
+            next += k;
+        }
+        ranks[static_cast<std::size_t>(a)] =
+            ranks[static_cast<std::size_t>(a) - 1] + static_cast<double>(count);
+    }
 }
 
 }  // namespace
@@ -319,34 +351,36 @@ InstanceBound instance_bound(const ScenarioInfo& info, std::span<const std::int3
     const int R = info.robots;
     const long long k = info.reach;
     const long long D = (R - 1) * k;  // the chain's longest span
+    thread_local InstanceScratch w;
     InstanceBound b;
-    std::vector<std::int32_t> m(load.begin() + 1, load.begin() + 1 + n);
-    b.work = n * L + makespan_bound(m, R);
+    b.work =
+        n * L + makespan_bound(load.subspan(1, static_cast<std::size_t>(n)), R, w.sorted, w.counts);
     // prefix[i] = Σ_{h<=i} m_h; suffix_max[i] = max_{h>=i} m_h.
-    std::vector<long long> prefix(static_cast<std::size_t>(n) + 1, 0);
-    for (int i = 1; i <= n; ++i) prefix[i] = prefix[i - 1] + load[i];
-    std::vector<std::int32_t> suffix_max(static_cast<std::size_t>(n) + 2, 0);
-    for (int i = n; i >= 1; --i) suffix_max[i] = std::max(suffix_max[i + 1], load[i]);
+    w.prefix.assign(static_cast<std::size_t>(n) + 1, 0);
+    for (int i = 1; i <= n; ++i) w.prefix[i] = w.prefix[i - 1] + load[i];
+    w.suffix_max.assign(static_cast<std::size_t>(n) + 2, 0);
+    for (int i = n; i >= 1; --i) w.suffix_max[i] = std::max(w.suffix_max[i + 1], load[i]);
+    rank_sums(n, k, R, w.ranks);
     // E(i): a bound on the completion of task i. best = max_{h <= i-D-1} E(h) - h L.
-    std::vector<double> E(static_cast<std::size_t>(n) + 1, 0);
+    w.E.assign(static_cast<std::size_t>(n) + 1, 0);
     double best = -std::numeric_limits<double>::infinity();
     for (int i = 1; i <= n; ++i) {
         const long long before = i - D - 1;  // tasks 1..before are done when task i starts
-        if (before >= 1) best = std::max(best, E[before] - before * L);
-        const double walked = i * L + L * sum_positive(i - 1, k, 1, R - 1);
-        const double start_work = (walked + (before >= 1 ? prefix[before] : 0)) / R;
+        if (before >= 1) best = std::max(best, w.E[before] - before * L);
+        const double walked = i * L + L * w.ranks[static_cast<std::size_t>(i) - 1];
+        const double start_work = (walked + (before >= 1 ? w.prefix[before] : 0)) / R;
         double start = std::max(i * L, start_work);
         if (before >= 1) start = std::max(start, (i - D) * L + best);
-        E[i] = start + load[i];
-        b.chain = std::max(b.chain, E[i] + (n - i) * L);
+        w.E[i] = start + load[i];
+        b.chain = std::max(b.chain, w.E[i] + (n - i) * L);
         // After task i: the robots stand at most x k past it (rank x from the rear), and the
         // tasks past i + D all start later.
         const long long past = i + D;
-        double tail = L * sum_positive(n - i, k, 0, R - 1);
-        if (past < n) tail += static_cast<double>(prefix[n] - prefix[past]);
+        double tail = L * ((n - i) + w.ranks[static_cast<std::size_t>(n - i)]);
+        if (past < n) tail += static_cast<double>(w.prefix[n] - w.prefix[past]);
         double after = tail / R;
-        if (past < n) after = std::max(after, (n - past) * L + suffix_max[past + 1]);
-        b.split = std::max(b.split, E[i] + after);
+        if (past < n) after = std::max(after, (n - past) * L + w.suffix_max[past + 1]);
+        b.split = std::max(b.split, w.E[i] + after);
     }
     b.value = std::max({b.work, b.chain, b.split});
     return b;
