@@ -1,13 +1,15 @@
-// seqalloc bounds — the three lower bounds of a scenario.
+// seqalloc bounds — the three lower bounds of a scenario, and the proven bound of one run.
 #include <fmt/format.h>
 
 #include <cmath>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "app/cli.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/kernel/lower_bounds.hpp"
+#include "core/kernel/task_field.hpp"
 
 namespace seqalloc::cli {
 
@@ -39,7 +41,10 @@ std::string failure_line(const ScenarioDef& def, double bound) {
 int cmd_bounds(const std::vector<std::string>& args) {
     po::options_description desc("bounds options");
     add_scenario_options(desc);
-    desc.add_options()("json", "print one JSON object");
+    desc.add_options()("run", po::value<std::string>(),
+                       "also the proven bound of run N's pipeline (its realised loads, the streams "
+                       "of --seed and N), as stored with the run: lower_bound `instance`")(
+        "json", "print one JSON object");
     po::variables_map vm;
     if (parse_or_help(
             args, desc, vm, "seqalloc bounds --scenario FILE [--robots N] [--json]",
@@ -48,9 +53,23 @@ int cmd_bounds(const std::vector<std::string>& args) {
             "in\n"
             "the denominator, as the paper's printed figures require (docs/model.md). With robot\n"
             "failures (mtbf, failures) also the expected-value bound with failures, eq. (2) with\n"
-            "the expected robot-time available (docs/model.md, \"A bound with failures\")."))
+            "the expected robot-time available (docs/model.md, \"A bound with failures\").\n"
+            "With --run N, the proven bound of that run's pipeline and its three parts (work,\n"
+            "chain, split; docs/model.md, \"A bound for every run\"); none with robot failures."))
         return kExitOk;
     const ScenarioDef def = scenario_from(vm);
+    std::optional<InstanceBound> inst;
+    std::uint64_t run = 0;
+    if (vm.count("run")) {
+        run = static_cast<std::uint64_t>(
+            parse_integer("run", vm["run"].as<std::string>(), 0, (1LL << 62)));
+        if (def.failure.on())
+            throw InputError("--run: the proven bound needs a scenario without robot failures "
+                             "(mtbf = 0, failures = none)");
+        TaskField field;
+        field.generate(def.info(), def.seed, run);
+        inst = instance_bound(def.info(), field.load);
+    }
     const bool failures = def.failure.on();
     const LowerBounds b = lower_bounds(def.info(), def.failure_plan());  // off: eqs. (2)-(14)
     if (vm.count("json")) {
@@ -72,6 +91,12 @@ int cmd_bounds(const std::vector<std::string>& args) {
             const std::string note = failure_note(def, b.failure);
             if (!note.empty()) j["failure_note"] = note;
         }
+        if (inst)
+            j["instance"] = {{"run", run},
+                             {"value", inst->value},
+                             {"work", inst->work},
+                             {"chain", inst->chain},
+                             {"split", inst->split}};
         print_json(j);
         return kExitOk;
     }
@@ -86,6 +111,11 @@ int cmd_bounds(const std::vector<std::string>& args) {
               << fmt::format("  dqn     eq. (13)    {:8.1f}   (xi = {:.1f}, eq. 14)\n", b.dqn,
                              b.xi_dqn);
     if (failures) std::cout << failure_line(def, b.failure);
+    if (inst)
+        std::cout << fmt::format(
+            "  instance  run {}   {:8.1f}   (proven for this pipeline: work {:.1f}, chain {:.1f}, "
+            "split {:.1f})\n",
+            run, inst->value, inst->work, inst->chain, inst->split);
     return kExitOk;
 }
 
