@@ -2,7 +2,8 @@
 # code as `seqalloc run` and `seqalloc export`; the executable is main.cpp over it.
 add_library(seqalloc_app STATIC cli.cpp policy_options.cpp cmd_run.cpp cmd_bounds.cpp
   cmd_policies.cpp cmd_train.cpp cmd_keys.cpp cmd_export.cpp
-  campaign_exec.cpp cmd_merge.cpp cmd_report.cpp report.cpp report_failures.cpp report_scaling.cpp
+  campaign_exec.cpp cmd_merge.cpp cmd_report.cpp report.cpp report_failures.cpp report_optimum.cpp
+  report_scaling.cpp
   gnuplot.cpp)
 target_link_libraries(seqalloc_app PUBLIC seqalloc_core seqalloc_results nlohmann_json::nlohmann_json
                       fmt::fmt SQLiteCpp)

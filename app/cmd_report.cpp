@@ -47,6 +47,9 @@ int cmd_report(const std::vector<std::string>& args) {
             "Robot failures (mtbf > 0 or a failures list): a table of every such configuration\n"
             "beside the no-failure runs on the same pipelines, and failure_mtbf_N (one a "
             "policy).\n"
+            "Distance to the optimum (runs with an instance bound, optimum runs of seqalloc\n"
+            "optimum): the gap to the instance bound and to the optimum of the same run, and\n"
+            "optimum_gap_rN (gap against n_s, one per robot count).\n"
             "Groups are whole configurations (scenario parameters, policy and its options, "
             "robots);\n"
             "variants of one policy are labelled by their options. gnuplot runs without a shell."))
@@ -75,7 +78,7 @@ int cmd_report(const std::vector<std::string>& args) {
         db_path, campaign.empty() ? "" : " (campaign `" + campaign + "`)");
     const ReportFiles files =
         write_report(groups, out, header, gnuplot, load_scaling_rows(db_path, campaign),
-                     load_failure_rows(db_path, campaign));
+                     load_failure_rows(db_path, campaign), load_optimum_section(db_path, campaign));
     if (vm.count("json")) {
         print_json(nlohmann::json{{"written", files.written},
                                   {"missing", files.missing},

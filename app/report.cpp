@@ -442,7 +442,7 @@ std::string all_groups_table(const std::vector<ReportGroup>& groups) {
 ReportFiles write_report(const std::vector<ReportGroup>& groups, const fs::path& out,
                          const std::string& header, const std::optional<fs::path>& gnuplot,
                          const std::vector<ScalingRow>& scaling,
-                         const std::vector<FailureRow>& failures) {
+                         const std::vector<FailureRow>& failures, const OptimumSection& optimum) {
     Writer w(out, gnuplot);
     std::string md = header;
     for (const auto& f : kBarFigures) bar_figure(f, groups, w, md);
@@ -454,6 +454,12 @@ ReportFiles write_report(const std::vector<ReportGroup>& groups, const fs::path&
     }
     md += failure_markdown(failures);
     for (const FailurePlot& p : failure_plots(failures)) {
+        md += fmt::format("![{0}]({0}.svg)\n\n", p.name);
+        w.text(p.name + ".dat", p.data);
+        w.plot(p.name, p.gnuplot);
+    }
+    md += optimum_markdown(optimum);
+    for (const OptimumPlot& p : optimum_plots(optimum)) {
         md += fmt::format("![{0}]({0}.svg)\n\n", p.name);
         w.text(p.name + ".dat", p.data);
         w.plot(p.name, p.gnuplot);

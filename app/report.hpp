@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "app/report_failures.hpp"
+#include "app/report_optimum.hpp"
 #include "app/report_scaling.hpp"
 
 namespace seqalloc::cli {
@@ -44,11 +45,13 @@ struct ReportFiles {
 // Writes NAME.dat and NAME.gp per figure, NAME.svg and NAME.png when `gnuplot` is given, and
 // report.md (which opens with `header`) into `out`; the partitioned rollout's section and
 // figures when `scaling` has rows (load_scaling_rows), the robot-failure section and figures
-// when `failures` has rows (load_failure_rows).
+// when `failures` has rows (load_failure_rows), "Distance to the optimum" and its figures when
+// `optimum` has rows (load_optimum_section).
 ReportFiles write_report(const std::vector<ReportGroup>& groups, const std::filesystem::path& out,
                          const std::string& header,
                          const std::optional<std::filesystem::path>& gnuplot,
                          const std::vector<ScalingRow>& scaling = {},
-                         const std::vector<FailureRow>& failures = {});
+                         const std::vector<FailureRow>& failures = {},
+                         const OptimumSection& optimum = {});
 
 }  // namespace seqalloc::cli

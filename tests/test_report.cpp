@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <limits>
@@ -246,5 +247,171 @@ TEST_CASE("report: robot failures beside the no-failure runs on the same pipelin
                            seqalloc_exe())) == 0);
     CHECK(slurp(d / "gfig" / "report.md").find("Robot failures") == std::string::npos);
     CHECK(!fs::exists(d / "gfig" / "failure_mtbf_1.dat"));
+    fs::remove_all(d);
+}
+
+namespace {
+// One synthetic run of the optimum section: run number, completion, instance bound (NaN:
+// none) and, for an optimum run, whether it is proven.
+struct GapRun {
+    std::uint64_t number;
+    double completion, instance;
+    int proven = -1;  // -1: not an optimum run
+};
+
+void store_gap_runs(seqalloc::ResultStore& store, std::int64_t campaign,
+                    const seqalloc::ScenarioDef& s, const std::string& policy,
+                    const std::vector<GapRun>& runs) {
+    seqalloc::RunRecord rec;
+    rec.scenario = &s;
+    rec.scenario_hash = s.hash();
+    rec.policy = policy;
+    rec.bounds = seqalloc::lower_bounds(s.info());
+    for (const GapRun& r : runs) {
+        rec.run_number = r.number;
+        rec.result.status = seqalloc::RunStatus::ok;
+        rec.result.completion_steps = r.completion;
+        rec.instance_bound = r.instance;
+        rec.extra_bounds.clear();
+        rec.extra_scalars.clear();
+        if (r.proven >= 0) {  // as `seqalloc optimum` stores them
+            rec.extra_bounds = {{"optimum", r.proven ? r.completion : r.completion - 5}};
+            rec.extra_scalars = {
+                {"proven", r.proven}, {"search_nodes", 1000}, {"search_seconds", 0.5}};
+        }
+        store.add_run(campaign, rec);
+    }
+}
+
+seqalloc::ScenarioDef case1_variant(int segments, std::uint64_t seed = 1, double alpha = 0.2) {
+    seqalloc::ScenarioDef s =
+        seqalloc::read_scenario_file(std::string(SEQALLOC_SOURCE_DIR) + "/scenarios/case1.ini");
+    s.model.segments = segments;
+    s.seed = seed;
+    s.model.alpha = alpha;
+    return s;
+}
+
+// Case 1 (n_s = 300) runs 0..3 of greedy, dqn and optimum (run 3's optimum unproven), a
+// greedy decoy of seed 2 (same scenario hash, other loads) and one of another alpha (another
+// hash, no optimum), and n_s = 60 run 0 of greedy and optimum.
+void make_optimum_db(const fs::path& db) {
+    seqalloc::ResultStore store(db.string());
+    auto tx = store.begin();
+    seqalloc::CampaignInfo info;
+    info.name = "optimum";
+    const std::int64_t c = store.add_campaign(info);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const auto a = case1_variant(300), b = case1_variant(60);
+    store_gap_runs(store, c, case1_variant(300, 2), "greedy", {{0, 900, 700}});
+    store_gap_runs(store, c, case1_variant(300, 1, 0.5), "greedy", {{1, 10, nan}});
+    store_gap_runs(store, c, a, "greedy",
+                   {{0, 750, 700}, {1, 760, 710}, {2, 720, 720}, {3, 800, 730}});
+    store_gap_runs(store, c, a, "dqn",
+                   {{0, 740, 700}, {1, 730, 710}, {2, 725, 720}, {3, 791, 730}});
+    store_gap_runs(store, c, a, "optimum",
+                   {{0, 720, 700, 1}, {1, 730, 710, 1}, {2, 720, 720, 1}, {3, 780, 730, 0}});
+    store_gap_runs(store, c, b, "greedy", {{0, 500, 480}});
+    store_gap_runs(store, c, b, "optimum", {{0, 490, 480, 1}});
+    tx.commit();
+}
+}  // namespace
+
+TEST_CASE("report: distance to the instance bound and to the optimum of the same runs") {
+    const fs::path d = fresh_temp_dir("report_optimum");
+    make_optimum_db(d / "o.db");
+    REQUIRE(sh(fmt::format("cd {} && {} report --db o.db --out fig", d.string(), seqalloc_exe())) ==
+            0);
+    const std::string md = slurp(d / "fig" / "report.md");
+    INFO(md);
+    REQUIRE(md.find("## Distance to the optimum") != std::string::npos);
+    const std::string ha = case1_variant(300).hash().substr(0, 8);
+    const std::string hb = case1_variant(60).hash().substr(0, 8);
+    // Table A, in report order (n_s 60 first); the decoy of seed 2 counts (its own bound), the
+    // one of alpha 0.5 has no bound: no row.
+    const std::string table_a = md.substr(md.find("### Gap to the instance bound"));
+    const std::vector<std::string> rows_a = {
+        fmt::format("| case1 | {} | 5 | 60 | greedy | 1 | 500.0 | 480.0 | 20.0 | 4.17 | 0.0% |",
+                    hb),
+        fmt::format("| case1 | {} | 5 | 60 | optimum | 1 | 490.0 | 480.0 | 10.0 | 2.08 | 0.0% |",
+                    hb),
+        fmt::format("| case1 | {} | 5 | 300 | greedy | 5 | 786.0 | 712.0 | 74.0 | 10.47 | 20.0% |",
+                    ha),
+        fmt::format("| case1 | {} | 5 | 300 | dqn | 4 | 746.5 | 715.0 | 31.5 | 4.40 | 0.0% |", ha),
+        fmt::format("| case1 | {} | 5 | 300 | optimum | 4 | 737.5 | 715.0 | 22.5 | 3.13 | 25.0% |",
+                    ha)};
+    std::size_t at = 0;
+    for (const std::string& row : rows_a) {
+        INFO(row);
+        const std::size_t next = table_a.find(row + "\n");
+        REQUIRE(next != std::string::npos);
+        CHECK(next >= at);
+        at = next;
+    }
+    // Table B: the decoys do not pair; gaps over the three proven pairs.
+    const std::string table_b = md.substr(md.find("### Gap to the optimum"));
+    const std::vector<std::string> rows_b = {
+        fmt::format("| case1 | {} | 5 | 60 | greedy | 1 | 1 | 490.0 | 500.0 | 10.0 | 2.04 | 0.0% | "
+                    "480.0 | 10.0 |",
+                    hb),
+        fmt::format("| case1 | {} | 5 | 60 | optimum | 1 | 1 | 490.0 | 490.0 | 0.0 | 0.00 | "
+                    "100.0% | 480.0 | 10.0 |",
+                    hb),
+        fmt::format("| case1 | {} | 5 | 300 | greedy | 4 | 3 | 737.5 | 757.5 | 20.0 | 2.76 | "
+                    "33.3% | 715.0 | 22.5 |",
+                    ha),
+        fmt::format("| case1 | {} | 5 | 300 | dqn | 4 | 3 | 737.5 | 746.5 | 8.3 | 1.16 | 33.3% | "
+                    "715.0 | 22.5 |",
+                    ha),
+        fmt::format("| case1 | {} | 5 | 300 | optimum | 4 | 3 | 737.5 | 737.5 | 0.0 | 0.00 | "
+                    "100.0% | 715.0 | 22.5 |",
+                    ha)};
+    at = 0;
+    for (const std::string& row : rows_b) {
+        INFO(row);
+        const std::size_t next = table_b.find(row + "\n");
+        REQUIRE(next != std::string::npos);
+        CHECK(next >= at);
+        at = next;
+    }
+    const auto count_rows = [](const std::string& table) {
+        std::string body = table.substr(table.find("| scenario"));
+        body = body.substr(0, body.find("\n\n") + 1);
+        return std::count(body.begin(), body.end(), '\n') - 2;  // less the header and |---|
+    };
+    CHECK(count_rows(table_a) == 5);
+    CHECK(count_rows(table_b) == 5);
+    // The figure: 5 robots, dqn at n_s 300, greedy at 60 and 300.
+    const std::string dat = slurp(d / "fig" / "optimum_gap_r5.dat");
+    CHECK(dat.find("# case1: dqn\n# n_s gap_pct gap_steps proven_pairs\n300 1.157 8.33 3\n") !=
+          std::string::npos);
+    CHECK(dat.find("# case1: greedy\n# n_s gap_pct gap_steps proven_pairs\n60 2.041 10.00 1\n"
+                   "300 2.759 20.00 3\n") != std::string::npos);
+    CHECK(dat.find("optimum\n") == std::string::npos);
+    CHECK(fs::exists(d / "fig" / "optimum_gap_r5.gp"));
+    CHECK(md.find("![optimum_gap_r5](optimum_gap_r5.svg)") != std::string::npos);
+    // The query file gives table B's rows.
+    SQLite::Database db((d / "o.db").string(), SQLite::OPEN_READONLY);
+    SQLite::Statement q(db,
+                        slurp(fs::path(SEQALLOC_SOURCE_DIR) / "results/queries/optimum_table.sql"));
+    std::vector<std::string> rows;
+    while (q.executeStep()) {
+        std::string row = "|";
+        for (const char* c :
+             {"scenario", "hash", "robots", "n_s", "policy", "n", "proven", "optimum", "mean",
+              "gap", "gap_pct", "optimal_pct", "instance", "optimum_minus_instance"})
+            row += fmt::format(" {} |", q.getColumn(c).getString());
+        rows.push_back(row);
+    }
+    REQUIRE(rows.size() == rows_b.size());
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        // The report's row with its numbers as SQLite prints them (no trailing zeros, no %).
+        std::string want = rows_b[i];
+        for (const auto& [from, to] :
+             {std::pair<std::string, std::string>{"%", ""}, {"| 0.00 |", "| 0.0 |"}})
+            for (std::size_t p = want.find(from); p != std::string::npos; p = want.find(from, p))
+                want.replace(p, from.size(), to);
+        CHECK(rows[i] == want);
+    }
     fs::remove_all(d);
 }

@@ -862,8 +862,11 @@ TEST_CASE("queries: every query file gives one labelled row per configuration") 
     for (const auto& f : files) {
         INFO(f.filename().string());
         for (const auto& rows : labelled_counts(db.getHandle(), slurp(f))) {
-            // No run here has failures: that query's rows are checked in test_report.cpp.
-            if (f.filename() == "failure_table.sql" && rows.empty()) continue;
+            // No run here has failures or an optimum: those queries' rows are checked in
+            // test_report.cpp.
+            if ((f.filename() == "failure_table.sql" || f.filename() == "optimum_table.sql") &&
+                rows.empty())
+                continue;
             ++tables;
             std::map<std::string, std::set<long long>> by_label;
             std::set<long long> counts;
@@ -880,7 +883,8 @@ TEST_CASE("queries: every query file gives one labelled row per configuration") 
             }
         }
     }
-    // All but campaign_progress.sql count runs as n; failure_table.sql has no rows here.
-    CHECK(tables == files.size() - 2);
+    // All but campaign_progress.sql count runs as n; failure_table.sql and optimum_table.sql
+    // have no rows here.
+    CHECK(tables == files.size() - 3);
     fs::remove_all(d);
 }

@@ -1,0 +1,332 @@
+#include "app/report_optimum.hpp"
+
+#include <fmt/format.h>
+
+#include <SQLiteCpp/SQLiteCpp.h>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <tuple>
+
+#include "app/gnuplot.hpp"
+#include "app/moments.hpp"
+#include "results/campaign_store.hpp"
+
+namespace seqalloc::cli {
+
+namespace {
+
+// A completion time within this of a bound or an optimum is at it.
+constexpr double kTie = 1e-9;
+
+// One ok run and what the section needs of it.
+struct OptRun {
+    std::string scenario, hash, policy, config;
+    long long id = 0, seed = 0, number = 0;
+    int robots = 0, segments = 0;
+    double completion = 0;
+    double instance = NAN;  // lower_bound `instance`, NaN when the run has none
+    bool proven = false;    // scalar `proven` = 1 (optimum runs)
+};
+
+// Whether the file has the tables of schema version 3 on that the section reads directly
+// (not the views `lower_bound` and `scalar`: a UNION ALL of every name, which a join on
+// (run_id, name) cannot search by the key of lower_bound_extra / scalar_extra).
+bool has_direct_tables(SQLite::Database& db) {
+    return db.execAndGet(
+                 "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name IN "
+                 "('run_data', 'setup', 'param_set_row', 'lower_bound_extra', 'scalar_extra')")
+               .getInt() == 5;
+}
+
+// Whether the file has an `instance` bound or an optimum run at all (stops at the first).
+bool any_rows(SQLite::Database& db) {
+    return db.execAndGet(
+                 "SELECT EXISTS (SELECT 1 FROM lower_bound_extra WHERE name = 'instance') OR "
+                 "EXISTS (SELECT 1 FROM setup WHERE policy = 'optimum')")
+               .getInt() != 0;
+}
+
+std::vector<OptRun> load_runs(SQLite::Database& db, const std::string& campaign) {
+    const std::string scope =
+        campaign.empty() ? "1"
+                         : "r.run_id IN (SELECT run_id FROM campaign_run WHERE campaign_name = ?1)";
+    SQLite::Statement q(
+        db, fmt::format(
+                "SELECT r.run_id, s.scenario, s.scenario_hash, s.seed, s.robots, s.policy, "
+                "s.policy_config, r.run_number, r.completion_time, seg.value, li.value, pr.value "
+                "FROM run_data r JOIN setup s ON s.setup_id = r.setup_id "
+                "LEFT JOIN param_set_row seg ON seg.param_set_id = s.param_set_id "
+                "AND seg.name = 'segments' "
+                "LEFT JOIN lower_bound_extra li ON li.run_id = r.run_id AND li.name = 'instance' "
+                "LEFT JOIN scalar_extra pr ON pr.run_id = r.run_id AND pr.name = 'proven' "
+                "WHERE r.status = 'ok' AND {} ORDER BY r.run_id",
+                scope));
+    if (!campaign.empty()) q.bind(1, campaign);
+    std::vector<OptRun> runs;
+    while (q.executeStep()) {
+        OptRun r;
+        r.id = q.getColumn(0).getInt64();
+        r.scenario = q.getColumn(1).getString();
+        r.hash = q.getColumn(2).getString();
+        r.seed = q.getColumn(3).getInt64();
+        r.robots = q.getColumn(4).getInt();
+        r.policy = q.getColumn(5).getString();
+        r.config = q.getColumn(6).getString();
+        r.number = q.getColumn(7).getInt64();
+        r.completion = q.getColumn(8).getDouble();
+        r.segments = q.getColumn(9).getInt();
+        if (!q.getColumn(10).isNull()) r.instance = q.getColumn(10).getDouble();
+        r.proven = q.getColumn(11).getDouble() == 1.0;
+        runs.push_back(std::move(r));
+    }
+    return runs;
+}
+
+// A pipeline: the same scenario (hash), seed and run number give the same loads.
+using PipelineKey = std::tuple<std::string, long long, long long>;
+PipelineKey pipeline(const OptRun& r) {
+    return {r.hash, r.seed, r.number};
+}
+
+// The optimum run of each pipeline: a proven one first, then the shortest, then the first.
+std::map<PipelineKey, const OptRun*> best_optima(const std::vector<OptRun>& runs) {
+    std::map<PipelineKey, const OptRun*> best;
+    for (const OptRun& r : runs) {
+        if (r.policy != kOptimumPolicy) continue;
+        const OptRun*& b = best[pipeline(r)];
+        if (!b || std::tuple(!r.proven, r.completion, r.id) <
+                      std::tuple(!b->proven, b->completion, b->id))
+            b = &r;
+    }
+    return best;
+}
+
+int policy_rank(const std::string& p) {
+    if (p == "greedy") return 0;
+    if (p == "dqn") return 1;
+    if (p == "rollout") return 2;
+    if (p == kOptimumPolicy) return 4;
+    return 3;
+}
+
+// What both tables' rows begin with, from the configuration's first run.
+template <class Row>
+Row config_row(const OptRun& first) {
+    Row row;
+    row.scenario = first.scenario;
+    row.scenario_hash = first.hash;
+    row.policy = first.policy;
+    row.policy_config = first.config;
+    row.label = first.policy + (first.config.empty() ? "" : " [" + first.config + "]");
+    row.robots = first.robots;
+    row.segments = first.segments;
+    return row;
+}
+
+template <class Row>
+void sort_rows(std::vector<Row>& rows) {
+    auto key = [](const Row& r) {
+        return std::tuple(r.scenario, r.robots, r.segments, policy_rank(r.policy), r.policy,
+                          r.policy_config, r.scenario_hash);
+    };
+    std::sort(rows.begin(), rows.end(),
+              [&](const Row& a, const Row& b) { return key(a) < key(b); });
+}
+
+// Table A's row of one configuration; runs = 0 when none of its runs has an instance bound.
+InstanceGapRow instance_row(const std::vector<const OptRun*>& runs) {
+    InstanceGapRow row = config_row<InstanceGapRow>(*runs.front());
+    Moments c, b, g, p;
+    long long at = 0;
+    for (const OptRun* r : runs) {
+        if (std::isnan(r->instance)) continue;
+        c.add(r->completion);
+        b.add(r->instance);
+        g.add(r->completion - r->instance);
+        if (r->instance != 0) p.add(100.0 * (r->completion - r->instance) / r->instance);
+        at += r->completion <= r->instance + kTie;
+    }
+    row.runs = c.n;
+    row.mean = c.mean();
+    row.bound = b.mean();
+    row.gap = g.mean();
+    row.gap_pct = p.n ? p.mean() : NAN;
+    row.at_bound = c.n ? 100.0 * static_cast<double>(at) / static_cast<double>(c.n) : NAN;
+    return row;
+}
+
+// Table B's row of one configuration; pairs = 0 when no run has an optimum run.
+OptimumGapRow optimum_row(const std::vector<const OptRun*>& runs,
+                          const std::map<PipelineKey, const OptRun*>& best) {
+    OptimumGapRow row = config_row<OptimumGapRow>(*runs.front());
+    Moments opt, c, g, p, inst, tight;
+    long long optimal = 0;
+    for (const OptRun* r : runs) {
+        const auto it = best.find(pipeline(*r));
+        if (it == best.end()) continue;
+        const OptRun& o = *it->second;
+        opt.add(o.completion);
+        c.add(r->completion);
+        if (!std::isnan(r->instance)) {
+            inst.add(r->instance);
+            tight.add(o.completion - r->instance);
+        }
+        if (!o.proven) continue;
+        g.add(r->completion - o.completion);
+        if (o.completion != 0) p.add(100.0 * (r->completion - o.completion) / o.completion);
+        optimal += r->completion <= o.completion + kTie;
+    }
+    row.pairs = c.n;
+    row.proven = g.n;
+    row.optimum = opt.mean();
+    row.mean = c.mean();
+    row.gap = g.n ? g.mean() : NAN;
+    row.gap_pct = p.n ? p.mean() : NAN;
+    row.optimal = g.n ? 100.0 * static_cast<double>(optimal) / static_cast<double>(g.n) : NAN;
+    row.instance = inst.n ? inst.mean() : NAN;
+    row.tightness = tight.n ? tight.mean() : NAN;
+    return row;
+}
+
+// `v` to `digits` decimals by SQLite's own round(), so that a cell reads as in
+// optimum_table.sql whatever the SQLite version: near a half (a mean of 20 runs, 297.45, is
+// 297.44999999999993 as a double) versions differ, and they differ from printf's nearest.
+std::string fixed(double v, int digits) {
+    if (std::isnan(v)) return "";
+    thread_local SQLite::Database mem(":memory:", SQLite::OPEN_READWRITE);
+    thread_local SQLite::Statement round(mem, "SELECT round(?1, ?2)");
+    round.reset();
+    round.bind(1, v);
+    round.bind(2, digits);
+    round.executeStep();
+    return fmt::format("{:.{}f}", round.getColumn(0).getDouble(), digits);
+}
+
+std::string percent(double v) {
+    return std::isnan(v) ? "" : fixed(v, 1) + "%";
+}
+
+// Database text for a Markdown cell: one line, no column breaks.
+std::string cell(const std::string& s) {
+    std::string out;
+    for (const char ch : s) {
+        const auto c = static_cast<unsigned char>(ch);
+        out += c < 0x20 || c == 0x7f ? '?' : ch == '|' ? '/' : ch;
+    }
+    return out;
+}
+
+std::string instance_table(const std::vector<InstanceGapRow>& rows) {
+    std::string md =
+        "### Gap to the instance bound\n\n"
+        "| scenario | scenario hash | robots | n_s | policy | runs | completion | instance bound | "
+        "gap | gap % | at bound |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const InstanceGapRow& r : rows)
+        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                          cell(r.scenario), r.scenario_hash.substr(0, 8), r.robots, r.segments,
+                          cell(r.label), r.runs, fixed(r.mean, 1), fixed(r.bound, 1),
+                          fixed(r.gap, 1), fixed(r.gap_pct, 2), percent(r.at_bound));
+    return md + "\n";
+}
+
+std::string optimum_table(const std::vector<OptimumGapRow>& rows) {
+    std::string md =
+        "### Gap to the optimum\n\n"
+        "| scenario | scenario hash | robots | n_s | policy | pairs | proven | optimum | "
+        "completion | gap | gap % | optimal | instance bound | optimum − instance |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const OptimumGapRow& r : rows)
+        md += fmt::format(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            cell(r.scenario), r.scenario_hash.substr(0, 8), r.robots, r.segments, cell(r.label),
+            r.pairs, r.proven, fixed(r.optimum, 1), fixed(r.mean, 1), fixed(r.gap, 1),
+            fixed(r.gap_pct, 2), percent(r.optimal), fixed(r.instance, 1), fixed(r.tightness, 1));
+    return md + "\n";
+}
+
+}  // namespace
+
+OptimumSection load_optimum_section(const std::string& db_path, const std::string& campaign) {
+    SQLite::Database db(db_path, SQLite::OPEN_READONLY);
+    if (!has_direct_tables(db) || !any_rows(db)) return {};
+    if (!campaign.empty() && !has_campaign_links(db)) return {};
+    const std::vector<OptRun> runs = load_runs(db, campaign);
+    const auto best = best_optima(runs);
+    std::map<std::tuple<std::string, std::string, std::string, std::string, int>,
+             std::vector<const OptRun*>>
+        configs;
+    for (const OptRun& r : runs)
+        configs[{r.scenario, r.hash, r.policy, r.config, r.robots}].push_back(&r);
+    OptimumSection s;
+    for (const auto& [key, group] : configs) {
+        InstanceGapRow a = instance_row(group);
+        if (a.runs > 0) s.instance.push_back(std::move(a));
+        OptimumGapRow b = optimum_row(group, best);
+        if (b.pairs > 0) s.optimum.push_back(std::move(b));
+    }
+    sort_rows(s.instance);
+    sort_rows(s.optimum);
+    return s;
+}
+
+std::string optimum_markdown(const OptimumSection& s) {
+    if (s.empty()) return "";
+    std::string md =
+        "## Distance to the optimum\n\n"
+        "Ok runs only. *Gap to the instance bound*: every run with a lower bound `instance` (the "
+        "proven bound from its realised loads; runs with failures on have none). *gap*: mean of "
+        "completion − bound (time steps); *gap %*: mean of (completion − bound) / bound; *at "
+        "bound*: the share of runs with completion ≤ bound. *Gap to the optimum*: every run "
+        "paired with the `optimum` run (`seqalloc optimum`) of the same scenario hash, seed and "
+        "run number (the same loads; a proven one first, then the shortest, when there are "
+        "several). *optimum* and *completion*: means over the *pairs*; *gap*, *gap %* and "
+        "*optimal* (the share of runs whose completion equals the optimum): over the *proven* "
+        "pairs only (the optimum's scalar `proven` = 1), blank without any; *instance bound* "
+        "and *optimum − instance* (how tight the bound is): over the pairs whose run has an "
+        "instance bound. The `optimum` rows (gap 0) are for reference. "
+        "`results/queries/optimum_table.sql` gives the second table.\n\n";
+    if (!s.instance.empty()) md += instance_table(s.instance);
+    if (!s.optimum.empty()) md += optimum_table(s.optimum);
+    return md;
+}
+
+std::vector<OptimumPlot> optimum_plots(const OptimumSection& s) {
+    // Per robot count: one series per (scenario name, label), its points by n_s (the first row
+    // in report order when two scenarios of one name share n_s).
+    std::map<int,
+             std::map<std::pair<std::string, std::string>, std::map<int, const OptimumGapRow*>>>
+        figures;
+    for (const OptimumGapRow& r : s.optimum)
+        if (r.policy != kOptimumPolicy && !std::isnan(r.gap_pct))
+            figures[r.robots][{r.scenario, r.label}].emplace(r.segments, &r);
+    std::vector<OptimumPlot> out;
+    for (const auto& [robots, series] : figures) {
+        const std::string name = fmt::format("optimum_gap_r{}", robots);
+        std::string data = fmt::format(
+            "# mean gap to the optimum (%, proven pairs) against n_s, "
+            "{} robots\n",
+            robots);
+        std::string plot;
+        std::size_t block = 0;
+        for (const auto& [key, points] : series) {
+            const std::string title = key.first + ": " + key.second;
+            data += fmt::format("# {}\n# n_s gap_pct gap_steps proven_pairs\n", cell(title));
+            for (const auto& [segments, p] : points)
+                data += fmt::format("{} {} {} {}\n", segments, fixed(p->gap_pct, 3),
+                                    fixed(p->gap, 2), p->proven);
+            data += "\n\n";
+            plot += fmt::format("{}'{}.dat' index {} using 1:2 with linespoints lw 2 title ",
+                                plot.empty() ? "" : ", ", name, block++) +
+                    gp_string(title) + " noenhanced";
+        }
+        out.push_back({name, data,
+                       fmt::format("set title 'Mean gap to the optimum, {} robots'\nset xlabel "
+                                   "'n_s (segments)'\nset ylabel 'gap to the optimum (% of the "
+                                   "optimum)'\nplot {}\n",
+                                   robots, plot)});
+    }
+    return out;
+}
+
+}  // namespace seqalloc::cli
