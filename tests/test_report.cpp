@@ -257,6 +257,7 @@ struct GapRun {
     std::uint64_t number;
     double completion, instance;
     int proven = -1;  // -1: not an optimum run
+    seqalloc::RunStatus status = seqalloc::RunStatus::ok;
 };
 
 void store_gap_runs(seqalloc::ResultStore& store, std::int64_t campaign,
@@ -269,7 +270,7 @@ void store_gap_runs(seqalloc::ResultStore& store, std::int64_t campaign,
     rec.bounds = seqalloc::lower_bounds(s.info());
     for (const GapRun& r : runs) {
         rec.run_number = r.number;
-        rec.result.status = seqalloc::RunStatus::ok;
+        rec.result.status = r.status;
         rec.result.completion_steps = r.completion;
         rec.instance_bound = r.instance;
         rec.extra_bounds.clear();
@@ -292,9 +293,10 @@ seqalloc::ScenarioDef case1_variant(int segments, std::uint64_t seed = 1, double
     return s;
 }
 
-// Case 1 (n_s = 300) runs 0..3 of greedy, dqn and optimum (run 3's optimum unproven), a
-// greedy decoy of seed 2 (same scenario hash, other loads) and one of another alpha (another
-// hash, no optimum), and n_s = 60 run 0 of greedy and optimum.
+// Case 1 (n_s = 300) runs 0..3 of greedy, dqn and optimum (run 3's optimum unproven, stored
+// twice: the shorter one counts), a greedy run 4 that timed out, a greedy decoy of seed 2
+// (same scenario hash, other loads) and one of another alpha (another hash, no optimum), and
+// n_s = 60 run 0 of greedy and optimum.
 void make_optimum_db(const fs::path& db) {
     seqalloc::ResultStore store(db.string());
     auto tx = store.begin();
@@ -306,11 +308,16 @@ void make_optimum_db(const fs::path& db) {
     store_gap_runs(store, c, case1_variant(300, 2), "greedy", {{0, 900, 700}});
     store_gap_runs(store, c, case1_variant(300, 1, 0.5), "greedy", {{1, 10, nan}});
     store_gap_runs(store, c, a, "greedy",
-                   {{0, 750, 700}, {1, 760, 710}, {2, 720, 720}, {3, 800, 730}});
+                   {{0, 750, 700},
+                    {1, 760, 710},
+                    {2, 720, 720},
+                    {3, 800, 730},
+                    {4, 5000, 740, -1, seqalloc::RunStatus::timeout}});
     store_gap_runs(store, c, a, "dqn",
                    {{0, 740, 700}, {1, 730, 710}, {2, 725, 720}, {3, 791, 730}});
-    store_gap_runs(store, c, a, "optimum",
-                   {{0, 720, 700, 1}, {1, 730, 710, 1}, {2, 720, 720, 1}, {3, 780, 730, 0}});
+    store_gap_runs(
+        store, c, a, "optimum",
+        {{0, 720, 700, 1}, {1, 730, 710, 1}, {2, 720, 720, 1}, {3, 785, 730, 0}, {3, 780, 730, 0}});
     store_gap_runs(store, c, b, "greedy", {{0, 500, 480}});
     store_gap_runs(store, c, b, "optimum", {{0, 490, 480, 1}});
     tx.commit();
@@ -338,7 +345,7 @@ TEST_CASE("report: distance to the instance bound and to the optimum of the same
         fmt::format("| case1 | {} | 5 | 300 | greedy | 5 | 786.0 | 712.0 | 74.0 | 10.47 | 20.0% |",
                     ha),
         fmt::format("| case1 | {} | 5 | 300 | dqn | 4 | 746.5 | 715.0 | 31.5 | 4.40 | 0.0% |", ha),
-        fmt::format("| case1 | {} | 5 | 300 | optimum | 4 | 737.5 | 715.0 | 22.5 | 3.13 | 25.0% |",
+        fmt::format("| case1 | {} | 5 | 300 | optimum | 5 | 747.0 | 718.0 | 29.0 | 4.01 | 20.0% |",
                     ha)};
     std::size_t at = 0;
     for (const std::string& row : rows_a) {
@@ -348,7 +355,8 @@ TEST_CASE("report: distance to the instance bound and to the optimum of the same
         CHECK(next >= at);
         at = next;
     }
-    // Table B: the decoys do not pair; gaps over the three proven pairs.
+    // Table B: the decoys and the timed-out run do not pair; gaps over the three proven
+    // pairs; run 3's optimum is the shorter of its two (780).
     const std::string table_b = md.substr(md.find("### Gap to the optimum"));
     const std::vector<std::string> rows_b = {
         fmt::format("| case1 | {} | 5 | 60 | greedy | 1 | 1 | 490.0 | 500.0 | 10.0 | 2.04 | 0.0% | "
@@ -363,8 +371,8 @@ TEST_CASE("report: distance to the instance bound and to the optimum of the same
         fmt::format("| case1 | {} | 5 | 300 | dqn | 4 | 3 | 737.5 | 746.5 | 8.3 | 1.16 | 33.3% | "
                     "715.0 | 22.5 |",
                     ha),
-        fmt::format("| case1 | {} | 5 | 300 | optimum | 4 | 3 | 737.5 | 737.5 | 0.0 | 0.00 | "
-                    "100.0% | 715.0 | 22.5 |",
+        fmt::format("| case1 | {} | 5 | 300 | optimum | 5 | 3 | 746.0 | 747.0 | 0.0 | 0.00 | "
+                    "100.0% | 718.0 | 28.0 |",
                     ha)};
     at = 0;
     for (const std::string& row : rows_b) {
