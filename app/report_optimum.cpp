@@ -320,11 +320,13 @@ std::vector<OptimumPlot> optimum_plots(const OptimumSection& s) {
                                 plot.empty() ? "" : ", ", name, block++) +
                     gp_string(title) + " noenhanced";
         }
-        out.push_back({name, data,
-                       fmt::format("set title 'Mean gap to the optimum, {} robots'\nset xlabel "
-                                   "'n_s (segments)'\nset ylabel 'gap to the optimum (% of the "
-                                   "optimum)'\nplot {}\n",
-                                   robots, plot)});
+        out.push_back(
+            {name, data,
+             fmt::format(
+                 "set title 'Mean gap to the optimum, {} robots'\nset xlabel "
+                 "'n_s (segments)'\nset ylabel 'gap to the optimum (% of the "
+                 "optimum)'\nset yrange [*<0:*]\nset offsets 0, 0, graph 0.05, 0\nplot {}\n",
+                 robots, plot)});
     }
     return out;
 }
