@@ -206,6 +206,8 @@ TEST_CASE("report: robot failures beside the no-failure runs on the same pipelin
     const std::string md = slurp(d / "fig" / "report.md");
     INFO(md);
     REQUIRE(md.find("## Robot failures") != std::string::npos);
+    // No run here has an instance bound or an optimum: no such section.
+    CHECK(md.find("Distance to the optimum") == std::string::npos);
     // mtbf 200: 4 runs, 1 failed; ok runs 850, 870, 900; pairs 40, 50, 70 (the decoy, another
     // alpha, is no pair); failures 8, lost 1, work 100, splits 4 over 20 steps, longest 6.
     CHECK(md.find("| case1 | 5 | greedy | 200 | 0 | none | lost | 4 | 1 (25.0%) | 873.3 ± 25.2 | "
@@ -324,6 +326,53 @@ void make_optimum_db(const fs::path& db) {
 }
 }  // namespace
 
+namespace {
+// Checks that the table under `heading` of `md` has exactly `rows`, in that order.
+void check_table(const std::string& md, const std::string& heading,
+                 const std::vector<std::string>& rows) {
+    INFO(heading);
+    const std::size_t begin = md.find("| scenario", md.find(heading));
+    REQUIRE(begin != std::string::npos);
+    const std::string table = md.substr(begin, md.find("\n\n", begin) + 1 - begin);
+    std::size_t at = 0;
+    for (const std::string& row : rows) {
+        INFO(row);
+        const std::size_t next = table.find(row + "\n");
+        REQUIRE(next != std::string::npos);
+        CHECK(next >= at);
+        at = next;
+    }
+    // Every line but the header and |---| is one of `rows`.
+    CHECK(std::count(table.begin(), table.end(), '\n') == static_cast<long>(rows.size()) + 2);
+}
+
+// The rows of results/queries/optimum_table.sql on `db`, as Markdown rows.
+std::vector<std::string> optimum_query_rows(const fs::path& db_path) {
+    SQLite::Database db(db_path.string(), SQLite::OPEN_READONLY);
+    SQLite::Statement q(db,
+                        slurp(fs::path(SEQALLOC_SOURCE_DIR) / "results/queries/optimum_table.sql"));
+    std::vector<std::string> rows;
+    while (q.executeStep()) {
+        std::string row = "|";
+        for (const char* c :
+             {"scenario", "hash", "robots", "n_s", "policy", "n", "proven", "optimum", "mean",
+              "gap", "gap_pct", "optimal_pct", "instance", "optimum_minus_instance"})
+            row += fmt::format(" {} |", q.getColumn(c).getString());
+        rows.push_back(row);
+    }
+    return rows;
+}
+
+// A report row with its numbers as SQLite prints them (no trailing zeros, no %).
+std::string as_sqlite(std::string row) {
+    for (const auto& [from, to] :
+         {std::pair<std::string, std::string>{"%", ""}, {"| 0.00 |", "| 0.0 |"}})
+        for (std::size_t p = row.find(from); p != std::string::npos; p = row.find(from, p))
+            row.replace(p, from.size(), to);
+    return row;
+}
+}  // namespace
+
 TEST_CASE("report: distance to the instance bound and to the optimum of the same runs") {
     const fs::path d = fresh_temp_dir("report_optimum");
     make_optimum_db(d / "o.db");
@@ -335,29 +384,20 @@ TEST_CASE("report: distance to the instance bound and to the optimum of the same
     const std::string ha = case1_variant(300).hash().substr(0, 8);
     const std::string hb = case1_variant(60).hash().substr(0, 8);
     // Table A, in report order (n_s 60 first); the decoy of seed 2 counts (its own bound), the
-    // one of alpha 0.5 has no bound: no row.
-    const std::string table_a = md.substr(md.find("### Gap to the instance bound"));
-    const std::vector<std::string> rows_a = {
-        fmt::format("| case1 | {} | 5 | 60 | greedy | 1 | 500.0 | 480.0 | 20.0 | 4.17 | 0.0% |",
-                    hb),
-        fmt::format("| case1 | {} | 5 | 60 | optimum | 1 | 490.0 | 480.0 | 10.0 | 2.08 | 0.0% |",
-                    hb),
-        fmt::format("| case1 | {} | 5 | 300 | greedy | 5 | 786.0 | 712.0 | 74.0 | 10.47 | 20.0% |",
-                    ha),
-        fmt::format("| case1 | {} | 5 | 300 | dqn | 4 | 746.5 | 715.0 | 31.5 | 4.40 | 0.0% |", ha),
-        fmt::format("| case1 | {} | 5 | 300 | optimum | 5 | 747.0 | 718.0 | 29.0 | 4.01 | 20.0% |",
-                    ha)};
-    std::size_t at = 0;
-    for (const std::string& row : rows_a) {
-        INFO(row);
-        const std::size_t next = table_a.find(row + "\n");
-        REQUIRE(next != std::string::npos);
-        CHECK(next >= at);
-        at = next;
-    }
+    // one of alpha 0.5 has no bound and the timed-out run is not ok: no row, not counted.
+    check_table(
+        md, "### Gap to the instance bound",
+        {fmt::format("| case1 | {} | 5 | 60 | greedy | 1 | 500.0 | 480.0 | 20.0 | 4.17 | 0.0% |",
+                     hb),
+         fmt::format("| case1 | {} | 5 | 60 | optimum | 1 | 490.0 | 480.0 | 10.0 | 2.08 | 0.0% |",
+                     hb),
+         fmt::format("| case1 | {} | 5 | 300 | greedy | 5 | 786.0 | 712.0 | 74.0 | 10.47 | 20.0% |",
+                     ha),
+         fmt::format("| case1 | {} | 5 | 300 | dqn | 4 | 746.5 | 715.0 | 31.5 | 4.40 | 0.0% |", ha),
+         fmt::format("| case1 | {} | 5 | 300 | optimum | 5 | 747.0 | 718.0 | 29.0 | 4.01 | 20.0% |",
+                     ha)});
     // Table B: the decoys and the timed-out run do not pair; gaps over the three proven
     // pairs; run 3's optimum is the shorter of its two (780).
-    const std::string table_b = md.substr(md.find("### Gap to the optimum"));
     const std::vector<std::string> rows_b = {
         fmt::format("| case1 | {} | 5 | 60 | greedy | 1 | 1 | 490.0 | 500.0 | 10.0 | 2.04 | 0.0% | "
                     "480.0 | 10.0 |",
@@ -374,22 +414,8 @@ TEST_CASE("report: distance to the instance bound and to the optimum of the same
         fmt::format("| case1 | {} | 5 | 300 | optimum | 5 | 3 | 746.0 | 747.0 | 0.0 | 0.00 | "
                     "100.0% | 718.0 | 28.0 |",
                     ha)};
-    at = 0;
-    for (const std::string& row : rows_b) {
-        INFO(row);
-        const std::size_t next = table_b.find(row + "\n");
-        REQUIRE(next != std::string::npos);
-        CHECK(next >= at);
-        at = next;
-    }
-    const auto count_rows = [](const std::string& table) {
-        std::string body = table.substr(table.find("| scenario"));
-        body = body.substr(0, body.find("\n\n") + 1);
-        return std::count(body.begin(), body.end(), '\n') - 2;  // less the header and |---|
-    };
-    CHECK(count_rows(table_a) == 5);
-    CHECK(count_rows(table_b) == 5);
-    // The figure: 5 robots, dqn at n_s 300, greedy at 60 and 300.
+    check_table(md, "### Gap to the optimum", rows_b);
+    // The figure: 5 robots, dqn at n_s 300, greedy at 60 and 300, no optimum line.
     const std::string dat = slurp(d / "fig" / "optimum_gap_r5.dat");
     CHECK(dat.find("# case1: dqn\n# n_s gap_pct gap_steps proven_pairs\n300 1.157 8.33 3\n") !=
           std::string::npos);
@@ -399,27 +425,8 @@ TEST_CASE("report: distance to the instance bound and to the optimum of the same
     CHECK(fs::exists(d / "fig" / "optimum_gap_r5.gp"));
     CHECK(md.find("![optimum_gap_r5](optimum_gap_r5.svg)") != std::string::npos);
     // The query file gives table B's rows.
-    SQLite::Database db((d / "o.db").string(), SQLite::OPEN_READONLY);
-    SQLite::Statement q(db,
-                        slurp(fs::path(SEQALLOC_SOURCE_DIR) / "results/queries/optimum_table.sql"));
-    std::vector<std::string> rows;
-    while (q.executeStep()) {
-        std::string row = "|";
-        for (const char* c :
-             {"scenario", "hash", "robots", "n_s", "policy", "n", "proven", "optimum", "mean",
-              "gap", "gap_pct", "optimal_pct", "instance", "optimum_minus_instance"})
-            row += fmt::format(" {} |", q.getColumn(c).getString());
-        rows.push_back(row);
-    }
+    const std::vector<std::string> rows = optimum_query_rows(d / "o.db");
     REQUIRE(rows.size() == rows_b.size());
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-        // The report's row with its numbers as SQLite prints them (no trailing zeros, no %).
-        std::string want = rows_b[i];
-        for (const auto& [from, to] :
-             {std::pair<std::string, std::string>{"%", ""}, {"| 0.00 |", "| 0.0 |"}})
-            for (std::size_t p = want.find(from); p != std::string::npos; p = want.find(from, p))
-                want.replace(p, from.size(), to);
-        CHECK(rows[i] == want);
-    }
+    for (std::size_t i = 0; i < rows.size(); ++i) CHECK(rows[i] == as_sqlite(rows_b[i]));
     fs::remove_all(d);
 }
