@@ -47,10 +47,16 @@ bool any_rows(SQLite::Database& db) {
                .getInt() != 0;
 }
 
+// The runs in scope: all, or those of one campaign (bound as ?1).
+std::string scope(const std::string& campaign) {
+    return campaign.empty()
+               ? "1"
+               : "r.run_id IN (SELECT run_id FROM campaign_run WHERE campaign_name = ?1)";
+}
+
+// The ok runs of the setups on the pipelines of an optimum run (same scenario hash and seed):
+// table B's runs. Other runs are never read one by one (table A is summed in SQL).
 std::vector<OptRun> load_runs(SQLite::Database& db, const std::string& campaign) {
-    const std::string scope =
-        campaign.empty() ? "1"
-                         : "r.run_id IN (SELECT run_id FROM campaign_run WHERE campaign_name = ?1)";
     SQLite::Statement q(
         db, fmt::format(
                 "SELECT r.run_id, s.scenario, s.scenario_hash, s.seed, s.robots, s.policy, "
@@ -60,8 +66,10 @@ std::vector<OptRun> load_runs(SQLite::Database& db, const std::string& campaign)
                 "AND seg.name = 'segments' "
                 "LEFT JOIN lower_bound_extra li ON li.run_id = r.run_id AND li.name = 'instance' "
                 "LEFT JOIN scalar_extra pr ON pr.run_id = r.run_id AND pr.name = 'proven' "
-                "WHERE r.status = 'ok' AND {} ORDER BY r.run_id",
-                scope));
+                "WHERE r.status = 'ok' AND s.setup_id IN (SELECT x.setup_id FROM setup x JOIN "
+                "setup o ON o.scenario_hash = x.scenario_hash AND o.seed = x.seed "
+                "WHERE o.policy = 'optimum') AND {} ORDER BY r.run_id",
+                scope(campaign)));
     if (!campaign.empty()) q.bind(1, campaign);
     std::vector<OptRun> runs;
     while (q.executeStep()) {
@@ -134,26 +142,57 @@ void sort_rows(std::vector<Row>& rows) {
               [&](const Row& a, const Row& b) { return key(a) < key(b); });
 }
 
-// Table A's row of one configuration; runs = 0 when none of its runs has an instance bound.
-InstanceGapRow instance_row(const std::vector<const OptRun*>& runs) {
-    InstanceGapRow row = config_row<InstanceGapRow>(*runs.front());
-    Moments c, b, g, p;
-    long long at = 0;
-    for (const OptRun* r : runs) {
-        if (std::isnan(r->instance)) continue;
-        c.add(r->completion);
-        b.add(r->instance);
-        g.add(r->completion - r->instance);
-        if (r->instance != 0) p.add(100.0 * (r->completion - r->instance) / r->instance);
-        at += r->completion <= r->instance + kTie;
+// Table A, summed per setup in SQL and added up per configuration (a configuration's runs
+// may have several setups: seeds, plugin versions).
+std::vector<InstanceGapRow> load_instance_rows(SQLite::Database& db, const std::string& campaign) {
+    SQLite::Statement q(
+        db,
+        fmt::format("SELECT s.scenario, s.scenario_hash, s.robots, s.policy, s.policy_config, "
+                    "seg.value, count(*), sum(r.completion_time), sum(li.value), "
+                    "total(CASE WHEN li.value != 0 THEN 100.0 * (r.completion_time - li.value) / "
+                    "li.value END), count(CASE WHEN li.value != 0 THEN 1 END), "
+                    "sum(r.completion_time <= li.value + {}) "
+                    "FROM run_data r JOIN setup s ON s.setup_id = r.setup_id "
+                    "JOIN lower_bound_extra li ON li.run_id = r.run_id AND li.name = 'instance' "
+                    "LEFT JOIN param_set_row seg ON seg.param_set_id = s.param_set_id "
+                    "AND seg.name = 'segments' "
+                    "WHERE r.status = 'ok' AND {} GROUP BY s.setup_id ORDER BY s.setup_id",
+                    kTie, scope(campaign)));
+    if (!campaign.empty()) q.bind(1, campaign);
+    struct Sums {
+        InstanceGapRow row;
+        double completion = 0, bound = 0, pct = 0;
+        long long pct_n = 0, at = 0;
+    };
+    std::map<std::tuple<std::string, std::string, std::string, std::string, int>, Sums> configs;
+    while (q.executeStep()) {
+        OptRun head;
+        head.scenario = q.getColumn(0).getString();
+        head.hash = q.getColumn(1).getString();
+        head.robots = q.getColumn(2).getInt();
+        head.policy = q.getColumn(3).getString();
+        head.config = q.getColumn(4).getString();
+        head.segments = q.getColumn(5).getInt();
+        Sums& c = configs[{head.scenario, head.hash, head.policy, head.config, head.robots}];
+        if (c.row.runs == 0) c.row = config_row<InstanceGapRow>(head);
+        c.row.runs += q.getColumn(6).getInt64();
+        c.completion += q.getColumn(7).getDouble();
+        c.bound += q.getColumn(8).getDouble();
+        c.pct += q.getColumn(9).getDouble();
+        c.pct_n += q.getColumn(10).getInt64();
+        c.at += q.getColumn(11).getInt64();
     }
-    row.runs = c.n;
-    row.mean = c.mean();
-    row.bound = b.mean();
-    row.gap = g.mean();
-    row.gap_pct = p.n ? p.mean() : NAN;
-    row.at_bound = c.n ? 100.0 * static_cast<double>(at) / static_cast<double>(c.n) : NAN;
-    return row;
+    std::vector<InstanceGapRow> rows;
+    for (auto& [key, c] : configs) {
+        const auto n = static_cast<double>(c.row.runs);
+        c.row.mean = c.completion / n;
+        c.row.bound = c.bound / n;
+        c.row.gap = (c.completion - c.bound) / n;
+        c.row.gap_pct = c.pct_n ? c.pct / static_cast<double>(c.pct_n) : NAN;
+        c.row.at_bound = 100.0 * static_cast<double>(c.at) / n;
+        rows.push_back(std::move(c.row));
+    }
+    return rows;
 }
 
 // Table B's row of one configuration; pairs = 0 when no run has an optimum run.
@@ -251,6 +290,8 @@ OptimumSection load_optimum_section(const std::string& db_path, const std::strin
     SQLite::Database db(db_path, SQLite::OPEN_READONLY);
     if (!has_direct_tables(db) || !any_rows(db)) return {};
     if (!campaign.empty() && !has_campaign_links(db)) return {};
+    OptimumSection s;
+    s.instance = load_instance_rows(db, campaign);
     const std::vector<OptRun> runs = load_runs(db, campaign);
     const auto best = best_optima(runs);
     std::map<std::tuple<std::string, std::string, std::string, std::string, int>,
@@ -258,10 +299,7 @@ OptimumSection load_optimum_section(const std::string& db_path, const std::strin
         configs;
     for (const OptRun& r : runs)
         configs[{r.scenario, r.hash, r.policy, r.config, r.robots}].push_back(&r);
-    OptimumSection s;
     for (const auto& [key, group] : configs) {
-        InstanceGapRow a = instance_row(group);
-        if (a.runs > 0) s.instance.push_back(std::move(a));
         OptimumGapRow b = optimum_row(group, best);
         if (b.pairs > 0) s.optimum.push_back(std::move(b));
     }
