@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <limits>
@@ -205,6 +206,8 @@ TEST_CASE("report: robot failures beside the no-failure runs on the same pipelin
     const std::string md = slurp(d / "fig" / "report.md");
     INFO(md);
     REQUIRE(md.find("## Robot failures") != std::string::npos);
+    // No run here has an instance bound or an optimum: no such section.
+    CHECK(md.find("Distance to the optimum") == std::string::npos);
     // mtbf 200: 4 runs, 1 failed; ok runs 850, 870, 900; pairs 40, 50, 70 (the decoy, another
     // alpha, is no pair); failures 8, lost 1, work 100, splits 4 over 20 steps, longest 6.
     CHECK(md.find("| case1 | 5 | greedy | 200 | 0 | none | lost | 4 | 1 (25.0%) | 873.3 ± 25.2 | "
@@ -246,5 +249,184 @@ TEST_CASE("report: robot failures beside the no-failure runs on the same pipelin
                            seqalloc_exe())) == 0);
     CHECK(slurp(d / "gfig" / "report.md").find("Robot failures") == std::string::npos);
     CHECK(!fs::exists(d / "gfig" / "failure_mtbf_1.dat"));
+    fs::remove_all(d);
+}
+
+namespace {
+// One synthetic run of the optimum section: run number, completion, instance bound (NaN:
+// none) and, for an optimum run, whether it is proven.
+struct GapRun {
+    std::uint64_t number;
+    double completion, instance;
+    int proven = -1;  // -1: not an optimum run
+    seqalloc::RunStatus status = seqalloc::RunStatus::ok;
+};
+
+void store_gap_runs(seqalloc::ResultStore& store, std::int64_t campaign,
+                    const seqalloc::ScenarioDef& s, const std::string& policy,
+                    const std::vector<GapRun>& runs) {
+    seqalloc::RunRecord rec;
+    rec.scenario = &s;
+    rec.scenario_hash = s.hash();
+    rec.policy = policy;
+    rec.bounds = seqalloc::lower_bounds(s.info());
+    for (const GapRun& r : runs) {
+        rec.run_number = r.number;
+        rec.result.status = r.status;
+        rec.result.completion_steps = r.completion;
+        rec.instance_bound = r.instance;
+        rec.extra_bounds.clear();
+        rec.extra_scalars.clear();
+        if (r.proven >= 0) {  // as `seqalloc optimum` stores them
+            rec.extra_bounds = {{"optimum", r.proven ? r.completion : r.completion - 5}};
+            rec.extra_scalars = {
+                {"proven", r.proven}, {"search_nodes", 1000}, {"search_seconds", 0.5}};
+        }
+        store.add_run(campaign, rec);
+    }
+}
+
+seqalloc::ScenarioDef case1_variant(int segments, std::uint64_t seed = 1, double alpha = 0.2) {
+    seqalloc::ScenarioDef s =
+        seqalloc::read_scenario_file(std::string(SEQALLOC_SOURCE_DIR) + "/scenarios/case1.ini");
+    s.model.segments = segments;
+    s.seed = seed;
+    s.model.alpha = alpha;
+    return s;
+}
+
+// Case 1 (n_s = 300) runs 0..3 of greedy, dqn and optimum (run 3's optimum unproven, stored
+// twice: the shorter one counts), a greedy run 4 that timed out, a greedy decoy of seed 2
+// (same scenario hash, other loads) and one of another alpha (another hash, no optimum), and
+// n_s = 60 run 0 of greedy and optimum.
+void make_optimum_db(const fs::path& db) {
+    seqalloc::ResultStore store(db.string());
+    auto tx = store.begin();
+    seqalloc::CampaignInfo info;
+    info.name = "optimum";
+    const std::int64_t c = store.add_campaign(info);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const auto a = case1_variant(300), b = case1_variant(60);
+    store_gap_runs(store, c, case1_variant(300, 2), "greedy", {{0, 900, 700}});
+    store_gap_runs(store, c, case1_variant(300, 1, 0.5), "greedy", {{1, 10, nan}});
+    store_gap_runs(store, c, a, "greedy",
+                   {{0, 750, 700},
+                    {1, 760, 710},
+                    {2, 720, 720},
+                    {3, 800, 730},
+                    {4, 5000, 740, -1, seqalloc::RunStatus::timeout}});
+    store_gap_runs(store, c, a, "dqn",
+                   {{0, 740, 700}, {1, 730, 710}, {2, 725, 720}, {3, 791, 730}});
+    store_gap_runs(
+        store, c, a, "optimum",
+        {{0, 720, 700, 1}, {1, 730, 710, 1}, {2, 720, 720, 1}, {3, 785, 730, 0}, {3, 780, 730, 0}});
+    store_gap_runs(store, c, b, "greedy", {{0, 500, 480}});
+    store_gap_runs(store, c, b, "optimum", {{0, 490, 480, 1}});
+    tx.commit();
+}
+}  // namespace
+
+namespace {
+// Checks that the table under `heading` of `md` has exactly `rows`, in that order.
+void check_table(const std::string& md, const std::string& heading,
+                 const std::vector<std::string>& rows) {
+    INFO(heading);
+    const std::size_t begin = md.find("| scenario", md.find(heading));
+    REQUIRE(begin != std::string::npos);
+    const std::string table = md.substr(begin, md.find("\n\n", begin) + 1 - begin);
+    std::size_t at = 0;
+    for (const std::string& row : rows) {
+        INFO(row);
+        const std::size_t next = table.find(row + "\n");
+        REQUIRE(next != std::string::npos);
+        CHECK(next >= at);
+        at = next;
+    }
+    // Every line but the header and |---| is one of `rows`.
+    CHECK(std::count(table.begin(), table.end(), '\n') == static_cast<long>(rows.size()) + 2);
+}
+
+// The rows of results/queries/optimum_table.sql on `db`, as Markdown rows.
+std::vector<std::string> optimum_query_rows(const fs::path& db_path) {
+    SQLite::Database db(db_path.string(), SQLite::OPEN_READONLY);
+    SQLite::Statement q(db,
+                        slurp(fs::path(SEQALLOC_SOURCE_DIR) / "results/queries/optimum_table.sql"));
+    std::vector<std::string> rows;
+    while (q.executeStep()) {
+        std::string row = "|";
+        for (const char* c :
+             {"scenario", "hash", "robots", "n_s", "policy", "n", "proven", "optimum", "mean",
+              "gap", "gap_pct", "optimal_pct", "instance", "optimum_minus_instance"})
+            row += fmt::format(" {} |", q.getColumn(c).getString());
+        rows.push_back(row);
+    }
+    return rows;
+}
+
+// A report row with its numbers as SQLite prints them (no trailing zeros, no %).
+std::string as_sqlite(std::string row) {
+    for (const auto& [from, to] :
+         {std::pair<std::string, std::string>{"%", ""}, {"| 0.00 |", "| 0.0 |"}})
+        for (std::size_t p = row.find(from); p != std::string::npos; p = row.find(from, p))
+            row.replace(p, from.size(), to);
+    return row;
+}
+}  // namespace
+
+TEST_CASE("report: distance to the instance bound and to the optimum of the same runs") {
+    const fs::path d = fresh_temp_dir("report_optimum");
+    make_optimum_db(d / "o.db");
+    REQUIRE(sh(fmt::format("cd {} && {} report --db o.db --out fig", d.string(), seqalloc_exe())) ==
+            0);
+    const std::string md = slurp(d / "fig" / "report.md");
+    INFO(md);
+    REQUIRE(md.find("## Distance to the optimum") != std::string::npos);
+    const std::string ha = case1_variant(300).hash().substr(0, 8);
+    const std::string hb = case1_variant(60).hash().substr(0, 8);
+    // Table A, in report order (n_s 60 first); the decoy of seed 2 counts (its own bound), the
+    // one of alpha 0.5 has no bound and the timed-out run is not ok: no row, not counted.
+    check_table(
+        md, "### Gap to the instance bound",
+        {fmt::format("| case1 | {} | 5 | 60 | greedy | 1 | 500.0 | 480.0 | 20.0 | 4.17 | 0.0% |",
+                     hb),
+         fmt::format("| case1 | {} | 5 | 60 | optimum | 1 | 490.0 | 480.0 | 10.0 | 2.08 | 0.0% |",
+                     hb),
+         fmt::format("| case1 | {} | 5 | 300 | greedy | 5 | 786.0 | 712.0 | 74.0 | 10.47 | 20.0% |",
+                     ha),
+         fmt::format("| case1 | {} | 5 | 300 | dqn | 4 | 746.5 | 715.0 | 31.5 | 4.40 | 0.0% |", ha),
+         fmt::format("| case1 | {} | 5 | 300 | optimum | 5 | 747.0 | 718.0 | 29.0 | 4.01 | 20.0% |",
+                     ha)});
+    // Table B: the decoys and the timed-out run do not pair; gaps over the three proven
+    // pairs; run 3's optimum is the shorter of its two (780).
+    const std::vector<std::string> rows_b = {
+        fmt::format("| case1 | {} | 5 | 60 | greedy | 1 | 1 | 490.0 | 500.0 | 10.0 | 2.04 | 0.0% | "
+                    "480.0 | 10.0 |",
+                    hb),
+        fmt::format("| case1 | {} | 5 | 60 | optimum | 1 | 1 | 490.0 | 490.0 | 0.0 | 0.00 | "
+                    "100.0% | 480.0 | 10.0 |",
+                    hb),
+        fmt::format("| case1 | {} | 5 | 300 | greedy | 4 | 3 | 737.5 | 757.5 | 20.0 | 2.76 | "
+                    "33.3% | 715.0 | 22.5 |",
+                    ha),
+        fmt::format("| case1 | {} | 5 | 300 | dqn | 4 | 3 | 737.5 | 746.5 | 8.3 | 1.16 | 33.3% | "
+                    "715.0 | 22.5 |",
+                    ha),
+        fmt::format("| case1 | {} | 5 | 300 | optimum | 5 | 3 | 746.0 | 747.0 | 0.0 | 0.00 | "
+                    "100.0% | 718.0 | 28.0 |",
+                    ha)};
+    check_table(md, "### Gap to the optimum", rows_b);
+    // The figure: 5 robots, dqn at n_s 300, greedy at 60 and 300, no optimum line.
+    const std::string dat = slurp(d / "fig" / "optimum_gap_r5.dat");
+    CHECK(dat.find("# case1: dqn\n# n_s gap_pct gap_steps proven_pairs\n300 1.157 8.33 3\n") !=
+          std::string::npos);
+    CHECK(dat.find("# case1: greedy\n# n_s gap_pct gap_steps proven_pairs\n60 2.041 10.00 1\n"
+                   "300 2.759 20.00 3\n") != std::string::npos);
+    CHECK(dat.find("optimum\n") == std::string::npos);
+    CHECK(fs::exists(d / "fig" / "optimum_gap_r5.gp"));
+    CHECK(md.find("![optimum_gap_r5](optimum_gap_r5.svg)") != std::string::npos);
+    // The query file gives table B's rows.
+    const std::vector<std::string> rows = optimum_query_rows(d / "o.db");
+    REQUIRE(rows.size() == rows_b.size());
+    for (std::size_t i = 0; i < rows.size(); ++i) CHECK(rows[i] == as_sqlite(rows_b[i]));
     fs::remove_all(d);
 }
