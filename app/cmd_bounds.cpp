@@ -64,8 +64,9 @@ int cmd_bounds(const std::vector<std::string>& args) {
         run = static_cast<std::uint64_t>(
             parse_integer("run", vm["run"].as<std::string>(), 0, (1LL << 62)));
         if (def.failure.on())
-            throw InputError("--run: the proven bound needs a scenario without robot failures "
-                             "(mtbf = 0, failures = none)");
+            throw InputError(
+                "--run: the proven bound needs a scenario without robot failures "
+                "(mtbf = 0, failures = none)");
         TaskField field;
         field.generate(def.info(), def.seed, run);
         inst = instance_bound(def.info(), field.load);

@@ -270,7 +270,7 @@ TEST_CASE(
               "SELECT count(*) FROM run WHERE run_id NOT IN (SELECT run_id FROM campaign_run)") ==
           0);
     CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM lower_bound") ==
-          3 * static_cast<long long>(n_killed));
+          4 * static_cast<long long>(n_killed));  // ideal, greedy, dqn, instance
 
     REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 2 -q", b, (d / "k.ini").string(),
                            db)) == 0);
@@ -386,7 +386,8 @@ TEST_CASE("campaign: two processes on one database share the work, nothing twice
               d / "k.db",
               "SELECT count(*) FROM run WHERE run_id NOT IN (SELECT run_id FROM campaign_run)") ==
           1);
-    CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM lower_bound") == 3 * 12001);
+    CHECK(test::sql_scalar(d / "k.db", "SELECT count(*) FROM lower_bound") ==
+          4 * 12001);  // ideal, greedy, dqn, instance
     REQUIRE(sh(fmt::format("{} campaign {} --db {} --threads 2 -q", b, (d / "k.ini").string(),
                            (d / "ref.db").string())) == 0);
     CHECK(both == rows(d / "ref.db"));

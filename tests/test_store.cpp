@@ -441,9 +441,10 @@ TEST_CASE("store: schema 3 stores a parameter set and a setup once for all their
     CHECK(test::sql_scalar(db, "SELECT count(*) FROM run_param") == 70 * keys);
     CHECK(test::sql_scalar(db, "SELECT count(DISTINCT run_id) FROM run_param") == 70);
     CHECK(test::sql_scalar(db, "SELECT count(*) FROM lower_bound") == 70 * 4);
-    CHECK(test::sql_scalar(db, "SELECT count(*) FROM lower_bound b JOIN run r ON r.run_id = "
-                               "b.run_id WHERE b.name = 'instance' AND b.value <= "
-                               "r.completion_time AND b.value > 0") == 70);
+    CHECK(test::sql_scalar(db,
+                           "SELECT count(*) FROM lower_bound b JOIN run r ON r.run_id = "
+                           "b.run_id WHERE b.name = 'instance' AND b.value <= "
+                           "r.completion_time AND b.value > 0") == 70);
     CHECK(test::sql_scalar(db, "SELECT count(*) FROM scalar") == 70 * 6 + 20 * 12);
     CHECK(sql_text(db, "SELECT group_concat(DISTINCT typeof(value)) FROM scalar") == "real");
     CHECK(sql_text(db, "SELECT group_concat(DISTINCT typeof(value)) FROM lower_bound") == "real");
