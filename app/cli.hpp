@@ -68,6 +68,7 @@ void print_json(const nlohmann::json& j);
 
 int cmd_run(const std::vector<std::string>& args);
 int cmd_bounds(const std::vector<std::string>& args);
+int cmd_optimum(const std::vector<std::string>& args);
 int cmd_policies(const std::vector<std::string>& args);
 int cmd_train(const std::vector<std::string>& args);
 int cmd_campaign(const std::vector<std::string>& args);

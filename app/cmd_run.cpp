@@ -13,6 +13,7 @@
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
+#include "app/run_writer.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/kernel/lower_bounds.hpp"
 #include "core/runtime/batch_runner.hpp"
@@ -76,51 +77,6 @@ struct Tally {
             text += fmt::format(", {} failed (a task lost or every robot failed)", by_status[3]);
         return text;
     }
-};
-
-// The database side of one `seqalloc run`: the file is opened at the first finished run (so a
-// policy that fails on its first run leaves no file), runs are committed in batches (every
-// 0.5 s or 2000 runs, so another writer can interleave), an error rolls back the batch under way.
-class RunWriter {
-public:
-    RunWriter(std::string path, CampaignInfo info)
-        : path_(std::move(path)), info_(std::move(info)) {}
-    ~RunWriter() {
-        if (std::uncaught_exceptions() > uncaught_) return;  // tx_ rolls back
-        try {
-            flush();
-        } catch (...) {
-        }
-    }
-    void add(RunRecord& rec) {
-        if (!store_) store_ = open_store(path_);
-        if (!tx_) {
-            tx_.emplace(store_->begin());
-            started_ = now_seconds();
-        }
-        if (campaign_id_ == 0) campaign_id_ = store_->add_campaign(info_);
-        store_->add_run(campaign_id_, rec);
-        ++stored_;
-        if (++pending_ >= 2000 || now_seconds() - started_ >= 0.5) flush();
-    }
-    void flush() {
-        if (tx_) tx_->commit();
-        tx_.reset();
-        pending_ = 0;
-    }
-    std::int64_t campaign_id() const noexcept { return campaign_id_; }
-    std::size_t stored() const noexcept { return stored_; }
-    const std::string& path() const noexcept { return path_; }
-
-private:
-    std::string path_;
-    CampaignInfo info_;
-    std::unique_ptr<ResultStore> store_;
-    std::optional<ResultStore::Tx> tx_;
-    std::int64_t campaign_id_ = 0;
-    std::size_t stored_ = 0, pending_ = 0;
-    double started_ = 0;
-    int uncaught_ = std::uncaught_exceptions();
 };
 
 void add_run_options(po::options_description& desc) {

@@ -17,6 +17,8 @@ using namespace seqalloc::cli;
 namespace {
 const Command kCommands[] = {
     {"run", "Monte Carlo runs of one policy on one scenario, stored in SQLite", &cmd_run},
+    {"optimum", "the exact clairvoyant optimum of small pipelines (branch and bound), stored",
+     &cmd_optimum},
     {"bounds", "the lower bounds of eqs. (2), (3), (13) for a scenario", &cmd_bounds},
     {"policies", "list the policy plugins found, with their versions", &cmd_policies},
     {"train", "collect experience and train a learning policy (dqn) offline", &cmd_train},

@@ -4,6 +4,7 @@
 #   kernel/    the discrete-event simulation, decision rounds, task field, lower bounds
 #   config/    scenarios (key tables, INI files, validation) and the SHA-256 of identities
 #   runtime/   the plugin loader, the host given to policies, the batch runner, training runs
+#   optimum/   the exact optimum of small pipelines: branch and bound over Simulation copies
 #   campaign/  campaign files: read, merge, plan, expand into runs
 #
 # Internal headers are included as "core/<layer>/...", "events/..."; the public plugin API
@@ -26,13 +27,17 @@ add_library(seqalloc_runtime STATIC
 target_link_libraries(seqalloc_runtime PUBLIC seqalloc_kernel seqalloc_config
                       PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
 
+# The exact clairvoyant optimum of small pipelines (seqalloc optimum, docs/optimum.md).
+add_library(seqalloc_optimum STATIC optimum/optimum.cpp)
+target_link_libraries(seqalloc_optimum PUBLIC seqalloc_runtime)
+
 add_library(seqalloc_campaign STATIC campaign/campaign.cpp)
 target_link_libraries(seqalloc_campaign PUBLIC seqalloc_config)
 
-foreach(layer kernel config runtime campaign)
+foreach(layer kernel config runtime optimum campaign)
   seqalloc_warnings(seqalloc_${layer})
 endforeach()
 
 # Everything above, for the CLI, the store, tests and benchmarks.
 add_library(seqalloc_core INTERFACE)
-target_link_libraries(seqalloc_core INTERFACE seqalloc_runtime seqalloc_campaign)
+target_link_libraries(seqalloc_core INTERFACE seqalloc_runtime seqalloc_optimum seqalloc_campaign)

@@ -10,6 +10,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "seqalloc/types.hpp"
@@ -84,6 +85,12 @@ public:
             heap_push(e);
         else
             sorted_push(e);
+    }
+
+    // The pending events, in no particular order (sort them with runs_before): for a caller
+    // that compares whole states (core/optimum/optimum.cpp, through Simulation::future_key).
+    std::span<const Event> pending() const noexcept {
+        return std::span<const Event>(buf_).subspan(head_);
     }
 
     Event pop() noexcept {

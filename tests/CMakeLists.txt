@@ -73,6 +73,8 @@ seqalloc_add_test(test_protocol SOURCES test_protocol.cpp)
 seqalloc_add_test(test_failure_protocol SOURCES test_failure_protocol.cpp)
 add_dependencies(test_failure_protocol seqalloc_rollout seqalloc_greedy)
 seqalloc_add_test(test_stepper SOURCES test_stepper.cpp)
+seqalloc_add_test(test_optimum SOURCES test_optimum.cpp LIBS SQLiteCpp)
+add_dependencies(test_optimum seqalloc seqalloc_greedy)
 seqalloc_add_test(test_failures SOURCES test_failures.cpp)
 add_dependencies(test_failures seqalloc_greedy)
 # No policy can regenerate the hidden loads: an attacking plugin on the public API only.

@@ -1,5 +1,5 @@
 # The folders are layers: a file may include (with "...") only from its own layer and the
-# layers below it. Public API < events < core/kernel, core/config < core/runtime,
+# layers below it. Public API < events < core/kernel, core/config < core/runtime < core/optimum,
 # core/campaign < results < app; a plugin sees the public API and its own folder only.
 set(rules
   "include/seqalloc|seqalloc/"
@@ -7,6 +7,7 @@ set(rules
   "core/kernel|seqalloc/ events/ core/kernel/"
   "core/config|seqalloc/ events/ core/config/"
   "core/runtime|seqalloc/ events/ core/kernel/ core/config/ core/runtime/"
+  "core/optimum|seqalloc/ events/ core/kernel/ core/config/ core/runtime/ core/optimum/"
   "core/campaign|seqalloc/ events/ core/config/ core/campaign/"
   "results|seqalloc/ events/ core/ results/"
   "plugins|seqalloc/ LOCAL")

@@ -551,4 +551,31 @@ void Simulation::hold(int r) {
     queue_.push(now_ + kTicksPerStep, EventType::hold_end, r);
 }
 
+void Simulation::future_key(std::vector<std::int64_t>& out) const {
+    // A phase start is read by a rule only while its event is pending (moving: the hop's
+    // arrival, working: the completion, holding: the hold's end); elsewhere it only feeds
+    // counters and Observations, so it is left out (else equal futures would differ).
+    for (const RobotView& rv : robots_) {
+        const bool timed = rv.activity == Activity::moving || rv.activity == Activity::working ||
+                           rv.activity == Activity::holding;
+        out.insert(out.end(), {rv.position, rv.hop_target, rv.action_target, rv.task_segment,
+                               static_cast<std::int64_t>(rv.activity),
+                               rv.activity == Activity::working ? rv.work_started - now_ : 0,
+                               timed ? rv.since - now_ : 0});
+    }
+    for (const TaskView& t : tasks_)
+        out.push_back(static_cast<std::int64_t>(t.status) * 65536 +
+                      (t.status == TaskStatus::assigned ? t.holder + 1 : 0));
+    for (const std::uint8_t f : resume_pending_) out.push_back(f);
+    out.push_back(static_cast<std::int64_t>(fresh_deciders_.size()));
+    out.insert(out.end(), fresh_deciders_.begin(), fresh_deciders_.end());
+    out.push_back(round_at_ < 0 ? -1 : round_at_ - now_);
+    out.push_back(std::max<Tick>(0, round_floor_ - now_));
+    std::vector<Event> events(queue_.pending().begin(), queue_.pending().end());
+    std::sort(events.begin(), events.end(), runs_before);
+    out.push_back(static_cast<std::int64_t>(events.size()));
+    for (const Event& e : events)
+        out.insert(out.end(), {e.time - now_, static_cast<std::int64_t>(e.type), e.robot, e.arg});
+}
+
 }  // namespace seqalloc

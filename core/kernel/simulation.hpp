@@ -177,6 +177,15 @@ public:
     // for good (failure_work = lost). A sandbox restored from an Observation has none else.
     void assume_failures(double mtbf_ticks, Rng& rng);
 
+    // Everything that determines the rest of the run from now, with times relative to now, as
+    // numbers appended to `out`: two Simulations with equal keys (one field, ideal decisions,
+    // no failures) go on alike, one shifted in time by the difference of their now(). The robot
+    // views (a phase start only where a pending event follows from it), the status of every
+    // task and the holder of those assigned, the resume flags, the robots freed since the last
+    // round, the pending events in the order they will run. Counters (wait, hold, trace) are
+    // left out: no rule reads them. The exact optimum's transposition table (docs/optimum.md).
+    void future_key(std::vector<std::int64_t>& out) const;
+
     Tick time_cap() const noexcept { return time_cap_; }
     void set_time_cap(Tick cap) noexcept { time_cap_ = cap; }
 

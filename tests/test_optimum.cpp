@@ -1,0 +1,295 @@
+// The exact optimum (core/optimum, docs/optimum.md): a hand-checked pipeline, the branch and
+// bound against a plain exhaustive search, against greedy and random runs and the instance
+// bound, replays through Simulation::run, a stopped search, and `seqalloc optimum`'s rows.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <string>
+
+#include "cli_helpers.hpp"
+#include "core/config/scenario.hpp"
+#include "core/kernel/decision_rounds.hpp"
+#include "core/kernel/lower_bounds.hpp"
+#include "core/optimum/optimum.hpp"
+#include "core/optimum/scripted_policy.hpp"
+#include "seqalloc/random.hpp"
+#include "sim_helpers.hpp"
+
+using namespace seqalloc;
+using namespace seqalloc::test;
+
+namespace {
+
+ScenarioDef tiny_def(int segments, int reach, int robots) {
+    ScenarioDef d = default_scenario();
+    d.name = "tiny";
+    d.model.segments = segments;
+    d.model.robots = robots;
+    d.model.move_steps = 1;
+    d.segment_length = 1;
+    d.comm_range = reach;
+    return d;
+}
+
+TaskField field_of(const std::vector<int>& loads) {
+    TaskField f;
+    f.load.assign(1, 0);
+    for (int l : loads) f.load.push_back(l);
+    f.leak.assign(f.load.size(), 0);
+    return f;
+}
+
+TaskField random_field(int segments, int max_load, Rng& rng) {
+    std::vector<int> loads;
+    for (int i = 0; i < segments; ++i)
+        loads.push_back(1 + static_cast<int>(rng.below(static_cast<std::uint64_t>(max_load))));
+    return field_of(loads);
+}
+
+class Given final : public Policy {
+public:
+    explicit Given(const Action& a) : a_(a) {}
+    void rank(const Observation&, ActionList& out) override { out.push_back(a_); }
+
+private:
+    Action a_;
+};
+
+void to_decision(Simulation& sim) {
+    Given none({0, false});
+    while (!sim.rounds().pending() && !sim.ended())
+        sim.advance(none, std::numeric_limits<Tick>::max(), nullptr);
+}
+
+// The plain exhaustive search over the same action tree: every accepted action and the hold,
+// no table and none of the search's estimate. Holds make the tree infinite, so it cuts where
+// some robot cannot finish its current action and walk to n_s before the best so far (every
+// schedule obeys that). Returns false when it needs more than `budget` nodes.
+struct Brute {
+    Tick best;
+    long nodes = 0, budget;
+    static Tick own_finish(const Simulation& s, const RobotView& rv) {
+        const Tick hop = s.info().move_steps * kTicksPerStep;
+        const auto load = [&s](int seg) { return s.field().load[seg] * kTicksPerStep; };
+        Tick t = s.now() + (s.info().segments - rv.action_target) * hop;
+        if (rv.activity == Activity::working)
+            return t + rv.work_started + load(rv.task_segment) - s.now();
+        if (rv.task_segment > 0) t += load(rv.task_segment);
+        if (rv.activity == Activity::moving)
+            t += rv.since + hop - s.now() + (rv.action_target - rv.hop_target) * hop;
+        if (rv.activity == Activity::paused) t += (rv.action_target - rv.position) * hop;
+        if (rv.activity == Activity::holding) t += rv.since + kTicksPerStep - s.now();
+        return t;
+    }
+    bool go(const Simulation& s) {
+        if (++nodes > budget) return false;
+        const ScenarioInfo& info = s.info();
+        for (const RobotView& rv : s.robots())
+            if (own_finish(s, rv) >= best) return true;
+        const int r = s.rounds().pending_robot();
+        for (int i = 0; i < 2 * (info.reach + 1); ++i) {
+            const Action a = Action::from_index(i);
+            if (i != 0 && s.check(r, a) != Rejection::none) continue;
+            Simulation c = s;
+            Given g(a);
+            c.rounds().decide_pending(RoundKernel(c), g, nullptr);
+            c.rounds().find_pending(RoundKernel(c));
+            to_decision(c);
+            if (c.ended()) {
+                if (c.result().status == RunStatus::ok) best = std::min(best, c.now());
+            } else if (!go(c)) {
+                return false;
+            }
+        }
+        return true;
+    }
+};
+
+RunResult greedy_run(const ScenarioDef& def, const TaskField& f, Schedule* schedule = nullptr) {
+    auto greedy = greedy_library().create({});
+    RunResult r;
+    Schedule s = record_schedule(def, f, def.seed, 0, *greedy, &r);
+    if (schedule) *schedule = s;
+    return r;
+}
+
+}  // namespace
+
+TEST_CASE("optimum: the worked example of docs/model.md") {
+    // Two robots, k = 1, loads 9, 1, 1 (greedy: 12). Whoever does task 1 (load 9) stands on
+    // segment 1 from t >= 1 (the first hop) to t >= 10 and then walks two segments: 12 at the
+    // earliest, so greedy's 12 is optimal; the root estimate (min c_r + m_1 = 3 + 9) proves it.
+    const ScenarioDef def = tiny_def(3, 1, 2);
+    const TaskField f = field_of({9, 1, 1});
+    const OptimumResult r = solve_optimum(def, f, 1, 0);
+    CHECK(r.proven);
+    CHECK(r.completion == 12.0);
+    CHECK(r.lower_bound == 12.0);
+    CHECK(r.root_bound == 12.0);
+    const RunResult replay = replay_schedule(def, f, 1, 0, r.schedule);
+    CHECK(replay.status == RunStatus::ok);
+    CHECK(replay.completion_steps == 12.0);
+}
+
+namespace {
+// Is there a schedule completing before `c` steps? The exhaustive search says, within `budget`
+// nodes (nullopt: it needs more).
+std::optional<bool> anything_before(const ScenarioDef& def, const TaskField& f, double c,
+                                    long budget) {
+    Simulation sim(def.info());
+    sim.start(f, RunSetup{1, 0, nullptr});
+    sim.rounds().set_stepping(true);
+    to_decision(sim);
+    const Tick limit = static_cast<Tick>(std::llround(c * kTicksPerStep));
+    Brute b{limit, 0, budget};
+    if (!b.go(sim)) return std::nullopt;
+    return b.best < limit;
+}
+}  // namespace
+
+TEST_CASE("optimum: a pipeline where the optimum beats greedy") {
+    // k = 1, loads 1, 1, 2 on 2 robots. Greedy: robot 1 takes task 2 at t = 1 (done 3), so task 3
+    // (load 2) starts at t = 4 and ends at 6. Better: robot 1 only walks to segment 2 (t = 2);
+    // at t = 2 robot 0 (done with task 1) takes task 2 and robot 1 task 3 (robot 0 committed to
+    // segment 2 first, so the hop to 3 keeps the chain): task 3 ends at 5, task 2 at 4 and
+    // robot 0 reaches segment 3 at 5. The work bound (4 units on 2 robots + 3 segments) is 5.
+    const ScenarioDef def = tiny_def(3, 1, 2);
+    const TaskField f = field_of({1, 1, 2});
+    const OptimumResult r = solve_optimum(def, f, 1, 0);
+    REQUIRE(r.proven);
+    CHECK(r.completion == 5.0);
+    CHECK(greedy_run(def, f).completion_steps == 6.0);
+    const Schedule expected = {{0, {1, true}}, {1, {1, false}}, {1, {1, false}},
+                               {0, {1, true}}, {1, {1, true}},  {0, {1, false}}};
+    CHECK(r.schedule == expected);
+    CHECK(anything_before(def, f, r.completion, 5'000'000) == std::optional<bool>(false));
+    CHECK(replay_schedule(def, f, 1, 0, r.schedule).completion_steps == 5.0);
+}
+
+TEST_CASE("optimum: branch and bound = exhaustive search on tiny instances") {
+    // The search's optimum C is achieved (its schedule replays to C) and the exhaustive search
+    // over the same tree finds nothing before C: C is the minimum.
+    Rng rng(20261221);
+    int checked = 0;
+    for (int trial = 0; trial < 150; ++trial) {
+        const int n = 2 + static_cast<int>(rng.below(4));       // n_s 2..5
+        const int robots = 2 + static_cast<int>(rng.below(2));  // 2..3
+        const int k = 1 + static_cast<int>(rng.below(2));       // 1..2
+        const ScenarioDef def = tiny_def(n, k, robots);
+        const TaskField f = random_field(n, 3, rng);
+        INFO("trial " << trial << " n_s " << n << " robots " << robots << " k " << k);
+        const OptimumResult r = solve_optimum(def, f, 1, 0);
+        REQUIRE(r.proven);
+        OptimumOptions no_table;
+        no_table.use_table = false;
+        CHECK(solve_optimum(def, f, 1, 0, no_table).completion == r.completion);
+        const RunResult replay = replay_schedule(def, f, 1, 0, r.schedule);
+        CHECK(replay.status == RunStatus::ok);
+        CHECK(replay.completion_steps == r.completion);
+        const std::optional<bool> better = anything_before(def, f, r.completion, 200'000);
+        if (!better) continue;  // too big for the plain search
+        ++checked;
+        CHECK_FALSE(*better);
+    }
+    WARN("exhaustively checked " << checked << " of 150");
+    CHECK(checked >= 60);
+}
+
+TEST_CASE("optimum: never above greedy or a random policy, never below the instance bound") {
+    Rng rng(7);
+    for (int trial = 0; trial < 100; ++trial) {
+        const int n = 3 + static_cast<int>(rng.below(6));       // n_s 3..8
+        const int robots = 2 + static_cast<int>(rng.below(2));  // 2..3
+        const int k = 1 + static_cast<int>(rng.below(3));       // 1..3
+        const ScenarioDef def = tiny_def(n, k, robots);
+        const TaskField f = random_field(n, trial % 3 == 0 ? 12 : 4, rng);
+        INFO("trial " << trial << " n_s " << n << " robots " << robots << " k " << k);
+        Schedule greedy_schedule;
+        const RunResult greedy = greedy_run(def, f, &greedy_schedule);
+        OptimumOptions opt;
+        opt.initial_schedule = greedy_schedule;
+        opt.initial_completion = greedy.completion_steps;
+        const OptimumResult r = solve_optimum(def, f, 1, trial, opt);
+        REQUIRE(r.proven);
+        CHECK(r.completion <= greedy.completion_steps);
+        CHECK(r.completion >= instance_bound(def.info(), f.load).value - 1e-9);
+        CHECK(r.instance_bound == instance_bound(def.info(), f.load).value);
+        CHECK(r.lower_bound == r.completion);
+        // Without greedy's schedule the search finds the same optimum.
+        CHECK(solve_optimum(def, f, 1, trial).completion == r.completion);
+        RandomPolicy random;
+        RunResult rr;
+        (void)record_schedule(def, f, 1, trial, random, &rr);
+        if (rr.status == RunStatus::ok) CHECK(r.completion <= rr.completion_steps);
+        const RunResult replay = replay_schedule(def, f, 1, trial, r.schedule);
+        CHECK(replay.status == RunStatus::ok);
+        CHECK(replay.completion_steps == r.completion);
+    }
+}
+
+TEST_CASE("optimum: the scripted policy refuses another robot's decision") {
+    const ScenarioDef def = tiny_def(3, 1, 2);
+    const TaskField f = field_of({9, 1, 1});
+    Schedule wrong = {{1, Action{1, true}}};  // robot 0 decides first
+    CHECK_THROWS_WITH(replay_schedule(def, f, 1, 0, wrong), Catch::Contains("robot 0"));
+}
+
+TEST_CASE("optimum: a search stopped by its time limit reports a valid bound") {
+    ScenarioDef def = tiny_def(24, 2, 3);
+    def.model.mu_low = 2;
+    def.model.mu_high = 25;
+    def.model.high_every = 5;
+    def.model.alpha = 0.2;
+    TaskField f;
+    f.generate(def.info(), 1, 0);
+    OptimumOptions opt;
+    opt.time_limit_s = 1e-9;  // stops at the first look at the clock after a schedule is found
+    const OptimumResult r = solve_optimum(def, f, 1, 0, opt);
+    REQUIRE_FALSE(r.proven);
+    REQUIRE(std::isfinite(r.completion));
+    CHECK(r.lower_bound <= r.completion);
+    CHECK(r.lower_bound >= r.root_bound);
+    const RunResult replay = replay_schedule(def, f, 1, 0, r.schedule);
+    CHECK(replay.status == RunStatus::ok);
+    CHECK(replay.completion_steps == r.completion);
+    // The same search again: the same first schedule (deterministic up to the clock).
+    CHECK(solve_optimum(def, f, 1, 0, opt).schedule == r.schedule);
+}
+
+TEST_CASE("optimum: refuses protocols and robot failures") {
+    ScenarioDef def = tiny_def(3, 1, 2);
+    def.failure.scripted = "1:0";
+    CHECK_THROWS_AS(solve_optimum(def, field_of({1, 1, 1}), 1, 0), InputError);
+}
+
+TEST_CASE("seqalloc optimum stores the run with its bounds and scalars") {
+    const auto dir = fresh_temp_dir("seqalloc-optimum-test");
+    const auto db = dir / "o.db";
+    const std::string cmd = seqalloc_exe() +
+                            " optimum --segments 6 --robots 2 --comm_range 6 --segment_length 3"
+                            " --runs 2 --time-limit 30 --db " +
+                            db.string() + " >" + (dir / "out.txt").string() + " 2>&1";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    CHECK(sql_scalar(db, "SELECT count(*) FROM run WHERE policy = 'optimum'") == 2);
+    CHECK(sql_scalar(db, "SELECT count(*) FROM lower_bound WHERE name = 'optimum'") == 2);
+    CHECK(sql_scalar(db, "SELECT count(*) FROM lower_bound WHERE name = 'instance'") == 2);
+    CHECK(sql_scalar(db, "SELECT count(*) FROM scalar WHERE name = 'proven' AND value = 1") == 2);
+    CHECK(sql_scalar(db, "SELECT count(*) FROM scalar WHERE name = 'search_nodes'") == 2);
+    // The stored completion (the replay's) is the proven optimum.
+    CHECK(sql_scalar(db,
+                     "SELECT count(*) FROM run r JOIN lower_bound b ON b.run_id = r.run_id "
+                     "WHERE b.name = 'optimum' AND b.value = r.completion_time") == 2);
+    // Bad input: nothing written, exit 2.
+    const auto bad = dir / "bad.db";
+    CHECK(WEXITSTATUS(std::system(
+              (seqalloc_exe() + " optimum --time-limit 0 --db " + bad.string() + " >/dev/null 2>&1")
+                  .c_str())) == 2);
+    CHECK(WEXITSTATUS(std::system(
+              (seqalloc_exe() + " optimum --comm chain --db " + bad.string() + " >/dev/null 2>&1")
+                  .c_str())) == 2);
+    CHECK_FALSE(std::filesystem::exists(bad));
+}
