@@ -63,6 +63,9 @@ const std::vector<std::pair<std::string, std::vector<std::string>>> kDefaults = 
       "50", "--out", "out/m.dqn", "--db", "out/t.db", "-q"}},
     {"campaign", {"--db", "out/c.db", "-q"}},
     {"bounds", {"--scenario", "scenarios/case1.ini"}},
+    {"optimum",
+     {"--scenario", "scenarios/optimum/case1_small.ini", "--segments", "6", "--runs", "1", "--db",
+      "out/o.db", "-q"}},
     {"report", {"--out", "out/figures"}},
 };
 
@@ -187,6 +190,13 @@ std::vector<Case> policy_cases() {
 std::vector<Case> run_cases() {
     const std::string opt = "--policy-opt";
     std::vector<Case> cases = {
+        {{"optimum", "--time-limit", "0"}, "time-limit"},
+        {{"optimum", "--time-limit", "86401"}, "time-limit"},
+        {{"optimum", "--time-limit", "abc"}, "time-limit"},
+        {{"optimum", "--runs", "0"}, "runs"},
+        {{"optimum", "--comm", "chain"}, "comm"},
+        {{"optimum", "--mtbf", "100"}, "mtbf"},
+        {{"optimum", "--incumbent", "nosuch"}, "incumbent"},
         {{"run", "--runs", "0"}, "runs"},
         {{"run", "--runs", "-1"}, "runs"},
         {{"run", "--runs", "abc"}, "runs"},

@@ -146,42 +146,63 @@ private:
     double last_progress_ = 0;
     Tick root_est_ = 0;
     mutable std::vector<std::pair<int, Tick>> scratch_;
+    mutable std::vector<Tick> suffix_;
+    Tick root_ib_ = 0;  // instance_bound of the loads, a bound on every schedule
     std::vector<std::int64_t> key_;
 };
 
+// How long robot `rv` is still busy with its current action: until it stands free at the
+// action's end, its task (if any) done.
+Tick busy_for(const Simulation& s, const RobotView& rv) {
+    const Tick now = s.now();
+    const Tick hop = static_cast<Tick>(s.info().move_steps) * kTicksPerStep;
+    const Tick held =
+        rv.task_segment > 0
+            ? static_cast<Tick>(s.field().load[static_cast<std::size_t>(rv.task_segment)]) *
+                  kTicksPerStep
+            : 0;
+    switch (rv.activity) {
+        case Activity::moving:
+            return std::max<Tick>(0, rv.since + hop - now) +
+                   (rv.action_target - rv.hop_target) * hop + held;
+        case Activity::paused:
+            return (rv.action_target - rv.position) * hop + held;
+        case Activity::working:
+            return std::max<Tick>(0, rv.work_started + held - now);
+        case Activity::holding:
+            return std::max<Tick>(0, rv.since + kTicksPerStep - now);
+        default:
+            return 0;
+    }
+}
+
 // Admissible (docs/optimum.md): never above the best completion reachable from `s`.
 Tick Search::estimate(const Simulation& s) const {
-    const Tick now = s.now();
     const Tick hop = static_cast<Tick>(info_.move_steps) * kTicksPerStep;
     const int n = info_.segments;
+    const Tick span = static_cast<Tick>(info_.robots - 1) * info_.reach;  // the chain's longest
     auto load = [&s](int seg) {
         return static_cast<Tick>(s.field().load[static_cast<std::size_t>(seg)]) * kTicksPerStep;
     };
-    Tick best = now;
+    // suffix_[j]: the largest free load at segments >= j (0 when none).
+    suffix_.assign(static_cast<std::size_t>(n) + 2, 0);
+    for (int j = n; j >= 1; --j)
+        suffix_[static_cast<std::size_t>(j)] = std::max(
+            suffix_[static_cast<std::size_t>(j) + 1],
+            s.tasks()[static_cast<std::size_t>(j)].status == TaskStatus::free ? load(j) : 0);
+    Tick best = std::max(s.now(), root_ib_);
     scratch_.clear();
     for (const RobotView& rv : s.robots()) {
-        const Tick held = rv.task_segment > 0 ? load(rv.task_segment) : 0;
-        Tick rem = 0;  // until it is free at its action's end (its task done)
-        switch (rv.activity) {
-            case Activity::moving:
-                rem = std::max<Tick>(0, rv.since + hop - now) +
-                      (rv.action_target - rv.hop_target) * hop + held;
-                break;
-            case Activity::paused:
-                rem = (rv.action_target - rv.position) * hop + held;
-                break;
-            case Activity::working:
-                rem = std::max<Tick>(0, rv.work_started + held - now);
-                break;
-            case Activity::holding:
-                rem = std::max<Tick>(0, rv.since + kTicksPerStep - now);
-                break;
-            default:
-                break;
-        }
-        const Tick c = now + rem + (n - rv.action_target) * hop;  // c_r: then walk to n_s
+        const Tick free_at = s.now() + busy_for(s, rv);
+        const Tick c = free_at + (n - rv.action_target) * hop;  // c_r: then walk to n_s
         best = std::max(best, c);
         scratch_.emplace_back(rv.action_target, c);
+        // Until free_at nobody commits past action_target + span (the chain); a free task
+        // beyond it starts after that and one hop per segment past the limit.
+        const Tick beyond = rv.action_target + span + 1;
+        if (beyond <= n)
+            best = std::max(best, free_at + (n - rv.action_target - span) * hop +
+                                      suffix_[static_cast<std::size_t>(beyond)]);
     }
     std::sort(scratch_.begin(), scratch_.end());
     // Free tasks at or behind segment j: only robots whose action ends at or behind j can do
@@ -315,8 +336,8 @@ OptimumResult Search::run(Simulation root, double instance_bound) {
         incumbent_ = root.now();
         best_.clear();
     } else {
-        const Tick ib = ceil_to_step(static_cast<Tick>(std::ceil(instance_bound * kTicksPerStep)));
-        root_est_ = std::max(estimate(root), ib);
+        root_ib_ = ceil_to_step(static_cast<Tick>(std::ceil(instance_bound * kTicksPerStep)));
+        root_est_ = estimate(root);
         if (root_est_ < incumbent_ && admit(root)) expand(root, root_est_, 0);
     }
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
