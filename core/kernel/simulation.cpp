@@ -571,11 +571,20 @@ void Simulation::future_key(std::vector<std::int64_t>& out) const {
     out.insert(out.end(), fresh_deciders_.begin(), fresh_deciders_.end());
     out.push_back(round_at_ < 0 ? -1 : round_at_ - now_);
     out.push_back(std::max<Tick>(0, round_floor_ - now_));
-    std::vector<Event> events(queue_.pending().begin(), queue_.pending().end());
-    std::sort(events.begin(), events.end(), runs_before);
-    out.push_back(static_cast<std::int64_t>(events.size()));
-    for (const Event& e : events)
-        out.insert(out.end(), {e.time - now_, static_cast<std::int64_t>(e.type), e.robot, e.arg});
+    const std::span<const Event> pending = queue_.pending();
+    out.push_back(static_cast<std::int64_t>(pending.size()));
+    const auto emit = [&](std::span<const Event> events) {
+        for (const Event& e : events)
+            out.insert(out.end(),
+                       {e.time - now_, static_cast<std::int64_t>(e.type), e.robot, e.arg});
+    };
+    if (std::is_sorted(pending.begin(), pending.end(), runs_before)) {  // the few-event layout
+        emit(pending);
+    } else {
+        std::vector<Event> events(pending.begin(), pending.end());
+        std::sort(events.begin(), events.end(), runs_before);
+        emit(events);
+    }
 }
 
 }  // namespace seqalloc

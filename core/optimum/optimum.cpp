@@ -116,6 +116,15 @@ struct Child {
     Decision d;
 };
 
+// The children of one DFS level. Their Simulations stay allocated from node to node (a copy
+// assigned into one reuses its buffers), so a node costs few allocations.
+struct Frame {
+    std::vector<Child> kids;         // kids[0, count) are this node's
+    std::vector<std::size_t> order;  // by estimate, then rank
+    std::size_t count = 0;
+    std::size_t next = 0;  // order[next] is under way
+};
+
 class Search {
 public:
     Search(const ScenarioInfo& info, const OptimumOptions& opt)
@@ -125,7 +134,7 @@ public:
 private:
     Tick estimate(const Simulation& s) const;
     void expand(const Simulation& s, Tick est, std::size_t depth);
-    void make_children(const Simulation& s, std::vector<Child>& out);
+    void make_children(const Simulation& s, Frame& out);
     bool admit(const Simulation& s);
     bool out_of_time();
     Tick frontier_bound() const;
@@ -133,10 +142,8 @@ private:
     ScenarioInfo info_;
     const OptimumOptions& opt_;
     Table table_;
-    // Children of each DFS level and the one under way (a deque: a level's children stay put
-    // while deeper levels are added).
-    std::deque<std::vector<Child>> frames_;
-    std::deque<std::size_t> next_;
+    // The DFS levels (a deque: a level stays put while deeper levels are added).
+    std::deque<Frame> frames_;
     Schedule path_, best_;
     Tick incumbent_ = kNever;
     Tick stop_est_ = kNever;  // estimate of the node the time limit stopped at
@@ -226,15 +233,20 @@ Tick Search::estimate(const Simulation& s) const {
     return ceil_to_step(best);
 }
 
-void Search::make_children(const Simulation& s, std::vector<Child>& out) {
-    out.clear();
+void Search::make_children(const Simulation& s, Frame& out) {
+    out.count = 0;
     const int r = s.rounds().pending_robot();
     const int k = info_.reach;
     for (int i = 0; i < 2 * (k + 1); ++i) {
         const Action a = Action::from_index(i);
         // A refused action is a hold: the hold (i = 0) stands for all of them.
         if (i != 0 && s.check(r, a) != Rejection::none) continue;
-        Child c{s, 0, 0, Decision{r, a}};
+        if (out.kids.size() <= out.count)
+            out.kids.push_back(Child{s, 0, 0, {}});
+        else
+            out.kids[out.count].sim = s;
+        Child& c = out.kids[out.count];
+        c.d = Decision{r, a};
         Given given(a);
         c.sim.rounds().decide_pending(RoundKernel(c.sim), given, nullptr);
         c.sim.rounds().find_pending(RoundKernel(c.sim));
@@ -246,15 +258,18 @@ void Search::make_children(const Simulation& s, std::vector<Child>& out) {
                 best_ = path_;
                 best_.push_back(c.d);
             }
-            continue;
+            continue;  // the slot is reused
         }
         c.est = estimate(c.sim);
         if (c.est >= incumbent_) continue;
         c.rank = a.take_task ? a.forward : a.forward > 0 ? 2 * k + 2 - a.forward : 4 * k + 4;
-        out.push_back(std::move(c));
+        ++out.count;
     }
-    std::stable_sort(out.begin(), out.end(), [](const Child& x, const Child& y) {
-        return x.est != y.est ? x.est < y.est : x.rank < y.rank;
+    out.order.resize(out.count);
+    for (std::size_t i = 0; i < out.count; ++i) out.order[i] = i;
+    std::stable_sort(out.order.begin(), out.order.end(), [&out](std::size_t x, std::size_t y) {
+        const Child &a = out.kids[x], &b = out.kids[y];
+        return a.est != b.est ? a.est < b.est : a.rank < b.rank;
     });
 }
 
@@ -296,14 +311,11 @@ void Search::expand(const Simulation& s, Tick est, std::size_t depth) {
         stop_est_ = est;
         return;
     }
-    if (frames_.size() <= depth) {
-        frames_.resize(depth + 1);
-        next_.resize(depth + 1);
-    }
-    make_children(s, frames_[depth]);
-    std::vector<Child>& kids = frames_[depth];
-    for (next_[depth] = 0; next_[depth] < kids.size(); ++next_[depth]) {
-        Child& c = kids[next_[depth]];
+    if (frames_.size() <= depth) frames_.resize(depth + 1);
+    Frame& f = frames_[depth];
+    make_children(s, f);
+    for (f.next = 0; f.next < f.count; ++f.next) {
+        Child& c = f.kids[f.order[f.next]];
         if (c.est >= incumbent_) break;  // sorted: so are all the others
         if (!admit(c.sim)) continue;
         path_.push_back(c.d);
@@ -311,16 +323,16 @@ void Search::expand(const Simulation& s, Tick est, std::size_t depth) {
         path_.pop_back();
         if (stop_) return;  // frames_ keeps what is left unexplored (frontier_bound)
     }
-    kids.clear();
+    f.count = 0;
 }
 
 // After a stop: every schedule not yet looked at lies below a child not yet explored (or the
 // node stopped at), each with its admissible estimate.
 Tick Search::frontier_bound() const {
     Tick lb = std::min(incumbent_, stop_est_);
-    for (std::size_t d = 0; d < frames_.size(); ++d)
-        for (std::size_t i = next_[d] + 1; i < frames_[d].size(); ++i)
-            lb = std::min(lb, frames_[d][i].est);
+    for (const Frame& f : frames_)
+        for (std::size_t i = f.next + 1; i < f.count; ++i)
+            lb = std::min(lb, f.kids[f.order[i]].est);
     return lb;
 }
 
