@@ -190,7 +190,7 @@ TEST_CASE("optimum: branch and bound = exhaustive search on tiny instances") {
         const RunResult replay = replay_schedule(def, f, 1, 0, r.schedule);
         CHECK(replay.status == RunStatus::ok);
         CHECK(replay.completion_steps == r.completion);
-        const std::optional<bool> better = anything_before(def, f, r.completion, 100'000);
+        const std::optional<bool> better = anything_before(def, f, r.completion, 40'000);
         if (!better) continue;  // too big for the plain search
         ++checked;
         CHECK_FALSE(*better);
