@@ -330,14 +330,22 @@ std::string optimum_markdown(const OptimumSection& s) {
 }
 
 std::vector<OptimumPlot> optimum_plots(const OptimumSection& s) {
-    // Per robot count: one series per (scenario name, label), its points by n_s (the first row
-    // in report order when two scenarios of one name share n_s).
-    std::map<int,
-             std::map<std::pair<std::string, std::string>, std::map<int, const OptimumGapRow*>>>
-        figures;
-    for (const OptimumGapRow& r : s.optimum)
-        if (r.policy != kOptimumPolicy && !std::isnan(r.gap_pct))
-            figures[r.robots][{r.scenario, r.label}].emplace(r.segments, &r);
+    // Per robot count: one series per policy label (policy and options), its points by n_s,
+    // pooled over the scenarios (cases) of that n_s: the mean over all their proven pairs.
+    struct Pooled {
+        double pct = 0, steps = 0;  // sums over the proven pairs
+        int proven = 0;
+        double gap_pct() const { return pct / proven; }
+        double gap() const { return steps / proven; }
+    };
+    std::map<int, std::map<std::string, std::map<int, Pooled>>> figures;
+    for (const OptimumGapRow& r : s.optimum) {
+        if (r.policy == kOptimumPolicy || std::isnan(r.gap_pct) || r.proven == 0) continue;
+        Pooled& p = figures[r.robots][r.label][r.segments];
+        p.pct += r.gap_pct * r.proven;
+        p.steps += r.gap * r.proven;
+        p.proven += r.proven;
+    }
     std::vector<OptimumPlot> out;
     for (const auto& [robots, series] : figures) {
         const std::string name = fmt::format("optimum_gap_r{}", robots);
@@ -347,12 +355,11 @@ std::vector<OptimumPlot> optimum_plots(const OptimumSection& s) {
             robots);
         std::string plot;
         std::size_t block = 0;
-        for (const auto& [key, points] : series) {
-            const std::string title = key.first + ": " + key.second;
+        for (const auto& [title, points] : series) {
             data += fmt::format("# {}\n# n_s gap_pct gap_steps proven_pairs\n", cell(title));
             for (const auto& [segments, p] : points)
-                data += fmt::format("{} {} {} {}\n", segments, fixed(p->gap_pct, 3),
-                                    fixed(p->gap, 2), p->proven);
+                data += fmt::format("{} {} {} {}\n", segments, fixed(p.gap_pct(), 3),
+                                    fixed(p.gap(), 2), p.proven);
             data += "\n\n";
             plot += fmt::format("{}'{}.dat' index {} using 1:2 with linespoints lw 2 title ",
                                 plot.empty() ? "" : ", ", name, block++) +
@@ -360,11 +367,11 @@ std::vector<OptimumPlot> optimum_plots(const OptimumSection& s) {
         }
         out.push_back(
             {name, data,
-             fmt::format(
-                 "set title 'Mean gap to the optimum, {} robots'\nset xlabel "
-                 "'n_s (segments)'\nset ylabel 'gap to the optimum (% of the "
-                 "optimum)'\nset yrange [*<0:*]\nset offsets 0, 0, graph 0.05, 0\nplot {}\n",
-                 robots, plot)});
+             fmt::format("set title 'Mean gap to the optimum, {} robots'\nset xlabel "
+                         "'n_s (segments)'\nset ylabel 'gap to the optimum (% of the "
+                         "optimum)'\nset yrange [*<0:*]\nset offsets 0, 0, graph 0.05, 0\n"
+                         "set key below\nplot {}\n",
+                         robots, plot)});
     }
     return out;
 }

@@ -417,9 +417,10 @@ TEST_CASE("report: distance to the instance bound and to the optimum of the same
     check_table(md, "### Gap to the optimum", rows_b);
     // The figure: 5 robots, dqn at n_s 300, greedy at 60 and 300, no optimum line.
     const std::string dat = slurp(d / "fig" / "optimum_gap_r5.dat");
-    CHECK(dat.find("# case1: dqn\n# n_s gap_pct gap_steps proven_pairs\n300 1.157 8.33 3\n") !=
+    // One series per policy label, pooled over the scenarios of each n_s.
+    CHECK(dat.find("# dqn\n# n_s gap_pct gap_steps proven_pairs\n300 1.157 8.33 3\n") !=
           std::string::npos);
-    CHECK(dat.find("# case1: greedy\n# n_s gap_pct gap_steps proven_pairs\n60 2.041 10.00 1\n"
+    CHECK(dat.find("# greedy\n# n_s gap_pct gap_steps proven_pairs\n60 2.041 10.00 1\n"
                    "300 2.759 20.00 3\n") != std::string::npos);
     CHECK(dat.find("optimum\n") == std::string::npos);
     CHECK(fs::exists(d / "fig" / "optimum_gap_r5.gp"));
