@@ -36,6 +36,21 @@ std::string failure_line(const ScenarioDef& def, double bound) {
                        note.empty() ? "" : "; ", note);
 }
 
+// --run N: the proven bound of run N's pipeline (none without --run); N in `run`.
+std::optional<InstanceBound> run_bound(const po::variables_map& vm, const ScenarioDef& def,
+                                       std::uint64_t& run) {
+    if (!vm.count("run")) return std::nullopt;
+    run = static_cast<std::uint64_t>(
+        parse_integer("run", vm["run"].as<std::string>(), 0, (1LL << 62)));
+    if (def.failure.on())
+        throw InputError(
+            "--run: the proven bound needs a scenario without robot failures (mtbf = 0, "
+            "failures = none)");
+    TaskField field;
+    field.generate(def.info(), def.seed, run);
+    return instance_bound(def.info(), field.load);
+}
+
 }  // namespace
 
 int cmd_bounds(const std::vector<std::string>& args) {
@@ -58,19 +73,9 @@ int cmd_bounds(const std::vector<std::string>& args) {
             "chain, split; docs/model.md, \"A bound for every run\"); none with robot failures."))
         return kExitOk;
     const ScenarioDef def = scenario_from(vm);
-    std::optional<InstanceBound> inst;
     std::uint64_t run = 0;
-    if (vm.count("run")) {
-        run = static_cast<std::uint64_t>(
-            parse_integer("run", vm["run"].as<std::string>(), 0, (1LL << 62)));
-        if (def.failure.on())
-            throw InputError(
-                "--run: the proven bound needs a scenario without robot failures "
-                "(mtbf = 0, failures = none)");
-        TaskField field;
-        field.generate(def.info(), def.seed, run);
-        inst = instance_bound(def.info(), field.load);
-    }
+    const std::optional<InstanceBound> inst = run_bound(vm, def, run);
+
     const bool failures = def.failure.on();
     const LowerBounds b = lower_bounds(def.info(), def.failure_plan());  // off: eqs. (2)-(14)
     if (vm.count("json")) {

@@ -197,6 +197,8 @@ std::vector<Case> run_cases() {
         {{"optimum", "--comm", "chain"}, "comm"},
         {{"optimum", "--mtbf", "100"}, "mtbf"},
         {{"optimum", "--incumbent", "nosuch"}, "incumbent"},
+        {{"bounds", "--run", "-1"}, "run"},
+        {{"bounds", "--run", "3", "--mtbf", "100"}, "run"},
         {{"run", "--runs", "0"}, "runs"},
         {{"run", "--runs", "-1"}, "runs"},
         {{"run", "--runs", "abc"}, "runs"},
