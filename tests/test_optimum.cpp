@@ -16,6 +16,7 @@
 #include "core/kernel/lower_bounds.hpp"
 #include "core/optimum/optimum.hpp"
 #include "core/optimum/scripted_policy.hpp"
+#include "core/runtime/given_policy.hpp"
 #include "seqalloc/random.hpp"
 #include "sim_helpers.hpp"
 
@@ -50,17 +51,8 @@ TaskField random_field(int segments, int max_load, Rng& rng) {
     return field_of(loads);
 }
 
-class Given final : public Policy {
-public:
-    explicit Given(const Action& a) : a_(a) {}
-    void rank(const Observation&, ActionList& out) override { out.push_back(a_); }
-
-private:
-    Action a_;
-};
-
 void to_decision(Simulation& sim) {
-    Given none({0, false});
+    GivenPolicy none({0, false});
     while (!sim.rounds().pending() && !sim.ended())
         sim.advance(none, std::numeric_limits<Tick>::max(), nullptr);
 }
@@ -95,7 +87,7 @@ struct Brute {
             const Action a = Action::from_index(i);
             if (i != 0 && s.check(r, a) != Rejection::none) continue;
             Simulation c = s;
-            Given g(a);
+            GivenPolicy g(a);
             c.rounds().decide_pending(RoundKernel(c), g, nullptr);
             c.rounds().find_pending(RoundKernel(c));
             to_decision(c);

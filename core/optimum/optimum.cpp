@@ -13,6 +13,7 @@
 #include "core/kernel/decision_rounds.hpp"
 #include "core/kernel/lower_bounds.hpp"
 #include "core/optimum/scripted_policy.hpp"
+#include "core/runtime/given_policy.hpp"
 #include "core/runtime/host_impl.hpp"
 #include "events/key_table.hpp"
 
@@ -21,16 +22,6 @@ namespace seqalloc {
 namespace {
 
 constexpr Tick kNever = std::numeric_limits<Tick>::max();
-
-// The action chosen by the search, proposed alone (the kernel applies it, it was checked).
-class Given final : public Policy {
-public:
-    explicit Given(const Action& a) : a_(a) {}
-    void rank(const Observation&, ActionList& out) override { out.push_back(a_); }
-
-private:
-    Action a_;
-};
 
 // Stepping rounds never ask a policy; advance() still wants one.
 class NeverAsked final : public Policy {
@@ -247,7 +238,7 @@ void Search::make_children(const Simulation& s, Frame& out) {
             out.kids[out.count].sim = s;
         Child& c = out.kids[out.count];
         c.d = Decision{r, a};
-        Given given(a);
+        GivenPolicy given(a);
         c.sim.rounds().decide_pending(RoundKernel(c.sim), given, nullptr);
         c.sim.rounds().find_pending(RoundKernel(c.sim));
         to_next_decision(c.sim);

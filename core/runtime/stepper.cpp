@@ -6,18 +6,9 @@
 
 #include "core/kernel/decision_rounds.hpp"
 #include "core/kernel/task_field.hpp"
+#include "core/runtime/given_policy.hpp"
 
 namespace seqalloc {
-
-// The action given to step(), proposed alone: the kernel applies it when valid, else a hold.
-class Stepper::Given final : public Policy {
-public:
-    explicit Given(const Action& a) : a_(a) {}
-    void rank(const Observation&, ActionList& out) override { out.push_back(a_); }
-
-private:
-    Action a_;
-};
 
 Stepper::Stepper(const ScenarioDef& def, Policy* estimator)
     : def_(def), plan_(def.failure_plan()), estimator_(estimator), sim_(def.info()) {
@@ -68,7 +59,7 @@ Rejection Stepper::step(const Action& a) {
     if (r < 0) throw std::logic_error("Stepper: step() after the run ended");
     const Rejection why = sim_.check(r, a);
     std::fill(rewards_.begin(), rewards_.end(), 0.0);
-    Given given(a);
+    GivenPolicy given(a);
     DecisionRounds& rounds = sim_.rounds();
     rounds.decide_pending(RoundKernel(sim_), given, this);
     rounds.find_pending(RoundKernel(sim_));  // the next robot of the same round, if any

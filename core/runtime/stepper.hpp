@@ -64,7 +64,6 @@ public:
     const ScenarioDef& scenario() const noexcept { return def_; }
 
 private:
-    class Given;  // a policy that proposes the action given to step()
     // Advances the run: it never decides (the rounds stop first); under a protocol without an
     // estimator it is asked for the action of a robot that did not arrive and has no guess.
     // A member: the rounds keep a pointer to it between advance() and the next find_pending().
