@@ -12,6 +12,7 @@
 #include "core/runtime/batch_runner.hpp"
 #include "core/runtime/experience.hpp"
 #include "core/runtime/plugin_loader.hpp"
+#include "dqn_helpers.hpp"
 #include "encoder.hpp"
 #include "model.hpp"
 #include "seqalloc/trainer.hpp"
@@ -27,18 +28,7 @@ std::string temp_path(const std::string& name) {
 }
 
 std::string write_random_model(const std::string& name, std::uint64_t seed, int k = 4) {
-    dqn::Model m;
-    m.header = {{"state", dqn::kStateDef},
-                {"actions", dqn::kActionDef},
-                {"k", std::to_string(k)},
-                {"load_scale", "25"},
-                {"leak", "0.01"}};
-    m.net = dqn::Mlp({3 * k + 4, 128, 64, 32, 32, 2 * (k + 1)}, 0.01f);
-    Rng rng(seed);
-    m.net.init(rng);
-    const std::string path = temp_path(name);
-    dqn::save_model(m, path);
-    return path;
+    return test::write_random_model(temp_path(name), seed, k, {128, 64, 32, 32});
 }
 
 PolicyPtr dqn_policy(const std::string& model) {

@@ -10,7 +10,7 @@
 #include "core/config/scenario.hpp"
 #include "core/kernel/lower_bounds.hpp"
 #include "core/runtime/batch_runner.hpp"
-#include "model.hpp"
+#include "dqn_helpers.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;
@@ -51,18 +51,8 @@ ScenarioDef random_scenario(Rng& rng) {
 
 // A DQN model with random weights for reach k (its choices are arbitrary, which is the point).
 std::string random_dqn_model(int k) {
-    dqn::Model m;
-    m.header = {{"state", dqn::kStateDef},
-                {"actions", dqn::kActionDef},
-                {"k", std::to_string(k)},
-                {"load_scale", "25"},
-                {"leak", "0.01"}};
-    m.net = dqn::Mlp({3 * k + 4, 32, 32, 2 * (k + 1)}, 0.01f);
-    Rng rng(100 + static_cast<std::uint64_t>(k));
-    m.net.init(rng);
-    const std::string path = temp_file("instance", "random_k" + std::to_string(k) + ".dqn");
-    dqn::save_model(m, path);
-    return path;
+    return write_random_model(temp_file("instance", "random_k" + std::to_string(k) + ".dqn"),
+                              100 + static_cast<std::uint64_t>(k), k, {32, 32});
 }
 
 PolicyPtr dqn_policy(int k) {
