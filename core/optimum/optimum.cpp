@@ -119,12 +119,17 @@ struct Frame {
 class Search {
 public:
     Search(const ScenarioInfo& info, const OptimumOptions& opt)
-        : info_(info), opt_(opt), table_(opt.table_slots) {}
+        : info_(info),
+          opt_(opt),
+          table_(opt.table_slots),
+          // tasks (view, load, status bits) and robots (view, events) of one Simulation copy
+          sim_bytes_(static_cast<std::size_t>(info.segments + 1) * 32 +
+                     static_cast<std::size_t>(info.robots) * 160 + 1024) {}
     OptimumResult run(Simulation root, double instance_bound);
 
 private:
     Tick estimate(const Simulation& s) const;
-    void expand(const Simulation& s, Tick est, std::size_t depth);
+    void expand(const Simulation& root, Tick est);
     void make_children(const Simulation& s, Frame& out);
     bool admit(const Simulation& s);
     bool out_of_time();
@@ -139,7 +144,9 @@ private:
     Tick incumbent_ = kNever;
     Tick stop_est_ = kNever;  // estimate of the node the time limit stopped at
     std::uint64_t nodes_ = 0, hits_ = 0;
-    bool stop_ = false;
+    bool stop_ = false, memory_stop_ = false;
+    std::size_t kid_slots_ = 0;  // Simulations held by frames_
+    std::size_t sim_bytes_ = 0;  // about what one of them holds
     std::chrono::steady_clock::time_point start_;
     double last_progress_ = 0;
     Tick root_est_ = 0;
@@ -232,9 +239,10 @@ void Search::make_children(const Simulation& s, Frame& out) {
         const Action a = Action::from_index(i);
         // A refused action is a hold: the hold (i = 0) stands for all of them.
         if (i != 0 && s.check(r, a) != Rejection::none) continue;
-        if (out.kids.size() <= out.count)
+        if (out.kids.size() <= out.count) {
             out.kids.push_back(Child{s, 0, 0, {}});
-        else
+            ++kid_slots_;
+        } else
             out.kids[out.count].sim = s;
         Child& c = out.kids[out.count];
         c.d = Decision{r, a};
@@ -283,9 +291,14 @@ bool Search::admit(const Simulation& s) {
 }
 
 bool Search::out_of_time() {
-    // The clock is read every 256 nodes, and only once some schedule is known.
+    // The clock is read at every node, once some schedule is known (the first dive ends with
+    // one); the DFS levels' simulations are counted against the memory budget.
     if (stop_) return true;
-    if (nodes_ % 256 != 0 || incumbent_ == kNever) return false;
+    if (incumbent_ == kNever) return false;
+    if (kid_slots_ * sim_bytes_ > opt_.memory_bytes) {
+        stop_ = memory_stop_ = true;
+        return true;
+    }
     const double t =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     if (opt_.progress && t - last_progress_ >= opt_.progress_every_s) {
@@ -296,25 +309,49 @@ bool Search::out_of_time() {
     return stop_;
 }
 
-void Search::expand(const Simulation& s, Tick est, std::size_t depth) {
+// Depth-first from `root`, with the levels in frames_ instead of the call stack (a path can be
+// as many decisions deep as the run has steps: a robot holds while another works a long task).
+// frames_[d].order[frames_[d].next] is the child under way at level d.
+void Search::expand(const Simulation& root, Tick est) {
     ++nodes_;
     if (out_of_time()) {
         stop_est_ = est;
         return;
     }
-    if (frames_.size() <= depth) frames_.resize(depth + 1);
-    Frame& f = frames_[depth];
-    make_children(s, f);
-    for (f.next = 0; f.next < f.count; ++f.next) {
-        Child& c = f.kids[f.order[f.next]];
-        if (c.est >= incumbent_) break;  // sorted: so are all the others
-        if (!admit(c.sim)) continue;
-        path_.push_back(c.d);
-        expand(c.sim, c.est, depth + 1);
+    if (frames_.empty()) frames_.resize(1);
+    make_children(root, frames_[0]);
+    frames_[0].next = 0;
+    std::size_t depth = 0;
+    while (true) {
+        Frame& f = frames_[depth];
+        bool down = false;
+        for (; f.next < f.count; ++f.next) {
+            Child& c = f.kids[f.order[f.next]];
+            if (c.est >= incumbent_) break;  // sorted: so are all the others
+            if (!admit(c.sim)) continue;
+            path_.push_back(c.d);
+            ++nodes_;
+            if (out_of_time()) {
+                stop_est_ = c.est;  // frames_ keeps what is left unexplored (frontier_bound)
+                return;
+            }
+            if (frames_.size() <= depth + 1) frames_.resize(depth + 2);
+            Frame& next = frames_[depth + 1];
+            make_children(c.sim, next);
+            next.next = 0;
+            down = true;
+            break;
+        }
+        if (down) {
+            ++depth;
+            continue;
+        }
+        f.count = 0;  // exhausted (or cut): nothing of it is left for frontier_bound
+        if (depth == 0) return;
+        --depth;
         path_.pop_back();
-        if (stop_) return;  // frames_ keeps what is left unexplored (frontier_bound)
+        ++frames_[depth].next;
     }
-    f.count = 0;
 }
 
 // After a stop: every schedule not yet looked at lies below a child not yet explored (or the
@@ -341,7 +378,7 @@ OptimumResult Search::run(Simulation root, double instance_bound) {
     } else {
         root_ib_ = ceil_to_step(static_cast<Tick>(std::ceil(instance_bound * kTicksPerStep)));
         root_est_ = estimate(root);
-        if (root_est_ < incumbent_ && admit(root)) expand(root, root_est_, 0);
+        if (root_est_ < incumbent_ && admit(root)) expand(root, root_est_);
     }
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     out.proven = !stop_;
@@ -351,6 +388,7 @@ OptimumResult Search::run(Simulation root, double instance_bound) {
     out.lower_bound = lb == kNever ? to_steps(root_est_) : to_steps(std::max(lb, root_est_));
     if (!stop_) out.lower_bound = out.completion;
     out.nodes = nodes_;
+    out.memory_stop = memory_stop_;
     out.table_hits = hits_;
     out.root_bound = to_steps(root_est_);
     return out;

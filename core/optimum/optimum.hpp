@@ -46,6 +46,9 @@ struct OptimumOptions {
     double initial_completion = 0;
     bool use_table = true;  // the transposition table (tests switch it off)
     std::size_t table_slots = std::size_t{1} << 23;  // at most (grows); 24 bytes each
+    // The search stops (proven = false, memory_stop) when the simulations its DFS levels hold
+    // would pass this (a path has one level per decision, each up to 2(k+1) copies).
+    std::size_t memory_bytes = std::size_t{2} << 30;
     // Called about every `progress_every_s` seconds during long searches (may be empty).
     std::function<void(const OptimumProgress&)> progress;
     double progress_every_s = 10;
@@ -57,6 +60,7 @@ struct OptimumResult {
     double lower_bound = 0;   // proven: no schedule completes before it (= completion if proven)
     bool proven = false;      // the search completed: completion is the optimum
     std::uint64_t nodes = 0;  // decisions expanded
+    bool memory_stop = false;  // stopped by OptimumOptions::memory_bytes, not the time limit
     std::uint64_t table_hits = 0;
     double seconds = 0;
     double root_bound = 0;      // the estimate at the first decision (with instance_bound)
