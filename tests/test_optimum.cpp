@@ -285,3 +285,146 @@ TEST_CASE("seqalloc optimum stores the run with its bounds and scalars") {
                   .c_str())) == 2);
     CHECK_FALSE(std::filesystem::exists(bad));
 }
+
+namespace {
+// Loads of many shapes for the attack below: small, wide, all equal, one or two huge tasks.
+TaskField attack_field(int n, Rng& rng, int& shape) {
+    shape = static_cast<int>(rng.below(6));
+    std::vector<int> loads(static_cast<std::size_t>(n));
+    const int equal = 1 + static_cast<int>(rng.below(20));
+    for (int i = 0; i < n; ++i) {
+        switch (shape) {
+            case 0: loads[i] = 1 + static_cast<int>(rng.below(3)); break;
+            case 1: loads[i] = 1 + static_cast<int>(rng.below(12)); break;
+            case 2: loads[i] = equal; break;
+            case 3:
+            case 4: loads[i] = 1 + static_cast<int>(rng.below(2)); break;
+            default: loads[i] = 1 + static_cast<int>(rng.below(40)); break;
+        }
+    }
+    if (shape == 3 || shape == 4) {  // one (3) or two (4) huge tasks anywhere
+        loads[rng.below(static_cast<std::uint64_t>(n))] = 30 + static_cast<int>(rng.below(170));
+        if (shape == 4)
+            loads[rng.below(static_cast<std::uint64_t>(n))] = 30 + static_cast<int>(rng.below(170));
+    }
+    return field_of(loads);
+}
+}  // namespace
+
+TEST_CASE("optimum: attack on the instance bound and the search (random tiny pipelines)") {
+    // The optimum found WITHOUT the instance bound in its estimate is never below the bound,
+    // never above greedy, equals the search with the bound, and (n_s <= 4) equals the plain
+    // exhaustive search. SEQALLOC_ATTACK_TRIALS sets the number of pipelines (default 300),
+    // SEQALLOC_ATTACK_SEED the stream.
+    const char* env = std::getenv("SEQALLOC_ATTACK_TRIALS");
+    const int trials = env ? std::atoi(env) : 300;
+    const char* seed_env = std::getenv("SEQALLOC_ATTACK_SEED");
+    Rng rng(seed_env ? std::strtoull(seed_env, nullptr, 10) : 977);
+    int proven = 0, brute_checked = 0, tight = 0;
+    for (int trial = 0; trial < trials; ++trial) {
+        const int n = 2 + static_cast<int>(rng.below(9));       // n_s 2..10
+        const int robots = 2 + static_cast<int>(rng.below(3));  // 2..4
+        const int k = 1 + static_cast<int>(rng.below(3));       // 1..3
+        ScenarioDef def = tiny_def(n, k, robots);
+        def.model.move_steps = 1 + static_cast<int>(rng.below(3));  // 1..3
+        int shape = 0;
+        const TaskField f = attack_field(n, rng, shape);
+        std::string loads;
+        for (int i = 1; i <= n; ++i) loads += std::to_string(f.load[i]) + " ";
+        INFO("trial " << trial << " n_s " << n << " robots " << robots << " k " << k << " n_l "
+                      << def.model.move_steps << " loads " << loads);
+        const InstanceBound ib = instance_bound(def.info(), f.load);
+        Schedule gs;
+        const RunResult greedy = greedy_run(def, f, &gs);
+        REQUIRE(greedy.status == RunStatus::ok);
+        CHECK(greedy.completion_steps >= ib.value - 1e-9);
+        OptimumOptions opt;
+        opt.initial_schedule = gs;
+        opt.initial_completion = greedy.completion_steps;
+        opt.time_limit_s = 0.2;
+        opt.use_instance_bound = false;
+        const OptimumResult r = solve_optimum(def, f, 1, 0, opt);
+        CHECK(r.completion <= greedy.completion_steps);
+        CHECK(r.lower_bound <= r.completion);
+        if (!r.proven) continue;
+        ++proven;
+        CHECK(r.completion >= ib.value - 1e-9);
+        tight += r.completion < ib.value + 1e-9;
+        OptimumOptions with = opt;
+        with.use_instance_bound = true;
+        const OptimumResult r2 = solve_optimum(def, f, 1, 0, with);
+        if (r2.proven) CHECK(r2.completion == r.completion);
+        CHECK(replay_schedule(def, f, 1, 0, r.schedule).completion_steps == r.completion);
+        if (n <= 4) {
+            Simulation sim(def.info());
+            sim.start(f, RunSetup{1, 0, nullptr});
+            sim.rounds().set_stepping(true);
+            to_decision(sim);
+            // Everything up to greedy's completion (one step more as the cut).
+            Brute b{static_cast<Tick>(std::llround(greedy.completion_steps * kTicksPerStep)) +
+                        kTicksPerStep,
+                    0, 300'000};
+            if (b.go(sim)) {
+                ++brute_checked;
+                CHECK(to_steps(b.best) == r.completion);
+                CHECK(to_steps(b.best) >= ib.value - 1e-9);
+            }
+        }
+    }
+    WARN("attack: " << trials << " pipelines, " << proven << " proven, " << tight
+                    << " at the bound, " << brute_checked << " checked exhaustively");
+    CHECK(proven * 10 >= trials * 8);
+}
+
+TEST_CASE("optimum: attack, the tiniest pipelines against the exhaustive search") {
+    // n_s 2..4, 2-4 robots, k 1-3, n_l 1-3, loads up to 15 (all equal, one large, random):
+    // the plain exhaustive search (no estimate, no table, no instance bound) finds exactly the
+    // search's optimum, and nothing below the instance bound. SEQALLOC_ATTACK_TRIALS /
+    // SEQALLOC_ATTACK_SEED as above (default 60).
+    const char* env = std::getenv("SEQALLOC_ATTACK_TRIALS");
+    const int trials = env ? std::atoi(env) : 60;
+    const char* seed_env = std::getenv("SEQALLOC_ATTACK_SEED");
+    Rng rng(seed_env ? std::strtoull(seed_env, nullptr, 10) + 5 : 982);
+    int checked = 0, tight = 0;
+    for (int trial = 0; trial < trials; ++trial) {
+        const int n = 2 + static_cast<int>(rng.below(3));
+        const int robots = 2 + static_cast<int>(rng.below(3));
+        const int k = 1 + static_cast<int>(rng.below(3));
+        ScenarioDef def = tiny_def(n, k, robots);
+        def.model.move_steps = 1 + static_cast<int>(rng.below(3));
+        std::vector<int> loads(static_cast<std::size_t>(n));
+        const int shape = static_cast<int>(rng.below(3));
+        const int equal = 1 + static_cast<int>(rng.below(8));
+        for (int& l : loads)
+            l = shape == 0 ? equal : 1 + static_cast<int>(rng.below(shape == 1 ? 3 : 8));
+        if (shape == 1) loads[rng.below(static_cast<std::uint64_t>(n))] = 8 + rng.below(8);
+        const TaskField f = field_of(loads);
+        std::string text;
+        for (int l : loads) text += std::to_string(l) + " ";
+        INFO("trial " << trial << " n_s " << n << " robots " << robots << " k " << k << " n_l "
+                      << def.model.move_steps << " loads " << text);
+        const double ib = instance_bound(def.info(), f.load).value;
+        const RunResult greedy = greedy_run(def, f);
+        Simulation sim(def.info());
+        sim.start(f, RunSetup{1, 0, nullptr});
+        sim.rounds().set_stepping(true);
+        to_decision(sim);
+        Brute b{static_cast<Tick>(std::llround(greedy.completion_steps * kTicksPerStep)) +
+                    kTicksPerStep,
+                0, 500'000};
+        if (!b.go(sim)) continue;
+        ++checked;
+        const double brute = to_steps(b.best);
+        CHECK(brute >= ib - 1e-9);
+        tight += brute < ib + 1e-9;
+        OptimumOptions opt;
+        opt.use_instance_bound = false;
+        const OptimumResult r = solve_optimum(def, f, 1, 0, opt);
+        REQUIRE(r.proven);
+        CHECK(r.completion == brute);
+        CHECK(solve_optimum(def, f, 1, 0).completion == brute);
+    }
+    WARN("exhaustive attack: " << checked << " of " << trials << " checked, " << tight
+                               << " at the bound");
+    CHECK(checked * 4 >= trials);
+}

@@ -376,7 +376,9 @@ OptimumResult Search::run(Simulation root, double instance_bound) {
         incumbent_ = root.now();
         best_.clear();
     } else {
-        root_ib_ = ceil_to_step(static_cast<Tick>(std::ceil(instance_bound * kTicksPerStep)));
+        if (opt_.use_instance_bound)
+            root_ib_ =
+                ceil_to_step(static_cast<Tick>(std::ceil(instance_bound * kTicksPerStep)));
         root_est_ = estimate(root);
         if (root_est_ < incumbent_ && admit(root)) expand(root, root_est_);
     }

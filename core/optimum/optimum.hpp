@@ -45,6 +45,9 @@ struct OptimumOptions {
     Schedule initial_schedule;
     double initial_completion = 0;
     bool use_table = true;  // the transposition table (tests switch it off)
+    // The instance bound in the estimate (tests switch it off to check the bound against an
+    // optimum found without it).
+    bool use_instance_bound = true;
     std::size_t table_slots = std::size_t{1} << 23;  // at most (grows); 24 bytes each
     // The search stops (proven = false, memory_stop) when the simulations its DFS levels hold
     // would pass this (a path has one level per decision, each up to 2(k+1) copies).
