@@ -62,7 +62,7 @@ int cmd_bounds(const std::vector<std::string>& args) {
         "json", "print one JSON object");
     po::variables_map vm;
     if (parse_or_help(
-            args, desc, vm, "seqalloc bounds --scenario FILE [--robots N] [--json]",
+            args, desc, vm, "seqalloc bounds --scenario FILE [--robots N] [--run N] [--json]",
             "Prints the ideal bound (eq. 2), the greedy bound (eq. 3 with xi from eq. 4) and the\n"
             "DQN bound (eq. 13 with xi from eq. 14), in time steps. Eq. (3) is computed with n_r "
             "in\n"

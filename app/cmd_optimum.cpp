@@ -25,7 +25,7 @@ namespace {
 
 constexpr const char* kUsage =
     "seqalloc optimum --scenario FILE [--runs N] [--first-run R] [--seed S] [--time-limit S] "
-    "[--db F] [--json] [--no-store]";
+    "[--incumbent P] [--db F] [--json] [--no-store] [-q]";
 constexpr const char* kDetails =
     "Solves the pipelines of runs R, R+1, ... exactly: a depth-first branch and bound over\n"
     "copies of the kernel's own simulation, branching at every decision over the actions the\n"
@@ -35,7 +35,10 @@ constexpr const char* kDetails =
     "must give the search's completion time, else exit 1.\n"
     "Limits: the search is exponential; it is meant for n_s of a few dozen segments and 2-4\n"
     "robots, ideal decisions (comm = ideal) and no robot failures. A search that reaches\n"
-    "--time-limit stops with proven = 0, the best schedule found and a proven lower bound.\n"
+    "--time-limit stops with proven = 0, the best schedule found and a proven lower bound\n"
+    "(the incumbent's run is not counted in the limit; with --incumbent none a stopped search\n"
+    "may keep a schedule worse than greedy's). A search also stops when its levels would hold\n"
+    "more than 2 GiB of simulation copies. Each run is committed as soon as it is solved.\n"
     "Stored per run (policy `optimum`, version 1): the replay's figures, lower_bound\n"
     "`optimum` (the proven lower bound: the optimum itself when proven) and `instance`,\n"
     "scalars `proven` (0|1), `search_nodes`, `search_seconds`.";
@@ -59,6 +62,10 @@ double parse_time_limit(const std::string& text) {
 // The policy whose run is the first incumbent, created now (bad names fail before any write).
 PolicyPtr incumbent_policy(const std::string& spec, std::optional<PolicyLibrary>& lib) {
     if (spec == "none") return nullptr;
+    // The name is stored in policy_config ("incumbent=...;time_limit=..."): no separators.
+    if (spec.find_first_of(";=") != std::string::npos)
+        throw InputError(
+            fmt::format("--incumbent {}: must not contain ';' or '='", keys::escaped(spec)));
     try {
         lib.emplace(PolicyLibrary::open(spec));
         return lib->create(PolicyConfig{});
@@ -77,6 +84,9 @@ nlohmann::json row_json(const Row& row) {
             {"completion", row.r.completion},
             {"lower_bound", row.r.lower_bound},
             {"proven", row.r.proven},
+            {"stopped_by", row.r.proven        ? ""
+                           : row.r.memory_stop ? "memory"
+                                               : "time limit"},
             {"nodes", row.r.nodes},
             {"seconds", row.r.seconds},
             {"instance_bound", row.r.instance_bound}};
@@ -144,6 +154,9 @@ Options parse_options(const po::variables_map& vm) {
         static_cast<std::size_t>(parse_integer("runs", vm["runs"].as<std::string>(), 1, 1'000'000));
     o.first = static_cast<std::uint64_t>(
         parse_integer("first-run", vm["first-run"].as<std::string>(), 0, (1LL << 62)));
+    if (o.first + o.runs - 1 > (std::uint64_t{1} << 62))
+        throw InputError(fmt::format("runs: first-run + runs - 1 = {}: must be at most {}",
+                                     o.first + o.runs - 1, std::uint64_t{1} << 62));
     o.time_limit = parse_time_limit(vm["time-limit"].as<std::string>());
     o.incumbent = vm["incumbent"].as<std::string>();
     o.json = vm.count("json") != 0;
@@ -261,8 +274,11 @@ int cmd_optimum(const std::vector<std::string>& args) {
         if (!o.quiet)
             std::cerr << fmt::format(
                 "optimum: run {}: {:.0f} ({}), bound {:.0f}, {} nodes, {:.2f} s\n", run,
-                r.completion, r.proven ? "proven" : "not proven", r.lower_bound, r.nodes,
-                r.seconds);
+                r.completion,
+                r.proven        ? "proven"
+                : r.memory_stop ? "not proven: memory budget"
+                                : "not proven: time limit",
+                r.lower_bound, r.nodes, r.seconds);
         if (!writer) continue;
         rec.run_number = run;
         rec.result = replay;
@@ -273,6 +289,7 @@ int cmd_optimum(const std::vector<std::string>& args) {
                              {"search_nodes", static_cast<double>(r.nodes)},
                              {"search_seconds", r.seconds}};
         writer->add(rec);
+        writer->flush();  // a search can take long: what it found is committed at once
     }
     if (writer) writer->flush();
     const RunWriter* w = writer ? &*writer : nullptr;

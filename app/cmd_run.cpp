@@ -265,6 +265,9 @@ int cmd_run(const std::vector<std::string>& args) {
         parse_integer("runs", vm["runs"].as<std::string>(), 1, 100'000'000));
     const auto first = static_cast<std::uint64_t>(
         parse_integer("first-run", vm["first-run"].as<std::string>(), 0, (1LL << 62)));
+    if (first + runs - 1 > (std::uint64_t{1} << 62))
+        throw InputError(fmt::format("runs: first-run + runs - 1 = {}: must be at most {}",
+                                     first + runs - 1, std::uint64_t{1} << 62));
     const int threads =
         static_cast<int>(parse_integer("threads", vm["threads"].as<std::string>(), 1, 256));
     const bool json = vm.count("json") != 0;

@@ -1,6 +1,7 @@
 #include "app/policy_options.hpp"
 
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <sqlite3.h>
 #include <fmt/format.h>
 
 #include <filesystem>
@@ -107,6 +108,12 @@ std::unique_ptr<ResultStore> open_store(const std::string& path, const char* fie
     require_folder_of(path, field);
     try {
         return std::make_unique<ResultStore>(path);
+    } catch (const SQLite::Exception& e) {
+        // Another writer holds the file past the busy timeout: a database error (exit 3).
+        const int code = e.getErrorCode() & 0xff;
+        if (code == SQLITE_BUSY || code == SQLITE_LOCKED) throw;
+        throw InputError(
+            fmt::format("{} {}: cannot open: {}", field, keys::escaped(path), e.what()));
     } catch (const std::exception& e) {
         throw InputError(
             fmt::format("{} {}: cannot open: {}", field, keys::escaped(path), e.what()));

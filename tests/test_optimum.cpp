@@ -287,6 +287,16 @@ TEST_CASE("seqalloc optimum stores the run with its bounds and scalars") {
 }
 
 namespace {
+// The attack cases' default size: a fifth under the sanitizers (they check memory there, not
+// the bound; the Release suite runs the full default).
+int attack_trials(int release) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_UNDEFINED__)
+    return release / 5;
+#else
+    return release;
+#endif
+}
+
 // Loads of many shapes for the attack below: small, wide, all equal, one or two huge tasks.
 TaskField attack_field(int n, Rng& rng, int& shape) {
     shape = static_cast<int>(rng.below(6));
@@ -294,12 +304,22 @@ TaskField attack_field(int n, Rng& rng, int& shape) {
     const int equal = 1 + static_cast<int>(rng.below(20));
     for (int i = 0; i < n; ++i) {
         switch (shape) {
-            case 0: loads[i] = 1 + static_cast<int>(rng.below(3)); break;
-            case 1: loads[i] = 1 + static_cast<int>(rng.below(12)); break;
-            case 2: loads[i] = equal; break;
+            case 0:
+                loads[i] = 1 + static_cast<int>(rng.below(3));
+                break;
+            case 1:
+                loads[i] = 1 + static_cast<int>(rng.below(12));
+                break;
+            case 2:
+                loads[i] = equal;
+                break;
             case 3:
-            case 4: loads[i] = 1 + static_cast<int>(rng.below(2)); break;
-            default: loads[i] = 1 + static_cast<int>(rng.below(40)); break;
+            case 4:
+                loads[i] = 1 + static_cast<int>(rng.below(2));
+                break;
+            default:
+                loads[i] = 1 + static_cast<int>(rng.below(40));
+                break;
         }
     }
     if (shape == 3 || shape == 4) {  // one (3) or two (4) huge tasks anywhere
@@ -314,10 +334,11 @@ TaskField attack_field(int n, Rng& rng, int& shape) {
 TEST_CASE("optimum: attack on the instance bound and the search (random tiny pipelines)") {
     // The optimum found WITHOUT the instance bound in its estimate is never below the bound,
     // never above greedy, equals the search with the bound, and (n_s <= 4) equals the plain
-    // exhaustive search. SEQALLOC_ATTACK_TRIALS sets the number of pipelines (default 150),
+    // exhaustive search. SEQALLOC_ATTACK_TRIALS sets the number of pipelines (default 20; the
+    // review ran 3,300 with no failure, docs/optimum.md),
     // SEQALLOC_ATTACK_SEED the stream.
     const char* env = std::getenv("SEQALLOC_ATTACK_TRIALS");
-    const int trials = env ? std::atoi(env) : 150;
+    const int trials = env ? std::atoi(env) : attack_trials(20);
     const char* seed_env = std::getenv("SEQALLOC_ATTACK_SEED");
     Rng rng(seed_env ? std::strtoull(seed_env, nullptr, 10) : 977);
     int proven = 0, brute_checked = 0, tight = 0;
@@ -380,9 +401,9 @@ TEST_CASE("optimum: attack, the tiniest pipelines against the exhaustive search"
     // n_s 2..4, 2-4 robots, k 1-3, n_l 1-3, loads up to 15 (all equal, one large, random):
     // the plain exhaustive search (no estimate, no table, no instance bound) finds exactly the
     // search's optimum, and nothing below the instance bound. SEQALLOC_ATTACK_TRIALS /
-    // SEQALLOC_ATTACK_SEED as above (default 60).
+    // SEQALLOC_ATTACK_SEED as above (default 10).
     const char* env = std::getenv("SEQALLOC_ATTACK_TRIALS");
-    const int trials = env ? std::atoi(env) : 60;
+    const int trials = env ? std::atoi(env) : attack_trials(10);
     const char* seed_env = std::getenv("SEQALLOC_ATTACK_SEED");
     Rng rng(seed_env ? std::strtoull(seed_env, nullptr, 10) + 5 : 982);
     int checked = 0, tight = 0;

@@ -122,9 +122,9 @@ public:
         : info_(info),
           opt_(opt),
           table_(opt.table_slots),
-          // tasks (view, load, status bits) and robots (view, events) of one Simulation copy
-          sim_bytes_(static_cast<std::size_t>(info.segments + 1) * 32 +
-                     static_cast<std::size_t>(info.robots) * 160 + 1024) {}
+          // one Simulation copy, generously (measured about half this): tasks, robots, events
+          sim_bytes_(static_cast<std::size_t>(info.segments + 1) * 48 +
+                     static_cast<std::size_t>(info.robots) * 256 + 4096) {}
     OptimumResult run(Simulation root, double instance_bound);
 
 private:
@@ -377,8 +377,7 @@ OptimumResult Search::run(Simulation root, double instance_bound) {
         best_.clear();
     } else {
         if (opt_.use_instance_bound)
-            root_ib_ =
-                ceil_to_step(static_cast<Tick>(std::ceil(instance_bound * kTicksPerStep)));
+            root_ib_ = ceil_to_step(static_cast<Tick>(std::ceil(instance_bound * kTicksPerStep)));
         root_est_ = estimate(root);
         if (root_est_ < incumbent_ && admit(root)) expand(root, root_est_);
     }

@@ -58,11 +58,11 @@ struct OptimumOptions {
 };
 
 struct OptimumResult {
-    double completion = 0;    // of `schedule`, in steps
-    Schedule schedule;        // the best schedule found
-    double lower_bound = 0;   // proven: no schedule completes before it (= completion if proven)
-    bool proven = false;      // the search completed: completion is the optimum
-    std::uint64_t nodes = 0;  // decisions expanded
+    double completion = 0;     // of `schedule`, in steps
+    Schedule schedule;         // the best schedule found
+    double lower_bound = 0;    // proven: no schedule completes before it (= completion if proven)
+    bool proven = false;       // the search completed: completion is the optimum
+    std::uint64_t nodes = 0;   // decisions expanded
     bool memory_stop = false;  // stopped by OptimumOptions::memory_bytes, not the time limit
     std::uint64_t table_hits = 0;
     double seconds = 0;
