@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -351,6 +352,8 @@ InstanceBound instance_bound(const ScenarioInfo& info, std::span<const std::int3
     const int R = info.robots;
     const long long k = info.reach;
     const long long D = (R - 1) * k;  // the chain's longest span
+    if (load.size() != static_cast<std::size_t>(n) + 1)
+        throw std::invalid_argument("instance_bound: one load per segment 0..n_s expected");
     thread_local InstanceScratch w;
     InstanceBound b;
     b.work =
