@@ -108,6 +108,16 @@ Tally check_policy(int runs, std::uint64_t seed, comm::CommMode mode, MakePolicy
     return t;
 }
 
+// Runs per policy: 10,000 in the Release suite; a fifth under the sanitizers, which check
+// memory there, not the bound.
+int sample(int release) {
+#if defined(__SANITIZE_ADDRESS__)
+    return release / 5;
+#else
+    return release;
+#endif
+}
+
 }  // namespace
 
 TEST_CASE("the instance bound's parts by hand") {
@@ -164,20 +174,23 @@ TEST_CASE("the instance bound never decreases when a load grows") {
 TEST_CASE("no policy completes below the instance bound (10,000 random runs each)") {
     // Every shipped policy and a random one, on random pipelines of 2-30 segments; greedy also
     // under the chain protocol. The bound must hold for any schedule, so for each of them.
-    const Tally greedy = check_policy(10000, 1, comm::CommMode::ideal, [](const ScenarioInfo&) {
-        return greedy_library().create({});
-    });
-    const Tally random = check_policy(10000, 2, comm::CommMode::ideal, [](const ScenarioInfo&) {
-        return PolicyPtr(new RandomPolicy());
-    });
-    const Tally dqn = check_policy(10000, 3, comm::CommMode::ideal,
+    const Tally greedy =
+        check_policy(sample(10000), 1, comm::CommMode::ideal,
+                     [](const ScenarioInfo&) { return greedy_library().create({}); });
+    const Tally random =
+        check_policy(sample(10000), 2, comm::CommMode::ideal, [](const ScenarioInfo&) {
+            // Made here, so destroyed here (a PolicyPtr's deleter is the plugin's).
+            return PolicyPtr(new RandomPolicy(), PolicyDeleter{[](Policy* p) { delete p; }});
+        });
+    const Tally dqn = check_policy(sample(10000), 3, comm::CommMode::ideal,
                                    [](const ScenarioInfo& info) { return dqn_policy(info.reach); });
-    const Tally rollout = check_policy(10000, 4, comm::CommMode::ideal, [](const ScenarioInfo&) {
-        return rollout_library().create(opts({{"samples", "1"}}));
-    });
-    const Tally chain = check_policy(2000, 5, comm::CommMode::chain, [](const ScenarioInfo&) {
-        return greedy_library().create({});
-    });
+    const Tally rollout =
+        check_policy(sample(10000), 4, comm::CommMode::ideal, [](const ScenarioInfo&) {
+            return rollout_library().create(opts({{"samples", "1"}}));
+        });
+    const Tally chain =
+        check_policy(sample(2000), 5, comm::CommMode::chain,
+                     [](const ScenarioInfo&) { return greedy_library().create({}); });
     for (const Tally* t : {&greedy, &random, &dqn, &rollout, &chain}) {
         INFO("ok " << t->ok << " of " << t->runs << ", at the bound " << t->at_bound
                    << ", work/chain/split largest " << t->work << "/" << t->chain << "/" << t->split
@@ -187,10 +200,10 @@ TEST_CASE("no policy completes below the instance bound (10,000 random runs each
     }
     // The sample exercises every part of the bound, and greedy often meets it (the bound is
     // then the optimum), so the test could catch a bound that is a step too high.
-    CHECK(greedy.at_bound > 100);
-    CHECK(greedy.work > 100);
-    CHECK(greedy.chain > 100);
-    CHECK(greedy.split > 10);
+    CHECK(greedy.at_bound > sample(100));
+    CHECK(greedy.work > sample(100));
+    CHECK(greedy.chain > sample(100));
+    CHECK(greedy.split > sample(10));
     WARN("greedy at the bound in " << greedy.at_bound << " of " << greedy.ok << " runs; parts "
                                    << greedy.work << "/" << greedy.chain << "/" << greedy.split);
 }

@@ -290,7 +290,7 @@ namespace {
 // The attack cases' default size: a fifth under the sanitizers (they check memory there, not
 // the bound; the Release suite runs the full default).
 int attack_trials(int release) {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_UNDEFINED__)
+#if defined(__SANITIZE_ADDRESS__)
     return release / 5;
 #else
     return release;
