@@ -212,7 +212,11 @@ Row solve_run(const ScenarioDef& def, const Options& o, std::uint64_t run, Polic
     }
     Row row{run, solve_optimum(def, field, def.seed, run, opt)};
     if (!std::isfinite(row.r.completion))
-        throw std::runtime_error(fmt::format("run {}: no schedule found", run));
+        throw std::runtime_error(fmt::format(
+            "run {}: no schedule found{}", run,
+            row.r.memory_stop ? " before the search reached its memory budget (2 GiB); give it "
+                                "a first schedule: --incumbent greedy"
+                              : ""));
     replay = replay_schedule(def, field, def.seed, run, row.r.schedule);
     if (replay.status != RunStatus::ok || replay.completion_steps != row.r.completion)
         throw std::runtime_error(fmt::format(

@@ -252,6 +252,33 @@ TEST_CASE("optimum: a search stopped by its time limit reports a valid bound") {
     CHECK(solve_optimum(def, f, 1, 0, opt).schedule == r.schedule);
 }
 
+TEST_CASE("optimum: a search stopped by its memory budget reports a valid bound") {
+    ScenarioDef def = tiny_def(24, 2, 3);
+    def.model.high_every = 5;
+    def.model.mu_high = 25;
+    TaskField f;
+    f.generate(def.info(), 1, 0);
+    auto greedy = greedy_library().create({});
+    OptimumOptions opt;
+    RunResult g;
+    opt.initial_schedule = record_schedule(def, f, 1, 0, *greedy, &g);
+    opt.initial_completion = g.completion_steps;
+    opt.memory_bytes = 1;  // passed as soon as the first level holds a copy
+    const OptimumResult r = solve_optimum(def, f, 1, 0, opt);
+    REQUIRE_FALSE(r.proven);
+    CHECK(r.memory_stop);
+    CHECK(r.completion <= g.completion_steps);
+    CHECK(r.lower_bound <= r.completion);
+    CHECK(r.lower_bound >= r.root_bound);
+    CHECK(replay_schedule(def, f, 1, 0, r.schedule).completion_steps == r.completion);
+    // Without a first schedule the budget stops the first dive: no schedule, no crash.
+    OptimumOptions bare;
+    bare.memory_bytes = 1;
+    const OptimumResult none = solve_optimum(def, f, 1, 0, bare);
+    CHECK(none.memory_stop);
+    CHECK_FALSE(none.proven);
+}
+
 TEST_CASE("optimum: refuses protocols and robot failures") {
     ScenarioDef def = tiny_def(3, 1, 2);
     def.failure.scripted = "1:0";

@@ -294,11 +294,11 @@ bool Search::out_of_time() {
     // The clock is read at every node, once some schedule is known (the first dive ends with
     // one); the DFS levels' simulations are counted against the memory budget.
     if (stop_) return true;
-    if (incumbent_ == kNever) return false;
     if (kid_slots_ * sim_bytes_ > opt_.memory_bytes) {
-        stop_ = memory_stop_ = true;
+        stop_ = memory_stop_ = true;  // without an incumbent: no schedule (the caller says so)
         return true;
     }
+    if (incumbent_ == kNever) return false;
     const double t =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     if (opt_.progress && t - last_progress_ >= opt_.progress_every_s) {
