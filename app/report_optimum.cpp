@@ -260,12 +260,15 @@ std::string instance_table(const std::vector<InstanceGapRow>& rows) {
     std::string md =
         "### Gap to the instance bound\n\n"
         "| scenario | scenario hash | robots | n_s | policy | runs | completion | instance bound | "
-        "gap | gap % | at bound |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "completion / instance | gap | gap % | at bound |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const InstanceGapRow& r : rows)
-        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+        // completion / instance: the mean of the per-run ratios, 1 + gap % / 100
+        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                           cell(r.scenario), r.scenario_hash.substr(0, 8), r.robots, r.segments,
                           cell(r.label), r.runs, fixed(r.mean, 1), fixed(r.bound, 1),
-                          fixed(r.gap, 1), fixed(r.gap_pct, 2), percent(r.at_bound));
+                          fixed(1 + r.gap_pct / 100, 3), fixed(r.gap, 1), fixed(r.gap_pct, 2),
+                          percent(r.at_bound));
     return md + "\n";
 }
 
@@ -314,7 +317,8 @@ std::string optimum_markdown(const OptimumSection& s) {
         "## Distance to the optimum\n\n"
         "Ok runs only. *Gap to the instance bound*: every run with a lower bound `instance` (the "
         "proven bound from its realised loads; runs with failures on have none). *gap*: mean of "
-        "completion − bound (time steps); *gap %*: mean of (completion − bound) / bound; *at "
+        "completion − bound (time steps); *completion / instance*: mean of the per-run ratio; "
+        "*gap %*: mean of (completion − bound) / bound; *at "
         "bound*: the share of runs with completion ≤ bound. *Gap to the optimum*: every run "
         "paired with the `optimum` run (`seqalloc optimum`) of the same scenario hash, seed and "
         "run number (the same loads; a proven one first, then the shortest, when there are "

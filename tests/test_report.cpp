@@ -387,15 +387,20 @@ TEST_CASE("report: distance to the instance bound and to the optimum of the same
     // one of alpha 0.5 has no bound and the timed-out run is not ok: no row, not counted.
     check_table(
         md, "### Gap to the instance bound",
-        {fmt::format("| case1 | {} | 5 | 60 | greedy | 1 | 500.0 | 480.0 | 20.0 | 4.17 | 0.0% |",
-                     hb),
-         fmt::format("| case1 | {} | 5 | 60 | optimum | 1 | 490.0 | 480.0 | 10.0 | 2.08 | 0.0% |",
-                     hb),
-         fmt::format("| case1 | {} | 5 | 300 | greedy | 5 | 786.0 | 712.0 | 74.0 | 10.47 | 20.0% |",
-                     ha),
-         fmt::format("| case1 | {} | 5 | 300 | dqn | 4 | 746.5 | 715.0 | 31.5 | 4.40 | 0.0% |", ha),
-         fmt::format("| case1 | {} | 5 | 300 | optimum | 5 | 747.0 | 718.0 | 29.0 | 4.01 | 20.0% |",
-                     ha)});
+        {fmt::format(
+             "| case1 | {} | 5 | 60 | greedy | 1 | 500.0 | 480.0 | 1.042 | 20.0 | 4.17 | 0.0% |",
+             hb),
+         fmt::format(
+             "| case1 | {} | 5 | 60 | optimum | 1 | 490.0 | 480.0 | 1.021 | 10.0 | 2.08 | 0.0% |",
+             hb),
+         fmt::format(
+             "| case1 | {} | 5 | 300 | greedy | 5 | 786.0 | 712.0 | 1.105 | 74.0 | 10.47 | 20.0% |",
+             ha),
+         fmt::format(
+             "| case1 | {} | 5 | 300 | dqn | 4 | 746.5 | 715.0 | 1.044 | 31.5 | 4.40 | 0.0% |", ha),
+         fmt::format(
+             "| case1 | {} | 5 | 300 | optimum | 5 | 747.0 | 718.0 | 1.040 | 29.0 | 4.01 | 20.0% |",
+             ha)});
     // Table B: the decoys and the timed-out run do not pair; gaps over the three proven
     // pairs; run 3's optimum is the shorter of its two (780).
     const std::vector<std::string> rows_b = {
