@@ -129,3 +129,18 @@ endif()
 seqalloc_add_test(test_instance_bound SOURCES test_instance_bound.cpp LIBS seqalloc_dqn_nn)
 target_compile_definitions(test_instance_bound PRIVATE SEQALLOC_DQN_PLUGIN="$<TARGET_FILE:seqalloc_dqn>")
 add_dependencies(test_instance_bound seqalloc_dqn seqalloc_greedy seqalloc_rollout)
+
+# The comparison harness (scripts/compare_builds.py, docs/results.md "Comparing two builds"), so
+# the script cannot rot: --quick of this build against itself (exit 0), and against itself
+# behind a wrapper that changes case 2 and refuses ALOHA (exit 1, those two reported). ~10 s
+# each, label harness; not in the sanitizer build (it checks the script, not memory).
+if(NOT SEQALLOC_SANITIZE AND EXISTS /usr/bin/python3)
+  add_test(NAME compare_builds_self
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/compare_builds.py --quick
+                   $<TARGET_FILE_DIR:seqalloc> $<TARGET_FILE_DIR:seqalloc>)
+  add_test(NAME compare_builds_detects
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/compare_builds_detects.py
+                   ${PROJECT_SOURCE_DIR}/scripts/compare_builds.py $<TARGET_FILE_DIR:seqalloc>)
+  set_tests_properties(compare_builds_self compare_builds_detects PROPERTIES LABELS harness
+                       TIMEOUT 120 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+endif()
