@@ -214,7 +214,7 @@ def task_args(cfg, files, db, quick):
 def run_task(build, side, cfg, files, scratch, quick):
     """One build's run of one configuration; returns (side, key, outcome)."""
     db = os.path.join(scratch, side, cfg["key"] + ".db")
-    for stale in (db, db[:-3] + ".dqn"):
+    for stale in (db, db + "-wal", db + "-shm", db + "-journal", db[:-3] + ".dqn"):
         if os.path.exists(stale):
             os.remove(stale)
     rc, out, err = seqalloc(build, task_args(cfg, files, db, quick), scratch)
