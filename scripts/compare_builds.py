@@ -27,7 +27,7 @@ configurations that draw from a policy's own random streams: rollout sampling, p
 DQN epsilon, training) and a total, then the first differences. Exit 0 when every run is
 identical, 1 when any differs or a build fails a configuration, 2 on bad arguments.
 Full mode: 413 runs in 19 configurations, 11-25 s with --jobs 2 on a shared 2-core machine;
---quick: 99 runs, 6-8 s. --keep DIR keeps the scenarios, the model and every database
+--quick: 99 runs, 6-9 s. --keep DIR keeps the scenarios, the model and every database
 (DIR/old/*.db, DIR/new/*.db); without it they go to a temporary folder, removed at the end.
 docs/results.md ("Comparing two builds") says how to build the old commit beside the new one.
 
