@@ -38,15 +38,20 @@ int open_library(PreparedCampaign& p, const CampaignPoint& pt, const std::string
     }
 }
 
-// The point's policy (plugin `lib` + options), created and started now: its index in
-// p.policies, -1 when an optional one cannot be created.
-int add_spec(PreparedCampaign& p, const CampaignPoint& pt, int lib, const std::string& file) {
+// The point's policy (plugin `lib` + options), created and started now (with `start`; else
+// its options checked against the declarations only): its index in p.policies, -1 when an
+// optional one cannot be created.
+int add_spec(PreparedCampaign& p, const CampaignPoint& pt, int lib, const std::string& file,
+             bool start) {
     PolicySpec spec;
     spec.library = p.libraries[static_cast<std::size_t>(lib)].get();
     for (const auto& [k, v] : pt.policy_options_resolved) spec.config.values[k] = v;
     spec.config_text = pt.policy_config_text;
     try {
-        probe_policy(spec, pt.scenario);  // fail now, not in a worker
+        if (start)
+            probe_policy(spec, pt.scenario);  // fail now, not in a worker
+        else
+            (void)spec.library->checked(spec.config, kOptionRun);
         p.policy_params.push_back(policy_file_params(*spec.library, spec.config));
         p.policies.push_back(std::move(spec));
         return static_cast<int>(p.policies.size()) - 1;
@@ -65,7 +70,7 @@ int add_spec(PreparedCampaign& p, const CampaignPoint& pt, int lib, const std::s
 
 }  // namespace
 
-PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
+PreparedCampaign prepare_campaign(const std::string& file, Shard shard, bool start_policies) {
     PreparedCampaign p;
     p.campaign = load_campaign(file);
     p.shard = shard;
@@ -100,7 +105,8 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
         const auto skey = std::make_pair(lit->second, pt.policy_config_text);
         auto pit = spec_index.find(skey);
         if (pit == spec_index.end())
-            pit = spec_index.emplace(skey, add_spec(p, pt, lit->second, file)).first;
+            pit =
+                spec_index.emplace(skey, add_spec(p, pt, lit->second, file, start_policies)).first;
         p.point_policy.push_back(pit->second);
     }
     p.in_scope = RunIndexSet(c.runs.size());

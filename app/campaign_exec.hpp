@@ -93,8 +93,10 @@ struct PreparedCampaign {
 };
 
 // Loads the file, the plugins (creating one instance per spec to check its options) and
-// computes the bounds. Throws InputError / PluginError; touches no database.
-PreparedCampaign prepare_campaign(const std::string& file, Shard shard);
+// computes the bounds. Throws InputError / PluginError; touches no database. A dry run
+// (`start_policies` false) creates no policy: the options are checked against the plugins'
+// declarations only, so no policy code runs (no constructor, no Python import).
+PreparedCampaign prepare_campaign(const std::string& file, Shard shard, bool start_policies = true);
 
 // The single writer. Commits at least every `commit_seconds` or `commit_runs` runs; a run's rows
 // and its campaign_run row are in one transaction, and the campaign row comes with the first

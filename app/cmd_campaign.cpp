@@ -118,7 +118,9 @@ int cmd_campaign(const std::vector<std::string>& args) {
 #endif
     }
 
-    PreparedCampaign prep = prepare_campaign(file, shard);
+    // A dry run starts no policy: it runs no policy code (a Python policy's module is not
+    // imported), only checks the options against the declarations.
+    PreparedCampaign prep = prepare_campaign(file, shard, !vm.count("dry-run"));
     check_store_target(db);  // read only: a dry run writes nothing either
     note_missing_policies(prep);
 

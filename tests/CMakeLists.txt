@@ -124,6 +124,8 @@ if(TARGET seqalloc_python_core)
   set_tests_properties(python_pytest PROPERTIES LABELS python ENVIRONMENT
     "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SEQALLOC_BUILD_DIR=${CMAKE_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
 endif()
+# The python plugin's rule for what goes on sys.path (plugins/python/trusted_folder.hpp).
+seqalloc_add_test(test_python_path SOURCES test_python_path.cpp)
 
 # The per-run proven bound against every shipped policy (docs/model.md, "A bound for every run").
 seqalloc_add_test(test_instance_bound SOURCES test_instance_bound.cpp LIBS seqalloc_dqn_nn)

@@ -52,13 +52,15 @@ bool is_scenario_key(const std::string& k) {
     return k != "name" && std::find(keys.begin(), keys.end(), k) != keys.end();
 }
 
-// Keys whose values name files: resolved against the campaign folder when relative.
+// Keys whose values name files or folders (the python plugin's `path`): resolved against the
+// campaign folder when relative.
 bool is_file_option(const std::string& k) {
     auto ends = [&](const char* suf) {
         const std::string s(suf);
         return k.size() >= s.size() && k.compare(k.size() - s.size(), s.size(), s) == 0;
     };
-    return k == "model" || ends("_file") || ends("_path") || ends("_model");
+    return k == "model" || k == "path" || ends(".path") || ends("_file") || ends("_path") ||
+           ends("_model");
 }
 
 std::string resolve(const std::string& base, const std::string& p) {

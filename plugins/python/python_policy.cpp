@@ -12,7 +12,10 @@
 //
 // The interpreter is started by the first python policy in a process that has none (the
 // seqalloc executable) and kept until the process ends; inside Python (seqalloc.run) the
-// running interpreter is used. Each call holds the GIL, so worker threads take turns.
+// running interpreter is used. Each call holds the GIL, so worker threads take turns. The
+// seqalloc package is put on sys.path only from the build's or the install's own folder, and
+// only when nobody else can write there (trusted_folder.hpp); a policy's calls cannot start
+// another seqalloc.run (refused, RuntimeError).
 #include <dlfcn.h>
 #include <pybind11/embed.h>
 
@@ -20,6 +23,8 @@
 #include <mutex>
 #include <seqalloc/policy.hpp>
 #include <string>
+
+#include "trusted_folder.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;
@@ -42,18 +47,26 @@ void ensure_interpreter() {
     });
 }
 
-// Where the seqalloc package is, next to this plugin: build/plugins -> build/python, or
-// <prefix>/lib/seqalloc/plugins -> <prefix>/SEQALLOC_PYTHON_SITE (cmake --install).
-std::vector<std::string> package_dirs() {
+// The folders of the seqalloc package this build knows, absolute (compile definitions): the
+// build's python/ and the install prefix's dist-packages, the one of the layout this plugin is
+// in first. Each is used only when it holds the package and nobody else can write it
+// (trusted_folder.hpp); `refused` gets why the others were not.
+std::vector<std::string> package_dirs(std::string& refused) {
+    std::vector<std::string> candidates = {SEQALLOC_BUILD_PYTHON_DIR, SEQALLOC_INSTALL_PYTHON_DIR};
     Dl_info info{};
-    std::vector<std::string> dirs;
-    if (!dladdr(reinterpret_cast<void*>(&package_dirs), &info) || !info.dli_fname) return dirs;
     std::error_code ec;
-    const fs::path here = fs::weakly_canonical(info.dli_fname, ec).parent_path();
-    for (const fs::path& d :
-         {here.parent_path() / "python",
-          here.parent_path().parent_path().parent_path() / SEQALLOC_PYTHON_SITE})
-        if (fs::exists(d / "seqalloc" / "__init__.py", ec)) dirs.push_back(d.string());
+    if (dladdr(reinterpret_cast<void*>(&ensure_interpreter), &info) && info.dli_fname &&
+        !fs::equivalent(fs::path(info.dli_fname).parent_path(), SEQALLOC_BUILD_PLUGIN_DIR, ec))
+        std::swap(candidates[0], candidates[1]);
+    std::vector<std::string> dirs;
+    for (const std::string& d : candidates) {
+        if (!fs::exists(fs::path(d) / "seqalloc" / "__init__.py", ec)) continue;
+        const std::string why = seqalloc_python::untrusted_reason(d);
+        if (why.empty())
+            dirs.push_back(d);
+        else
+            refused += "; the seqalloc package in " + d + " is not used: " + why;
+    }
     return dirs;
 }
 
@@ -64,6 +77,34 @@ std::string one_line(const py::error_already_set& e) {
     if (nl != std::string::npos) s.resize(nl);
     return s;
 }
+
+// Marks this thread as inside a call of a policy into Python while it lives, in the thread's
+// state dict (key kPolicyCall): seqalloc._core refuses seqalloc.run there (a run inside the
+// run that waits for the policy; python/src/module.cpp). Made and ended with the GIL held.
+class PolicyCall {
+public:
+    static constexpr const char* kPolicyCall = "seqalloc.policy_call";
+    explicit PolicyCall(const std::string& what) : dict_(PyThreadState_GetDict()) {
+        if (!dict_) return;
+        PyObject* old = PyDict_GetItemString(dict_, kPolicyCall);  // borrowed
+        if (old) previous_ = py::reinterpret_borrow<py::object>(old);
+        const py::str text(what);
+        PyDict_SetItemString(dict_, kPolicyCall, text.ptr());
+    }
+    ~PolicyCall() {
+        if (!dict_) return;
+        if (previous_)
+            PyDict_SetItemString(dict_, kPolicyCall, previous_.ptr());
+        else if (PyDict_DelItemString(dict_, kPolicyCall) != 0)
+            PyErr_Clear();
+    }
+    PolicyCall(const PolicyCall&) = delete;
+    PolicyCall& operator=(const PolicyCall&) = delete;
+
+private:
+    PyObject* dict_;  // borrowed: the thread's own, alive while the GIL is held
+    py::object previous_;
+};
 
 class PythonPolicy final : public seqalloc::Policy {
 public:
@@ -77,7 +118,8 @@ public:
         {.name = "path",
          .type = seqalloc::OptionType::text,
          .fallback = "",
-         .help = "a folder put first on sys.path before the import (e.g. examples/python)"},
+         .help = "a folder put first on sys.path before the import (e.g. examples/python; "
+                 "relative: to the current folder, in a campaign to the campaign file's)"},
         {.name = "args",
          .type = seqalloc::OptionType::text,
          .fallback = "",
@@ -94,6 +136,7 @@ public:
         py::gil_scoped_acquire gil;
         // The members are Python objects: let go of them with the GIL held if making fails.
         try {
+            const PolicyCall call("import and making of python policy " + module_ + "." + class_);
             make(c.get("path"), c.get("args"));
         } catch (const py::error_already_set& e) {
             instance_ = rank_ = begin_ = from_capsule_ = py::object();
@@ -118,6 +161,7 @@ public:
         py::gil_scoped_acquire gil;
         if (!begin_) return;
         try {
+            const PolicyCall call("begin_run() of python policy " + module_ + "." + class_);
             py::dict context;
             context["seed"] = seed;
             context["segments"] = ctx.scenario->segments;
@@ -133,6 +177,7 @@ public:
         py::gil_scoped_acquire gil;
         py::object answer;
         try {
+            const PolicyCall call("rank() of python policy " + module_ + "." + class_);
             py::capsule view(const_cast<seqalloc::Observation*>(&obs), "seqalloc.Observation");
             answer = rank_(from_capsule_(view));
         } catch (const py::error_already_set& e) {
@@ -147,16 +192,26 @@ private:
     }
 
     void make(const std::string& path, const std::string& args) {
-        py::list sys_path = py::module_::import("sys").attr("path");
-        for (const auto& d : package_dirs()) sys_path.insert(0, d);
+        const py::module_ sys = py::module_::import("sys");
+        py::list sys_path = sys.attr("path");
+        // Inside Python (seqalloc.run) the package is imported already: sys.path stays as is.
+        std::string refused;
+        if (!sys.attr("modules").contains("seqalloc"))
+            for (const auto& d : package_dirs(refused))
+                if (!sys_path.contains(d)) sys_path.insert(0, d);
         if (!path.empty()) {
             std::error_code ec;
             if (!fs::is_directory(path, ec))
                 throw std::invalid_argument("python policy: path = " + path + ": no such folder");
             sys_path.insert(0, fs::absolute(path).string());
         }
-        from_capsule_ =
-            py::module_::import("seqalloc._core").attr("Observation").attr("_from_capsule");
+        try {
+            from_capsule_ =
+                py::module_::import("seqalloc._core").attr("Observation").attr("_from_capsule");
+        } catch (const py::error_already_set& e) {
+            throw std::invalid_argument("python policy: cannot import seqalloc._core (" +
+                                        one_line(e) + ")" + refused);
+        }
         py::object cls = py::module_::import(module_.c_str()).attr(class_.c_str());
         instance_ = args.empty() ? cls() : cls(args);
         if (!py::hasattr(instance_, "rank"))

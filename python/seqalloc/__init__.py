@@ -8,6 +8,7 @@ results of any seqalloc database, and a PettingZoo-style multi-agent environment
     df.completion_time.mean(), seqalloc.bounds(sc)["greedy"]
 """
 import json as _json
+import numbers as _numbers
 import os as _os
 import shlex as _shlex
 import tempfile as _tempfile
@@ -45,11 +46,17 @@ def _utf8(field, text):
 
 
 def _text(key, value):
+    """A scenario key's value as the CLI's text: a number (int, float, numpy's) or text."""
     if isinstance(value, bool):
         raise ValueError(f"{key} = {value!r}: scenario keys take numbers or text, not bool")
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
+    if isinstance(value, str):
+        return _utf8(key, value)
+    if isinstance(value, _numbers.Integral):
+        return str(int(value))
+    if isinstance(value, _numbers.Real):
+        return repr(float(value))
+    raise TypeError(f"{key} = {value!r}: scenario keys take numbers or text, not "
+                    f"{type(value).__name__}")
 
 
 class Scenario:
@@ -63,6 +70,11 @@ class Scenario:
 
     @classmethod
     def from_file(cls, path, **overrides):
+        """The file `path` (not None or empty: Scenario() gives the defaults), then the keys."""
+        if path is None:
+            raise TypeError("path: a scenario file name, not None (Scenario() gives the defaults)")
+        if not _path("path", path):
+            raise ValueError("path: an empty file name (Scenario() gives the defaults)")
         return cls(path, **overrides)
 
     def with_(self, **overrides):

@@ -31,6 +31,32 @@ try:  # pragma: no cover - PettingZoo is not a Debian package here
 except ImportError:
     _Base = object
 
+try:  # pragma: no cover - Gymnasium is not a Debian package here
+    from gymnasium.error import ResetNeeded as _GymResetNeeded
+    _RESET_BASES = (_GymResetNeeded, RuntimeError)
+except ImportError:
+    _RESET_BASES = (RuntimeError,)
+
+RENDER_MODES = (None, "ansi", "human")
+MAX_SEED = 2 ** 63 - 1  # the scenario key `seed`
+MAX_RUN = 2 ** 62       # the run numbers `seqalloc run` gives (training runs are 2^63 and up)
+
+
+class ResetNeeded(*_RESET_BASES):
+    """A call that needs an episode (observe, last, step, state, result, render) before the first
+    reset(): Gymnasium's ResetNeeded (a RuntimeError here, also gymnasium.error.ResetNeeded
+    when Gymnasium is importable)."""
+
+
+def _whole(field, value, hi):
+    """`value` as an int in [0, hi]: an int or numpy integer, not bool, float or text."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{field} = {value!r}: a whole number in [0, {hi}], not "
+                        f"{type(value).__name__}")
+    if not 0 <= int(value) <= hi:
+        raise ValueError(f"{field} = {value!r}: must be a whole number in [0, {hi}]")
+    return int(value)
+
 
 class PipelineEnv(_Base):
     metadata = {"name": "seqalloc_pipeline_v0", "render_modes": ["ansi", "human"], "is_parallelizable": False}
@@ -40,13 +66,18 @@ class PipelineEnv(_Base):
         episodes (default the scenario's); `comm`: ideal | chain | aloha (default the
         scenario's); `estimator`: the policy plugin that estimates the actions that did not
         arrive under a protocol (the robots' shared base policy)."""
+        if render_mode not in RENDER_MODES:
+            raise ValueError(f"render_mode = {render_mode!r}: must be None, 'ansi' or 'human'")
+        if estimator is not None and not isinstance(estimator, str):
+            raise TypeError(f"estimator = {estimator!r}: a policy name, not "
+                            f"{type(estimator).__name__}")
         sc = _as_scenario(scenario)
         if comm is not None:
             sc = sc.with_(comm=comm)
         self.scenario = sc
         self.render_mode = render_mode
+        self._seed = sc.seed if seed is None else _whole("seed", seed, MAX_SEED)
         self._engine = _core.Engine(sc._core, estimator or "")
-        self._seed = sc.seed if seed is None else int(seed)
         self._next_run = 0
         n, k = sc.robots, sc.reach
         self.possible_agents = [f"robot_{i}" for i in range(n)]
@@ -62,6 +93,7 @@ class PipelineEnv(_Base):
         self._zero_mask = np.zeros(self._n_actions, dtype=np.int8)
         self.agents = []
         self.run = None
+        self._started = False
 
     def observation_space(self, agent):
         return self._obs_space
@@ -71,15 +103,31 @@ class PipelineEnv(_Base):
 
     def reset(self, seed=None, options=None):
         """Next episode: run 0, 1, 2, ... of the seed; reset(seed=S) starts again at run 0 of S;
-        options={"run": r} picks run r."""
+        options={"run": r} picks run r (0 <= r <= 2^62, the runs `seqalloc run` gives)."""
         if seed is not None:
-            self._seed = int(seed)
+            seed = _whole("seed", seed, MAX_SEED)
+        run = None
+        if options is not None:
+            if not hasattr(options, "keys"):
+                raise TypeError(f"options: a dict such as {{'run': 3}}, not "
+                                f"{type(options).__name__}")
+            unknown = [k for k in options.keys() if k != "run"]
+            if unknown:
+                raise ValueError(f"options: {unknown[0]!r}: not an option of reset (known: run)")
+            if "run" in options:
+                run = _whole("options['run']", options["run"], MAX_RUN)
+        if seed is not None:
+            self._seed = seed
             self._next_run = 0
-        if options and "run" in options:
-            self._next_run = int(options["run"])
+        if run is not None:
+            self._next_run = run
+        if self._next_run > MAX_RUN:
+            raise ValueError(f"reset: run {self._next_run} is past the last run number {MAX_RUN} "
+                             "(pick one with options={'run': r})")
         self.run = self._next_run
         self._next_run += 1
         self._engine.reset(self._seed, self.run)
+        self._started = True
         self.agents = list(self.possible_agents)
         self.rewards = {a: 0.0 for a in self.agents}
         self._cumulative_rewards = {a: 0.0 for a in self.agents}
@@ -117,18 +165,29 @@ class PipelineEnv(_Base):
             self.infos[a].pop("observation", None)
         self.agent_selection = self.agents[0] if self.agents else None
 
+    def _need_reset(self, call):
+        if not self._started:
+            raise ResetNeeded(f"PipelineEnv.{call}: reset() needs to be called first "
+                              "(no episode yet)")
+
     def observe(self, agent):
+        self._need_reset("observe()")
+        if not isinstance(agent, str) or agent not in self.agent_name_mapping:
+            raise ValueError(f"observe({agent!r}): not an agent of this environment "
+                             f"({self.possible_agents[0]} ... {self.possible_agents[-1]})")
         if agent == self.agent_selection and not self._engine.ended:
             return {"observation": self._state, "action_mask": self._mask}
         return {"observation": self._last_state.get(agent, self._zero_state),
                 "action_mask": self._zero_mask}
 
     def last(self, observe=True):
+        self._need_reset("last()")
         a = self.agent_selection
         return (self.observe(a) if observe else None, self._cumulative_rewards[a],
                 self.terminations[a], self.truncations[a], self.infos[a])
 
     def step(self, action):
+        self._need_reset("step()")
         if not self.agents:
             raise ValueError("step: no agent left (reset() starts an episode)")
         agent = self.agent_selection
@@ -169,6 +228,7 @@ class PipelineEnv(_Base):
 
     def result(self):
         """The run's figures (completion time, trace hash, counters); final once it ended."""
+        self._need_reset("result()")
         return self._engine.result()
 
     def render(self):
@@ -177,6 +237,7 @@ class PipelineEnv(_Base):
             import warnings
             warnings.warn("PipelineEnv.render() without a render_mode: make it with render_mode='ansi'")
             return None
+        self._need_reset("render()")
         text = self._engine.render()
         if self.render_mode == "human":
             print(text, end="")
@@ -187,6 +248,7 @@ class PipelineEnv(_Base):
         pass
 
     def state(self):
+        self._need_reset("state()")
         return self._state
 
     @property

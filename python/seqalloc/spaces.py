@@ -32,8 +32,26 @@ except ImportError:
         def sample(self, mask=None):
             if mask is None:
                 return int(self.np_random.integers(self.n))
-            allowed = np.flatnonzero(np.asarray(mask) == 1)
-            return int(self.np_random.choice(allowed)) if allowed.size else 0
+            return int(self.np_random.choice(self._allowed(mask)))
+
+        def _allowed(self, mask):
+            """The actions a mask allows: int8/bool/integer 0 or 1, shape (n,), at least one 1
+            (an all-zero mask is an agent that does not decide: step it with None)."""
+            if isinstance(mask, (str, bytes)) or not hasattr(mask, "__len__"):
+                raise TypeError(f"sample: mask = {mask!r}: an int8 array of shape ({self.n},)")
+            m = np.asarray(mask)
+            if m.dtype != np.bool_ and not np.issubdtype(m.dtype, np.integer):
+                raise TypeError(f"sample: mask of dtype {m.dtype}: an int8 array of 0 and 1")
+            if m.shape != (self.n,):
+                raise ValueError(f"sample: mask of shape {m.shape}: must be ({self.n},), one entry "
+                                 "per action")
+            if not np.isin(m, (0, 1)).all():
+                raise ValueError("sample: mask: every entry must be 0 or 1")
+            allowed = np.flatnonzero(m == 1)
+            if not allowed.size:
+                raise ValueError("sample: mask allows no action (all zero): an agent that does "
+                                 "not decide is stepped with None")
+            return allowed
 
         def contains(self, x):
             if isinstance(x, (bool, np.bool_)):

@@ -8,8 +8,10 @@
 #include <pybind11/stl.h>
 
 #include <SQLiteCpp/Exception.h>
+#include <atomic>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include "app/cli.hpp"
@@ -39,11 +41,34 @@ std::string home_of_this_module() {
     return (prefix / "bin").string();
 }
 
+// seqalloc.run inside a run is refused (RuntimeError), not started: from a Python policy's
+// calls (the python plugin marks its thread, plugins/python/python_policy.cpp), the run it
+// belongs to waits for it; from another thread while one is under way, the two would share
+// std::cout and the CLI's globals. The flag is set while a command runs.
+std::atomic<bool> cli_busy{false};
+
+void refuse_reentry() {
+    if (PyObject* dict = PyThreadState_GetDict()) {
+        if (PyObject* what = PyDict_GetItemString(dict, "seqalloc.policy_call")) {  // borrowed
+            throw std::runtime_error(
+                "seqalloc.run: refused: called from the " + py::str(what).cast<std::string>() +
+                " (a policy cannot start runs: the run that called it waits for it)");
+        }
+    }
+    if (cli_busy.exchange(true))
+        throw std::runtime_error(
+            "seqalloc.run: refused: another seqalloc.run is under way in this process (one at a "
+            "time; a policy, or another thread, cannot start one meanwhile)");
+}
+
 // Runs a CLI command's entry point with `args`; returns what it printed on stdout and its exit
 // code. Bad input raises ValueError with the CLI's one line; a database error RuntimeError.
 std::pair<int, std::string> call_cli(int (*command)(const std::vector<std::string>&),
                                      const std::vector<std::string>& args,
                                      const std::string& provenance) {
+    refuse_reentry();
+    const std::unique_ptr<std::atomic<bool>, void (*)(std::atomic<bool>*)> busy(
+        &cli_busy, [](std::atomic<bool>* b) { b->store(false); });
     std::ostringstream out;
     int code = 0;
     std::string error;

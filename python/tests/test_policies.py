@@ -1,5 +1,9 @@
 """Policies written in Python, run by the `python` plugin."""
+import os
+import pathlib
+import shutil
 import subprocess
+import sys
 
 import seqalloc
 
@@ -67,3 +71,115 @@ def test_begin_run_gets_a_seed_of_the_run(tmp_path):
     b = seqalloc.run(sc, policy="python", runs=4, options=opts, threads=2)
     assert list(a.trace_hash) == list(b.trace_hash)
     assert len(set(a.trace_hash)) == 4
+
+
+REENTER = (
+    "import seqalloc\n"
+    "def inner():\n"
+    "    seqalloc.run(seqalloc.Scenario(segments=30), runs=1)\n"
+    "class InRank:\n    def rank(self, obs):\n        inner()\n        return [0]\n"
+    "class InBeginRun:\n    def begin_run(self, ctx):\n        inner()\n"
+    "    def rank(self, obs):\n        return [0]\n"
+    "class InInit:\n    def __init__(self):\n        inner()\n"
+    "    def rank(self, obs):\n        return [0]\n"
+    "class Caught:\n    seen = []\n    def rank(self, obs):\n"
+    "        try:\n            inner()\n        except RuntimeError as e:\n"
+    "            Caught.seen.append(str(e))\n        return [0]\n")
+
+
+def test_a_policy_cannot_start_a_run_inside_its_run(tmp_path):
+    """seqalloc.run from a policy's rank, begin_run or constructor is refused with a
+    RuntimeError (it ran a whole run per decision, or crashed with 2 threads), under Python."""
+    (tmp_path / "reenter.py").write_text(REENTER)
+    script = (
+        "import sys, seqalloc\n"
+        "sys.path.insert(0, sys.argv[1])\n"
+        "import reenter\n"
+        "sc = seqalloc.Scenario(segments=30)\n"
+        "def run(cls):\n"
+        "    return seqalloc.run(sc, policy='python', runs=2, threads=2,\n"
+        "                        options={'path': sys.argv[1], 'module': 'reenter', 'class': cls})\n"
+        "for cls, where in (('InRank', 'rank()'), ('InBeginRun', 'begin_run()'),\n"
+        "                   ('InInit', 'import and making')):\n"
+        "    try:\n"
+        "        run(cls)\n"
+        "        sys.exit(cls + ': not refused')\n"
+        "    except ValueError as e:\n"
+        "        assert 'RuntimeError: seqalloc.run: refused: called from the ' + where in str(e), e\n"
+        "run('Caught')\n"
+        "assert reenter.Caught.seen, 'rank never called'\n"
+        "assert all('python policy reenter.Caught' in m for m in reenter.Caught.seen)\n"
+        "print(len(reenter.Caught.seen))\n")
+    p = subprocess.run([sys.executable, "-c", script, str(tmp_path)], capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert int(p.stdout.split()[-1]) > 0
+
+
+def test_a_policy_cannot_start_a_run_under_the_cli(cli, tmp_path):
+    (tmp_path / "reenter.py").write_text(REENTER)
+    p = subprocess.run([cli, "run", "--policy", "python", "--runs", "2", "--threads", "2",
+                        "--segments", "30", "--db", str(tmp_path / "p.db"), "--policy-opt",
+                        f"path={tmp_path}", "--policy-opt", "module=reenter", "--policy-opt",
+                        "class=InRank"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2, p.stderr
+    assert "RuntimeError: seqalloc.run: refused: called from the rank() of python policy " \
+           "reenter.InRank" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1, p.stderr
+    assert not (tmp_path / "p.db").exists()
+
+
+def test_campaign_dry_run_runs_no_policy_code(cli, tmp_path):
+    """A dry run checks a policy's options against its declarations and creates no policy:
+    module os, class system, args 'touch X' would run a shell command if it made one."""
+    marker = tmp_path / "X"
+    text = ("[campaign]\nname = dry\nreplications = 1\nsegments = 30\npolicy = python\n"
+            f"python.module = os\npython.class = system\npython.args = touch {marker}\n")
+    (tmp_path / "c.ini").write_text(text)
+    db = tmp_path / "d.db"
+    p = subprocess.run([cli, "campaign", str(tmp_path / "c.ini"), "--dry-run", "--db", str(db)],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert "1 runs" in p.stdout
+    assert not marker.exists() and not db.exists()
+    # The options are still checked, from the declarations.
+    (tmp_path / "bad.ini").write_text(text + "python.bogus = 1\n")
+    p = subprocess.run([cli, "campaign", str(tmp_path / "bad.ini"), "--dry-run", "--db", str(db)],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "python.bogus: unknown option" in p.stderr, p.stderr
+    assert not marker.exists() and not db.exists()
+
+
+def test_campaign_python_path_is_relative_to_the_campaign_file(cli, tmp_path):
+    sub = tmp_path / "sub"
+    (sub / "pol").mkdir(parents=True)
+    (sub / "pol" / "first.py").write_text("class First:\n    def rank(self, obs):\n"
+                                          "        return [0]\n")
+    (sub / "c.ini").write_text("[campaign]\nname = rel\nreplications = 1\nsegments = 30\n"
+                               "policy = python\npython.path = pol\npython.module = first\n"
+                               "python.class = First\n")
+    p = subprocess.run([cli, "campaign", "sub/c.ini", "--db", "d.db", "--quiet"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert "1 run now" in p.stdout, p.stdout
+
+
+def test_python_plugin_takes_the_package_only_from_its_build_or_install(cli, tmp_path):
+    """The plugin put <plugin dir>/../../../lib/python3.X/dist-packages first on sys.path: for a
+    plugin three folders below a world-writable folder, anybody's seqalloc package."""
+    build = pathlib.Path(cli).parent
+    here = tmp_path / "a" / "b" / "plugins"
+    here.mkdir(parents=True)
+    shutil.copy(build / "plugins" / "seqalloc_python.so", here)
+    marker = tmp_path / "imported"
+    site = tmp_path / "lib" / f"python{sys.version_info[0]}.{sys.version_info[1]}" / "dist-packages"
+    (site / "seqalloc").mkdir(parents=True)
+    (site / "seqalloc" / "__init__.py").write_text(
+        f"import pathlib\npathlib.Path({str(marker)!r}).write_text('x')\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    p = subprocess.run([cli, "run", "--policy", str(here / "seqalloc_python.so"), "--runs", "1",
+                        "--segments", "30", "--no-store", "--policy-opt", f"path={EXAMPLES}",
+                        "--policy-opt", "module=greedy", "--policy-opt", "class=Greedy"],
+                       capture_output=True, text=True, timeout=120, env=env)
+    assert not marker.exists(), "imported a seqalloc package from a place nobody named"
+    assert p.returncode == 0, p.stderr
