@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import seqalloc
-from seqalloc.env import PipelineEnv
+from seqalloc.env import PipelineEnv, ResetNeeded
 
 sys.path.insert(0, str(__import__("conftest").ROOT / "examples" / "python"))
 from greedy import Greedy  # noqa: E402
@@ -163,7 +163,7 @@ def test_observation_is_the_dqn_encoding(case1):
 
 def test_bad_steps_are_value_errors(case1):
     env = PipelineEnv(case1.with_(segments=10))
-    with pytest.raises(ValueError, match="reset"):
+    with pytest.raises(ResetNeeded, match="reset"):  # before the first reset (test_edges.py)
         env.step(0)
     env.reset()
     for bad in (10 ** 30, -1, 1.0, True, None, "0"):
