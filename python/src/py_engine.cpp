@@ -45,7 +45,12 @@ public:
         stepper_ = std::make_unique<Stepper>(def_, estimator_.get());
     }
 
-    void reset(std::uint64_t seed, std::uint64_t run) { stepper_->reset(seed, run); }
+    // Each episode on a new Stepper: the kernel's decision rounds keep their round under way
+    // (its pending deciders), so an episode reset in its middle started the next one with them.
+    void reset(std::uint64_t seed, std::uint64_t run) {
+        if (stepper_->started()) stepper_ = std::make_unique<Stepper>(def_, estimator_.get());
+        stepper_->reset(seed, run);
+    }
     int agent() const { return stepper_->agent(); }
     bool ended() const { return !stepper_->started() || stepper_->ended(); }
     int actions() const { return stepper_->actions(); }

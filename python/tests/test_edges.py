@@ -117,3 +117,26 @@ def test_scenario_keys_take_numbers_or_text():
     assert sc.with_(robots=np.int64(7)).robots == 7
     assert sc.with_(robots="7").robots == 7
     assert sc.with_(alpha=np.float32(0.5)).params()["alpha"] == sc.with_(alpha=0.5).params()["alpha"]
+
+
+def test_a_reset_in_the_middle_of_an_episode_starts_the_run_afresh():
+    """Episode r is run r whatever came before: a reset after a few steps gave another run
+    (the decision round under way was carried into the new episode)."""
+    def play(env):
+        for _ in env.agent_iter():
+            obs, _, term, trunc, _ = env.last()
+            env.step(None if term or trunc else int(np.flatnonzero(obs["action_mask"])[-1]))
+        return env.result()["trace_hash"], env.result()["completion_time"]
+
+    sc = seqalloc.Scenario(segments=30)
+    for comm in ("ideal", "chain"):
+        fresh = PipelineEnv(sc, comm=comm)
+        fresh.reset(seed=3, options={"run": 2})
+        want = play(fresh)
+        env = PipelineEnv(sc, comm=comm)
+        for steps in (1, 3):
+            env.reset(seed=3, options={"run": 2})
+            for _ in range(steps):
+                env.step(int(np.flatnonzero(env.last()[0]["action_mask"])[0]))
+            env.reset(seed=3, options={"run": 2})
+            assert play(env) == want, (comm, steps)
