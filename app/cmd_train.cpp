@@ -159,12 +159,15 @@ PolicyConfig trainer_config(const po::variables_map& vm, const PolicyLibrary& li
     if (vm.count("policy-opt")) opts = vm["policy-opt"].as<std::vector<std::string>>();
     PolicyConfig cfg = parse_policy_opts(opts);
     if (vm.count("experiences"))
-        cfg.values["experiences"] = std::to_string(
-            parse_integer("experiences", vm["experiences"].as<std::string>(), 1, 100'000'000));
+        set_shorthand(cfg, "experiences", "--experiences",
+                      std::to_string(parse_integer(
+                          "experiences", vm["experiences"].as<std::string>(), 1, 100'000'000)));
     if (vm.count("updates"))
-        cfg.values["updates"] = std::to_string(
-            parse_integer("updates", vm["updates"].as<std::string>(), 0, 1'000'000'000));
-    if (vm.count("preset")) cfg.values["preset"] = vm["preset"].as<std::string>();
+        set_shorthand(cfg, "updates", "--updates",
+                      std::to_string(parse_integer("updates", vm["updates"].as<std::string>(), 0,
+                                                   1'000'000'000)));
+    if (vm.count("preset"))
+        set_shorthand(cfg, "preset", "--preset", vm["preset"].as<std::string>());
     text = join_options(cfg.values);
     cfg = lib.checked(cfg, kOptionTrain);  // unknown keys, ranges: before anything runs
     if (cfg.has("init")) {  // the parent of a fine-tuned model (policy iteration), by content
@@ -189,10 +192,11 @@ PolicyPtr behaviour_policy(const po::variables_map& vm, const ScenarioDef& def, 
         PolicyLibrary::cached(from ? vm["from-policy"].as<std::string>() : "greedy");
     PolicyConfig cfg;
     if (vm.count("from-opt"))
-        cfg = parse_policy_opts(vm["from-opt"].as<std::vector<std::string>>());
+        cfg = parse_policy_opts(vm["from-opt"].as<std::vector<std::string>>(), "--from-opt");
     if (vm.count("base-model")) {
         if (!from) throw InputError("--base-model needs --from-policy (e.g. rollout)");
-        cfg.values["model"] = vm["base-model"].as<std::string>();
+        set_shorthand(cfg, "model", "--base-model", vm["base-model"].as<std::string>(),
+                      "--from-opt");
         if (!cfg.has("base")) cfg.values["base"] = "dqn";
     }
     for (const auto& [k, v] : cfg.values) text += ";from." + k + "=" + v;

@@ -32,15 +32,29 @@ void add_policy_options(po::options_description& desc) {
     // clang-format on
 }
 
-PolicyConfig parse_policy_opts(const std::vector<std::string>& opts) {
+PolicyConfig parse_policy_opts(const std::vector<std::string>& opts, const char* flag) {
     PolicyConfig c;
     for (const auto& o : opts) {
         const auto eq = o.find('=');
         if (eq == std::string::npos || eq == 0)
-            throw InputError(fmt::format("--policy-opt {}: must be KEY=VALUE", o));
-        c.values[o.substr(0, eq)] = o.substr(eq + 1);
+            throw InputError(fmt::format("{} {}: must be KEY=VALUE", flag, keys::escaped(o)));
+        const std::string key = o.substr(0, eq);
+        if (const auto it = c.values.find(key); it != c.values.end())
+            throw InputError(fmt::format("{} {}={} and {} {}: {} is given twice; give it once",
+                                         flag, keys::escaped(key), keys::escaped(it->second), flag,
+                                         keys::escaped(o), keys::escaped(key)));
+        c.values[key] = o.substr(eq + 1);
     }
     return c;
+}
+
+void set_shorthand(PolicyConfig& c, const std::string& key, const char* flag,
+                   const std::string& value, const char* opt_flag) {
+    if (const auto it = c.values.find(key); it != c.values.end())
+        throw InputError(fmt::format("{} {} and {} {}={}: both set {}; give one", flag,
+                                     keys::escaped(value), opt_flag, keys::escaped(key),
+                                     keys::escaped(it->second), keys::escaped(key)));
+    c.values[key] = value;
 }
 
 void add_common_options(po::options_description& desc, const char* db_help,
@@ -66,8 +80,10 @@ LoadedPolicy load_policy(const po::variables_map& vm, const ScenarioDef& def, co
     std::vector<std::string> opts;
     if (vm.count("policy-opt")) opts = vm["policy-opt"].as<std::vector<std::string>>();
     out.spec.config = parse_policy_opts(opts);
-    if (vm.count("model")) out.spec.config.values["model"] = vm["model"].as<std::string>();
-    if (vm.count("base")) out.spec.config.values["base"] = vm["base"].as<std::string>();
+    for (const char* flag : {"model", "base"})
+        if (vm.count(flag))
+            set_shorthand(out.spec.config, flag, fmt::format("--{}", flag).c_str(),
+                          vm[flag].as<std::string>());
     out.spec.config_text = join_options(out.spec.config.values);
     out.spec.library = out.library.get();
     probe_policy(out.spec, def);  // fail now (options, model, a base's model), not in a worker

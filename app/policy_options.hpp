@@ -25,7 +25,13 @@ struct LoadedPolicy {
 // options and models now, before any database is touched. Throws PluginError / InputError.
 LoadedPolicy load_policy(const boost::program_options::variables_map& vm, const ScenarioDef& def,
                          const char* key = "policy");
-PolicyConfig parse_policy_opts(const std::vector<std::string>& opts);
+// The K=V options of `flag`; a key given twice is refused (one value would silently win).
+PolicyConfig parse_policy_opts(const std::vector<std::string>& opts,
+                               const char* flag = "--policy-opt");
+// Sets `key` from its shorthand flag (--model FILE: model=FILE); refused when the options of
+// `opt_flag` set it already.
+void set_shorthand(PolicyConfig& c, const std::string& key, const char* flag,
+                   const std::string& value, const char* opt_flag = "--policy-opt");
 
 // Refuses (InputError naming `field`) what cannot become the results database, reading only:
 // an empty name, a folder, a file in a folder that does not exist, a file that is not a

@@ -59,7 +59,27 @@ struct Key {
     std::string (*get)(const Config&) = nullptr;                        // the value as stored text
     bool (*in_range)(const Config&, const Key&) = nullptr;
     std::string (*choices)() = nullptr;  // Kind::choice: "a | b | c"
+    // Where the key has an effect: `when` says it ("comm != ideal"), `applies` tests it
+    // (nullptr: always). A key the user gives where it has none is refused (effective()).
+    std::string_view when = {};
+    bool (*applies)(const Config&) = nullptr;
 };
+
+// The row with the condition under which it has an effect:
+//   keys::only(keys::real<&C::loss_rate>(...), "loss_model != none",
+//              [](const C& c) { return c.loss_model != LossModel::none; })
+template <class C>
+constexpr Key<C> only(Key<C> k, std::string_view when, bool (*applies)(const C&)) {
+    k.when = when;
+    k.applies = applies;
+    return k;
+}
+
+// Whether the row has an effect in `c` (its condition holds, or it has none).
+template <class C>
+bool effective(const Key<C>& k, const C& c) {
+    return k.applies == nullptr || k.applies(c);
+}
 
 // User text as a one-line message may quote it: control characters, bytes that are not
 // UTF-8 and the Unicode line breaks and direction overrides become \xHH, so an error never
@@ -281,6 +301,16 @@ constexpr Key<detail::root_of<Path...>> choice(std::string_view name, std::strin
     return k;
 }
 
+// The one rule of every text and name (text keys, campaign and experiment names): not empty,
+// no control characters, printable UTF-8 (no direction overrides); InputError naming `field`.
+inline void require_text(std::string_view field, std::string_view t) {
+    if (t.empty()) throw InputError(fmt::format("{}: must not be empty", field));
+    if (control_at(t) != std::string_view::npos)
+        detail::fail(field, t, "a text without control characters");
+    if (non_utf8_at(t) != std::string_view::npos)  // stored, printed and exported as text
+        detail::fail(field, t, "printable UTF-8 text");
+}
+
 // A non-empty text key without control characters: a NUL would cut the text short where it
 // meets C strings (paths, plugins), a line break would split the messages that quote it; and
 // printable UTF-8, as it is stored, exported (JSON) and read back as text.
@@ -289,11 +319,7 @@ constexpr Key<detail::root_of<Path...>> text(std::string_view name, std::string_
     using C = detail::root_of<Path...>;
     Key<C> k{name, Kind::text, "", help};
     k.set = [](C& c, const Key<C>& key, std::string_view t) {
-        if (t.empty()) throw InputError(fmt::format("{}: must not be empty", key.name));
-        if (control_at(t) != std::string_view::npos)
-            detail::fail(key.name, t, "a text without control characters");
-        if (non_utf8_at(t) != std::string_view::npos)  // stored, printed and exported as text
-            detail::fail(key.name, t, "printable UTF-8 text");
+        require_text(key.name, t);
         detail::at<Path...>(c) = std::string(t);
     };
     k.get = [](const C& c) { return detail::at<Path...>(c); };
@@ -357,11 +383,12 @@ std::string default_text(const Key<C>& k) {
     return k.get(C{});
 }
 
-// One help line: the row's help, its default and unit.
+// One help line: the row's help, its default and unit, and where it has an effect.
 template <class C>
 std::string help_line(const Key<C>& k) {
-    return fmt::format("{} (default {}{}{})", k.help, default_text(k), k.unit.empty() ? "" : " ",
-                       k.unit);
+    return fmt::format("{} (default {}{}{}){}{}", k.help, default_text(k),
+                       k.unit.empty() ? "" : " ", k.unit, k.when.empty() ? "" : "; only when ",
+                       k.when);
 }
 
 template <class C>
@@ -378,7 +405,8 @@ void check_all(Table<C> table, const C& c) {
     for (const Key<C>& k : table) check(k, c);
 }
 
-// Markdown rows "| `key` | default | range | unit | meaning |" for the docs' key lists.
+// Markdown rows "| `key` | default | range | unit | applies when | meaning |" for the docs' key
+// lists ("always" where the row has no condition).
 template <class C>
 std::string markdown(Table<C> table) {
     auto cell = [](std::string_view text) {
@@ -386,14 +414,16 @@ std::string markdown(Table<C> table) {
         for (char ch : text) out += ch == '|' ? std::string("\\|") : std::string(1, ch);
         return out;
     };
-    std::string out = "| key | default | range | unit | meaning |\n|---|---|---|---|---|\n";
+    std::string out =
+        "| key | default | range | unit | applies when | meaning |\n|---|---|---|---|---|---|\n";
     for (const Key<C>& k : table) {
         const std::string range = k.kind == Kind::integer ? "integer " + detail::range_text(k)
                                   : k.kind == Kind::real  ? detail::range_text(k)
                                   : k.kind == Kind::text  ? std::string("text")
                                                           : k.choices();
-        out += fmt::format("| `{}` | `{}` | {} | {} | {} |\n", k.name, default_text(k), cell(range),
-                           k.unit, cell(k.help));
+        out += fmt::format("| `{}` | `{}` | {} | {} | {} | {} |\n", k.name, default_text(k),
+                           cell(range), k.unit, k.when.empty() ? "always" : cell(k.when),
+                           cell(k.help));
     }
     return out;
 }

@@ -16,7 +16,9 @@
 
 #include "cli_helpers.hpp"
 #include "core/config/scenario_io.hpp"
+#include "model.hpp"  // plugins/dqn: models with numbers that are not finite
 #include "results/result_store.hpp"
+#include "seqalloc/random.hpp"
 #include "spawn.hpp"
 
 using namespace seqalloc;
@@ -185,6 +187,108 @@ std::vector<Case> policy_cases() {
         {plus(rollout, {opt, "neighbours=4"}), "neighbours"},
         {plus(rollout, {"--base", "dqn", "--model", "out/none.dqn"}), "none.dqn"},
     };
+}
+
+// Keys given where they have no effect (the keys::only conditions of the key tables): in the
+// defaults (comm = ideal, no failures) no conditional row has one, so each row, at its default
+// value, as a flag, in a scenario file and in a campaign, is refused.
+template <class C>
+void add_ineffective_cases(keys::Table<C> table, std::vector<Case>& out) {
+    for (const auto& k : table) {
+        if (!k.applies) continue;
+        REQUIRE_FALSE(keys::effective(k, C{}));
+        const std::string key(k.name), value = keys::default_text(k);
+        out.push_back({{"bounds", "--" + key, value}, "--" + key + ": has no effect"});
+        out.push_back(scenario_file(key + " = " + value + "\n", key + ": has no effect"));
+        out.push_back(campaign_file(key + " = " + value + "\n", key + ": has no effect"));
+    }
+}
+
+// A DQN model for case 1 (k = 4; a value network with `value`) whose weights, or header, are
+// then changed by `edit`.
+std::string model_bytes(bool value, void (*edit)(dqn::Model&)) {
+    dqn::Model m;
+    m.header = {{"state", dqn::kStateDef},
+                {"actions", value ? dqn::kValueDef : dqn::kActionDef},
+                {"k", "4"},
+                {"load_scale", "25"},
+                {"leak", "0.01"}};
+    m.net = dqn::Mlp({16, 8, value ? 1 : 10}, 0.01f);
+    Rng rng(7);
+    m.net.init(rng);
+    edit(m);
+    return dqn::serialize(m);
+}
+
+// Conflicting values (one silently won), keys without an effect, names and numbers a campaign
+// took that nothing else does, models that are not finite: each was accepted with exit 0.
+std::vector<Case> nonsense_cases() {
+    const std::string opt = "--policy-opt";
+    const auto nan_weight = [](dqn::Model& m) {
+        m.net.theta()[3] = std::numeric_limits<float>::quiet_NaN();
+    };
+    const auto inf_weight = [](dqn::Model& m) {
+        m.net.theta()[0] = std::numeric_limits<float>::infinity();
+    };
+    const auto nan_leak = [](dqn::Model& m) { m.header["leak"] = "nan"; };
+    const std::string nan_model = model_bytes(false, nan_weight);
+    std::vector<Case> cases = {
+        {{"run", "--policy", "dqn", "--model", "a.dqn", opt, "model=b.dqn"}, "--model a.dqn"},
+        {{"run", "--policy", "rollout", opt, "samples=2", opt, "samples=3"}, "samples=3"},
+        {{"run", "--policy", "rollout", "--base", "greedy", opt, "base=dqn"}, "--base greedy"},
+        {{"train", "--preset", "paper", opt, "preset=value"}, "--preset paper"},
+        {{"train", opt, "updates=10"}, "--updates 50"},
+        {{"train", "--from-policy", "rollout", "--from-opt", "samples=2", "--from-opt",
+          "samples=3"},
+         "samples=3"},
+        {{"train", "--from-policy", "rollout", "--base-model", "a.dqn", "--from-opt",
+          "model=b.dqn"},
+         "--base-model a.dqn"},
+        campaign_file("[r]\npolicy = rollout\npolicy_opt.samples = 2\nrollout.samples = 3\n",
+                      "rollout.samples"),
+        {{"run", "--comm", "chain", "--loss_rate", "0.1"}, "--loss_rate"},
+        {{"run", "--comm", "ideal", "--loss_model", "bernoulli"}, "--loss_model"},
+        {{"run", "--repair", "50"}, "--repair"},
+        {{"run", "--comm", "chain", "--delay_dist", "uniform"}, "--delay_dist"},
+        {{"run", "--comm", "chain", "--loss_model", "bernoulli", "--loss_rate", "0.1",
+          "--gilbert_bad_loss", "0.9"},
+         "--gilbert_bad_loss"},
+        {{"run", "--comm", "chain", "--slot_time", "1"}, "--slot_time"},
+        {{"run", "--comm", "chain", "--step_seconds", "2"}, "--step_seconds"},
+        {{"run", "--comm", "chain", "--max_tries", "2"}, "--max_tries"},
+        {{"run", "--policy", "rollout", opt, "terminal_of=all"}, "terminal_of"},
+        {{"bounds", "--scenario", "in.ini", "--comm", "ideal"},
+         "in.ini, line 2: loss_model",
+         {{"in.ini", "comm = chain\nloss_model = bernoulli\nloss_rate = 0.1\n"}}},
+        campaign_file("comm = chain\nloss_rate = 0.1, 0.2\n", "loss_rate: has no effect"),
+        campaign_file("mtbf = 0\nrepair = 10\n[a]\n[b]\nfailures = none\n", "repair"),
+        {{"campaign", "in.ini"},
+         "scenario = lossy.ini: loss_rate",
+         {{"in.ini", "[campaign]\npolicy = greedy\nscenario = lossy.ini\ncomm = chain\n"},
+          {"lossy.ini", "loss_rate = 0.1\n"}}},
+        campaign_file("[x]\npolicy = ?\n", "policy = ?"),
+        campaign_file("[x]\npolicy = greedy??\n", "policy = greedy??"),
+        campaign_file("[x]\npolicy = greedy, ?\n", "policy = ?"),
+        campaign_file("[x]]\n", "[x]]"),
+        campaign_file("[x\xe2\x80\xaey]\n", "section name"),
+        campaign_file("[x]\nfirst_run = 4611686018427387904\nreplications = 2\n", "first_run"),
+        {{"campaign", "in.ini"},
+         "name",
+         {{"in.ini", "[campaign]\nname = a\xe2\x80\xaez\npolicy = greedy\n"}}},
+        {{"run", "--policy", "dqn", "--model", "nan.dqn"}, "nan.dqn", {{"nan.dqn", nan_model}}},
+        {{"run", "--policy", "dqn", "--model", "inf.dqn"},
+         "inf.dqn",
+         {{"inf.dqn", model_bytes(false, inf_weight)}}},
+        {{"run", "--policy", "dqn", "--model", "leak.dqn"},
+         "leak = nan",
+         {{"leak.dqn", model_bytes(false, nan_leak)}}},
+        {{"run", "--policy", "rollout", "--base", "dqn", "--model", "nan.dqn"},
+         "nan.dqn",
+         {{"nan.dqn", nan_model}}},
+    };
+    add_ineffective_cases(scenario_table(), cases);
+    add_ineffective_cases(comm::comm_keys(), cases);
+    return cases;
 }
 
 std::vector<Case> run_cases() {
@@ -435,7 +539,7 @@ std::vector<Case> all_cases() {
     std::size_t n = 0;
     add_key_cases(scenario_table(), all, n);
     add_key_cases(comm::comm_keys(), all, n);
-    for (auto* more : {&run_cases, &file_cases, &campaign_cases, &other_cases})
+    for (auto* more : {&run_cases, &file_cases, &campaign_cases, &other_cases, &nonsense_cases})
         for (Case& c : more()) all.push_back(std::move(c));
     return all;
 }
@@ -781,4 +885,64 @@ TEST_CASE("bad input: what would never end or exhaust memory is refused at once"
         CHECK(s.exit.err.find(c.field) != std::string::npos);
         CHECK(fs::is_empty(s.dir / "out"));
     }
+}
+
+TEST_CASE("bad input: a rollout's value network that is not finite is refused") {
+    // It ran "ok", every terminal value NaN. The value network is made in the probe's
+    // begin_run, whose errors exit 1 here (issue 26 section 5 makes them exit 2).
+    const auto nan_weight = [](dqn::Model& m) {
+        m.net.theta()[3] = std::numeric_limits<float>::quiet_NaN();
+    };
+    const Single s = single({{"run", "--policy", "rollout", "--policy-opt", "value=v.dqn"},
+                             "",
+                             {{"v.dqn", model_bytes(true, nan_weight)}}});
+    INFO(s.exit.err);
+    CHECK(s.exit.code != 0);
+    CHECK(one_printable_line(s.exit.err));
+    CHECK(s.exit.err.find("model v.dqn: weight 3 of 145 is nan: not a finite model") !=
+          std::string::npos);
+    CHECK(fs::is_empty(s.dir / "out"));
+}
+
+TEST_CASE("bad input: a training whose loss is not finite stops, exit 1, nothing written") {
+    // lr = 1e308 wrote an all-NaN model with exit 0 (and stored it).
+    const Single s = single({{"train", "--policy-opt", "lr=1e308"}, ""}, 60);
+    INFO(s.exit.err);
+    CHECK(s.exit.code == 1);
+    CHECK(one_printable_line(s.exit.err));
+    CHECK(s.exit.err.find("the training diverged: the loss of update ") != std::string::npos);
+    CHECK(fs::is_empty(s.dir / "out"));
+}
+
+TEST_CASE("bad input: a campaign key with an effect in some of its runs is accepted") {
+    // The rule of docs/campaigns.md: refused only where it has no effect in any run it is given
+    // to; a swept key may make it ineffective in some.
+    const std::string accepted[] = {
+        "comm = ideal, chain\nloss_model = bernoulli\nloss_rate = 0.1\n",
+        "loss_rate = 0.1\n[a]\ncomm = ideal\n[b]\ncomm = chain\nloss_model = bernoulli\n",
+        "mtbf = 0, 100\nrepair = 10\n",
+        // a range at the top of the seed range (hi - lo overflowed, and 2^53 was the cap)
+        "seed = 9223372036854775806..9223372036854775807\n",
+        "[x]\nfirst_run = 4611686018427387904\n",
+    };
+    for (const std::string& lines : accepted) {
+        const Single s =
+            single({{"campaign", "in.ini", "--dry-run"}, "", {{"in.ini", kCampaign + lines}}});
+        INFO(lines << s.exit.err);
+        CHECK(s.exit.code == 0);
+    }
+    // A scenario file's key has its effect through the campaign's keys.
+    const Single f = single({{"campaign", "in.ini", "--dry-run"},
+                             "",
+                             {{"in.ini",
+                               "[campaign]\npolicy = greedy\nscenario = lossy.ini\ncomm = chain\n"
+                               "loss_model = bernoulli\n"},
+                              {"lossy.ini", "loss_rate = 0.1\n"}}});
+    INFO(f.exit.err);
+    CHECK(f.exit.code == 0);
+    const Single top =
+        single({{"campaign", "in.ini", "--dry-run"},
+                "",
+                {{"in.ini", kCampaign + "seed = 9223372036854775806..9223372036854775807\n"}}});
+    CHECK(top.exit.out.find("2 runs") != std::string::npos);
 }

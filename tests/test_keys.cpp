@@ -163,6 +163,54 @@ TEST_CASE("keys: messages, help and ranges come from the rows") {
     CHECK(help.str().find("(default 0.05 time steps)") != std::string::npos);
 }
 
+TEST_CASE("keys: a conditional key has an effect exactly where its condition holds") {
+    // The defaults (comm = ideal, no failures): only the rows without a condition act.
+    const ScenarioDef none = default_scenario();
+    // Every condition holds: aloha, Gilbert loss, a delay, an airtime, failures.
+    ScenarioDef all = default_scenario();
+    for (const auto& [k, v] :
+         std::vector<std::pair<std::string, std::string>>{{"comm", "aloha"},
+                                                          {"loss_model", "gilbert"},
+                                                          {"loss_rate", "0.1"},
+                                                          {"hop_delay", "0.1"},
+                                                          {"bitrate", "1000"},
+                                                          {"mtbf", "100"}})
+        apply_scenario_key(all, k, v);
+    validate(all);
+    for (const auto& key : scenario_keys()) {
+        INFO(key);
+        CHECK(key_effective(all, key));
+        CHECK(key_effective(none, key) == key_condition(key).empty());
+    }
+    // One condition off at a time turns off the rows that name it.
+    ScenarioDef chain = all;
+    apply_scenario_key(chain, "comm", "chain");
+    CHECK_FALSE(key_effective(chain, "slot_time"));
+    CHECK(key_effective(chain, "loss_rate"));
+    ScenarioDef bernoulli = all;
+    apply_scenario_key(bernoulli, "loss_model", "bernoulli");
+    CHECK_FALSE(key_effective(bernoulli, "burst_length"));
+    CHECK(key_effective(bernoulli, "max_tries"));
+    ScenarioDef no_delay = all;
+    apply_scenario_key(no_delay, "hop_delay", "0");
+    CHECK_FALSE(key_effective(no_delay, "delay_dist"));
+    ScenarioDef no_air = all;
+    apply_scenario_key(no_air, "bitrate", "0");
+    CHECK_FALSE(key_effective(no_air, "step_seconds"));
+    ScenarioDef scripted = none;
+    apply_scenario_key(scripted, "failures", "10:1");
+    CHECK(key_effective(scripted, "repair"));
+    // The message names the key and the condition.
+    try {
+        refuse_ineffective(none, {"robots", "loss_rate"});
+        FAIL("refuse_ineffective accepted loss_rate with comm = ideal");
+    } catch (const InputError& e) {
+        CHECK(std::string(e.what()) ==
+              "loss_rate: has no effect here; it applies only when comm != ideal and loss_model "
+              "!= none");
+    }
+}
+
 TEST_CASE("keys: the docs' key lists are the tables") {
     CHECK(read("docs/model.md").find(scenario_keys_markdown()) != std::string::npos);
     CHECK(read("docs/protocols.md").find(comm_keys_markdown()) != std::string::npos);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -103,20 +104,27 @@ std::vector<std::string> expand_values(const std::string& key, const std::string
         }
         const std::string lo_text = trim(item.substr(0, dots)),
                           hi_text = trim(item.substr(dots + 2));
+        constexpr long long kMin = std::numeric_limits<long long>::min(),
+                            kMax = std::numeric_limits<long long>::max();
         long long lo = 0, hi = 0;
         try {
-            lo = parse_integer(key, lo_text, -(1LL << 53), 1LL << 53);
-            hi = parse_integer(key, hi_text, -(1LL << 53), 1LL << 53);
+            lo = parse_integer(key, lo_text, kMin, kMax);
+            hi = parse_integer(key, hi_text, kMin, kMax);
         } catch (const InputError&) {
-            throw InputError(fmt::format("{} = {}: a range is lo..hi with integers lo <= hi",
-                                         escaped(key), escaped(item)));
+            throw InputError(
+                fmt::format("{} = {}: a range is lo..hi with integers lo <= hi in [{}, {}]",
+                            escaped(key), escaped(item), kMin, kMax));
         }
-        if (hi < lo || hi - lo >= 1'000'000)
+        // The count in unsigned arithmetic: hi - lo overflows a long long across the range.
+        const std::uint64_t span = static_cast<std::uint64_t>(hi) - static_cast<std::uint64_t>(lo);
+        if (hi < lo || span >= 1'000'000)
             throw InputError(fmt::format(
                 "{} = {}: a range is lo..hi with integers lo <= hi (at most 10^6 values)",
                 escaped(key), escaped(item)));
-        if (out.size() + static_cast<std::size_t>(hi - lo + 1) > kMaxValues) throw too_many();
-        for (long long v = lo; v <= hi; ++v) out.push_back(std::to_string(v));
+        const auto count = static_cast<std::size_t>(span) + 1;
+        if (out.size() + count > kMaxValues) throw too_many();
+        for (std::size_t i = 0; i < count; ++i)  // lo + i <= hi: no step past the top
+            out.push_back(std::to_string(lo + static_cast<long long>(i)));
     }
     return out;
 }
@@ -182,6 +190,16 @@ Campaign load_campaign(const std::string& path) {
 
 namespace {
 
+// Runs `f`; an InputError it throws gets the file and line in front.
+template <class F>
+void at_line(const std::string& origin, int line, F&& f) {
+    try {
+        f();
+    } catch (const InputError& err) {
+        throw ini_error(origin, line, err.what());
+    }
+}
+
 // One experiment: its section's keys over the [campaign] keys.
 struct Experiment {
     std::string name;
@@ -199,8 +217,8 @@ std::vector<Experiment> merge_sections(const std::vector<IniSection>& sections, 
             defaults.push_back(e);
             continue;
         }
-        if (e.value.empty() || e.value.find_first_of(" \t/\\") != std::string::npos ||
-            keys::control_at(e.value) != std::string::npos)
+        at_line(origin, e.line, [&] { keys::require_text("name", e.value); });
+        if (e.value.find_first_of(" \t/\\") != std::string::npos)
             throw ini_error(
                 origin, e.line,
                 fmt::format("name = {}: one word without spaces or slashes", escaped(e.value)));
@@ -260,6 +278,17 @@ std::string known_keys() {
     return known;
 }
 
+// A policy as a campaign names it: a plugin name or path with at most one '?' (optional) at
+// its end; "?" alone, "greedy??" named no plugin and ran nothing.
+void check_policy_value(const std::string& v) {
+    const std::string name = !v.empty() && v.back() == '?' ? v.substr(0, v.size() - 1) : v;
+    if (name.empty() || name.back() == '?')
+        throw InputError(fmt::format(
+            "policy = {}: must be a plugin name or path, optionally followed by one '?'",
+            escaped(v)));
+    keys::require_text("policy", name);
+}
+
 // One entry into the plan; throws InputError without the line (the caller adds it).
 void plan_entry(Plan& plan, const IniEntry& e, const std::set<std::string>& named,
                 const std::set<std::string>& all) {
@@ -271,8 +300,10 @@ void plan_entry(Plan& plan, const IniEntry& e, const std::set<std::string>& name
     } else if (e.key == "first_run") {
         plan.first_run =
             static_cast<std::uint64_t>(parse_integer("first_run", e.value, 0, 1LL << 62));
-    } else if (e.key == "scenario" || e.key == "policy" || e.key == "scenario_name" ||
-               is_scenario_key(e.key) ||
+    } else if (e.key == "policy") {
+        plan.dims.push_back({e.key, expand_values(e.key, e.value), e.line});
+        for (const std::string& v : plan.dims.back().values) check_policy_value(v);
+    } else if (e.key == "scenario" || e.key == "scenario_name" || is_scenario_key(e.key) ||
                (e.key.rfind("policy_opt.", 0) == 0 && e.key.size() > 11)) {
         plan.dims.push_back({e.key, expand_values(e.key, e.value), e.line});
     } else if (dot != std::string::npos && dot > 0 && dot + 1 < e.key.size() &&
@@ -284,14 +315,29 @@ void plan_entry(Plan& plan, const IniEntry& e, const std::set<std::string>& name
     }
 }
 
-// Runs `f`; an InputError it throws gets the file and line in front.
-template <class F>
-void at_line(const std::string& origin, int line, F&& f) {
-    try {
-        f();
-    } catch (const InputError& err) {
-        throw ini_error(origin, line, err.what());
+// What the entries of an experiment say together: its run numbers stay within what `run`
+// takes (first_run + replications - 1 <= 2^62), and an option is set once for each policy
+// (policy_opt.K and <policy>.K together: one would silently win).
+void check_plan(const Plan& plan, const Experiment& ex, const std::string& origin) {
+    constexpr std::uint64_t kLastRun = std::uint64_t{1} << 62;
+    if (plan.first_run + plan.replications - 1 > kLastRun) {
+        const auto it = std::find_if(ex.entries.begin(), ex.entries.end(),
+                                     [](const IniEntry& e) { return e.key == "first_run"; });
+        throw ini_error(
+            origin, it == ex.entries.end() ? ex.line : it->line,
+            fmt::format("[{}]: first_run + replications - 1 = {}: must be at most {}",
+                        escaped(ex.name), plan.first_run + plan.replications - 1, kLastRun));
     }
+    for (const auto& [policy, dims] : plan.own)
+        for (const Dim& own : dims)
+            for (const Dim& all : plan.dims)
+                if (all.key == "policy_opt." + own.key)
+                    throw ini_error(
+                        origin, own.line,
+                        fmt::format("[{}]: {}.{} and {} (line {}) both set option {} of {}; give "
+                                    "one",
+                                    escaped(ex.name), escaped(policy), escaped(own.key),
+                                    escaped(all.key), all.line, escaped(own.key), escaped(policy)));
 }
 
 Plan plan_experiment(const Experiment& ex, const std::set<std::string>& all_policies,
@@ -306,22 +352,61 @@ Plan plan_experiment(const Experiment& ex, const std::set<std::string>& all_poli
     Plan plan;
     for (const auto& e : ex.entries)
         at_line(origin, e.line, [&] { plan_entry(plan, e, named, all_policies); });
+    check_plan(plan, ex, origin);
     return plan;
+}
+
+// A scenario key the campaign gives: its entry's line, and for a key of a scenario file the
+// file (named by the `scenario =` entry on that line).
+struct Given {
+    int line = 0;
+    std::string file;  // "" for the campaign's own entry
+    std::string key;
+    auto operator<=>(const Given&) const = default;
+};
+// Whether each given key has an effect in at least one run it is given to (docs/campaigns.md).
+using Effects = std::map<Given, bool>;
+
+void note_effects(Effects& effects, const CampaignPoint& p, const Plan& plan,
+                  const std::string& file, const std::vector<std::string>& file_keys) {
+    for (std::size_t d = 0; d < plan.dims.size(); ++d) {
+        const Dim& dim = plan.dims[d];
+        if (dim.key == "scenario")
+            for (const std::string& k : file_keys)
+                effects[{dim.line, file, k}] |= key_effective(p.scenario, k);
+        else if (is_scenario_key(dim.key))
+            effects[{dim.line, "", dim.key}] |= key_effective(p.scenario, dim.key);
+    }
+}
+
+// Refuses the first given key (by line) that has no effect in any run it was given to.
+void refuse_ineffective(const Effects& effects, const std::string& origin) {
+    for (const auto& [g, any] : effects) {
+        if (any) continue;
+        const std::string what =
+            fmt::format("{}{}: has no effect in any run it is given to; it applies only when {}",
+                        g.file.empty() ? "" : "scenario = " + escaped(g.file) + ": ", g.key,
+                        key_condition(g.key));
+        throw ini_error(origin, g.line, what);
+    }
 }
 
 // The point of one combination of the generic dimensions: its scenario (defaults, the
 // file, then the campaign's keys) and its policy; the policy's own options come later.
 CampaignPoint base_point(const std::string& experiment, const Plan& plan,
                          const std::vector<std::size_t>& idx, const std::string& base_dir,
-                         const std::string& origin) {
+                         const std::string& origin, Effects& effects) {
     CampaignPoint p;
     p.experiment = experiment;
     p.scenario = default_scenario();
+    std::vector<std::string> file_keys;
+    std::string file;
     for (std::size_t d = 0; d < plan.dims.size(); ++d)  // the file first: the keys lie over it
         if (plan.dims[d].key == "scenario")
             at_line(origin, plan.dims[d].line, [&] {
-                p.scenario = read_scenario_file(resolve(base_dir, plan.dims[d].values[idx[d]]),
-                                                "scenario =");
+                file = resolve(base_dir, plan.dims[d].values[idx[d]]);
+                p.scenario = read_scenario_file(file, "scenario =", &file_keys);
+                file = plan.dims[d].values[idx[d]];
             });
     for (std::size_t d = 0; d < plan.dims.size(); ++d) {
         const Dim& dim = plan.dims[d];
@@ -341,6 +426,7 @@ CampaignPoint base_point(const std::string& experiment, const Plan& plan,
         throw InputError(
             fmt::format("{}, [{}]: {}", escaped(origin, 4096), escaped(experiment), err.what()));
     }
+    note_effects(effects, p, plan, file, file_keys);
     p.policy_optional = !p.policy.empty() && p.policy.back() == '?';
     if (p.policy_optional) p.policy.pop_back();
     // A plugin given by path (PolicyLibrary::open's rule) is found as scenario files are.
@@ -442,6 +528,7 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir,
     std::set<std::string> all_policies;
     for (const auto& ex : experiments) add_policies(ex.entries, all_policies);
     std::map<std::string, Covered> seen;  // point identity -> run numbers it has
+    Effects effects;
     std::uint64_t planned = 0;
     for (const auto& ex : experiments) {
         const Plan plan = plan_experiment(ex, all_policies, sections[0].line, where);
@@ -454,8 +541,10 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir,
         // Cartesian product of the generic dimensions, first dimension outermost.
         std::vector<std::size_t> idx(plan.dims.size(), 0);
         for (bool more = true; more; more = next_combination(idx, plan.dims))
-            add_points(c, base_point(ex.name, plan, idx, base_dir, where), plan, base_dir, seen);
+            add_points(c, base_point(ex.name, plan, idx, base_dir, where, effects), plan, base_dir,
+                       seen);
     }
+    refuse_ineffective(effects, where);
     return c;
 }
 

@@ -36,6 +36,17 @@ void add_header(std::vector<IniSection>& sections, const std::string& s, int lin
         throw ini_error(origin, line, fmt::format("'{}': a section header is [name]", escaped(s)));
     const std::string name = trim(s.substr(1, s.size() - 2));
     if (name.empty()) throw ini_error(origin, line, "empty section name");
+    // A section's name is an experiment's: the text rule of every name, and no brackets ("[x]]"
+    // named an experiment "x]").
+    if (name.find_first_of("[]") != std::string::npos)
+        throw ini_error(
+            origin, line,
+            fmt::format("'{}': a section header is [name], the name without brackets", escaped(s)));
+    try {
+        keys::require_text("section name", name);
+    } catch (const InputError& err) {
+        throw ini_error(origin, line, err.what());
+    }
     if (name == first) {
         if (sections.size() > 1 || sections[0].line != 0)
             throw ini_error(origin, line, fmt::format("[{}] must come first and only once", first));

@@ -28,6 +28,11 @@ using D = ScenarioDef;
 using I = ScenarioInfo;
 using keys::Open;
 constexpr double kMaxReal = 1e9;
+// repair and failure_work act on failures only (keys::only).
+bool failing(const D& d) {
+    return d.failure.on();
+}
+constexpr std::string_view kFailing = "mtbf > 0 or failures != none";
 
 constexpr keys::Key<D> kKeys[] = {
     keys::text<&D::name>("name",
@@ -60,11 +65,14 @@ constexpr keys::Key<D> kKeys[] = {
     keys::text<&D::failure, &FailureConfig::scripted>(
         "failures",
         "scripted robot failures time:robot, comma-separated (120:3, 400:1); none = off"),
-    keys::real<&D::failure, &FailureConfig::repair>(
-        "repair", 0, kMaxFailureSteps, "time steps",
-        "time until a failed robot rejoins where it stopped; 0 = never (else >= 0.001)"),
-    keys::choice<&D::failure, &FailureConfig::work>(
-        "failure_work", "work done on a task when its robot fails: lost (start over) | kept"),
+    keys::only(keys::real<&D::failure, &FailureConfig::repair>(
+                   "repair", 0, kMaxFailureSteps, "time steps",
+                   "time until a failed robot rejoins where it stopped; 0 = never (else >= 0.001)"),
+               kFailing, failing),
+    keys::only(
+        keys::choice<&D::failure, &FailureConfig::work>(
+            "failure_work", "work done on a task when its robot fails: lost (start over) | kept"),
+        kFailing, failing),
     keys::integer<&D::seed>("seed", 0, std::numeric_limits<long long>::max(), "",
                             "campaign seed; run r uses streams of (seed, r)"),
 };
@@ -76,6 +84,28 @@ keys::Table<ScenarioDef> scenario_table() noexcept {
 
 bool is_failure_key(std::string_view key) noexcept {
     return key == "mtbf" || key == "failures" || key == "repair" || key == "failure_work";
+}
+
+bool key_effective(const ScenarioDef& d, std::string_view key) {
+    if (const auto* k = keys::find(scenario_table(), key)) return keys::effective(*k, d);
+    if (const auto* k = keys::find(comm::comm_keys(), key)) return keys::effective(*k, d.comm);
+    return true;
+}
+
+std::string_view key_condition(std::string_view key) {
+    if (const auto* k = keys::find(scenario_table(), key)) return k->when;
+    if (const auto* k = keys::find(comm::comm_keys(), key)) return k->when;
+    return {};
+}
+
+InputError ineffective_error(std::string_view key, std::string_view shown) {
+    return InputError(fmt::format("{}: has no effect here; it applies only when {}",
+                                  shown.empty() ? key : shown, key_condition(key)));
+}
+
+void refuse_ineffective(const ScenarioDef& d, const std::vector<std::string>& given) {
+    for (const std::string& key : given)
+        if (!key_effective(d, key)) throw ineffective_error(key);
 }
 
 void validate(const ScenarioDef& d) {

@@ -56,6 +56,17 @@ void validate(const ScenarioDef& def);  // throws InputError
 // the scenario's key list (comm::comm_keys()).
 keys::Table<ScenarioDef> scenario_table() noexcept;
 
+// Whether a scenario or communication key has an effect in `def` (its row's keys::only
+// condition holds; true for a row without one and for names that are no key), and the
+// condition as text ("" for none). A key the user gives (a flag, a file's or a campaign's
+// key, a Python override) where it has no effect is refused, not ignored: docs/model.md.
+bool key_effective(const ScenarioDef& def, std::string_view key);
+std::string_view key_condition(std::string_view key);
+// "loss_rate: has no effect here; it applies only when ...", naming `key` as `shown` ("--loss_rate").
+InputError ineffective_error(std::string_view key, std::string_view shown = {});
+// Throws ineffective_error for the first key of `given` without an effect in `def`.
+void refuse_ineffective(const ScenarioDef& def, const std::vector<std::string>& given);
+
 // Whether `key` is one of the robot-failure rows (mtbf, failures, repair, failure_work).
 bool is_failure_key(std::string_view key) noexcept;
 

@@ -41,7 +41,9 @@ void add_rows(po::options_description& desc, keys::Table<C> table) {
 
 // Defaults, then the keys of the file (each in its range); not yet validated as a whole.
 // `field` names the file's source in errors: "--scenario" or a campaign's "scenario =".
-ScenarioDef file_scenario(const std::string& file, const std::string& field) {
+// `given` gets the file's keys with their lines.
+ScenarioDef file_scenario(const std::string& file, const std::string& field,
+                          std::vector<IniEntry>& given) {
     const std::string text = read_input_file(file, field + " " + file);
     const std::string origin = "scenario file " + file;
     const auto sections = read_ini(text, origin, "");
@@ -61,7 +63,16 @@ ScenarioDef file_scenario(const std::string& file, const std::string& field) {
             throw ini_error(origin, e.line, err.what());
         }
     }
+    given = sections[0].entries;
     return def;
+}
+
+// The keys of the file that have no effect in `def` (the file with what lies over it).
+void refuse_ineffective_in(const std::string& file, const std::vector<IniEntry>& given,
+                           const ScenarioDef& def) {
+    for (const IniEntry& e : given)
+        if (!key_effective(def, e.key))
+            throw ini_error("scenario file " + file, e.line, ineffective_error(e.key).what());
 }
 
 }  // namespace
@@ -106,19 +117,29 @@ void apply_scenario_key(ScenarioDef& d, const std::string& key, const std::strin
     set_or_refuse(d, key, v, true);
 }
 
-ScenarioDef read_scenario_file(const std::string& path, const std::string& field) {
-    ScenarioDef def = file_scenario(path, field);
+ScenarioDef read_scenario_file(const std::string& path, const std::string& field,
+                               std::vector<std::string>* given) {
+    std::vector<IniEntry> entries;
+    ScenarioDef def = file_scenario(path, field, entries);
     validate(def);
+    if (!given) refuse_ineffective_in(path, entries, def);
+    for (const IniEntry& e : entries)
+        if (given) given->push_back(e.key);
     return def;
 }
 
 ScenarioDef scenario_from(const po::variables_map& cli) {
-    ScenarioDef def = cli.count("scenario")
-                          ? file_scenario(cli["scenario"].as<std::string>(), "--scenario")
-                          : default_scenario();
+    std::vector<IniEntry> in_file;
+    const bool file = cli.count("scenario") != 0;
+    ScenarioDef def = file ? file_scenario(cli["scenario"].as<std::string>(), "--scenario", in_file)
+                           : default_scenario();
     for (const auto& key : scenario_keys())
         if (cli.count(key)) apply_scenario_key(def, key, cli[key].as<std::string>());
     validate(def);
+    // A key given where it has no effect: a flag, or a file's key the flags leave alone.
+    for (const auto& key : scenario_keys())
+        if (cli.count(key) && !key_effective(def, key)) throw ineffective_error(key, "--" + key);
+    if (file) refuse_ineffective_in(cli["scenario"].as<std::string>(), in_file, def);
     return def;
 }
 

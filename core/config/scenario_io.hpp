@@ -27,7 +27,11 @@ ScenarioDef scenario_from(const po::variables_map& cli);
 
 // A scenario file over the defaults (its name defaults to the file's stem), validated.
 // `field` names where the path came from in errors ("--scenario x.ini: no such file").
-ScenarioDef read_scenario_file(const std::string& path, const std::string& field = "--scenario");
+// A key of the file without an effect is refused (ineffective_error), unless `given` is
+// passed: then it gets the file's keys, for the caller to check once its own keys lie over
+// the file (refuse_ineffective).
+ScenarioDef read_scenario_file(const std::string& path, const std::string& field = "--scenario",
+                               std::vector<std::string>* given = nullptr);
 
 // Every scenario key: the scenario's own, then the communication keys.
 const std::vector<std::string>& scenario_keys();

@@ -61,42 +61,88 @@ using keys::Open;
 // of at most bytes·8 / (1 bit/s · 10^-3 s/step) ≈ 3·10^11 steps for the largest message.
 constexpr double kMaxSteps = 1e6;
 
+// Where a key has an effect (keys::only): the channel exists only with comm != ideal; the
+// loss keys need a loss model (the Gilbert ones gilbert), delay_dist a delay, step_seconds an
+// airtime; retransmissions happen only on loss.
+constexpr bool not_ideal(const C& c) {
+    return c.mode != CommMode::ideal;
+}
+constexpr bool lossy(const C& c) {
+    return not_ideal(c) && c.loss_model != LossModel::none;
+}
+constexpr bool gilbert(const C& c) {
+    return not_ideal(c) && c.loss_model == LossModel::gilbert;
+}
+constexpr bool delayed(const C& c) {
+    return not_ideal(c) && c.hop_delay > 0;
+}
+constexpr bool on_air(const C& c) {
+    return not_ideal(c) && c.bitrate > 0;
+}
+constexpr bool aloha(const C& c) {
+    return c.mode == CommMode::aloha;
+}
+constexpr std::string_view kNotIdeal = "comm != ideal",
+                           kLossy = "comm != ideal and loss_model != none",
+                           kGilbert = "comm != ideal and loss_model = gilbert";
+
 // Every comm key, in the order of params() and key_help().
 constexpr keys::Key<C> kKeys[] = {
     keys::choice<&C::mode>("comm", "how decision information travels"),
-    keys::choice<&C::loss_model>("loss_model", "per-transmission link loss"),
-    keys::real<&C::loss_rate>("loss_rate", 0, 1, "", "mean loss probability per transmission",
-                              Open::upper),
-    keys::real<&C::burst_length>("burst_length", 1, kMaxSteps, "transmissions",
-                                 "gilbert: mean bad-state sojourn"),
-    keys::real<&C::bad_loss>("gilbert_bad_loss", 0, 1, "",
-                             "gilbert: loss probability in the bad state"),
-    keys::real<&C::good_loss>(
-        "gilbert_good_loss", 0, 1, "",
-        "gilbert: loss probability in the good state, below gilbert_bad_loss"),
-    keys::real<&C::hop_delay>("hop_delay", 0, kMaxSteps, "time steps", "mean per-hop delay"),
-    keys::choice<&C::delay_dist>("delay_dist",
-                                 "per-hop delay distribution (uniform: on [0, 2 hop_delay])"),
-    keys::real<&C::bitrate>("bitrate", 0, 1e12, "bit/s",
-                            "for size-dependent airtime; 0 = no airtime, else >= 1"),
-    keys::real<&C::step_seconds>("step_seconds", 1e-3, kMaxSteps, "s",
-                                 "seconds per time step, converts airtime to steps"),
-    keys::integer<&C::max_tries>("max_tries", 1, 1000, "",
-                                 "transmissions per hop before giving up"),
-    keys::real<&C::timeout>("timeout", 0, kMaxSteps, "time steps",
-                            "time between retransmissions on a hop", Open::lower),
-    keys::integer<&C::header_bytes>("header_bytes", 0, 4096, "bytes",
-                                    "per message header (and per beacon)"),
-    keys::integer<&C::state_bytes>("state_bytes", 0, 4096, "bytes",
-                                   "one robot's local state (position, task status)"),
-    keys::integer<&C::action_bytes>("action_bytes", 0, 4096, "bytes", "one action (eta1, eta2)"),
-    keys::real<&C::slot_time>("slot_time", 0, kMaxSteps, "time steps",
-                              "aloha: time per slot; 0 = slots cost no time"),
-    keys::integer<&C::beacon_frames>("beacon_frames", 1, 30, "",
-                                     "aloha: beacon frames to estimate contenders"),
-    keys::integer<&C::beacon_slots>("beacon_slots", 1, 4096, "", "aloha: slots per beacon frame"),
-    keys::integer<&C::max_slots>("aloha_max_slots", 1, 10'000'000, "",
-                                 "aloha: cap on data slots of one exchange"),
+    keys::only(keys::choice<&C::loss_model>("loss_model", "per-transmission link loss"), kNotIdeal,
+               not_ideal),
+    keys::only(keys::real<&C::loss_rate>("loss_rate", 0, 1, "",
+                                         "mean loss probability per transmission", Open::upper),
+               kLossy, lossy),
+    keys::only(keys::real<&C::burst_length>("burst_length", 1, kMaxSteps, "transmissions",
+                                            "gilbert: mean bad-state sojourn"),
+               kGilbert, gilbert),
+    keys::only(keys::real<&C::bad_loss>("gilbert_bad_loss", 0, 1, "",
+                                        "gilbert: loss probability in the bad state"),
+               kGilbert, gilbert),
+    keys::only(keys::real<&C::good_loss>(
+                   "gilbert_good_loss", 0, 1, "",
+                   "gilbert: loss probability in the good state, below gilbert_bad_loss"),
+               kGilbert, gilbert),
+    keys::only(
+        keys::real<&C::hop_delay>("hop_delay", 0, kMaxSteps, "time steps", "mean per-hop delay"),
+        kNotIdeal, not_ideal),
+    keys::only(keys::choice<&C::delay_dist>(
+                   "delay_dist", "per-hop delay distribution (uniform: on [0, 2 hop_delay])"),
+               "comm != ideal and hop_delay > 0", delayed),
+    keys::only(keys::real<&C::bitrate>("bitrate", 0, 1e12, "bit/s",
+                                       "for size-dependent airtime; 0 = no airtime, else >= 1"),
+               kNotIdeal, not_ideal),
+    keys::only(keys::real<&C::step_seconds>("step_seconds", 1e-3, kMaxSteps, "s",
+                                            "seconds per time step, converts airtime to steps"),
+               "comm != ideal and bitrate > 0", on_air),
+    keys::only(keys::integer<&C::max_tries>("max_tries", 1, 1000, "",
+                                            "transmissions per hop before giving up"),
+               kLossy, lossy),
+    keys::only(keys::real<&C::timeout>("timeout", 0, kMaxSteps, "time steps",
+                                       "time between retransmissions on a hop", Open::lower),
+               kLossy, lossy),
+    keys::only(keys::integer<&C::header_bytes>("header_bytes", 0, 4096, "bytes",
+                                               "per message header (and per beacon)"),
+               kNotIdeal, not_ideal),
+    keys::only(keys::integer<&C::state_bytes>("state_bytes", 0, 4096, "bytes",
+                                              "one robot's local state (position, task status)"),
+               kNotIdeal, not_ideal),
+    keys::only(keys::integer<&C::action_bytes>("action_bytes", 0, 4096, "bytes",
+                                               "one action (eta1, eta2)"),
+               kNotIdeal, not_ideal),
+    keys::only(keys::real<&C::slot_time>("slot_time", 0, kMaxSteps, "time steps",
+                                         "aloha: time per slot; 0 = slots cost no time"),
+               "comm = aloha", aloha),
+    keys::only(keys::integer<&C::beacon_frames>("beacon_frames", 1, 30, "",
+                                                "aloha: beacon frames to estimate contenders"),
+               "comm = aloha", aloha),
+    keys::only(keys::integer<&C::beacon_slots>("beacon_slots", 1, 4096, "",
+                                               "aloha: slots per beacon frame"),
+               "comm = aloha", aloha),
+    keys::only(keys::integer<&C::max_slots>("aloha_max_slots", 1, 10'000'000, "",
+                                            "aloha: cap on data slots of one exchange"),
+               "comm = aloha", aloha),
 };
 
 void check(bool ok, const char* key, double v, const char* range) {

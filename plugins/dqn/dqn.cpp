@@ -795,6 +795,11 @@ void run_phases(TrainerHost& host, const TrainConfig& tc, const Fig7Encoder& enc
         for (; l.done < upto; ++l.done) {
             fill_batch(l.replay, tc, l.rng, l.batch);
             const float loss = l.learner.update(l.batch);
+            if (!std::isfinite(loss))  // diverged: every later update and the model are NaN
+                throw std::runtime_error("the training diverged: the loss of update " +
+                                         std::to_string(l.done + 1) + " of " + std::to_string(end) +
+                                         " is " + (std::isnan(loss) ? "nan" : "inf") +
+                                         " (a smaller lr?); no model written");
             l.loss = l.done == 0 ? loss : 0.99 * l.loss + 0.01 * loss;
             if (l.done % 256 == 0 || l.done + 1 == end) host.progress(l.done + 1, end, l.loss);
         }
@@ -909,6 +914,11 @@ int train_impl(TrainerHost& host, const PolicyConfig& cfg, const std::string& ou
     }
     selection.apply(learner.policy());
     model.net = learner.policy();
+    for (const float w : model.net.theta())  // the last update's step may overflow the weights
+        if (!std::isfinite(w))
+            throw std::runtime_error("the training diverged: the weights after update " +
+                                     std::to_string(done) +
+                                     " are not finite (a smaller lr?); no model written");
     finish_header(model, tc, tuples, loss_avg, selection.label());
     save_model(model, out_path);
     host.model_info(model.header_text());

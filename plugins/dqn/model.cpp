@@ -1,6 +1,8 @@
 #include "model.hpp"
 
 #include <charconv>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -84,6 +86,30 @@ std::string serialize(const Model& m) {
     return s;
 }
 
+namespace {
+// A model whose numbers are not all finite (a diverged training, an edited header) is
+// refused: its Q-values are NaN, so every action it ranks would be refused in the run.
+void refuse_non_finite(const Model& m, const std::string& what) {
+    for (const char* key : {"leak", "load_scale", "reward_scale"}) {
+        const auto it = m.header.find(key);
+        if (it == m.header.end()) continue;
+        const char* text = it->second.c_str();
+        char* end = nullptr;
+        const double v = std::strtod(text, &end);
+        if (end == text || *end != '\0' || !std::isfinite(v))
+            throw std::runtime_error(what + ": " + key + " = " + it->second +
+                                     " in the header: must be a finite number");
+    }
+    const auto theta = m.net.theta();
+    for (std::size_t i = 0; i < theta.size(); ++i)
+        if (!std::isfinite(theta[i]))
+            throw std::runtime_error(what + ": weight " + std::to_string(i) + " of " +
+                                     std::to_string(theta.size()) + " is " +
+                                     (std::isnan(theta[i]) ? "nan" : "inf") +
+                                     ": not a finite model (a training that diverged?)");
+}
+}  // namespace
+
 Model deserialize(const std::string& s, const std::string& what) {
     if (s.size() < sizeof kMagic || std::memcmp(s.data(), kMagic, sizeof kMagic) != 0)
         throw std::runtime_error(what + ": not a seqalloc DQN model file (bad magic)");
@@ -144,6 +170,7 @@ Model deserialize(const std::string& s, const std::string& what) {
     if (s.size() - 8 - at != n * sizeof(float))
         throw std::runtime_error(what + ": model file length does not match its header");
     std::memcpy(m.net.theta().data(), s.data() + at, n * sizeof(float));
+    refuse_non_finite(m, what);
     return m;
 }
 

@@ -182,9 +182,9 @@ public:
                  "(DQN: its max Q) (default base with value=FILE, else zero)"},
         {.name = "terminal_of",
          .type = OptionType::choice,
-         .fallback = "decider",
          .choices = "decider|all",
-         .help = "with terminal=base: the value of the deciding robot, or the sum over all robots"},
+         .help = "with terminal=base: the value of the deciding robot, or the sum over all robots "
+                 "(default decider; refused without a terminal value)"},
         {.name = "value",
          .type = OptionType::path,
          .help = "with terminal=base: the terminal value from this value network instead of the "
@@ -256,7 +256,10 @@ public:
         terminal_ = cfg.get("terminal", value_model_.empty() ? "zero" : "base") == "base"
                         ? Terminal::base
                         : Terminal::zero;
-        all_robots_ = cfg.text("terminal_of") == "all";
+        all_robots_ = cfg.get("terminal_of", "decider") == "all";
+        if (cfg.has("terminal_of") && terminal_ != Terminal::base)  // no value to take it of
+            throw std::invalid_argument(
+                "rollout: terminal_of needs a terminal value (terminal=base or value=FILE)");
         if (terminal_ == Terminal::base && score_ == Score::completion)
             throw std::invalid_argument(
                 "rollout: terminal=base needs score=reward (a run to the end has no horizon)");

@@ -13,7 +13,8 @@ namespace {
 PyScenario make(const std::string& path,
                 const std::vector<std::pair<std::string, std::string>>& overrides) {
     PyScenario s;
-    s.def = path.empty() ? default_scenario() : read_scenario_file(path, "path");
+    std::vector<std::string> given;  // the file's keys and the overrides: each must have an effect
+    s.def = path.empty() ? default_scenario() : read_scenario_file(path, "path", &given);
     s.path = path;
     for (const auto& [key, text] : overrides) {
         const auto& known = scenario_keys();
@@ -22,8 +23,10 @@ PyScenario make(const std::string& path,
                 fmt::format("{}: not a scenario key (see seqalloc keys)", keys::escaped(key)));
         apply_scenario_key(s.def, key, text);
         s.overrides.emplace_back(key, text);
+        given.push_back(key);
     }
     validate(s.def);
+    refuse_ineffective(s.def, given);
     return s;
 }
 
