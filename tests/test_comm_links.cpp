@@ -195,7 +195,8 @@ TEST_CASE("Config keys: parse, reject, validate, list", "[comm][links]") {
     CHECK(p[2] == std::pair<std::string, std::string>{"loss_rate", "0"});
     CHECK(p[11] == std::pair<std::string, std::string>{"timeout", "0.05"});
     CHECK(p.back() == std::pair<std::string, std::string>{"aloha_max_slots", "100000"});
-    CHECK(key_help().back().second == "aloha: cap on data slots of one exchange (default 100000)");
+    CHECK(key_help().back().second ==
+          "aloha: cap on data slots of one exchange (default 100000); only when comm = aloha");
     CommConfig e;
     auto error_of = [&e](const char* key, const char* value) {
         try {
