@@ -287,7 +287,13 @@ public:
         for (const auto& [k, v] : cfg.values)
             if (!declared(k) && k.rfind("base.", 0) != 0) base_cfg_.values[k] = v;
         for (const auto& [k, v] : cfg.values)
-            if (k.rfind("base.", 0) == 0 && k.size() > 5) base_cfg_.values[k.substr(5)] = v;
+            if (k.rfind("base.", 0) == 0 && k.size() > 5) {
+                if (base_cfg_.has(k.substr(5)))  // K passed on and base.K: one would win
+                    throw std::invalid_argument("rollout: " + k + " and " + k.substr(5) +
+                                                " both set the base's " + k.substr(5) +
+                                                "; give one");
+                base_cfg_.values[k.substr(5)] = v;
+            }
     }
 
     void begin_run(const RunContext& ctx) override {
