@@ -182,9 +182,9 @@ public:
                  "(DQN: its max Q) (default base with value=FILE, else zero)"},
         {.name = "terminal_of",
          .type = OptionType::choice,
-         .fallback = "decider",
          .choices = "decider|all",
-         .help = "with terminal=base: the value of the deciding robot, or the sum over all robots"},
+         .help = "with terminal=base: the value of the deciding robot, or the sum over all robots "
+                 "(default decider; refused without a terminal value)"},
         {.name = "value",
          .type = OptionType::path,
          .help = "with terminal=base: the terminal value from this value network instead of the "
@@ -256,7 +256,10 @@ public:
         terminal_ = cfg.get("terminal", value_model_.empty() ? "zero" : "base") == "base"
                         ? Terminal::base
                         : Terminal::zero;
-        all_robots_ = cfg.text("terminal_of") == "all";
+        all_robots_ = cfg.get("terminal_of", "decider") == "all";
+        if (cfg.has("terminal_of") && terminal_ != Terminal::base)  // no value to take it of
+            throw std::invalid_argument(
+                "rollout: terminal_of needs a terminal value (terminal=base or value=FILE)");
         if (terminal_ == Terminal::base && score_ == Score::completion)
             throw std::invalid_argument(
                 "rollout: terminal=base needs score=reward (a run to the end has no horizon)");
@@ -284,7 +287,13 @@ public:
         for (const auto& [k, v] : cfg.values)
             if (!declared(k) && k.rfind("base.", 0) != 0) base_cfg_.values[k] = v;
         for (const auto& [k, v] : cfg.values)
-            if (k.rfind("base.", 0) == 0 && k.size() > 5) base_cfg_.values[k.substr(5)] = v;
+            if (k.rfind("base.", 0) == 0 && k.size() > 5) {
+                if (base_cfg_.has(k.substr(5)))  // K passed on and base.K: one would win
+                    throw std::invalid_argument("rollout: " + k + " and " + k.substr(5) +
+                                                " both set the base's " + k.substr(5) +
+                                                "; give one");
+                base_cfg_.values[k.substr(5)] = v;
+            }
     }
 
     void begin_run(const RunContext& ctx) override {
