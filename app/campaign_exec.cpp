@@ -5,11 +5,14 @@
 
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <exception>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
+#include "events/streams.hpp"
+#include "results/merge.hpp"
 
 namespace seqalloc::cli {
 
@@ -112,6 +115,25 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
             p.in_scope.insert(i);
     }
     return p;
+}
+
+void check_stream_layout(const PreparedCampaign& prep, const std::string& db) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(db, ec) || std::filesystem::file_size(db, ec) == 0)
+        return;
+    try {
+        check_result_db(db);
+    } catch (const std::runtime_error& e) {
+        throw InputError(fmt::format("--db {}", e.what()));
+    }
+    SQLite::Database ro(db, SQLite::OPEN_READONLY);
+    if (!has_campaign_links(ro)) return;
+    const int stored = stored_stream_layout(ro, prep.campaign.name);
+    if (stored != 0 && stored != kStreamLayout)
+        throw InputError(fmt::format(
+            "--db {}: campaign {} was started with stream layout {} (run_param streams), this "
+            "seqalloc uses layout {}: resuming would mix them; run it into another --db",
+            keys::escaped(db, 4096), keys::escaped(prep.campaign.name), stored, kStreamLayout));
 }
 
 CampaignWriter::CampaignWriter(const PreparedCampaign& prep, ResultStore& store,

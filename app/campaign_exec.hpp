@@ -96,6 +96,11 @@ struct PreparedCampaign {
 // computes the bounds. Throws InputError / PluginError; touches no database.
 PreparedCampaign prepare_campaign(const std::string& file, Shard shard);
 
+// Refuses (InputError, exit 2) to resume a campaign whose runs stored in `db` used another
+// stream layout (kStreamLayout, events/streams.hpp): their results and this build's would mix.
+// Opens the database read-only, before anything is written; a missing or empty file passes.
+void check_stream_layout(const PreparedCampaign& prep, const std::string& db);
+
 // The single writer. Commits at least every `commit_seconds` or `commit_runs` runs; a run's rows
 // and its campaign_run row are in one transaction, and the campaign row comes with the first
 // run, so a campaign that fails before storing anything leaves nothing behind. Destroyed during

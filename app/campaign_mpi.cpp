@@ -140,6 +140,7 @@ int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard
     std::unique_ptr<CampaignWriter> writer;
     int go = 1;
     try {
+        check_stream_layout(*prep, db);
         store = open_store(db);
         writer = std::make_unique<CampaignWriter>(*prep, *store, command_line());
     } catch (...) {

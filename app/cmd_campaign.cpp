@@ -120,6 +120,7 @@ int cmd_campaign(const std::vector<std::string>& args) {
 
     PreparedCampaign prep = prepare_campaign(file, shard);
     check_store_target(db);  // read only: a dry run writes nothing either
+    check_stream_layout(prep, db);
     note_missing_policies(prep);
 
     if (vm.count("dry-run")) return print_dry_run(prep, db, shard, json);

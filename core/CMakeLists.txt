@@ -12,9 +12,9 @@
 add_library(seqalloc_kernel STATIC
   kernel/task_field.cpp kernel/lower_bounds.cpp kernel/simulation.cpp kernel/failures.cpp
   kernel/decision_rounds.cpp
-  kernel/protocol_layer.cpp)
+  kernel/protocol_layer.cpp kernel/policy_streams.cpp)
 target_include_directories(seqalloc_kernel PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(seqalloc_kernel PUBLIC seqalloc_api seqalloc_comm fmt::fmt)
+target_link_libraries(seqalloc_kernel PUBLIC seqalloc_api seqalloc_comm fmt::fmt PRIVATE OpenSSL::Crypto)
 
 add_library(seqalloc_config STATIC config/scenario.cpp config/scenario_io.cpp config/ini.cpp config/sha256.cpp)
 target_include_directories(seqalloc_config PUBLIC ${PROJECT_SOURCE_DIR})

@@ -2,9 +2,11 @@
 //
 // Every run draws from independent streams keyed by (campaign seed, run number, purpose),
 // so changing how one purpose consumes numbers never shifts another, and run r gives the
-// same numbers whatever thread or order it runs in. Kernel-internal: a policy receives
-// the streams meant for it (RunContext::rng, sampling_rng), never the keys, so it cannot
-// regenerate the task field (§II: a load is known only once its task is done).
+// same numbers whatever thread or order it runs in. Kernel-internal: stream() is the world's
+// derivation, and it is invertible (SplitMix), so it never seeds a stream a policy or trainer
+// receives: those (policy, training, rollout, partition) come from the one-way policy_stream
+// (core/kernel/policy_streams.hpp), and the task field stays hidden (§II: a load is known only
+// once its task is done).
 //
 //   seqalloc::Rng loads = seqalloc::stream(seed, run, seqalloc::Purpose::task_load);
 #pragma once
@@ -13,17 +15,22 @@
 
 namespace seqalloc {
 
+// The stream layout: stored with every run (run_param `streams`); a campaign whose stored runs
+// have another refuses to resume. 1: every stream from stream() (up to db2f6ee); 2: the
+// streams a policy or trainer receives from policy_stream (SHA-256), the world's unchanged.
+inline constexpr int kStreamLayout = 2;
+
 // Values are part of the reproducibility contract: never renumber.
 enum class Purpose : std::uint64_t {
     task_load = 1,      // Gaussian task loads of the task field
     leak = 2,           // which segments leak
-    policy = 3,         // exploration / tie-breaking inside a policy (RunContext::rng)
+    policy = 3,         // exploration / tie-breaking inside a policy (RunContext::rng; one-way)
     message_delay = 4,  // per-hop message delays
     link_loss = 5,      // lost transmissions
-    training = 6,       // minibatch sampling, weight initialisation (TrainerHost::training_rng)
-    rollout = 7,        // lookahead sampling of unknown loads (RunContext::sampling_rng)
+    training = 6,       // minibatches, weight initialisation (TrainerHost::training_rng; one-way)
+    rollout = 7,        // lookahead sampling of unknown loads (RunContext::sampling_rng; one-way)
     medium_access = 8,  // slotted ALOHA transmit decisions
-    partition = 9,      // policy improvement / maintain group draws (RoundControl::partition)
+    partition = 9,      // improvement / maintain group draws (RoundControl::partition; one-way)
     failure = 10,       // robot lifetimes (mtbf): one sub-stream per robot, never the policy's
 };
 

@@ -41,6 +41,15 @@ bool any_stored_runs(SQLite::Database& db, const std::string& campaign_name) {
     return q.getColumn(0).getInt() != 0;
 }
 
+int stored_stream_layout(SQLite::Database& db, const std::string& campaign_name) {
+    SQLite::Statement q(db,
+                        "SELECT COALESCE((SELECT CAST(p.value AS INTEGER) FROM run_param p WHERE "
+                        "p.run_id = c.run_id AND p.name = 'streams'), 1) FROM campaign_run c "
+                        "WHERE c.campaign_name = ? ORDER BY c.run_id LIMIT 1");
+    q.bind(1, campaign_name);
+    return q.executeStep() ? q.getColumn(0).getInt() : 0;
+}
+
 namespace {
 int hex_digit(char c) {
     if (c >= '0' && c <= '9') return c - '0';

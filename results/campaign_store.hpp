@@ -31,6 +31,9 @@ std::unordered_set<std::string> stored_run_keys(SQLite::Database& db,
                                                 const std::string& campaign_name);
 // Whether the campaign has a stored run (stops at the first).
 bool any_stored_runs(SQLite::Database& db, const std::string& campaign_name);
+// The stream layout (run_param `streams`, 1 when absent) of the campaign's first stored run, 0
+// when it has none. One run is enough: a campaign is never resumed with another layout.
+int stored_stream_layout(SQLite::Database& db, const std::string& campaign_name);
 
 // A run key's 64 hex digits as its 32 bytes; throws std::invalid_argument when it is not one.
 std::string run_key_bytes(const std::string& hex);

@@ -19,6 +19,7 @@
 
 #include "core/config/sha256.hpp"
 #include "core/runtime/plugin_loader.hpp"
+#include "events/streams.hpp"
 #include "results/build_info.hpp"
 #include "results/campaign_store.hpp"
 #include "results/schema_sql.hpp"
@@ -221,12 +222,17 @@ StoredParams stored_params(const ScenarioDef& s) {
     StoredParams out;
     for (const auto& k : scenario_table()) out.push_back(typed(k, k.get(s)));
     for (const auto& k : comm::comm_keys()) out.push_back(typed(k, k.get(s.comm)));
+    out.push_back({"streams", std::int64_t{kStreamLayout}});  // absent: layout 1
     return out;
 }
 
 StoredParam typed_param(const std::string& name, const std::string& text) {
     if (const auto* k = keys::find(scenario_table(), name)) return typed(*k, text);
     if (const auto* k = keys::find(comm::comm_keys(), name)) return typed(*k, text);
+    std::int64_t layout = 0;
+    if (name == "streams" && std::from_chars(text.data(), text.data() + text.size(), layout).ptr ==
+                                 text.data() + text.size())
+        return {name, layout};
     return {name, text};
 }
 

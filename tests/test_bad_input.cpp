@@ -41,6 +41,7 @@ fs::path scratch(const std::string& name) {
 const std::string kFolder = "<a folder>";
 const std::string kForeignDb = "<an SQLite file of another program>";
 const std::string kResultsDb = "<an empty seqalloc results database>";
+const std::string kLayout1Db = "<campaign C's runs, stored with stream layout 1 (no streams row)>";
 
 // A campaign file is this text and the lines of the case (docs/bad_input.md shows it as C).
 const std::string kCampaign =
@@ -353,6 +354,12 @@ std::vector<Case> campaign_cases() {
          "--db",
          {{"in.ini", kCampaign}}},
         {{"campaign", "in.ini", "--mpi", "--threads", "-2"}, "threads", {{"in.ini", kCampaign}}},
+        {{"campaign", "in.ini", "--db", "old.db"},
+         "stream layout 1",
+         {{"in.ini", kCampaign}, {"old.db", kLayout1Db}}},
+        {{"campaign", "in.ini", "--db", "old.db", "--dry-run"},
+         "stream layout 1",
+         {{"in.ini", kCampaign}, {"old.db", kLayout1Db}}},
     };
 }
 
@@ -453,13 +460,28 @@ const fs::path& database(const std::string& which) {
         ResultStore store((dir / "valid.db").string());
         return dir / "valid.db";
     }();
+    // Campaign C (named `in`) stored by this build, its `streams` rows then removed: what a
+    // build before the one-way policy streams (db2f6ee) left.
+    static const fs::path layout1 = [] {
+        std::ofstream(dir / "in.ini") << kCampaign;
+        fs::create_directory_symlink(fs::path(SEQALLOC_SOURCE_DIR) / "scenarios",
+                                     dir / "scenarios");
+        const auto r =
+            test::run_all(test::seqalloc_exe(),
+                          {{{"campaign", "in.ini", "--db", "old.db", "-q"}, dir, 20}}, dir, 1);
+        REQUIRE(r.at(0).code == 0);
+        SQLite::Database db((dir / "old.db").string(), SQLite::OPEN_READWRITE);
+        REQUIRE(db.exec("DELETE FROM param_set_row WHERE name = 'streams'") > 0);
+        return dir / "old.db";
+    }();
+    if (which == kLayout1Db) return layout1;
     return which == kForeignDb ? foreign : results;
 }
 
 void make_file(const fs::path& p, const std::string& content) {
     if (content == kFolder)
         fs::create_directories(p);
-    else if (content == kForeignDb || content == kResultsDb)
+    else if (content == kForeignDb || content == kResultsDb || content == kLayout1Db)
         fs::copy_file(database(content), p);
     else
         std::ofstream(p, std::ios::binary) << content;
@@ -517,7 +539,9 @@ std::string code_cell(const std::string& text) {
 }
 
 std::string shown_file(const std::string& content) {
-    if (content == kFolder || content == kForeignDb || content == kResultsDb) return content;
+    if (content == kFolder || content == kForeignDb || content == kResultsDb ||
+        content == kLayout1Db)
+        return content;
     const bool campaign = content.rfind(kCampaign, 0) == 0;
     const std::string body = campaign ? content.substr(kCampaign.size()) : content;
     if (campaign && body.empty()) return "C";

@@ -194,8 +194,8 @@ TEST_CASE("run --json prints the summary with the three bounds and stores every 
     CHECK(count_rows(db, "lower_bound") == 80);
     CHECK(j["instance"]["ratio_mean"].get<double>() > 1.0);
     CHECK(j["instance"]["bound_mean"].get<double>() == Approx(709.5).margin(5));
-    // Every scenario key (13, and the 4 robot-failure keys) and communication key (19).
-    CHECK(count_rows(db, "run_param") == 20 * (13 + 4 + 19));
+    // Every scenario key (13, and the 4 robot-failure keys), communication key (19), `streams`.
+    CHECK(count_rows(db, "run_param") == 20 * (13 + 4 + 19 + 1));
     SQLite::Database d(db.string(), SQLite::OPEN_READONLY);
     CHECK(d.execAndGet("PRAGMA user_version").getInt() == 5);
     CHECK(d.execAndGet("SELECT n FROM summary").getInt() == 20);

@@ -207,7 +207,7 @@ TEST_CASE(
     "[learning]") {
     const ScenarioDef d = small_case1(80);
     const ScenarioInfo info = d.info();
-    const int from = 16;
+    const int from = 20;
     for (const char* of : {"decider", "all"}) {
         for (std::uint64_t run : {0ULL, 1ULL}) {
             TaskField a;

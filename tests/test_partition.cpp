@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/config/scenario.hpp"
+#include "core/kernel/policy_streams.hpp"
 #include "events/comm/chain_protocol.hpp"
 #include "events/streams.hpp"
 #include "sim_helpers.hpp"
@@ -80,7 +81,7 @@ TEST_CASE(
         REQUIRE(r.status == RunStatus::ok);
         REQUIRE(applied.recs.size() == rec.seen.size());
         // Replay the draws: the deciders of one tick form one round, rear first.
-        Rng draws = stream(d.seed, 2, Purpose::partition);
+        Rng draws = policy_stream(d.seed, 2, Purpose::partition);
         int rounds_with_groups = 0;
         for (std::size_t i = 0; i < rec.seen.size();) {
             std::size_t j = i;

@@ -1,7 +1,10 @@
 // No policy may regenerate the hidden loads (§II): a plugin built only against the public
-// headers (tests/plugins/peek.cpp) tries every route it has to the world's streams and must
-// do no better than the priors. The same attack, handed the seed and run number the old
-// RunContext carried, predicts every unfinished load: the test can fail.
+// headers (tests/plugins/peek.cpp) tries every route it has to the world's streams, the
+// inversion of ctx.rng's and ctx.sampling_rng's outputs included (which predicted every load
+// up to db2f6ee, when the policy's streams were invertible world streams), and must do no
+// better than the priors. The same attack, handed the seed and run number the old RunContext
+// carried, predicts every unfinished load: the test can fail. And the honest limit: guessing
+// small seeds finds the default seed's loads; a high-entropy seed hides them.
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -22,9 +25,12 @@ struct Score {
     long unfinished = 0, peek_exact = 0, prior_exact = 0;
 };
 
-// Runs 0..runs-1 with the peek policy (options `extra` added) and scores its predictions.
-Score attack(int runs, const std::vector<std::pair<std::string, std::string>>& extra) {
-    const ScenarioDef def = default_scenario();
+// Runs 0..runs-1 of `seed` (0: the default scenario's) with the peek policy (options `extra`
+// added) and scores its predictions.
+Score attack(int runs, const std::vector<std::pair<std::string, std::string>>& extra,
+             std::uint64_t seed = 0) {
+    ScenarioDef def = default_scenario();
+    if (seed != 0) def.seed = seed;
     const ScenarioInfo info = def.info();
     const std::string out =
         (std::filesystem::temp_directory_path() / ("peek_" + std::to_string(::getpid()))).string();
@@ -81,4 +87,18 @@ TEST_CASE("the same attack given the old RunContext's seed and run number predic
     INFO("unfinished " << sc.unfinished << ", peek exact " << sc.peek_exact);
     REQUIRE(sc.unfinished > 5 * 150);
     CHECK(sc.peek_exact == sc.unfinished);
+}
+
+TEST_CASE("guessing small seeds finds the default seed's loads, not a high-entropy seed's",
+          "[security]") {
+    // The world's derivation is public: the hidden loads are only as hidden as the seed.
+    const std::vector<std::pair<std::string, std::string>> guess = {{"guess_seeds", "16"},
+                                                                    {"guess_runs", "64"}};
+    REQUIRE(default_scenario().seed == 1);
+    const Score low = attack(3, guess);
+    INFO("seed 1: unfinished " << low.unfinished << ", peek exact " << low.peek_exact);
+    CHECK(low.peek_exact == low.unfinished);
+    const Score high = attack(3, guess, 0x6a09e667f3bcc908ULL >> 1);
+    INFO("high-entropy seed: peek exact " << high.peek_exact << ", prior " << high.prior_exact);
+    CHECK(high.peek_exact <= high.prior_exact + high.unfinished / 50);
 }

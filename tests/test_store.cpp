@@ -272,7 +272,11 @@ TEST_CASE("store: run_param holds every scenario and communication key, numbers 
     CHECK(test::sql_scalar(db,
                            "SELECT count(*) FROM run_param WHERE name = 'p_leak' AND value "
                            "< 0.01") == 5);
-    const std::size_t keys = scenario_table().size() + comm::comm_keys().size();
+    // ... and the stream layout (run_param `streams`).
+    const std::size_t keys = scenario_table().size() + comm::comm_keys().size() + 1;
+    CHECK(test::sql_scalar(db,
+                           "SELECT count(*) FROM run_param WHERE name = 'streams' AND value "
+                           "= 2 AND typeof(value) = 'integer'") == 5);
     CHECK(test::sql_scalar(db, fmt::format("SELECT count(*) FROM (SELECT run_id FROM run_param "
                                            "GROUP BY run_id HAVING count(*) = {})",
                                            keys)) == 5);
@@ -428,9 +432,9 @@ TEST_CASE("store: schema 3 stores a parameter set and a setup once for all their
     REQUIRE(sh(run + " --runs 10 --first-run 40", d).code == 0);  // same configuration
     REQUIRE(sh(run + " --runs 20 --comm chain --hop_delay 0.01", d).code == 0);
     const fs::path db = d / "t.db";
-    const long long keys =
-        static_cast<long long>(scenario_table().size() + comm::comm_keys().size());
-    // Rows are stored per distinct set, not per run: 2 sets x 32 keys for 70 runs.
+    const long long keys =  // with the stream layout (run_param `streams`)
+        static_cast<long long>(scenario_table().size() + comm::comm_keys().size() + 1);
+    // Rows are stored per distinct set, not per run: 2 sets x 33 rows for 70 runs.
     CHECK(test::sql_scalar(db, "SELECT count(*) FROM param_set") == 2);
     CHECK(test::sql_scalar(db, "SELECT count(*) FROM param_set_row") == 2 * keys);
     CHECK(test::sql_scalar(db, "SELECT count(*) FROM setup") == 2);

@@ -30,7 +30,8 @@ RunContext Simulation::start(const TaskField& field, const RunSetup& setup) {
     ctx.rounds = this;
     rounds_ = make_rounds(setup.comm, RoundKernel(*this), setup.seed, setup.run, setup.estimator,
                           rounds_.take());
-    partition_rng_ = stream(setup.seed, setup.run, Purpose::partition);
+    // One-way: a policy sees these draws (Observation::group / maintain).
+    partition_rng_ = policy_stream(setup.seed, setup.run, Purpose::partition);
     rounds_->set_partition(Partition{false, 1.0, partition_rng_});  // until a policy asks
     if (setup.estimator) setup.estimator->begin_run(ctx);
     if (setup.failures && setup.failures->on()) start_failures(setup);

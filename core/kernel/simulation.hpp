@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "core/kernel/policy_streams.hpp"
 #include "core/kernel/task_field.hpp"
 #include "events/comm/comm_config.hpp"
 #include "events/event_queue.hpp"
@@ -333,15 +334,15 @@ private:
 };
 
 // The context of run `run` of seed `seed` on `sim` (Simulation::start makes it): the
-// policy's streams are (seed, run, policy) and (seed, run, rollout), so run r sees the same
-// numbers whoever runs it; the seed itself stays in the kernel (no policy can rebuild the task
-// field's streams from the context).
+// policy's streams are (seed, run, policy) and (seed, run, rollout) through the one-way
+// policy_stream (core/kernel/policy_streams.hpp), so run r sees the same numbers whoever runs
+// it and no policy can walk back from them to the task field's streams.
 inline RunContext run_context(const Simulation& sim, std::uint64_t seed, std::uint64_t run,
                               const Host* host) {
     RunContext ctx;
     ctx.scenario = &sim.info();
-    ctx.rng = stream(seed, run, Purpose::policy);
-    ctx.sampling_rng = stream(seed, run, Purpose::rollout);
+    ctx.rng = policy_stream(seed, run, Purpose::policy);
+    ctx.sampling_rng = policy_stream(seed, run, Purpose::rollout);
     ctx.host = host;
     return ctx;
 }

@@ -49,8 +49,9 @@ public:
     // Every run number simulated so far (collect and evaluate), in order: all are training-stream
     // runs of seed(), >= kTrainingRunBase, so none is a run `seqalloc run` can give (< 2^62).
     const std::vector<std::uint64_t>& simulated() const noexcept { return simulated_; }
-    // The trainer's stream (TrainerHost::training_rng): (train_seed, 0, training).
-    Rng training_rng() const noexcept { return stream(seed_, 0, Purpose::training); }
+    // The trainer's stream (TrainerHost::training_rng): (train_seed, 0, training), one-way
+    // (core/kernel/policy_streams.hpp) like every stream a plugin receives.
+    Rng training_rng() const { return policy_stream(seed_, 0, Purpose::training); }
 
 private:
     ScenarioDef def_;

@@ -1,4 +1,6 @@
 """Policies written in Python, run by the `python` plugin."""
+import json
+import math
 import subprocess
 
 import seqalloc
@@ -67,3 +69,114 @@ def test_begin_run_gets_a_seed_of_the_run(tmp_path):
     b = seqalloc.run(sc, policy="python", runs=4, options=opts, threads=2)
     assert list(a.trace_hash) == list(b.trace_hash)
     assert len(set(a.trace_hash)) == 4
+
+
+# The Python begin_run seed is the first output of the run's policy stream. Up to db2f6ee that
+# stream was the world's own derivation (SplitMix, invertible): walking back from the seed gave
+# the run's key and with it every task load (5,984 of 5,984). Now it is one-way (SHA-256).
+M64 = (1 << 64) - 1
+GAMMA = 0x9E3779B97F4A7C15
+PURPOSE = 0xA0761D6478BD642F
+
+
+def _mix(x):
+    z = (x + GAMMA) & M64
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & M64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & M64
+    return z ^ (z >> 31)
+
+
+def _unshift(y, k):
+    x = y
+    for _ in range(64 // k + 1):
+        x = y ^ (x >> k)
+    return x
+
+
+def _unmix(z):  # _mix inverted
+    z = _unshift(z, 31) * pow(0x94D049BB133111EB, -1, 1 << 64) & M64
+    z = _unshift(z, 27) * pow(0xBF58476D1CE4E5B9, -1, 1 << 64) & M64
+    return (_unshift(z, 30) - GAMMA) & M64
+
+
+class _Xoshiro:  # seqalloc::Rng (xoshiro256**, seeded by SplitMix64, Marsaglia polar normals)
+    def __init__(self, seed):
+        self.s = [_mix((seed + i * GAMMA) & M64) for i in range(4)]
+        self.spare = None
+
+    def next(self):
+        s = self.s
+        rot = lambda x, k: ((x << k) | (x >> (64 - k))) & M64
+        out = (rot((s[1] * 5) & M64, 7) * 9) & M64
+        t = (s[1] << 17) & M64
+        s[2] ^= s[0]; s[3] ^= s[1]; s[1] ^= s[2]; s[0] ^= s[3]; s[2] ^= t
+        s[3] = rot(s[3], 45)
+        return out
+
+    def uniform(self):
+        return (self.next() >> 11) * 2.0 ** -53
+
+    def normal(self):
+        if self.spare is not None:
+            z, self.spare = self.spare, None
+            return z
+        while True:
+            u, v = 2.0 * self.uniform() - 1.0, 2.0 * self.uniform() - 1.0
+            s = u * u + v * v
+            if 0.0 < s < 1.0:
+                break
+        f = math.sqrt(-2.0 * math.log(s) / s)
+        self.spare = v * f
+        return u * f
+
+
+def _loads_from_seed(seed, info):
+    """The task field if `seed` were the first output of the world stream of purpose policy."""
+    r = (seed * pow(9, -1, 1 << 64)) & M64
+    s1 = (((r >> 7) | (r << 57)) & M64) * pow(5, -1, 1 << 64) & M64
+    key = (_unmix(s1) - GAMMA) & M64  # the engine's seed: s1 is its second SplitMix output
+    run_key = _unmix(key) ^ (3 * PURPOSE & M64)
+    leak, load = _Xoshiro(_mix(run_key ^ (2 * PURPOSE & M64))), _Xoshiro(_mix(run_key ^ PURPOSE))
+    out = [0]
+    for s in range(1, info["segments"] + 1):
+        leaks = leak.uniform() < info["p_leak"]
+        high = info["high_every"] > 0 and s % info["high_every"] == 0
+        mean = info["mu_leak"] if leaks else (info["mu_high"] if high else info["mu_low"])
+        out.append(max(1, int(math.floor(mean + info["alpha"] * mean * load.normal() + 0.5))))
+    return out
+
+
+def test_begin_run_seed_does_not_reveal_the_task_field(tmp_path):
+    (tmp_path / "spy.py").write_text(
+        "import json\n"
+        "class Spy:\n"
+        "    def __init__(self, out):\n        self.out = out\n"
+        "    def begin_run(self, ctx):\n        self.seed = ctx['seed']\n"
+        "    def rank(self, obs):\n"
+        "        with open(self.out, 'a') as f:\n"
+        "            f.write(json.dumps([self.seed, [float(x) for x in obs.done_load]]) + '\\n')\n"
+        "        p = obs.position\n"
+        "        for s in obs.free_tasks_within_reach():\n            return [(s - p, True)]\n"
+        "        return [(obs.last_in_reach - p, False)] if p < obs.segments else []\n")
+    out = tmp_path / "seen.jsonl"
+    sc = seqalloc.Scenario(segments=60)
+    opts = {"path": str(tmp_path), "module": "spy", "class": "Spy", "args": str(out)}
+    seqalloc.run(sc, policy="python", runs=4, options=opts, threads=1)
+    last = {}
+    for line in out.read_text().splitlines():
+        seed, done = json.loads(line)
+        last[seed] = done  # the run's last decision: the most tasks done
+    assert len(last) == 4
+    info = sc.info
+    done = hits = prior = 0
+    for seed, loads in last.items():
+        guess = _loads_from_seed(seed, info)
+        for s in range(1, len(loads)):
+            if loads[s] > 0:
+                high = info["high_every"] > 0 and s % info["high_every"] == 0
+                done += 1
+                hits += guess[s] == int(loads[s])
+                prior += round(info["mu_high"] if high else info["mu_low"]) == int(loads[s])
+    assert done >= 4 * 20
+    # No better than the prior's mode (db2f6ee: hits == done, 239 of 239).
+    assert hits <= prior + done // 20, (hits, prior, done)
