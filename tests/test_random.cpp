@@ -45,20 +45,23 @@ TEST_CASE("streams differ per run and per purpose") {
 }
 
 TEST_CASE("the streams a policy receives are pinned and one-way (SHA-256), the world's unchanged") {
-    // References: Python's hashlib.sha256(b"seqalloc policy stream v2\0" + struct.pack("<QQQ",
-    // seed, run, purpose)), its first 8 bytes little-endian.
-    CHECK(policy_stream_key(1, 0, Purpose::policy) == 0xcd69e66558233615ULL);
-    CHECK(policy_stream_key(1, 0, Purpose::rollout) == 0xd52fe2c519c6beb8ULL);
-    CHECK(policy_stream_key(1, 0, Purpose::training) == 0xd98ec9f7fc544e3fULL);
-    CHECK(policy_stream_key(1, 0, Purpose::partition) == 0x38d77a3b22849a0eULL);
-    CHECK(policy_stream_key(2, 5, Purpose::policy) == 0xdf4ab1971687977dULL);
-    CHECK(policy_stream(1, 0, Purpose::policy).next_u64() == 0x7b4e012df43ddb82ULL);
+    // References: Python's hashlib.sha256(b"seqalloc policy stream v2\0" + struct.pack("<QQ",
+    // seed, run)) as struct.unpack("<4Q", ...): policy, rollout, partition, training.
+    CHECK(policy_stream_key(1, 0, Purpose::policy) == 0x2709390f9bc4ad5eULL);
+    CHECK(policy_stream_key(1, 0, Purpose::rollout) == 0x0a81252cbac4263fULL);
+    CHECK(policy_stream_key(1, 0, Purpose::partition) == 0xd385e8991a34cc81ULL);
+    CHECK(policy_stream_key(1, 0, Purpose::training) == 0x12db584db5dc93f5ULL);
+    CHECK(policy_stream_key(2, 5, Purpose::policy) == 0x3019c71ab75d9d33ULL);
+    CHECK(policy_stream_key(2, 5, Purpose::training) == 0x0a56e619ccdccd83ULL);
+    CHECK(policy_stream_key(1, 0, Purpose::policy) == 0x2709390f9bc4ad5eULL);  // after another
+    CHECK_THROWS(policy_stream_key(1, 0, Purpose::task_load));
+    CHECK(policy_stream(1, 0, Purpose::policy).next_u64() == 0x42ba301396c73a5fULL);
     CHECK(kStreamLayout == 2);
     // What run_context hands a policy: these streams, none of the world's derivation.
     const ScenarioDef def = default_scenario();
     Simulation sim(def.info());
     RunContext ctx = run_context(sim, 1, 0, nullptr);
-    CHECK(ctx.rng.next_u64() == 0x7b4e012df43ddb82ULL);
+    CHECK(ctx.rng.next_u64() == 0x42ba301396c73a5fULL);
     CHECK(ctx.sampling_rng.next_u64() == policy_stream(1, 0, Purpose::rollout).next_u64());
     CHECK(policy_stream(1, 0, Purpose::policy).next_u64() !=
           stream(1, 0, Purpose::policy).next_u64());

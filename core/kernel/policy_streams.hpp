@@ -5,8 +5,8 @@
 // engines' outputs can walk back to the run's key and regenerate every other world stream. So
 // no stream a policy or a trainer receives (RunContext::rng and sampling_rng, the partition
 // draws it sees through Observation::group/maintain, TrainerHost::training_rng, the Python
-// begin_run seed, which is ctx.rng's first output) is made that way: each is seeded by the first
-// 8 bytes of SHA-256 over a domain tag and (seed, run, purpose), a one-way function. What a
+// begin_run seed, which is ctx.rng's first output) is made that way: each is seeded by its own
+// 8 bytes of SHA-256 over a domain tag and (seed, run), a one-way function. What a
 // policy is handed then determines nothing about the world's streams, short of guessing the
 // seed itself (docs/plugins.md, "What a policy cannot see").
 //
@@ -18,8 +18,10 @@
 
 namespace seqalloc {
 
-// The engine's 64-bit seed: SHA-256("seqalloc policy stream v2" NUL, le64(seed), le64(run),
-// le64(purpose)), its first 8 bytes read little-endian. Pinned by tests/test_random.cpp.
+// The engine's 64-bit seed: SHA-256("seqalloc policy stream v2" NUL, le64(seed), le64(run)) read
+// as four little-endian words, word 0 for Purpose::policy, 1 rollout, 2 partition, 3 training
+// (the trainer's stream is run 0 of the training seed); one hash serves a run's streams. Throws
+// std::logic_error for a world purpose. Pinned by tests/test_random.cpp.
 std::uint64_t policy_stream_key(std::uint64_t seed, std::uint64_t run, Purpose purpose);
 
 inline Rng policy_stream(std::uint64_t seed, std::uint64_t run, Purpose purpose) {
