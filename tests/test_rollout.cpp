@@ -86,7 +86,7 @@ TEST_CASE("the rollout never reads hidden loads: choices match until a changed t
         ScenarioDef d = default_scenario();
         d.model.segments = 80;
         const ScenarioInfo info = d.info();
-        const int from = 16;  // loads of segments >= from differ between the two truths
+        const int from = 20;  // loads of segments >= from differ between the two truths
         for (std::uint64_t run : {0ULL, 1ULL, 2ULL}) {
             TaskField a, b;
             a.generate(info, d.seed, run);
