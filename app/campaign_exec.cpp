@@ -104,13 +104,16 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
         p.point_policy.push_back(pit->second);
     }
     p.in_scope = RunIndexSet(c.runs.size());
-    for (std::size_t i = 0; i < c.runs.size(); ++i) {
-        if (!in_shard(i, shard)) continue;
-        if (p.point_policy[c.runs.locate(i).point] < 0)
-            ++p.runs_unavailable;
-        else
-            p.in_scope.insert(i);
-    }
+    c.runs.for_each_segment([&](std::size_t point, std::size_t start, std::size_t count) {
+        const bool available = p.point_policy[point] >= 0;
+        for (std::size_t i = start; i < start + count; ++i) {
+            if (!in_shard(i, shard)) continue;
+            if (available)
+                p.in_scope.insert(i);
+            else
+                ++p.runs_unavailable;
+        }
+    });
     return p;
 }
 

@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/config/ini.hpp"
+#include "core/config/input_file.hpp"
 #include "events/key_table.hpp"
 
 namespace seqalloc::cli {
@@ -87,10 +89,10 @@ void require_folder_of(const std::string& path, const char* field) {
 }
 
 std::string read_file(const std::string& path) {
-    std::ifstream in(path);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
+    InputFile f = InputFile::open(path);  // a FIFO or a device would never end
+    std::string text;
+    if (!f.ok() || !f.read_all(text, kMaxInputBytes)) return "";
+    return text;
 }
 
 Progress::Progress(const char* what, std::size_t total, bool enabled)

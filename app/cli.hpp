@@ -34,7 +34,7 @@ bool parse_or_help(const std::vector<std::string>& args, const po::options_descr
                    const po::options_description* hidden = nullptr,
                    const po::positional_options_description* positional = nullptr);
 
-// The whole file as text ("" when it cannot be read).
+// The whole file as text ("" when it is not a regular file that can be read; InputFile).
 std::string read_file(const std::string& path);
 
 // Refuses (InputError "`field` PATH: the folder F does not exist") an output file whose folder

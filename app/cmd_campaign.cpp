@@ -25,11 +25,22 @@ int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard
 #endif
 
 namespace {
-// --dry-run: the expansion and what the database holds already, read only.
+// How many of the run indices [0, n) are in the shard.
+std::size_t in_shard_below(std::size_t n, Shard s) {
+    if (s.count <= 1) return n;
+    const auto count = static_cast<std::size_t>(s.count), index = static_cast<std::size_t>(s.index);
+    return n / count + (n % count > index ? 1 : 0);
+}
+
+// --dry-run: the expansion and what the database holds already, read only. The runs are
+// counted per stretch of one point's runs, not one by one (10^7 runs, 10^4 experiments).
 int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard shard, bool json) {
     const Campaign& c = prep.campaign;
     std::map<std::string, std::size_t> per_exp;
-    for (std::size_t i : prep.in_scope) ++per_exp[c.points[c.runs.locate(i).point].experiment];
+    c.runs.for_each_segment([&](std::size_t point, std::size_t start, std::size_t count) {
+        const std::size_t n = in_shard_below(start + count, shard) - in_shard_below(start, shard);
+        if (prep.point_policy[point] >= 0 && n > 0) per_exp[c.points[point].experiment] += n;
+    });
     std::size_t stored = 0;
     // Read only: a dry run writes nothing, not even the schema (an empty file holds no runs).
     if (std::filesystem::exists(db) && std::filesystem::file_size(db) > 0) {

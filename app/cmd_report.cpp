@@ -13,6 +13,7 @@
 #include "app/cli.hpp"
 #include "app/gnuplot.hpp"
 #include "app/report.hpp"
+#include "core/config/input_file.hpp"
 #include "core/config/scenario.hpp"
 
 namespace seqalloc::cli {
@@ -59,10 +60,8 @@ int cmd_report(const std::vector<std::string>& args) {
     const std::string campaign = vm.count("campaign") ? vm["campaign"].as<std::string>() : "";
     std::error_code ec;
     if (db_path.empty()) throw InputError("--db: must name a file");
-    if (fs::is_directory(db_path, ec))
-        throw InputError(fmt::format("--db {}: not a file (a folder)", keys::escaped(db_path)));
-    if (!fs::is_regular_file(db_path, ec))
-        throw InputError(fmt::format("--db {}: no such file", keys::escaped(db_path)));
+    if (const std::string why = InputFile::problem_of(db_path); !why.empty())
+        throw InputError(fmt::format("--db {}: {}", keys::escaped(db_path), why));
     const auto groups = load_report_groups(db_path, campaign);
     fs::create_directories(out, ec);
     if (ec)

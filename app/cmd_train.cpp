@@ -15,6 +15,7 @@
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
 #include "core/campaign/campaign.hpp"
+#include "core/config/input_file.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/config/sha256.hpp"
 #include "core/runtime/experience.hpp"
@@ -169,10 +170,11 @@ PolicyConfig trainer_config(const po::variables_map& vm, const PolicyLibrary& li
     cfg = lib.checked(cfg, kOptionTrain);  // unknown keys, ranges: before anything runs
     if (cfg.has("init")) {  // the parent of a fine-tuned model (policy iteration), by content
         const std::string init = cfg.get("init");
-        std::error_code ec;  // a regular file: hashing a device such as /dev/zero never ends
-        if (!std::filesystem::is_regular_file(init, ec) || !std::ifstream(init, std::ios::binary))
-            throw InputError(fmt::format("policy option {}.init = {}: cannot open (a model file)",
-                                         lib.name(), keys::escaped(init)));
+        // A regular file: hashing a device such as /dev/zero never ends, a FIFO blocks.
+        if (const std::string why = InputFile::problem_of(init); !why.empty())
+            throw InputError(
+                fmt::format("policy option {}.init = {}: cannot open: {} (a model file)",
+                            lib.name(), keys::escaped(init), why));
         cfg.values["init_sha256"] = sha256_file_hex(init);
     }
     cfg.values.insert_or_assign(kHostApiKey, std::string("2"));  // this host has create_policy

@@ -5,12 +5,16 @@
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <stdexcept>
 
+#include "core/config/input_file.hpp"
 #include "results/campaign_store.hpp"
 #include "results/result_store.hpp"
 
 namespace seqalloc {
 
 int check_result_db(const std::string& path) {
+    // SQLite opens by name: a FIFO would block it forever.
+    if (const std::string why = InputFile::problem_of(path); !why.empty())
+        throw std::runtime_error(fmt::format("{}: {}", path, why));
     try {
         SQLite::Database db(path, SQLite::OPEN_READONLY);
         const int version = db.execAndGet("PRAGMA user_version").getInt();

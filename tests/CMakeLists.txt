@@ -109,8 +109,9 @@ target_compile_definitions(test_store PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOU
 add_dependencies(test_store seqalloc seqalloc_rollout seqalloc_dqn)
 # Every bad input refused (docs/bad_input.md), and the file parsers under mutation; both run
 # build/seqalloc hundreds of times (tests/spawn.hpp).
-seqalloc_add_test(test_bad_input SOURCES test_bad_input.cpp LIBS SQLiteCpp)
-target_compile_definitions(test_bad_input PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+seqalloc_add_test(test_bad_input SOURCES test_bad_input.cpp LIBS SQLiteCpp seqalloc_dqn_nn)
+target_compile_definitions(test_bad_input PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           SEQALLOC_GREEDY_PLUGIN="$<TARGET_FILE:seqalloc_greedy>")
 add_dependencies(test_bad_input seqalloc seqalloc_greedy seqalloc_rollout seqalloc_dqn)
 seqalloc_add_test(test_fuzz_input SOURCES test_fuzz_input.cpp)
 target_compile_definitions(test_fuzz_input PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

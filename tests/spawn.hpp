@@ -4,10 +4,12 @@
 #pragma once
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -20,7 +22,25 @@ struct Invocation {
     std::vector<std::string> args;  // after the executable's name
     std::filesystem::path cwd;
     unsigned timeout_s = 10;
+    std::vector<std::string> env = {};  // "NAME=value" set in the child
+    // RLIMIT_AS of the child (0: none): an input that makes it allocate past this ends it
+    // (std::bad_alloc, exit 1) instead of exhausting the machine. Not under AddressSanitizer,
+    // whose shadow memory alone is larger.
+    std::uint64_t address_space = 0;
 };
+
+// Whether this build runs under AddressSanitizer (the executable under test was built alike).
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+inline constexpr bool kAddressSanitizer = true;
+#else
+inline constexpr bool kAddressSanitizer = false;
+#endif
+#else
+inline constexpr bool kAddressSanitizer = false;
+#endif
 
 struct Exit {
     int code = -1;   // the exit code, -1 when the process ended by a signal
@@ -52,6 +72,11 @@ inline std::string slurp_file(const std::filesystem::path& p) {
     std::vector<char*> argv{const_cast<char*>(exe.c_str())};
     for (const auto& a : inv.args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
+    for (const auto& kv : inv.env) ::putenv(const_cast<char*>(kv.c_str()));
+    if (inv.address_space > 0 && !kAddressSanitizer) {
+        const rlimit limit{inv.address_space, inv.address_space};
+        if (::setrlimit(RLIMIT_AS, &limit) != 0) ::_exit(126);
+    }
     ::alarm(inv.timeout_s);
     ::execv(exe.c_str(), argv.data());
     ::_exit(127);

@@ -4,6 +4,7 @@
 // communication keys' cases come from the key tables, so a key added to a table is covered
 // from then on. docs/bad_input.md holds the table of cases with the messages they give.
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <sys/stat.h>
 
 #include <catch2/catch.hpp>
 #include <cstdlib>
@@ -16,6 +17,7 @@
 
 #include "cli_helpers.hpp"
 #include "core/config/scenario_io.hpp"
+#include "model.hpp"
 #include "results/result_store.hpp"
 #include "spawn.hpp"
 
@@ -41,6 +43,18 @@ fs::path scratch(const std::string& name) {
 const std::string kFolder = "<a folder>";
 const std::string kForeignDb = "<an SQLite file of another program>";
 const std::string kResultsDb = "<an empty seqalloc results database>";
+const std::string kFifo = "<a FIFO>";
+const std::string kPluginCut = "<the first 3000 bytes of seqalloc_greedy.so>";
+const std::string kPluginOtherMachine = "<seqalloc_greedy.so with e_machine = EM_S390>";
+const std::string kModelCut = "<the first half of a DQN model file>";
+const std::string kModelHuge = "<a 56 kB DQN model whose header gives layers=16,65536,8192,10>";
+const std::string kModelHole = "<the DQN model magic, then a hole of 1 GiB>";
+bool is_marker(const std::string& content) {
+    for (const auto* m : {&kFolder, &kForeignDb, &kResultsDb, &kFifo, &kPluginCut,
+                          &kPluginOtherMachine, &kModelCut, &kModelHuge, &kModelHole})
+        if (content == *m) return true;
+    return false;
+}
 
 // A campaign file is this text and the lines of the case (docs/bad_input.md shows it as C).
 const std::string kCampaign =
@@ -422,6 +436,83 @@ std::vector<Case> other_cases() {
     };
 }
 
+std::string replace_all(std::string s, const std::string& from, const std::string& to) {
+    if (from.empty()) return s;
+    for (auto at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+        s.replace(at, from.size(), to);
+    return s;
+}
+
+// Every input path of every command as something other than the file it must be: a FIFO
+// (which blocked the command forever), a folder, a missing file (where the path is not also
+// an output that may be created) and, for plugins and models, a truncated file (a plugin cut
+// short crashed with SIGBUS). `@` in a slot's arguments (or campaign lines) is the path.
+struct Slot {
+    std::vector<std::string> args;
+    std::string ext;         // of the path: .ini, .so, .dqn, .db
+    std::string lines = "";  // a campaign file's lines after C, with `@`
+    bool may_be_missing = true;
+    // Read only when the policy starts (rollout value=): a missing or truncated file exits 1
+    // there (issue 26 §5, exit codes); the FIFO and the folder are refused by the host first.
+    bool read_at_start = false;
+};
+
+std::vector<Slot> input_slots() {
+    const std::string opt = "--policy-opt";
+    return {
+        {{"run", "--scenario", "@"}, ".ini"},
+        {{"run", "--policy", "@"}, ".so"},
+        {{"run", "--policy", "dqn", "--model", "@"}, ".dqn"},
+        {{"run", "--policy", "dqn", opt, "model=@"}, ".dqn"},
+        {{"run", "--policy", "rollout", opt, "base=@"}, ".so"},
+        {{"run", "--policy", "rollout", opt, "value=@"}, ".dqn", "", false, true},
+        {{"run", "--db", "@"}, ".db", "", false},
+        {{"train", "--scenario", "@"}, ".ini"},
+        {{"train", opt, "init=@"}, ".dqn"},
+        {{"train", "--from-policy", "@"}, ".so"},
+        {{"train", "--from-policy", "rollout", "--base-model", "@"}, ".dqn"},
+        {{"train", "--db", "@"}, ".db", "", false},
+        {{"campaign", "@"}, ".ini"},
+        {{"campaign", "in.ini"}, ".ini", "[x]\nscenario = @\n"},
+        {{"campaign", "in.ini"}, ".so", "[x]\npolicy = @\n"},
+        {{"campaign", "in.ini"}, ".dqn", "[x]\npolicy = dqn\ndqn.model = @\n"},
+        {{"campaign", "in.ini", "--db", "@"}, ".db", "", false},
+        {{"campaign", "in.ini", "--dry-run", "--db", "@"}, ".db", "", false},
+        {{"bounds", "--scenario", "@"}, ".ini"},
+        {{"optimum", "--scenario", "@"}, ".ini"},
+        {{"optimum", "--incumbent", "@"}, ".so"},
+        {{"optimum", "--db", "@"}, ".db", "", false},
+        {{"policies", "--policy", "@"}, ".so"},
+        {{"merge", "out/m.db", "@"}, ".db"},
+        {{"merge", "@", "valid.db"}, ".db", "", false},
+        {{"export", "--db", "@", "--out", "out/e.csv"}, ".db"},
+        {{"report", "--db", "@"}, ".db"},
+    };
+}
+
+std::vector<Case> generated_input_cases() {
+    std::vector<Case> out;
+    for (const Slot& slot : input_slots()) {
+        std::vector<std::pair<std::string, std::string>> kinds = {{"fifo", kFifo},
+                                                                  {"folder", kFolder}};
+        if (slot.may_be_missing) kinds.emplace_back("missing", "");
+        if (slot.ext == ".so") kinds.emplace_back("cut", kPluginCut);
+        if (slot.ext == ".dqn" && !slot.read_at_start) kinds.emplace_back("cut", kModelCut);
+        for (const auto& [kind, content] : kinds) {
+            const std::string name = kind + slot.ext;
+            Case c{slot.args, name};
+            for (auto& a : c.args) a = replace_all(a, "@", name);
+            if (kind != "missing") c.files.emplace_back(name, content);
+            if (!slot.lines.empty())
+                c.files.emplace_back("in.ini", kCampaign + replace_all(slot.lines, "@", name));
+            else if (c.args[0] == "campaign" && c.args[1] != name)
+                c.files.emplace_back("in.ini", kCampaign);
+            out.push_back(std::move(c));
+        }
+    }
+    return out;
+}
+
 // Files every case's folder holds; the ones a case names come on top.
 const std::vector<std::pair<std::string, std::string>> kCommonFiles = {
     {"notes.txt", "not a database\n"},
@@ -435,7 +526,8 @@ std::vector<Case> all_cases() {
     std::size_t n = 0;
     add_key_cases(scenario_table(), all, n);
     add_key_cases(comm::comm_keys(), all, n);
-    for (auto* more : {&run_cases, &file_cases, &campaign_cases, &other_cases})
+    for (auto* more :
+         {&run_cases, &file_cases, &campaign_cases, &other_cases, &generated_input_cases})
         for (Case& c : more()) all.push_back(std::move(c));
     return all;
 }
@@ -456,11 +548,68 @@ const fs::path& database(const std::string& which) {
     return which == kForeignDb ? foreign : results;
 }
 
+std::string file_bytes(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// A DQN model file of a small net for k = 3.
+std::string model_bytes() {
+    dqn::Model m;
+    m.header = {{"state", dqn::kStateDef},
+                {"actions", dqn::kActionDef},
+                {"k", "3"},
+                {"load_scale", "25"},
+                {"leak", "0.01"}};
+    m.net = dqn::Mlp({13, 16, 8}, 0.01f);
+    return dqn::serialize(m);
+}
+
+// A model file that is all it should be (magic, header, count, checksum) but for its length:
+// the header's layers need 538 million weights, the file holds 14,000.
+std::string huge_model_bytes() {
+    const std::string header =
+        std::string("actions=") + dqn::kActionDef +
+        "\nk=4\nlayers=16,65536,8192,10\nleak=0.01\nload_scale=25\nstate=" + dqn::kStateDef + "\n";
+    const auto put = [](std::string& s, auto v) {
+        s.append(reinterpret_cast<const char*>(&v), sizeof v);
+    };
+    std::string s = "SQDQNMDL";
+    put(s, dqn::kModelFormat);
+    put(s, static_cast<std::uint32_t>(header.size()));
+    s += header;
+    put(s, std::uint64_t{17} * 65536 + std::uint64_t{65537} * 8192 + std::uint64_t{8193} * 10);
+    s.append(14000 * sizeof(float), '\0');
+    put(s, dqn::fnv1a64(s.data(), s.size()));
+    return s;
+}
+
+void make_special(const fs::path& p, const std::string& content) {
+    if (content == kFifo) {
+        REQUIRE(::mkfifo(p.c_str(), 0644) == 0);
+    } else if (content == kPluginCut || content == kPluginOtherMachine) {
+        std::string so = file_bytes(SEQALLOC_GREEDY_PLUGIN);
+        if (content == kPluginCut) so.resize(3000);
+        if (content == kPluginOtherMachine) so[18] = 22, so[19] = 0;  // e_machine: EM_S390
+        std::ofstream(p, std::ios::binary) << so;
+    } else if (content == kModelCut) {
+        const std::string m = model_bytes();
+        std::ofstream(p, std::ios::binary) << m.substr(0, m.size() / 2);
+    } else if (content == kModelHuge) {
+        std::ofstream(p, std::ios::binary) << huge_model_bytes();
+    } else if (content == kModelHole) {
+        std::ofstream(p, std::ios::binary) << "SQDQNMDL";
+        fs::resize_file(p, (std::uintmax_t{1} << 30) + 8);  // sparse: no disk space
+    }
+}
+
 void make_file(const fs::path& p, const std::string& content) {
     if (content == kFolder)
         fs::create_directories(p);
     else if (content == kForeignDb || content == kResultsDb)
         fs::copy_file(database(content), p);
+    else if (is_marker(content))
+        make_special(p, content);
     else
         std::ofstream(p, std::ios::binary) << content;
 }
@@ -495,13 +644,6 @@ std::set<std::string> entries(const fs::path& dir) {
 
 // --- the table of docs/bad_input.md
 
-std::string replace_all(std::string s, const std::string& from, const std::string& to) {
-    if (from.empty()) return s;
-    for (auto at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
-        s.replace(at, from.size(), to);
-    return s;
-}
-
 std::string shell_word(const std::string& a) {
     const std::string shown = keys::escaped(a, 60);
     if (!a.empty() && a.find_first_of(" \t'\"\\$*?;&|<>()#") == std::string::npos && shown == a)
@@ -517,7 +659,7 @@ std::string code_cell(const std::string& text) {
 }
 
 std::string shown_file(const std::string& content) {
-    if (content == kFolder || content == kForeignDb || content == kResultsDb) return content;
+    if (is_marker(content)) return content;
     const bool campaign = content.rfind(kCampaign, 0) == 0;
     const std::string body = campaign ? content.substr(kCampaign.size()) : content;
     if (campaign && body.empty()) return "C";
@@ -633,14 +775,18 @@ struct Single {
     test::Exit exit;
     fs::path dir;
 };
-Single single(const Case& c, unsigned timeout_s = 20) {
+Single single(const Case& c, unsigned timeout_s = 20, std::uint64_t address_space = 0,
+              std::vector<std::string> env = {}) {
     static int n = 0;
     static const fs::path root = scratch("seqalloc-bad-input-single");
     const fs::path dir = root / std::to_string(++n);
     prepare(dir, c);
     fs::create_directories(root / "capture");
-    const auto r = test::run_all(test::seqalloc_exe(), {{with_defaults(c.args), dir, timeout_s}},
-                                 root / "capture", 1);
+    for (auto& kv : env) kv = replace_all(kv, "@", dir.string());
+    const auto r =
+        test::run_all(test::seqalloc_exe(),
+                      {{with_defaults(c.args), dir, timeout_s, std::move(env), address_space}},
+                      root / "capture", 1);
     return {r.at(0), dir};
 }
 }  // namespace
@@ -765,8 +911,8 @@ TEST_CASE("bad input: what would never end or exhaust memory is refused at once"
         // a product of sweeps: 4095 x 10^4 x 20 runs
         campaign_file("robots = 2..4096\nseed = 0..9999\n[a]\n[b]\n", "10000000 runs"),
         campaign_file("seed = 0..999999, 0..999999\n", "10^6 values"),
-        {{"bounds", "--scenario", "/dev/zero"}, "larger than 16 MiB"},
-        {{"run", "--policy", "dqn", "--model", "/dev/zero"}, "bad magic"},
+        {{"bounds", "--scenario", "/dev/zero"}, "not a regular file (a device)"},
+        {{"run", "--policy", "dqn", "--model", "/dev/zero"}, "not a regular file (a device)"},
         {{"train", "--no-store", "--policy-opt", "hidden=99999999999"}, "dqn.hidden"},
         {{"train", "--no-store", "--policy-opt",
           "hidden=4096,4096,4096,4096,4096,4096,4096,4096,"
@@ -781,4 +927,86 @@ TEST_CASE("bad input: what would never end or exhaust memory is refused at once"
         CHECK(s.exit.err.find(c.field) != std::string::npos);
         CHECK(fs::is_empty(s.dir / "out"));
     }
+}
+
+TEST_CASE("bad input: a broken plugin in a plugin folder is listed as such, not loaded") {
+    // seqalloc policies scans the folders of SEQALLOC_PLUGIN_PATH: a plugin cut short crashed
+    // it (SIGBUS) and a FIFO blocked it. Each is listed as one that cannot be loaded, exit 0
+    // (the list is what was asked for); run refuses them by name with exit 2.
+    const std::vector<std::pair<std::string, std::string>> files = {
+        {"plugins", kFolder},
+        {"plugins/seqalloc_cut.so", kPluginCut},
+        {"plugins/seqalloc_fifo.so", kFifo},
+        {"plugins/seqalloc_arm.so", kPluginOtherMachine},
+        {"plugins/seqalloc_folder.so", kFolder}};
+    const std::vector<std::string> env = {"SEQALLOC_PLUGIN_PATH=@/plugins"};
+    const Single list = single({{"policies"}, "", files}, 20, 0, env);
+    INFO(list.exit.out << list.exit.err);
+    CHECK(list.exit.code == 0);
+    CHECK(list.exit.out.find("cut        (cannot load: policy plugin ") != std::string::npos);
+    CHECK(list.exit.out.find("seqalloc_cut.so: truncated or corrupt") != std::string::npos);
+    CHECK(list.exit.out.find("seqalloc_fifo.so: not a regular file (a FIFO)") != std::string::npos);
+    CHECK(list.exit.out.find("seqalloc_arm.so: a shared library for another machine") !=
+          std::string::npos);
+    CHECK(list.exit.out.find("seqalloc_folder.so: not a file (a folder)") != std::string::npos);
+    CHECK(list.exit.out.find("greedy") != std::string::npos);  // the others are still listed
+    for (const char* name : {"cut", "fifo", "arm"}) {
+        const Single run = single({{"run", "--policy", name}, "", files}, 20, 0, env);
+        INFO(name << ": " << run.exit.err);
+        CHECK(run.exit.code == 2);
+        CHECK(run.exit.err.find("seqalloc_" + std::string(name) + ".so: ") != std::string::npos);
+        CHECK(fs::is_empty(run.dir / "out"));
+    }
+}
+
+TEST_CASE("bad input: a file that claims more than it holds is refused before it is allocated") {
+    // Under a 1 GiB address space, an input that made seqalloc allocate what it claims ends it
+    // (std::bad_alloc) or takes minutes; refused, it exits 2 at once.
+    constexpr std::uint64_t kGiB = std::uint64_t{1} << 30;
+    std::string seeds = "seed = 0";
+    for (int i = 1; i < 1000000; ++i) seeds += ", " + std::to_string(i);
+    std::string sections;
+    for (int i = 0; i < 100000; ++i) sections += "[e" + std::to_string(i) + "]\n";
+    const Case cases[] = {
+        // 4.2 GB of weights and gradients for a 56 kB file
+        {{"run", "--policy", "dqn", "--model", "m.dqn"},
+         "m.dqn: corrupt or truncated",
+         {{"m.dqn", kModelHuge}}},
+        // read whole: 3.2 GB
+        {{"run", "--policy", "dqn", "--model", "m.dqn"},
+         "m.dqn: corrupt or truncated",
+         {{"m.dqn", kModelHole}}},
+        {{"train", "--policy-opt", "init=m.dqn"},
+         "m.dqn: corrupt or truncated",
+         {{"m.dqn", kModelHole}}},
+        // 75 s and 6.9 GB, then 13 s
+        {{"campaign", "in.ini", "--dry-run"},
+         "more than 10000 points",
+         {{"in.ini", kCampaign + seeds + "\n"}}},
+        {{"campaign", "in.ini", "--dry-run"},
+         "more than 10000 points",
+         {{"in.ini", kCampaign + "seed = 0..999999\n"}}},
+        {{"campaign", "in.ini", "--dry-run"},
+         "more than 10000 points",
+         {{"in.ini", kCampaign + sections}}},
+    };
+    for (const Case& c : cases) {
+        const Single s = single(c, 20, kGiB);
+        INFO(c.args[0] << " (" << c.field << "): " << s.exit.err);
+        CHECK(s.exit.code == 2);
+        CHECK(one_printable_line(s.exit.err));
+        CHECK(s.exit.err.find(c.field) != std::string::npos);
+        CHECK(fs::is_empty(s.dir / "out"));
+    }
+    // The largest campaign accepted (10^4 points, 10^7 runs) dry-runs within the same space.
+    const Single big = single({{"campaign", "in.ini", "--dry-run"},
+                               "",
+                               {{"in.ini",
+                                 "[campaign]\npolicy = greedy\nscenario = "
+                                 "scenarios/case1.ini\nreplications = 1000\nseed = "
+                                 "0..9999\n"}}},
+                              120, kGiB);
+    INFO(big.exit.err);
+    CHECK(big.exit.code == 0);
+    CHECK(big.exit.out.find("10000 points, 10000000 runs") != std::string::npos);
 }

@@ -24,6 +24,11 @@ namespace {
 constexpr std::uint64_t kMaxRuns = 10'000'000;
 // Values of one key (lists and lo..hi ranges together).
 constexpr std::size_t kMaxValues = 1'000'000;
+// Points (combinations of swept values, over all experiments). Each is held with its scenario
+// and prepared (its plugin, scenario hash, bounds) one by one, at a few kB and some 100 us:
+// a campaign of more is refused before any point is made, so that any accepted campaign
+// expands (and dry-runs) in about a second. Seeds are swept with replications instead.
+constexpr std::uint64_t kMaxPoints = 10'000;
 
 std::uint64_t saturating_mul(std::uint64_t a, std::uint64_t b) {
     return a != 0 && b > UINT64_MAX / a ? UINT64_MAX : a * b;
@@ -311,17 +316,23 @@ Plan plan_experiment(const Experiment& ex, const std::set<std::string>& all_poli
 
 // The point of one combination of the generic dimensions: its scenario (defaults, the
 // file, then the campaign's keys) and its policy; the policy's own options come later.
+// Scenario files by path, each read once.
+using ScenarioFiles = std::map<std::string, ScenarioDef>;
+
 CampaignPoint base_point(const std::string& experiment, const Plan& plan,
                          const std::vector<std::size_t>& idx, const std::string& base_dir,
-                         const std::string& origin) {
+                         const std::string& origin, ScenarioFiles& files) {
     CampaignPoint p;
     p.experiment = experiment;
     p.scenario = default_scenario();
     for (std::size_t d = 0; d < plan.dims.size(); ++d)  // the file first: the keys lie over it
         if (plan.dims[d].key == "scenario")
             at_line(origin, plan.dims[d].line, [&] {
-                p.scenario = read_scenario_file(resolve(base_dir, plan.dims[d].values[idx[d]]),
-                                                "scenario =");
+                const std::string path = resolve(base_dir, plan.dims[d].values[idx[d]]);
+                auto it = files.find(path);
+                if (it == files.end())
+                    it = files.emplace(path, read_scenario_file(path, "scenario =")).first;
+                p.scenario = it->second;
             });
     for (std::size_t d = 0; d < plan.dims.size(); ++d) {
         const Dim& dim = plan.dims[d];
@@ -417,8 +428,8 @@ void add_points(Campaign& c, const CampaignPoint& base, const Plan& plan,
     }
 }
 
-// At most how many runs an experiment expands to (before duplicates are dropped).
-std::uint64_t planned_runs(const Plan& plan) {
+// At most how many points an experiment expands to (before duplicates are dropped).
+std::uint64_t planned_points(const Plan& plan) {
     std::uint64_t points = 1, own = 1;
     for (const Dim& d : plan.dims) points = saturating_mul(points, d.values.size());
     for (const auto& [policy, dims] : plan.own) {
@@ -426,7 +437,34 @@ std::uint64_t planned_runs(const Plan& plan) {
         for (const Dim& d : dims) n = saturating_mul(n, d.values.size());
         own = std::max(own, n);
     }
-    return saturating_mul(saturating_mul(points, own), plan.replications);
+    return saturating_mul(points, own);
+}
+
+// Every experiment's plan; a campaign that would expand to more than kMaxPoints points or
+// kMaxRuns runs is refused here, before any point is made.
+std::vector<Plan> plan_campaign(const std::vector<Experiment>& experiments,
+                                const std::set<std::string>& all_policies, int campaign_line,
+                                const std::string& where) {
+    std::vector<Plan> plans;
+    std::uint64_t points = 0, runs = 0;
+    for (const auto& ex : experiments) {
+        plans.push_back(plan_experiment(ex, all_policies, campaign_line, where));
+        const std::uint64_t n = planned_points(plans.back());
+        points += std::min(n, kMaxPoints + 1);
+        runs += std::min(saturating_mul(n, plans.back().replications), kMaxRuns + 1);
+        if (runs > kMaxRuns)
+            throw ini_error(where, ex.line,
+                            fmt::format("[{}]: the campaign expands to more than {} runs (points "
+                                        "x replications); split it into several campaigns",
+                                        escaped(ex.name), kMaxRuns));
+        if (points > kMaxPoints)
+            throw ini_error(where, ex.line,
+                            fmt::format("[{}]: the campaign has more than {} points (combinations "
+                                        "of swept values); sweep the run number with "
+                                        "replications rather than seed, or split it",
+                                        escaped(ex.name), kMaxPoints));
+    }
+    return plans;
 }
 
 }  // namespace
@@ -441,20 +479,17 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir,
     // Policies named anywhere: "<policy>.KEY" of a policy another experiment uses is not an error.
     std::set<std::string> all_policies;
     for (const auto& ex : experiments) add_policies(ex.entries, all_policies);
+    const std::vector<Plan> plans =
+        plan_campaign(experiments, all_policies, sections[0].line, where);
     std::map<std::string, Covered> seen;  // point identity -> run numbers it has
-    std::uint64_t planned = 0;
-    for (const auto& ex : experiments) {
-        const Plan plan = plan_experiment(ex, all_policies, sections[0].line, where);
-        planned += std::min(planned_runs(plan), kMaxRuns + 1);
-        if (planned > kMaxRuns)
-            throw ini_error(where, ex.line,
-                            fmt::format("[{}]: the campaign expands to more than {} runs (points "
-                                        "x replications); split it into several campaigns",
-                                        escaped(ex.name), kMaxRuns));
+    ScenarioFiles files;
+    for (std::size_t e = 0; e < experiments.size(); ++e) {
+        const Plan& plan = plans[e];
         // Cartesian product of the generic dimensions, first dimension outermost.
         std::vector<std::size_t> idx(plan.dims.size(), 0);
         for (bool more = true; more; more = next_combination(idx, plan.dims))
-            add_points(c, base_point(ex.name, plan, idx, base_dir, where), plan, base_dir, seen);
+            add_points(c, base_point(experiments[e].name, plan, idx, base_dir, where, files), plan,
+                       base_dir, seen);
     }
     return c;
 }

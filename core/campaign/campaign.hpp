@@ -102,6 +102,15 @@ public:
     const_iterator begin() const { return {this, 0}; }
     const_iterator end() const { return {this, size_}; }
 
+    // f(point, start, count) for each stretch of consecutive runs of one point, in order:
+    // counts per point or experiment without a run (or its key) being made.
+    template <class F>
+    void for_each_segment(F&& f) const {
+        for (std::size_t s = 0; s < segments_.size(); ++s)
+            f(segments_[s].point, segments_[s].start,
+              (s + 1 < segments_.size() ? segments_[s + 1].start : size_) - segments_[s].start);
+    }
+
     // Point `point` (identity text `point_id`, see run_identity) runs run numbers first ..
     // first + count - 1 next. Points are added in order, each once.
     void add_point(std::string point_id);

@@ -2,9 +2,11 @@
 
 #include <fmt/format.h>
 
-#include <filesystem>
-#include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
+
+#include "core/config/input_file.hpp"
 
 namespace seqalloc {
 
@@ -30,8 +32,15 @@ std::string content(std::string s) {
     return !s.empty() && s[0] == ';' ? std::string() : s;
 }
 
+// The section names and, per section, its keys with their lines: a file of 10^5 sections or
+// keys is checked for repeats in O(n log n), not by comparing each with all before it.
+struct Seen {
+    std::set<std::string> sections;
+    std::vector<std::map<std::string, int>> keys{1};
+};
+
 void add_header(std::vector<IniSection>& sections, const std::string& s, int line,
-                const std::string& origin, const std::string& first) {
+                const std::string& origin, const std::string& first, Seen& seen) {
     if (s.back() != ']')
         throw ini_error(origin, line, fmt::format("'{}': a section header is [name]", escaped(s)));
     const std::string name = trim(s.substr(1, s.size() - 2));
@@ -42,26 +51,26 @@ void add_header(std::vector<IniSection>& sections, const std::string& s, int lin
         sections[0].line = line;
         return;
     }
-    for (const auto& sec : sections)
-        if (sec.name == name)
-            throw ini_error(origin, line,
-                            fmt::format("section [{}] is given twice", escaped(name)));
+    if (!seen.sections.insert(name).second)
+        throw ini_error(origin, line, fmt::format("section [{}] is given twice", escaped(name)));
     sections.push_back({name, line, {}});
+    seen.keys.emplace_back();
 }
 
-void add_entry(IniSection& section, const std::string& s, int line, const std::string& origin) {
+void add_entry(IniSection& section, const std::string& s, int line, const std::string& origin,
+               std::map<std::string, int>& keys) {
     const auto eq = s.find('=');
     if (eq == std::string::npos)
         throw ini_error(origin, line, fmt::format("'{}': expected key = value", escaped(s)));
     IniEntry e{trim(s.substr(0, eq)), trim(s.substr(eq + 1)), line};
     if (e.key.empty()) throw ini_error(origin, line, "empty key");
-    for (const auto& o : section.entries)
-        if (o.key == e.key)
-            throw ini_error(
-                origin, line,
-                fmt::format("key '{}' is given twice{} (first on line {})", escaped(e.key),
-                            section.name.empty() ? "" : " in [" + escaped(section.name) + "]",
-                            o.line));
+    const auto [at, fresh] = keys.emplace(e.key, line);
+    if (!fresh)
+        throw ini_error(
+            origin, line,
+            fmt::format("key '{}' is given twice{} (first on line {})", escaped(e.key),
+                        section.name.empty() ? "" : " in [" + escaped(section.name) + "]",
+                        at->second));
     section.entries.push_back(std::move(e));
 }
 
@@ -82,24 +91,15 @@ void refuse_nul(const std::string& raw, int line, const std::string& origin) {
 }  // namespace
 
 std::string read_input_file(const std::string& path, const std::string& what) {
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    const auto st = fs::status(path, ec);
-    if (!fs::exists(st)) throw InputError(fmt::format("{}: no such file", escaped(what)));
-    if (fs::is_directory(st))
-        throw InputError(fmt::format("{}: not a file (a folder)", escaped(what)));
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(fmt::format("{}: not readable", escaped(what)));
-    // Read through a bounded buffer: a device like /dev/zero never ends.
+    InputFile f = InputFile::open(path);
+    if (!f.ok()) throw InputError(fmt::format("{}: {}", escaped(what), f.problem()));
     std::string text;
-    char buf[1 << 16];
-    while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-        text.append(buf, static_cast<std::size_t>(in.gcount()));
-        if (text.size() > kMaxInputBytes)
-            throw InputError(fmt::format("{}: larger than {} MiB; not a scenario or campaign file",
-                                         escaped(what), kMaxInputBytes >> 20));
+    if (!f.read_all(text, kMaxInputBytes)) {
+        if (!f.problem().empty())
+            throw InputError(fmt::format("{}: {}", escaped(what), f.problem()));
+        throw InputError(fmt::format("{}: larger than {} MiB; not a scenario or campaign file",
+                                     escaped(what), kMaxInputBytes >> 20));
     }
-    if (in.bad()) throw InputError(fmt::format("{}: not readable", escaped(what)));
     return text;
 }
 
@@ -112,14 +112,15 @@ std::vector<IniSection> read_ini(const std::string& text, const std::string& ori
     std::vector<IniSection> sections{{first, 0, {}}};
     std::istringstream in(text);
     std::string raw;
+    Seen seen;
     for (int line = 1; std::getline(in, raw); ++line) {
         refuse_nul(raw, line, origin);
         const std::string s = content(raw);
         if (s.empty()) continue;
         if (s.front() == '[')
-            add_header(sections, s, line, origin, first);
+            add_header(sections, s, line, origin, first, seen);
         else
-            add_entry(sections.back(), s, line, origin);
+            add_entry(sections.back(), s, line, origin, seen.keys.back());
     }
     return sections;
 }

@@ -36,8 +36,9 @@ std::vector<IniSection> read_ini(const std::string& text, const std::string& ori
 InputError ini_error(const std::string& origin, int line, const std::string& what);
 
 // The whole of a scenario or campaign file. Throws InputError "`what`: ..." (e.g. what =
-// "--scenario x.ini") for a missing or unreadable file, a folder (which would otherwise read
-// as an empty file: the defaults under the folder's name) and a file over kMaxInputBytes.
+// "--scenario x.ini") for a missing or unreadable file, anything but a regular file (a folder
+// would read as an empty file: the defaults under the folder's name; a FIFO would block
+// forever; InputFile) and a file over kMaxInputBytes.
 inline constexpr std::size_t kMaxInputBytes = 16u << 20;
 std::string read_input_file(const std::string& path, const std::string& what);
 

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "core/config/input_file.hpp"
+
 namespace seqalloc {
 namespace {
 std::string to_hex(const unsigned char* md, unsigned int len) {
@@ -50,13 +52,16 @@ std::string sha256_hex(const std::string& data) {
 }
 
 std::string sha256_file_hex(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw std::runtime_error("cannot read " + path);
+    InputFile in = InputFile::open(path);  // a FIFO would block, a device never end
+    if (!in.ok()) throw std::runtime_error(path + ": " + in.problem());
     Digest d;
-    std::vector<char> buf(1 << 16);
-    while (in) {
-        in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-        d.update(buf.data(), static_cast<std::size_t>(in.gcount()));
+    std::string buf;
+    for (;;) {
+        buf.clear();
+        const long long got = in.read(buf, 1 << 16);
+        if (got < 0) throw std::runtime_error(path + ": " + in.problem());
+        if (got == 0) break;
+        d.update(buf.data(), buf.size());
     }
     return d.hex();
 }

@@ -1,6 +1,7 @@
 #include "core/runtime/plugin_loader.hpp"
 
 #include <dlfcn.h>
+#include <elf.h>
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -9,6 +10,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <iterator>
@@ -16,6 +18,7 @@
 #include <mutex>
 #include <set>
 
+#include "core/config/input_file.hpp"
 #include "core/config/scenario.hpp"
 #include "core/config/sha256.hpp"
 
@@ -82,6 +85,64 @@ void note_foreign_plugin(const std::string& name, const std::string& path) {
         std::cerr << fmt::format("note: policy {} from {} (SEQALLOC_PLUGIN_PATH)\n", name, path);
 }
 
+// A shared object dlopen can map without faulting: a regular file (a FIFO would block) whose
+// ELF header is this machine's (class, byte order, machine, a shared object), and whose
+// program and section headers, and every segment and section they describe, lie within the
+// file. A truncated file passes dlopen's own checks and then faults (SIGBUS) when a mapped
+// page past its end is touched. "" when it is, else why not.
+#if defined(__x86_64__)
+constexpr Elf64_Half kElfMachine = EM_X86_64;
+#elif defined(__aarch64__)
+constexpr Elf64_Half kElfMachine = EM_AARCH64;
+#else
+constexpr Elf64_Half kElfMachine = EM_NONE;  // not checked
+#endif
+
+bool within(std::uint64_t offset, std::uint64_t bytes, std::uint64_t size) {
+    return offset <= size && bytes <= size - offset;
+}
+
+template <class T>
+bool read_at(int fd, std::uint64_t offset, T& out) {
+    return ::pread(fd, &out, sizeof out, static_cast<off_t>(offset)) ==
+           static_cast<ssize_t>(sizeof out);
+}
+
+std::string elf_problem(const InputFile& f) {
+    const std::uint64_t size = f.size();
+    Elf64_Ehdr h{};
+    if (!read_at(f.fd(), 0, h) || std::memcmp(h.e_ident, ELFMAG, SELFMAG) != 0)
+        return "not a shared library (no ELF header)";
+    if (h.e_ident[EI_CLASS] != ELFCLASS64 || h.e_ident[EI_DATA] != ELFDATA2LSB ||
+        (kElfMachine != EM_NONE && h.e_machine != kElfMachine))
+        return "a shared library for another machine";
+    if (h.e_type != ET_DYN)
+        return "not a shared library (ELF type " + std::to_string(h.e_type) + ")";
+    if (h.e_phentsize != sizeof(Elf64_Phdr) ||
+        !within(h.e_phoff, std::uint64_t{h.e_phnum} * sizeof(Elf64_Phdr), size))
+        return "truncated or corrupt (its program headers lie past its end)";
+    for (unsigned i = 0; i < h.e_phnum; ++i) {
+        Elf64_Phdr ph{};
+        if (!read_at(f.fd(), h.e_phoff + i * sizeof ph, ph) ||
+            (ph.p_type == PT_LOAD && !within(ph.p_offset, ph.p_filesz, size)))
+            return fmt::format("truncated or corrupt (segment {} lies past its end, {} bytes)", i,
+                               size);
+    }
+    if (h.e_shnum == 0) return {};
+    if (h.e_shentsize != sizeof(Elf64_Shdr) ||
+        !within(h.e_shoff, std::uint64_t{h.e_shnum} * sizeof(Elf64_Shdr), size))
+        return fmt::format("truncated or corrupt (its section headers lie past its end, {} bytes)",
+                           size);
+    for (unsigned i = 0; i < h.e_shnum; ++i) {
+        Elf64_Shdr sh{};
+        if (!read_at(f.fd(), h.e_shoff + i * sizeof sh, sh) ||
+            (sh.sh_type != SHT_NOBITS && !within(sh.sh_offset, sh.sh_size, size)))
+            return fmt::format("truncated or corrupt (section {} lies past its end, {} bytes)", i,
+                               size);
+    }
+    return {};
+}
+
 }  // namespace
 
 void PolicyLibrary::set_home(const std::string& dir) {
@@ -119,6 +180,12 @@ PolicyLibrary PolicyLibrary::open(const std::string& spec) {
                 "policy '{}' not found: no seqalloc_{}.so in the plugin folders (known: {})", spec,
                 spec, known.empty() ? "none" : known));
         }
+    }
+    // Checked before dlopen, which would block on a FIFO and map a truncated file.
+    {
+        const InputFile f = InputFile::open(path);
+        const std::string why = f.ok() ? elf_problem(f) : f.problem();
+        if (!why.empty()) throw PluginError(fmt::format("policy plugin {}: {}", path, why));
     }
     PolicyLibrary lib;
     lib.path_ = path;
@@ -338,9 +405,13 @@ std::string value_problem(const Option& o, const std::string& value) {
             for (const auto& c : split_choices(o.choices))
                 if (value == c) return {};
             return "must be " + option_range(o);
-        case OptionType::path:
-            if (!value.empty()) return {};
-            return "must be a file name";
+        case OptionType::path: {  // a file the policy reads: a FIFO would block it forever
+            if (value.empty()) return "must be a file name";
+            // A missing file is the policy's to report (a trainer names files it writes later).
+            const InputFile f = InputFile::open(value);
+            if (!f.ok() && !f.missing()) return "cannot open: " + f.problem();
+            return {};
+        }
         case OptionType::text:
         case OptionType::forward:
             return {};

@@ -54,7 +54,7 @@ enum class OptionType : std::uint32_t {
     real = 1,     // a finite number in [lo, hi] (open ends by the flags)
     boolean = 2,  // 0, 1, true or false; read with PolicyConfig::boolean
     text = 3,     // any text
-    path = 4,     // a file name
+    path = 4,     // a file the policy reads (the host refuses a FIFO, folder, device)
     choice = 5,   // one of `choices`, separated by '|'
     forward = 6,  // `name` is "P.*" or "*": these keys go to the policy named by option `choices`
 };

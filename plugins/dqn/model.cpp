@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/config/input_file.hpp"
+
 namespace seqalloc::dqn {
 
 namespace {
@@ -37,6 +39,13 @@ std::vector<int> parse_layers(const std::string& text, const std::string& what) 
     }
     if (out.size() < 2) throw std::runtime_error(what + ": bad layer shape '" + text + "'");
     return out;
+}
+// The weights and biases of an MLP of these layer sizes (each at most 65536), as Mlp counts them.
+std::uint64_t parameters_of(const std::vector<int>& sizes) {
+    std::uint64_t n = 0;
+    for (std::size_t l = 0; l + 1 < sizes.size(); ++l)
+        n += static_cast<std::uint64_t>(sizes[l] + 1) * static_cast<std::uint64_t>(sizes[l + 1]);
+    return n;
 }
 std::string header_text_of(const std::map<std::string, std::string>& header) {
     std::string h;
@@ -135,14 +144,16 @@ Model deserialize(const std::string& s, const std::string& what) {
         throw std::runtime_error(what + ": layer shapes " + m.header["layers"] + " do not fit k=" +
                                  std::to_string(k) + " (need " + std::to_string(3 * k + 4) +
                                  " inputs, " + std::to_string(outputs) + " outputs)");
-    m.net = Mlp(sizes, std::stof(m.header["leak"]));
+    // The shapes' weight count against the stored count and the bytes there are, before the
+    // net is made: a header may claim far more than the file holds.
     const auto n = get<std::uint64_t>(s, at, what);
-    if (n != static_cast<std::uint64_t>(m.net.parameter_count()))
+    const std::uint64_t need = parameters_of(sizes);
+    if (n != need)
         throw std::runtime_error(what + ": " + std::to_string(n) +
-                                 " parameters, layer shapes need " +
-                                 std::to_string(m.net.parameter_count()));
-    if (s.size() - 8 - at != n * sizeof(float))
+                                 " parameters, layer shapes need " + std::to_string(need));
+    if (n > (s.size() - 8 - at) / sizeof(float) || s.size() - 8 - at != n * sizeof(float))
         throw std::runtime_error(what + ": model file length does not match its header");
+    m.net = Mlp(sizes, std::stof(m.header["leak"]));
     std::memcpy(m.net.theta().data(), s.data() + at, n * sizeof(float));
     return m;
 }
@@ -156,19 +167,35 @@ void save_model(const Model& m, const std::string& path) {
 }
 
 Model load_model(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw std::runtime_error("model " + path + ": cannot open");
-    // The magic first: any other file is refused without reading it all, and a device such
-    // as /dev/zero would never end.
-    std::string bytes(sizeof kMagic, '\0');
-    in.read(bytes.data(), sizeof kMagic);
-    bytes.resize(static_cast<std::size_t>(in.gcount()));
-    if (bytes.size() == sizeof kMagic && std::memcmp(bytes.data(), kMagic, sizeof kMagic) == 0) {
-        std::ostringstream ss;
-        ss << in.rdbuf();
-        bytes += ss.str();
+    const std::string what = "model " + path;
+    InputFile in = InputFile::open(path);  // a regular file: a FIFO blocks, a device never ends
+    if (!in.ok()) throw std::runtime_error(what + ": cannot open (" + in.problem() + ")");
+    std::string bytes;
+    const auto more = [&](std::uint64_t n) {
+        if (in.read(bytes, n) < 0) throw std::runtime_error(what + ": " + in.problem());
+    };
+    // The magic first: any other file is refused without reading it. Then the header and the
+    // weight count: the file's length must be what they give before the weights are read (a
+    // header claiming 10^9 weights, or a hole of 1 GiB after the magic, reads no further).
+    more(sizeof kMagic + 8);  // the magic, the format version, the header's length
+    if (bytes.size() == sizeof kMagic + 8 &&
+        std::memcmp(bytes.data(), kMagic, sizeof kMagic) == 0) {
+        std::uint32_t hlen = 0;
+        std::memcpy(&hlen, bytes.data() + sizeof kMagic + 4, sizeof hlen);
+        const std::uint64_t size = in.size(), head = bytes.size() + hlen + 8;
+        std::uint64_t n = 0;
+        if (head <= size) {
+            more(hlen + 8);
+            if (bytes.size() == head) std::memcpy(&n, bytes.data() + head - 8, sizeof n);
+        }
+        if (bytes.size() != head || n > size / sizeof(float) ||
+            head + n * sizeof(float) + 8 != size)
+            throw std::runtime_error(what + ": corrupt or truncated model file (" +
+                                     std::to_string(size) +
+                                     " bytes, not the length its header gives)");
+        more(n * sizeof(float) + 8);
     }
-    return deserialize(bytes, "model " + path);
+    return deserialize(bytes, what);
 }
 
 }  // namespace seqalloc::dqn
