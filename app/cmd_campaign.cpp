@@ -32,6 +32,34 @@ std::size_t in_shard_below(std::size_t n, Shard s) {
     return n / count + (n % count > index ? 1 : 0);
 }
 
+// The campaign's stored runs in scope. A run's key is a SHA-256 made when asked for: each
+// stored key is compared with the key of the run at its stored index (one SHA-256 per stored
+// run, not per run); only a key found elsewhere (the file changed since) makes every run's.
+std::size_t stored_in_scope(SQLite::Database& ro, const PreparedCampaign& prep) {
+    const Campaign& c = prep.campaign;
+    const auto keys = stored_run_keys(ro, c.name);
+    if (keys.empty()) return 0;
+    std::size_t matched = 0, in_scope = 0;
+    try {
+        SQLite::Statement q(ro,
+                            "SELECT run_key, run_index FROM campaign_run WHERE campaign_name = ?");
+        q.bind(1, c.name);
+        while (q.executeStep()) {
+            const long long i = q.getColumn(1).getInt64();
+            if (i < 0 || static_cast<std::uint64_t>(i) >= c.runs.size()) break;
+            const CampaignRun r = c.runs[static_cast<std::size_t>(i)];
+            if (r.key != q.getColumn(0).getString()) break;
+            ++matched;
+            in_scope += in_shard(r.index, prep.shard) && prep.point_policy[r.point] >= 0;
+        }
+    } catch (const SQLite::Exception&) {  // an older schema without run_index: compare all
+    }
+    if (matched == keys.size()) return in_scope;
+    std::size_t stored = 0;
+    for (std::size_t i : prep.in_scope) stored += keys.count(c.runs[i].key);
+    return stored;
+}
+
 // --dry-run: the expansion and what the database holds already, read only. The runs are
 // counted per stretch of one point's runs, not one by one (10^7 runs, 10^4 experiments).
 int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard shard, bool json) {
@@ -51,8 +79,7 @@ int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard sha
         }
         SQLite::Database ro(db, SQLite::OPEN_READONLY);
         if (has_campaign_links(ro)) {
-            const auto keys = stored_run_keys(ro, c.name);
-            for (std::size_t i : prep.in_scope) stored += keys.count(c.runs[i].key);
+            stored = stored_in_scope(ro, prep);
         }
     }
     if (json) {

@@ -93,9 +93,18 @@ inline std::vector<Exit> run_all(const std::string& exe, const std::vector<Invoc
     const auto file = [&](std::size_t i, const char* ext) {
         return capture / (std::to_string(i) + ext);
     };
+    // The alarm ends a child that overruns its limit; one that survives it (a SIGALRM handler,
+    // blocked signals) is killed 5 s later, so that no input can hang the suite.
     const auto reap = [&] {
         int status = 0;
-        const pid_t pid = ::waitpid(-1, &status, 0);
+        pid_t pid = 0;
+        while ((pid = ::waitpid(-1, &status, WNOHANG)) == 0) {
+            const auto now = clock::now();
+            for (const auto& [child, slot] : running)
+                if (now - slot.second > std::chrono::seconds(all[slot.first].timeout_s + 5))
+                    ::kill(child, SIGKILL);
+            ::usleep(2000);
+        }
         if (pid <= 0) return;
         const auto it = running.find(pid);
         if (it == running.end()) return;
