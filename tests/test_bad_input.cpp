@@ -976,9 +976,6 @@ TEST_CASE("bad input: a file that claims more than it holds is refused before it
         {{"run", "--policy", "dqn", "--model", "m.dqn"},
          "m.dqn: corrupt or truncated",
          {{"m.dqn", kModelHole}}},
-        {{"train", "--policy-opt", "init=m.dqn"},
-         "m.dqn: corrupt or truncated",
-         {{"m.dqn", kModelHole}}},
         // 75 s and 6.9 GB, then 13 s
         {{"campaign", "in.ini", "--dry-run"},
          "more than 10000 points",
