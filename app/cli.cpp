@@ -11,8 +11,8 @@
 #include <sstream>
 
 #include "core/config/ini.hpp"
-#include "core/config/input_file.hpp"
 #include "events/key_table.hpp"
+#include "seqalloc/input_file.hpp"
 
 namespace seqalloc::cli {
 

@@ -13,8 +13,8 @@
 #include "app/cli.hpp"
 #include "app/gnuplot.hpp"
 #include "app/report.hpp"
-#include "core/config/input_file.hpp"
 #include "core/config/scenario.hpp"
+#include "seqalloc/input_file.hpp"
 
 namespace seqalloc::cli {
 

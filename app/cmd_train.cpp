@@ -15,12 +15,12 @@
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
 #include "core/campaign/campaign.hpp"
-#include "core/config/input_file.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/config/sha256.hpp"
 #include "core/runtime/experience.hpp"
 #include "results/experience_store.hpp"
 #include "results/result_store.hpp"
+#include "seqalloc/input_file.hpp"
 #include "seqalloc/trainer.hpp"
 
 namespace seqalloc::cli {

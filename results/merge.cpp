@@ -5,9 +5,9 @@
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <stdexcept>
 
-#include "core/config/input_file.hpp"
 #include "results/campaign_store.hpp"
 #include "results/result_store.hpp"
+#include "seqalloc/input_file.hpp"
 
 namespace seqalloc {
 

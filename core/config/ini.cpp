@@ -6,7 +6,7 @@
 #include <set>
 #include <sstream>
 
-#include "core/config/input_file.hpp"
+#include "seqalloc/input_file.hpp"
 
 namespace seqalloc {
 

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "core/config/input_file.hpp"
+#include "seqalloc/input_file.hpp"
 
 namespace seqalloc {
 namespace {

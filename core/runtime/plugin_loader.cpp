@@ -18,9 +18,9 @@
 #include <mutex>
 #include <set>
 
-#include "core/config/input_file.hpp"
 #include "core/config/scenario.hpp"
 #include "core/config/sha256.hpp"
+#include "seqalloc/input_file.hpp"
 
 namespace fs = std::filesystem;
 

@@ -6,7 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "core/config/input_file.hpp"
+#include "seqalloc/input_file.hpp"
 
 namespace seqalloc::dqn {
 

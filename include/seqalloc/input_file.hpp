@@ -1,6 +1,6 @@
-// core/config/input_file.hpp — the one way every input file is opened: scenario and campaign
-// files, models, plugins, databases. Header-only, so that the policy plugins (models) use it
-// as the CLI does.
+// seqalloc/input_file.hpp — the one way every input file is opened: scenario and campaign
+// files, models, plugins, databases. Header-only and part of the plugin API, so that a policy
+// reading a file it is given (the DQN's model) checks it as the CLI does.
 //
 // A FIFO named as an input would block the open (or the first read) forever, a device such as
 // /dev/zero never ends, and a folder reads as an empty file: only a regular file is an input.
