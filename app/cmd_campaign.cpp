@@ -25,11 +25,50 @@ int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard
 #endif
 
 namespace {
-// --dry-run: the expansion and what the database holds already, read only.
+// How many of the run indices [0, n) are in the shard.
+std::size_t in_shard_below(std::size_t n, Shard s) {
+    if (s.count <= 1) return n;
+    const auto count = static_cast<std::size_t>(s.count), index = static_cast<std::size_t>(s.index);
+    return n / count + (n % count > index ? 1 : 0);
+}
+
+// The campaign's stored runs in scope. A run's key is a SHA-256 made when asked for: each
+// stored key is compared with the key of the run at its stored index (one SHA-256 per stored
+// run, not per run); only a key found elsewhere (the file changed since) makes every run's.
+std::size_t stored_in_scope(SQLite::Database& ro, const PreparedCampaign& prep) {
+    const Campaign& c = prep.campaign;
+    const auto keys = stored_run_keys(ro, c.name);
+    if (keys.empty()) return 0;
+    std::size_t matched = 0, in_scope = 0;
+    try {
+        SQLite::Statement q(ro,
+                            "SELECT run_key, run_index FROM campaign_run WHERE campaign_name = ?");
+        q.bind(1, c.name);
+        while (q.executeStep()) {
+            const long long i = q.getColumn(1).getInt64();
+            if (i < 0 || static_cast<std::uint64_t>(i) >= c.runs.size()) break;
+            const CampaignRun r = c.runs[static_cast<std::size_t>(i)];
+            if (r.key != q.getColumn(0).getString()) break;
+            ++matched;
+            in_scope += in_shard(r.index, prep.shard) && prep.point_policy[r.point] >= 0;
+        }
+    } catch (const SQLite::Exception&) {  // an older schema without run_index: compare all
+    }
+    if (matched == keys.size()) return in_scope;
+    std::size_t stored = 0;
+    for (std::size_t i : prep.in_scope) stored += keys.count(c.runs[i].key);
+    return stored;
+}
+
+// --dry-run: the expansion and what the database holds already, read only. The runs are
+// counted per stretch of one point's runs, not one by one (10^7 runs, 10^4 experiments).
 int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard shard, bool json) {
     const Campaign& c = prep.campaign;
     std::map<std::string, std::size_t> per_exp;
-    for (std::size_t i : prep.in_scope) ++per_exp[c.points[c.runs.locate(i).point].experiment];
+    c.runs.for_each_segment([&](std::size_t point, std::size_t start, std::size_t count) {
+        const std::size_t n = in_shard_below(start + count, shard) - in_shard_below(start, shard);
+        if (prep.point_policy[point] >= 0 && n > 0) per_exp[c.points[point].experiment] += n;
+    });
     std::size_t stored = 0;
     // Read only: a dry run writes nothing, not even the schema (an empty file holds no runs).
     if (std::filesystem::exists(db) && std::filesystem::file_size(db) > 0) {
@@ -40,8 +79,7 @@ int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard sha
         }
         SQLite::Database ro(db, SQLite::OPEN_READONLY);
         if (has_campaign_links(ro)) {
-            const auto keys = stored_run_keys(ro, c.name);
-            for (std::size_t i : prep.in_scope) stored += keys.count(c.runs[i].key);
+            stored = stored_in_scope(ro, prep);
         }
     }
     if (json) {
