@@ -19,6 +19,8 @@
 
 namespace seqalloc::cli {
 
+namespace fs = std::filesystem;
+
 #ifdef SEQALLOC_HAVE_MPI
 int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard, int threads,
                      bool json, bool quiet);
@@ -61,14 +63,84 @@ int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard sha
     for (const auto& [e, n] : per_exp) std::cout << fmt::format("  [{}] {} runs\n", e, n);
     return kExitOk;
 }
+
+// Sends std::cout to std::cerr while it lives: a model trained for the campaign reports on
+// stderr, so the campaign's own output (its --json object) stays alone on stdout.
+struct CoutToCerr {
+    std::streambuf* saved = std::cout.rdbuf(std::cerr.rdbuf());
+    CoutToCerr() = default;
+    CoutToCerr(const CoutToCerr&) = delete;
+    CoutToCerr& operator=(const CoutToCerr&) = delete;
+    ~CoutToCerr() { std::cout.rdbuf(saved); }
+};
+
+// The models the campaign's policies read that do not exist: each said before the campaign
+// starts, with the one command that makes it, or made now (`train`: --train-missing) the way
+// `seqalloc train` makes it, stored in the campaign's database.
+// With --train-missing every missing model needs a train entry: checked before anything is
+// written.
+void check_recipes(const std::vector<MissingModel>& missing, const std::string& file) {
+    for (const MissingModel& m : missing)
+        if (!m.recipe)
+            throw InputError(fmt::format(
+                "--train-missing: model {} (read by {}) has no train entry in {} (train = MODEL: "
+                "seqalloc train arguments; docs/campaigns.md)",
+                keys::escaped(m.model, 4096), fmt::join(m.policies, ", "),
+                keys::escaped(file, 4096)));
+}
+
+void bring_models(const std::vector<MissingModel>& missing, const std::string& file,
+                  const std::string& db, bool train) {
+    for (const MissingModel& m : missing) {
+        const std::string policies = fmt::format("{}", fmt::join(m.policies, ", "));
+        if (!m.recipe) {
+            std::cerr << fmt::format(
+                "seqalloc campaign: model {} (read by {}) does not exist, and {} has no train "
+                "entry that makes it\n",
+                keys::escaped(m.model, 4096), policies, keys::escaped(file, 4096));
+            continue;
+        }
+        std::vector<std::string> args = m.recipe->args;
+        args.insert(args.end(), {"--out", m.model, "--db", db});
+        const std::string command = fmt::format("seqalloc train {}", fmt::join(args, " "));
+        if (!train) {
+            std::cerr << fmt::format(
+                "seqalloc campaign: model {} (read by {}) does not exist: make it with `{}`, or "
+                "run the campaign with --train-missing (its runs are skipped otherwise)\n",
+                keys::escaped(m.model, 4096), policies, keys::escaped(command, 4096));
+            continue;
+        }
+        std::cerr << fmt::format("seqalloc campaign: training the missing model {}: {}\n",
+                                 keys::escaped(m.model, 4096), keys::escaped(command, 4096));
+        const fs::path folder = fs::path(m.model).parent_path();
+        std::error_code ec;
+        if (!folder.empty()) fs::create_directories(folder, ec);
+        if (ec)
+            throw InputError(fmt::format("{}: cannot create the folder {}: {}", keys::escaped(file),
+                                         keys::escaped(folder.string()), ec.message()));
+        args.push_back("-q");
+        CoutToCerr to_stderr;
+        cmd_train(args);
+    }
+}
+
+// The campaign's own database when --db is not given: results/NAME/NAME.db.
+std::string default_db(const Campaign& c) {
+    return (fs::path("results") / c.name / (c.name + ".db")).string();
+}
 }  // namespace
 
 int cmd_campaign(const std::vector<std::string>& args) {
     po::options_description desc("campaign options");
     // clang-format off
     desc.add_options()
-        ("db", po::value<std::string>()->default_value("results/seqalloc.db"),
-         "SQLite results database")
+        ("db", po::value<std::string>(),
+         "SQLite results database (default: results/NAME/NAME.db, NAME the campaign's name; "
+         "that folder is made when missing)")
+        ("train-missing",
+         "train each model the campaign's policies read that does not exist yet, with the "
+         "campaign file's train entry, before the runs (stored in the database as seqalloc "
+         "train stores it)")
         ("threads", po::value<std::string>(),
          "worker threads (default: all cores; results do not depend on it)")
         ("shard", po::value<std::string>()->default_value("0/1"),
@@ -87,7 +159,8 @@ int cmd_campaign(const std::vector<std::string>& args) {
     po::variables_map vm;
     if (parse_or_help(
             args, desc, vm,
-            "seqalloc campaign FILE [--db F] [--threads N] [--shard i/N] [--mpi] [--json]",
+            "seqalloc campaign FILE [--db F] [--threads N] [--shard i/N] [--mpi] "
+            "[--train-missing] [--json]",
             "Expands the campaign file (docs/campaigns.md) into numbered runs and runs those that "
             "the\n"
             "database does not hold yet: running it again resumes, a kill loses at most the runs "
@@ -107,7 +180,24 @@ int cmd_campaign(const std::vector<std::string>& args) {
             : hw;
     const bool json = vm.count("json") != 0;
     const bool quiet = json || vm.count("quiet") != 0;
-    const std::string db = vm["db"].as<std::string>();
+    const bool dry = vm.count("dry-run") != 0;
+    // The campaign is read first: its name gives the default database, its policies' options
+    // the models it needs.
+    const Campaign campaign = load_campaign(file);
+    const bool own_db = !vm.count("db");
+    const std::string db = own_db ? default_db(campaign) : vm["db"].as<std::string>();
+    if (!own_db || fs::is_directory(fs::path(db).parent_path())) check_store_target(db);
+    const bool train = vm.count("train-missing") && !dry;
+    const std::vector<MissingModel> missing = missing_models(campaign);
+    if (train) check_recipes(missing, file);
+    if (own_db && !dry) {
+        std::error_code ec;
+        fs::create_directories(fs::path(db).parent_path(), ec);
+        if (ec)
+            throw InputError(fmt::format("--db {}: cannot create its folder: {}", keys::escaped(db),
+                                         ec.message()));
+    }
+    bring_models(missing, file, db, train);
 
     if (vm.count("mpi")) {
 #ifdef SEQALLOC_HAVE_MPI
@@ -119,10 +209,9 @@ int cmd_campaign(const std::vector<std::string>& args) {
     }
 
     PreparedCampaign prep = prepare_campaign(file, shard);
-    check_store_target(db);  // read only: a dry run writes nothing either
     note_missing_policies(prep);
 
-    if (vm.count("dry-run")) return print_dry_run(prep, db, shard, json);
+    if (dry) return print_dry_run(prep, db, shard, json);
 
     auto store = open_store(db);
     CampaignWriter writer(prep, *store, command_line());

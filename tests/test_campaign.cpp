@@ -437,3 +437,79 @@ TEST_CASE("campaign: the shipped campaign files expand to the runs they always d
     CHECK(c.runs.size() == 108);
     CHECK(sha256_hex(all) == "11eeb0e7682866db45aa3248b8758f2b1968eb973f7daac3329961905b5eacc3");
 }
+
+namespace {
+// A campaign in `d` whose dqn reads a model that does not exist yet, with its train entry
+// (a tiny training, as the tests train).
+void write_model_campaign(const fs::path& d) {
+    fs::create_directories(d / "camp");
+    write(d / "camp" / "m.ini",
+          fmt::format("[campaign]\nname = models\nscenario = {}\npolicy = greedy, dqn?\n"
+                      "dqn.model = ../models/tiny.bin\nreplications = 2\nseed = 1\n"
+                      "train = ../models/tiny.bin: --policy dqn --scenario {} --experiences 300 "
+                      "--updates 50\n",
+                      case_file("case1.ini"), case_file("case1.ini")));
+}
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+}  // namespace
+
+TEST_CASE("campaign: a missing model is named before the start, with the command that makes it") {
+    const std::string b = cli();
+    const fs::path d = temp_dir("missing_model");
+    write_model_campaign(d);
+    // From the campaign's folder and from its parent: the model path is the campaign file's,
+    // so both name the same file.
+    REQUIRE(sh(fmt::format("(cd {} && {} campaign m.ini --db x.db --dry-run 2> err1.txt)",
+                           (d / "camp").string(), b)) == 0);
+    REQUIRE(sh(fmt::format("(cd {} && {} campaign camp/m.ini --db x.db --dry-run 2> err2.txt)",
+                           d.string(), b)) == 0);
+    const std::string err1 = slurp(d / "camp" / "err1.txt"), err2 = slurp(d / "err2.txt");
+    INFO(err1 << err2);
+    CHECK(err1.find(fmt::format("model ../models/tiny.bin (read by dqn) does not exist: make it "
+                                "with `seqalloc train --policy dqn --scenario {} --experiences "
+                                "300 --updates 50 --out ../models/tiny.bin --db x.db`",
+                                case_file("case1.ini"))) != std::string::npos);
+    CHECK(err2.find("model models/tiny.bin (read by dqn) does not exist: make it with "
+                    "`seqalloc train") != std::string::npos);
+    CHECK(!fs::exists(d / "camp" / "x.db"));
+    CHECK(!fs::exists(d / "models"));
+    fs::remove_all(d);
+}
+
+TEST_CASE("campaign: --train-missing trains the model first and stores it like seqalloc train") {
+    const std::string b = cli();
+    const fs::path d = temp_dir("train_missing");
+    write_model_campaign(d);
+    REQUIRE(sh(fmt::format("cd {} && {} campaign camp/m.ini --db x.db --train-missing -q",
+                           d.string(), b)) == 0);
+    CHECK(fs::is_regular_file(d / "models" / "tiny.bin"));
+    CHECK(test::sql_scalar(d / "x.db",
+                           "SELECT count(*) FROM model WHERE path LIKE '%/models/tiny.bin'") == 1);
+    // Every run ran: greedy and the dqn, 2 each; none skipped.
+    CHECK(test::sql_scalar(d / "x.db", "SELECT count(*) FROM campaign_run") == 4);
+    CHECK(test::sql_scalar(d / "x.db", "SELECT count(*) FROM run WHERE policy = 'dqn'") == 2);
+    fs::remove_all(d);
+}
+
+TEST_CASE("campaign: without --db a campaign writes results/NAME/NAME.db, making the folder") {
+    const std::string b = cli();
+    const fs::path d = temp_dir("default_db");
+    write(d / "c.ini", fmt::format("[campaign]\nname = tour\nscenario = {}\npolicy = greedy\n"
+                                   "replications = 2\n",
+                                   case_file("case1.ini")));
+    // A dry run writes nothing, not even the folder.
+    REQUIRE(sh(fmt::format("cd {} && {} campaign c.ini --dry-run", d.string(), b)) == 0);
+    CHECK(!fs::exists(d / "results"));
+    REQUIRE(sh(fmt::format("cd {} && {} campaign c.ini -q", d.string(), b)) == 0);
+    CHECK(test::sql_scalar(d / "results" / "tour" / "tour.db",
+                           "SELECT count(*) FROM campaign_run") == 2);
+    // A --db the user names keeps the rule: its folder must exist.
+    CHECK(sh(fmt::format("cd {} && {} campaign c.ini --db nosuch/c.db -q", d.string(), b)) == 2);
+    CHECK(!fs::exists(d / "nosuch"));
+    fs::remove_all(d);
+}

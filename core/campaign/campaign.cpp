@@ -52,15 +52,6 @@ bool is_scenario_key(const std::string& k) {
     return k != "name" && std::find(keys.begin(), keys.end(), k) != keys.end();
 }
 
-// Keys whose values name files: resolved against the campaign folder when relative.
-bool is_file_option(const std::string& k) {
-    auto ends = [&](const char* suf) {
-        const std::string s(suf);
-        return k.size() >= s.size() && k.compare(k.size() - s.size(), s.size(), s) == 0;
-    };
-    return k == "model" || ends("_file") || ends("_path") || ends("_model");
-}
-
 std::string resolve(const std::string& base, const std::string& p) {
     if (p.empty() || fs::path(p).is_absolute() || base.empty()) return p;
     return (fs::path(base) / p).lexically_normal().string();
@@ -76,6 +67,14 @@ std::vector<std::string> split_list(const std::string& text) {
 }
 
 }  // namespace
+
+bool is_file_option(const std::string& k) {
+    auto ends = [&](const char* suf) {
+        const std::string s(suf);
+        return k.size() >= s.size() && k.compare(k.size() - s.size(), s.size(), s) == 0;
+    };
+    return k == "model" || ends("_file") || ends("_path") || ends("_model");
+}
 
 std::vector<std::string> expand_values(const std::string& key, const std::string& text) {
     std::vector<std::string> out;
@@ -191,10 +190,15 @@ struct Experiment {
 
 // Merge: `name` is the campaign's; every further section inherits the [campaign] keys and
 // overrides or adds its own. Without further sections [campaign] is the one experiment.
+// `train` entries of [campaign] go to `train`, not to the experiments.
 std::vector<Experiment> merge_sections(const std::vector<IniSection>& sections, Campaign& c,
-                                       const std::string& origin) {
+                                       const std::string& origin, std::vector<IniEntry>& train) {
     std::vector<IniEntry> defaults;
     for (const auto& e : sections[0].entries) {
+        if (e.key == "train") {
+            train.push_back(e);
+            continue;
+        }
         if (e.key != "name") {
             defaults.push_back(e);
             continue;
@@ -214,6 +218,10 @@ std::vector<Experiment> merge_sections(const std::vector<IniSection>& sections, 
             if (e.key == "name")
                 throw ini_error(origin, e.line,
                                 "'name' belongs in [campaign] (the campaign's name)");
+            if (e.key == "train")
+                throw ini_error(origin, e.line,
+                                "'train' belongs in [campaign] (how the campaign's models are "
+                                "made)");
             auto it = std::find_if(merged.begin(), merged.end(),
                                    [&](const IniEntry& m) { return m.key == e.key; });
             if (it != merged.end())
@@ -253,7 +261,7 @@ struct Plan {
 
 std::string known_keys() {
     std::string known =
-        "name, scenario, policy, replications, seed, first_run, scenario_name, "
+        "name, scenario, policy, replications, seed, first_run, scenario_name, train, "
         "policy_opt.KEY, <policy>.KEY";
     for (const auto& k : scenario_keys())
         if (k != "name" && k != "seed") known += ", " + k;
@@ -429,7 +437,62 @@ std::uint64_t planned_runs(const Plan& plan) {
     return saturating_mul(saturating_mul(points, own), plan.replications);
 }
 
+// One `train` entry (`MODEL: ARGS; MODEL: ARGS`) into recipes; paths resolved like options.
+void add_recipes(Campaign& c, const IniEntry& e, const std::string& base_dir,
+                 const std::string& origin) {
+    std::istringstream items(e.value);
+    for (std::string item; std::getline(items, item, ';');) {
+        item = trim(item);
+        const auto colon = item.find(':');
+        const std::string model = colon == std::string::npos ? "" : trim(item.substr(0, colon));
+        ModelRecipe r{resolve(base_dir, model), {}};
+        std::istringstream words(colon == std::string::npos ? "" : item.substr(colon + 1));
+        for (std::string w; words >> w;) {
+            if (w == "--out" || w == "--db" || w == "--no-store" || w.rfind("--out=", 0) == 0 ||
+                w.rfind("--db=", 0) == 0)
+                throw ini_error(origin, e.line,
+                                fmt::format("train = {}: {} is the campaign's (the model path "
+                                            "and the campaign's database)",
+                                            escaped(item), escaped(w)));
+            const bool scenario = !r.args.empty() && r.args.back() == "--scenario";
+            r.args.push_back(scenario ? resolve(base_dir, w) : w);
+        }
+        if (model.empty() || r.args.empty())
+            throw ini_error(origin, e.line,
+                            fmt::format("train = {}: each entry is MODEL: seqalloc train "
+                                        "arguments, entries separated by ';' (e.g. m.bin: "
+                                        "--policy dqn --scenario case1.ini)",
+                                        escaped(item)));
+        for (const ModelRecipe& o : c.recipes)
+            if (o.model == r.model)
+                throw ini_error(origin, e.line,
+                                fmt::format("train: model {} has two entries", escaped(model)));
+        c.recipes.push_back(std::move(r));
+    }
+}
+
 }  // namespace
+
+std::vector<MissingModel> missing_models(const Campaign& c) {
+    std::vector<MissingModel> out;
+    for (const CampaignPoint& pt : c.points)
+        for (const auto& [k, v] : pt.policy_options_resolved) {
+            std::error_code ec;
+            if (!is_file_option(k) || v.empty() || fs::exists(v, ec)) continue;
+            auto it = std::find_if(out.begin(), out.end(),
+                                   [&](const MissingModel& m) { return m.model == v; });
+            if (it == out.end()) {
+                MissingModel m{v, {}, nullptr};
+                for (const ModelRecipe& r : c.recipes)
+                    if (r.model == v) m.recipe = &r;
+                it = out.insert(out.end(), std::move(m));
+            }
+            if (std::find(it->policies.begin(), it->policies.end(), pt.policy) ==
+                it->policies.end())
+                it->policies.push_back(pt.policy);
+        }
+    return out;
+}
 
 Campaign parse_campaign(const std::string& text, const std::string& base_dir,
                         const std::string& origin) {
@@ -437,7 +500,9 @@ Campaign parse_campaign(const std::string& text, const std::string& base_dir,
     c.text = text;
     const std::string where = "campaign file " + origin;
     const std::vector<IniSection> sections = read_ini(text, where, "campaign");
-    const std::vector<Experiment> experiments = merge_sections(sections, c, where);
+    std::vector<IniEntry> train;
+    const std::vector<Experiment> experiments = merge_sections(sections, c, where, train);
+    for (const IniEntry& e : train) add_recipes(c, e, base_dir, where);
     // Policies named anywhere: "<policy>.KEY" of a policy another experiment uses is not an error.
     std::set<std::string> all_policies;
     for (const auto& ex : experiments) add_policies(ex.entries, all_policies);

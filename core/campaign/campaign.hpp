@@ -15,6 +15,12 @@
 // A policy given as a path to a .so is relative to the campaign file too, as scenario files
 // and model options are.
 //
+// How a model is made when it is missing (`seqalloc campaign --train-missing` runs it, a
+// campaign without the flag prints it before it starts), in [campaign] only, entries
+// separated by ';':
+//
+//   train = ../results/paper/dqn_case1.bin: --policy dqn --scenario case1.ini
+//
 // Further sections ([fig11], ...) are experiments: each inherits the [campaign] keys and
 // overrides or adds its own. Without such sections [campaign] itself is the one experiment.
 //
@@ -119,6 +125,12 @@ private:
     std::size_t size_ = 0;
 };
 
+// A `train` entry: the model file and the `seqalloc train` arguments that make it.
+struct ModelRecipe {
+    std::string model;              // resolved against the campaign folder
+    std::vector<std::string> args;  // as written, --scenario resolved; --out and --db not given
+};
+
 struct Campaign {
     std::string name;
     std::string path;  // the campaign file ("" when parsed from text)
@@ -126,7 +138,22 @@ struct Campaign {
     std::vector<CampaignPoint> points;
     CampaignRuns runs;
     std::size_t duplicates_dropped = 0;  // runs asked for twice (by two experiments)
+    std::vector<ModelRecipe> recipes;    // the `train` entries
 };
+
+// Policy option keys whose values name files (model, *_file, *_path, *_model): resolved
+// against the campaign folder when relative.
+bool is_file_option(const std::string& key);
+
+// A model file some points' options name that does not exist, with the policies reading it
+// and its `train` entry (nullptr when the campaign has none).
+struct MissingModel {
+    std::string model;  // resolved
+    std::vector<std::string> policies;
+    const ModelRecipe* recipe = nullptr;
+};
+// In the order the points first name them.
+std::vector<MissingModel> missing_models(const Campaign& c);
 
 // Reads and expands a campaign file; throws InputError naming the file, line and key.
 Campaign load_campaign(const std::string& path);
