@@ -5,12 +5,15 @@
 
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <algorithm>
+#include <boost/math/distributions/students_t.hpp>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include "app/gnuplot.hpp"
+#include "app/moments.hpp"
 #include "core/config/scenario.hpp"
 #include "results/campaign_store.hpp"
 #include "results/merge.hpp"
@@ -175,6 +178,43 @@ std::string base_of(const std::string& config) {
     return base.empty() ? "" : " (base " + plain(base) + ")";
 }
 
+// The greedy run of the same pipeline beside every other ok run; a run stored twice (by two
+// campaigns: the same result) counts once.
+constexpr const char* kPairsSql = R"sql(
+SELECT p.scenario, p.scenario_hash, p.policy, p.policy_config, p.robots,
+       MIN(p.completion_time) - g.completion_time AS diff
+FROM run p
+JOIN (SELECT scenario_hash, robots, seed, run_number, MIN(completion_time) AS completion_time
+        FROM run WHERE status = 'ok' AND policy = 'greedy' AND policy_config = ''
+       GROUP BY scenario_hash, robots, seed, run_number) g
+  ON g.scenario_hash = p.scenario_hash AND g.robots = p.robots AND g.seed = p.seed
+     AND g.run_number = p.run_number
+WHERE p.status = 'ok' AND NOT (p.policy = 'greedy' AND p.policy_config = '')
+GROUP BY p.scenario, p.scenario_hash, p.policy, p.policy_config, p.robots, p.seed, p.run_number
+ORDER BY p.seed, p.run_number
+)sql";
+
+void add_pairs(SQLite::Database& mem, std::vector<ReportGroup>& groups) {
+    using Key = std::tuple<std::string, std::string, std::string, std::string, int>;
+    std::map<Key, std::vector<double>> diffs;
+    SQLite::Statement q(mem, kPairsSql);
+    while (q.executeStep())
+        diffs[Key{q.getColumn(0).getString(), q.getColumn(1).getString(),
+                  q.getColumn(2).getString(), q.getColumn(3).getString(), q.getColumn(4).getInt()}]
+            .push_back(q.getColumn(5).getDouble());
+    for (ReportGroup& g : groups) {
+        const auto it =
+            diffs.find(Key{g.scenario, g.scenario_hash, g.policy, g.policy_config, g.robots});
+        if (it == diffs.end()) continue;
+        const TInterval t = t_interval(it->second);
+        g.pairs = static_cast<long long>(it->second.size());
+        g.diff_mean = t.mean;
+        g.diff_sd = t.sd;
+        g.diff_lo = t.lo;
+        g.diff_hi = t.hi;
+    }
+}
+
 void label_groups(std::vector<ReportGroup>& groups) {
     std::map<std::tuple<std::string, int, std::string>,
              std::set<std::pair<std::string, std::string>>>
@@ -186,15 +226,25 @@ void label_groups(std::vector<ReportGroup>& groups) {
         std::set<std::string> configs;
         for (const auto& [config, hash] : v) configs.insert(config);
         g.label = plain(g.policy) + base_of(g.policy_config);
-        if (v.size() > 1 && configs.size() == v.size())
-            g.label += " [" + plain(g.policy_config) + "]";
-        else if (v.size() > 1)
-            g.label +=
-                fmt::format(" [{}{}{}]", plain(g.policy_config), g.policy_config.empty() ? "" : " ",
-                            "scenario " + g.scenario_hash.substr(0, 8));
+        if (v.size() > 1) g.label = plain(config_label(g.policy, g.policy_config));
+        if (v.size() > 1 && configs.size() != v.size())
+            g.label += " [scenario " + g.scenario_hash.substr(0, 8) + "]";
     }
 }
 }  // namespace
+
+TInterval t_interval(const std::vector<double>& x) {
+    Moments m;
+    for (double v : x) m.add(v);
+    TInterval t{m.mean(), m.sd(), m.mean(), m.mean()};
+    if (m.n < 2) return t;
+    const boost::math::students_t dist(static_cast<double>(m.n - 1));
+    const double half = boost::math::quantile(boost::math::complement(dist, 0.025)) * t.sd /
+                        std::sqrt(static_cast<double>(m.n));
+    t.lo = t.mean - half;
+    t.hi = t.mean + half;
+    return t;
+}
 
 std::vector<ReportGroup> load_report_groups(const std::string& db_path,
                                             const std::string& campaign) {
@@ -224,6 +274,7 @@ std::vector<ReportGroup> load_report_groups(const std::string& db_path,
                                                         b.policy, b.policy_config, b.scenario_hash);
     });
     label_groups(out);
+    add_pairs(mem, out);
     return out;
 }
 
@@ -292,7 +343,15 @@ std::string bar_table(const std::vector<const ReportGroup*>& sel) {
 // One row per robot count; per label a mean and an sd column.
 std::string bar_data(const BarFigure& f, const std::vector<const ReportGroup*>& sel,
                      const std::vector<std::string>& labels) {
-    std::string d = fmt::format("# {}\n# robots", f.title);
+    std::string d = fmt::format("# {}\n", f.title);
+    for (const auto& l : labels)
+        for (const ReportGroup* g : sel)
+            if (g->label == l && !g->policy_config.empty()) {
+                d += fmt::format("# {} = policy {} {}\n", l, plain(g->policy),
+                                 plain(g->policy_config));
+                break;
+            }
+    d += "# robots";
     for (const auto& l : labels) d += fmt::format(" {0}_mean {0}_sd", l);
     d += "\n";
     for (int r : f.robots) {
@@ -347,6 +406,95 @@ void bar_figure(const BarFigure& f, const std::vector<ReportGroup>& groups, Writ
         body += fmt::format("{}'{}.dat' using {}:{}{} title {} noenhanced", i ? ", " : "", f.name,
                             2 + 2 * i, 3 + 2 * i, i == 0 ? ":xtic(1)" : "", gp_string(labels[i]));
     w.plot(f.name, body + "\n");
+}
+
+// The configurations of Figs. 9-11 other than greedy, with their pairs, in report order.
+std::vector<const ReportGroup*> paired_groups(const std::vector<ReportGroup>& groups) {
+    std::vector<const ReportGroup*> out;
+    for (const auto& g : groups)
+        for (const auto& f : kBarFigures)
+            if (g.pairs > 0 && g.scenario == f.scenario &&
+                std::find(f.robots.begin(), f.robots.end(), g.robots) != f.robots.end()) {
+                out.push_back(&g);
+                break;
+            }
+    return out;
+}
+
+// One row per configuration (scenario, robots), per label the mean paired difference and
+// its 95 % interval.
+std::string paired_data(const std::vector<const ReportGroup*>& sel,
+                        const std::vector<std::string>& labels) {
+    std::string d =
+        "# T - T_greedy on the same pipelines (same scenario hash, seed and run number): mean "
+        "and 95 % t-interval of the mean\n";
+    for (const auto& l : labels)
+        for (const ReportGroup* g : sel)
+            if (g->label == l) {
+                d += fmt::format("# {} = policy {} {}\n", l, plain(g->policy),
+                                 plain(g->policy_config));
+                break;
+            }
+    d += "# configuration";
+    for (const auto& l : labels) d += fmt::format(" {0}_mean {0}_lo {0}_hi", l);
+    d += "\n";
+    std::vector<std::pair<std::string, int>> configs;
+    for (const ReportGroup* g : sel)
+        if (std::find(configs.begin(), configs.end(), std::pair(g->scenario, g->robots)) ==
+            configs.end())
+            configs.emplace_back(g->scenario, g->robots);
+    for (const auto& [scenario, robots] : configs) {
+        d += fmt::format("\"{}, {} robots\"", plain(scenario), robots);
+        for (const auto& l : labels) {
+            const ReportGroup* hit = nullptr;
+            for (const ReportGroup* g : sel)
+                if (g->scenario == scenario && g->robots == robots && g->label == l) hit = g;
+            d += hit ? fmt::format(" {} {} {}", num(hit->diff_mean), num(hit->diff_lo),
+                                   num(hit->diff_hi))
+                     : " NaN NaN NaN";
+        }
+        d += "\n";
+    }
+    return d;
+}
+
+// The figure a reader needs beside Figs. 9-11: how far each policy is from greedy on the same
+// pipelines, with its uncertainty; and its table over every configuration with pairs.
+void paired_figure(const std::vector<ReportGroup>& groups, Writer& w, std::string& md) {
+    md +=
+        "## paired_diff: difference to greedy on the same pipelines\n\n"
+        "T - T_greedy per run, paired by scenario (hash), seed and run number (common random "
+        "numbers: the same pipeline); mean, sd and the 95 % t-interval of the mean, mean ± "
+        "t(0.975, n - 1) · sd / √n. Negative: faster than greedy.\n\n"
+        "| scenario | robots | policy | pairs | mean | T - T_greedy | sd | 95 % interval |\n"
+        "|---|---|---|---|---|---|---|---|\n";
+    for (const auto& g : groups)
+        if (g.pairs > 0)
+            md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | [{}, {}] |\n",
+                              plain(g.scenario), g.robots, g.label, g.pairs, num(g.mean),
+                              num(g.diff_mean), num(g.diff_sd), num(g.diff_lo), num(g.diff_hi));
+    const std::vector<const ReportGroup*> sel = paired_groups(groups);
+    if (sel.empty()) {
+        md += "\n*No policy beside greedy on the pipelines of Figs. 9-11.*\n\n";
+        w.files.missing.emplace_back("paired_diff");
+        return;
+    }
+    std::vector<std::string> labels;
+    for (const ReportGroup* g : sel)
+        if (std::find(labels.begin(), labels.end(), g->label) == labels.end())
+            labels.push_back(g->label);
+    md += "\n![paired_diff](paired_diff.svg)\n\n";
+    w.text("paired_diff.dat", paired_data(sel, labels));
+    std::string body =
+        "set title 'Difference to greedy on the same pipelines (mean, 95 % interval)'\n"
+        "set ylabel 'T - T_{greedy} (time steps)'\nset style data histograms\n"
+        "set style histogram errorbars gap 2 lw 1\nset style fill solid 0.6 border -1\n"
+        "set boxwidth 0.9\nset xzeroaxis lt -1\nset xtics rotate by -20\nplot ";
+    for (std::size_t i = 0; i < labels.size(); ++i)
+        body += fmt::format("{}'paired_diff.dat' using {}:{}:{}{} title {} noenhanced",
+                            i ? ", " : "", 2 + 3 * i, 3 + 3 * i, 4 + 3 * i,
+                            i == 0 ? ":xtic(1)" : "", gp_string(labels[i]));
+    w.plot("paired_diff", body + "\n");
 }
 
 struct Series {
@@ -446,6 +594,7 @@ ReportFiles write_report(const std::vector<ReportGroup>& groups, const fs::path&
     Writer w(out, gnuplot);
     std::string md = header;
     for (const auto& f : kBarFigures) bar_figure(f, groups, w, md);
+    paired_figure(groups, w, md);
     bound_figures(groups, w, md);
     md += scaling_markdown(scaling);
     for (const ScalingPlot& p : scaling_plots(scaling)) {

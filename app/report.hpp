@@ -28,7 +28,17 @@ struct ReportGroup {
     double mean = 0, sd = 0;                // completion time over the group's ok runs
     double ideal = 0, greedy = 0, dqn = 0;  // mean lower bounds, eqs. (2), (3), (13)
     int high_tasks = 0;                     // n_sh = n_s / l_sens
+    // Paired with greedy on the same pipelines (same scenario hash, seed and run number: common
+    // random numbers): T - T_greedy per pair, its mean, sd and 95 % t-interval of the mean.
+    long long pairs = 0;
+    double diff_mean = 0, diff_sd = 0, diff_lo = 0, diff_hi = 0;
 };
+
+struct TInterval {
+    double mean = 0, sd = 0, lo = 0, hi = 0;  // lo = hi = mean below two values
+};
+// The 95 % t-interval of the mean of `x`: mean ± t(0.975, n - 1) · sd / √n.
+TInterval t_interval(const std::vector<double>& x);
 
 // Groups of the ok runs of `db_path` (only those of `campaign` unless it is empty), in report
 // order: scenario, robots, then greedy, dqn, rollout, others. Throws InputError for a database

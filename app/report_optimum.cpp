@@ -6,10 +6,12 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 #include <tuple>
 
 #include "app/gnuplot.hpp"
 #include "app/moments.hpp"
+#include "app/report_scaling.hpp"
 #include "results/campaign_store.hpp"
 
 namespace seqalloc::cli {
@@ -126,7 +128,7 @@ Row config_row(const OptRun& first) {
     row.scenario_hash = first.hash;
     row.policy = first.policy;
     row.policy_config = first.config;
-    row.label = first.policy + (first.config.empty() ? "" : " [" + first.config + "]");
+    row.label = config_label(first.policy, first.config);
     row.robots = first.robots;
     row.segments = first.segments;
     return row;
@@ -343,8 +345,11 @@ std::vector<OptimumPlot> optimum_plots(const OptimumSection& s) {
         double gap() const { return steps / proven; }
     };
     std::map<int, std::map<std::string, std::map<int, Pooled>>> figures;
+    std::map<std::string, std::set<std::string>> configs;  // label -> full configurations
     for (const OptimumGapRow& r : s.optimum) {
         if (r.policy == kOptimumPolicy || std::isnan(r.gap_pct) || r.proven == 0) continue;
+        if (!r.policy_config.empty())
+            configs[r.label].insert(fmt::format("{} {}", r.policy, r.policy_config));
         Pooled& p = figures[r.robots][r.label][r.segments];
         p.pct += r.gap_pct * r.proven;
         p.steps += r.gap * r.proven;
@@ -360,6 +365,8 @@ std::vector<OptimumPlot> optimum_plots(const OptimumSection& s) {
         std::string plot;
         std::size_t block = 0;
         for (const auto& [title, points] : series) {
+            for (const std::string& c : configs[title])
+                data += fmt::format("# {} = policy {}\n", cell(title), cell(c));
             data += fmt::format("# {}\n# n_s gap_pct gap_steps proven_pairs\n", cell(title));
             for (const auto& [segments, p] : points)
                 data += fmt::format("{} {} {} {}\n", segments, fixed(p.gap_pct(), 3),

@@ -2,14 +2,17 @@
 #include "app/moments.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <set>
 #include <tuple>
 
+#include "core/campaign/campaign.hpp"
 #include "results/campaign_store.hpp"
 
 namespace seqalloc::cli {
@@ -179,6 +182,20 @@ std::string policy_option(const std::string& config, const std::string& key,
     for (const auto& [k, v] : options_of(config))
         if (k == key) return v;
     return fallback;
+}
+
+std::string config_label(const std::string& policy, const std::string& config) {
+    std::vector<std::string> parts;
+    for (const auto& [k, v] : options_of(config)) {
+        if (k == "base")
+            parts.push_back("base " + v);
+        else if (is_file_option(k))
+            parts.push_back((k == "model" ? std::string("model") : k) + " " +
+                            std::filesystem::path(v).stem().string());
+        else
+            parts.push_back(k + "=" + v);
+    }
+    return parts.empty() ? policy : fmt::format("{} ({})", policy, fmt::join(parts, ", "));
 }
 
 std::vector<ScalingRow> load_scaling_rows(const std::string& db_path, const std::string& campaign) {

@@ -38,6 +38,11 @@ struct ScalingRow {
 std::string policy_option(const std::string& config, const std::string& key,
                           const std::string& fallback = "");
 
+// A label for people: the policy, then its options in brackets, a file option (a model) by its
+// file name without folder or extension: "rollout (base dqn, model dqn_case1)". The full
+// configuration goes to the figures' data files.
+std::string config_label(const std::string& policy, const std::string& config);
+
 // The partitioned runs of `db_path` (of `campaign` only unless empty), one row per scenario,
 // options and robot count, sorted by comm, loss, base, sandbox, robots, p0.
 std::vector<ScalingRow> load_scaling_rows(const std::string& db_path, const std::string& campaign);

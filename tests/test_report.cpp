@@ -6,6 +6,7 @@
 
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <fstream>
 #include <limits>
@@ -45,6 +46,25 @@ void make_db(const fs::path& db, const std::vector<std::string>& names) {
                                fmt::format("run_number BETWEEN {} AND {}", 3 * i, 3 * i + 2)) == 3);
     }
 }
+// Every figure drawn into `dir` is listed in docs/figures/README.md.
+void check_figures_listed(const fs::path& dir) {
+    const std::string list = slurp(fs::path(SEQALLOC_SOURCE_DIR) / "docs/figures/README.md");
+    int seen = 0;
+    for (const auto& e : fs::directory_iterator(dir)) {
+        if (e.path().extension() != ".gp") continue;
+        // A numbered family (failure_mtbf_1, optimum_gap_r5) is listed once, its number N.
+        std::string name = e.path().stem().string();
+        std::size_t digits = name.size();
+        while (digits > 0 && std::isdigit(static_cast<unsigned char>(name[digits - 1]))) --digits;
+        const std::string stem = name.substr(0, digits);
+        if (digits < name.size() && (stem.ends_with("_") || stem.ends_with("_r")))
+            name = stem + "N";
+        INFO(e.path().stem().string());
+        CHECK(list.find("| `" + name + "` |") != std::string::npos);
+        ++seen;
+    }
+    CHECK(seen > 0);
+}
 }  // namespace
 
 TEST_CASE("report: policy names from a database never reach a shell or gnuplot as code") {
@@ -73,6 +93,7 @@ TEST_CASE("report: policy names from a database never reach a shell or gnuplot a
     // All three names are in the figure, each in one Markdown table row.
     const std::string md = slurp(d / "fig" / "report.md");
     CHECK(md.find("| 5 | y?!touch") != std::string::npos);
+    check_figures_listed(d / "fig");
     fs::remove_all(d);
 }
 
@@ -86,10 +107,11 @@ TEST_CASE("report: two configurations of one policy are two labelled groups") {
     REQUIRE(sh(fmt::format("{} report --db {} --out {}", seqalloc_exe(), (d / "r.db").string(),
                            (d / "fig").string())) == 0);
     const std::string md = slurp(d / "fig" / "report.md");
-    CHECK(md.find("| 5 | greedy [] | 3 |") != std::string::npos);
-    CHECK(md.find("| 5 | greedy [variant=b] | 3 |") != std::string::npos);
+    CHECK(md.find("| 5 | greedy | 3 |") != std::string::npos);
+    CHECK(md.find("| 5 | greedy (variant=b) | 3 |") != std::string::npos);
     const std::string dat = slurp(d / "fig" / "fig9a.dat");
-    CHECK(dat.find("greedy [variant=b]_mean") != std::string::npos);
+    CHECK(dat.find("greedy (variant=b)_mean") != std::string::npos);
+    CHECK(dat.find("# greedy (variant=b) = policy greedy variant=b\n") != std::string::npos);
     fs::remove_all(d);
 }
 
@@ -124,6 +146,7 @@ TEST_CASE("report: partitioned rollouts are paired with their base on the same p
     REQUIRE(sh(fmt::format("{} run --policy greedy {}", b, args("g.db"))) == 0);
     REQUIRE(sh(fmt::format("cd {} && {} report --db g.db --out gfig", d.string(), b)) == 0);
     CHECK(slurp(d / "gfig" / "report.md").find("Partitioned") == std::string::npos);
+    check_figures_listed(d / "fig");
     CHECK(!fs::exists(d / "gfig" / "scaling_diff.dat"));
 }
 
@@ -249,6 +272,7 @@ TEST_CASE("report: robot failures beside the no-failure runs on the same pipelin
                            seqalloc_exe())) == 0);
     CHECK(slurp(d / "gfig" / "report.md").find("Robot failures") == std::string::npos);
     CHECK(!fs::exists(d / "gfig" / "failure_mtbf_1.dat"));
+    check_figures_listed(d / "fig");
     fs::remove_all(d);
 }
 
@@ -434,5 +458,48 @@ TEST_CASE("report: distance to the instance bound and to the optimum of the same
     const std::vector<std::string> rows = optimum_query_rows(d / "o.db");
     REQUIRE(rows.size() == rows_b.size());
     for (std::size_t i = 0; i < rows.size(); ++i) CHECK(rows[i] == as_sqlite(rows_b[i]));
+    check_figures_listed(d / "fig");
+    fs::remove_all(d);
+}
+
+TEST_CASE("report: the paired difference to greedy with its 95 % t-interval, labels for people") {
+    const fs::path d = fresh_temp_dir("report_paired");
+    const std::string b = seqalloc_exe();
+    for (int batch = 0; batch < 3; ++batch)
+        REQUIRE(sh(fmt::format(
+                    "{} run --scenario {}/scenarios/case1.ini --policy greedy --runs 4 --db {} -q",
+                    b, SEQALLOC_SOURCE_DIR, (d / "p.db").string())) == 0);
+    {
+        // Runs 0..3 three times over (run ids 1-4, 5-8, 9-12): greedy 100, 110, 120, 130; the
+        // dqn with model A 1, 2, 3, 4 steps slower on the same pipelines, with model B 2 faster.
+        SQLite::Database db((d / "p.db").string(), SQLite::OPEN_READWRITE);
+        REQUIRE(set_run_column(db, "policy", "dqn", "run_id > 4") == 8);
+        REQUIRE(set_run_column(db, "policy_config", "model=../results/paper/dqn_case1.bin",
+                               "run_id BETWEEN 5 AND 8") == 4);
+        REQUIRE(set_run_column(db, "policy_config", "model=/x/dqn_case1_k2.bin", "run_id > 8") ==
+                4);
+        db.exec("UPDATE run_data SET completion_time = 90 + 10 * run_id WHERE run_id <= 4");
+        db.exec(
+            "UPDATE run_data SET completion_time = 46 + 11 * run_id WHERE run_id BETWEEN 5 AND 8");
+        db.exec("UPDATE run_data SET completion_time = 8 + 10 * run_id WHERE run_id > 8");
+    }
+    REQUIRE(sh(fmt::format("cd {} && {} report --db p.db --out fig", d.string(), b)) == 0);
+    const std::string md = slurp(d / "fig" / "report.md");
+    INFO(md);
+    // Differences 1, 2, 3, 4: mean 2.5, sd 1.29, t(0.975, 3) = 3.1824: 2.5 ± 2.054.
+    CHECK(md.find("| case1 | 5 | dqn (model dqn_case1) | 4 | 117.5 | 2.5 | 1.3 | [0.4, 4.6] |") !=
+          std::string::npos);
+    // Differences all -2: sd 0, the interval is the point.
+    CHECK(md.find("| case1 | 5 | dqn (model dqn_case1_k2) | 4 | 113.0 | -2.0 | 0.0 | [-2.0, "
+                  "-2.0] |") != std::string::npos);
+    CHECK(md.find("| case1 | 5 | greedy | 4 | 115.0 | 0.0") == std::string::npos);  // not paired
+    const std::string dat = slurp(d / "fig" / "paired_diff.dat");
+    CHECK(dat.find("# dqn (model dqn_case1) = policy dqn model=../results/paper/dqn_case1.bin\n") !=
+          std::string::npos);
+    CHECK(dat.find("\n\"case1, 5 robots\" 2.5 0.4 4.6 -2.0 -2.0 -2.0\n") != std::string::npos);
+    CHECK(slurp(d / "fig" / "fig9a.dat").find("dqn (model dqn_case1_k2)_mean") !=
+          std::string::npos);
+    CHECK(fs::exists(d / "fig" / "paired_diff.svg"));
+    check_figures_listed(d / "fig");
     fs::remove_all(d);
 }
