@@ -20,6 +20,7 @@ with the variant printed). scripts/test.sh runs this after the Release suite.
 """
 import os
 import pathlib
+import resource
 import shutil
 import subprocess
 import sys
@@ -40,6 +41,15 @@ QUICK = {
         "the packages are installed and build/ is built already (SEQALLOC_NO_BUILD=1)",
     ),
 }
+
+# Output that fails a line although it exits 0: a campaign that skipped runs did not bring
+# what it needs (its models).
+FAIL_OUTPUT = ["runs skipped: optional policies"]
+
+
+def cpu_seconds():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def marked_blocks(path):
@@ -103,18 +113,20 @@ def main():
             if cmd.startswith(prefix):
                 run = variant + cmd[len(prefix):]
                 print(f"[quick] {where}: {cmd}\n        runs {variant} ({why})", flush=True)
-        t0 = time.monotonic()
+        t0, c0 = time.monotonic(), cpu_seconds()
         p = subprocess.run(["bash", "-o", "pipefail", "-c", run], cwd=clone, env=env,
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                            errors="replace")
-        dt = time.monotonic() - t0
-        if p.returncode != 0:
-            print(f"[FAIL exit {p.returncode}, {dt:.1f} s] {where}: {cmd}\n{p.stdout[-4000:]}",
-                  flush=True)
+        dt, cpu = time.monotonic() - t0, cpu_seconds() - c0
+        bad = next((f for f in FAIL_OUTPUT if f in p.stdout), None)
+        if p.returncode != 0 or bad:
+            why = f"exit {p.returncode}" if p.returncode else f"printed '{bad}'"
+            print(f"[FAIL {why}, {dt:.1f} s] {where}: {cmd}\n{p.stdout[-4000:]}", flush=True)
             print(f"readme_check: failed; the clone is kept in {clone}", file=sys.stderr)
             return 1
-        print(f"[ok {dt:5.1f} s] {where}: {cmd}", flush=True)
-    print(f"readme_check: {len(todo)} lines in {time.monotonic() - start:.0f} s")
+        print(f"[ok {dt:5.1f} s, cpu {cpu:5.1f} s] {where}: {cmd}", flush=True)
+    print(f"readme_check: {len(todo)} lines in {time.monotonic() - start:.0f} s "
+          f"(cpu {cpu_seconds():.0f} s)")
     shutil.rmtree(scratch, ignore_errors=True)
     return 0
 
