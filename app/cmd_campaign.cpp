@@ -74,9 +74,6 @@ struct CoutToCerr {
     ~CoutToCerr() { std::cout.rdbuf(saved); }
 };
 
-// The models the campaign's policies read that do not exist: each said before the campaign
-// starts, with the one command that makes it, or made now (`train`: --train-missing) the way
-// `seqalloc train` makes it, stored in the campaign's database.
 // With --train-missing every missing model needs a train entry: checked before anything is
 // written.
 void check_recipes(const std::vector<MissingModel>& missing, const std::string& file) {
@@ -89,6 +86,9 @@ void check_recipes(const std::vector<MissingModel>& missing, const std::string& 
                 keys::escaped(file, 4096)));
 }
 
+// The models the campaign's policies read that do not exist: each said before the campaign
+// starts, with the one command that makes it, or made now (`train`: --train-missing) the way
+// `seqalloc train` makes it, stored in the campaign's database.
 void bring_models(const std::vector<MissingModel>& missing, const std::string& file,
                   const std::string& db, bool train) {
     for (const MissingModel& m : missing) {
@@ -181,6 +181,10 @@ int cmd_campaign(const std::vector<std::string>& args) {
     const bool json = vm.count("json") != 0;
     const bool quiet = json || vm.count("quiet") != 0;
     const bool dry = vm.count("dry-run") != 0;
+    if (vm.count("mpi") && vm.count("train-missing"))
+        throw InputError(
+            "--train-missing: not with --mpi (every rank would train it); train first: run the "
+            "campaign without --mpi and with --dry-run to see the command");
     // The campaign is read first: its name gives the default database, its policies' options
     // the models it needs.
     const Campaign campaign = load_campaign(file);
