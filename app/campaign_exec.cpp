@@ -66,8 +66,13 @@ int add_spec(PreparedCampaign& p, const CampaignPoint& pt, int lib, const std::s
 }  // namespace
 
 PreparedCampaign prepare_campaign(const std::string& file, Shard shard) {
+    return prepare_campaign(load_campaign(file), shard);
+}
+
+PreparedCampaign prepare_campaign(Campaign campaign, Shard shard) {
     PreparedCampaign p;
-    p.campaign = load_campaign(file);
+    p.campaign = std::move(campaign);
+    const std::string file = p.campaign.path;
     p.shard = shard;
     const Campaign& c = p.campaign;
 

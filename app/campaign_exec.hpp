@@ -95,6 +95,8 @@ struct PreparedCampaign {
 // Loads the file, the plugins (creating one instance per spec to check its options) and
 // computes the bounds. Throws InputError / PluginError; touches no database.
 PreparedCampaign prepare_campaign(const std::string& file, Shard shard);
+// The same for a campaign loaded already (load_campaign).
+PreparedCampaign prepare_campaign(Campaign campaign, Shard shard);
 
 // The single writer. Commits at least every `commit_seconds` or `commit_runs` runs; a run's rows
 // and its campaign_run row are in one transaction, and the campaign row comes with the first

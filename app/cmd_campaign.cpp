@@ -9,6 +9,7 @@
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <thread>
 
 #include "app/campaign_exec.hpp"
@@ -124,13 +125,52 @@ void bring_models(const std::vector<MissingModel>& missing, const std::string& f
     }
 }
 
+// --train-missing: everything but the missing models is checked before anything is trained
+// (a point reading a missing model counts as optional for this check).
+void check_before_training(const Campaign& c, const std::vector<MissingModel>& missing,
+                           Shard shard) {
+    Campaign probe = c;
+    for (CampaignPoint& pt : probe.points)
+        for (const auto& [k, v] : pt.policy_options_resolved)
+            for (const MissingModel& m : missing)
+                if (is_file_option(k) && v == m.model) pt.policy_optional = true;
+    prepare_campaign(std::move(probe), shard);
+}
+
 // The campaign's own database when --db is not given: results/NAME/NAME.db.
 std::string default_db(const Campaign& c) {
     return (fs::path("results") / c.name / (c.name + ".db")).string();
 }
-}  // namespace
+// The database (the campaign's own unless --db names one) and the models the campaign needs,
+// said or trained; `prep` is the prepared campaign when it was made on the way.
+std::string store_and_models(const po::variables_map& vm, const Campaign& campaign, Shard shard,
+                             std::optional<PreparedCampaign>& prep) {
+    const std::string& file = campaign.path;
+    const bool dry = vm.count("dry-run") != 0;
+    const bool own_db = !vm.count("db");
+    const std::string db = own_db ? default_db(campaign) : vm["db"].as<std::string>();
+    if (!own_db || fs::is_directory(fs::path(db).parent_path())) check_store_target(db);
+    const bool train = vm.count("train-missing") && !dry;
+    const std::vector<MissingModel> missing = missing_models(campaign);
+    if (train) {
+        check_recipes(missing, file);
+        check_before_training(campaign, missing, shard);
+    }
+    // Without training, everything is checked before the models are named: a refusal is one
+    // line.
+    if (!train && !vm.count("mpi")) prep.emplace(prepare_campaign(campaign, shard));
+    if (own_db && !dry) {
+        std::error_code ec;
+        fs::create_directories(fs::path(db).parent_path(), ec);
+        if (ec)
+            throw InputError(fmt::format("--db {}: cannot create its folder: {}", keys::escaped(db),
+                                         ec.message()));
+    }
+    bring_models(missing, file, db, train);
+    return db;
+}
 
-int cmd_campaign(const std::vector<std::string>& args) {
+po::options_description campaign_options() {
     po::options_description desc("campaign options");
     // clang-format off
     desc.add_options()
@@ -152,6 +192,12 @@ int cmd_campaign(const std::vector<std::string>& args) {
         ("json", "print one JSON object at the end instead of the text summary")
         ("quiet,q", "no progress");
     // clang-format on
+    return desc;
+}
+}  // namespace
+
+int cmd_campaign(const std::vector<std::string>& args) {
+    const po::options_description desc = campaign_options();
     po::options_description hidden;
     hidden.add_options()("file", po::value<std::string>());
     po::positional_options_description pos;
@@ -188,20 +234,8 @@ int cmd_campaign(const std::vector<std::string>& args) {
     // The campaign is read first: its name gives the default database, its policies' options
     // the models it needs.
     const Campaign campaign = load_campaign(file);
-    const bool own_db = !vm.count("db");
-    const std::string db = own_db ? default_db(campaign) : vm["db"].as<std::string>();
-    if (!own_db || fs::is_directory(fs::path(db).parent_path())) check_store_target(db);
-    const bool train = vm.count("train-missing") && !dry;
-    const std::vector<MissingModel> missing = missing_models(campaign);
-    if (train) check_recipes(missing, file);
-    if (own_db && !dry) {
-        std::error_code ec;
-        fs::create_directories(fs::path(db).parent_path(), ec);
-        if (ec)
-            throw InputError(fmt::format("--db {}: cannot create its folder: {}", keys::escaped(db),
-                                         ec.message()));
-    }
-    bring_models(missing, file, db, train);
+    std::optional<PreparedCampaign> prep;
+    const std::string db = store_and_models(vm, campaign, shard, prep);
 
     if (vm.count("mpi")) {
 #ifdef SEQALLOC_HAVE_MPI
@@ -212,19 +246,19 @@ int cmd_campaign(const std::vector<std::string>& args) {
 #endif
     }
 
-    PreparedCampaign prep = prepare_campaign(file, shard);
-    note_missing_policies(prep);
+    if (!prep) prep.emplace(prepare_campaign(campaign, shard));
+    note_missing_policies(*prep);
 
-    if (dry) return print_dry_run(prep, db, shard, json);
+    if (dry) return print_dry_run(*prep, db, shard, json);
 
     auto store = open_store(db);
-    CampaignWriter writer(prep, *store, command_line());
+    CampaignWriter writer(*prep, *store, command_line());
     const double t0 = now_seconds();
     Progress progress("campaign", writer.todo().size(), !quiet);
-    run_local(prep, writer, threads, progress);
+    run_local(*prep, writer, threads, progress);
     writer.flush();
     progress.finish();
-    print_campaign_summary(prep, writer, store->path(), now_seconds() - t0, threads, 1, json);
+    print_campaign_summary(*prep, writer, store->path(), now_seconds() - t0, threads, 1, json);
     return kExitOk;
 }
 

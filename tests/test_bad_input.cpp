@@ -334,6 +334,11 @@ std::vector<Case> campaign_cases() {
          "--train-missing",
          {{"in.ini", kCampaign}}},
         {{"campaign", "in.ini", "--train-missing"},
+         "nosuch",
+         {{"in.ini", kCampaign +
+                         "train = none.bin: --policy dqn --experiences 300 --updates 50\n"
+                         "[d]\npolicy = dqn?\ndqn.model = none.bin\n[e]\npolicy = nosuch\n"}}},
+        {{"campaign", "in.ini", "--train-missing"},
          "--train-missing",
          {{"in.ini", kCampaign + "[d]\npolicy = dqn?\ndqn.model = none.bin\n"}}},
         campaign_file("[x]\npolicy = nosuch\n", "nosuch"),
