@@ -74,8 +74,13 @@ int add_spec(PreparedCampaign& p, const CampaignPoint& pt, int lib, const std::s
 }  // namespace
 
 PreparedCampaign prepare_campaign(const std::string& file, Shard shard, bool start_policies) {
+    return prepare_campaign(load_campaign(file), shard, start_policies);
+}
+
+PreparedCampaign prepare_campaign(Campaign campaign, Shard shard, bool start_policies) {
     PreparedCampaign p;
-    p.campaign = load_campaign(file);
+    p.campaign = std::move(campaign);
+    const std::string file = p.campaign.path;
     p.shard = shard;
     const Campaign& c = p.campaign;
 
@@ -126,7 +131,7 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard, bool sta
     return p;
 }
 
-void check_stream_layout(const PreparedCampaign& prep, const std::string& db) {
+void check_stream_layout(const Campaign& campaign, const std::string& db) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(db, ec) || std::filesystem::file_size(db, ec) == 0)
         return;
@@ -137,12 +142,12 @@ void check_stream_layout(const PreparedCampaign& prep, const std::string& db) {
     }
     SQLite::Database ro(db, SQLite::OPEN_READONLY);
     if (!has_campaign_links(ro)) return;
-    const int stored = stored_stream_layout(ro, prep.campaign.name);
+    const int stored = stored_stream_layout(ro, campaign.name);
     if (stored != 0 && stored != kStreamLayout)
         throw InputError(fmt::format(
             "--db {}: campaign {} was started with stream layout {} (run_param streams), this "
             "seqalloc uses layout {}: resuming would mix them; run it into another --db",
-            keys::escaped(db, 4096), keys::escaped(prep.campaign.name), stored, kStreamLayout));
+            keys::escaped(db, 4096), keys::escaped(campaign.name), stored, kStreamLayout));
 }
 
 CampaignWriter::CampaignWriter(const PreparedCampaign& prep, ResultStore& store,

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <thread>
 
 #include "app/campaign_exec.hpp"
@@ -18,6 +19,8 @@
 #include "results/merge.hpp"
 
 namespace seqalloc::cli {
+
+namespace fs = std::filesystem;
 
 #ifdef SEQALLOC_HAVE_MPI
 int run_campaign_mpi(const std::string& file, const std::string& db, Shard shard, int threads,
@@ -99,14 +102,124 @@ int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard sha
     for (const auto& [e, n] : per_exp) std::cout << fmt::format("  [{}] {} runs\n", e, n);
     return kExitOk;
 }
-}  // namespace
 
-int cmd_campaign(const std::vector<std::string>& args) {
+// Sends std::cout to std::cerr while it lives: a model trained for the campaign reports on
+// stderr, so the campaign's own output (its --json object) stays alone on stdout.
+struct CoutToCerr {
+    std::streambuf* saved = std::cout.rdbuf(std::cerr.rdbuf());
+    CoutToCerr() = default;
+    CoutToCerr(const CoutToCerr&) = delete;
+    CoutToCerr& operator=(const CoutToCerr&) = delete;
+    ~CoutToCerr() { std::cout.rdbuf(saved); }
+};
+
+// With --train-missing every missing model needs a train entry: checked before anything is
+// written.
+void check_recipes(const std::vector<MissingModel>& missing, const std::string& file) {
+    for (const MissingModel& m : missing)
+        if (!m.recipe)
+            throw InputError(fmt::format(
+                "--train-missing: model {} (read by {}) has no train entry in {} (train = MODEL: "
+                "seqalloc train arguments; docs/campaigns.md)",
+                keys::escaped(m.model, 4096), fmt::join(m.policies, ", "),
+                keys::escaped(file, 4096)));
+}
+
+// The models the campaign's policies read that do not exist: each said before the campaign
+// starts, with the one command that makes it, or made now (`train`: --train-missing) the way
+// `seqalloc train` makes it, stored in the campaign's database.
+void bring_models(const std::vector<MissingModel>& missing, const std::string& file,
+                  const std::string& db, bool train) {
+    for (const MissingModel& m : missing) {
+        const std::string policies = fmt::format("{}", fmt::join(m.policies, ", "));
+        if (!m.recipe) {
+            std::cerr << fmt::format(
+                "seqalloc campaign: model {} (read by {}) does not exist, and {} has no train "
+                "entry that makes it\n",
+                keys::escaped(m.model, 4096), policies, keys::escaped(file, 4096));
+            continue;
+        }
+        std::vector<std::string> args = m.recipe->args;
+        args.insert(args.end(), {"--out", m.model, "--db", db});
+        const std::string command = fmt::format("seqalloc train {}", fmt::join(args, " "));
+        if (!train) {
+            std::cerr << fmt::format(
+                "seqalloc campaign: model {} (read by {}) does not exist: make it with `{}`, or "
+                "run the campaign with --train-missing (its runs are skipped otherwise)\n",
+                keys::escaped(m.model, 4096), policies, keys::escaped(command, 4096));
+            continue;
+        }
+        std::cerr << fmt::format("seqalloc campaign: training the missing model {}: {}\n",
+                                 keys::escaped(m.model, 4096), keys::escaped(command, 4096));
+        const fs::path folder = fs::path(m.model).parent_path();
+        std::error_code ec;
+        if (!folder.empty()) fs::create_directories(folder, ec);
+        if (ec)
+            throw InputError(fmt::format("{}: cannot create the folder {}: {}", keys::escaped(file),
+                                         keys::escaped(folder.string()), ec.message()));
+        args.push_back("-q");
+        CoutToCerr to_stderr;
+        cmd_train(args);
+    }
+}
+
+// --train-missing: everything but the missing models is checked before anything is trained
+// (a point reading a missing model counts as optional for this check).
+void check_before_training(const Campaign& c, const std::vector<MissingModel>& missing,
+                           Shard shard) {
+    Campaign probe = c;
+    for (CampaignPoint& pt : probe.points)
+        for (const auto& [k, v] : pt.policy_options_resolved)
+            for (const MissingModel& m : missing)
+                if (is_file_option(k) && v == m.model) pt.policy_optional = true;
+    prepare_campaign(std::move(probe), shard);
+}
+
+// The campaign's own database when --db is not given: results/NAME/NAME.db.
+std::string default_db(const Campaign& c) {
+    return (fs::path("results") / c.name / (c.name + ".db")).string();
+}
+// The database (the campaign's own unless --db names one) and the models the campaign needs,
+// said or trained; `prep` is the prepared campaign when it was made on the way.
+std::string store_and_models(const po::variables_map& vm, const Campaign& campaign, Shard shard,
+                             std::optional<PreparedCampaign>& prep) {
+    const std::string& file = campaign.path;
+    const bool dry = vm.count("dry-run") != 0;
+    const bool own_db = !vm.count("db");
+    const std::string db = own_db ? default_db(campaign) : vm["db"].as<std::string>();
+    if (!own_db || fs::is_directory(fs::path(db).parent_path())) check_store_target(db);
+    check_stream_layout(campaign, db);  // read only, before a model is trained into it
+    const bool train = vm.count("train-missing") && !dry;
+    const std::vector<MissingModel> missing = missing_models(campaign);
+    if (train) {
+        check_recipes(missing, file);
+        check_before_training(campaign, missing, shard);
+    }
+    // Without training, everything is checked before the models are named: a refusal is one
+    // line.
+    if (!train && !vm.count("mpi")) prep.emplace(prepare_campaign(campaign, shard, !dry));
+    if (own_db && !dry) {
+        std::error_code ec;
+        fs::create_directories(fs::path(db).parent_path(), ec);
+        if (ec)
+            throw InputError(fmt::format("--db {}: cannot create its folder: {}", keys::escaped(db),
+                                         ec.message()));
+    }
+    bring_models(missing, file, db, train);
+    return db;
+}
+
+po::options_description campaign_options() {
     po::options_description desc("campaign options");
     // clang-format off
     desc.add_options()
-        ("db", po::value<std::string>()->default_value("results/seqalloc.db"),
-         "SQLite results database")
+        ("db", po::value<std::string>(),
+         "SQLite results database (default: results/NAME/NAME.db, NAME the campaign's name; "
+         "that folder is made when missing)")
+        ("train-missing",
+         "train each model the campaign's policies read that does not exist yet, with the "
+         "campaign file's train entry, before the runs (stored in the database as seqalloc "
+         "train stores it)")
         ("threads", po::value<std::string>(),
          "worker threads (default: all cores; results do not depend on it)")
         ("shard", po::value<std::string>()->default_value("0/1"),
@@ -118,6 +231,12 @@ int cmd_campaign(const std::vector<std::string>& args) {
         ("json", "print one JSON object at the end instead of the text summary")
         ("quiet,q", "no progress");
     // clang-format on
+    return desc;
+}
+}  // namespace
+
+int cmd_campaign(const std::vector<std::string>& args) {
+    const po::options_description desc = campaign_options();
     po::options_description hidden;
     hidden.add_options()("file", po::value<std::string>());
     po::positional_options_description pos;
@@ -125,7 +244,8 @@ int cmd_campaign(const std::vector<std::string>& args) {
     po::variables_map vm;
     if (parse_or_help(
             args, desc, vm,
-            "seqalloc campaign FILE [--db F] [--threads N] [--shard i/N] [--mpi] [--json]",
+            "seqalloc campaign FILE [--db F] [--threads N] [--shard i/N] [--mpi] "
+            "[--train-missing] [--json]",
             "Expands the campaign file (docs/campaigns.md) into numbered runs and runs those that "
             "the\n"
             "database does not hold yet: running it again resumes, a kill loses at most the runs "
@@ -145,7 +265,16 @@ int cmd_campaign(const std::vector<std::string>& args) {
             : hw;
     const bool json = vm.count("json") != 0;
     const bool quiet = json || vm.count("quiet") != 0;
-    const std::string db = vm["db"].as<std::string>();
+    const bool dry = vm.count("dry-run") != 0;
+    if (vm.count("mpi") && vm.count("train-missing"))
+        throw InputError(
+            "--train-missing: not with --mpi (every rank would train it); train first: run the "
+            "campaign without --mpi and with --dry-run to see the command");
+    // The campaign is read first: its name gives the default database, its policies' options
+    // the models it needs.
+    const Campaign campaign = load_campaign(file);
+    std::optional<PreparedCampaign> prep;
+    const std::string db = store_and_models(vm, campaign, shard, prep);
 
     if (vm.count("mpi")) {
 #ifdef SEQALLOC_HAVE_MPI
@@ -158,21 +287,19 @@ int cmd_campaign(const std::vector<std::string>& args) {
 
     // A dry run starts no policy: it runs no policy code (a Python policy's module is not
     // imported), only checks the options against the declarations.
-    PreparedCampaign prep = prepare_campaign(file, shard, !vm.count("dry-run"));
-    check_store_target(db);  // read only: a dry run writes nothing either
-    check_stream_layout(prep, db);
-    note_missing_policies(prep);
+    if (!prep) prep.emplace(prepare_campaign(campaign, shard, !dry));
+    note_missing_policies(*prep);
 
-    if (vm.count("dry-run")) return print_dry_run(prep, db, shard, json);
+    if (dry) return print_dry_run(*prep, db, shard, json);
 
     auto store = open_store(db);
-    CampaignWriter writer(prep, *store, command_line());
+    CampaignWriter writer(*prep, *store, command_line());
     const double t0 = now_seconds();
     Progress progress("campaign", writer.todo().size(), !quiet);
-    run_local(prep, writer, threads, progress);
+    run_local(*prep, writer, threads, progress);
     writer.flush();
     progress.finish();
-    print_campaign_summary(prep, writer, store->path(), now_seconds() - t0, threads, 1, json);
+    print_campaign_summary(*prep, writer, store->path(), now_seconds() - t0, threads, 1, json);
     return kExitOk;
 }
 
