@@ -9,6 +9,7 @@ PKGS=(
   libfmt-dev libspdlog-dev nlohmann-json3-dev catch2 libbenchmark-dev
   gnuplot-nox openmpi-bin libopenmpi-dev clang-format
   python3 python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pandas python3-pytest
+  python3-cloudpickle python3-typing-extensions
 )
 missing=()
 for p in "${PKGS[@]}"; do

@@ -118,11 +118,19 @@ add_dependencies(test_fuzz_input seqalloc seqalloc_greedy seqalloc_rollout seqal
 
 # The Python package's tests (pytest): the environment against the kernel's runs, the python
 # plugin, seqalloc.run / read_results / export against the CLI and the SQL (python/tests/).
+# With the real PettingZoo and Gymnasium of ../shared/pydeps when they are there (conftest.py;
+# test_pettingzoo_real.py is skipped with its reason, -rs, when not); python_pytest_fallback
+# runs the environment's tests without them (seqalloc.spaces, a plain base class).
 if(TARGET seqalloc_python_core)
   add_test(NAME python_pytest
-    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
   set_tests_properties(python_pytest PROPERTIES LABELS python ENVIRONMENT
     "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SEQALLOC_BUILD_DIR=${CMAKE_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
+  add_test(NAME python_pytest_fallback
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+            ${PROJECT_SOURCE_DIR}/python/tests/test_edges.py ${PROJECT_SOURCE_DIR}/python/tests/test_env.py)
+  set_tests_properties(python_pytest_fallback PROPERTIES LABELS python ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SEQALLOC_BUILD_DIR=${CMAKE_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1;SEQALLOC_PYDEPS=none")
 endif()
 # The python plugin's rule for what goes on sys.path (plugins/python/trusted_folder.hpp).
 seqalloc_add_test(test_python_path SOURCES test_python_path.cpp)

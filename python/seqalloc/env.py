@@ -61,11 +61,21 @@ def _whole(field, value, hi):
 class PipelineEnv(_Base):
     metadata = {"name": "seqalloc_pipeline_v0", "render_modes": ["ansi", "human"], "is_parallelizable": False}
 
-    def __init__(self, scenario, seed=None, comm=None, estimator="greedy", render_mode=None):
+    def __init__(self, scenario, seed=None, comm=None, estimator="greedy", render_mode=None,
+                 max_cycles=None):
         """`scenario`: a seqalloc.Scenario or a scenario file; `seed`: the scenario seed of the
         episodes (default the scenario's); `comm`: ideal | chain | aloha (default the
         scenario's); `estimator`: the policy plugin that estimates the actions that did not
-        arrive under a protocol (the robots' shared base policy)."""
+        arrive under a protocol (the robots' shared base policy); `max_cycles`: PettingZoo's
+        cap on an episode, here the decisions of each robot: when a robot that has decided
+        max_cycles times is to decide again, every agent is truncated (None: no cap, the
+        scenario's time cap alone)."""
+        if max_cycles is not None:
+            max_cycles = _whole("max_cycles", max_cycles, MAX_RUN)
+            if max_cycles < 1:
+                raise ValueError(f"max_cycles = {max_cycles}: must be a whole number in "
+                                 f"[1, {MAX_RUN}] or None")
+        self.max_cycles = max_cycles
         if render_mode not in RENDER_MODES:
             raise ValueError(f"render_mode = {render_mode!r}: must be None, 'ansi' or 'human'")
         if estimator is not None and not isinstance(estimator, str):
@@ -103,7 +113,8 @@ class PipelineEnv(_Base):
 
     def reset(self, seed=None, options=None):
         """Next episode: run 0, 1, 2, ... of the seed; reset(seed=S) starts again at run 0 of S;
-        options={"run": r} picks run r (0 <= r <= 2^62, the runs `seqalloc run` gives)."""
+        options={"run": r} picks run r (0 <= r <= 2^62, the runs `seqalloc run` gives); other
+        keys are ignored with a warning."""
         if seed is not None:
             seed = _whole("seed", seed, MAX_SEED)
         run = None
@@ -112,8 +123,10 @@ class PipelineEnv(_Base):
                 raise TypeError(f"options: a dict such as {{'run': 3}}, not "
                                 f"{type(options).__name__}")
             unknown = [k for k in options.keys() if k != "run"]
-            if unknown:
-                raise ValueError(f"options: {unknown[0]!r}: not an option of reset (known: run)")
+            if unknown:  # Gymnasium's options are free-form (PettingZoo's api_test passes one)
+                import warnings
+                warnings.warn(f"options: {unknown[0]!r}: not an option of reset (known: run); "
+                              "ignored", stacklevel=2)
             if "run" in options:
                 run = _whole("options['run']", options["run"], MAX_RUN)
         if seed is not None:
@@ -135,6 +148,8 @@ class PipelineEnv(_Base):
         self.truncations = {a: False for a in self.agents}
         self.infos = {a: {} for a in self.agents}
         self._last_state = {a: self._zero_state for a in self.agents}
+        self._decisions = dict.fromkeys(self.agents, 0)
+        self._over = False
         self._select()
 
     def _select(self):
@@ -146,17 +161,21 @@ class PipelineEnv(_Base):
 
     def _selected(self, index, state, mask, observation):
         agent = self.possible_agents[index]
+        if self.max_cycles is not None and self._decisions[agent] >= self.max_cycles:
+            self._finish(cut=True)  # PettingZoo's max_cycles: a truncation of every agent
+            return
         self.agent_selection = agent
         self._state = state
         self._mask = mask
         self._last_state[agent] = state
         self.infos[agent]["observation"] = observation
 
-    def _finish(self):
+    def _finish(self, cut=False):
         result = self._engine.result()
+        self._over = True
         # ok and failed (a task lost to robot failures: the pipeline can never be finished) are
-        # ends of the episode; timeout and stalled cut it short.
-        timeout = result["status"] not in ("ok", "failed")
+        # ends of the episode; timeout and stalled cut it short, and so does max_cycles (`cut`).
+        timeout = cut or result["status"] not in ("ok", "failed")
         for a in self.agents:
             self.terminations[a] = not timeout
             self.truncations[a] = timeout
@@ -175,7 +194,7 @@ class PipelineEnv(_Base):
         if not isinstance(agent, str) or agent not in self.agent_name_mapping:
             raise ValueError(f"observe({agent!r}): not an agent of this environment "
                              f"({self.possible_agents[0]} ... {self.possible_agents[-1]})")
-        if agent == self.agent_selection and not self._engine.ended:
+        if agent == self.agent_selection and not self._over:
             return {"observation": self._state, "action_mask": self._mask}
         return {"observation": self._last_state.get(agent, self._zero_state),
                 "action_mask": self._zero_mask}
@@ -202,6 +221,7 @@ class PipelineEnv(_Base):
         if not 0 <= action < self._n_actions:
             raise ValueError(f"step({action!r}): an action index in [0, {self._n_actions - 1}]")
         self._cumulative_rewards[agent] = 0.0
+        self._decisions[agent] += 1
         rejected, rewards, index, state, mask, observation = self._engine.step_and_select(int(action))
         cumulative = self._cumulative_rewards
         for a, r in zip(self.possible_agents, rewards):
@@ -218,6 +238,10 @@ class PipelineEnv(_Base):
         del self.rewards[agent], self._cumulative_rewards[agent]
         del self.terminations[agent], self.truncations[agent], self.infos[agent]
         self.agent_selection = self.agents[0] if self.agents else None
+        # As PettingZoo's _was_dead_step: the rewards dict is what the last step gave, so a
+        # finished agent's last rewards are not counted again at every step(None).
+        for a in self.rewards:
+            self.rewards[a] = 0.0
 
     def agent_iter(self, max_iter=2 ** 63):
         """Yields agent_selection until every agent is gone (PettingZoo's AECIterable)."""

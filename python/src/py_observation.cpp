@@ -2,6 +2,9 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <tuple>
+
 #include "py_bindings.hpp"
 #include "py_observation.hpp"
 
@@ -39,6 +42,33 @@ py::array_t<T> column(std::size_t n, F&& f) {
     return a;
 }
 
+// Value equality for the infos of two identical runs (PettingZoo's seed_test compares them).
+auto robot_fields(const RobotView& r) {
+    return std::tie(r.id, r.position, r.hop_target, r.action_target, r.task_segment, r.activity,
+                    r.work_started, r.since);
+}
+
+bool same_robots(const std::vector<RobotView>& a, const std::vector<RobotView>& b) {
+    return std::equal(
+        a.begin(), a.end(), b.begin(), b.end(),
+        [](const RobotView& x, const RobotView& y) { return robot_fields(x) == robot_fields(y); });
+}
+
+auto info_fields(const ScenarioInfo& i) {
+    return std::tie(i.segments, i.reach, i.move_steps, i.robots, i.high_every, i.mu_low, i.mu_high,
+                    i.mu_leak, i.p_leak, i.alpha);
+}
+
+bool same_observation(const pyobs::OwnedObservation& a, const pyobs::OwnedObservation& b) {
+    const auto task = [](const TaskView& t) { return std::tie(t.status, t.holder, t.done_load); };
+    return info_fields(a.info) == info_fields(b.info) &&
+           std::tie(a.now, a.self, a.round_index, a.group, a.maintain, a.earlier) ==
+               std::tie(b.now, b.self, b.round_index, b.group, b.maintain, b.earlier) &&
+           same_robots(a.robots, b.robots) &&
+           std::equal(a.tasks.begin(), a.tasks.end(), b.tasks.begin(), b.tasks.end(),
+                      [&](const TaskView& x, const TaskView& y) { return task(x) == task(y); });
+}
+
 py::object robot_or_none(const RobotView* r) {
     return r ? py::cast(*r) : py::none();
 }
@@ -55,6 +85,12 @@ void bind_robot(py::module_& m) {
                                [](const RobotView& r) { return activity_name(r.activity); })
         .def_property_readonly("work_started", &RobotView::work_started_steps)
         .def_property_readonly("since", &RobotView::since_steps)
+        .def(
+            "__eq__",
+            [](const RobotView& a, const RobotView& b) {
+                return robot_fields(a) == robot_fields(b);
+            },
+            py::is_operator(), "every field equal (a value, as in infos; not hashable)")
         .def("__repr__", [](const RobotView& r) {
             return fmt::format(
                 "Robot(id={}, position={}, hop_target={}, activity={}, task_segment={})", r.id,
@@ -165,6 +201,8 @@ void bind_observation(py::module_& m) {
                 return robot_or_none(v.nearest_ahead(n));
             },
             py::arg("n") = 1)
+        .def("__eq__", &same_observation, py::is_operator(),
+             "every field equal: two identical runs give equal infos (not hashable)")
         .def("__repr__",
              [](const O& o) {
                  return fmt::format(

@@ -57,12 +57,22 @@ def test_integer_seeds_and_runs_are_taken(env):
     ({"run": 1.5}, TypeError, r"options\['run'\]"),
     ({"run": "3"}, TypeError, r"options\['run'\]"),
     ({"run": True}, TypeError, r"options\['run'\]"),
-    ({"runs": 3}, ValueError, r"options: 'runs': not an option of reset"),
     (5, TypeError, r"options: a dict"),
 ])
 def test_reset_options_are_checked(env, options, error, field):
     with pytest.raises(error, match=field):
         env.reset(options=options)
+
+
+def test_unknown_reset_options_are_ignored_with_a_warning(env):
+    """Gymnasium's options are free-form: PettingZoo's api_test resets with {"options": 1}."""
+    with pytest.warns(UserWarning, match=r"options: 'runs': not an option of reset .*ignored"):
+        env.reset(options={"runs": 3})
+    assert env.run == 0
+    env.reset(seed=4, options={"run": 2})
+    with pytest.warns(UserWarning, match="'options'"):
+        env.reset(seed=0, options={"options": 1})
+    assert env.run == 0
 
 
 def test_observe_an_agent_that_does_not_exist(env):

@@ -88,7 +88,8 @@ def test_mask_is_exactly_what_the_engine_accepts():
 
 
 def test_api_conformance(case1):
-    """The checks of PettingZoo's api_test, done here (PettingZoo is not installed)."""
+    """The checks of PettingZoo's api_test, done here too (the real one, with ../shared/pydeps,
+    is in test_pettingzoo_real.py)."""
     env = PipelineEnv(case1.with_(segments=40), render_mode="ansi")
     env.reset(seed=3)
     assert env.agents == env.possible_agents and env.num_agents == case1.robots
@@ -98,12 +99,16 @@ def test_api_conformance(case1):
         assert env.action_space(a).contains(0) and not env.action_space(a).contains(env.action_space(a).n)
     seen_done = False
     total = {a: 0.0 for a in env.possible_agents}
+    accumulated = {a: 0.0 for a in env.possible_agents}  # the rewards dicts since a's last step
     while env.agents:
         agent = env.agent_selection
         assert agent in env.agents
         obs, rew, term, trunc, info = env.last()
         assert (obs["action_mask"] == env.observe(agent)["action_mask"]).all()
-        assert rew == env._cumulative_rewards[agent]
+        # As api_test: last() is the sum of the rewards dicts since the agent's previous step
+        # (a dead step that left its rewards in place counted them again).
+        assert rew == env._cumulative_rewards[agent] == accumulated[agent]
+        accumulated[agent] = 0.0
         assert term == env.terminations[agent] and trunc == env.truncations[agent]
         assert info is env.infos[agent]
         assert env.observation_space(agent).contains(obs)
@@ -112,6 +117,8 @@ def test_api_conformance(case1):
             seen_done = True
             before = list(env.agents)
             env.step(None)
+            for a, r in env.rewards.items():
+                accumulated[a] += r
             assert agent not in env.agents and len(env.agents) == len(before) - 1
             continue
         assert not seen_done, "no live agent after the first termination"
@@ -120,6 +127,8 @@ def test_api_conformance(case1):
                 assert not env.observe(other)["action_mask"].any(), "only the decider may act"
         assert set(env.rewards) == set(env.agents)
         env.step(env.action_space(agent).sample(obs["action_mask"]))
+        for a, r in env.rewards.items():
+            accumulated[a] += r
     result = env.result()
     # Rewards are r = x + eta: every robot walks n_s segments, every task unit is worked once.
     assert sum(total.values()) == pytest.approx(case1.robots * 40 + result["total_load"])
