@@ -18,8 +18,12 @@ if PYDEPS is None:
                 "(shared/pydeps/README.md; needs python3-cloudpickle, python3-typing-extensions)",
                 allow_module_level=True)
 
-import gymnasium  # noqa: E402
-import pettingzoo  # noqa: E402
+try:
+    import gymnasium
+    import pettingzoo
+except ImportError as e:  # what they need from Debian (scripts/setup.sh)
+    pytest.skip(f"the real PettingZoo and Gymnasium of {PYDEPS} do not import ({e}): they need "
+                "python3-cloudpickle and python3-typing-extensions", allow_module_level=True)
 from gymnasium.utils.passive_env_checker import (check_action_space, check_obs,  # noqa: E402
                                                  check_observation_space)
 from pettingzoo.test import api_test, max_cycles_test, render_test, seed_test  # noqa: E402
