@@ -1132,84 +1132,83 @@ TEST_CASE("bad input: a campaign key with an effect in some of its runs is accep
                 "",
                 {{"in.ini", kCampaign + "seed = 9223372036854775806..9223372036854775807\n"}}});
     CHECK(top.exit.out.find("2 runs") != std::string::npos);
-    TEST_CASE("bad input: a broken plugin in a plugin folder is listed as such, not loaded") {
-        // seqalloc policies scans the folders of SEQALLOC_PLUGIN_PATH: a plugin cut short crashed
-        // it (SIGBUS) and a FIFO blocked it. Each is listed as one that cannot be loaded, exit 0
-        // (the list is what was asked for); run refuses them by name with exit 2.
-        const std::vector<std::pair<std::string, std::string>> files = {
-            {"plugins", kFolder},
-            {"plugins/seqalloc_cut.so", kPluginCut},
-            {"plugins/seqalloc_fifo.so", kFifo},
-            {"plugins/seqalloc_arm.so", kPluginOtherMachine},
-            {"plugins/seqalloc_folder.so", kFolder}};
-        const std::vector<std::string> env = {"SEQALLOC_PLUGIN_PATH=@/plugins"};
-        const Single list = single({{"policies"}, "", files}, 20, 0, env);
-        INFO(list.exit.out << list.exit.err);
-        CHECK(list.exit.code == 0);
-        CHECK(list.exit.out.find("cut        (cannot load: policy plugin ") != std::string::npos);
-        CHECK(list.exit.out.find("seqalloc_cut.so: truncated or corrupt") != std::string::npos);
-        CHECK(list.exit.out.find("seqalloc_fifo.so: not a regular file (a FIFO)") !=
-              std::string::npos);
-        CHECK(list.exit.out.find("seqalloc_arm.so: a shared library for another machine") !=
-              std::string::npos);
-        CHECK(list.exit.out.find("seqalloc_folder.so: not a file (a folder)") != std::string::npos);
-        CHECK(list.exit.out.find("greedy") != std::string::npos);  // the others are still listed
-        for (const char* name : {"cut", "fifo", "arm"}) {
-            const Single run = single({{"run", "--policy", name}, "", files}, 20, 0, env);
-            INFO(name << ": " << run.exit.err);
-            CHECK(run.exit.code == 2);
-            CHECK(run.exit.err.find("seqalloc_" + std::string(name) + ".so: ") !=
-                  std::string::npos);
-            CHECK(fs::is_empty(run.dir / "out"));
-        }
-    }
+}
 
-    TEST_CASE(
-        "bad input: a file that claims more than it holds is refused before it is allocated") {
-        // Under a 1 GiB address space, an input that made seqalloc allocate what it claims ends it
-        // (std::bad_alloc) or takes minutes; refused, it exits 2 at once.
-        constexpr std::uint64_t kGiB = std::uint64_t{1} << 30;
-        std::string seeds = "seed = 0";
-        for (int i = 1; i < 1000000; ++i) seeds += ", " + std::to_string(i);
-        std::string sections;
-        for (int i = 0; i < 100000; ++i) sections += "[e" + std::to_string(i) + "]\n";
-        const Case cases[] = {
-            // 4.2 GB of weights and gradients for a 56 kB file
-            {{"run", "--policy", "dqn", "--model", "m.dqn"},
-             "m.dqn: corrupt or truncated",
-             {{"m.dqn", kModelHuge}}},
-            // read whole: 3.2 GB
-            {{"run", "--policy", "dqn", "--model", "m.dqn"},
-             "m.dqn: corrupt or truncated",
-             {{"m.dqn", kModelHole}}},
-            // 75 s and 6.9 GB, then 13 s
-            {{"campaign", "in.ini", "--dry-run"},
-             "more than 10000 points",
-             {{"in.ini", kCampaign + seeds + "\n"}}},
-            {{"campaign", "in.ini", "--dry-run"},
-             "more than 10000 points",
-             {{"in.ini", kCampaign + "seed = 0..999999\n"}}},
-            {{"campaign", "in.ini", "--dry-run"},
-             "more than 10000 points",
-             {{"in.ini", kCampaign + sections}}},
-        };
-        for (const Case& c : cases) {
-            const Single s = single(c, 20, kGiB);
-            INFO(c.args[0] << " (" << c.field << "): " << s.exit.err);
-            CHECK(s.exit.code == 2);
-            CHECK(one_printable_line(s.exit.err));
-            CHECK(s.exit.err.find(c.field) != std::string::npos);
-            CHECK(fs::is_empty(s.dir / "out"));
-        }
-        // The largest campaign accepted (10^4 points, 10^7 runs) dry-runs within the same space.
-        const Single big = single({{"campaign", "in.ini", "--dry-run"},
-                                   "",
-                                   {{"in.ini",
-                                     "[campaign]\npolicy = greedy\nscenario = "
-                                     "scenarios/case1.ini\nreplications = 1000\nseed = "
-                                     "0..9999\n"}}},
-                                  120, kGiB);
-        INFO(big.exit.err);
-        CHECK(big.exit.code == 0);
-        CHECK(big.exit.out.find("10000 points, 10000000 runs") != std::string::npos);
+TEST_CASE("bad input: a broken plugin in a plugin folder is listed as such, not loaded") {
+    // seqalloc policies scans the folders of SEQALLOC_PLUGIN_PATH: a plugin cut short crashed
+    // it (SIGBUS) and a FIFO blocked it. Each is listed as one that cannot be loaded, exit 0
+    // (the list is what was asked for); run refuses them by name with exit 2.
+    const std::vector<std::pair<std::string, std::string>> files = {
+        {"plugins", kFolder},
+        {"plugins/seqalloc_cut.so", kPluginCut},
+        {"plugins/seqalloc_fifo.so", kFifo},
+        {"plugins/seqalloc_arm.so", kPluginOtherMachine},
+        {"plugins/seqalloc_folder.so", kFolder}};
+    const std::vector<std::string> env = {"SEQALLOC_PLUGIN_PATH=@/plugins"};
+    const Single list = single({{"policies"}, "", files}, 20, 0, env);
+    INFO(list.exit.out << list.exit.err);
+    CHECK(list.exit.code == 0);
+    CHECK(list.exit.out.find("cut        (cannot load: policy plugin ") != std::string::npos);
+    CHECK(list.exit.out.find("seqalloc_cut.so: truncated or corrupt") != std::string::npos);
+    CHECK(list.exit.out.find("seqalloc_fifo.so: not a regular file (a FIFO)") != std::string::npos);
+    CHECK(list.exit.out.find("seqalloc_arm.so: a shared library for another machine") !=
+          std::string::npos);
+    CHECK(list.exit.out.find("seqalloc_folder.so: not a file (a folder)") != std::string::npos);
+    CHECK(list.exit.out.find("greedy") != std::string::npos);  // the others are still listed
+    for (const char* name : {"cut", "fifo", "arm"}) {
+        const Single run = single({{"run", "--policy", name}, "", files}, 20, 0, env);
+        INFO(name << ": " << run.exit.err);
+        CHECK(run.exit.code == 2);
+        CHECK(run.exit.err.find("seqalloc_" + std::string(name) + ".so: ") != std::string::npos);
+        CHECK(fs::is_empty(run.dir / "out"));
     }
+}
+
+TEST_CASE("bad input: a file that claims more than it holds is refused before it is allocated") {
+    // Under a 1 GiB address space, an input that made seqalloc allocate what it claims ends it
+    // (std::bad_alloc) or takes minutes; refused, it exits 2 at once.
+    constexpr std::uint64_t kGiB = std::uint64_t{1} << 30;
+    std::string seeds = "seed = 0";
+    for (int i = 1; i < 1000000; ++i) seeds += ", " + std::to_string(i);
+    std::string sections;
+    for (int i = 0; i < 100000; ++i) sections += "[e" + std::to_string(i) + "]\n";
+    const Case cases[] = {
+        // 4.2 GB of weights and gradients for a 56 kB file
+        {{"run", "--policy", "dqn", "--model", "m.dqn"},
+         "m.dqn: corrupt or truncated",
+         {{"m.dqn", kModelHuge}}},
+        // read whole: 3.2 GB
+        {{"run", "--policy", "dqn", "--model", "m.dqn"},
+         "m.dqn: corrupt or truncated",
+         {{"m.dqn", kModelHole}}},
+        // 75 s and 6.9 GB, then 13 s
+        {{"campaign", "in.ini", "--dry-run"},
+         "more than 10000 points",
+         {{"in.ini", kCampaign + seeds + "\n"}}},
+        {{"campaign", "in.ini", "--dry-run"},
+         "more than 10000 points",
+         {{"in.ini", kCampaign + "seed = 0..999999\n"}}},
+        {{"campaign", "in.ini", "--dry-run"},
+         "more than 10000 points",
+         {{"in.ini", kCampaign + sections}}},
+    };
+    for (const Case& c : cases) {
+        const Single s = single(c, 20, kGiB);
+        INFO(c.args[0] << " (" << c.field << "): " << s.exit.err);
+        CHECK(s.exit.code == 2);
+        CHECK(one_printable_line(s.exit.err));
+        CHECK(s.exit.err.find(c.field) != std::string::npos);
+        CHECK(fs::is_empty(s.dir / "out"));
+    }
+    // The largest campaign accepted (10^4 points, 10^7 runs) dry-runs within the same space.
+    const Single big = single({{"campaign", "in.ini", "--dry-run"},
+                               "",
+                               {{"in.ini",
+                                 "[campaign]\npolicy = greedy\nscenario = "
+                                 "scenarios/case1.ini\nreplications = 1000\nseed = "
+                                 "0..9999\n"}}},
+                              120, kGiB);
+    INFO(big.exit.err);
+    CHECK(big.exit.code == 0);
+    CHECK(big.exit.out.find("10000 points, 10000000 runs") != std::string::npos);
+}

@@ -110,7 +110,7 @@ void refuse_non_finite(const Model& m, const std::string& what) {
                                      " in the header: must be a finite number");
     }
     const auto theta = m.net.theta();
-    for (std::size_t i = 0; i < theta.size(); ++i)
+    for (Eigen::Index i = 0; i < theta.size(); ++i)
         if (!std::isfinite(theta[i]))
             throw std::runtime_error(what + ": weight " + std::to_string(i) + " of " +
                                      std::to_string(theta.size()) + " is " +
