@@ -1,6 +1,6 @@
 # Every command of the CLI as a library (seqalloc_app), so the Python module runs the very same
 # code as `seqalloc run` and `seqalloc export`; the executable is main.cpp over it.
-add_library(seqalloc_app STATIC cli.cpp policy_options.cpp cmd_run.cpp cmd_optimum.cpp cmd_bounds.cpp
+add_library(seqalloc_app STATIC cli.cpp no_overwrite.cpp policy_options.cpp cmd_run.cpp cmd_optimum.cpp cmd_bounds.cpp
   cmd_policies.cpp cmd_train.cpp cmd_keys.cpp cmd_export.cpp
   campaign_exec.cpp cmd_merge.cpp cmd_report.cpp report.cpp report_failures.cpp report_optimum.cpp
   report_scaling.cpp

@@ -15,6 +15,7 @@
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
 #include "core/config/scenario_io.hpp"
+#include "results/db_files.hpp"
 #include "results/merge.hpp"
 
 namespace seqalloc::cli {
@@ -35,10 +36,13 @@ int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard sha
     if (std::filesystem::exists(db) && std::filesystem::file_size(db) > 0) {
         try {
             check_result_db(db);
+        } catch (const SQLite::Exception&) {
+            throw;  // damaged or unreadable: a database error
         } catch (const std::runtime_error& e) {
             throw InputError(fmt::format("--db {}", e.what()));
         }
-        SQLite::Database ro(db, SQLite::OPEN_READONLY);
+        const auto opened = open_read_only(db);
+        SQLite::Database& ro = *opened;
         if (has_campaign_links(ro)) {
             const auto keys = stored_run_keys(ro, c.name);
             for (std::size_t i : prep.in_scope) stored += keys.count(c.runs[i].key);

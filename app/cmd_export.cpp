@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli.hpp"
+#include "app/no_overwrite.hpp"
 #include "events/key_table.hpp"
 #include "results/wide_table.hpp"
 
@@ -85,12 +86,20 @@ int cmd_export(const std::vector<std::string>& args) {
     if (!vm.count("out")) throw InputError("--out: required (a file, or - for stdout)");
     const std::string out = vm["out"].as<std::string>();
     if (out.empty()) throw InputError("--out: must name a file (or - for stdout)");
-    if (out != "-") require_folder_of(out, "--out");
+    const std::string db = vm["db"].as<std::string>();
+    const std::string partial = out + ".partial";
+    if (out != "-") {
+        require_folder_of(out, "--out");
+        std::error_code ec;
+        if (std::filesystem::is_directory(out, ec))
+            throw InputError(
+                fmt::format("--out {}: is a folder; name the file to write", keys::escaped(out)));
+        refuse_overwriting_inputs("--out", out, {out, partial}, {{"--db", db, true}});
+    }
     WideQuery query;
     query.campaign = vm["campaign"].as<std::string>();
     query.where = vm["where"].as<std::string>();
 
-    const std::string partial = out + ".partial";
     std::ofstream file;
     if (out != "-") {
         file.open(partial, std::ios::binary | std::ios::trunc);
@@ -101,7 +110,7 @@ int cmd_export(const std::vector<std::string>& args) {
     std::size_t rows = 0;
     try {
         for_each_wide_row(
-            vm["db"].as<std::string>(), query,
+            db, query,
             [&](const WideColumns& cols) {
                 names = cols;
                 if (format != "csv") return;

@@ -1,12 +1,16 @@
 // seqalloc merge — combine result databases (the shards of a campaign) into one.
 #include <fmt/format.h>
 
+#include <SQLiteCpp/Exception.h>
+
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "app/cli.hpp"
+#include "app/no_overwrite.hpp"
 #include "app/policy_options.hpp"
+#include "results/db_files.hpp"
 #include "results/merge.hpp"
 #include "results/result_store.hpp"
 
@@ -40,23 +44,45 @@ int cmd_merge(const std::vector<std::string>& args) {
     const std::string out_path = files[0];
     std::vector<std::string> ins(files.begin() + 1, files.end());
     // Check every input before writing anything.
+    check_db_name(out_path, "OUT.db");
+    std::vector<ReadPath> inputs;
     for (const auto& in : ins) {
         const std::string shown = keys::escaped(in);
         std::error_code ec;
-        if (in.empty()) throw InputError("IN.db: must name a file");
+        check_db_name(in, "IN.db");
         if (!std::filesystem::exists(in, ec))
             throw InputError(fmt::format("{}: no such file", shown));
         if (std::filesystem::is_directory(in, ec))
             throw InputError(fmt::format("{}: not a file (a folder)", shown));
-        if (std::filesystem::exists(out_path, ec) && std::filesystem::equivalent(in, out_path, ec))
-            throw InputError(fmt::format("{}: an input cannot be the output", shown));
+        inputs.push_back({"IN.db", in, true});
+    }
+    // OUT and the side files SQLite writes beside it.
+    refuse_overwriting_inputs(
+        "OUT.db", out_path, {out_path, out_path + "-wal", out_path + "-shm", out_path + "-journal"},
+        inputs);
+    for (const auto& in : ins) {
         try {
             check_result_db(in);
+        } catch (const SQLite::Exception&) {
+            throw;  // damaged or unreadable: a database error
         } catch (const std::runtime_error& e) {
             throw InputError(keys::escaped(e.what(), 4096));
         }
     }
     check_store_target(out_path, "OUT.db");
+    // A merge that fails leaves no OUT it created (nor its side files).
+    std::error_code ec;
+    const bool existed = std::filesystem::exists(out_path, ec);
+    struct RemoveNew {
+        const std::string& path;
+        bool keep;
+        ~RemoveNew() {
+            if (keep) return;
+            std::error_code e;
+            for (const char* side : {"", "-wal", "-shm", "-journal"})
+                std::filesystem::remove(path + side, e);
+        }
+    } remove_new{out_path, existed};
     auto out = open_store(out_path, "OUT.db");
     nlohmann::json per_input = nlohmann::json::array();
     std::size_t added = 0, skipped = 0;
@@ -72,6 +98,8 @@ int cmd_merge(const std::vector<std::string>& args) {
             std::cout << fmt::format("{}: {} runs added, {} already there\n", in, s.runs_added,
                                      s.runs_skipped);
     }
+    out.reset();
+    remove_new.keep = true;
     if (json)
         print_json(nlohmann::json{{"out", out_path},
                                   {"runs_added", added},

@@ -6,12 +6,14 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "app/cli.hpp"
 #include "app/gnuplot.hpp"
+#include "app/no_overwrite.hpp"
 #include "app/report.hpp"
 #include "core/config/scenario.hpp"
 
@@ -63,6 +65,15 @@ int cmd_report(const std::vector<std::string>& args) {
         throw InputError(fmt::format("--db {}: not a file (a folder)", keys::escaped(db_path)));
     if (!fs::is_regular_file(db_path, ec))
         throw InputError(fmt::format("--db {}: no such file", keys::escaped(db_path)));
+    // What report writes in DIR: report.md, NAME.dat, .gp, .gp.log, .svg and .png.
+    const auto writes = [](const std::string& name) {
+        for (const char* ext : {".dat", ".gp", ".log", ".svg", ".png"})
+            if (name.size() > std::strlen(ext) &&
+                name.compare(name.size() - std::strlen(ext), std::string::npos, ext) == 0)
+                return true;
+        return name == "report.md";
+    };
+    refuse_folder_over_inputs("--out", out.string(), writes, {{"--db", db_path, true}});
     const auto groups = load_report_groups(db_path, campaign);
     fs::create_directories(out, ec);
     if (ec)

@@ -17,6 +17,7 @@
 #include "core/config/scenario_io.hpp"
 #include "core/kernel/lower_bounds.hpp"
 #include "core/runtime/batch_runner.hpp"
+#include "results/db_files.hpp"
 #include "results/merge.hpp"
 #include "results/result_store.hpp"
 
@@ -96,7 +97,9 @@ void add_run_options(po::options_description& desc) {
         ("first-run", po::value<std::string>()->default_value("0"),
          "number of the first run (runs are first-run, first-run+1, ...)")
         ("threads", po::value<std::string>()->default_value("1"),
-         "worker threads (results do not depend on it)");
+         "worker threads (results do not depend on it)")
+        ("again", "store runs that --db holds already again (scalar attempt = 2, 3, ...); "
+         "without it they are skipped");
     // clang-format on
     add_common_options(desc, "SQLite results database", "simulate only; write nothing",
                        "scenario (INI keys; flags override the file)");
@@ -126,12 +129,15 @@ void add_failure_json(nlohmann::json& j, const Tally& t, const LowerBounds& b) {
 }
 
 nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
-                            std::size_t runs, int threads, double rate, const RunWriter* writer) {
+                            std::size_t runs, int threads, double rate, const RunWriter* writer,
+                            std::size_t skipped) {
     const LowerBounds& b = rec.bounds;
     const auto number = json_number;
     nlohmann::json j = {
         {"scenario", def.name},
+        {"scenario_hash", rec.scenario_hash},
         {"policy", rec.policy},
+        {"policy_config", rec.policy_config},
         {"policy_version", rec.policy_version},
         {"robots", def.model.robots},
         {"runs", runs},
@@ -148,6 +154,7 @@ nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const 
         {"threads", threads},
         {"db", writer ? nlohmann::json(writer->path()) : nlohmann::json(nullptr)},
         {"campaign_id", writer ? writer->campaign_id() : 0},
+        {"runs_skipped", skipped},
     };
     if (t.instance.n > 0)
         j["instance"] = {{"bound_mean", t.instance.mean()},
@@ -172,11 +179,17 @@ std::string failure_line(const FailureTally& f) {
 
 void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
                    std::uint64_t first, std::size_t runs, int threads, double rate,
-                   const RunWriter* writer) {
+                   const RunWriter* writer, std::size_t skipped) {
     const LowerBounds& b = rec.bounds;
     std::cout << fmt::format("{}: policy {} {}, {} robots, runs {}..{} (seed {}), {} thread{}\n",
                              def.name, rec.policy, rec.policy_version, def.model.robots, first,
-                             first + runs - 1, def.seed, threads, threads == 1 ? "" : "s");
+                             first + runs + skipped - 1, def.seed, threads,
+                             threads == 1 ? "" : "s");
+    if (skipped > 0)
+        std::cout << fmt::format(
+            "  skipped           {} runs stored in {} already (--again stores them again); the "
+            "lines below are over the {} runs simulated now\n",
+            skipped, writer ? writer->path() : std::string(), runs);
     // With failures on, the lines say which runs they are over (without, unchanged).
     const std::string over =
         t.failures_on ? fmt::format("   ({} ok runs)", t.completion.n) : std::string();
@@ -206,8 +219,13 @@ void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
             "  WARNING: {} of {} runs did not finish and are left out above: {}\n", t.not_ok(),
             runs, t.not_ok_text());
     if (writer)
-        std::cout << fmt::format("  stored            {} runs in {} (campaign {}), {:.0f} runs/s\n",
-                                 writer->stored(), writer->path(), writer->campaign_id(), rate);
+        std::cout << fmt::format(
+            "  stored            {} runs in {} (campaign {}), {:.0f} runs/s{}\n", writer->stored(),
+            writer->path(), writer->campaign_id(), rate,
+            writer->skipped() ? fmt::format(" ({} stored meanwhile by "
+                                            "another process: not again)",
+                                            writer->skipped())
+                              : std::string());
     else
         std::cout << fmt::format("  not stored        {:.0f} runs/s\n", rate);
 }
@@ -228,6 +246,36 @@ RunRecord run_record(const ScenarioDef& def, const LoadedPolicy& policy,
     rec.policy_config = policy.spec.config_text;
     rec.bounds = lower_bounds(def.info(), def.failure_plan());
     return rec;
+}
+
+// The run numbers first..first+runs-1 that --db holds for rec's configuration already (none
+// with --again or --no-store, or when the file is new): `seqalloc run` does not run them again.
+std::vector<std::uint64_t> runs_stored_already(const po::variables_map& vm, const RunRecord& rec,
+                                               std::uint64_t first, std::size_t runs) {
+    if (vm.count("no-store") || vm.count("again")) return {};
+    const std::string path = vm["db"].as<std::string>();
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec) || std::filesystem::file_size(path, ec) == 0) return {};
+    const auto db = open_read_only(path);
+    if (db->execAndGet("SELECT count(*) FROM sqlite_master WHERE name = 'run'").getInt() == 0)
+        return {};
+    return stored_run_numbers(*db, rec, first, first + runs - 1);
+}
+
+// Run number of the i-th run still to do when `stored` (sorted) are skipped: first + i plus the
+// stored ones before it (stored[j] - first - j, non-decreasing, is how many are missing before
+// stored[j]).
+std::uint64_t missing_run(std::uint64_t first, const std::vector<std::uint64_t>& stored,
+                          std::size_t i) {
+    std::size_t lo = 0, hi = stored.size();
+    while (lo < hi) {
+        const std::size_t mid = (lo + hi) / 2;
+        if (stored[mid] - first - mid <= i)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return first + i + lo;
 }
 
 // The campaign row of this command's runs; --db is checked here, read only (the writer opens
@@ -276,19 +324,36 @@ int cmd_run(const std::vector<std::string>& args) {
     const StoredParams scenario_params = stored_params(def);
     const StoredParams policy_params = policy_file_params(*policy.library, policy.spec.config);
     RunRecord rec = run_record(def, policy, scenario_params, policy_params);
+    if (vm.count("again") && vm.count("no-store"))
+        throw InputError("--again: stores runs again; with --no-store nothing is stored");
     std::optional<RunWriter> writer;
     if (!vm.count("no-store"))
-        writer.emplace(vm["db"].as<std::string>(), run_campaign_info(vm, def, rec, runs));
+        writer.emplace(vm["db"].as<std::string>(), run_campaign_info(vm, def, rec, runs),
+                       vm.count("again") != 0);
+    // Runs stored already are skipped (the summary is over the runs simulated now).
+    const std::vector<std::uint64_t> stored = runs_stored_already(vm, rec, first, runs);
+    const std::size_t skipped = stored.size(), todo = runs - skipped;
+    if (todo == 0) {
+        if (json)
+            print_json(
+                summary_json(def, rec, Tally(def.failure.on()), 0, threads, 0, &*writer, skipped));
+        else
+            std::cout << fmt::format(
+                "{}: policy {}, runs {}..{}: all {} stored in {} already; nothing run (--again "
+                "stores them again)\n",
+                def.name, rec.policy, first, first + runs - 1, runs, writer->path());
+        return kExitOk;
+    }
 
     BatchRunner runner({def}, {policy.spec}, threads);
     Tally tally(def.failure.on());
     const double t0 = now_seconds();
-    Progress progress("run", runs, !json && !vm.count("quiet") && runs >= 1000);
+    Progress progress("run", todo, !json && !vm.count("quiet") && todo >= 1000);
     // Jobs are made as workers take them: memory does not grow with --runs.
     runner.run(
-        runs,
-        [first](std::size_t i) {
-            return Job{0, 0, first + i};
+        todo,
+        [first, &stored](std::size_t i) {
+            return Job{0, 0, missing_run(first, stored, i)};
         },
         [&](const JobResult& r) {
             ++tally.by_status[static_cast<std::size_t>(r.result.status)];
@@ -309,12 +374,12 @@ int cmd_run(const std::vector<std::string>& args) {
         [&](std::size_t done, std::size_t) { progress.update(done); });
     if (writer) writer->flush();
     progress.finish();
-    const double rate = runs / std::max(now_seconds() - t0, 1e-9);
+    const double rate = todo / std::max(now_seconds() - t0, 1e-9);
     const RunWriter* w = writer ? &*writer : nullptr;
     if (json)
-        print_json(summary_json(def, rec, tally, runs, threads, rate, w));
+        print_json(summary_json(def, rec, tally, todo, threads, rate, w, skipped));
     else
-        print_summary(def, rec, tally, first, runs, threads, rate, w);
+        print_summary(def, rec, tally, first, todo, threads, rate, w, skipped);
     if (tally.completion.n == 0) {
         std::cerr << fmt::format("seqalloc run: no run finished: {}\n", tally.not_ok_text());
         return kExitFailure;

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli.hpp"
+#include "app/no_overwrite.hpp"
 #include "app/policy_options.hpp"
 #include "core/campaign/campaign.hpp"
 #include "core/config/scenario_io.hpp"
@@ -308,6 +309,16 @@ void print_trained(bool json, const PolicyLibrary& lib, const ScenarioDef& def, 
                                  store->path());
 }
 
+// What train reads: the model must not be written over any of it.
+std::vector<ReadPath> train_inputs(const po::variables_map& vm, const PolicyConfig& cfg) {
+    std::vector<ReadPath> in;
+    if (!vm.count("no-store")) in.push_back({"--db", vm["db"].as<std::string>(), true});
+    for (const char* key : {"scenario", "base-model", "model"})
+        if (vm.count(key)) in.push_back({fmt::format("--{}", key), vm[key].as<std::string>()});
+    if (cfg.has("init")) in.push_back({"--policy-opt init", cfg.get("init")});
+    return in;
+}
+
 }  // namespace
 
 int cmd_train(const std::vector<std::string>& args) {
@@ -341,6 +352,7 @@ int cmd_train(const std::vector<std::string>& args) {
     PolicyPtr behaviour = behaviour_policy(vm, def, config_text);
     const bool store_it = !vm.count("no-store");
     if (store_it) check_store_target(vm["db"].as<std::string>());
+    refuse_overwriting_inputs("--out", out, {out, out + ".partial"}, train_inputs(vm, cfg));
 
     const bool json = vm.count("json") != 0;
     CliHost host(def, std::move(behaviour), !json && !vm.count("quiet"));

@@ -91,7 +91,9 @@ int main(int argc, char** argv) {
             std::cerr << " (see seqalloc " << name << " --help)\n";
         } catch (const SQLite::Exception& e) {
             say((std::string("database error: ") + e.what()).c_str());
-            std::cerr << " (is --db read-only, locked by another writer, or full?)\n";
+            std::cerr << ((e.getErrorCode() & 0xff) == 11  // SQLITE_CORRUPT
+                              ? " (the file is damaged: restore it from a copy)\n"
+                              : " (is --db read-only, locked by another writer, or full?)\n");
             return kExitDatabase;
         } catch (const std::exception& e) {
             say((std::string("internal failure: ") + e.what()).c_str());

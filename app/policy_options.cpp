@@ -10,6 +10,7 @@
 #include "core/campaign/campaign.hpp"
 #include "core/config/scenario.hpp"
 #include "core/config/scenario_io.hpp"
+#include "results/db_files.hpp"
 #include "results/merge.hpp"
 #include "results/result_store.hpp"
 
@@ -75,7 +76,7 @@ LoadedPolicy load_policy(const po::variables_map& vm, const ScenarioDef& def, co
 }
 
 void check_store_target(const std::string& path, const char* field) {
-    if (path.empty()) throw InputError(fmt::format("{}: must name a file", field));
+    check_db_name(path, field);
     const std::string shown = keys::escaped(path);
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) {
@@ -88,11 +89,18 @@ void check_store_target(const std::string& path, const char* field) {
     try {
         {
             // A database with no tables yet (another process may be creating it) is empty too.
-            SQLite::Database db(path, SQLite::OPEN_READONLY);
-            db.setBusyTimeout(10000);
-            if (db.execAndGet("SELECT count(*) FROM sqlite_master").getInt() == 0) return;
+            const auto db = open_read_only(path);
+            if (db->execAndGet("SELECT count(*) FROM sqlite_master").getInt() == 0) return;
         }
         check_result_db(path);
+    } catch (const SQLite::Exception& e) {
+        // Not a database: bad input. Damaged, unreadable, locked past the busy timeout: a
+        // database error (exit 3).
+        if ((e.getErrorCode() & 0xff) == SQLITE_NOTADB)
+            throw InputError(fmt::format("{} {}: {}", field, shown, e.what()));
+        const std::string what = e.what();
+        if (what.rfind(path + ":", 0) == 0) throw;
+        throw SQLite::Exception(fmt::format("{}: {}", path, what), e.getErrorCode());
     } catch (const std::runtime_error& e) {
         // check_result_db names the file itself; SQLite's own errors do not.
         const std::string what = e.what();
@@ -104,16 +112,13 @@ void check_store_target(const std::string& path, const char* field) {
 
 std::unique_ptr<ResultStore> open_store(const std::string& path, const char* field) {
     // The folder is not created: a mistyped folder would hide the results in a new tree.
-    if (path.empty()) throw InputError(fmt::format("{}: must name a file", field));
+    check_db_name(path, field);
     require_folder_of(path, field);
     try {
         return std::make_unique<ResultStore>(path);
-    } catch (const SQLite::Exception& e) {
-        // Another writer holds the file past the busy timeout: a database error (exit 3).
-        const int code = e.getErrorCode() & 0xff;
-        if (code == SQLITE_BUSY || code == SQLITE_LOCKED) throw;
-        throw InputError(
-            fmt::format("{} {}: cannot open: {}", field, keys::escaped(path), e.what()));
+    } catch (const SQLite::Exception&) {
+        // Read-only, damaged, locked past the busy timeout: a database error (exit 3).
+        throw;
     } catch (const std::exception& e) {
         throw InputError(
             fmt::format("{} {}: cannot open: {}", field, keys::escaped(path), e.what()));

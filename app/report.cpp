@@ -1,4 +1,5 @@
 #include "app/report.hpp"
+#include "results/db_files.hpp"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -109,7 +110,7 @@ void copy_scope(SQLite::Database& mem, const std::string& db_path, const std::st
         "NULL, PRIMARY KEY (run_id, name)) WITHOUT ROWID;");
     mem.exec(kViewsSql);
     SQLite::Statement att(mem, "ATTACH DATABASE ? AS src");
-    att.bind(1, db_path);
+    att.bind(1, read_only_uri(db_path));  // read only, in a folder one cannot write too
     att.exec();
     if (!campaign.empty()) {
         if (has_campaign_links(mem, "src")) {
@@ -200,10 +201,13 @@ std::vector<ReportGroup> load_report_groups(const std::string& db_path,
                                             const std::string& campaign) {
     try {
         check_result_db(db_path);
+    } catch (const SQLite::Exception&) {
+        throw;  // damaged or unreadable: a database error
     } catch (const std::runtime_error& e) {
         throw InputError(fmt::format("--db {}", e.what()));
     }
-    SQLite::Database mem(":memory:", SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    SQLite::Database mem(":memory:",
+                         SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE | SQLite::OPEN_URI);
     copy_scope(mem, db_path, campaign);
     SQLite::Statement q(mem, kGroupsSql);
     std::vector<ReportGroup> out;

@@ -1,5 +1,6 @@
 #include "app/report_failures.hpp"
 #include "app/moments.hpp"
+#include "results/db_files.hpp"
 
 #include <fmt/format.h>
 
@@ -193,7 +194,8 @@ std::string cell(const std::string& s) {
 }  // namespace
 
 std::vector<FailureRow> load_failure_rows(const std::string& db_path, const std::string& campaign) {
-    SQLite::Database db(db_path, SQLite::OPEN_READONLY);
+    const auto opened = open_read_only(db_path);
+    SQLite::Database& db = *opened;
     if (!campaign.empty() && !has_campaign_links(db)) return {};
     if (!any_failure_runs(db)) return {};
     std::map<long long, std::size_t> index;

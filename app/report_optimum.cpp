@@ -1,4 +1,5 @@
 #include "app/report_optimum.hpp"
+#include "results/db_files.hpp"
 
 #include <fmt/format.h>
 
@@ -290,7 +291,8 @@ std::string optimum_table(const std::vector<OptimumGapRow>& rows) {
 }  // namespace
 
 OptimumSection load_optimum_section(const std::string& db_path, const std::string& campaign) {
-    SQLite::Database db(db_path, SQLite::OPEN_READONLY);
+    const auto opened = open_read_only(db_path);
+    SQLite::Database& db = *opened;
     if (!has_direct_tables(db) || !any_rows(db)) return {};
     if (!campaign.empty() && !has_campaign_links(db)) return {};
     OptimumSection s;

@@ -1,5 +1,6 @@
 #include "app/report_scaling.hpp"
 #include "app/moments.hpp"
+#include "results/db_files.hpp"
 
 #include <fmt/format.h>
 
@@ -182,7 +183,8 @@ std::string policy_option(const std::string& config, const std::string& key,
 }
 
 std::vector<ScalingRow> load_scaling_rows(const std::string& db_path, const std::string& campaign) {
-    SQLite::Database db(db_path, SQLite::OPEN_READONLY);
+    const auto opened = open_read_only(db_path);
+    SQLite::Database& db = *opened;
     if (!campaign.empty() && !has_campaign_links(db)) return {};
     const std::vector<RunFacts> runs = load_runs(db, campaign);
     // The base runs by (scenario, policy, run number): the first stored one of each.

@@ -3,33 +3,43 @@
 #include <fmt/format.h>
 
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <sqlite3.h>
 #include <stdexcept>
 
 #include "results/campaign_store.hpp"
+#include "results/db_files.hpp"
 #include "results/result_store.hpp"
 
 namespace seqalloc {
 
 int check_result_db(const std::string& path) {
     try {
-        SQLite::Database db(path, SQLite::OPEN_READONLY);
+        const auto opened = open_read_only(path);
+        SQLite::Database& db = *opened;
         const int version = db.execAndGet("PRAGMA user_version").getInt();
-        // Version 3 has views named run, run_param, ... where older versions have tables.
-        const bool has_run =
+        // Version 3 has views named run, run_param, ... where older versions have tables; every
+        // relation a merge, a report or an export reads must be there.
+        const int relations =
             db.execAndGet(
-                  "SELECT count(*) FROM sqlite_master WHERE name = 'run' AND type IN "
-                  "('table', 'view')")
-                .getInt() > 0;
-        if (!has_run || !db.tableExists("campaign"))
+                  "SELECT count(DISTINCT name) FROM sqlite_master WHERE name IN ('run', "
+                  "'run_param', 'lower_bound', 'scalar', 'campaign') AND type IN ('table', 'view')")
+                .getInt();
+        if (relations != 5)
             throw std::runtime_error(fmt::format("{}: not a seqalloc results database", path));
         if (version < kOldestSchemaVersion || version > kSchemaVersion)
             throw std::runtime_error(
                 fmt::format("{}: schema version {}, this seqalloc reads versions {} to {}{}", path,
                             version, kOldestSchemaVersion, kSchemaVersion,
                             version > kSchemaVersion ? " (written by a newer seqalloc)" : ""));
+        check_sound(db, path);
         return version;
     } catch (const SQLite::Exception& e) {
-        throw std::runtime_error(fmt::format("{}: {}", path, e.what()));
+        // Not a database at all: bad input. Anything else (damaged, unreadable): exit 3.
+        if ((e.getErrorCode() & 0xff) == SQLITE_NOTADB)
+            throw std::runtime_error(fmt::format("{}: {}", path, e.what()));
+        const std::string what = e.what();
+        if (what.rfind(path + ":", 0) == 0) throw;
+        throw SQLite::Exception(fmt::format("{}: {}", path, what), e.getErrorCode());
     }
 }
 
@@ -128,7 +138,7 @@ MergeStats merge_into(ResultStore& out, const std::string& in_path) {
     MergeStats stats;
     {
         SQLite::Statement att(db, "ATTACH DATABASE ? AS src");
-        att.bind(1, in_path);
+        att.bind(1, read_only_uri(in_path));  // read only, in a folder one cannot write too
         att.exec();
     }
     struct Detach {
@@ -142,7 +152,9 @@ MergeStats merge_into(ResultStore& out, const std::string& in_path) {
     } detach{db};
     const int src_version = db.execAndGet("PRAGMA src.user_version").getInt();
     const bool src_has_links = has_campaign_links(db, "src");
-    SQLite::Transaction tx(db);
+    // IMMEDIATE: the write lock at BEGIN, waiting out the busy timeout for another writer (a
+    // deferred transaction that reads first gets SQLITE_BUSY at once when it comes to write).
+    SQLite::Transaction tx(db, SQLite::TransactionBehavior::IMMEDIATE);
     db.exec(
         "DROP TABLE IF EXISTS temp.merge_cmap; DROP TABLE IF EXISTS temp.merge_pick;"
         "CREATE TEMP TABLE merge_cmap (old INTEGER PRIMARY KEY, new INTEGER NOT NULL);"

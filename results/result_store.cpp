@@ -21,6 +21,7 @@
 #include "core/runtime/plugin_loader.hpp"
 #include "results/build_info.hpp"
 #include "results/campaign_store.hpp"
+#include "results/db_files.hpp"
 #include "results/schema_sql.hpp"
 
 namespace seqalloc {
@@ -472,9 +473,11 @@ void wal_mode(SQLite::Database& db) {
 }  // namespace
 
 ResultStore::ResultStore(const std::string& path) : path_(path) {
+    check_db_name(path, "database");  // so OPEN_URI below reads every accepted name as a file
     try {
-        db_ =
-            std::make_unique<SQLite::Database>(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+        // URIs on, for merge's read-only ATTACH of its inputs (read_only_uri).
+        db_ = std::make_unique<SQLite::Database>(
+            path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE | SQLite::OPEN_URI);
         db_->setBusyTimeout(10000);
         db_->createFunction("seqalloc_typed_param", 2, true, nullptr, &typed_param_sql);
         db_->createFunction("seqalloc_param_hash", 2, true, nullptr, nullptr, &param_hash_step,
@@ -493,12 +496,19 @@ ResultStore::ResultStore(const std::string& path) : path_(path) {
             throw std::runtime_error(
                 fmt::format("{}: schema version {}, this seqalloc reads versions {} to {}", path,
                             version, kOldestSchemaVersion, kSchemaVersion));
+        if (version != 0) check_sound(*db_, path);  // never add runs to a damaged file
         wal_mode(*db_);
         db_->exec("PRAGMA synchronous = NORMAL");
         db_->exec("PRAGMA foreign_keys = ON");
         if (version != kSchemaVersion) open_schema();
     } catch (const SQLite::Exception& e) {
-        throw std::runtime_error(fmt::format("{}: {}", path, e.what()));
+        // Not a database: the caller's bad input; anything else (read-only, damaged, locked)
+        // stays a database error, naming the file.
+        if ((e.getErrorCode() & 0xff) == SQLITE_NOTADB)
+            throw std::runtime_error(fmt::format("{}: {}", path, e.what()));
+        const std::string what = e.what();
+        if (what.rfind(path + ":", 0) == 0) throw;
+        throw SQLite::Exception(fmt::format("{}: {}", path, what), e.getErrorCode());
     }
     prepare();
 }
@@ -548,6 +558,41 @@ void ResultStore::prepare() {
         *db_, "INSERT INTO lower_bound_extra (run_id, name, value) VALUES (?, ?, ?)");
     ins_scalar_ = std::make_unique<SQLite::Statement>(
         *db_, "INSERT INTO scalar_extra (run_id, name, value) VALUES (?, ?, ?)");
+    find_copies_ = std::make_unique<SQLite::Statement>(
+        *db_,
+        fmt::format("SELECT count(*) FROM run WHERE {} AND run_number = ?6", kRunIdentitySql));
+}
+
+namespace {
+void bind_identity(SQLite::Statement& st, const RunRecord& rec) {
+    st.bind(1, rec.scenario_hash);
+    st.bind(2, rec.scenario->name);
+    st.bind(3, rec.policy);
+    st.bind(4, rec.policy_config);
+    st.bind(5, rec.scenario->model.robots);
+}
+}  // namespace
+
+std::int64_t ResultStore::stored_copies(const RunRecord& rec) {
+    bind_identity(*find_copies_, rec);
+    find_copies_->bind(6, static_cast<std::int64_t>(rec.run_number));
+    find_copies_->executeStep();
+    const std::int64_t n = find_copies_->getColumn(0).getInt64();
+    find_copies_->reset();
+    return n;
+}
+
+std::vector<std::uint64_t> stored_run_numbers(SQLite::Database& db, const RunRecord& rec,
+                                              std::uint64_t first, std::uint64_t last) {
+    SQLite::Statement q(db, fmt::format("SELECT DISTINCT run_number FROM run WHERE {} AND "
+                                        "run_number BETWEEN ?6 AND ?7 ORDER BY run_number",
+                                        kRunIdentitySql));
+    bind_identity(q, rec);
+    q.bind(6, static_cast<std::int64_t>(first));
+    q.bind(7, static_cast<std::int64_t>(last));
+    std::vector<std::uint64_t> out;
+    while (q.executeStep()) out.push_back(static_cast<std::uint64_t>(q.getColumn(0).getInt64()));
+    return out;
 }
 
 // IMMEDIATE: the write lock is taken at BEGIN, so what a writer reads inside its transaction

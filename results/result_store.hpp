@@ -138,6 +138,8 @@ public:
 
     std::int64_t add_campaign(const CampaignInfo& info);
     std::int64_t add_run(std::int64_t campaign_id, const RunRecord& rec);
+    // How many copies of run rec.run_number of rec's configuration are stored (run_identity).
+    std::int64_t stored_copies(const RunRecord& rec);
 
     SQLite::Database& db() noexcept { return *db_; }
     const std::string& path() const noexcept { return path_; }
@@ -158,10 +160,21 @@ private:
     std::string path_;
     std::unique_ptr<SQLite::Database> db_;
     std::unique_ptr<SQLite::Statement> ins_run_, find_set_, ins_set_, find_setup_, ins_setup_,
-        ins_bound_, ins_scalar_;
+        ins_bound_, ins_scalar_, find_copies_;
     SetupKey last_key_;
     std::int64_t last_setup_ = 0;  // 0: none remembered
 };
+
+// A run's identity for `seqalloc run` and `seqalloc optimum` (docs/results.md): the configuration
+// the summary view groups by (scenario hash and name, policy, its options as written, robots)
+// and the run number, as a campaign's run key is its scenario parameters, policy, options and
+// run number. The SQL condition over the relation `run` of any schema version, with the
+// parameters scenario_hash, scenario, policy, policy_config, robots (1 to 5) in that order.
+inline constexpr const char* kRunIdentitySql =
+    "scenario_hash = ?1 AND scenario = ?2 AND policy = ?3 AND policy_config = ?4 AND robots = ?5";
+// The run numbers in [first, last] of rec's configuration that `db` holds, sorted, each once.
+std::vector<std::uint64_t> stored_run_numbers(SQLite::Database& db, const RunRecord& rec,
+                                              std::uint64_t first, std::uint64_t last);
 
 // The run_param rows naming the files a policy reads (options declared as paths, its own or
 // its base policy's): "<option>_sha256" = the file's SHA-256 (model_sha256 for --model).

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "events/key_table.hpp"
+#include "results/db_files.hpp"
 #include "results/merge.hpp"
 
 namespace seqalloc {
@@ -98,6 +99,72 @@ std::string campaign_filter(SQLite::Database& db, const std::string& campaign) {
     return "(" + cond + ")";
 }
 
+// A --where must stay one expression inside its parentheses: no comment (that could end the
+// statement's text early), no ';', parentheses balanced outside quotes ("1) OR (1" would change
+// the query's shape). Throws InputError naming what is wrong.
+void check_filter_text(const std::string& where) {
+    int depth = 0;
+    for (std::size_t i = 0; i < where.size(); ++i) {
+        const char c = where[i];
+        if (c == '\'' || c == '"' || c == '`' || c == '[') {
+            const char close = c == '[' ? ']' : c;
+            const std::size_t end = where.find(close, i + 1);
+            if (end == std::string::npos) break;  // unterminated: SQLite's own error
+            i = end;
+        } else if (c == ';') {
+            throw InputError("where: one SQL condition, without ';'");
+        } else if ((c == '-' && i + 1 < where.size() && where[i + 1] == '-') ||
+                   (c == '/' && i + 1 < where.size() && where[i + 1] == '*')) {
+            throw InputError("where: one SQL condition, without comments (-- or /*)");
+        } else if (c == '(' || c == ')') {
+            depth += c == '(' ? 1 : -1;
+            if (depth < 0) throw InputError("where: a ')' without its '(' (one SQL condition)");
+        }
+    }
+    if (depth != 0) throw InputError("where: a '(' without its ')' (one SQL condition)");
+}
+
+// Functions a filter may call: SQLite's pure built-ins (no load_extension, no file access).
+bool pure_function(const char* name) {
+    static const std::set<std::string> kPure = {
+        "abs",      "char",       "coalesce", "date",  "datetime",  "format",  "glob",
+        "hex",      "ifnull",     "iif",      "instr", "julianday", "length",  "like",
+        "likely",   "likelihood", "lower",    "ltrim", "max",       "min",     "nullif",
+        "printf",   "quote",      "replace",  "round", "rtrim",     "sign",    "strftime",
+        "substr",   "substring",  "time",     "trim",  "typeof",    "unicode", "unixepoch",
+        "unlikely", "upper",      "acos",     "asin",  "atan",      "atan2",   "ceil",
+        "ceiling",  "cos",        "exp",      "floor", "ln",        "log",     "log10",
+        "log2",     "mod",        "pi",       "pow",   "power",     "sin",     "sqrt",
+        "tan",      "trunc",      "count",    "sum",   "total",     "avg",     "group_concat"};
+    return name && kPure.count(lower(name)) > 0;
+}
+
+// The authorizer while the filtered query is compiled: reading and pure functions only, so a
+// filter cannot load an extension, attach a file, write, or recurse without end.
+struct FilterGuard {
+    std::string denied;  // what was refused, for the message
+    static int check(void* self, int action, const char* a, const char* b, const char*,
+                     const char*) {
+        auto* g = static_cast<FilterGuard*>(self);
+        switch (action) {
+            case SQLITE_SELECT:
+            case SQLITE_READ:
+                return SQLITE_OK;
+            case SQLITE_FUNCTION:
+                if (pure_function(b)) return SQLITE_OK;
+                g->denied = fmt::format("the function {}() is not allowed", b ? b : "?");
+                return SQLITE_DENY;
+            case SQLITE_RECURSIVE:
+                g->denied = "a recursive query is not allowed";
+                return SQLITE_DENY;
+            default:
+                g->denied = fmt::format("only reading is allowed (action {}{}{})", action,
+                                        a ? " " : "", a ? a : "");
+                return SQLITE_DENY;
+        }
+    }
+};
+
 WideValue value_of(const SQLite::Column& c) {
     if (c.isInteger()) return static_cast<std::int64_t>(c.getInt64());
     if (c.isFloat()) return c.getDouble();
@@ -110,6 +177,7 @@ WideValue value_of(const SQLite::Column& c) {
 void for_each_wide_row(const std::string& path, const WideQuery& query,
                        const std::function<void(const WideColumns&)>& columns,
                        const std::function<void(const WideRow&)>& row) {
+    check_db_name(path, "--db");
     std::error_code ec;
     if (std::filesystem::is_directory(path, ec))
         throw InputError(fmt::format("--db {}: not a file (a folder)", keys::escaped(path)));
@@ -119,10 +187,13 @@ void for_each_wide_row(const std::string& path, const WideQuery& query,
         throw InputError(fmt::format("--db {}: not a regular file", keys::escaped(path)));
     try {
         check_result_db(path);
+    } catch (const SQLite::Exception&) {
+        throw;  // damaged or unreadable: a database error
     } catch (const std::runtime_error& e) {
         throw InputError(fmt::format("--db {}", e.what()));
     }
-    SQLite::Database db(path, SQLite::OPEN_READONLY);
+    const auto opened = open_read_only(path);
+    SQLite::Database& db = *opened;
     const auto* stop = &query.interrupted;
     if (query.interrupted)
         sqlite3_progress_handler(
@@ -139,17 +210,21 @@ void for_each_wide_row(const std::string& path, const WideQuery& query,
                                          keys::escaped(query.campaign), keys::escaped(path)));
     }
     if (!query.where.empty()) {
-        if (query.where.find(';') != std::string::npos)
-            throw InputError("where: one SQL condition, without ';'");
+        check_filter_text(query.where);
         sql += " AND (" + query.where + ")";
     }
     sql += " ORDER BY run_id";
     std::unique_ptr<SQLite::Statement> q;
+    FilterGuard guard;
+    if (!query.where.empty()) sqlite3_set_authorizer(db.getHandle(), &FilterGuard::check, &guard);
     try {
         q = std::make_unique<SQLite::Statement>(db, sql);
     } catch (const SQLite::Exception& e) {
-        throw InputError(fmt::format("where {}: {}", keys::escaped(query.where), e.what()));
+        sqlite3_set_authorizer(db.getHandle(), nullptr, nullptr);
+        throw InputError(fmt::format("where {}: {}", keys::escaped(query.where),
+                                     guard.denied.empty() ? e.what() : guard.denied));
     }
+    sqlite3_set_authorizer(db.getHandle(), nullptr, nullptr);
     columns(cols);
     WideRow values(cols.size());
     try {

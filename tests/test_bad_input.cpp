@@ -422,6 +422,55 @@ std::vector<Case> other_cases() {
     };
 }
 
+// The database names SQLite reads as no file (every command that takes one), an output over
+// an input (by name, another name, a symlink, the -wal SQLite would read), and --where texts
+// that would change the query's shape or run more than a pure expression.
+std::vector<Case> db_cases() {
+    std::vector<Case> out;
+    const std::vector<std::string> names = {":memory:", "file:out/x.db?mode=memory",
+                                            "file:out/x.db", "file::memory:?cache=shared"};
+    for (const auto& name : names) {
+        for (const char* command : {"run", "train", "optimum", "export", "report"}) {
+            std::vector<std::string> args = {command, "--db", name};
+            if (std::string(command) == "export") args.insert(args.end(), {"--out", "out/e.csv"});
+            out.push_back({args, "--db"});
+        }
+        out.push_back({{"campaign", "c.ini", "--db", name}, "--db", {{"c.ini", kCampaign}}});
+        out.push_back({{"merge", name, "valid.db"}, "OUT.db"});
+        out.push_back({{"merge", "out/m.db", name}, "IN.db"});
+    }
+    const std::vector<std::pair<std::string, std::string>> link = {{"link.db", "@valid.db"}};
+    for (const char* over : {"valid.db", "./valid.db", "link.db", "valid.db-wal", "valid.db-shm",
+                             "valid.db-journal"}) {
+        out.push_back({{"export", "--db", "valid.db", "--out", over}, "--db valid.db", link});
+        out.push_back({{"merge", over, "valid.db"}, "IN.db valid.db", link});
+    }
+    out.push_back({{"export", "--db", "link.db", "--out", "valid.db-wal"}, "--db link.db", link});
+    out.push_back({{"export", "--db", "e.csv.partial", "--out", "e.csv"},
+                   "--db e.csv.partial",
+                   {{"e.csv.partial", kResultsDb}}});
+    out.push_back({{"export", "--db", "valid.db", "--out", "out"}, "--out"});
+    out.push_back({{"report", "--db", "valid.db", "--out", "valid.db"}, "--db valid.db"});
+    for (const char* name : {"fig9a.dat", "report.md"})
+        out.push_back(
+            {{"report", "--db", name, "--out", "."}, "--db "s + name, {{name, kResultsDb}}});
+    out.push_back({{"train", "--out", "out/x.db", "--db", "out/x.db"}, "--db out/x.db"});
+    out.push_back({{"train", "--out", "valid.db", "--db", "link.db"}, "--db link.db", link});
+    out.push_back({{"train", "--scenario", "s.ini", "--out", "s.ini"},
+                   "--scenario s.ini",
+                   {{"s.ini", "name = s\n"}}});
+    out.push_back({{"run", "--again", "--no-store"}, "--again"});
+    for (const char* where :
+         {"run_id = 1 )--", "1) OR (1", "run_id = 1 /* x */", "load_extension('x')",
+          "readfile('/etc/passwd') IS NOT NULL", "sqlite_compileoption_used('x')",
+          "run_id IN (WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) SELECT x "
+          "FROM c)",
+          "(run_id = 1"})
+        out.push_back(
+            {{"export", "--db", "valid.db", "--out", "out/e.csv", "--where", where}, "where"});
+    return out;
+}
+
 // Files every case's folder holds; the ones a case names come on top.
 const std::vector<std::pair<std::string, std::string>> kCommonFiles = {
     {"notes.txt", "not a database\n"},
@@ -435,7 +484,7 @@ std::vector<Case> all_cases() {
     std::size_t n = 0;
     add_key_cases(scenario_table(), all, n);
     add_key_cases(comm::comm_keys(), all, n);
-    for (auto* more : {&run_cases, &file_cases, &campaign_cases, &other_cases})
+    for (auto* more : {&run_cases, &file_cases, &campaign_cases, &other_cases, &db_cases})
         for (Case& c : more()) all.push_back(std::move(c));
     return all;
 }
@@ -457,7 +506,9 @@ const fs::path& database(const std::string& which) {
 }
 
 void make_file(const fs::path& p, const std::string& content) {
-    if (content == kFolder)
+    if (!content.empty() && content[0] == '@')
+        fs::create_symlink(content.substr(1), p);  // "@target": a symlink to target
+    else if (content == kFolder)
         fs::create_directories(p);
     else if (content == kForeignDb || content == kResultsDb)
         fs::copy_file(database(content), p);

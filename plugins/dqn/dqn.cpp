@@ -222,10 +222,11 @@ public:
     }
 
     void begin_run(const RunContext& ctx) override {
+        // A model for another k is the user's input that does not fit: exit 2, not 1.
         if (ctx.scenario && ctx.scenario->reach != enc_.k())
-            throw std::invalid_argument(
-                what_ + " was trained for k = l_wc/l_seg = " + std::to_string(enc_.k()) +
-                ", this scenario has k = " + std::to_string(ctx.scenario->reach));
+            throw PolicyError(what_ +
+                              " was trained for k = l_wc/l_seg = " + std::to_string(enc_.k()) +
+                              ", this scenario has k = " + std::to_string(ctx.scenario->reach));
         rng_ = ctx.rng;
     }
 

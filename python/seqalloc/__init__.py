@@ -113,11 +113,19 @@ def _as_scenario(s):
     raise TypeError(f"scenario: a seqalloc.Scenario or a file name, not {type(s).__name__}")
 
 
+def _sql_text(s):
+    return "'" + str(s).replace("'", "''") + "'"
+
+
 def run(scenario, policy="greedy", runs=20, seed=None, threads=1, options=None, db=None,
-        first_run=0):
+        first_run=0, again=False):
     """`seqalloc run` in this process: the same runs, stored the same way (in `db`, or in a
     temporary database when None), returned as the wide DataFrame of read_results (one row per
-    run). Bad input raises ValueError with the CLI's message; nothing is written then."""
+    run). Runs `db` holds already are not run again but returned as stored, unless `again`
+    (then stored again, attempt 2, 3, ..., and the new copies returned). Bad input raises
+    ValueError with the CLI's message; nothing is written then."""
+    if not isinstance(again, bool):
+        raise TypeError(f"again: True or False, not {type(again).__name__}")
     sc = _as_scenario(scenario)
     args = sc.cli_args() + ["--policy", str(policy), "--runs", str(runs), "--threads",
                             str(threads), "--first-run", str(first_run), "--json"]
@@ -131,11 +139,24 @@ def run(scenario, policy="greedy", runs=20, seed=None, threads=1, options=None, 
         args += ["--policy-opt", _utf8("options", f"{k}={v}")]
     with _tempfile.TemporaryDirectory(prefix="seqalloc-") as tmp:
         path = _path("db", db) if db is not None else _os.path.join(tmp, "runs.db")
-        args += ["--db", path]
+        args += ["--db", path] + (["--again"] if again else [])
         code, out = _core.cli_run(args, "seqalloc.run: seqalloc run " + _shlex.join(args))
         summary = _json.loads(out.strip().splitlines()[-1]) if out.strip() else {}
         campaign = summary.get("campaign_id", 0)
-        return read_results(path, where=f"campaign_id = {int(campaign)}")
+        if again or not summary.get("runs_skipped"):
+            return read_results(path, where=f"campaign_id = {int(campaign)}")
+        # Some runs were stored already: the requested runs as stored (first copies).
+        where = " AND ".join([
+            f"scenario_hash = {_sql_text(summary['scenario_hash'])}",
+            f"scenario = {_sql_text(summary['scenario'])}",
+            f"policy = {_sql_text(summary['policy'])}",
+            f"policy_config = {_sql_text(summary['policy_config'])}",
+            f"robots = {int(summary['robots'])}",
+            f"run_number BETWEEN {int(first_run)} AND {int(first_run) + int(runs) - 1}"])
+        df = read_results(path, where=where)
+        if "attempt" in df.columns:
+            df = df[df["attempt"].isna()].reset_index(drop=True)
+        return df
 
 
 def read_results(db, where=None, campaign=None):
