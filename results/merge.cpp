@@ -134,7 +134,6 @@ void copy_picked(SQLite::Database& db, bool src_has_links, int src_version) {
 
 MergeStats merge_into(ResultStore& out, const std::string& in_path) {
     SQLite::Database& db = out.db();
-    ensure_campaign_schema(db);
     MergeStats stats;
     {
         SQLite::Statement att(db, "ATTACH DATABASE ? AS src");
@@ -150,11 +149,12 @@ MergeStats merge_into(ResultStore& out, const std::string& in_path) {
             }
         }
     } detach{db};
+    // IMMEDIATE: the write lock at BEGIN, waiting out the busy timeout for another writer (in
+    // WAL mode a connection that reads first gets SQLITE_BUSY at once when it comes to write).
+    SQLite::Transaction tx(db, SQLite::TransactionBehavior::IMMEDIATE);
+    ensure_campaign_schema(db);
     const int src_version = db.execAndGet("PRAGMA src.user_version").getInt();
     const bool src_has_links = has_campaign_links(db, "src");
-    // IMMEDIATE: the write lock at BEGIN, waiting out the busy timeout for another writer (a
-    // deferred transaction that reads first gets SQLITE_BUSY at once when it comes to write).
-    SQLite::Transaction tx(db, SQLite::TransactionBehavior::IMMEDIATE);
     db.exec(
         "DROP TABLE IF EXISTS temp.merge_cmap; DROP TABLE IF EXISTS temp.merge_pick;"
         "CREATE TEMP TABLE merge_cmap (old INTEGER PRIMARY KEY, new INTEGER NOT NULL);"

@@ -448,8 +448,10 @@ TEST_CASE("run: two runs on one database at once both store everything") {
         std::system((cmd + " & p=$!; " + cmd + "; b=$?; wait $p; a=$?; exit $((a | b))").c_str());
     CHECK(WIFEXITED(rc));
     CHECK(WEXITSTATUS(rc) == 0);
-    CHECK(count_rows(db, "run") == 40000);
-    CHECK(count_rows(db, "campaign") == 2);
+    // The same runs: each stored once (the second writer finds them under the write lock).
+    CHECK(count_rows(db, "run") == 20000);
+    CHECK(seqalloc::test::sql_scalar(db, "SELECT count(DISTINCT run_number) FROM run") == 20000);
+    CHECK(count_rows(db, "campaign") >= 1);
 }
 
 TEST_CASE("the training log prints mean completion times with one decimal") {
@@ -493,4 +495,269 @@ TEST_CASE("run: with failures on the summary names failed runs and the failure f
     CHECK(!off.contains("failure"));
     CHECK(!off["bounds"].contains("failure"));
     CHECK(off["runs_by_status"].size() == 3);
+}
+
+namespace {
+// SHA-256-free fingerprint of a file's bytes: its whole content.
+std::string bytes_of(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// A results database of `runs` greedy runs at `path` (WAL, closed: no -wal or -shm left).
+void make_db(const fs::path& path, int runs, const std::string& extra = "") {
+    fs::remove(path);
+    const Outcome o =
+        cli("run --scenario scenarios/case1.ini --policy greedy --segments 60 -q "
+            "--runs " +
+            std::to_string(runs) + " " + extra + " --db " + path.string());
+    REQUIRE(o.code == 0);
+}
+}  // namespace
+
+TEST_CASE("no command writes over a file it reads: the database, another name of it, its -wal") {
+    const fs::path d = scratch() / "over";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    const fs::path db = d / "d.db";
+    make_db(db, 3);
+    fs::create_symlink("d.db", d / "l.db");
+    const std::string before = bytes_of(db);
+    const std::string in = db.string(), link = (d / "l.db").string();
+    struct Try {
+        std::string args, names;  // the command, and what its one line must name
+    };
+    const std::vector<Try> tries = {
+        {"export --db " + in + " --out " + in, "--db " + in},
+        {"export --db " + in + " --out " + d.string() + "/./d.db", "--db " + in},
+        {"export --db " + in + " --out " + link, "--db " + in},
+        {"export --db " + link + " --out " + in + "-wal", "--db " + link},
+        {"merge " + in + " " + in, "IN.db " + in},
+        {"merge " + link + " " + in, "IN.db " + in},
+        {"merge " + in + "-wal " + link, "IN.db " + link},
+        {"report --db " + in + " --out " + in, "--db " + in},
+        {"train --policy dqn --scenario scenarios/case1.ini --experiences 300 --updates 50 -q "
+         "--out " +
+             in + " --db " + link,
+         "--db " + link},
+    };
+    for (const auto& t : tries) {
+        const Outcome o = cli(t.args);
+        INFO(t.args << "\n" << o.err);
+        CHECK(o.code == 2);
+        CHECK(lines(o.err) == 1);
+        CHECK(o.err.find(t.names) != std::string::npos);
+        CHECK(o.err.find("would write over") != std::string::npos);
+        CHECK(bytes_of(db) == before);
+        CHECK(count_rows(db, "run") == 3);
+    }
+    // train --out x --db x wrote the model, then failed: now nothing is written.
+    const fs::path x = d / "x";
+    const Outcome o =
+        cli("train --policy dqn --scenario scenarios/case1.ini --experiences 300 --updates 50 -q "
+            "--out " +
+            x.string() + " --db " + x.string());
+    CHECK(o.code == 2);
+    CHECK(!fs::exists(x));
+    CHECK(!fs::exists(x.string() + ".partial"));
+    CHECK(count_rows(db, "run") == 3);
+}
+
+TEST_CASE("run skips the runs the database holds; --again stores them again as attempt 2") {
+    const fs::path db = scratch() / "again.db";
+    fs::remove(db);
+    const std::string run =
+        "run --scenario scenarios/case1.ini --policy greedy --segments 60 -q --db " + db.string();
+    REQUIRE(cli(run + " --runs 20").code == 0);
+    const Outcome twice = cli(run + " --runs 20");
+    CHECK(twice.code == 0);
+    CHECK(twice.out.find("all 20 stored") != std::string::npos);
+    CHECK(count_rows(db, "run") == 20);
+    CHECK(seqalloc::test::sql_scalar(db, "SELECT n FROM summary") == 20);
+    // 10 more: only those run; the summary printed is over them and says so.
+    const Outcome more = cli(run + " --runs 30 --json");
+    REQUIRE(more.code == 0);
+    const auto j = nlohmann::json::parse(more.out);
+    CHECK(j["runs"] == 10);
+    CHECK(j["runs_skipped"] == 20);
+    CHECK(j["runs_by_status"]["ok"] == 10);
+    CHECK(count_rows(db, "run") == 30);
+    CHECK(seqalloc::test::sql_scalar(db, "SELECT count(DISTINCT run_number) FROM run") == 30);
+    // Run numbers between stored ones are found: 25..34 has 5 stored, 5 new.
+    const auto mid = nlohmann::json::parse(cli(run + " --first-run 25 --runs 10 --json").out);
+    CHECK(mid["runs"] == 5);
+    CHECK(mid["runs_skipped"] == 5);
+    CHECK(seqalloc::test::sql_scalar(db, "SELECT max(run_number) FROM run") == 34);
+    // --again: stored again, told apart by the scalar attempt.
+    REQUIRE(cli(run + " --runs 5 --again").code == 0);
+    CHECK(count_rows(db, "run") == 40);
+    CHECK(seqalloc::test::sql_scalar(
+              db, "SELECT count(*) FROM scalar WHERE name = 'attempt' AND value = 2") == 5);
+    CHECK(seqalloc::test::sql_scalar(
+              db,
+              "SELECT count(*) FROM run r JOIN scalar a ON a.run_id = r.run_id AND a.name = "
+              "'attempt' WHERE r.run_number < 5") == 5);
+    // Another policy configuration is another run.
+    REQUIRE(cli(run + " --runs 3 --robots 4").code == 0);
+    CHECK(count_rows(db, "run") == 43);
+}
+
+TEST_CASE("a damaged database is refused with exit 3 naming it, by every command") {
+    const fs::path d = scratch() / "damaged";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    const fs::path db = d / "bad.db";
+    make_db(db, 3000);
+    {
+        // Pages in the middle of the file overwritten (the header and the schema intact).
+        std::fstream f(db, std::ios::in | std::ios::out | std::ios::binary);
+        const auto size = static_cast<long>(fs::file_size(db));
+        f.seekp(size / 2 / 4096 * 4096);
+        const std::string junk(3 * 4096, '\x5a');
+        f.write(junk.data(), static_cast<std::streamsize>(junk.size()));
+    }
+    {
+        SQLite::Database c(db.string(), SQLite::OPEN_READONLY);
+        REQUIRE(c.execAndGet("PRAGMA integrity_check").getString() != "ok");
+    }
+    const std::string p = db.string(), model = (d / "m.dqn").string();
+    for (const std::string& args :
+         {"export --db " + p + " --out " + (d / "e.csv").string(),
+          "report --db " + p + " --out " + (d / "figs").string(),
+          "merge " + (d / "m.db").string() + " " + p,
+          "run --scenario scenarios/case1.ini --policy greedy --runs 2 --db " + p,
+          "train --policy dqn --scenario scenarios/case1.ini --experiences 300 --updates 50 -q "
+          "--out " +
+              model + " --db " + p}) {
+        const Outcome o = cli(args);
+        INFO(args << "\n" << o.err);
+        CHECK(o.code == 3);
+        CHECK(lines(o.err) == 1);
+        CHECK(o.err.find(p) != std::string::npos);
+    }
+    CHECK(!fs::exists(model));
+    CHECK(!fs::exists(d / "e.csv"));
+    CHECK(!fs::exists(d / "m.db"));
+}
+
+TEST_CASE("exit codes: a model for another k is bad input; export --out FOLDER leaves nothing") {
+    const fs::path d = scratch() / "codes";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    const std::string model = (d / "k4.dqn").string();
+    REQUIRE(cli("train --policy dqn --scenario scenarios/case1.ini --experiences 300 --updates 50 "
+                "-q --no-store --out " +
+                model)
+                .code == 0);
+    for (const std::string& policy :
+         {"dqn --model " + model, "rollout --base greedy --policy-opt value=" + model}) {
+        const Outcome o =
+            cli("run --scenario scenarios/case1.ini --comm_range 9 --runs 2 "
+                "--no-store --policy " +
+                policy);
+        INFO(o.err);
+        CHECK(o.code == 2);
+        CHECK(o.err.find("trained for k") != std::string::npos);
+        CHECK(o.err.find("internal failure") == std::string::npos);
+    }
+    const fs::path db = d / "r.db";
+    make_db(db, 2);
+    const fs::path folder = d / "folder";
+    fs::create_directories(folder);
+    const Outcome o = cli("export --db " + db.string() + " --out " + folder.string());
+    CHECK(o.code == 2);
+    CHECK(!fs::exists(folder.string() + ".partial"));
+    const Outcome ext =
+        cli("export --db " + db.string() + " --out - --where \"load_extension('x')\"");
+    CHECK(ext.code == 2);
+    CHECK(ext.err.find("load_extension") != std::string::npos);
+}
+
+TEST_CASE("merge waits for another writer (the busy timeout), and a failed merge leaves no OUT") {
+    const fs::path d = scratch() / "merge_wait";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    const fs::path in = d / "in.db", out = d / "out.db";
+    make_db(in, 3);
+    make_db(out, 2, "--seed 7");
+    {
+        // Another process (this one) holds the write lock for a second while merge starts.
+        SQLite::Database w(out.string(), SQLite::OPEN_READWRITE);
+        w.exec("BEGIN IMMEDIATE");
+        const std::string rc = (d / "rc").string();
+        const std::string cmd = "(" + seqalloc::test::seqalloc_exe() + " merge " + out.string() +
+                                " " + in.string() + " >/dev/null 2>" + (d / "err").string() +
+                                "; echo $? > " + rc + ".tmp && mv " + rc + ".tmp " + rc + ") &";
+        REQUIRE(std::system(cmd.c_str()) == 0);
+        ::sleep(1);
+        w.exec("COMMIT");
+    }
+    for (int i = 0; i < 300 && !fs::exists(d / "rc"); ++i) ::usleep(100000);
+    INFO(slurp(d / "err"));
+    CHECK(slurp(d / "rc") == "0\n");
+    CHECK(count_rows(out, "run") == 5);
+    // An input missing a table: refused before OUT is made.
+    const fs::path broken = d / "broken.db";
+    make_db(broken, 2);
+    {
+        SQLite::Database b(broken.string(), SQLite::OPEN_READWRITE);
+        b.exec("DROP VIEW lower_bound");
+    }
+    const fs::path fresh = d / "fresh.db";
+    const Outcome o = cli("merge " + fresh.string() + " " + broken.string());
+    CHECK(o.code == 2);
+    CHECK(!fs::exists(fresh));
+    CHECK(!fs::exists(fresh.string() + "-wal"));
+}
+
+TEST_CASE("a database in a folder the user cannot write is read; a read-only one is exit 3") {
+    // As root every folder is writable: the commands run as the user nobody (setpriv).
+    if (::geteuid() != 0 || std::system("setpriv --version >/dev/null 2>&1") != 0) {
+        WARN("not root or no setpriv: the read-only cases are not run");
+        return;
+    }
+    const fs::path d = scratch() / "readonly";
+    fs::remove_all(d);
+    fs::create_directories(d / "ro");
+    fs::create_directories(d / "mine");
+    fs::permissions(scratch(), fs::perms::owner_all | fs::perms::group_read |
+                                   fs::perms::group_exec | fs::perms::others_read |
+                                   fs::perms::others_exec);
+    REQUIRE(::chown((d / "mine").c_str(), 65534, 65534) == 0);
+    const fs::path db = d / "ro" / "w.db";
+    make_db(db, 3);  // WAL mode, closed: no -shm, and nobody cannot make one in ro/
+    const std::string header = bytes_of(db).substr(0, 20);
+    REQUIRE(header[18] == 2);  // WAL mode (read from the header: a reader would leave a -shm)
+    REQUIRE(!fs::exists(db.string() + "-shm"));
+    const std::string as_nobody = "setpriv --reuid=65534 --regid=65534 --clear-groups ";
+    const std::string mine = (d / "mine").string(), p = db.string();
+    const auto run_as = [&](const std::string& args) {
+        const std::string cmd = "cd " + std::string(SEQALLOC_SOURCE_DIR) + " && " + as_nobody +
+                                seqalloc::test::seqalloc_exe() + " " + args + " >" + mine +
+                                "/out.txt 2>" + mine + "/err.txt";
+        const int status = std::system(cmd.c_str());
+        Outcome o;
+        o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+        o.err = slurp(mine + "/err.txt");
+        return o;
+    };
+    const Outcome e = run_as("export --db " + p + " --out " + mine + "/e.csv");
+    INFO(e.err);
+    CHECK(e.code == 0);
+    CHECK(lines(slurp(mine + "/e.csv")) == 4);
+    const Outcome m = run_as("merge " + mine + "/m.db " + p);
+    INFO(m.err);
+    CHECK(m.code == 0);
+    CHECK(count_rows(mine + "/m.db", "run") == 3);
+    const Outcome r = run_as("report --db " + p + " --out " + mine + "/figs");
+    INFO(r.err);
+    CHECK(r.code != 3);
+    CHECK(fs::exists(mine + "/figs/report.md"));
+    // Writing a database one cannot write is a database error (3), not bad input (2).
+    const Outcome w =
+        run_as("run --scenario scenarios/case1.ini --policy greedy --runs 2 --db " + p);
+    INFO(w.err);
+    CHECK(w.code == 3);
+    CHECK(lines(w.err) == 1);
+    CHECK(count_rows(db, "run") == 3);
 }
