@@ -1,6 +1,7 @@
 #include "results/db_files.hpp"
 
 #include <fmt/format.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <SQLiteCpp/SQLiteCpp.h>
@@ -8,6 +9,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+#include <set>
 
 #include "events/key_table.hpp"
 
@@ -68,7 +71,32 @@ std::unique_ptr<SQLite::Database> open_read_only(const std::string& path) {
     return db;
 }
 
+namespace {
+// What a file and its -wal look like (device, inode, sizes, change times): a file found sound
+// is not checked again by this process while it looks the same (check, then open to write).
+std::string file_state(const std::string& path) {
+    std::string out;
+    for (const std::string& f : {path, path + "-wal"}) {
+        struct stat st {};
+        if (::stat(f.c_str(), &st) != 0) {
+            out += "-;";
+            continue;
+        }
+        out += fmt::format("{}:{}:{}:{}.{};", st.st_dev, st.st_ino, st.st_size, st.st_mtim.tv_sec,
+                           st.st_mtim.tv_nsec);
+    }
+    return out;
+}
+std::mutex sound_mutex;
+std::set<std::string> sound_files;
+}  // namespace
+
 void check_sound(SQLite::Database& db, const std::string& path, const std::string& schema) {
+    const std::string state = schema == "main" ? file_state(path) : std::string();
+    if (!state.empty()) {
+        const std::lock_guard<std::mutex> lock(sound_mutex);
+        if (sound_files.count(state)) return;
+    }
     std::string problem;
     try {
         SQLite::Statement q(db, fmt::format("PRAGMA {}.quick_check(1)", schema));
@@ -77,7 +105,13 @@ void check_sound(SQLite::Database& db, const std::string& path, const std::strin
         if ((e.getErrorCode() & 0xff) != SQLITE_CORRUPT) throw;
         problem = e.what();
     }
-    if (problem == "ok") return;
+    if (problem == "ok") {
+        if (!state.empty()) {
+            const std::lock_guard<std::mutex> lock(sound_mutex);
+            sound_files.insert(state);
+        }
+        return;
+    }
     throw SQLite::Exception(
         fmt::format("{}: damaged database (quick_check: {})", path, keys::escaped(problem, 200)),
         SQLITE_CORRUPT);

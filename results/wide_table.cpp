@@ -140,7 +140,7 @@ bool pure_function(const char* name) {
 }
 
 // The authorizer while the filtered query is compiled: reading and pure functions only, so a
-// filter cannot load an extension, attach a file, write, or recurse without end.
+// filter cannot load an extension, attach a file or write.
 struct FilterGuard {
     std::string denied;  // what was refused, for the message
     static int check(void* self, int action, const char* a, const char* b, const char*,
@@ -149,13 +149,11 @@ struct FilterGuard {
         switch (action) {
             case SQLITE_SELECT:
             case SQLITE_READ:
+            case SQLITE_RECURSIVE:  // reads only; a runaway one is interrupted (Ctrl-C)
                 return SQLITE_OK;
             case SQLITE_FUNCTION:
                 if (pure_function(b)) return SQLITE_OK;
                 g->denied = fmt::format("the function {}() is not allowed", b ? b : "?");
-                return SQLITE_DENY;
-            case SQLITE_RECURSIVE:
-                g->denied = "a recursive query is not allowed";
                 return SQLITE_DENY;
             default:
                 g->denied = fmt::format("only reading is allowed (action {}{}{})", action,

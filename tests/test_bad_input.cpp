@@ -462,10 +462,7 @@ std::vector<Case> db_cases() {
     out.push_back({{"run", "--again", "--no-store"}, "--again"});
     for (const char* where :
          {"run_id = 1 )--", "1) OR (1", "run_id = 1 /* x */", "load_extension('x')",
-          "readfile('/etc/passwd') IS NOT NULL", "sqlite_compileoption_used('x')",
-          "run_id IN (WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) SELECT x "
-          "FROM c)",
-          "(run_id = 1"})
+          "readfile('/etc/passwd') IS NOT NULL", "sqlite_compileoption_used('x')", "(run_id = 1"})
         out.push_back(
             {{"export", "--db", "valid.db", "--out", "out/e.csv", "--where", where}, "where"});
     return out;

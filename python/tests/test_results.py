@@ -146,3 +146,42 @@ def test_a_runaway_where_can_be_interrupted(case1, tmp_path):
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
+
+
+def test_run_stores_each_run_once_unless_again(case1, tmp_path):
+    db = tmp_path / "once.db"
+    sc = case1.with_(segments=20)
+    first = seqalloc.run(sc, runs=6, db=db)
+    again = seqalloc.run(sc, runs=6, db=db)      # stored already: not run, returned as stored
+    assert len(seqalloc.read_results(db)) == 6
+    assert list(again.run_id) == list(first.run_id)
+    more = seqalloc.run(sc, runs=8, db=db)       # 2 new, 6 as stored
+    assert sorted(more.run_number) == list(range(8)) and len(seqalloc.read_results(db)) == 8
+    copies = seqalloc.run(sc, runs=3, db=db, again=True)
+    assert len(copies) == 3 and set(copies.attempt) == {2}
+    assert len(seqalloc.read_results(db)) == 11
+    with pytest.raises(TypeError, match="again"):
+        seqalloc.run(sc, runs=1, db=db, again="yes")
+
+
+def test_a_damaged_database_is_a_runtime_error_naming_it(case1, tmp_path):
+    db = tmp_path / "bad.db"
+    seqalloc.run(case1.with_(segments=60), runs=3000, db=db)
+    size = db.stat().st_size
+    with open(db, "r+b") as f:
+        f.seek(size // 2 // 4096 * 4096)
+        f.write(b"\x5a" * 3 * 4096)
+    with pytest.raises(RuntimeError, match="bad.db"):
+        seqalloc.read_results(db)
+    with pytest.raises(RuntimeError, match="damaged|malformed"):
+        seqalloc.run(case1, runs=1, db=db)
+
+
+def test_a_model_for_another_k_is_a_value_error(cli, case1, tmp_path):
+    model = tmp_path / "k4.dqn"
+    subprocess.run([cli, "train", "--policy", "dqn", "--scenario", case1.path, "--experiences",
+                    "300", "--updates", "50", "-q", "--no-store", "--out", str(model)],
+                   check=True, capture_output=True)
+    with pytest.raises(ValueError, match="trained for k"):
+        seqalloc.run(case1.with_(comm_range=9), policy="dqn", runs=1,
+                     options={"model": str(model)})
