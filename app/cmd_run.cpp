@@ -138,6 +138,7 @@ nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const 
         {"scenario_hash", rec.scenario_hash},
         {"policy", rec.policy},
         {"policy_config", rec.policy_config},
+        {"seed", def.seed},
         {"policy_version", rec.policy_version},
         {"robots", def.model.robots},
         {"runs", runs},

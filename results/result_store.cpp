@@ -560,7 +560,7 @@ void ResultStore::prepare() {
         *db_, "INSERT INTO scalar_extra (run_id, name, value) VALUES (?, ?, ?)");
     find_copies_ = std::make_unique<SQLite::Statement>(
         *db_,
-        fmt::format("SELECT count(*) FROM run WHERE {} AND run_number = ?6", kRunIdentitySql));
+        fmt::format("SELECT count(*) FROM run WHERE {} AND run_number = ?7", kRunIdentitySql));
 }
 
 namespace {
@@ -570,12 +570,13 @@ void bind_identity(SQLite::Statement& st, const RunRecord& rec) {
     st.bind(3, rec.policy);
     st.bind(4, rec.policy_config);
     st.bind(5, rec.scenario->model.robots);
+    st.bind(6, static_cast<std::int64_t>(rec.scenario->seed));
 }
 }  // namespace
 
 std::int64_t ResultStore::stored_copies(const RunRecord& rec) {
     bind_identity(*find_copies_, rec);
-    find_copies_->bind(6, static_cast<std::int64_t>(rec.run_number));
+    find_copies_->bind(7, static_cast<std::int64_t>(rec.run_number));
     find_copies_->executeStep();
     const std::int64_t n = find_copies_->getColumn(0).getInt64();
     find_copies_->reset();
@@ -585,11 +586,11 @@ std::int64_t ResultStore::stored_copies(const RunRecord& rec) {
 std::vector<std::uint64_t> stored_run_numbers(SQLite::Database& db, const RunRecord& rec,
                                               std::uint64_t first, std::uint64_t last) {
     SQLite::Statement q(db, fmt::format("SELECT DISTINCT run_number FROM run WHERE {} AND "
-                                        "run_number BETWEEN ?6 AND ?7 ORDER BY run_number",
+                                        "run_number BETWEEN ?7 AND ?8 ORDER BY run_number",
                                         kRunIdentitySql));
     bind_identity(q, rec);
-    q.bind(6, static_cast<std::int64_t>(first));
-    q.bind(7, static_cast<std::int64_t>(last));
+    q.bind(7, static_cast<std::int64_t>(first));
+    q.bind(8, static_cast<std::int64_t>(last));
     std::vector<std::uint64_t> out;
     while (q.executeStep()) out.push_back(static_cast<std::uint64_t>(q.getColumn(0).getInt64()));
     return out;

@@ -166,12 +166,14 @@ private:
 };
 
 // A run's identity for `seqalloc run` and `seqalloc optimum` (docs/results.md): the configuration
-// the summary view groups by (scenario hash and name, policy, its options as written, robots)
-// and the run number, as a campaign's run key is its scenario parameters, policy, options and
-// run number. The SQL condition over the relation `run` of any schema version, with the
-// parameters scenario_hash, scenario, policy, policy_config, robots (1 to 5) in that order.
+// the summary view groups by (scenario hash and name, policy, its options as written, robots),
+// the seed (not in the scenario hash) and the run number, as a campaign's run key is its
+// scenario parameters, policy, options and run number. The SQL condition over the relation
+// `run` of any schema version, with the parameters scenario_hash, scenario, policy,
+// policy_config, robots, seed (1 to 6) in that order.
 inline constexpr const char* kRunIdentitySql =
-    "scenario_hash = ?1 AND scenario = ?2 AND policy = ?3 AND policy_config = ?4 AND robots = ?5";
+    "scenario_hash = ?1 AND scenario = ?2 AND policy = ?3 AND policy_config = ?4 AND robots = ?5 "
+    "AND seed = ?6";
 // The run numbers in [first, last] of rec's configuration that `db` holds, sorted, each once.
 std::vector<std::uint64_t> stored_run_numbers(SQLite::Database& db, const RunRecord& rec,
                                               std::uint64_t first, std::uint64_t last);

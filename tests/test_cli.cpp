@@ -600,6 +600,8 @@ TEST_CASE("run skips the runs the database holds; --again stores them again as a
     // Another policy configuration is another run.
     REQUIRE(cli(run + " --runs 3 --robots 4").code == 0);
     CHECK(count_rows(db, "run") == 43);
+    REQUIRE(cli(run + " --runs 3 --seed 9").code == 0);  // the seed is not in the scenario hash
+    CHECK(count_rows(db, "run") == 46);
 }
 
 TEST_CASE("a damaged database is refused with exit 3 naming it, by every command") {

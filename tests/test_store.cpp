@@ -851,9 +851,10 @@ TEST_CASE("queries: every query file gives one labelled row per configuration") 
     const std::string run = exe() + " run -q --db q.db --policy greedy --scenario " + case1();
     const std::string chain = " --comm chain --hop_delay 0.01 --loss_model bernoulli";
     REQUIRE(sh(run + " --runs 2", d).code == 0);
-    REQUIRE(sh(run + " --runs 3", d).code == 0);
+    // Other run numbers: `run` stores a run once (runs 0 and 1 again would be skipped).
+    REQUIRE(sh(run + " --first-run 2 --runs 3", d).code == 0);
     REQUIRE(sh(run + chain + " --loss_rate 0.1 --runs 4", d).code == 0);
-    REQUIRE(sh(run + chain + " --loss_rate 0.1 --runs 5", d).code == 0);
+    REQUIRE(sh(run + chain + " --loss_rate 0.1 --first-run 4 --runs 5", d).code == 0);
     SQLite::Database db((d / "q.db").string(), SQLite::OPEN_READWRITE);
     REQUIRE(test::set_run_column(db, "policy_config", "variant=b", "campaign_id = 2") == 3);
     REQUIRE(test::set_run_column(db, "policy_config", "variant=b", "campaign_id = 4") == 5);

@@ -152,6 +152,7 @@ def run(scenario, policy="greedy", runs=20, seed=None, threads=1, options=None, 
             f"policy = {_sql_text(summary['policy'])}",
             f"policy_config = {_sql_text(summary['policy_config'])}",
             f"robots = {int(summary['robots'])}",
+            f"seed = {int(summary['seed'])}",
             f"run_number BETWEEN {int(first_run)} AND {int(first_run) + int(runs) - 1}"])
         df = read_results(path, where=where)
         if "attempt" in df.columns:
