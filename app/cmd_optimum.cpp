@@ -122,8 +122,11 @@ void print_text(const ScenarioDef& def, const Options& o, const std::vector<Row>
                                  s.sum_optimum / static_cast<double>(s.proven));
     std::cout << fmt::format("; mean search time {:.2f} s\n", s.sum_seconds / n);
     if (writer)
-        std::cout << fmt::format("  stored            {} runs in {} (campaign {})\n",
-                                 writer->stored(), writer->path(), writer->campaign_id());
+        std::cout << fmt::format(
+            "  stored            {} runs in {} (campaign {}){}\n", writer->stored(), writer->path(),
+            writer->campaign_id(),
+            writer->skipped() ? fmt::format("; {} stored already, not again", writer->skipped())
+                              : std::string());
 }
 
 nlohmann::json summary_json(const ScenarioDef& def, const Options& o, const std::vector<Row>& rows,
@@ -145,7 +148,8 @@ nlohmann::json summary_json(const ScenarioDef& def, const Options& o, const std:
              s.proven > 0 ? nlohmann::json(s.sum_optimum / s.proven) : nlohmann::json(nullptr)},
             {"mean_seconds", s.sum_seconds / n},
             {"db", writer ? nlohmann::json(writer->path()) : nlohmann::json(nullptr)},
-            {"campaign_id", writer ? writer->campaign_id() : 0}};
+            {"campaign_id", writer ? writer->campaign_id() : 0},
+            {"runs_skipped", writer ? writer->skipped() : 0}};
 }
 
 Options parse_options(const po::variables_map& vm) {

@@ -763,3 +763,17 @@ TEST_CASE("a database in a folder the user cannot write is read; a read-only one
     CHECK(lines(w.err) == 1);
     CHECK(count_rows(db, "run") == 3);
 }
+
+TEST_CASE("optimum stores a run once, as run does") {
+    const fs::path db = scratch() / "optimum_once.db";
+    fs::remove(db);
+    const std::string opt =
+        "optimum --scenario scenarios/optimum/case1_small.ini --segments 6 "
+        "--runs 2 -q --json --db " +
+        db.string();
+    REQUIRE(cli(opt).code == 0);
+    const Outcome again = cli(opt);
+    REQUIRE(again.code == 0);
+    CHECK(nlohmann::json::parse(again.out)["runs_skipped"] == 2);
+    CHECK(count_rows(db, "run") == 2);
+}
