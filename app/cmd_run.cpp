@@ -305,7 +305,9 @@ int cmd_run(const std::vector<std::string>& args) {
             "do not depend on --threads. Every run, its parameters and its three lower\n"
             "bounds are stored whole (committed in batches every 0.5 s); prints mean +- sd\n"
             "of the completion time (over the ok runs) beside the bounds. Exits 1 when no\n"
-            "run finished (every run timed out, stalled or failed)."))
+            "run finished (every run timed out, stalled or failed). Runs --db holds already\n"
+            "(same scenario, seed, policy, options, run number) are skipped, and the summary is\n"
+            "over the runs simulated now; --again stores them again (scalar attempt = 2, ...)."))
         return kExitOk;
 
     // Everything is checked before anything is opened for writing.
