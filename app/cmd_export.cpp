@@ -57,6 +57,16 @@ void write_row(std::ostream& os, bool csv, const WideColumns& names, const WideR
     os << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
 }
 
+// --out (written as PARTIAL, then renamed) is a file in a folder that exists, and not --db.
+void check_out(const std::string& out, const std::string& partial, const std::string& db) {
+    require_folder_of(out, "--out");
+    std::error_code ec;
+    if (std::filesystem::is_directory(out, ec))
+        throw InputError(
+            fmt::format("--out {}: is a folder; name the file to write", keys::escaped(out)));
+    refuse_overwriting_inputs("--out", out, {out, partial}, {{"--db", db, true}});
+}
+
 }  // namespace
 
 int cmd_export(const std::vector<std::string>& args) {
@@ -88,14 +98,7 @@ int cmd_export(const std::vector<std::string>& args) {
     if (out.empty()) throw InputError("--out: must name a file (or - for stdout)");
     const std::string db = vm["db"].as<std::string>();
     const std::string partial = out + ".partial";
-    if (out != "-") {
-        require_folder_of(out, "--out");
-        std::error_code ec;
-        if (std::filesystem::is_directory(out, ec))
-            throw InputError(
-                fmt::format("--out {}: is a folder; name the file to write", keys::escaped(out)));
-        refuse_overwriting_inputs("--out", out, {out, partial}, {{"--db", db, true}});
-    }
+    if (out != "-") check_out(out, partial, db);
     WideQuery query;
     query.campaign = vm["campaign"].as<std::string>();
     query.where = vm["where"].as<std::string>();

@@ -16,6 +16,38 @@
 
 namespace seqalloc::cli {
 
+namespace {
+// Refuses what cannot be merged, reading only: names, missing files, folders, an OUT that is
+// an input (or a side file of one), an input that is not a seqalloc database (2) or is damaged (3).
+void check_inputs(const std::string& out_path, const std::vector<std::string>& ins) {
+    check_db_name(out_path, "OUT.db");
+    std::vector<ReadPath> inputs;
+    for (const auto& in : ins) {
+        const std::string shown = keys::escaped(in);
+        std::error_code ec;
+        check_db_name(in, "IN.db");
+        if (!std::filesystem::exists(in, ec))
+            throw InputError(fmt::format("{}: no such file", shown));
+        if (std::filesystem::is_directory(in, ec))
+            throw InputError(fmt::format("{}: not a file (a folder)", shown));
+        inputs.push_back({"IN.db", in, true});
+    }
+    // OUT and the side files SQLite writes beside it.
+    refuse_overwriting_inputs(
+        "OUT.db", out_path, {out_path, out_path + "-wal", out_path + "-shm", out_path + "-journal"},
+        inputs);
+    for (const auto& in : ins) {
+        try {
+            check_result_db(in);
+        } catch (const SQLite::Exception&) {
+            throw;  // damaged or unreadable: a database error
+        } catch (const std::runtime_error& e) {
+            throw InputError(keys::escaped(e.what(), 4096));
+        }
+    }
+}
+}  // namespace
+
 int cmd_merge(const std::vector<std::string>& args) {
     po::options_description desc("merge options");
     desc.add_options()("json", "print what was added per input as JSON");
@@ -43,32 +75,7 @@ int cmd_merge(const std::vector<std::string>& args) {
         throw InputError("OUT.db IN.db...: need an output and at least one input database");
     const std::string out_path = files[0];
     std::vector<std::string> ins(files.begin() + 1, files.end());
-    // Check every input before writing anything.
-    check_db_name(out_path, "OUT.db");
-    std::vector<ReadPath> inputs;
-    for (const auto& in : ins) {
-        const std::string shown = keys::escaped(in);
-        std::error_code ec;
-        check_db_name(in, "IN.db");
-        if (!std::filesystem::exists(in, ec))
-            throw InputError(fmt::format("{}: no such file", shown));
-        if (std::filesystem::is_directory(in, ec))
-            throw InputError(fmt::format("{}: not a file (a folder)", shown));
-        inputs.push_back({"IN.db", in, true});
-    }
-    // OUT and the side files SQLite writes beside it.
-    refuse_overwriting_inputs(
-        "OUT.db", out_path, {out_path, out_path + "-wal", out_path + "-shm", out_path + "-journal"},
-        inputs);
-    for (const auto& in : ins) {
-        try {
-            check_result_db(in);
-        } catch (const SQLite::Exception&) {
-            throw;  // damaged or unreadable: a database error
-        } catch (const std::runtime_error& e) {
-            throw InputError(keys::escaped(e.what(), 4096));
-        }
-    }
+    check_inputs(out_path, ins);  // every input before writing anything
     check_store_target(out_path, "OUT.db");
     // A merge that fails leaves no OUT it created (nor its side files).
     std::error_code ec;

@@ -21,6 +21,17 @@ namespace seqalloc::cli {
 
 namespace fs = std::filesystem;
 
+namespace {
+// What report writes in DIR: report.md, NAME.dat, .gp, .gp.log, .svg and .png.
+bool report_writes(const std::string& name) {
+    for (const char* ext : {".dat", ".gp", ".log", ".svg", ".png"})
+        if (name.size() > std::strlen(ext) &&
+            name.compare(name.size() - std::strlen(ext), std::string::npos, ext) == 0)
+            return true;
+    return name == "report.md";
+}
+}  // namespace
+
 int cmd_report(const std::vector<std::string>& args) {
     po::options_description desc("report options");
     // clang-format off
@@ -65,15 +76,7 @@ int cmd_report(const std::vector<std::string>& args) {
         throw InputError(fmt::format("--db {}: not a file (a folder)", keys::escaped(db_path)));
     if (!fs::is_regular_file(db_path, ec))
         throw InputError(fmt::format("--db {}: no such file", keys::escaped(db_path)));
-    // What report writes in DIR: report.md, NAME.dat, .gp, .gp.log, .svg and .png.
-    const auto writes = [](const std::string& name) {
-        for (const char* ext : {".dat", ".gp", ".log", ".svg", ".png"})
-            if (name.size() > std::strlen(ext) &&
-                name.compare(name.size() - std::strlen(ext), std::string::npos, ext) == 0)
-                return true;
-        return name == "report.md";
-    };
-    refuse_folder_over_inputs("--out", out.string(), writes, {{"--db", db_path, true}});
+    refuse_folder_over_inputs("--out", out.string(), report_writes, {{"--db", db_path, true}});
     const auto groups = load_report_groups(db_path, campaign);
     fs::create_directories(out, ec);
     if (ec)

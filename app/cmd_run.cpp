@@ -292,6 +292,29 @@ CampaignInfo run_campaign_info(const po::variables_map& vm, const ScenarioDef& d
     return info;
 }
 
+// The database side of the runs (none with --no-store); --db is checked here.
+std::optional<RunWriter> run_writer(const po::variables_map& vm, const ScenarioDef& def,
+                                    const RunRecord& rec, std::size_t runs) {
+    if (vm.count("again") && vm.count("no-store"))
+        throw InputError("--again: stores runs again; with --no-store nothing is stored");
+    if (vm.count("no-store")) return std::nullopt;
+    return std::optional<RunWriter>(std::in_place, vm["db"].as<std::string>(),
+                                    run_campaign_info(vm, def, rec, runs), vm.count("again") != 0);
+}
+
+// Every run asked for is stored already: nothing to run (exit 0).
+int print_all_stored(const ScenarioDef& def, const RunRecord& rec, const RunWriter& writer,
+                     std::uint64_t first, std::size_t runs, int threads, bool json) {
+    if (json)
+        print_json(summary_json(def, rec, Tally(def.failure.on()), 0, threads, 0, &writer, runs));
+    else
+        std::cout << fmt::format(
+            "{}: policy {}, runs {}..{}: all {} stored in {} already; nothing run (--again "
+            "stores them again)\n",
+            def.name, rec.policy, first, first + runs - 1, runs, writer.path());
+    return kExitOk;
+}
+
 int cmd_run(const std::vector<std::string>& args) {
     po::options_description desc("run options");
     add_run_options(desc);
@@ -327,26 +350,10 @@ int cmd_run(const std::vector<std::string>& args) {
     const StoredParams scenario_params = stored_params(def);
     const StoredParams policy_params = policy_file_params(*policy.library, policy.spec.config);
     RunRecord rec = run_record(def, policy, scenario_params, policy_params);
-    if (vm.count("again") && vm.count("no-store"))
-        throw InputError("--again: stores runs again; with --no-store nothing is stored");
-    std::optional<RunWriter> writer;
-    if (!vm.count("no-store"))
-        writer.emplace(vm["db"].as<std::string>(), run_campaign_info(vm, def, rec, runs),
-                       vm.count("again") != 0);
-    // Runs stored already are skipped (the summary is over the runs simulated now).
+    std::optional<RunWriter> writer = run_writer(vm, def, rec, runs);
     const std::vector<std::uint64_t> stored = runs_stored_already(vm, rec, first, runs);
     const std::size_t skipped = stored.size(), todo = runs - skipped;
-    if (todo == 0) {
-        if (json)
-            print_json(
-                summary_json(def, rec, Tally(def.failure.on()), 0, threads, 0, &*writer, skipped));
-        else
-            std::cout << fmt::format(
-                "{}: policy {}, runs {}..{}: all {} stored in {} already; nothing run (--again "
-                "stores them again)\n",
-                def.name, rec.policy, first, first + runs - 1, runs, writer->path());
-        return kExitOk;
-    }
+    if (todo == 0) return print_all_stored(def, rec, *writer, first, runs, threads, json);
 
     BatchRunner runner({def}, {policy.spec}, threads);
     Tally tally(def.failure.on());
