@@ -6,12 +6,14 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "app/cli.hpp"
 #include "app/gnuplot.hpp"
+#include "app/no_overwrite.hpp"
 #include "app/report.hpp"
 #include "core/config/scenario.hpp"
 #include "seqalloc/input_file.hpp"
@@ -19,6 +21,17 @@
 namespace seqalloc::cli {
 
 namespace fs = std::filesystem;
+
+namespace {
+// What report writes in DIR: report.md, NAME.dat, .gp, .gp.log, .svg and .png.
+bool report_writes(const std::string& name) {
+    for (const char* ext : {".dat", ".gp", ".log", ".svg", ".png"})
+        if (name.size() > std::strlen(ext) &&
+            name.compare(name.size() - std::strlen(ext), std::string::npos, ext) == 0)
+            return true;
+    return name == "report.md";
+}
+}  // namespace
 
 int cmd_report(const std::vector<std::string>& args) {
     po::options_description desc("report options");
@@ -62,6 +75,7 @@ int cmd_report(const std::vector<std::string>& args) {
     if (db_path.empty()) throw InputError("--db: must name a file");
     if (const std::string why = InputFile::problem_of(db_path); !why.empty())
         throw InputError(fmt::format("--db {}: {}", keys::escaped(db_path), why));
+    refuse_folder_over_inputs("--out", out.string(), report_writes, {{"--db", db_path, true}});
     const auto groups = load_report_groups(db_path, campaign);
     fs::create_directories(out, ec);
     if (ec)
