@@ -10,8 +10,8 @@ target_link_libraries(seqalloc_app PUBLIC seqalloc_core seqalloc_results nlohman
 target_compile_definitions(seqalloc_app PUBLIC SEQALLOC_VERSION_STRING="${PROJECT_VERSION}")
 seqalloc_warnings(seqalloc_app)
 
-# cmd_campaign.cpp is compiled with the executable: its --mpi depends on MPI being found.
-add_executable(seqalloc main.cpp cmd_campaign.cpp)
+# cmd_campaign.cpp (and its --slurm-array writer) is compiled with the executable: its --mpi depends on MPI being found.
+add_executable(seqalloc main.cpp cmd_campaign.cpp slurm_script.cpp)
 target_link_libraries(seqalloc PRIVATE seqalloc_app)
 set_target_properties(seqalloc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 seqalloc_warnings(seqalloc)

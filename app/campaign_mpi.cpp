@@ -10,9 +10,12 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <thread>
 #include <type_traits>
 
 #include "app/campaign_exec.hpp"
@@ -25,6 +28,7 @@ namespace {
 constexpr int kTagResults =
     1;                        // worker -> 0: results of the last chunk (may be none) = ask for more
 constexpr int kTagChunk = 2;  // 0 -> worker: run indices (none = stop)
+constexpr int kInFlight = 2;  // requests each worker keeps open (one chunk ahead)
 
 static_assert(std::is_trivially_copyable_v<RunResult>);
 struct Packed {
@@ -39,6 +43,10 @@ struct MpiSession {
     MpiSession() {
         int inited = 0;
         MPI_Initialized(&inited);
+        // OpenMPI spins at full speed in a blocking call unless it knows the cores are
+        // shared; they are (rank 0 and the workers' threads): yield while waiting, unless the
+        // user chose otherwise (the environment, or a file of MCA parameters, wins).
+        ::setenv("OMPI_MCA_mpi_yield_when_idle", "1", 0);
         if (!inited) MPI_Init(nullptr, nullptr);
     }
     ~MpiSession() {
@@ -48,19 +56,33 @@ struct MpiSession {
     }
 };
 
+std::vector<std::uint64_t> receive_chunk() {
+    MPI_Status st;
+    MPI_Probe(0, kTagChunk, MPI_COMM_WORLD, &st);
+    int n = 0;
+    MPI_Get_count(&st, MPI_UINT64_T, &n);
+    std::vector<std::uint64_t> chunk(static_cast<std::size_t>(n));
+    MPI_Recv(chunk.data(), n, MPI_UINT64_T, 0, kTagChunk, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    return chunk;
+}
+
+// A worker keeps two requests in flight (kInFlight): the next chunk is there when this one is
+// done, so it does not wait (OpenMPI's MPI_Probe spins while it waits) for rank 0's answer.
+// Each request is answered by one chunk; the first empty one means all later ones are empty.
 void worker(const PreparedCampaign& prep, int threads) {
     BatchRunner runner(prep.scenarios, prep.policies, threads);
     std::vector<Packed> out;
-    for (;;) {
+    const auto send = [&] {
         MPI_Send(out.data(), static_cast<int>(out.size() * sizeof(Packed)), MPI_BYTE, 0,
                  kTagResults, MPI_COMM_WORLD);
-        MPI_Status st;
-        MPI_Probe(0, kTagChunk, MPI_COMM_WORLD, &st);
-        int n = 0;
-        MPI_Get_count(&st, MPI_UINT64_T, &n);
-        std::vector<std::uint64_t> chunk(static_cast<std::size_t>(n));
-        MPI_Recv(chunk.data(), n, MPI_UINT64_T, 0, kTagChunk, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-        if (chunk.empty()) return;
+    };
+    for (int i = 0; i < kInFlight; ++i) send();
+    for (;;) {
+        const std::vector<std::uint64_t> chunk = receive_chunk();
+        if (chunk.empty()) {
+            for (int i = 1; i < kInFlight; ++i) receive_chunk();  // the other stops
+            return;
+        }
         std::vector<Job> jobs;
         for (auto i : chunk) jobs.push_back(prep.job_of(i));
         out.clear();
@@ -68,8 +90,26 @@ void worker(const PreparedCampaign& prep, int threads) {
         runner.run(jobs, [&](const JobResult& r) {
             out.push_back(Packed{chunk[k++], r.wall_time_s, r.instance_bound, r.result});
         });
+        send();
     }
 }
+// The next worker's results, waited for without spinning. OpenMPI's blocking calls (MPI_Probe,
+// MPI_Recv, MPI_Waitany) poll a core at 100 % while they wait, and rank 0 mostly waits: at -np 2
+// on 2 cores it took the core the worker needed. So it polls with MPI_Iprobe and sleeps between
+// polls, 10 us doubling up to 200 us (a worker has its next chunk already: see worker()).
+MPI_Status wait_for_results() {
+    constexpr auto kLongestPause = std::chrono::microseconds(200);
+    auto pause = std::chrono::microseconds(10);
+    for (;;) {
+        int arrived = 0;
+        MPI_Status st;
+        MPI_Iprobe(MPI_ANY_SOURCE, kTagResults, MPI_COMM_WORLD, &arrived, &st);
+        if (arrived) return st;
+        std::this_thread::sleep_for(pause);
+        pause = std::min(2 * pause, kLongestPause);
+    }
+}
+
 // Rank 0 with workers: hands out chunks of writer.todo() on demand and writes what comes back.
 void serve_workers(CampaignWriter& writer, int workers, int threads, Progress& progress) {
     const auto& todo = writer.todo();
@@ -77,9 +117,8 @@ void serve_workers(CampaignWriter& writer, int workers, int threads, Progress& p
     std::size_t next = 0, done = 0;
     int stopped = 0;
     std::vector<Packed> in;
-    while (stopped < workers) {
-        MPI_Status st;
-        MPI_Probe(MPI_ANY_SOURCE, kTagResults, MPI_COMM_WORLD, &st);
+    while (stopped < kInFlight * workers) {
+        MPI_Status st = wait_for_results();
         int bytes = 0;
         MPI_Get_count(&st, MPI_BYTE, &bytes);
         in.resize(static_cast<std::size_t>(bytes) / sizeof(Packed));

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "app/cli.hpp"
+#include "app/rounding.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/kernel/lower_bounds.hpp"
 #include "core/kernel/task_field.hpp"
@@ -28,7 +29,7 @@ std::string failure_line(const ScenarioDef& def, double bound) {
     const std::string what =
         fmt::format("mtbf = {}, failures = {}, repair = {}", keys::num(def.failure.mtbf),
                     def.failure.scripted, keys::num(def.failure.repair));
-    const std::string value = std::isfinite(bound) ? fmt::format("{:.1f}", bound)
+    const std::string value = std::isfinite(bound) ? fmt::format("{:.1f}", tenths(bound))
                               : std::isinf(bound)  ? "inf"
                                                    : "n/a";
     const std::string note = failure_note(def, bound);
@@ -110,18 +111,18 @@ int cmd_bounds(const std::vector<std::string>& args) {
                      "{}: {} segments, k = {}, {} robots; {} high-load and {} low-load tasks\n",
                      def.name, def.model.segments, def.reach(), def.model.robots, b.high_tasks,
                      b.low_tasks)
-              << fmt::format("  E(sum m_i)          {:8.1f}\n", b.expected_load)
-              << fmt::format("  ideal   eq. (2)     {:8.1f}\n", b.ideal)
-              << fmt::format("  greedy  eq. (3)     {:8.1f}   (xi = {:.1f}, eq. 4)\n", b.greedy,
-                             b.xi_greedy)
-              << fmt::format("  dqn     eq. (13)    {:8.1f}   (xi = {:.1f}, eq. 14)\n", b.dqn,
-                             b.xi_dqn);
+              << fmt::format("  E(sum m_i)          {:8.1f}\n", tenths(b.expected_load))
+              << fmt::format("  ideal   eq. (2)     {:8.1f}\n", tenths(b.ideal))
+              << fmt::format("  greedy  eq. (3)     {:8.1f}   (xi = {:.1f}, eq. 4)\n",
+                             tenths(b.greedy), tenths(b.xi_greedy))
+              << fmt::format("  dqn     eq. (13)    {:8.1f}   (xi = {:.1f}, eq. 14)\n",
+                             tenths(b.dqn), tenths(b.xi_dqn));
     if (failures) std::cout << failure_line(def, b.failure);
     if (inst)
         std::cout << fmt::format(
             "  instance  run {}   {:8.1f}   (proven for this pipeline: work {:.1f}, chain {:.1f}, "
             "split {:.1f})\n",
-            run, inst->value, inst->work, inst->chain, inst->split);
+            run, tenths(inst->value), tenths(inst->work), tenths(inst->chain), tenths(inst->split));
     return kExitOk;
 }
 

@@ -14,6 +14,7 @@
 #include "app/campaign_exec.hpp"
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
+#include "app/slurm_script.hpp"
 #include "core/config/scenario_io.hpp"
 #include "results/merge.hpp"
 
@@ -80,6 +81,7 @@ int cmd_campaign(const std::vector<std::string>& args) {
         ("json", "print one JSON object at the end instead of the text summary")
         ("quiet,q", "no progress");
     // clang-format on
+    add_slurm_options(desc);
     po::options_description hidden;
     hidden.add_options()("file", po::value<std::string>());
     po::positional_options_description pos;
@@ -87,7 +89,9 @@ int cmd_campaign(const std::vector<std::string>& args) {
     po::variables_map vm;
     if (parse_or_help(
             args, desc, vm,
-            "seqalloc campaign FILE [--db F] [--threads N] [--shard i/N] [--mpi] [--json]",
+            "seqalloc campaign FILE [--db F] [--threads N] [--shard i/N] [--mpi] [--json]\n"
+            "       seqalloc campaign FILE [--db F] --slurm-array N [--partition P] [--cpus C] "
+            "[--time T]",
             "Expands the campaign file (docs/campaigns.md) into numbered runs and runs those that "
             "the\n"
             "database does not hold yet: running it again resumes, a kill loses at most the runs "
@@ -108,8 +112,10 @@ int cmd_campaign(const std::vector<std::string>& args) {
     const bool json = vm.count("json") != 0;
     const bool quiet = json || vm.count("quiet") != 0;
     const std::string db = vm["db"].as<std::string>();
+    if (slurm_requested(vm)) return write_slurm_scripts(vm, file, db, threads);
 
-    if (vm.count("mpi")) {
+    // A dry run reads only, under --mpi too: no MPI is started and nothing runs.
+    if (vm.count("mpi") && !vm.count("dry-run")) {
 #ifdef SEQALLOC_HAVE_MPI
         return run_campaign_mpi(file, db, shard, threads, json, quiet);
 #else

@@ -13,6 +13,7 @@
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
+#include "app/rounding.hpp"
 #include "app/run_writer.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/kernel/lower_bounds.hpp"
@@ -187,9 +188,9 @@ void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
     else
         std::cout << "  completion time   no run finished\n";
     std::cout << fmt::format("  lower bounds      ideal {:.1f}   greedy {:.1f}   dqn {:.1f}{}\n",
-                             b.ideal, b.greedy, b.dqn,
+                             tenths(b.ideal), tenths(b.greedy), tenths(b.dqn),
                              t.failures_on && !std::isnan(b.failure)
-                                 ? fmt::format("   failure {:.1f}", b.failure)
+                                 ? fmt::format("   failure {:.1f}", tenths(b.failure))
                                  : std::string());
     if (t.instance.n > 0)
         std::cout << fmt::format(
@@ -199,7 +200,7 @@ void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
     if (t.wait.n > 0)
         std::cout << fmt::format(
             "  connectivity wait {:.1f} robot-steps per run (eq. 4 bound on xi: {:.1f})\n",
-            t.wait.mean(), b.xi_greedy);
+            t.wait.mean(), tenths(b.xi_greedy));
     if (t.failures_on) std::cout << failure_line(t.failure);
     if (t.not_ok())
         std::cout << fmt::format(

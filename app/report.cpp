@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "app/gnuplot.hpp"
+#include "app/rounding.hpp"
 #include "core/config/scenario.hpp"
 #include "results/campaign_store.hpp"
 #include "results/merge.hpp"
@@ -70,7 +71,7 @@ int policy_rank(const std::string& p) {
 }
 
 std::string num(double v) {
-    return fmt::format("{:.1f}", v);
+    return fmt::format("{:.1f}", tenths(v));
 }
 
 // Database text for Markdown tables and data-file comments: one line, no column breaks.

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian package seqalloc needs to build, test and draw figures.
 # Idempotent: skips apt entirely when everything is already there.
+#   scripts/setup.sh [slurm]
 set -euo pipefail
 PKGS=(
   build-essential cmake pkg-config git
@@ -10,6 +11,15 @@ PKGS=(
   gnuplot-nox openmpi-bin libopenmpi-dev clang-format
   python3 python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pandas python3-pytest
 )
+# Optional lists, by name: `scripts/setup.sh slurm` also installs what scripts/slurm_check.sh
+# runs (a one-node Slurm: slurm-wlm, munge). Neither the build nor scripts/test.sh needs them.
+OPTIONAL_SLURM=(slurm-wlm munge)
+for list in "$@"; do
+  case "$list" in
+    slurm) PKGS+=("${OPTIONAL_SLURM[@]}") ;;
+    *) echo "setup: unknown optional list '$list' (known: slurm)"; exit 2 ;;
+  esac
+done
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

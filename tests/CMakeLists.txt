@@ -48,6 +48,8 @@ add_dependencies(test_sandbox test_plugin_old_abi seqalloc_greedy)
 seqalloc_add_test(test_campaign SOURCES test_campaign.cpp LIBS SQLiteCpp)
 target_compile_definitions(test_campaign PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_campaign seqalloc)
+add_test(NAME campaign_slurm_script COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_script_test.sh
+         $<TARGET_FILE:seqalloc> ${PROJECT_SOURCE_DIR}/scenarios/case1.ini)
 set(MPI_CXX_SKIP_MPICXX ON)
 find_package(MPI COMPONENTS CXX QUIET)
 if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)

@@ -9,7 +9,9 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
+#include "app/rounding.hpp"
 #include "cli_helpers.hpp"
 #include "core/config/scenario_io.hpp"
 
@@ -150,6 +152,40 @@ TEST_CASE("a flag on the command line overrides the scenario file") {
     const auto j = nlohmann::json::parse(o.out);
     CHECK(j["robots"] == 7);
     CHECK(j["greedy"].get<double>() == Approx(729.3).margin(0.05));
+}
+
+// One rounding rule for printed bounds (app/rounding.hpp): one decimal, half away from zero on
+// the decimal value, whatever its binary representation.
+TEST_CASE("printed bounds round half away from zero, and the docs quote what is printed") {
+    using seqalloc::cli::tenths;
+    for (const auto& [v, text] :
+         std::vector<std::pair<double, const char*>>{{1682.55, "1682.6"},
+                                                     {0.05, "0.1"},
+                                                     {0.15, "0.2"},
+                                                     {0.25, "0.3"},
+                                                     {2.65, "2.7"},
+                                                     {-0.05, "-0.1"},
+                                                     {-0.04, "0.0"},
+                                                     {1502.5, "1502.5"},
+                                                     {729.349, "729.3"},
+                                                     {0.1 * 3 + 0.15, "0.5"},
+                                                     {99999.95, "100000.0"}})
+        CHECK(fmt::format("{:.1f}", tenths(v)) == text);
+    // Case 1 with 2 robots: the DQN bound is 1682.55 (eq. 13), printed 1682.6 by bounds and
+    // run, and so in docs/model.md.
+    Outcome o = cli("bounds --scenario scenarios/case1.ini --robots 2 --json");
+    REQUIRE(o.code == 0);
+    const double dqn = nlohmann::json::parse(o.out)["dqn"].get<double>();
+    CHECK(dqn == Approx(1682.55).margin(1e-9));
+    o = cli("bounds --scenario scenarios/case1.ini --robots 2");
+    REQUIRE(o.code == 0);
+    CHECK(o.out.find("dqn     eq. (13)      1682.6") != std::string::npos);
+    o = cli("run --scenario scenarios/case1.ini --robots 2 --runs 1 --policy greedy --db " +
+            (scratch() / "round.db").string());
+    REQUIRE(o.code == 0);
+    CHECK(o.out.find("dqn 1682.6") != std::string::npos);
+    CHECK(slurp(fs::path(SEQALLOC_SOURCE_DIR) / "docs/model.md").find("(1682.6 against 1502.5") !=
+          std::string::npos);
 }
 
 TEST_CASE("bounds prints the failure bound only when the scenario has failures") {
@@ -410,6 +446,14 @@ TEST_CASE("a foreign SQLite file is refused unchanged; a dry run writes nothing"
     INFO(dry.err);
     CHECK(dry.code == 0);
     CHECK(fs::file_size(empty) == 0);
+    // --mpi --dry-run is a dry run too: it ran the campaign (and made the database) once.
+    const fs::path none = d / "mpi_dry.db";
+    fs::remove(none);
+    const Outcome mpi = cli("campaign " + ini.string() + " --mpi --dry-run --db " + none.string());
+    INFO(mpi.out << mpi.err);
+    CHECK(mpi.code == 0);
+    CHECK(mpi.out.find("3 runs in shard 0/1 (0 already stored") != std::string::npos);
+    CHECK(!fs::exists(none));
 }
 
 TEST_CASE("run: when no run finishes the exit code says so, with how the runs ended") {
