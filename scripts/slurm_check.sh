@@ -44,16 +44,18 @@ munged -F --force --key-file="$S/munge/munge.key" --socket="$S/munge/munge.socke
     --log-file="$S/log/munged.log" >"$S/log/munged.out" 2>&1 &
 PIDS+=($!)
 
-# slurm.conf for this one node: its name, cores and memory; ports away from the defaults.
+# slurm.conf for this one node: its name, cores and memory; ports away from the defaults
+# (random, so that two checks on one machine do not meet).
 HOST=$(hostname -s)
+PORT=$((20000 + RANDOM % 20000))
 CPUS=$(nproc)
 MEM=$(free -m | awk '/^Mem:/ { print int($2 * 0.9) }')
 export SLURM_CONF="$S/slurm.conf"
 cat >"$SLURM_CONF" <<EOF
 ClusterName=seqalloc-check
 SlurmctldHost=$HOST(127.0.0.1)
-SlurmctldPort=16817
-SlurmdPort=16818
+SlurmctldPort=$PORT
+SlurmdPort=$((PORT + 1))
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge

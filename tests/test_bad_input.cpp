@@ -356,6 +356,44 @@ std::vector<Case> campaign_cases() {
     };
 }
 
+// campaign --slurm-array: its options, and what it refuses beside them. Nothing is written (the
+// scripts' folder, out/c.slurm by default, is not made).
+std::vector<Case> slurm_cases() {
+    const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
+        {{"--slurm-array", "0"}, "slurm-array"},
+        {{"--slurm-array", "1001"}, "slurm-array"},
+        {{"--slurm-array", "x"}, "slurm-array"},
+        {{"--slurm-array", "2", "--cpus", "0"}, "cpus"},
+        {{"--slurm-array", "2", "--cpus", "257"}, "cpus"},
+        {{"--slurm-array", "2", "--partition", "a b"}, "--partition"},
+        {{"--slurm-array", "2", "--partition", "$(reboot)"}, "--partition"},
+        {{"--slurm-array", "2", "--partition", ""}, "--partition"},
+        {{"--slurm-array", "2", "--time", "1h"}, "--time"},
+        {{"--slurm-array", "2", "--time", "10:00\n#SBATCH --x"}, "--time"},
+        {{"--slurm-array", "2", "--mpi"}, "--mpi"},
+        {{"--slurm-array", "2", "--dry-run"}, "--dry-run"},
+        {{"--slurm-array", "2", "--shard", "1/2"}, "--shard"},
+        {{"--slurm-array", "2", "--slurm-out", "out/a%j"}, "--slurm-out"},
+        {{"--slurm-array", "2", "--slurm-out", "in.ini"}, "--slurm-out"},
+        {{"--slurm-array", "2", "--slurm-out", "out/missing/s"}, "--slurm-out"},
+        {{"--slurm-array", "2", "--db", "out/missing/c.db"}, "--db"},
+    };
+    std::vector<Case> out;
+    for (const auto& [args, field] : bad) {
+        Case c{{"campaign", "in.ini"}, field, {{"in.ini", kCampaign}}};
+        c.args.insert(c.args.end(), args.begin(), args.end());
+        out.push_back(c);
+    }
+    // Its options without it.
+    for (const char* key : {"--partition", "--cpus", "--time", "--slurm-out"})
+        out.push_back({{"campaign", "in.ini", key, "1"}, key, {{"in.ini", kCampaign}}});
+    // The campaign file is checked as a run would check it, before any script is written.
+    Case file = campaign_file("frobnicate = 1\n", "frobnicate");
+    file.args.insert(file.args.end(), {"--slurm-array", "2"});
+    out.push_back(file);
+    return out;
+}
+
 std::vector<Case> other_cases() {
     const std::string opt = "--policy-opt";
     return {
@@ -435,7 +473,7 @@ std::vector<Case> all_cases() {
     std::size_t n = 0;
     add_key_cases(scenario_table(), all, n);
     add_key_cases(comm::comm_keys(), all, n);
-    for (auto* more : {&run_cases, &file_cases, &campaign_cases, &other_cases})
+    for (auto* more : {&run_cases, &file_cases, &campaign_cases, &slurm_cases, &other_cases})
         for (Case& c : more()) all.push_back(std::move(c));
     return all;
 }

@@ -184,7 +184,7 @@ TEST_CASE("printed bounds round half away from zero, and the docs quote what is 
             (scratch() / "round.db").string());
     REQUIRE(o.code == 0);
     CHECK(o.out.find("dqn 1682.6") != std::string::npos);
-    CHECK(slurp(fs::path(SEQALLOC_SOURCE_DIR) / "docs/model.md").find("(1682.6 against 1502.5") !=
+    CHECK(slurp(fs::path(SEQALLOC_SOURCE_DIR) / "docs/model.md").find("(1682.6 against 1502.6") !=
           std::string::npos);
 }
 
