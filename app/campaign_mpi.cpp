@@ -93,6 +93,7 @@ void worker(const PreparedCampaign& prep, int threads) {
         send();
     }
 }
+
 // The next worker's results, waited for without spinning. OpenMPI's blocking calls (MPI_Probe,
 // MPI_Recv, MPI_Waitany) poll a core at 100 % while they wait, and rank 0 mostly waits: at -np 2
 // on 2 cores it took the core the worker needed. So it polls with MPI_Iprobe and sleeps between

@@ -12,7 +12,7 @@
 #include <cmath>
 #include <string>
 
-namespace seqalloc::cli {
+namespace seqalloc {
 
 inline double tenths(double v) {
     if (!std::isfinite(v)) return v;
@@ -20,4 +20,4 @@ inline double tenths(double v) {
     return std::round(t) / 10 + 0.0;  // + 0.0: -0.0 prints as 0.0
 }
 
-}  // namespace seqalloc::cli
+}  // namespace seqalloc

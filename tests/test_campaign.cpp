@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "app/rounding.hpp"
 #include "cli_helpers.hpp"
 #include "core/campaign/campaign.hpp"
 #include "core/config/sha256.hpp"
@@ -320,8 +321,10 @@ TEST_CASE("campaign: report draws the figures and holds the database's numbers")
     int groups = 0;
     while (q.executeStep()) {
         ++groups;
-        const std::string mean = fmt::format("{:.1f}", q.getColumn(2).getDouble());
-        const std::string sd = fmt::format("{:.1f}", q.getColumn(3).getDouble());
+        // The report's one rounding rule (app/rounding.hpp): a mean of 20 runs is often a tie.
+        const std::string mean =
+            fmt::format("{:.1f}", seqalloc::tenths(q.getColumn(2).getDouble()));
+        const std::string sd = fmt::format("{:.1f}", seqalloc::tenths(q.getColumn(3).getDouble()));
         INFO(q.getColumn(0).getString()
              << " robots " << q.getColumn(1).getInt() << " mean " << mean);
         CHECK(md.str().find("| " + mean + " | " + sd + " |") != std::string::npos);
@@ -337,7 +340,7 @@ TEST_CASE("campaign: report draws the figures and holds the database's numbers")
         "robots = 3 AND name = 'greedy' LIMIT 1");
     REQUIRE(b3.executeStep());
     CHECK(dat12.str().find(fmt::format("3 ", 0)) != std::string::npos);
-    CHECK(dat12.str().find(fmt::format("{:.1f}", b3.getColumn(0).getDouble())) !=
+    CHECK(dat12.str().find(fmt::format("{:.1f}", seqalloc::tenths(b3.getColumn(0).getDouble()))) !=
           std::string::npos);
     std::ifstream svg(d / "fig" / "fig11.svg");
     std::stringstream svgs;

@@ -157,7 +157,7 @@ TEST_CASE("a flag on the command line overrides the scenario file") {
 // One rounding rule for printed bounds (app/rounding.hpp): one decimal, half away from zero on
 // the decimal value, whatever its binary representation.
 TEST_CASE("printed bounds round half away from zero, and the docs quote what is printed") {
-    using seqalloc::cli::tenths;
+    using seqalloc::tenths;
     for (const auto& [v, text] :
          std::vector<std::pair<double, const char*>>{{1682.55, "1682.6"},
                                                      {0.05, "0.1"},
