@@ -15,6 +15,7 @@
 #include "app/campaign_exec.hpp"
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
+#include "app/slurm_script.hpp"
 #include "core/config/scenario_io.hpp"
 #include "results/db_files.hpp"
 #include "results/merge.hpp"
@@ -235,6 +236,7 @@ po::options_description campaign_options() {
         ("json", "print one JSON object at the end instead of the text summary")
         ("quiet,q", "no progress");
     // clang-format on
+    add_slurm_options(desc);
     return desc;
 }
 }  // namespace
@@ -249,7 +251,9 @@ int cmd_campaign(const std::vector<std::string>& args) {
     if (parse_or_help(
             args, desc, vm,
             "seqalloc campaign FILE [--db F] [--threads N] [--shard i/N] [--mpi] "
-            "[--train-missing] [--json]",
+            "[--train-missing] [--json]\n"
+            "       seqalloc campaign FILE [--db F] --slurm-array N [--partition P] [--cpus C] "
+            "[--time T]",
             "Expands the campaign file (docs/campaigns.md) into numbered runs and runs those that "
             "the\n"
             "database does not hold yet: running it again resumes, a kill loses at most the runs "
@@ -277,10 +281,15 @@ int cmd_campaign(const std::vector<std::string>& args) {
     // The campaign is read first: its name gives the default database, its policies' options
     // the models it needs.
     const Campaign campaign = load_campaign(file);
+    if (slurm_requested(vm))
+        return write_slurm_scripts(
+            vm, file, vm.count("db") ? vm["db"].as<std::string>() : default_db(campaign), threads,
+            !vm.count("db"));
     std::optional<PreparedCampaign> prep;
     const std::string db = store_and_models(vm, campaign, shard, prep);
 
-    if (vm.count("mpi")) {
+    // A dry run reads only, under --mpi too: no MPI is started and nothing runs.
+    if (vm.count("mpi") && !vm.count("dry-run")) {
 #ifdef SEQALLOC_HAVE_MPI
         return run_campaign_mpi(file, db, shard, threads, json, quiet);
 #else

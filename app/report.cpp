@@ -15,6 +15,7 @@
 
 #include "app/gnuplot.hpp"
 #include "app/moments.hpp"
+#include "app/rounding.hpp"
 #include "core/config/scenario.hpp"
 #include "results/campaign_store.hpp"
 #include "results/merge.hpp"
@@ -74,7 +75,7 @@ int policy_rank(const std::string& p) {
 }
 
 std::string num(double v) {
-    return fmt::format("{:.1f}", v);
+    return fmt::format("{:.1f}", tenths(v));
 }
 
 // Database text for Markdown tables and data-file comments: one line, no column breaks.
