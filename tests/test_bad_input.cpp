@@ -678,291 +678,289 @@ std::vector<Case> generated_input_cases() {
             out.push_back(std::move(c));
         }
     }
-    // The database names SQLite reads as no file (every command that takes one), an output over
-    // an input (by name, another name, a symlink, the -wal SQLite would read), and --where texts
-    // that would change the query's shape or run more than a pure expression.
-    std::vector<Case> db_cases() {
-        std::vector<Case> out;
-        const std::vector<std::string> names = {":memory:", "file:out/x.db?mode=memory",
-                                                "file:out/x.db", "file::memory:?cache=shared"};
-        for (const auto& name : names) {
-            for (const char* command : {"run", "train", "optimum", "export", "report"}) {
-                std::vector<std::string> args = {command, "--db", name};
-                if (std::string(command) == "export")
-                    args.insert(args.end(), {"--out", "out/e.csv"});
-                out.push_back({args, "--db"});
-            }
-            out.push_back({{"campaign", "c.ini", "--db", name}, "--db", {{"c.ini", kCampaign}}});
-            out.push_back({{"merge", name, "valid.db"}, "OUT.db"});
-            out.push_back({{"merge", "out/m.db", name}, "IN.db"});
+    return out;
+}
+
+// The database names SQLite reads as no file (every command that takes one), an output over
+// an input (by name, another name, a symlink, the -wal SQLite would read), and --where texts
+// that would change the query's shape or run more than a pure expression.
+std::vector<Case> db_cases() {
+    std::vector<Case> out;
+    const std::vector<std::string> names = {":memory:", "file:out/x.db?mode=memory",
+                                            "file:out/x.db", "file::memory:?cache=shared"};
+    for (const auto& name : names) {
+        for (const char* command : {"run", "train", "optimum", "export", "report"}) {
+            std::vector<std::string> args = {command, "--db", name};
+            if (std::string(command) == "export") args.insert(args.end(), {"--out", "out/e.csv"});
+            out.push_back({args, "--db"});
         }
-        const std::vector<std::pair<std::string, std::string>> link = {{"link.db", "@valid.db"}};
-        for (const char* over : {"valid.db", "./valid.db", "link.db", "valid.db-wal",
-                                 "valid.db-shm", "valid.db-journal"}) {
-            out.push_back({{"export", "--db", "valid.db", "--out", over}, "--db valid.db", link});
-            out.push_back({{"merge", over, "valid.db"}, "IN.db valid.db", link});
-        }
+        out.push_back({{"campaign", "c.ini", "--db", name}, "--db", {{"c.ini", kCampaign}}});
+        out.push_back({{"merge", name, "valid.db"}, "OUT.db"});
+        out.push_back({{"merge", "out/m.db", name}, "IN.db"});
+    }
+    const std::vector<std::pair<std::string, std::string>> link = {{"link.db", "@valid.db"}};
+    for (const char* over : {"valid.db", "./valid.db", "link.db", "valid.db-wal", "valid.db-shm",
+                             "valid.db-journal"}) {
+        out.push_back({{"export", "--db", "valid.db", "--out", over}, "--db valid.db", link});
+        out.push_back({{"merge", over, "valid.db"}, "IN.db valid.db", link});
+    }
+    out.push_back({{"export", "--db", "link.db", "--out", "valid.db-wal"}, "--db link.db", link});
+    out.push_back({{"export", "--db", "e.csv.partial", "--out", "e.csv"},
+                   "--db e.csv.partial",
+                   {{"e.csv.partial", kResultsDb}}});
+    out.push_back({{"export", "--db", "valid.db", "--out", "out"}, "--out"});
+    out.push_back({{"report", "--db", "valid.db", "--out", "valid.db"}, "--db valid.db"});
+    for (const char* name : {"fig9a.dat", "report.md"})
         out.push_back(
-            {{"export", "--db", "link.db", "--out", "valid.db-wal"}, "--db link.db", link});
-        out.push_back({{"export", "--db", "e.csv.partial", "--out", "e.csv"},
-                       "--db e.csv.partial",
-                       {{"e.csv.partial", kResultsDb}}});
-        out.push_back({{"export", "--db", "valid.db", "--out", "out"}, "--out"});
-        out.push_back({{"report", "--db", "valid.db", "--out", "valid.db"}, "--db valid.db"});
-        for (const char* name : {"fig9a.dat", "report.md"})
-            out.push_back(
-                {{"report", "--db", name, "--out", "."}, "--db "s + name, {{name, kResultsDb}}});
-        out.push_back({{"train", "--out", "out/x.db", "--db", "out/x.db"}, "--db out/x.db"});
-        out.push_back({{"train", "--out", "valid.db", "--db", "link.db"}, "--db link.db", link});
-        out.push_back({{"train", "--scenario", "s.ini", "--out", "s.ini"},
-                       "--scenario s.ini",
-                       {{"s.ini", "name = s\n"}}});
-        out.push_back({{"run", "--again", "--no-store"}, "--again"});
-        for (const char* where : {"run_id = 1 )--", "1) OR (1", "run_id = 1 /* x */",
-                                  "load_extension('x')", "readfile('/etc/passwd') IS NOT NULL",
-                                  "sqlite_compileoption_used('x')", "(run_id = 1"})
-            out.push_back(
-                {{"export", "--db", "valid.db", "--out", "out/e.csv", "--where", where}, "where"});
-        return out;
-    }
+            {{"report", "--db", name, "--out", "."}, "--db "s + name, {{name, kResultsDb}}});
+    out.push_back({{"train", "--out", "out/x.db", "--db", "out/x.db"}, "--db out/x.db"});
+    out.push_back({{"train", "--out", "valid.db", "--db", "link.db"}, "--db link.db", link});
+    out.push_back({{"train", "--scenario", "s.ini", "--out", "s.ini"},
+                   "--scenario s.ini",
+                   {{"s.ini", "name = s\n"}}});
+    out.push_back({{"run", "--again", "--no-store"}, "--again"});
+    for (const char* where :
+         {"run_id = 1 )--", "1) OR (1", "run_id = 1 /* x */", "load_extension('x')",
+          "readfile('/etc/passwd') IS NOT NULL", "sqlite_compileoption_used('x')", "(run_id = 1"})
+        out.push_back(
+            {{"export", "--db", "valid.db", "--out", "out/e.csv", "--where", where}, "where"});
+    return out;
+}
 
-    // Files every case's folder holds; the ones a case names come on top.
-    const std::vector<std::pair<std::string, std::string>> kCommonFiles = {
-        {"notes.txt", "not a database\n"},
-        {"foreign.db", kForeignDb},
-        {"valid.db", kResultsDb},
-        {"bin.ini", "\x01\x02\x03\xff\xfe\xfd\n"},
-    };
+// Files every case's folder holds; the ones a case names come on top.
+const std::vector<std::pair<std::string, std::string>> kCommonFiles = {
+    {"notes.txt", "not a database\n"},
+    {"foreign.db", kForeignDb},
+    {"valid.db", kResultsDb},
+    {"bin.ini", "\x01\x02\x03\xff\xfe\xfd\n"},
+};
 
-    std::vector<Case> all_cases() {
-        std::vector<Case> all;
-        std::size_t n = 0;
-        add_key_cases(scenario_table(), all, n);
-        add_key_cases(comm::comm_keys(), all, n);
-        for (auto* more : {&run_cases, &file_cases, &campaign_cases, &other_cases, &nonsense_cases,
-                           &generated_input_cases, &db_cases, &slurm_cases})
-            for (Case& c : more()) all.push_back(std::move(c));
-        return all;
-    }
+std::vector<Case> all_cases() {
+    std::vector<Case> all;
+    std::size_t n = 0;
+    add_key_cases(scenario_table(), all, n);
+    add_key_cases(comm::comm_keys(), all, n);
+    for (auto* more : {&run_cases, &file_cases, &campaign_cases, &other_cases, &nonsense_cases,
+                       &generated_input_cases, &db_cases, &slurm_cases})
+        for (Case& c : more()) all.push_back(std::move(c));
+    return all;
+}
 
-    // The two databases, made once and copied into every folder that has them.
-    const fs::path& database(const std::string& which) {
-        static const fs::path dir = scratch("seqalloc-bad-input-fixtures");
-        static const fs::path foreign = [] {
-            SQLite::Database db((dir / "foreign.db").string(),
-                                SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
-            db.exec("CREATE TABLE notes (x TEXT)");
-            return dir / "foreign.db";
-        }();
-        static const fs::path results = [] {
-            ResultStore store((dir / "valid.db").string());
-            return dir / "valid.db";
-        }();
-        // Campaign C (named `in`) stored by this build, its `streams` rows then removed: what a
-        // build before the one-way policy streams (db2f6ee) left.
-        static const fs::path layout1 = [] {
-            std::ofstream(dir / "in.ini") << kCampaign;
-            fs::create_directory_symlink(fs::path(SEQALLOC_SOURCE_DIR) / "scenarios",
-                                         dir / "scenarios");
-            const auto r =
-                test::run_all(test::seqalloc_exe(),
-                              {{{"campaign", "in.ini", "--db", "old.db", "-q"}, dir, 20}}, dir, 1);
-            REQUIRE(r.at(0).code == 0);
-            SQLite::Database db((dir / "old.db").string(), SQLite::OPEN_READWRITE);
-            REQUIRE(db.exec("DELETE FROM param_set_row WHERE name = 'streams'") > 0);
-            return dir / "old.db";
-        }();
-        if (which == kLayout1Db) return layout1;
-        return which == kForeignDb ? foreign : results;
-    }
-
-    std::string file_bytes(const fs::path& p) {
-        std::ifstream in(p, std::ios::binary);
-        return std::string(std::istreambuf_iterator<char>(in), {});
-    }
-
-    // A DQN model file of a small net for k = 3.
-    std::string model_bytes() {
-        dqn::Model m;
-        m.header = {{"state", dqn::kStateDef},
-                    {"actions", dqn::kActionDef},
-                    {"k", "3"},
-                    {"load_scale", "25"},
-                    {"leak", "0.01"}};
-        m.net = dqn::Mlp({13, 16, 8}, 0.01f);
-        return dqn::serialize(m);
-    }
-
-    // A model file that is all it should be (magic, header, count, checksum) but for its length:
-    // the header's layers need 538 million weights, the file holds 14,000.
-    std::string huge_model_bytes() {
-        const std::string header =
-            std::string("actions=") + dqn::kActionDef +
-            "\nk=4\nlayers=16,65536,8192,10\nleak=0.01\nload_scale=25\nstate=" + dqn::kStateDef +
-            "\n";
-        const auto put = [](std::string& s, auto v) {
-            s.append(reinterpret_cast<const char*>(&v), sizeof v);
-        };
-        std::string s = "SQDQNMDL";
-        put(s, dqn::kModelFormat);
-        put(s, static_cast<std::uint32_t>(header.size()));
-        s += header;
-        put(s, std::uint64_t{17} * 65536 + std::uint64_t{65537} * 8192 + std::uint64_t{8193} * 10);
-        s.append(14000 * sizeof(float), '\0');
-        put(s, dqn::fnv1a64(s.data(), s.size()));
-        return s;
-    }
-
-    void make_special(const fs::path& p, const std::string& content) {
-        if (content == kFifo) {
-            REQUIRE(::mkfifo(p.c_str(), 0644) == 0);
-        } else if (content == kPluginCut || content == kPluginOtherMachine) {
-            std::string so = file_bytes(SEQALLOC_GREEDY_PLUGIN);
-            if (content == kPluginCut) so.resize(3000);
-            if (content == kPluginOtherMachine) so[18] = 22, so[19] = 0;  // e_machine: EM_S390
-            std::ofstream(p, std::ios::binary) << so;
-        } else if (content == kModelCut) {
-            const std::string m = model_bytes();
-            std::ofstream(p, std::ios::binary) << m.substr(0, m.size() / 2);
-        } else if (content == kModelHuge) {
-            std::ofstream(p, std::ios::binary) << huge_model_bytes();
-        } else if (content == kModelHole) {
-            std::ofstream(p, std::ios::binary) << "SQDQNMDL";
-            fs::resize_file(p, (std::uintmax_t{1} << 30) + 8);  // sparse: no disk space
-        }
-    }
-
-    void make_file(const fs::path& p, const std::string& content) {
-        if (!content.empty() && content[0] == '@')
-            fs::create_symlink(content.substr(1), p);  // "@target": a symlink to target
-        else if (content == kFolder)
-            fs::create_directories(p);
-        else if (content == kForeignDb || content == kResultsDb || content == kLayout1Db)
-            fs::copy_file(database(content), p);
-        else if (is_marker(content))
-            make_special(p, content);
-        else
-            std::ofstream(p, std::ios::binary) << content;
-    }
-
-    // The case's folder: its files, the shipped scenarios (as scenarios/) and an empty out/.
-    std::set<std::string> prepare(const fs::path& dir, const Case& c) {
-        fs::create_directories(dir / "out");
+// The two databases, made once and copied into every folder that has them.
+const fs::path& database(const std::string& which) {
+    static const fs::path dir = scratch("seqalloc-bad-input-fixtures");
+    static const fs::path foreign = [] {
+        SQLite::Database db((dir / "foreign.db").string(),
+                            SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+        db.exec("CREATE TABLE notes (x TEXT)");
+        return dir / "foreign.db";
+    }();
+    static const fs::path results = [] {
+        ResultStore store((dir / "valid.db").string());
+        return dir / "valid.db";
+    }();
+    // Campaign C (named `in`) stored by this build, its `streams` rows then removed: what a
+    // build before the one-way policy streams (db2f6ee) left.
+    static const fs::path layout1 = [] {
+        std::ofstream(dir / "in.ini") << kCampaign;
         fs::create_directory_symlink(fs::path(SEQALLOC_SOURCE_DIR) / "scenarios",
                                      dir / "scenarios");
-        std::set<std::string> names{"out", "scenarios"};
-        for (const auto* files : {&kCommonFiles, &c.files})
-            for (const auto& [name, content] : *files) {
-                fs::remove_all(dir / name);
-                make_file(dir / name, content);
-                names.insert(name);
-            }
-        return names;
-    }
+        const auto r =
+            test::run_all(test::seqalloc_exe(),
+                          {{{"campaign", "in.ini", "--db", "old.db", "-q"}, dir, 20}}, dir, 1);
+        REQUIRE(r.at(0).code == 0);
+        SQLite::Database db((dir / "old.db").string(), SQLite::OPEN_READWRITE);
+        REQUIRE(db.exec("DELETE FROM param_set_row WHERE name = 'streams'") > 0);
+        return dir / "old.db";
+    }();
+    if (which == kLayout1Db) return layout1;
+    return which == kForeignDb ? foreign : results;
+}
 
-    // The folder's entries, but for the -wal and -shm files SQLite leaves beside a database it
-    // only read (a results database is in WAL mode): reading is not writing.
-    std::set<std::string> entries(const fs::path& dir) {
-        std::set<std::string> out;
-        for (const auto& e : fs::directory_iterator(dir)) out.insert(e.path().filename().string());
-        for (auto it = out.begin(); it != out.end();) {
-            const std::string& n = *it;
-            const bool sidecar = n.size() > 4 && (n.ends_with("-wal") || n.ends_with("-shm")) &&
-                                 out.count(n.substr(0, n.size() - 4));
-            it = sidecar ? out.erase(it) : std::next(it);
+std::string file_bytes(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// A DQN model file of a small net for k = 3.
+std::string model_bytes() {
+    dqn::Model m;
+    m.header = {{"state", dqn::kStateDef},
+                {"actions", dqn::kActionDef},
+                {"k", "3"},
+                {"load_scale", "25"},
+                {"leak", "0.01"}};
+    m.net = dqn::Mlp({13, 16, 8}, 0.01f);
+    return dqn::serialize(m);
+}
+
+// A model file that is all it should be (magic, header, count, checksum) but for its length:
+// the header's layers need 538 million weights, the file holds 14,000.
+std::string huge_model_bytes() {
+    const std::string header =
+        std::string("actions=") + dqn::kActionDef +
+        "\nk=4\nlayers=16,65536,8192,10\nleak=0.01\nload_scale=25\nstate=" + dqn::kStateDef + "\n";
+    const auto put = [](std::string& s, auto v) {
+        s.append(reinterpret_cast<const char*>(&v), sizeof v);
+    };
+    std::string s = "SQDQNMDL";
+    put(s, dqn::kModelFormat);
+    put(s, static_cast<std::uint32_t>(header.size()));
+    s += header;
+    put(s, std::uint64_t{17} * 65536 + std::uint64_t{65537} * 8192 + std::uint64_t{8193} * 10);
+    s.append(14000 * sizeof(float), '\0');
+    put(s, dqn::fnv1a64(s.data(), s.size()));
+    return s;
+}
+
+void make_special(const fs::path& p, const std::string& content) {
+    if (content == kFifo) {
+        REQUIRE(::mkfifo(p.c_str(), 0644) == 0);
+    } else if (content == kPluginCut || content == kPluginOtherMachine) {
+        std::string so = file_bytes(SEQALLOC_GREEDY_PLUGIN);
+        if (content == kPluginCut) so.resize(3000);
+        if (content == kPluginOtherMachine) so[18] = 22, so[19] = 0;  // e_machine: EM_S390
+        std::ofstream(p, std::ios::binary) << so;
+    } else if (content == kModelCut) {
+        const std::string m = model_bytes();
+        std::ofstream(p, std::ios::binary) << m.substr(0, m.size() / 2);
+    } else if (content == kModelHuge) {
+        std::ofstream(p, std::ios::binary) << huge_model_bytes();
+    } else if (content == kModelHole) {
+        std::ofstream(p, std::ios::binary) << "SQDQNMDL";
+        fs::resize_file(p, (std::uintmax_t{1} << 30) + 8);  // sparse: no disk space
+    }
+}
+
+void make_file(const fs::path& p, const std::string& content) {
+    if (!content.empty() && content[0] == '@')
+        fs::create_symlink(content.substr(1), p);  // "@target": a symlink to target
+    else if (content == kFolder)
+        fs::create_directories(p);
+    else if (content == kForeignDb || content == kResultsDb || content == kLayout1Db)
+        fs::copy_file(database(content), p);
+    else if (is_marker(content))
+        make_special(p, content);
+    else
+        std::ofstream(p, std::ios::binary) << content;
+}
+
+// The case's folder: its files, the shipped scenarios (as scenarios/) and an empty out/.
+std::set<std::string> prepare(const fs::path& dir, const Case& c) {
+    fs::create_directories(dir / "out");
+    fs::create_directory_symlink(fs::path(SEQALLOC_SOURCE_DIR) / "scenarios", dir / "scenarios");
+    std::set<std::string> names{"out", "scenarios"};
+    for (const auto* files : {&kCommonFiles, &c.files})
+        for (const auto& [name, content] : *files) {
+            fs::remove_all(dir / name);
+            make_file(dir / name, content);
+            names.insert(name);
         }
-        return out;
+    return names;
+}
+
+// The folder's entries, but for the -wal and -shm files SQLite leaves beside a database it
+// only read (a results database is in WAL mode): reading is not writing.
+std::set<std::string> entries(const fs::path& dir) {
+    std::set<std::string> out;
+    for (const auto& e : fs::directory_iterator(dir)) out.insert(e.path().filename().string());
+    for (auto it = out.begin(); it != out.end();) {
+        const std::string& n = *it;
+        const bool sidecar = n.size() > 4 && (n.ends_with("-wal") || n.ends_with("-shm")) &&
+                             out.count(n.substr(0, n.size() - 4));
+        it = sidecar ? out.erase(it) : std::next(it);
     }
+    return out;
+}
 
-    // --- the table of docs/bad_input.md
+// --- the table of docs/bad_input.md
 
-    std::string shell_word(const std::string& a) {
-        const std::string shown = keys::escaped(a, 60);
-        if (!a.empty() && a.find_first_of(" \t'\"\\$*?;&|<>()#") == std::string::npos && shown == a)
-            return a;
-        std::string quoted = shown == a ? "'" : "$'";
-        return quoted.append(replace_all(shown, "'", "\\'")).append("'");
+std::string shell_word(const std::string& a) {
+    const std::string shown = keys::escaped(a, 60);
+    if (!a.empty() && a.find_first_of(" \t'\"\\$*?;&|<>()#") == std::string::npos && shown == a)
+        return a;
+    std::string quoted = shown == a ? "'" : "$'";
+    return quoted.append(replace_all(shown, "'", "\\'")).append("'");
+}
+
+// A Markdown table cell as code: '|' escaped, longer fences around a backtick.
+std::string code_cell(const std::string& text) {
+    const std::string t = replace_all(text, "|", "\\|");
+    return t.find('`') == std::string::npos ? "`" + t + "`" : "`` " + t + " ``";
+}
+
+std::string shown_file(const std::string& content) {
+    if (is_marker(content)) return content;
+    const bool campaign = content.rfind(kCampaign, 0) == 0;
+    const std::string body = campaign ? content.substr(kCampaign.size()) : content;
+    if (campaign && body.empty()) return "C";
+    return (campaign ? "C + " : "") + code_cell(keys::escaped(replace_all(body, "\n", "\\n"), 80));
+}
+
+std::string table(const std::vector<Case>& cases, const std::vector<std::string>& messages) {
+    std::string t = "Arguments a case does not give:\n\n| command | added |\n|---|---|\n";
+    for (const auto& [command, defaults] : kDefaults) {
+        std::string added;
+        for (const auto& a : defaults) added.append(added.empty() ? "" : " ").append(a);
+        t += fmt::format("| `{}` | `{}` |\n", command, added);
     }
-
-    // A Markdown table cell as code: '|' escaped, longer fences around a backtick.
-    std::string code_cell(const std::string& text) {
-        const std::string t = replace_all(text, "|", "\\|");
-        return t.find('`') == std::string::npos ? "`" + t + "`" : "`` " + t + " ``";
-    }
-
-    std::string shown_file(const std::string& content) {
-        if (is_marker(content)) return content;
-        const bool campaign = content.rfind(kCampaign, 0) == 0;
-        const std::string body = campaign ? content.substr(kCampaign.size()) : content;
-        if (campaign && body.empty()) return "C";
-        return (campaign ? "C + " : "") +
-               code_cell(keys::escaped(replace_all(body, "\n", "\\n"), 80));
-    }
-
-    std::string table(const std::vector<Case>& cases, const std::vector<std::string>& messages) {
-        std::string t = "Arguments a case does not give:\n\n| command | added |\n|---|---|\n";
-        for (const auto& [command, defaults] : kDefaults) {
-            std::string added;
-            for (const auto& a : defaults) added.append(added.empty() ? "" : " ").append(a);
-            t += fmt::format("| `{}` | `{}` |\n", command, added);
+    t += "\n| # | input | field named | message |\n|---|---|---|---|\n";
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+        std::string input;
+        for (const auto& a : cases[i].args) {
+            if (!input.empty()) input += ' ';
+            input += shell_word(a);
         }
-        t += "\n| # | input | field named | message |\n|---|---|---|---|\n";
-        for (std::size_t i = 0; i < cases.size(); ++i) {
-            std::string input;
-            for (const auto& a : cases[i].args) {
-                if (!input.empty()) input += ' ';
-                input += shell_word(a);
-            }
-            input = code_cell(input);
-            for (const auto& [name, content] : cases[i].files)
-                input += "<br>" + name + ": " + shown_file(content);
-            t += fmt::format("| {} | {} | {} | {} |\n", i + 1, input,
-                             code_cell(keys::escaped(cases[i].field)), code_cell(messages[i]));
-        }
-        return t;
+        input = code_cell(input);
+        for (const auto& [name, content] : cases[i].files)
+            input += "<br>" + name + ": " + shown_file(content);
+        t += fmt::format("| {} | {} | {} | {} |\n", i + 1, input,
+                         code_cell(keys::escaped(cases[i].field)), code_cell(messages[i]));
     }
+    return t;
+}
 
-    // The message as the docs show it: without the case's folder, the source or the build folder.
-    std::string portable(std::string m, const fs::path& dir) {
-        m = replace_all(m, dir.string(), ".");
-        m = replace_all(m, fs::path(SEQALLOC_SOURCE_DIR).string(), "$SRC");
-        const char* build = std::getenv("SEQALLOC_BUILD_DIR");
-        m = replace_all(m, build ? build : SEQALLOC_TEST_BUILD_DIR, "$BUILD");
-        if (!m.empty() && m.back() == '\n') m.pop_back();
-        return m;
-    }
+// The message as the docs show it: without the case's folder, the source or the build folder.
+std::string portable(std::string m, const fs::path& dir) {
+    m = replace_all(m, dir.string(), ".");
+    m = replace_all(m, fs::path(SEQALLOC_SOURCE_DIR).string(), "$SRC");
+    const char* build = std::getenv("SEQALLOC_BUILD_DIR");
+    m = replace_all(m, build ? build : SEQALLOC_TEST_BUILD_DIR, "$BUILD");
+    if (!m.empty() && m.back() == '\n') m.pop_back();
+    return m;
+}
 
-    // Whether the stderr text is one line of printable text (the escaping worked).
-    bool one_printable_line(const std::string& err) {
-        if (err.empty() || err.back() != '\n') return false;
-        for (std::size_t i = 0; i + 1 < err.size(); ++i)
-            if (static_cast<unsigned char>(err[i]) < 0x20 || err[i] == 0x7f) return false;
-        return true;
-    }
+// Whether the stderr text is one line of printable text (the escaping worked).
+bool one_printable_line(const std::string& err) {
+    if (err.empty() || err.back() != '\n') return false;
+    for (std::size_t i = 0; i + 1 < err.size(); ++i)
+        if (static_cast<unsigned char>(err[i]) < 0x20 || err[i] == 0x7f) return false;
+    return true;
+}
 
-    // docs/bad_input.md holds the generated table between two markers; SEQALLOC_UPDATE_DOCS=1
-    // rewrites it there, otherwise it must match.
-    void check_docs(const std::string& generated) {
-        const fs::path doc = fs::path(SEQALLOC_SOURCE_DIR) / "docs" / "bad_input.md";
-        const std::string begin = "<!-- cases: generated by tests/test_bad_input.cpp -->\n",
-                          end = "<!-- end of cases -->\n";
-        std::ifstream in(doc, std::ios::binary);
-        std::string text(std::istreambuf_iterator<char>(in), {});
-        const auto b = text.find(begin), e = text.find(end);
-        REQUIRE(b != std::string::npos);
-        REQUIRE(e != std::string::npos);
-        const std::string committed = text.substr(b + begin.size(), e - b - begin.size());
-        if (committed != generated && std::getenv("SEQALLOC_UPDATE_DOCS")) {
-            text.replace(b + begin.size(), e - b - begin.size(), generated);
-            std::ofstream(doc, std::ios::binary) << text;
-            return;
-        }
-        const fs::path fresh = fs::path(SEQALLOC_TEST_BUILD_DIR) / "bad_input.generated.md";
-        if (committed != generated) std::ofstream(fresh, std::ios::binary) << generated;
-        INFO("docs/bad_input.md differs from the cases; the table is in "
-             << fresh.string() << " (or run the test with SEQALLOC_UPDATE_DOCS=1)");
-        CHECK(committed == generated);
+// docs/bad_input.md holds the generated table between two markers; SEQALLOC_UPDATE_DOCS=1
+// rewrites it there, otherwise it must match.
+void check_docs(const std::string& generated) {
+    const fs::path doc = fs::path(SEQALLOC_SOURCE_DIR) / "docs" / "bad_input.md";
+    const std::string begin = "<!-- cases: generated by tests/test_bad_input.cpp -->\n",
+                      end = "<!-- end of cases -->\n";
+    std::ifstream in(doc, std::ios::binary);
+    std::string text(std::istreambuf_iterator<char>(in), {});
+    const auto b = text.find(begin), e = text.find(end);
+    REQUIRE(b != std::string::npos);
+    REQUIRE(e != std::string::npos);
+    const std::string committed = text.substr(b + begin.size(), e - b - begin.size());
+    if (committed != generated && std::getenv("SEQALLOC_UPDATE_DOCS")) {
+        text.replace(b + begin.size(), e - b - begin.size(), generated);
+        std::ofstream(doc, std::ios::binary) << text;
+        return;
     }
+    const fs::path fresh = fs::path(SEQALLOC_TEST_BUILD_DIR) / "bad_input.generated.md";
+    if (committed != generated) std::ofstream(fresh, std::ios::binary) << generated;
+    INFO("docs/bad_input.md differs from the cases; the table is in "
+         << fresh.string() << " (or run the test with SEQALLOC_UPDATE_DOCS=1)");
+    CHECK(committed == generated);
+}
 
 }  // namespace
 
