@@ -466,9 +466,10 @@ TEST_CASE("report: the paired difference to greedy with its 95 % t-interval, lab
     const fs::path d = fresh_temp_dir("report_paired");
     const std::string b = seqalloc_exe();
     for (int batch = 0; batch < 3; ++batch)
-        REQUIRE(sh(fmt::format(
-                    "{} run --scenario {}/scenarios/case1.ini --policy greedy --runs 4 --db {} -q",
-                    b, SEQALLOC_SOURCE_DIR, (d / "p.db").string())) == 0);
+        REQUIRE(
+            sh(fmt::format(
+                "{} run --scenario {}/scenarios/case1.ini --policy greedy --runs 4 --db {} -q{}", b,
+                SEQALLOC_SOURCE_DIR, (d / "p.db").string(), batch ? " --again" : "")) == 0);
     {
         // Runs 0..3 three times over (run ids 1-4, 5-8, 9-12): greedy 100, 110, 120, 130; the
         // dqn with model A 1, 2, 3, 4 steps slower on the same pipelines, with model B 2 faster.
