@@ -620,9 +620,6 @@ struct Slot {
     std::string ext;         // of the path: .ini, .so, .dqn, .db
     std::string lines = "";  // a campaign file's lines after C, with `@`
     bool may_be_missing = true;
-    // Read only when the policy starts (rollout value=): a missing or truncated file exits 1
-    // there (issue 26 §5, exit codes); the FIFO and the folder are refused by the host first.
-    bool read_at_start = false;
 };
 
 std::vector<Slot> input_slots() {
@@ -633,7 +630,7 @@ std::vector<Slot> input_slots() {
         {{"run", "--policy", "dqn", "--model", "@"}, ".dqn"},
         {{"run", "--policy", "dqn", opt, "model=@"}, ".dqn"},
         {{"run", "--policy", "rollout", opt, "base=@"}, ".so"},
-        {{"run", "--policy", "rollout", opt, "value=@"}, ".dqn", "", false, true},
+        {{"run", "--policy", "rollout", opt, "value=@"}, ".dqn"},
         {{"run", "--db", "@"}, ".db", "", false},
         {{"train", "--scenario", "@"}, ".ini"},
         {{"train", opt, "init=@"}, ".dqn"},
@@ -665,7 +662,7 @@ std::vector<Case> generated_input_cases() {
                                                                   {"folder", kFolder}};
         if (slot.may_be_missing) kinds.emplace_back("missing", "");
         if (slot.ext == ".so") kinds.emplace_back("cut", kPluginCut);
-        if (slot.ext == ".dqn" && !slot.read_at_start) kinds.emplace_back("cut", kModelCut);
+        if (slot.ext == ".dqn") kinds.emplace_back("cut", kModelCut);
         for (const auto& [kind, content] : kinds) {
             const std::string name = kind + slot.ext;
             Case c{slot.args, name};
@@ -1161,8 +1158,7 @@ TEST_CASE("bad input: what would never end or exhaust memory is refused at once"
 }
 
 TEST_CASE("bad input: a rollout's value network that is not finite is refused") {
-    // It ran "ok", every terminal value NaN. The value network is made in the probe's
-    // begin_run, whose errors exit 1 here (issue 26 section 5 makes them exit 2).
+    // It ran "ok", every terminal value NaN; then it exited 1 (the error of the policy's start).
     const auto nan_weight = [](dqn::Model& m) {
         m.net.theta()[3] = std::numeric_limits<float>::quiet_NaN();
     };
@@ -1170,7 +1166,7 @@ TEST_CASE("bad input: a rollout's value network that is not finite is refused") 
                              "",
                              {{"v.dqn", model_bytes(true, nan_weight)}}});
     INFO(s.exit.err);
-    CHECK(s.exit.code != 0);
+    CHECK(s.exit.code == 2);
     CHECK(one_printable_line(s.exit.err));
     CHECK(s.exit.err.find("model v.dqn: weight 3 of 145 is nan: not a finite model") !=
           std::string::npos);

@@ -452,7 +452,7 @@ private:
         try {
             return host.create_policy("dqn", {{{"model", value_model_}}});
         } catch (const std::exception& e) {
-            throw std::invalid_argument("rollout: value = " + value_model_ + ": " + e.what());
+            throw PolicyError("rollout: value = " + value_model_ + ": " + e.what());
         }
     }
 
