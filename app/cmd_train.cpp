@@ -321,7 +321,21 @@ std::vector<ReadPath> train_inputs(const po::variables_map& vm, const PolicyConf
     if (!vm.count("no-store")) in.push_back({"--db", vm["db"].as<std::string>(), true});
     for (const char* key : {"scenario", "base-model", "model"})
         if (vm.count(key)) in.push_back({fmt::format("--{}", key), vm[key].as<std::string>()});
-    if (cfg.has("init")) in.push_back({"--policy-opt init", cfg.get("init")});
+    // Plugins given by path, and every option value that names an existing file (a model, a
+    // value network, a base's model): each is read, so none may be the output.
+    for (const char* key : {"policy", "from-policy"})
+        if (vm.count(key)) in.push_back({fmt::format("--{}", key), vm[key].as<std::string>()});
+    std::error_code ec;
+    for (const auto& [k, v] : cfg.values)
+        if (!v.empty() && std::filesystem::exists(v, ec))
+            in.push_back({fmt::format("--policy-opt {}", k), v});
+    if (vm.count("from-opt"))
+        for (const std::string& kv : vm["from-opt"].as<std::vector<std::string>>()) {
+            const auto eq = kv.find('=');
+            const std::string v = eq == std::string::npos ? "" : kv.substr(eq + 1);
+            if (!v.empty() && std::filesystem::exists(v, ec))
+                in.push_back({fmt::format("--from-opt {}", kv.substr(0, eq)), v});
+        }
     return in;
 }
 
@@ -358,7 +372,10 @@ int cmd_train(const std::vector<std::string>& args) {
     PolicyPtr behaviour = behaviour_policy(vm, def, config_text);
     const bool store_it = !vm.count("no-store");
     if (store_it) check_store_target(vm["db"].as<std::string>());
-    refuse_overwriting_inputs("--out", out, {out, out + ".partial"}, train_inputs(vm, cfg));
+    // The model, its .partial, and the improve round's scratch folder beside it (dqn).
+    refuse_overwriting_inputs("--out", out,
+                              {out, out + ".partial", out + ".partial.improve", out + ".improve"},
+                              train_inputs(vm, cfg));
 
     const bool json = vm.count("json") != 0;
     CliHost host(def, std::move(behaviour), !json && !vm.count("quiet"));

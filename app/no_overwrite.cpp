@@ -51,11 +51,23 @@ bool same_file(const std::string& a, const std::string& b) {
                                  out_field, keys::escaped(out), in.field, keys::escaped(in.path),
                                  which));
 }
+void refuse_special(const char* out_field, const std::string& out, const std::string& file) {
+    struct stat s {};
+    if (::stat(file.c_str(), &s) != 0 || S_ISREG(s.st_mode) || S_ISDIR(s.st_mode)) return;
+    const char* kind = S_ISFIFO(s.st_mode)                        ? "a FIFO"
+                       : S_ISCHR(s.st_mode) || S_ISBLK(s.st_mode) ? "a device"
+                                                                  : "a socket";
+    throw InputError(fmt::format("{} {}: {} is {}, not a regular file; name a new file", out_field,
+                                 keys::escaped(out), keys::escaped(file), kind));
+}
 }  // namespace
 
 void refuse_overwriting_inputs(const char* out_field, const std::string& out,
                                const std::vector<std::string>& written,
                                const std::vector<ReadPath>& inputs) {
+    // An output that is a device, a FIFO or a socket is refused: the rename of a .partial
+    // would replace the node (as root: /dev/null), and opening a FIFO blocks.
+    for (const auto& w : written) refuse_special(out_field, out, w);
     for (const auto& in : inputs)
         for (const auto& file : files_of(in))
             for (const auto& w : written)
@@ -67,6 +79,10 @@ void refuse_folder_over_inputs(const char* out_field, const std::string& folder,
                                const std::vector<ReadPath>& inputs) {
     refuse_overwriting_inputs(out_field, folder, {folder}, inputs);
     std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(folder, ec))
+        if (writes(entry.path().filename().string()))
+            refuse_special(out_field, folder, entry.path().string());
+    ec.clear();
     const fs::path dir = canonical_name(folder, ec);
     for (const auto& in : inputs)
         for (const auto& file : files_of(in)) {

@@ -8,8 +8,10 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <set>
 
 #include "app/campaign_exec.hpp"
+#include "app/no_overwrite.hpp"
 #include "app/policy_options.hpp"
 #include "core/config/scenario_io.hpp"
 #include "events/key_table.hpp"
@@ -167,8 +169,27 @@ SlurmPlan plan_of(const po::variables_map& vm, const std::string& file, const st
     p.file = fs::absolute(file).lexically_normal();
     p.exe = fs::read_symlink("/proc/self/exe", ec);
     if (ec) throw std::runtime_error("cannot find the seqalloc executable: " + ec.message());
-    // As a run would: a bad file or a missing plugin fails here, not in 16 cluster jobs.
-    const PreparedCampaign prep = prepare_campaign(file, Shard{});
+    // As a dry run would: a bad file or a missing plugin fails here, not in 16 cluster jobs;
+    // no policy is started (no policy code runs: writing scripts runs nothing).
+    const PreparedCampaign prep = prepare_campaign(file, Shard{}, false);
+    // The scripts never go over what the campaign reads: its file, the database, its plugins
+    // and the files its policies' options name.
+    std::vector<ReadPath> inputs = {{"campaign file", file}, {"--db", db, true}};
+    std::set<std::string> seen;
+    for (const CampaignPoint& pt : prep.campaign.points) {
+        if (seen.insert(pt.policy_resolved).second)
+            inputs.push_back({"policy", pt.policy_resolved});
+        for (const auto& [k, v] : pt.policy_options_resolved)
+            if (!v.empty() && seen.insert(v).second && fs::exists(v, ec))
+                inputs.push_back({"policy option " + k, v});
+    }
+    refuse_folder_over_inputs(
+        "--slurm-out", out,
+        [](const std::string& name) {
+            return name == "array.sbatch" || name == "merge.sbatch" || name == "submit.sh" ||
+                   name == "mpi.sbatch";
+        },
+        inputs);
     const std::string& name = prep.campaign.name;
     p.job = std::regex_match(name, std::regex("[A-Za-z0-9_.-]{1,64}")) ? name : "seqalloc";
     return p;

@@ -716,6 +716,18 @@ std::vector<Case> db_cases() {
                    "--scenario s.ini",
                    {{"s.ini", "name = s\n"}}});
     out.push_back({{"run", "--again", "--no-store"}, "--again"});
+    // The dqn trainer's scratch beside the model, an output that is a FIFO (a device likewise:
+    // the rename replaced the node), and the Slurm scripts over the database they merge into.
+    out.push_back({{"train", "--out", "q.bin", "--db", "q.bin.partial.improve"},
+                   "--db q.bin.partial.improve",
+                   {{"q.bin.partial.improve", kResultsDb}}});
+    out.push_back({{"export", "--db", "valid.db", "--out", "f.csv"}, "a FIFO", {{"f.csv", kFifo}}});
+    out.push_back({{"train", "--out", "f.dqn"}, "a FIFO", {{"f.dqn", kFifo}}});
+    out.push_back({{"report", "--db", "valid.db", "--out", "."}, "a FIFO", {{"report.md", kFifo}}});
+    out.push_back(
+        {{"campaign", "in.ini", "--slurm-array", "2", "--slurm-out", ".", "--db", "array.sbatch"},
+         "--db array.sbatch",
+         {{"in.ini", kCampaign}, {"array.sbatch", kResultsDb}}});
     for (const char* where :
          {"run_id = 1 )--", "1) OR (1", "run_id = 1 /* x */", "load_extension('x')",
           "readfile('/etc/passwd') IS NOT NULL", "sqlite_compileoption_used('x')", "(run_id = 1"})
