@@ -25,24 +25,35 @@ std::string csv_field(const std::string& s) {
     return out + "\"";
 }
 
+// A REAL as the shortest text that reads back as the same double, always with a decimal point
+// or an exponent (6.0, not 6), so that readers keep it a real; not finite: "" (NULL).
+std::string real_text(double d) {
+    if (!std::isfinite(d)) return {};
+    std::string s = fmt::format("{}", d);
+    if (s.find_first_of(".e") == std::string::npos) s += ".0";
+    return s;
+}
+
 std::string csv_value(const WideValue& v) {
     if (std::holds_alternative<std::int64_t>(v)) return std::to_string(std::get<std::int64_t>(v));
-    if (std::holds_alternative<double>(v)) {
-        const double d = std::get<double>(v);
-        return std::isfinite(d) ? fmt::format("{}", d) : std::string();  // shortest exact form
+    if (std::holds_alternative<double>(v)) return real_text(std::get<double>(v));
+    if (std::holds_alternative<std::string>(v)) {
+        const auto& s = std::get<std::string>(v);
+        return s.empty() ? "\"\"" : csv_field(s);  // '' is "", NULL an empty field
     }
-    if (std::holds_alternative<std::string>(v)) return csv_field(std::get<std::string>(v));
     return {};  // NULL: an empty field
 }
 
-nlohmann::json json_value(const WideValue& v) {
-    if (std::holds_alternative<std::int64_t>(v)) return std::get<std::int64_t>(v);
+std::string json_value(const WideValue& v) {
+    if (std::holds_alternative<std::int64_t>(v)) return std::to_string(std::get<std::int64_t>(v));
     if (std::holds_alternative<double>(v)) {
-        const double d = std::get<double>(v);
-        return std::isfinite(d) ? nlohmann::json(d) : nlohmann::json(nullptr);
+        const std::string s = real_text(std::get<double>(v));
+        return s.empty() ? "null" : s;
     }
-    if (std::holds_alternative<std::string>(v)) return std::get<std::string>(v);
-    return nullptr;
+    if (std::holds_alternative<std::string>(v))
+        return nlohmann::json(std::get<std::string>(v))
+            .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    return "null";
 }
 
 // One row: CSV fields, or a JSON object keyed by the column names (JSON lines).
@@ -52,9 +63,14 @@ void write_row(std::ostream& os, bool csv, const WideColumns& names, const WideR
         os << "\r\n";
         return;
     }
-    nlohmann::ordered_json j;
-    for (std::size_t i = 0; i < row.size(); ++i) j[names[i]] = json_value(row[i]);
-    os << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+    // Written field by field: nlohmann's own float text is not always the shortest exact one.
+    os << '{';
+    for (std::size_t i = 0; i < row.size(); ++i)
+        os << (i ? "," : "")
+           << nlohmann::json(names[i]).dump(-1, ' ', false,
+                                            nlohmann::json::error_handler_t::replace)
+           << ':' << json_value(row[i]);
+    os << "}\n";
 }
 
 // --out (written as PARTIAL, then renamed) is a file in a folder that exists, and not --db.

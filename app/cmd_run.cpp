@@ -100,7 +100,9 @@ void add_run_options(po::options_description& desc) {
         ("threads", po::value<std::string>()->default_value("1"),
          "worker threads (results do not depend on it)")
         ("again", "store runs that --db holds already again (scalar attempt = 2, 3, ...); "
-         "without it they are skipped");
+         "without it they are skipped")
+        ("campaign-name", po::value<std::string>(),
+         "the campaign row's name (export --campaign); default \"run SCENARIO POLICY xRUNS\"");
     // clang-format on
     add_common_options(desc, "SQLite results database", "simulate only; write nothing",
                        "scenario (INI keys; flags override the file)");
@@ -286,6 +288,10 @@ CampaignInfo run_campaign_info(const po::variables_map& vm, const ScenarioDef& d
                                const RunRecord& rec, std::size_t runs) {
     CampaignInfo info;
     info.name = fmt::format("run {} {} x{}", def.name, rec.policy, runs);
+    if (vm.count("campaign-name")) {
+        info.name = vm["campaign-name"].as<std::string>();
+        if (info.name.empty()) throw InputError("--campaign-name: must not be empty");
+    }
     info.kind = "run";
     info.command_line = command_line();
     if (vm.count("scenario")) info.source_text = read_file(vm["scenario"].as<std::string>());

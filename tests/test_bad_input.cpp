@@ -716,6 +716,7 @@ std::vector<Case> db_cases() {
                    "--scenario s.ini",
                    {{"s.ini", "name = s\n"}}});
     out.push_back({{"run", "--again", "--no-store"}, "--again"});
+    out.push_back({{"run", "--campaign-name", ""}, "--campaign-name"});
     for (const char* where :
          {"run_id = 1 )--", "1) OR (1", "run_id = 1 /* x */", "load_extension('x')",
           "readfile('/etc/passwd') IS NOT NULL", "sqlite_compileoption_used('x')", "(run_id = 1"})

@@ -129,15 +129,28 @@ def _sql_text(s):
     return "'" + str(s).replace("'", "''") + "'"
 
 
+def _default_name(sc, policy, runs, seed, first_run, options):
+    """The campaign name of a run() call without name=: the CLI's "run SCENARIO POLICY xRUNS"
+    and what tells calls apart (scenario hash, seed, first run, options)."""
+    items = sorted((options or {}).items(), key=lambda kv: str(kv[0]))
+    opts = ",".join(f"{k}={v}" for k, v in items)
+    return (f"run {sc.name} {policy} x{runs} scenario {sc.hash[:8]} seed "
+            f"{sc.seed if seed is None else seed} first {first_run}" + (f" {opts}" if opts else ""))
+
+
 def run(scenario, policy="greedy", runs=20, seed=None, threads=1, options=None, db=None,
-        first_run=0, again=False):
+        first_run=0, again=False, name=None):
     """`seqalloc run` in this process: the same runs, stored the same way (in `db`, or in a
     temporary database when None), returned as the wide DataFrame of read_results (one row per
     run). Runs `db` holds already are not run again but returned as stored, unless `again`
-    (then stored again, attempt 2, 3, ..., and the new copies returned). Bad input raises
+    (then stored again, attempt 2, 3, ..., and the new copies returned). `name` is the campaign
+    row's name (read_results(campaign=name)); by default it names the scenario (and its hash),
+    policy, runs, seed, first run and options, so two different calls differ. Bad input raises
     ValueError with the CLI's message; nothing is written then."""
     if not isinstance(again, bool):
         raise TypeError(f"again: True or False, not {type(again).__name__}")
+    if name is not None and not isinstance(name, str):
+        raise TypeError(f"name: a campaign name as text, not {type(name).__name__}")
     sc = _as_scenario(scenario)
     args = sc.cli_args() + ["--policy", str(policy), "--runs", str(runs), "--threads",
                             str(threads), "--first-run", str(first_run), "--json"]
@@ -149,9 +162,12 @@ def run(scenario, policy="greedy", runs=20, seed=None, threads=1, options=None, 
         if not isinstance(k, str) or not k or "=" in k:
             raise ValueError(f"options: key {k!r} must be a non-empty name without '='")
         args += ["--policy-opt", _utf8("options", f"{k}={v}")]
+    if name is None:
+        name = _default_name(sc, policy, runs, seed, first_run, options)
     with _tempfile.TemporaryDirectory(prefix="seqalloc-") as tmp:
         path = _path("db", db) if db is not None else _os.path.join(tmp, "runs.db")
-        args += ["--db", path] + (["--again"] if again else [])
+        args += ["--db", path, "--campaign-name", _utf8("name", name)]
+        args += ["--again"] if again else []
         code, out = _core.cli_run(args, "seqalloc.run: seqalloc run " + _shlex.join(args))
         summary = _json.loads(out.strip().splitlines()[-1]) if out.strip() else {}
         campaign = summary.get("campaign_id", 0)
@@ -183,4 +199,11 @@ def read_results(db, where=None, campaign=None):
         raise TypeError(f"campaign: a campaign name, not {type(campaign).__name__}")
     cols, rows = _core.read_wide(_path("db", db), _utf8("campaign", campaign or ""),
                                  _utf8("where", where or ""))
-    return pd.DataFrame.from_records(rows, columns=cols)
+    df = pd.DataFrame.from_records(rows, columns=cols)
+    # A column NULL in every row (e.g. the communication scalars of comm = ideal): float NaN,
+    # as pandas gives a numeric column with NULLs, not an object column of None.
+    if len(df):
+        empty = [c for c in df.columns if df[c].dtype == object and df[c].isna().all()]
+        if empty:
+            df[empty] = df[empty].astype("float64")
+    return df

@@ -185,3 +185,62 @@ def test_a_model_for_another_k_is_a_value_error(cli, case1, tmp_path):
     with pytest.raises(ValueError, match="trained for k"):
         seqalloc.run(case1.with_(comm_range=9), policy="dqn", runs=1,
                      options={"model": str(model)})
+
+
+def _typed_db(cli, tmp_path):
+    """A database whose wide table has whole reals (completion_time 119.0, comm_range 12.0),
+    '' text (greedy's policy_config), NULL columns (comm = ideal's scalars) and integers."""
+    db = tmp_path / "typed.db"
+    cli_run(cli, db, "--policy", "greedy", "--runs", "3", "--segments", "40")
+    cli_run(cli, db, "--policy", "greedy", "--runs", "2", "--segments", "40", "--comm", "chain")
+    return db, seqalloc.read_results(db)
+
+
+def _export(cli, db, path, *args):
+    subprocess.run([cli, "export", "--db", str(db), *args, "--out", str(path)], check=True,
+                   capture_output=True)
+
+
+def test_csv_and_jsonl_read_by_pandas_keep_the_values_and_types(cli, tmp_path):
+    import pandas as pd
+    db, want = _typed_db(cli, tmp_path)
+    assert want.completion_time.dtype == "float64" and want.comm_range.dtype == "float64"
+    assert want.events.dtype == "int64" and (want.policy_config == "").all()
+    assert want.messages_sent.isna().any() and want.messages_sent.dtype == "float64"
+    # The read_csv call of docs/results.md: pandas reads an empty field and "" alike, so the
+    # text columns are named (no NA there) and numbers are parsed exactly.
+    out_csv = tmp_path / "t.csv"
+    _export(cli, db, out_csv)
+    text = [c for c in want.columns if want[c].dtype == object]
+    back = pd.read_csv(out_csv, keep_default_na=False, float_precision="round_trip",
+                       na_values={c: [""] for c in want.columns if c not in text})
+    pd.testing.assert_frame_equal(back, want, check_exact=True)
+    raw = out_csv.read_text()
+    assert ',"",' in raw and ",119.0," in raw  # '' is "", a whole real keeps its ".0"
+    out_jsonl = tmp_path / "t.jsonl"
+    _export(cli, db, out_jsonl, "--format", "jsonl")
+    back = pd.read_json(out_jsonl, lines=True, dtype=False, convert_dates=False,
+                        precise_float=True)
+    pd.testing.assert_frame_equal(back, want, check_exact=True)
+    for line in out_jsonl.read_text().splitlines():  # reals always with a point or exponent
+        row = json.loads(line)
+        assert type(row["completion_time"]) is float and type(row["comm_range"]) is float
+
+
+def test_run_frames_have_float_nan_null_columns_and_distinct_names(case1, tmp_path):
+    db = tmp_path / "names.db"
+    seqalloc.run(case1.with_(segments=20, comm="chain"), runs=1, db=db)  # stores messages_sent
+    a = seqalloc.run(case1.with_(segments=20), runs=2, db=db)
+    b = seqalloc.run(case1.with_(segments=20, robots=7), runs=2, db=db)
+    # comm = ideal: the communication scalars are NULL in each of its runs, read as float NaN.
+    assert a.messages_sent.isna().all() and a.messages_sent.dtype == "float64"
+    assert all(a[c].dtype != object for c in a.columns if a[c].isna().all())
+    assert a.campaign.iloc[0] != b.campaign.iloc[0]
+    assert len(seqalloc.read_results(db, campaign=a.campaign.iloc[0])) == 2
+    c = seqalloc.run(case1.with_(segments=20), runs=1, seed=9, db=db, name="my batch")
+    assert list(c.campaign) == ["my batch"]
+    assert list(seqalloc.read_results(db, campaign="my batch").run_id) == list(c.run_id)
+    with pytest.raises(TypeError, match="name"):
+        seqalloc.run(case1, runs=1, db=db, name=3)
+    with pytest.raises(ValueError, match="campaign-name"):
+        seqalloc.run(case1, runs=1, db=db, name="")
