@@ -728,6 +728,7 @@ std::vector<Case> db_cases() {
         {{"campaign", "in.ini", "--slurm-array", "2", "--slurm-out", ".", "--db", "array.sbatch"},
          "--db array.sbatch",
          {{"in.ini", kCampaign}, {"array.sbatch", kResultsDb}}});
+    out.push_back({{"run", "--campaign-name", ""}, "--campaign-name"});
     for (const char* where :
          {"run_id = 1 )--", "1) OR (1", "run_id = 1 /* x */", "load_extension('x')",
           "readfile('/etc/passwd') IS NOT NULL", "sqlite_compileoption_used('x')", "(run_id = 1"})
