@@ -125,8 +125,11 @@ std::string elf_problem(const InputFile& f) {
         Elf64_Phdr ph{};
         if (!read_at(f.fd(), h.e_phoff + i * sizeof ph, ph) ||
             (ph.p_type == PT_LOAD && !within(ph.p_offset, ph.p_filesz, size)))
-            return fmt::format("truncated or corrupt (segment {} lies past its end, {} bytes)", i,
-                               size);
+            // Not which one: the message is the same for every build of the plugin (docs).
+            return fmt::format(
+                "truncated or corrupt (a loadable segment lies past its end, {} "
+                "bytes)",
+                size);
     }
     if (h.e_shnum == 0) return {};
     if (h.e_shentsize != sizeof(Elf64_Shdr) ||
@@ -137,7 +140,7 @@ std::string elf_problem(const InputFile& f) {
         Elf64_Shdr sh{};
         if (!read_at(f.fd(), h.e_shoff + i * sizeof sh, sh) ||
             (sh.sh_type != SHT_NOBITS && !within(sh.sh_offset, sh.sh_size, size)))
-            return fmt::format("truncated or corrupt (section {} lies past its end, {} bytes)", i,
+            return fmt::format("truncated or corrupt (a section lies past its end, {} bytes)",
                                size);
     }
     return {};
