@@ -325,17 +325,16 @@ std::vector<ReadPath> train_inputs(const po::variables_map& vm, const PolicyConf
     // value network, a base's model): each is read, so none may be the output.
     for (const char* key : {"policy", "from-policy"})
         if (vm.count(key)) in.push_back({fmt::format("--{}", key), vm[key].as<std::string>()});
-    std::error_code ec;
-    for (const auto& [k, v] : cfg.values)
-        if (!v.empty() && std::filesystem::exists(v, ec))
-            in.push_back({fmt::format("--policy-opt {}", k), v});
-    if (vm.count("from-opt"))
-        for (const std::string& kv : vm["from-opt"].as<std::vector<std::string>>()) {
-            const auto eq = kv.find('=');
-            const std::string v = eq == std::string::npos ? "" : kv.substr(eq + 1);
+    const auto add_files = [&](const PolicyConfig& c, const char* flag) {
+        std::error_code ec;
+        for (const auto& [k, v] : c.values)
             if (!v.empty() && std::filesystem::exists(v, ec))
-                in.push_back({fmt::format("--from-opt {}", kv.substr(0, eq)), v});
-        }
+                in.push_back({fmt::format("{} {}", flag, k), v});
+    };
+    add_files(cfg, "--policy-opt");
+    if (vm.count("from-opt"))
+        add_files(parse_policy_opts(vm["from-opt"].as<std::vector<std::string>>(), "--from-opt"),
+                  "--from-opt");
     return in;
 }
 
