@@ -11,7 +11,7 @@
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
-#include "events/streams.hpp"
+#include "core/base/streams.hpp"
 #include "results/merge.hpp"
 
 namespace seqalloc::cli {

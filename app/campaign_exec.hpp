@@ -101,7 +101,7 @@ PreparedCampaign prepare_campaign(const std::string& file, Shard shard, bool sta
 PreparedCampaign prepare_campaign(Campaign campaign, Shard shard, bool start_policies = true);
 
 // Refuses (InputError, exit 2) to resume a campaign whose runs stored in `db` used another
-// stream layout (kStreamLayout, events/streams.hpp): their results and this build's would mix.
+// stream layout (kStreamLayout, core/base/streams.hpp): their results and this build's would mix.
 // Opens the database read-only, before anything is written; a missing or empty file passes.
 void check_stream_layout(const Campaign& campaign, const std::string& db);
 

@@ -10,8 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/base/key_table.hpp"
 #include "core/config/ini.hpp"
-#include "events/key_table.hpp"
 #include "seqalloc/input_file.hpp"
 
 namespace seqalloc::cli {

@@ -10,7 +10,7 @@
 
 #include "app/cli.hpp"
 #include "app/no_overwrite.hpp"
-#include "events/key_table.hpp"
+#include "core/base/key_table.hpp"
 #include "results/wide_table.hpp"
 
 namespace seqalloc::cli {

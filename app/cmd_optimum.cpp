@@ -11,12 +11,12 @@
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
 #include "app/run_writer.hpp"
+#include "core/base/key_table.hpp"
 #include "core/campaign/campaign.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/kernel/lower_bounds.hpp"
 #include "core/optimum/optimum.hpp"
 #include "core/runtime/plugin_loader.hpp"
-#include "events/key_table.hpp"
 #include "results/result_store.hpp"
 
 namespace seqalloc::cli {

@@ -5,7 +5,7 @@
 
 #include <filesystem>
 
-#include "events/key_table.hpp"
+#include "core/base/key_table.hpp"
 
 namespace seqalloc::cli {
 

@@ -13,8 +13,8 @@
 #include "app/campaign_exec.hpp"
 #include "app/no_overwrite.hpp"
 #include "app/policy_options.hpp"
+#include "core/base/key_table.hpp"
 #include "core/config/scenario_io.hpp"
-#include "events/key_table.hpp"
 
 namespace seqalloc::cli {
 

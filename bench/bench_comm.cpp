@@ -14,9 +14,9 @@
 #include <cmath>
 #include <vector>
 
-#include "events/comm/aloha.hpp"
-#include "events/comm/chain_protocol.hpp"
-#include "events/streams.hpp"
+#include "core/base/streams.hpp"
+#include "world/comm/aloha.hpp"
+#include "world/comm/chain_protocol.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;

@@ -4,12 +4,12 @@
 #include <benchmark/benchmark.h>
 
 #include "core/config/scenario.hpp"
+#include "core/kernel/event_queue.hpp"
 #include "core/kernel/lower_bounds.hpp"
 #include "core/kernel/simulation.hpp"
 #include "core/kernel/task_field.hpp"
 #include "core/runtime/plugin_loader.hpp"
 #include "core/runtime/stepper.hpp"
-#include "events/event_queue.hpp"
 
 using namespace seqalloc;
 

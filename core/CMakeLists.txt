@@ -1,13 +1,16 @@
 # The kernel side of seqalloc, one static library per layer; a layer links only the ones
 # below it, so a wrong-way include fails to link:
 #
-#   kernel/    the discrete-event simulation, decision rounds, task field, lower bounds
+#   base/      header-only, under everything: the key tables and InputError, the world's
+#              stream keys (the world's models, world/, sit between base/ and kernel/)
+#   kernel/    the discrete-event simulation, its event queue, decision rounds, task field,
+#              lower bounds
 #   config/    scenarios (key tables, INI files, validation) and the SHA-256 of identities
 #   runtime/   the plugin loader, the host given to policies, the batch runner, training runs
 #   optimum/   the exact optimum of small pipelines: branch and bound over Simulation copies
 #   campaign/  campaign files: read, merge, plan, expand into runs
 #
-# Internal headers are included as "core/<layer>/...", "events/..."; the public plugin API
+# Internal headers are included as "core/<layer>/...", "world/..."; the public plugin API
 # as <seqalloc/...> (include/seqalloc/).
 add_library(seqalloc_kernel STATIC
   kernel/task_field.cpp kernel/lower_bounds.cpp kernel/simulation.cpp kernel/failures.cpp

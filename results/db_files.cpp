@@ -12,7 +12,7 @@
 #include <mutex>
 #include <set>
 
-#include "events/key_table.hpp"
+#include "core/base/key_table.hpp"
 
 namespace seqalloc {
 

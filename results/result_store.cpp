@@ -17,9 +17,9 @@
 #include <thread>
 #include <type_traits>
 
+#include "core/base/streams.hpp"
 #include "core/config/sha256.hpp"
 #include "core/runtime/plugin_loader.hpp"
-#include "events/streams.hpp"
 #include "results/build_info.hpp"
 #include "results/campaign_store.hpp"
 #include "results/db_files.hpp"

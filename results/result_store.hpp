@@ -60,7 +60,7 @@ struct StoredParam {
 using StoredParams = std::vector<StoredParam>;
 
 // Every scenario key (scenario_table()) and every communication key (comm::comm_keys()) of
-// `s`, typed by its row, in table order, then `streams` (kStreamLayout, events/streams.hpp):
+// `s`, typed by its row, in table order, then `streams` (kStreamLayout, core/base/streams.hpp):
 // the run_param rows of each of its runs. The communication keys are stored for ideal runs
 // too (ScenarioDef::params(), which the identities hash, leaves them out there). A run
 // without a `streams` row was stored with layout 1.

@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <set>
 
-#include "events/key_table.hpp"
+#include "core/base/key_table.hpp"
 #include "results/db_files.hpp"
 #include "results/merge.hpp"
 

@@ -1,15 +1,18 @@
 # The folders are layers: a file may include (with "...") only from its own layer and the
-# layers below it. Public API < events < core/kernel, core/config < core/runtime < core/optimum,
-# core/campaign < results < app; a plugin sees the public API and its own folder only.
+# layers below it. Public API < core/base (key tables, InputError, the world's stream keys)
+# < world (the world's models: communication, failures) < core/kernel, core/config
+# < core/runtime < core/optimum, core/campaign < results < app; a plugin sees the public API
+# and its own folder only.
 set(rules
   "include/seqalloc|seqalloc/"
-  "events|seqalloc/ events/"
-  "core/kernel|seqalloc/ events/ core/kernel/"
-  "core/config|seqalloc/ events/ core/config/"
-  "core/runtime|seqalloc/ events/ core/kernel/ core/config/ core/runtime/"
-  "core/optimum|seqalloc/ events/ core/kernel/ core/config/ core/runtime/ core/optimum/"
-  "core/campaign|seqalloc/ events/ core/config/ core/campaign/"
-  "results|seqalloc/ events/ core/ results/"
+  "core/base|seqalloc/ core/base/"
+  "world|seqalloc/ core/base/ world/"
+  "core/kernel|seqalloc/ core/base/ world/ core/kernel/"
+  "core/config|seqalloc/ core/base/ world/ core/config/"
+  "core/runtime|seqalloc/ core/base/ world/ core/kernel/ core/config/ core/runtime/"
+  "core/optimum|seqalloc/ core/base/ world/ core/kernel/ core/config/ core/runtime/ core/optimum/"
+  "core/campaign|seqalloc/ core/base/ world/ core/config/ core/campaign/"
+  "results|seqalloc/ core/ world/ results/"
   "plugins|seqalloc/ LOCAL")
 set(bad "")
 foreach(rule IN LISTS rules)
@@ -25,7 +28,7 @@ foreach(rule IN LISTS rules)
       set(ok FALSE)
       foreach(prefix IN LISTS allowed)
         if(prefix STREQUAL "LOCAL")
-          if(NOT inc MATCHES "^(core|events|results|app)/")
+          if(NOT inc MATCHES "^(core|world|results|app|python|bench)/")
             set(ok TRUE)
           endif()
         else()

@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <vector>
 
-#include "events/comm/aloha.hpp"
-#include "events/streams.hpp"
+#include "core/base/streams.hpp"
+#include "world/comm/aloha.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;

@@ -6,8 +6,8 @@
 #include <numeric>
 #include <vector>
 
-#include "events/comm/aloha.hpp"
-#include "events/comm/chain_protocol.hpp"
+#include "world/comm/aloha.hpp"
+#include "world/comm/chain_protocol.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;

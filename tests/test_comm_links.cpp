@@ -5,8 +5,8 @@
 #include <string>
 #include <utility>
 
-#include "events/comm/channel.hpp"
-#include "events/comm/comm_config.hpp"
+#include "world/comm/channel.hpp"
+#include "world/comm/comm_config.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;

@@ -7,11 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "core/base/streams.hpp"
 #include "core/config/scenario.hpp"
 #include "core/kernel/policy_streams.hpp"
-#include "events/comm/chain_protocol.hpp"
-#include "events/streams.hpp"
 #include "sim_helpers.hpp"
+#include "world/comm/chain_protocol.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::test;

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <seqalloc/random.hpp>
 
+#include "core/base/streams.hpp"
 #include "core/config/scenario.hpp"
 #include "core/kernel/policy_streams.hpp"
 #include "core/kernel/simulation.hpp"
 #include "core/kernel/task_field.hpp"
-#include "events/streams.hpp"
 
 using namespace seqalloc;
 

@@ -3,8 +3,8 @@
 #include <catch2/catch.hpp>
 
 #include "core/config/scenario.hpp"
+#include "core/kernel/event_queue.hpp"
 #include "core/runtime/batch_runner.hpp"
-#include "events/event_queue.hpp"
 #include "sim_helpers.hpp"
 
 using namespace seqalloc;

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "events/key_table.hpp"
+#include "core/base/key_table.hpp"
 
 namespace seqalloc {
 

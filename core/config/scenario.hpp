@@ -13,10 +13,10 @@
 #include <utility>
 #include <vector>
 
-#include "events/comm/comm_config.hpp"
-#include "events/failure_config.hpp"
-#include "events/key_table.hpp"
+#include "core/base/key_table.hpp"
 #include "seqalloc/types.hpp"
+#include "world/comm/comm_config.hpp"
+#include "world/failure_config.hpp"
 
 namespace seqalloc {
 

@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "events/comm/comm_graph.hpp"
+#include "world/comm/comm_graph.hpp"
 
 namespace seqalloc {
 

@@ -1,6 +1,6 @@
 // core/kernel/policy_streams.hpp — the streams the kernel hands to policies and trainers.
 //
-// A world stream (events/streams.hpp: task loads, leaks, delays, losses, failures) comes from
+// A world stream (core/base/streams.hpp: task loads, leaks, delays, losses, failures) comes from
 // (seed, run, purpose) through SplitMix mixing, which is invertible: whoever holds one of those
 // engines' outputs can walk back to the run's key and regenerate every other world stream. So
 // no stream a policy or a trainer receives (RunContext::rng and sampling_rng, the partition
@@ -14,7 +14,7 @@
 #pragma once
 #include <cstdint>
 
-#include "events/streams.hpp"
+#include "core/base/streams.hpp"
 
 namespace seqalloc {
 

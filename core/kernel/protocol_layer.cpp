@@ -1,6 +1,6 @@
 // core/kernel/protocol_layer.cpp — decision rounds whose information travels as messages
 // (docs/protocols.md). The message schedule of a round comes from the comm library
-// (events/comm/): who sends what to whom, when each hop is delivered or given up, and
+// (world/comm/): who sends what to whom, when each hop is delivered or given up, and
 // when each robot decides. Here it becomes events: a message_deliver event hands its
 // message to the receiver, and at its protocol_timer a robot decides on an Observation
 // built from what has been delivered to it.
@@ -15,12 +15,12 @@
 #include <utility>
 #include <vector>
 
+#include "core/base/streams.hpp"
 #include "core/kernel/decision_rounds.hpp"
-#include "events/comm/aloha.hpp"
-#include "events/comm/chain_protocol.hpp"
-#include "events/comm/channel.hpp"
-#include "events/comm/comm_graph.hpp"
-#include "events/streams.hpp"
+#include "world/comm/aloha.hpp"
+#include "world/comm/chain_protocol.hpp"
+#include "world/comm/channel.hpp"
+#include "world/comm/comm_graph.hpp"
 
 namespace seqalloc {
 

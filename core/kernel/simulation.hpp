@@ -6,7 +6,7 @@
 //   RunResult r = sim.run(policy, ctx);     // events until every task is done and
 //                                           // every robot stands on segment n_s
 //
-// Events (events/event_queue.hpp): a robot reaches a segment, a task completes, a hold
+// Events (core/kernel/event_queue.hpp): a robot reaches a segment, a task completes, a hold
 // ends, a paused move resumes, a decision round. Nothing polls: a paused robot is woken
 // by the move of the robot that blocks it; idle time is skipped. Who decides when, and
 // on what information, is the business of the run's DecisionRounds
@@ -25,14 +25,14 @@
 #include <string>
 #include <vector>
 
+#include "core/base/streams.hpp"
+#include "core/kernel/event_queue.hpp"
 #include "core/kernel/policy_streams.hpp"
 #include "core/kernel/task_field.hpp"
-#include "events/comm/comm_config.hpp"
-#include "events/event_queue.hpp"
-#include "events/failure_config.hpp"
-#include "events/streams.hpp"
 #include "seqalloc/observation.hpp"
 #include "seqalloc/policy.hpp"
+#include "world/comm/comm_config.hpp"
+#include "world/failure_config.hpp"
 
 namespace seqalloc {
 
@@ -114,7 +114,7 @@ struct RunSetup {
     // action that did not arrive, so the live policy sees only real decisions (null: the live
     // policy estimates). start() begins it with the run's context.
     Policy* estimator = nullptr;
-    // Robot failures (events/failure_config.hpp); null or off: none. Outlives the run.
+    // Robot failures (world/failure_config.hpp); null or off: none. Outlives the run.
     const FailurePlan* failures = nullptr;
 };
 

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "events/streams.hpp"
+#include "core/base/streams.hpp"
 
 namespace seqalloc {
 

@@ -10,12 +10,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/base/key_table.hpp"
 #include "core/kernel/decision_rounds.hpp"
 #include "core/kernel/lower_bounds.hpp"
 #include "core/optimum/scripted_policy.hpp"
 #include "core/runtime/given_policy.hpp"
 #include "core/runtime/host_impl.hpp"
-#include "events/key_table.hpp"
 
 namespace seqalloc {
 

@@ -18,7 +18,7 @@
 #include <mutex>
 #include <set>
 
-#include "core/config/scenario.hpp"
+#include "core/base/key_table.hpp"
 #include "core/config/sha256.hpp"
 #include "seqalloc/input_file.hpp"
 

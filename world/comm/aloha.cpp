@@ -1,5 +1,5 @@
-// events/comm/aloha.cpp — slotted ALOHA, beacon estimation, local state exchange.
-#include "events/comm/aloha.hpp"
+// world/comm/aloha.cpp — slotted ALOHA, beacon estimation, local state exchange.
+#include "world/comm/aloha.hpp"
 
 #include <algorithm>
 #include <array>

@@ -1,11 +1,11 @@
-// events/key_table.hpp — configuration keys as one table per config struct.
+// core/base/key_table.hpp — configuration keys as one table per config struct.
 //
 // A row names a key, the member it sets (a path of member pointers), its range, unit and
 // help; the default is the member's value in a default-constructed struct. From the rows
 // come the parsers of the CLI, of scenario and campaign files, the range checks and their
 // messages, the stored parameters (run_param) and the help and docs key lists, so a key is
 // written once. Header-only and free of kernel types so that the communication library
-// (events/comm) and the kernel's scenario (core/) share it without a dependency cycle.
+// (world/comm) and the kernel's scenario (core/) share it without a dependency cycle.
 //
 //   constexpr keys::Key<Cfg> kRows[] = {
 //       keys::integer<&Cfg::robots>("robots", 2, 4096, "", "n_r, number of robots"),

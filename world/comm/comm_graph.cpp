@@ -1,5 +1,5 @@
-// events/comm/comm_graph.cpp — communication graph on Boost.Graph.
-#include "events/comm/comm_graph.hpp"
+// world/comm/comm_graph.cpp — communication graph on Boost.Graph.
+#include "world/comm/comm_graph.hpp"
 
 #include <algorithm>
 #include <cstdlib>

@@ -1,10 +1,10 @@
-// events/comm/channel.cpp — loss models, delay sampling and stop-and-wait retransmission.
-#include "events/comm/channel.hpp"
+// world/comm/channel.cpp — loss models, delay sampling and stop-and-wait retransmission.
+#include "world/comm/channel.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "events/streams.hpp"
+#include "core/base/streams.hpp"
 
 namespace seqalloc::comm {
 

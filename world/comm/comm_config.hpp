@@ -1,4 +1,4 @@
-// events/comm/comm_config.hpp — every parameter of the communication models, with its default.
+// world/comm/comm_config.hpp — every parameter of the communication models, with its default.
 //
 // One plain struct, filled from scenario keys (`comm = chain`, `loss_rate = 0.1`, ...), so
 // the kernel, the CLI and the result store see the same names. The defaults make `comm`
@@ -16,7 +16,7 @@
 #include <utility>
 #include <vector>
 
-#include "events/key_table.hpp"
+#include "core/base/key_table.hpp"
 #include "seqalloc/types.hpp"
 
 namespace seqalloc::comm {
@@ -59,7 +59,7 @@ const char* to_string(CommMode m) noexcept;
 const char* to_string(LossModel m) noexcept;
 const char* to_string(DelayDist d) noexcept;
 
-// The key table (events/key_table.hpp): one row per key, in the order of params().
+// The key table (core/base/key_table.hpp): one row per key, in the order of params().
 keys::Table<CommConfig> comm_keys() noexcept;
 
 // Set one key from text. Returns false when `key` is not a comm key (so the caller can

@@ -1,11 +1,11 @@
-// events/comm/aloha.hpp — slotted ALOHA (§V-B): per-slot collisions, beacon-based
+// world/comm/aloha.hpp — slotted ALOHA (§V-B): per-slot collisions, beacon-based
 // estimation of the number of contenders, and a local state exchange among neighbours.
 //
 // A slot succeeds for a receiver iff exactly one of the stations it hears transmits
 // (and it does not transmit itself: half duplex). With N contenders each sending with
 // probability p, S = N p (1−p)^(N−1) → G e^(−G) for N → ∞ at offered load G = N p.
 //
-//   Rng rng = stream(seed, run, Purpose::medium_access);   // events/streams.hpp
+//   Rng rng = stream(seed, run, Purpose::medium_access);   // core/base/streams.hpp
 //   AlohaCounts c = aloha::simulate(/*contenders=*/10000, /*p=*/1e-4, /*slots=*/1'000'000, rng);
 //   c.throughput();                                     // ≈ 1·e^(−1)
 //   BeaconEstimate e = aloha::estimate_contenders(12, cfg, rng);   // e.p ≈ 1/12
@@ -15,10 +15,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "events/comm/chain_protocol.hpp"
-#include "events/comm/channel.hpp"
-#include "events/comm/comm_graph.hpp"
 #include "seqalloc/random.hpp"
+#include "world/comm/chain_protocol.hpp"
+#include "world/comm/channel.hpp"
+#include "world/comm/comm_graph.hpp"
 
 namespace seqalloc::comm {
 

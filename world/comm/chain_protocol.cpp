@@ -1,5 +1,5 @@
-// events/comm/chain_protocol.cpp — state aggregation (Fig. 6) and action passing (Fig. 3).
-#include "events/comm/chain_protocol.hpp"
+// world/comm/chain_protocol.cpp — state aggregation (Fig. 6) and action passing (Fig. 3).
+#include "world/comm/chain_protocol.hpp"
 
 #include <algorithm>
 #include <array>

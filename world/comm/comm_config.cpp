@@ -1,11 +1,11 @@
-// events/comm/comm_config.cpp — scenario keys of the communication models.
-#include "events/comm/comm_config.hpp"
+// world/comm/comm_config.cpp — scenario keys of the communication models.
+#include "world/comm/comm_config.hpp"
 
 #include <cmath>
 #include <iterator>
 #include <span>
 
-#include "events/comm/channel.hpp"
+#include "world/comm/channel.hpp"
 
 namespace seqalloc::comm {
 

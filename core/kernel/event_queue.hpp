@@ -1,4 +1,4 @@
-// events/event_queue.hpp — the future event list, ordered by (time, priority, sequence).
+// core/kernel/event_queue.hpp — the future event list, ordered by (time, priority, sequence).
 //
 // The order is total: two events at the same tick are ordered by the priority of their
 // type, then by the order they were scheduled in. Nothing depends on heap internals,

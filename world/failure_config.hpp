@@ -1,4 +1,4 @@
-// events/failure_config.hpp — robot failures: the scenario keys and the plan the kernel runs.
+// world/failure_config.hpp — robot failures: the scenario keys and the plan the kernel runs.
 //
 // Four scenario keys (rows of scenario_table(), docs/model.md "Robot failures"):
 //   mtbf = 400            each robot's lifetime is exponential with this mean (time steps);
@@ -21,7 +21,7 @@
 #include <string_view>
 #include <vector>
 
-#include "events/key_table.hpp"
+#include "core/base/key_table.hpp"
 #include "seqalloc/types.hpp"
 
 namespace seqalloc {

@@ -1,4 +1,4 @@
-// events/streams.hpp — the kernel's random streams, one per (seed, run, purpose).
+// core/base/streams.hpp — the kernel's random streams, one per (seed, run, purpose).
 //
 // Every run draws from independent streams keyed by (campaign seed, run number, purpose),
 // so changing how one purpose consumes numbers never shifts another, and run r gives the
