@@ -20,6 +20,9 @@ i is (forward = i // 2, take_task = i % 2). A masked action is refused by the en
 policy's would be: the robot holds for a step, infos[agent]["rejected"] names the rule.
 Reward: the paper's r = x + eta (§IV-C), 1 per segment moved and 1 per task unit worked,
 credited when the hop ends and when the task completes: the DQN plugin's training rewards.
+max_cycles=N truncates each robot on its own: a robot that has decided N times is truncated
+when it is to decide again, and from then on the estimator (the base policy) decides for it
+inside step(), until every agent is truncated or the run ends.
 """
 import numpy as np
 
@@ -67,14 +70,19 @@ class PipelineEnv(_Base):
         episodes (default the scenario's); `comm`: ideal | chain | aloha (default the
         scenario's); `estimator`: the policy plugin that estimates the actions that did not
         arrive under a protocol (the robots' shared base policy); `max_cycles`: PettingZoo's
-        cap on an episode, here the decisions of each robot: when a robot that has decided
-        max_cycles times is to decide again, every agent is truncated (None: no cap, the
-        scenario's time cap alone)."""
+        cap on the steps of each agent, here its decisions: a robot that has decided max_cycles
+        times is truncated when it is to decide again (its dead step removes it), and the
+        estimator decides for it from then on, until every agent is truncated (the run stops
+        there) or the run ends (None: no cap, the scenario's time cap alone)."""
         if max_cycles is not None:
             max_cycles = _whole("max_cycles", max_cycles, MAX_RUN)
             if max_cycles < 1:
                 raise ValueError(f"max_cycles = {max_cycles}: must be a whole number in "
                                  f"[1, {MAX_RUN}] or None")
+            if not estimator:
+                raise ValueError(f"max_cycles = {max_cycles} needs an estimator, the base policy "
+                                 "that decides for the truncated robots (estimator = "
+                                 f"{estimator!r})")
         self.max_cycles = max_cycles
         if render_mode not in RENDER_MODES:
             raise ValueError(f"render_mode = {render_mode!r}: must be None, 'ansi' or 'human'")
@@ -87,7 +95,7 @@ class PipelineEnv(_Base):
         self.scenario = sc
         self.render_mode = render_mode
         self._seed = sc.seed if seed is None else _whole("seed", seed, MAX_SEED)
-        self._engine = _core.Engine(sc._core, estimator or "")
+        self._engine = _core.Engine(sc._core, estimator or "", base=max_cycles is not None)
         self._next_run = 0
         n, k = sc.robots, sc.reach
         self.possible_agents = [f"robot_{i}" for i in range(n)]
@@ -149,6 +157,7 @@ class PipelineEnv(_Base):
         self.infos = {a: {} for a in self.agents}
         self._last_state = {a: self._zero_state for a in self.agents}
         self._decisions = dict.fromkeys(self.agents, 0)
+        self._handed = [False] * len(self.possible_agents)  # truncated: the base policy decides
         self._over = False
         self._select()
 
@@ -161,21 +170,25 @@ class PipelineEnv(_Base):
 
     def _selected(self, index, state, mask, observation):
         agent = self.possible_agents[index]
-        if self.max_cycles is not None and self._decisions[agent] >= self.max_cycles:
-            self._finish(cut=True)  # PettingZoo's max_cycles: a truncation of every agent
-            return
         self.agent_selection = agent
         self._state = state
-        self._mask = mask
         self._last_state[agent] = state
+        if self.max_cycles is not None and self._decisions[agent] >= self.max_cycles:
+            # PettingZoo's max_cycles, per agent: it sees the state it would decide in (the
+            # next state of its last decision) with an all-zero mask; its dead step hands it
+            # to the base policy.
+            self.truncations[agent] = True
+            self._mask = self._zero_mask
+            return
+        self._mask = mask
         self.infos[agent]["observation"] = observation
 
-    def _finish(self, cut=False):
+    def _finish(self):
         result = self._engine.result()
         self._over = True
         # ok and failed (a task lost to robot failures: the pipeline can never be finished) are
-        # ends of the episode; timeout and stalled cut it short, and so does max_cycles (`cut`).
-        timeout = cut or result["status"] not in ("ok", "failed")
+        # ends of the episode; timeout and stalled cut it short.
+        timeout = result["status"] not in ("ok", "failed")
         for a in self.agents:
             self.terminations[a] = not timeout
             self.truncations[a] = timeout
@@ -223,11 +236,21 @@ class PipelineEnv(_Base):
         self._cumulative_rewards[agent] = 0.0
         self._decisions[agent] += 1
         rejected, rewards, index, state, mask, observation = self._engine.step_and_select(int(action))
-        cumulative = self._cumulative_rewards
-        for a, r in zip(self.possible_agents, rewards):
+        self.infos[agent] = {"rejected": rejected} if rejected else {}
+        self._next(rewards, index, state, mask, observation)
+
+    def _next(self, rewards, index, state, mask, observation):
+        """After a step: the base policy decides for the truncated robots (max_cycles) up to
+        the next decision of an agent; each agent is credited its rewards, a truncated robot's
+        go with it; that agent is selected, or the episode ends."""
+        if index >= 0 and self._handed[index]:
+            more, index, state, mask, observation = self._engine.base_step(self._handed)
+            rewards = more if rewards is None else [a + b for a, b in zip(rewards, more)]
+        names, cumulative = self.agent_name_mapping, self._cumulative_rewards
+        for a in self.agents:
+            r = rewards[names[a]] if rewards is not None else 0.0
             self.rewards[a] = r
             cumulative[a] += r
-        self.infos[agent] = {"rejected": rejected} if rejected else {}
         if index < 0:
             self._finish()
         else:
@@ -237,11 +260,19 @@ class PipelineEnv(_Base):
         self.agents.remove(agent)
         del self.rewards[agent], self._cumulative_rewards[agent]
         del self.terminations[agent], self.truncations[agent], self.infos[agent]
-        self.agent_selection = self.agents[0] if self.agents else None
         # As PettingZoo's _was_dead_step: the rewards dict is what the last step gave, so a
         # finished agent's last rewards are not counted again at every step(None).
         for a in self.rewards:
             self.rewards[a] = 0.0
+        if self._over or not self.agents:  # the run ended, or every agent is truncated
+            self._over = True
+            self.agent_selection = self.agents[0] if self.agents else None
+            return
+        # A robot truncated by max_cycles: the base policy decides for it from now on, first
+        # its pending decision.
+        index = self.agent_name_mapping[agent]
+        self._handed[index] = True
+        self._next(None, index, None, None, None)
 
     def agent_iter(self, max_iter=2 ** 63):
         """Yields agent_selection until every agent is gone (PettingZoo's AECIterable)."""

@@ -2,7 +2,9 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "core/kernel/lower_bounds.hpp"
 #include "core/runtime/plugin_loader.hpp"
@@ -35,10 +37,14 @@ const char* rejection_name(Rejection r) {
 
 class Engine {
 public:
-    Engine(const PyScenario& s, const std::string& estimator)
+    // `base`: the estimator is also the base policy that decides for the robots the caller
+    // hands it (base_step), so it is made under ideal communication too (and begins each run).
+    Engine(const PyScenario& s, const std::string& estimator, bool base)
         : def_(s.def),
           encoder_(s.def.reach(), s.def.model.mu_high > 0 ? s.def.model.mu_high : 1.0) {
-        if (!estimator.empty() && def_.comm.mode != comm::CommMode::ideal) {
+        if (base && estimator.empty())
+            throw py::value_error("base: needs an estimator (the policy that decides)");
+        if (!estimator.empty() && (base || def_.comm.mode != comm::CommMode::ideal)) {
             const PolicyLibrary& lib = PolicyLibrary::cached(estimator);
             estimator_ = lib.create(lib.checked(PolicyConfig{}, kOptionRun));
         }
@@ -49,6 +55,7 @@ public:
     // (its pending deciders), so an episode reset in its middle started the next one with them.
     void reset(std::uint64_t seed, std::uint64_t run) {
         if (stepper_->started()) stepper_ = std::make_unique<Stepper>(def_, estimator_.get());
+        base_refusals_ = 0;
         stepper_->reset(seed, run);
     }
     int agent() const { return stepper_->agent(); }
@@ -92,6 +99,25 @@ public:
         return py::make_tuple(stepped[0], stepped[1], agent(), current_state(), current_mask(),
                               current_observation());
     }
+    // The base policy decides for each robot r with handed[r] != 0 while it is the decider;
+    // then (rewards summed over those decisions, agent, state, mask, Observation) of the next
+    // decision, as step_and_select gives them.
+    py::tuple base_step(const std::vector<bool>& handed) {
+        if (!base_policy()) throw py::value_error("base_step: the engine has no base policy");
+        if (handed.size() != static_cast<std::size_t>(def_.model.robots))
+            throw py::value_error(
+                fmt::format("base_step: one flag per robot ({})", def_.model.robots));
+        std::vector<double> sum(handed.size(), 0.0);
+        while (agent() >= 0 && handed[static_cast<std::size_t>(agent())]) {
+            decide_with_base();
+            const auto r = stepper_->rewards();
+            for (std::size_t j = 0; j < r.size(); ++j) sum[j] += r[j];
+        }
+        py::tuple rewards(sum.size());
+        for (std::size_t j = 0; j < sum.size(); ++j) rewards[j] = sum[j];
+        return py::make_tuple(rewards, agent(), current_state(), current_mask(),
+                              current_observation());
+    }
     py::object current_state() const { return agent() < 0 ? py::none() : py::object(state()); }
     py::object current_mask() const { return agent() < 0 ? py::none() : py::object(mask()); }
     py::object current_observation() const {
@@ -107,10 +133,32 @@ public:
     double now() const { return to_steps(stepper_->simulation().now()); }
 
 private:
+    Policy* base_policy() const { return estimator_.get(); }
+    // The decision as the kernel makes it with a policy (Simulation::decide): the first
+    // proposal the engine accepts, else a hold; every refused proposal counts as an invalid
+    // action. The Stepper applies the chosen action and counts a refused hold itself, which the
+    // kernel does not: base_refusals_ carries the difference.
+    void decide_with_base() {
+        proposals_.clear();
+        base_policy()->rank(stepper_->observation(), proposals_);
+        const Action* chosen = nullptr;
+        for (const Action& a : proposals_) {
+            if (stepper_->check(a) == Rejection::none) {
+                chosen = &a;
+                break;
+            }
+            ++base_refusals_;
+        }
+        const Action act = chosen ? *chosen : Action{0, false};
+        if (stepper_->step(act) != Rejection::none) --base_refusals_;
+    }
+
     ScenarioDef def_;
     dqn::Fig7Encoder encoder_;
     PolicyPtr estimator_;
     std::unique_ptr<Stepper> stepper_;
+    ActionList proposals_;
+    std::int64_t base_refusals_ = 0;  // the kernel's count less the Stepper's (decide_with_base)
 };
 
 py::dict Engine::result() const {
@@ -123,7 +171,8 @@ py::dict Engine::result() const {
     d["events"] = r.events;
     d["decisions"] = r.decisions;
     d["rounds"] = r.rounds;
-    d["invalid_actions"] = r.invalid_actions;
+    d["invalid_actions"] =
+        static_cast<std::uint64_t>(static_cast<std::int64_t>(r.invalid_actions) + base_refusals_);
     d["trace_hash"] = fmt::format("{:016x}", r.trace_hash);
     d["tasks_done"] = r.tasks_done;
     d["total_load"] = r.total_load;
@@ -181,8 +230,8 @@ std::string Engine::render() const {
 void bind_engine(py::module_& m) {
     py::class_<Engine>(m, "Engine",
                        "One run at a time, decision by decision (the environment's engine).")
-        .def(py::init<const PyScenario&, const std::string&>(), py::arg("scenario"),
-             py::arg("estimator") = "greedy")
+        .def(py::init<const PyScenario&, const std::string&, bool>(), py::arg("scenario"),
+             py::arg("estimator") = "greedy", py::arg("base") = false)
         .def("reset", &Engine::reset, py::arg("seed"), py::arg("run"))
         .def_property_readonly("agent", &Engine::agent)
         .def_property_readonly("ended", &Engine::ended)
@@ -194,6 +243,9 @@ void bind_engine(py::module_& m) {
         .def("step", &Engine::step, py::arg("action"))
         .def("step_and_select", &Engine::step_and_select, py::arg("action"),
              "step, then (refusal, rewards, agent, state, mask, observation) of the next decision")
+        .def("base_step", &Engine::base_step, py::arg("handed"),
+             "the base policy decides for the handed robots while they decide; then (rewards "
+             "summed, agent, state, mask, observation) of the next decision")
         .def("observation", &Engine::observation)
         .def("result", &Engine::result)
         .def("render", &Engine::render);

@@ -183,3 +183,84 @@ def test_bad_steps_are_value_errors(case1):
     assert not env.agents
     with pytest.raises(ValueError, match="reset"):
         env.step(None)
+
+
+def greedy_episode(env, g):
+    """Python's Algorithm 1 through the environment, one episode: per agent its decisions, its
+    end (terminated, truncated), and the number of its actions the engine refused."""
+    decisions, ends, refused = dict.fromkeys(env.possible_agents, 0), {}, 0
+    for agent in env.agent_iter():
+        obs, _, term, trunc, info = env.last()
+        if term or trunc:
+            ends[agent] = (term, trunc)
+            env.step(None)
+            continue
+        decisions[agent] += 1
+        env.step(g.act(info["observation"]))
+        refused += bool(env.infos.get(agent, {}).get("rejected"))
+    return decisions, ends, refused
+
+
+@pytest.mark.parametrize("keys", [dict(comm="ideal"),
+                                  dict(comm="chain", loss_model="bernoulli", loss_rate=0.9)],
+                         ids=["ideal", "chain_loss"])
+def test_max_cycles_hands_truncated_robots_to_the_base_policy(case1, keys):
+    """max_cycles per agent: with m the fewest decisions a robot makes in greedy's run, the
+    robots that decide more often are truncated after m decisions and the estimator (greedy)
+    decides for them from then on, so Algorithm 1 in Python for the agents gives the greedy
+    plugin's run: trace hash, completion time, decisions and refusals (those of the base
+    policy's proposals too: the lossy chain has some) as `seqalloc run` stores them."""
+    sc = case1.with_(**keys)
+    want = seqalloc.run(sc, policy="greedy", runs=10)
+    g, truncated, base_refused = Greedy(), 0, 0
+    for run, w in enumerate(want.itertuples()):
+        env = PipelineEnv(sc)
+        env.reset(options={"run": run})
+        full, _, _ = greedy_episode(env, g)
+        m = min(full.values())
+        env = PipelineEnv(sc, max_cycles=m)
+        env.reset(options={"run": run})
+        got, ends, refused = greedy_episode(env, g)
+        r = env.result()
+        assert (r["trace_hash"], r["completion_time"], r["decisions"], r["invalid_actions"]) == (
+            w.trace_hash, w.completion_time, w.decisions, w.invalid_actions), run
+        for a, n in full.items():
+            assert got[a] == min(n, m)
+            assert ends[a] == ((False, True) if n > m else (True, False)), (run, a)
+        truncated += sum(n > m for n in full.values())
+        base_refused += r["invalid_actions"] - refused
+    assert truncated >= 20
+    assert base_refused > 0 if keys["comm"] == "chain" else base_refused == 0
+
+
+def test_max_cycles_every_agent_truncated_stops_the_run(case1):
+    env = PipelineEnv(case1.with_(segments=40), max_cycles=3)
+    rng = np.random.default_rng(3)
+    for episode in range(3):
+        env.reset()
+        counts, truncated = dict.fromkeys(env.possible_agents, 0), []
+        for agent in env.agent_iter():
+            obs, _, term, trunc, info = env.last()
+            if term or trunc:
+                assert trunc and not term and "observation" not in info
+                # The state it would decide in (its last decision's next state), no action.
+                assert not obs["action_mask"].any() and obs["observation"].any()
+                assert np.array_equal(obs["observation"], env._engine.state())
+                assert counts[agent] == 3
+                truncated.append(agent)
+                env.step(None)
+                assert agent not in env.agents and agent not in env.rewards
+                continue
+            counts[agent] += 1
+            env.step(int(rng.choice(np.flatnonzero(obs["action_mask"]))))
+        assert sorted(truncated) == sorted(env.possible_agents) and not env.agents
+        r = env.result()
+        assert r["tasks_done"] < 40 and r["decisions"] >= 3 * case1.robots  # cut short
+        assert not env._engine.ended
+    with pytest.raises(ValueError, match="max_cycles"):
+        PipelineEnv(case1, max_cycles=0)
+    with pytest.raises(TypeError, match="max_cycles"):
+        PipelineEnv(case1, max_cycles=2.5)
+    with pytest.raises(ValueError, match="needs an estimator"):
+        PipelineEnv(case1, max_cycles=3, estimator=None)
+    PipelineEnv(case1, estimator=None)  # without max_cycles no base policy is needed

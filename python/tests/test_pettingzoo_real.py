@@ -93,12 +93,26 @@ def test_infos_compare_by_value():
     assert oa != "not an observation" and oa.me != 3
 
 
+@pytest.mark.parametrize("name", ["ideal", "chain", "aloha_loss", "failures", "robots_9"])
+@pytest.mark.parametrize("max_cycles", [1, 5])
+@pytest.mark.parametrize("wrap", [make, wrapped], ids=["bare", "wrapped"])
+def test_api_test_with_max_cycles(name, max_cycles, wrap):
+    """Agents truncated one by one (max_cycles) while the others go on: api_test's checks
+    (agents removed, rewards dicts, no agent back) hold through the handovers to the base
+    policy."""
+    env = wrap(name, max_cycles=max_cycles)
+    for i, a in enumerate(env.possible_agents):
+        env.action_space(a).seed(200 + i)
+    api_test(env, num_cycles=1000)
+
+
 class DecisionCycles(pettingzoo.ParallelEnv):
     """max_cycles_test's parallel half. Robots decide at different times, so there is no
     parallel form of this environment (is_parallelizable: False, docs/python.md); this view
-    exists for the test only: parallel step c gives each robot the action for its c-th
-    decision (used when it decides, however late), and the AEC environment runs until a robot
-    that has decided c times is to decide again."""
+    exists for the test only: parallel step c gives each robot the action for its decisions
+    up to its c-th (used when it decides, however late), and runs the AEC environment, dead
+    steps included, until the robot to decide next has decided c times already. With
+    max_cycles = c that robot is truncated, so step max_cycles ends every agent."""
 
     def __init__(self, aec):
         self.aec = aec
@@ -119,23 +133,28 @@ class DecisionCycles(pettingzoo.ParallelEnv):
 
     def step(self, actions):
         self.cycle += 1
-        aec, rewards = self.aec, dict.fromkeys(self.aec.agents, 0.0)
-        while aec.agents and not (aec.terminations[aec.agent_selection]
-                                  or aec.truncations[aec.agent_selection]):
+        aec = self.aec
+        rewards = dict.fromkeys(aec.agents, 0.0)
+        ended = {a: (False, False) for a in aec.agents}
+        infos = {}
+        while aec.agents:
             agent = aec.agent_selection
-            if self.decided[agent] >= self.cycle:
+            if aec.terminations[agent] or aec.truncations[agent]:
+                ended[agent] = (aec.terminations[agent], aec.truncations[agent])
+                infos[agent] = dict(aec.infos[agent])
+                aec.step(None)
+            elif self.decided[agent] < self.cycle:
+                aec.step(actions[agent])
+                self.decided[agent] += 1
+            else:
                 break
-            aec.step(actions[agent])
-            self.decided[agent] += 1
             for a, r in aec.rewards.items():
                 rewards[a] += r
-        out = ({a: aec.observe(a) for a in aec.agents}, rewards, dict(aec.terminations),
-               dict(aec.truncations), dict(aec.infos))
-        while aec.agents and (aec.terminations[aec.agent_selection]
-                              or aec.truncations[aec.agent_selection]):
-            aec.step(None)
+        infos.update((a, dict(aec.infos[a])) for a in aec.agents)
         self.agents = list(aec.agents)
-        return out
+        return ({a: aec.observe(a) for a in ended}, rewards,
+                {a: t for a, (t, _) in ended.items()}, {a: t for a, (_, t) in ended.items()},
+                infos)
 
 
 def seeded(env, seed=5):
@@ -144,44 +163,16 @@ def seeded(env, seed=5):
     return env
 
 
-@pytest.mark.parametrize("name", ["ideal", "chain", "robots_9"])
+@pytest.mark.parametrize("name", SCENARIOS)
 def test_max_cycles_test(name):
-    """The real max_cycles_test: its parallel half (truncation after exactly max_cycles
-    parallel steps) and its first AEC check (no robot decides more than max_cycles times) hold.
-    Its last check, that the median agent also decided max_cycles times, assumes agents that
-    act once per cycle: robots that work a 25-step task while others hold or hop decide fewer
-    times, and the episode ends when the busiest robot reaches its cap. That check, and only
-    it, fails (docs/python.md)."""
+    """The real max_cycles_test passes, all of it: the parallel view is truncated after
+    exactly max_cycles parallel steps, and in the AEC environment every agent (the maximum and
+    the median) steps max_cycles + 1 times: max_cycles decisions, then the dead step of its
+    truncation (per agent: the estimator decides for it from then on)."""
     mod = types.SimpleNamespace(
         env=lambda max_cycles: seeded(make(name, max_cycles=max_cycles)),
         parallel_env=lambda max_cycles: DecisionCycles(seeded(make(name, max_cycles=max_cycles))))
-    with pytest.raises(AssertionError) as failure:
-        max_cycles_test(mod)
-    last = failure.traceback[-1]
-    assert last.path.name == "max_cycles_test.py"
-    assert "np.median(agent_counts)" in str(last.statement), str(last.statement)
-
-
-def test_max_cycles_truncates_when_a_robot_would_decide_once_more():
-    env = make("ideal", max_cycles=3)
-    env.reset()
-    counts = dict.fromkeys(env.possible_agents, 0)
-    for agent in env.agent_iter():
-        obs, _, term, trunc, info = env.last()
-        if term or trunc:
-            assert trunc and not term and "result" in info
-            assert not obs["action_mask"].any()
-            env.step(None)
-            continue
-        counts[agent] += 1
-        env.step(int(np.flatnonzero(obs["action_mask"])[0]))
-    assert max(counts.values()) == 3
-    r = env.result()
-    assert r["tasks_done"] < 40 and r["decisions"] == sum(counts.values())  # cut short
-    with pytest.raises(ValueError, match="max_cycles"):
-        make("ideal", max_cycles=0)
-    with pytest.raises(TypeError, match="max_cycles"):
-        make("ideal", max_cycles=2.5)
+    max_cycles_test(mod)
 
 
 @pytest.mark.parametrize("name", ["ideal", "aloha_loss", "failures"])
