@@ -227,6 +227,74 @@ def test_csv_and_jsonl_read_by_pandas_keep_the_values_and_types(cli, tmp_path):
         assert type(row["completion_time"]) is float and type(row["comm_range"]) is float
 
 
+def _empty_and_null_text_db(cli, tmp_path):
+    """A wide table with a text column that is '' in some runs and NULL in others: three
+    parameter sets (comm ideal, chain, aloha) and a text key `note` added to them by SQL, ''
+    in the first, 'x' in the second, none in the third (no scenario key stores '' today)."""
+    db = tmp_path / "notes.db"
+    for comm in ("ideal", "chain", "aloha"):
+        cli_run(cli, db, "--policy", "greedy", "--runs", "2", "--segments", "20", "--comm", comm)
+    with sqlite3.connect(db) as con:
+        ids = [r[0] for r in con.execute("SELECT param_set_id FROM setup ORDER BY setup_id")]
+        con.executemany("INSERT INTO param_set_row VALUES (?, 'note', ?)",
+                        [(ids[0], ""), (ids[1], "x")])
+    con.close()
+    want = seqalloc.read_results(db)
+    assert list(want.note) == ["", "", "x", "x", None, None]
+    return db, want
+
+
+def test_jsonl_round_trips_empty_text_and_null_csv_cannot(cli, tmp_path):
+    """JSON lines are the exact round trip: '' and NULL of one text column come back as ''
+    and None. The CSV file tells them apart too ("" and an empty field), but pandas' read_csv
+    does not, whatever its settings (docs/results.md): with the documented call both are ''."""
+    import pandas as pd
+    db, want = _empty_and_null_text_db(cli, tmp_path)
+    out = tmp_path / "n.jsonl"
+    _export(cli, db, out, "--format", "jsonl")
+    back = pd.read_json(out, lines=True, dtype=False, convert_dates=False, precise_float=True)
+    pd.testing.assert_frame_equal(back, want, check_exact=True)
+    assert [json.loads(line)["note"] for line in out.read_text().splitlines()] == [
+        "", "", "x", "x", None, None]
+    out = tmp_path / "n.csv"
+    _export(cli, db, out)
+    notes = [row["note"] for row in csv.DictReader(io.StringIO(out.read_text()))]
+    assert notes == ["", "", "x", "x", "", ""]  # Python's csv module cannot either
+    raw = out.read_text().splitlines()
+    col = next(csv.reader([raw[0]])).index("note")
+    assert [next(csv.reader([line], quoting=csv.QUOTE_NONE))[col] for line in raw[1:]] == [
+        '""', '""', "x", "x", "", ""]  # ... but the file has the difference
+    text = [c for c in want.columns if want[c].dtype == object]
+    back = pd.read_csv(out, keep_default_na=False, float_precision="round_trip",
+                       na_values={c: [""] for c in want.columns if c not in text})
+    assert list(back.note) == ["", "", "x", "x", "", ""]
+    pd.testing.assert_frame_equal(back.drop(columns="note"), want.drop(columns="note"),
+                                  check_exact=True)
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_no_read_csv_setting_tells_a_quoted_empty_text_from_an_empty_field(engine):
+    """What docs/results.md says of pandas (1.5.3 here, pandas-dev/pandas#15669): read_csv
+    decides NA after removing the quotes, so "" and an empty field read alike under every
+    setting tried; only quoting=QUOTE_NONE sees the quotes, by not parsing them at all (a
+    quoted field's commas and quotes then break it)."""
+    import pandas as pd
+    data = 'n,t\n1,""\n2,\n'
+    settings = [{}, dict(keep_default_na=False), dict(na_filter=False),
+                dict(keep_default_na=False, na_values=['""']), dict(quoting=csv.QUOTE_ALL),
+                dict(converters={"t": repr}), dict(keep_default_na=False, dtype={"t": str}),
+                dict(dtype={"t": "string"}), dict(keep_default_na=False, doublequote=False,
+                                                  escapechar="\\")]
+    for kw in settings:
+        t = pd.read_csv(io.StringIO(data), engine=engine, **kw).t
+        assert t.isna().tolist() in ([True, True], [False, False]), kw
+        assert t.isna().all() or t.iloc[0] == t.iloc[1], kw
+    raw = pd.read_csv(io.StringIO(data), engine=engine, quoting=csv.QUOTE_NONE).t
+    assert raw.iloc[0] == '""' and pd.isna(raw.iloc[1])
+    split = pd.read_csv(io.StringIO('n,t\n1,"a,b"\n'), engine=engine, quoting=csv.QUOTE_NONE)
+    assert split.t.iloc[0] != "a,b"
+
+
 def test_run_frames_have_float_nan_null_columns_and_distinct_names(case1, tmp_path):
     db = tmp_path / "names.db"
     seqalloc.run(case1.with_(segments=20, comm="chain"), runs=1, db=db)  # stores messages_sent
