@@ -76,18 +76,6 @@ bool parse_or_help(const std::vector<std::string>& args, const po::options_descr
     return false;
 }
 
-void require_folder_of(const std::string& path, const char* field) {
-    const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-    std::error_code ec;
-    if (parent.empty() || std::filesystem::is_directory(parent, ec)) return;
-    const std::string folder = keys::escaped(parent.string());
-    if (std::filesystem::exists(parent, ec))
-        throw InputError(
-            fmt::format("{} {}: {} is not a folder", field, keys::escaped(path), folder));
-    throw InputError(
-        fmt::format("{} {}: the folder {} does not exist", field, keys::escaped(path), folder));
-}
-
 std::string read_file(const std::string& path) {
     InputFile f = InputFile::open(path);  // a FIFO or a device would never end
     std::string text;

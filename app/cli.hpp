@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "results/store_target.hpp"  // require_folder_of, check_store_target, open_store
+
 namespace seqalloc::cli {
 
 namespace po = boost::program_options;
@@ -36,11 +38,6 @@ bool parse_or_help(const std::vector<std::string>& args, const po::options_descr
 
 // The whole file as text ("" when it is not a regular file that can be read; InputFile).
 std::string read_file(const std::string& path);
-
-// Refuses (InputError "`field` PATH: the folder F does not exist") an output file whose folder
-// is missing or not a folder: outputs never create folders, so a mistyped folder is an error,
-// not a new tree.
-void require_folder_of(const std::string& path, const char* field);
 
 // The whole command line, for provenance.
 std::string& command_line();

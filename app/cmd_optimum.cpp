@@ -10,7 +10,6 @@
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
-#include "app/run_writer.hpp"
 #include "core/campaign/campaign.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/kernel/lower_bounds.hpp"
@@ -18,6 +17,7 @@
 #include "core/runtime/plugin_loader.hpp"
 #include "events/key_table.hpp"
 #include "results/result_store.hpp"
+#include "results/run_writer.hpp"
 
 namespace seqalloc::cli {
 

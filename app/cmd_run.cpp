@@ -1,12 +1,9 @@
 // seqalloc run — N Monte Carlo runs of one policy on one scenario, every run stored.
 #include <fmt/format.h>
 
-#include <SQLiteCpp/SQLiteCpp.h>
-
 #include <array>
 #include <cmath>
 #include <exception>
-#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -14,82 +11,14 @@
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
 #include "app/rounding.hpp"
-#include "app/run_writer.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/kernel/lower_bounds.hpp"
-#include "core/runtime/batch_runner.hpp"
-#include "results/db_files.hpp"
-#include "results/merge.hpp"
 #include "results/result_store.hpp"
+#include "results/run_batch.hpp"
 
 namespace seqalloc::cli {
 
 namespace {
-struct Stats {
-    std::size_t n = 0;
-    double sum = 0, sum2 = 0, min = INFINITY, max = -INFINITY;
-    void add(double x) {
-        ++n;
-        sum += x;
-        sum2 += x * x;
-        min = std::min(min, x);
-        max = std::max(max, x);
-    }
-    double mean() const { return n ? sum / n : NAN; }
-    double sd() const {
-        return n > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))) : 0.0;
-    }
-};
-}  // namespace
-
-namespace {
-// The robot-failure figures of every run (ok or not), when the scenario has failures on.
-struct FailureTally {
-    Stats failures, repairs, tasks_lost, tasks_released, work_lost, splits, split_steps;
-    double split_max = 0;  // the longest split of any run
-    void add(const FailureStats& f) {
-        failures.add(static_cast<double>(f.failures));
-        repairs.add(static_cast<double>(f.repairs));
-        tasks_lost.add(f.tasks_lost);
-        tasks_released.add(static_cast<double>(f.tasks_released));
-        work_lost.add(f.work_lost_steps);
-        splits.add(static_cast<double>(f.splits));
-        split_steps.add(f.split_steps);
-        split_max = std::max(split_max, f.split_max_steps);
-    }
-    // The mean duration of a split (NaN without one).
-    double split_mean() const { return splits.sum > 0 ? split_steps.sum / splits.sum : NAN; }
-};
-
-// Runs by how they ended (RunStatus order: ok, timeout, stalled, failed). The completion time
-// and the wait are over the ok runs only: a run that timed out, stalled or failed (a task
-// lost) did not finish the pipeline, so its end time is no completion time.
-struct Tally {
-    explicit Tally(bool on) : failures_on(on) {}
-    bool failures_on;  // the scenario has failures on: `failed` is counted and printed
-    Stats completion, wait;
-    // Over the ok runs that have an instance bound (none with failures): the bound, the
-    // completion / bound ratio, and how many runs met it (they are optimal).
-    Stats instance, ratio;
-    std::size_t at_instance = 0;
-    void add_instance(double done_at, double bound) {
-        if (!std::isfinite(bound) || bound <= 0) return;
-        instance.add(bound);
-        ratio.add(done_at / bound);
-        if (done_at <= bound + 1e-9) ++at_instance;
-    }
-    std::array<std::size_t, 4> by_status{};
-    FailureTally failure;
-    std::size_t not_ok() const { return by_status[1] + by_status[2] + by_status[3]; }
-    std::string not_ok_text() const {
-        std::string text =
-            fmt::format("{} timed out (the time cap), {} stalled (no event could change the state)",
-                        by_status[1], by_status[2]);
-        if (failures_on || by_status[3] > 0)
-            text += fmt::format(", {} failed (a task lost or every robot failed)", by_status[3]);
-        return text;
-    }
-};
 
 void add_run_options(po::options_description& desc) {
     // clang-format off
@@ -113,7 +42,7 @@ nlohmann::json json_number(double v) {
 }
 
 // The failure keys of the --json summary (failures on only): means per run over every run.
-void add_failure_json(nlohmann::json& j, const Tally& t, const LowerBounds& b) {
+void add_failure_json(nlohmann::json& j, const BatchTally& t, const LowerBounds& b) {
     const FailureTally& f = t.failure;
     j["runs_by_status"]["failed"] = t.by_status[3];
     j["bounds"]["failure"] = json_number(b.failure);
@@ -131,7 +60,7 @@ void add_failure_json(nlohmann::json& j, const Tally& t, const LowerBounds& b) {
     };
 }
 
-nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
+nlohmann::json summary_json(const ScenarioDef& def, const RunRecord& rec, const BatchTally& t,
                             std::size_t runs, int threads, double rate, const RunWriter* writer,
                             std::size_t skipped) {
     const LowerBounds& b = rec.bounds;
@@ -181,7 +110,7 @@ std::string failure_line(const FailureTally& f) {
         f.splits.mean(), f.split_steps.mean(), each, f.failures.n);
 }
 
-void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
+void print_summary(const ScenarioDef& def, const RunRecord& rec, const BatchTally& t,
                    std::uint64_t first, std::size_t runs, int threads, double rate,
                    const RunWriter* writer, std::size_t skipped) {
     const LowerBounds& b = rec.bounds;
@@ -235,85 +164,12 @@ void print_summary(const ScenarioDef& def, const RunRecord& rec, const Tally& t,
 }
 }  // namespace
 
-// What every stored run of this command shares: scenario, parameters, policy, bounds.
-RunRecord run_record(const ScenarioDef& def, const LoadedPolicy& policy,
-                     const StoredParams& scenario_params, const StoredParams& policy_params) {
-    RunRecord rec;
-    rec.scenario = &def;
-    rec.scenario_hash = def.hash();
-    rec.scenario_params = &scenario_params;
-    rec.policy_params = &policy_params;
-    rec.policy = policy.library->name();
-    rec.policy_version = policy.library->version();
-    rec.policy_sha256 = policy.library->sha256();
-    rec.policy_path = policy.library->path();
-    rec.policy_config = policy.spec.config_text;
-    rec.bounds = lower_bounds(def.info(), def.failure_plan());
-    return rec;
-}
-
-// The run numbers first..first+runs-1 that --db holds for rec's configuration already (none
-// with --again or --no-store, or when the file is new): `seqalloc run` does not run them again.
-std::vector<std::uint64_t> runs_stored_already(const po::variables_map& vm, const RunRecord& rec,
-                                               std::uint64_t first, std::size_t runs) {
-    if (vm.count("no-store") || vm.count("again")) return {};
-    const std::string path = vm["db"].as<std::string>();
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec) || std::filesystem::file_size(path, ec) == 0) return {};
-    const auto db = open_read_only(path);
-    if (db->execAndGet("SELECT count(*) FROM sqlite_master WHERE name = 'run'").getInt() == 0)
-        return {};
-    return stored_run_numbers(*db, rec, first, first + runs - 1);
-}
-
-// Run number of the i-th run still to do when `stored` (sorted) are skipped: first + i plus the
-// stored ones before it (stored[j] - first - j, non-decreasing, is how many are missing before
-// stored[j]).
-std::uint64_t missing_run(std::uint64_t first, const std::vector<std::uint64_t>& stored,
-                          std::size_t i) {
-    std::size_t lo = 0, hi = stored.size();
-    while (lo < hi) {
-        const std::size_t mid = (lo + hi) / 2;
-        if (stored[mid] - first - mid <= i)
-            lo = mid + 1;
-        else
-            hi = mid;
-    }
-    return first + i + lo;
-}
-
-// The campaign row of this command's runs; --db is checked here, read only (the writer opens
-// the file at the first finished run).
-CampaignInfo run_campaign_info(const po::variables_map& vm, const ScenarioDef& def,
-                               const RunRecord& rec, std::size_t runs) {
-    CampaignInfo info;
-    info.name = fmt::format("run {} {} x{}", def.name, rec.policy, runs);
-    if (vm.count("campaign-name")) {
-        info.name = vm["campaign-name"].as<std::string>();
-        if (info.name.empty()) throw InputError("--campaign-name: must not be empty");
-    }
-    info.kind = "run";
-    info.command_line = command_line();
-    if (vm.count("scenario")) info.source_text = read_file(vm["scenario"].as<std::string>());
-    check_store_target(vm["db"].as<std::string>());
-    return info;
-}
-
-// The database side of the runs (none with --no-store); --db is checked here.
-std::optional<RunWriter> run_writer(const po::variables_map& vm, const ScenarioDef& def,
-                                    const RunRecord& rec, std::size_t runs) {
-    if (vm.count("again") && vm.count("no-store"))
-        throw InputError("--again: stores runs again; with --no-store nothing is stored");
-    if (vm.count("no-store")) return std::nullopt;
-    return std::optional<RunWriter>(std::in_place, vm["db"].as<std::string>(),
-                                    run_campaign_info(vm, def, rec, runs), vm.count("again") != 0);
-}
-
 // Every run asked for is stored already: nothing to run (exit 0).
 int print_all_stored(const ScenarioDef& def, const RunRecord& rec, const RunWriter& writer,
                      std::uint64_t first, std::size_t runs, int threads, bool json) {
     if (json)
-        print_json(summary_json(def, rec, Tally(def.failure.on()), 0, threads, 0, &writer, runs));
+        print_json(
+            summary_json(def, rec, BatchTally(def.failure.on()), 0, threads, 0, &writer, runs));
     else
         std::cout << fmt::format(
             "{}: policy {}, runs {}..{}: all {} stored in {} already; nothing run (--again "
@@ -342,61 +198,39 @@ int cmd_run(const std::vector<std::string>& args) {
 
     // Everything is checked before anything is opened for writing.
     const ScenarioDef def = scenario_from(vm);
-    const auto runs = static_cast<std::size_t>(
-        parse_integer("runs", vm["runs"].as<std::string>(), 1, 100'000'000));
-    const auto first = static_cast<std::uint64_t>(
-        parse_integer("first-run", vm["first-run"].as<std::string>(), 0, (1LL << 62)));
-    if (first + runs - 1 > (std::uint64_t{1} << 62))
-        throw InputError(fmt::format("runs: first-run + runs - 1 = {}: must be at most {}",
-                                     first + runs - 1, std::uint64_t{1} << 62));
-    const int threads =
-        static_cast<int>(parse_integer("threads", vm["threads"].as<std::string>(), 1, 256));
+    const BatchRange range =
+        parse_batch_range(vm["runs"].as<std::string>(), vm["first-run"].as<std::string>(),
+                          vm["threads"].as<std::string>());
     const bool json = vm.count("json") != 0;
-    LoadedPolicy policy = load_policy(vm, def);
+    const LoadedPolicy policy = load_policy(vm, def);
+    if (vm.count("again") && vm.count("no-store"))
+        throw InputError("--again: stores runs again; with --no-store nothing is stored");
+    std::optional<BatchStore> store;
+    if (!vm.count("no-store")) {
+        store.emplace();
+        store->db = vm["db"].as<std::string>();
+        store->again = vm.count("again") != 0;
+        if (vm.count("campaign-name")) store->campaign_name = vm["campaign-name"].as<std::string>();
+        store->command_line = command_line();
+        if (vm.count("scenario")) store->scenario_file = vm["scenario"].as<std::string>();
+    }
+    RunBatch batch(def, policy.spec, range, std::move(store));
+    const std::size_t skipped = batch.skipped(), todo = batch.todo(), runs = range.runs;
+    const int threads = range.threads;
+    if (todo == 0)
+        return print_all_stored(def, batch.record(), *batch.writer(), range.first, runs, threads,
+                                json);
 
-    const StoredParams scenario_params = stored_params(def);
-    const StoredParams policy_params = policy_file_params(*policy.library, policy.spec.config);
-    RunRecord rec = run_record(def, policy, scenario_params, policy_params);
-    std::optional<RunWriter> writer = run_writer(vm, def, rec, runs);
-    const std::vector<std::uint64_t> stored = runs_stored_already(vm, rec, first, runs);
-    const std::size_t skipped = stored.size(), todo = runs - skipped;
-    if (todo == 0) return print_all_stored(def, rec, *writer, first, runs, threads, json);
-
-    BatchRunner runner({def}, {policy.spec}, threads);
-    Tally tally(def.failure.on());
-    const double t0 = now_seconds();
     Progress progress("run", todo, !json && !vm.count("quiet") && todo >= 1000);
-    // Jobs are made as workers take them: memory does not grow with --runs.
-    runner.run(
-        todo,
-        [first, &stored](std::size_t i) {
-            return Job{0, 0, missing_run(first, stored, i)};
-        },
-        [&](const JobResult& r) {
-            ++tally.by_status[static_cast<std::size_t>(r.result.status)];
-            if (r.result.status == RunStatus::ok) {
-                tally.completion.add(r.result.completion_steps);
-                tally.wait.add(r.result.wait_steps);
-                tally.add_instance(r.result.completion_steps, r.instance_bound);
-            }
-            if (tally.failures_on) tally.failure.add(r.result.failure);
-            if (writer) {
-                rec.run_number = r.job.run_number;
-                rec.result = r.result;
-                rec.wall_time_s = r.wall_time_s;
-                rec.instance_bound = r.instance_bound;
-                writer->add(rec);
-            }
-        },
-        [&](std::size_t done, std::size_t) { progress.update(done); });
-    if (writer) writer->flush();
+    const double rate = batch.run([&](std::size_t done) { progress.update(done); });
     progress.finish();
-    const double rate = todo / std::max(now_seconds() - t0, 1e-9);
-    const RunWriter* w = writer ? &*writer : nullptr;
+    const BatchTally& tally = batch.tally();
     if (json)
-        print_json(summary_json(def, rec, tally, todo, threads, rate, w, skipped));
+        print_json(
+            summary_json(def, batch.record(), tally, todo, threads, rate, batch.writer(), skipped));
     else
-        print_summary(def, rec, tally, first, todo, threads, rate, w, skipped);
+        print_summary(def, batch.record(), tally, range.first, todo, threads, rate, batch.writer(),
+                      skipped);
     if (tally.completion.n == 0) {
         std::cerr << fmt::format("seqalloc run: no run finished: {}\n", tally.not_ok_text());
         return kExitFailure;

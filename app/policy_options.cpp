@@ -1,18 +1,10 @@
 #include "app/policy_options.hpp"
 
-#include <SQLiteCpp/SQLiteCpp.h>
 #include <fmt/format.h>
-#include <sqlite3.h>
-
-#include <filesystem>
 
 #include "app/cli.hpp"
-#include "core/campaign/campaign.hpp"
 #include "core/config/scenario.hpp"
 #include "core/config/scenario_io.hpp"
-#include "results/db_files.hpp"
-#include "results/merge.hpp"
-#include "results/result_store.hpp"
 
 namespace seqalloc::cli {
 
@@ -76,69 +68,15 @@ void add_common_options(po::options_description& desc, const char* db_help,
 LoadedPolicy load_policy(const po::variables_map& vm, const ScenarioDef& def, const char* key) {
     if (!vm.count(key))
         throw InputError(fmt::format("--{} is required (see seqalloc policies)", key));
-    LoadedPolicy out;
-    out.library = std::make_unique<PolicyLibrary>(PolicyLibrary::open(vm[key].as<std::string>()));
+    auto library = std::make_unique<PolicyLibrary>(PolicyLibrary::open(vm[key].as<std::string>()));
     std::vector<std::string> opts;
     if (vm.count("policy-opt")) opts = vm["policy-opt"].as<std::vector<std::string>>();
-    out.spec.config = parse_policy_opts(opts);
+    PolicyConfig config = parse_policy_opts(opts);
     for (const char* flag : {"model", "base"})
         if (vm.count(flag))
-            set_shorthand(out.spec.config, flag, fmt::format("--{}", flag).c_str(),
+            set_shorthand(config, flag, fmt::format("--{}", flag).c_str(),
                           vm[flag].as<std::string>());
-    out.spec.config_text = join_options(out.spec.config.values);
-    out.spec.library = out.library.get();
-    probe_policy(out.spec, def);  // fail now (options, model, a base's model), not in a worker
-    return out;
-}
-
-void check_store_target(const std::string& path, const char* field) {
-    check_db_name(path, field);
-    const std::string shown = keys::escaped(path);
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) {
-        require_folder_of(path, field);
-        return;
-    }
-    if (!std::filesystem::is_regular_file(path, ec))
-        throw InputError(fmt::format("{} {}: not a regular file", field, shown));
-    if (std::filesystem::file_size(path, ec) == 0) return;  // an empty file is an empty database
-    try {
-        {
-            // A database with no tables yet (another process may be creating it) is empty too.
-            const auto db = open_read_only(path);
-            if (db->execAndGet("SELECT count(*) FROM sqlite_master").getInt() == 0) return;
-        }
-        check_result_db(path);
-    } catch (const SQLite::Exception& e) {
-        // Not a database: bad input. Damaged, unreadable, locked past the busy timeout: a
-        // database error (exit 3).
-        if ((e.getErrorCode() & 0xff) == SQLITE_NOTADB)
-            throw InputError(fmt::format("{} {}: {}", field, shown, e.what()));
-        const std::string what = e.what();
-        if (what.rfind(path + ":", 0) == 0) throw;
-        throw SQLite::Exception(fmt::format("{}: {}", path, what), e.getErrorCode());
-    } catch (const std::runtime_error& e) {
-        // check_result_db names the file itself; SQLite's own errors do not.
-        const std::string what = e.what();
-        if (what.rfind(path + ":", 0) == 0)
-            throw InputError(fmt::format("{} {}", field, keys::escaped(what, 4096)));
-        throw InputError(fmt::format("{} {}: {}", field, shown, what));
-    }
-}
-
-std::unique_ptr<ResultStore> open_store(const std::string& path, const char* field) {
-    // The folder is not created: a mistyped folder would hide the results in a new tree.
-    check_db_name(path, field);
-    require_folder_of(path, field);
-    try {
-        return std::make_unique<ResultStore>(path);
-    } catch (const SQLite::Exception&) {
-        // Read-only, damaged, locked past the busy timeout: a database error (exit 3).
-        throw;
-    } catch (const std::exception& e) {
-        throw InputError(
-            fmt::format("{} {}: cannot open: {}", field, keys::escaped(path), e.what()));
-    }
+    return seqalloc::load_policy(std::move(library), std::move(config), def);
 }
 
 }  // namespace seqalloc::cli

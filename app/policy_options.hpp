@@ -5,6 +5,8 @@
 
 #include "core/runtime/batch_runner.hpp"
 #include "core/runtime/plugin_loader.hpp"
+#include "results/run_batch.hpp"  // LoadedPolicy
+#include "results/store_target.hpp"
 
 namespace seqalloc {
 class ResultStore;
@@ -15,11 +17,6 @@ void add_policy_options(boost::program_options::options_description& desc);
 // --no-store, --json, --quiet, the policy options and the scenario flags (group `scenario_title`).
 void add_common_options(boost::program_options::options_description& desc, const char* db_help,
                         const char* no_store_help, const char* scenario_title);
-
-struct LoadedPolicy {
-    std::unique_ptr<PolicyLibrary> library;
-    PolicySpec spec;
-};
 
 // Loads the plugin and creates one instance, started on `def` (probe_policy), to check the
 // options and models now, before any database is touched. Throws PluginError / InputError.
@@ -32,13 +29,6 @@ PolicyConfig parse_policy_opts(const std::vector<std::string>& opts,
 // `opt_flag` set it already.
 void set_shorthand(PolicyConfig& c, const std::string& key, const char* flag,
                    const std::string& value, const char* opt_flag = "--policy-opt");
-
-// Refuses (InputError naming `field`) what cannot become the results database, reading only:
-// an empty name, a folder, a file in a folder that does not exist, a file that is not a
-// seqalloc database of this schema version.
-void check_store_target(const std::string& path, const char* field = "--db");
-// Opens (creates) the results database; its folder must exist (InputError otherwise).
-std::unique_ptr<ResultStore> open_store(const std::string& path, const char* field = "--db");
 
 }  // namespace cli
 }  // namespace seqalloc

@@ -19,4 +19,5 @@ target_include_directories(seqalloc_results PUBLIC ${CMAKE_BINARY_DIR}/generated
 target_link_libraries(seqalloc_results PUBLIC seqalloc_core PRIVATE SQLiteCpp SQLite::SQLite3 fmt::fmt)
 seqalloc_warnings(seqalloc_results)
 # Campaign bookkeeping, merge and report.
-target_sources(seqalloc_results PRIVATE campaign_store.cpp db_files.cpp merge.cpp wide_table.cpp)
+target_sources(seqalloc_results PRIVATE campaign_store.cpp db_files.cpp merge.cpp wide_table.cpp
+  store_target.cpp run_batch.cpp)

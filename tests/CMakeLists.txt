@@ -95,6 +95,10 @@ seqalloc_add_test(test_keys SOURCES test_keys.cpp)
 target_compile_definitions(test_keys PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The folders are layers (tests/layers.cmake says which may include which).
 add_test(NAME include_layers COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers.cmake)
+# ... and that check refuses a planted wrong-way include in every kind of folder (python/, bench/,
+# plugins/, core/, results/, app/).
+add_test(NAME include_layers_planted COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
+  -DWORK=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers_check.cmake)
 # Every C++ file as .clang-format has it (clang-format 14, Debian 12; scripts/setup.sh installs it).
 find_program(SEQALLOC_CLANG_FORMAT NAMES clang-format-14 clang-format)
 if(SEQALLOC_CLANG_FORMAT)
@@ -106,6 +110,8 @@ if(SEQALLOC_CLANG_FORMAT)
   add_test(NAME clang_format COMMAND ${SEQALLOC_CLANG_FORMAT} --dry-run -Werror ${_formatted})
 endif()
 # The results database: typed parameters, provenance, version-1 files, plugin folders, queries.
+# The batch of stored runs that `seqalloc run` and seqalloc.run call (results/run_batch.hpp).
+seqalloc_add_test(test_run_batch SOURCES test_run_batch.cpp LIBS seqalloc_results SQLiteCpp)
 seqalloc_add_test(test_store SOURCES test_store.cpp LIBS seqalloc_results SQLiteCpp SQLite::SQLite3)
 target_compile_definitions(test_store PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_store seqalloc seqalloc_rollout seqalloc_dqn)

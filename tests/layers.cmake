@@ -1,6 +1,11 @@
 # The folders are layers: a file may include (with "...") only from its own layer and the
 # layers below it. Public API < events < core/kernel, core/config < core/runtime < core/optimum,
-# core/campaign < results < app; a plugin sees the public API and its own folder only.
+# core/campaign < results < app, python; bench sits on core (and the DQN's network, nn/, which
+# plugins/dqn builds as a library for the tests and benchmarks). A plugin sees the public API and
+# its own folder only; python/ (the pybind11 module) the layers up to results/ and its own folder,
+# never app/ or a plugin. LOCAL is a file of the includer's own folder (python/src/, plugins/dqn/
+# ...): found from the including file's folder or one above it, within that folder.
+# Run as: cmake -DSRC=<tree> -P layers.cmake (tests/layers_check.cmake plants violations).
 set(rules
   "include/seqalloc|seqalloc/"
   "events|seqalloc/ events/"
@@ -10,6 +15,9 @@ set(rules
   "core/optimum|seqalloc/ events/ core/kernel/ core/config/ core/runtime/ core/optimum/"
   "core/campaign|seqalloc/ events/ core/config/ core/campaign/"
   "results|seqalloc/ events/ core/ results/"
+  "app|seqalloc/ events/ core/ results/ app/"
+  "python|seqalloc/ events/ core/ results/ LOCAL"
+  "bench|seqalloc/ events/ core/ nn/"
   "plugins|seqalloc/ LOCAL")
 set(bad "")
 foreach(rule IN LISTS rules)
@@ -20,14 +28,26 @@ foreach(rule IN LISTS rules)
   file(GLOB_RECURSE files ${SRC}/${dir}/*.hpp ${SRC}/${dir}/*.cpp ${SRC}/${dir}/*.in)
   foreach(f IN LISTS files)
     file(STRINGS ${f} includes REGEX "^#include \"")
+    # The includer's own folder: the first folder below ${dir} (python/src, plugins/dqn).
+    file(RELATIVE_PATH rel ${SRC}/${dir} ${f})
+    string(REGEX REPLACE "/.*" "" top "${rel}")
+    set(own ${SRC}/${dir}/${top})
     foreach(line IN LISTS includes)
       string(REGEX REPLACE "^#include \"([^\"]+)\".*" "\\1" inc "${line}")
       set(ok FALSE)
       foreach(prefix IN LISTS allowed)
         if(prefix STREQUAL "LOCAL")
-          if(NOT inc MATCHES "^(core|events|results|app)/")
-            set(ok TRUE)
-          endif()
+          get_filename_component(at_dir ${f} DIRECTORY)
+          while(NOT ok)
+            string(FIND "${at_dir}/" "${own}/" within)
+            if(EXISTS ${at_dir}/${inc} AND NOT inc MATCHES "\\.\\.")
+              set(ok TRUE)
+            elseif(at_dir STREQUAL own OR NOT within EQUAL 0)
+              break()
+            else()
+              get_filename_component(at_dir ${at_dir} DIRECTORY)
+            endif()
+          endwhile()
         else()
           string(FIND "${inc}" "${prefix}" at)
           if(at EQUAL 0)

@@ -13,8 +13,8 @@
 #include "core/runtime/experience.hpp"
 #include "core/runtime/plugin_loader.hpp"
 #include "dqn_helpers.hpp"
-#include "encoder.hpp"
 #include "model.hpp"
+#include "seqalloc/fig7_state.hpp"
 #include "seqalloc/trainer.hpp"
 #include "sim_helpers.hpp"
 

@@ -18,11 +18,11 @@
 #include <map>
 #include <numeric>
 #include <optional>
+#include <seqalloc/fig7_state.hpp>
 #include <seqalloc/policy.hpp>
 #include <seqalloc/trainer.hpp>
 #include <stdexcept>
 
-#include "encoder.hpp"
 #include "model.hpp"
 #include "qcache.hpp"
 

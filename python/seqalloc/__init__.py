@@ -7,7 +7,6 @@ results of any seqalloc database, and a PettingZoo-style multi-agent environment
     df = seqalloc.run(sc, policy="greedy", runs=20)      # one row per run
     df.completion_time.mean(), seqalloc.bounds(sc)["greedy"]
 """
-import json as _json
 import numbers as _numbers
 import os as _os
 import shlex as _shlex
@@ -152,24 +151,32 @@ def run(scenario, policy="greedy", runs=20, seed=None, threads=1, options=None, 
     if name is not None and not isinstance(name, str):
         raise TypeError(f"name: a campaign name as text, not {type(name).__name__}")
     sc = _as_scenario(scenario)
+    # The equivalent `seqalloc run` command line, stored with the campaign as its provenance.
     args = sc.cli_args() + ["--policy", str(policy), "--runs", str(runs), "--threads",
                             str(threads), "--first-run", str(first_run), "--json"]
     if seed is not None:
         args += ["--seed", str(seed)]
     if options is not None and not hasattr(options, "items"):
         raise TypeError(f"options: a dict of policy options, not {type(options).__name__}")
+    opts = []
     for k, v in (options or {}).items():
         if not isinstance(k, str) or not k or "=" in k:
             raise ValueError(f"options: key {k!r} must be a non-empty name without '='")
+        opts.append((k, _utf8("options", f"{v}")))
         args += ["--policy-opt", _utf8("options", f"{k}={v}")]
     if name is None:
         name = _default_name(sc, policy, runs, seed, first_run, options)
+    run_core = sc._core
+    if seed is not None:  # as --seed over the scenario
+        run_core = _core.Scenario(sc._core.path, [kv for kv in sc._core.overrides
+                                                  if kv[0] != "seed"] + [("seed", str(seed))])
     with _tempfile.TemporaryDirectory(prefix="seqalloc-") as tmp:
         path = _path("db", db) if db is not None else _os.path.join(tmp, "runs.db")
         args += ["--db", path, "--campaign-name", _utf8("name", name)]
         args += ["--again"] if again else []
-        code, out = _core.cli_run(args, "seqalloc.run: seqalloc run " + _shlex.join(args))
-        summary = _json.loads(out.strip().splitlines()[-1]) if out.strip() else {}
+        summary = _core.run_batch(run_core, str(policy), opts, str(runs), str(first_run),
+                                  str(threads), path, name, again,
+                                  "seqalloc.run: seqalloc run " + _shlex.join(args))
         campaign = summary.get("campaign_id", 0)
         if again or not summary.get("runs_skipped"):
             return read_results(path, where=f"campaign_id = {int(campaign)}")

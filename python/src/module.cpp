@@ -1,4 +1,4 @@
-// python/src/module.cpp — seqalloc._core: the kernel, the scenario keys, the CLI's run and the
+// python/src/module.cpp — seqalloc._core: the kernel, the scenario keys, the batch of runs and the
 // results table for Python. The Python package (python/seqalloc/) builds the user-facing API
 // (Scenario.from_file, run, read_results, env.PipelineEnv) on these.
 #include <dlfcn.h>
@@ -12,13 +12,13 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <sstream>
+#include <optional>
 
-#include "app/cli.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/kernel/lower_bounds.hpp"
 #include "core/runtime/plugin_loader.hpp"
 #include "py_bindings.hpp"
+#include "results/run_batch.hpp"
 #include "results/wide_table.hpp"
 
 namespace py = pybind11;
@@ -43,9 +43,9 @@ std::string home_of_this_module() {
 
 // seqalloc.run inside a run is refused (RuntimeError), not started: from a Python policy's
 // calls (the python plugin marks its thread, plugins/python/python_policy.cpp), the run it
-// belongs to waits for it; from another thread while one is under way, the two would share
-// std::cout and the CLI's globals. The flag is set while a command runs.
-std::atomic<bool> cli_busy{false};
+// belongs to waits for it; from another thread while one is under way too (one batch at a
+// time, as in the CLI). The flag is set while a batch runs.
+std::atomic<bool> batch_busy{false};
 
 void refuse_reentry() {
     if (PyObject* dict = PyThreadState_GetDict()) {
@@ -55,37 +55,67 @@ void refuse_reentry() {
                 " (a policy cannot start runs: the run that called it waits for it)");
         }
     }
-    if (cli_busy.exchange(true))
+    if (batch_busy.exchange(true))
         throw std::runtime_error(
             "seqalloc.run: refused: another seqalloc.run is under way in this process (one at a "
             "time; a policy, or another thread, cannot start one meanwhile)");
 }
 
-// Runs a CLI command's entry point with `args`; returns what it printed on stdout and its exit
-// code. Bad input raises ValueError with the CLI's one line; a database error RuntimeError.
-std::pair<int, std::string> call_cli(int (*command)(const std::vector<std::string>&),
-                                     const std::vector<std::string>& args,
-                                     const std::string& provenance) {
+// What `seqalloc run --json` says of a batch that seqalloc.run reads.
+py::dict batch_summary(const ScenarioDef& def, const RunBatch& batch) {
+    const RunRecord& rec = batch.record();
+    py::dict d;
+    d["scenario"] = def.name;
+    d["scenario_hash"] = rec.scenario_hash;
+    d["policy"] = rec.policy;
+    d["policy_config"] = rec.policy_config;
+    d["seed"] = def.seed;
+    d["robots"] = def.model.robots;
+    d["campaign_id"] = batch.writer() ? batch.writer()->campaign_id() : 0;
+    d["runs_skipped"] = batch.skipped();
+    return d;
+}
+
+// The arguments of seqalloc.run, as the CLI's text where the CLI checks them (so the errors
+// are `seqalloc run`'s own).
+struct BatchArgs {
+    std::string policy;
+    std::vector<std::pair<std::string, std::string>> options;  // K=V, the keys distinct
+    std::string runs, first_run, threads;
+    BatchStore store;
+};
+
+// Runs the batch of `args` on `s` (results/run_batch.hpp), stored in args.store.db; returns
+// batch_summary. Bad input raises ValueError with the CLI's one line; a database error
+// RuntimeError.
+py::dict run_batch(const PyScenario& s, const BatchArgs& args) {
     refuse_reentry();
     const std::unique_ptr<std::atomic<bool>, void (*)(std::atomic<bool>*)> busy(
-        &cli_busy, [](std::atomic<bool>* b) { b->store(false); });
-    std::ostringstream out;
-    int code = 0;
+        &batch_busy, [](std::atomic<bool>* b) { b->store(false); });
+    std::optional<py::dict> summary;
     std::string error;
     bool input = true;
     {
         py::gil_scoped_release release;  // a Python policy plugin takes the GIL when it ranks
-        std::streambuf* old = std::cout.rdbuf(out.rdbuf());
-        cli::command_line() = provenance;
         try {
-            code = command(args);
+            const BatchRange range = parse_batch_range(args.runs, args.first_run, args.threads);
+            PolicyConfig config;
+            for (const auto& [key, value] : args.options) config.values[key] = value;
+            const LoadedPolicy policy =
+                load_policy(std::make_unique<PolicyLibrary>(PolicyLibrary::open(args.policy)),
+                            std::move(config), s.def);
+            RunBatch batch(s.def, policy.spec, range, args.store);
+            if (batch.todo() > 0) batch.run();
+            if (batch.todo() > 0 && batch.tally().completion.n == 0)
+                std::cerr << fmt::format("seqalloc run: no run finished: {}\n",
+                                         batch.tally().not_ok_text());
+            const py::gil_scoped_acquire gil;
+            summary = batch_summary(s.def, batch);
         } catch (const InputError& e) {
             error = e.what();
         } catch (const PluginError& e) {
             error = e.what();
         } catch (const PolicyError& e) {
-            error = e.what();
-        } catch (const boost::program_options::error& e) {
             error = e.what();
         } catch (const SQLite::Exception& e) {
             error = fmt::format("database error: {}", e.what());
@@ -94,13 +124,12 @@ std::pair<int, std::string> call_cli(int (*command)(const std::vector<std::strin
             error = fmt::format("internal failure: {}", e.what());
             input = false;
         }
-        std::cout.rdbuf(old);
     }
     if (!error.empty()) {
         if (input) throw py::value_error(keys::escaped(error, 1 << 16));
         throw std::runtime_error(keys::escaped(error, 1 << 16));
     }
-    return {code, out.str()};
+    return *summary;
 }
 
 py::object wide_value(const WideValue& v) {
@@ -169,12 +198,20 @@ PYBIND11_MODULE(_core, m) {
         "The lower bounds of eqs. (2), (3), (13) and their parts, as `seqalloc bounds`; with robot "
         "failures also 'failure', the expected-value bound with failures.");
     m.def(
-        "cli_run",
-        [](const std::vector<std::string>& args, const std::string& provenance) {
-            return call_cli(&cli::cmd_run, args, provenance);
+        "run_batch",
+        [](const PyScenario& s, const std::string& policy,
+           const std::vector<std::pair<std::string, std::string>>& options, const std::string& runs,
+           const std::string& first_run, const std::string& threads, const std::string& db,
+           const std::string& name, bool again, const std::string& provenance) {
+            BatchArgs args{policy, options, runs, first_run, threads, {}};
+            args.store = BatchStore{db, again, name, provenance, s.path};
+            return run_batch(s, args);
         },
-        py::arg("args"), py::arg("provenance"),
-        "`seqalloc run ARGS` in this process: (exit code, what it printed on stdout).");
+        py::arg("scenario"), py::arg("policy"), py::arg("options"), py::arg("runs"),
+        py::arg("first_run"), py::arg("threads"), py::arg("db"), py::arg("name"), py::arg("again"),
+        py::arg("provenance"),
+        "`seqalloc run` in this process (results/run_batch.hpp): the runs stored in `db` under "
+        "campaign `name`; returns what its --json summary says of them.");
     m.def("read_wide", &read_wide, py::arg("db"), py::arg("campaign") = "", py::arg("where") = "",
           "The wide results table: (columns, rows).");
     m.def("plugin_dirs", &PolicyLibrary::plugin_dirs,

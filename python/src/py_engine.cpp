@@ -7,9 +7,9 @@
 #include "core/kernel/lower_bounds.hpp"
 #include "core/runtime/plugin_loader.hpp"
 #include "core/runtime/stepper.hpp"
-#include "plugins/dqn/encoder.hpp"
 #include "py_bindings.hpp"
 #include "py_observation.hpp"
+#include "seqalloc/fig7_state.hpp"
 
 namespace py = pybind11;
 

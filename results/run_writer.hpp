@@ -1,16 +1,17 @@
-// app/run_writer.hpp — the results database as `seqalloc run` and `seqalloc optimum` write it.
+// results/run_writer.hpp — the results database as a batch of runs (results/run_batch.hpp) and
+// `seqalloc optimum` write it.
 #pragma once
+#include <chrono>
 #include <exception>
 #include <memory>
 #include <optional>
 #include <string>
 #include <utility>
 
-#include "app/cli.hpp"
-#include "app/policy_options.hpp"
 #include "results/result_store.hpp"
+#include "results/store_target.hpp"
 
-namespace seqalloc::cli {
+namespace seqalloc {
 
 // The database side of one `seqalloc run` (or `seqalloc optimum`): the file is opened at the first finished run (so a
 // policy that fails on its first run leaves no file), runs are committed in batches (every
@@ -60,6 +61,10 @@ public:
     const std::string& path() const noexcept { return path_; }
 
 private:
+    static double now_seconds() {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+            .count();
+    }
     std::string path_;
     CampaignInfo info_;
     std::unique_ptr<ResultStore> store_;
@@ -71,4 +76,4 @@ private:
     int uncaught_ = std::uncaught_exceptions();
 };
 
-}  // namespace seqalloc::cli
+}  // namespace seqalloc

@@ -1,4 +1,5 @@
-// plugins/dqn/encoder.hpp — the partitioned local state of Fig. 7 (§IV-C), 3k+4 values.
+// seqalloc/fig7_state.hpp — the partitioned local state of Fig. 7 (§IV-C), 3k+4 values: the DQN
+// policy's input (plugins/dqn) and the state of seqalloc.env.PipelineEnv (python/), one encoder.
 //
 //   [0..3]        committed positions (hop_target) of the 2nd and 1st nearest robot behind and the
 //                 1st and 2nd nearest ahead, minus my position, divided by k. A missing
@@ -12,7 +13,7 @@
 //   pipeline (no segment there); loads are divided by load_scale (mu_h of the training
 //   scenario). The realised load of an unfinished task is not in an Observation at all.
 #pragma once
-#include <seqalloc/trainer.hpp>
+#include "seqalloc/trainer.hpp"
 
 namespace seqalloc::dqn {
 
