@@ -6,4 +6,4 @@ target_link_libraries(seqalloc_dqn_nn PUBLIC seqalloc_api Eigen3::Eigen)
 set_target_properties(seqalloc_dqn_nn PROPERTIES POSITION_INDEPENDENT_CODE ON)
 seqalloc_warnings(seqalloc_dqn_nn)
 
-seqalloc_add_policy(dqn SOURCES dqn.cpp LIBS seqalloc_dqn_nn Eigen3::Eigen)
+seqalloc_add_policy(dqn SOURCES dqn.cpp train.cpp LIBS seqalloc_dqn_nn Eigen3::Eigen)
