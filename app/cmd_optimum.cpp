@@ -10,7 +10,6 @@
 
 #include "app/cli.hpp"
 #include "app/policy_options.hpp"
-#include "app/run_writer.hpp"
 #include "core/base/key_table.hpp"
 #include "core/campaign/campaign.hpp"
 #include "core/config/scenario_io.hpp"
@@ -18,6 +17,7 @@
 #include "core/optimum/optimum.hpp"
 #include "core/runtime/plugin_loader.hpp"
 #include "results/result_store.hpp"
+#include "results/run_writer.hpp"
 
 namespace seqalloc::cli {
 

@@ -1,8 +1,12 @@
 # The folders are layers: a file may include (with "...") only from its own layer and the
 # layers below it. Public API < core/base (key tables, InputError, the world's stream keys)
 # < world (the world's models: communication, failures) < core/kernel, core/config
-# < core/runtime < core/optimum, core/campaign < results < app; a plugin sees the public API
-# and its own folder only.
+# < core/runtime < core/optimum, core/campaign < results < app, python; bench sits on core (and the DQN's network, nn/, which
+# plugins/dqn builds as a library for the tests and benchmarks). A plugin sees the public API and
+# its own folder only; python/ (the pybind11 module) the layers up to results/ and its own folder,
+# never app/ or a plugin. LOCAL is a file of the includer's own folder (python/src/, plugins/dqn/
+# ...): found from the including file's folder or one above it, within that folder.
+# Run as: cmake -DSRC=<tree> -P layers.cmake (tests/layers_check.cmake plants violations).
 set(rules
   "include/seqalloc|seqalloc/"
   "core/base|seqalloc/ core/base/"
@@ -13,6 +17,9 @@ set(rules
   "core/optimum|seqalloc/ core/base/ world/ core/kernel/ core/config/ core/runtime/ core/optimum/"
   "core/campaign|seqalloc/ core/base/ world/ core/config/ core/campaign/"
   "results|seqalloc/ core/ world/ results/"
+  "app|seqalloc/ core/ world/ results/ app/"
+  "python|seqalloc/ core/ world/ results/ LOCAL"
+  "bench|seqalloc/ core/ world/ nn/"
   "plugins|seqalloc/ LOCAL")
 set(bad "")
 foreach(rule IN LISTS rules)
@@ -23,14 +30,26 @@ foreach(rule IN LISTS rules)
   file(GLOB_RECURSE files ${SRC}/${dir}/*.hpp ${SRC}/${dir}/*.cpp ${SRC}/${dir}/*.in)
   foreach(f IN LISTS files)
     file(STRINGS ${f} includes REGEX "^#include \"")
+    # The includer's own folder: the first folder below ${dir} (python/src, plugins/dqn).
+    file(RELATIVE_PATH rel ${SRC}/${dir} ${f})
+    string(REGEX REPLACE "/.*" "" top "${rel}")
+    set(own ${SRC}/${dir}/${top})
     foreach(line IN LISTS includes)
       string(REGEX REPLACE "^#include \"([^\"]+)\".*" "\\1" inc "${line}")
       set(ok FALSE)
       foreach(prefix IN LISTS allowed)
         if(prefix STREQUAL "LOCAL")
-          if(NOT inc MATCHES "^(core|world|results|app|python|bench)/")
-            set(ok TRUE)
-          endif()
+          get_filename_component(at_dir ${f} DIRECTORY)
+          while(NOT ok)
+            string(FIND "${at_dir}/" "${own}/" within)
+            if(EXISTS ${at_dir}/${inc} AND NOT inc MATCHES "\\.\\.")
+              set(ok TRUE)
+            elseif(at_dir STREQUAL own OR NOT within EQUAL 0)
+              break()
+            else()
+              get_filename_component(at_dir ${at_dir} DIRECTORY)
+            endif()
+          endwhile()
         else()
           string(FIND "${inc}" "${prefix}" at)
           if(at EQUAL 0)
