@@ -263,6 +263,71 @@ ExchangeScratch& exchange_scratch() {
     return s;
 }
 
+// What both data phases (neighbour lists, bit masks) share: who still has a state to deliver
+// or to hear, the slot loop, one slot's draws, and what a delivery changes. The draws, their
+// order and every outcome are the same whichever representation calls them.
+struct DataPhase {
+    const CommConfig& cfg;
+    AlohaExchange& x;
+    // pending[r]: neighbours still missing r's state; missing[r]: neighbours whose state r lacks.
+    std::vector<int>& pending = exchange_scratch().pending;
+    std::vector<int>& missing = exchange_scratch().missing;
+    const int state_bytes = cfg.header_bytes + cfg.state_bytes;
+    int open = 0;  // robots still missing some neighbour's state
+    int slot_no = 0;
+
+    DataPhase(const CommConfig& c, AlohaExchange& ex, std::size_t robots) : cfg(c), x(ex) {
+        pending.resize(robots);
+        missing.resize(robots);
+    }
+    // Robot r with `degree` neighbours, before the first slot.
+    void start(std::size_t r, int degree) {
+        pending[r] = missing[r] = degree;
+        open += degree > 0;
+        x.counters.messages += static_cast<std::uint64_t>(degree);
+    }
+    // The slots until every robot holds its neighbours' states or max_slots have passed;
+    // `slot()` plays one.
+    template <class Slot>
+    void run(Slot&& slot) {
+        while (open > 0 && slot_no < cfg.max_slots) {
+            ++slot_no;
+            slot();
+        }
+        x.data_slots = slot_no;
+        x.complete = open == 0;
+    }
+    // One slot's draws, in robot order: only robots with something left to deliver draw, so
+    // finished robots stop consuming numbers (and airtime); send(r) for each that transmits.
+    template <class Send>
+    void draw(Rng& rng, Send&& send) {
+        std::uint64_t sent = 0;
+        for (std::size_t r = 0; r < pending.size(); ++r)
+            if (pending[r] > 0 && rng.bernoulli(x.p[r])) {
+                send(r);
+                ++sent;
+            }
+        x.counters.transmissions += sent;
+        x.counters.bytes += sent * static_cast<std::uint64_t>(state_bytes);
+    }
+    // Robot j decodes the state of `from`, which it lacks; false when the channel loses it.
+    bool deliver(Channel* channel, int from, int j) {
+        if (channel && !channel->try_link(from, j, state_bytes)) {
+            ++x.counters.lost_tries;
+            return false;
+        }
+        const auto J = static_cast<std::size_t>(j);
+        x.state_known[cell(pending.size(), j, from)] = 1;
+        ++x.counters.messages_delivered;
+        --pending[static_cast<std::size_t>(from)];
+        if (--missing[J] == 0) {
+            x.heard_all_slot[J] = slot_no;
+            --open;
+        }
+        return true;
+    }
+};
+
 // Beacon phase: all robots in the same slots; robot r hears its neighbours, so it counts a
 // slot idle when nobody in its closed neighbourhood beaconed. Sets every robot's n_hat and p.
 void beacon_phase(const CommGraph& nb, const CommConfig& cfg, Rng& rng, AlohaExchange& x) {
@@ -301,37 +366,16 @@ void data_phase(const CommGraph& nb, const CommConfig& cfg, Rng& rng, Channel* c
                 AlohaExchange& x) {
     const auto N = static_cast<std::size_t>(nb.size());
     const int n = nb.size();
-    const int state_bytes = cfg.header_bytes + cfg.state_bytes;
-    // pending[r]: neighbours still missing r's state; missing[r]: neighbours whose state r lacks.
-    ExchangeScratch& sc = exchange_scratch();
-    std::vector<int>& pending = sc.pending;
-    std::vector<int>& missing = sc.missing;
-    pending.resize(N);
-    missing.resize(N);
-    std::vector<std::uint8_t>& tx = sc.tx;
+    DataPhase dp(cfg, x, N);
+    std::vector<std::uint8_t>& tx = exchange_scratch().tx;
     tx.assign(N, 0);
-    int open = 0;  // robots still missing some neighbour's state
-    for (std::size_t r = 0; r < N; ++r) {
-        const auto deg = static_cast<std::size_t>(nb.degree(static_cast<int>(r)));
-        pending[r] = missing[r] = static_cast<int>(deg);
-        open += missing[r] > 0;
-        x.counters.messages += deg;
-    }
-    int slot_no = 0;
-    while (open > 0 && slot_no < cfg.max_slots) {
-        ++slot_no;
-        for (std::size_t r = 0; r < N; ++r) {
-            // Only robots with something left to deliver draw, so finished robots stop
-            // consuming numbers (and airtime).
-            tx[r] = pending[r] > 0 && rng.bernoulli(x.p[r]) ? 1 : 0;
-            if (tx[r]) {
-                ++x.counters.transmissions;
-                x.counters.bytes += static_cast<std::uint64_t>(state_bytes);
-            }
-        }
+    for (std::size_t r = 0; r < N; ++r) dp.start(r, nb.degree(static_cast<int>(r)));
+    dp.run([&] {
+        std::fill(tx.begin(), tx.end(), 0);
+        dp.draw(rng, [&](std::size_t r) { tx[r] = 1; });
         for (int j = 0; j < n; ++j) {
             const auto J = static_cast<std::size_t>(j);
-            if (tx[J] || missing[J] == 0) continue;  // half duplex; or nothing left to hear
+            if (tx[J] || dp.missing[J] == 0) continue;  // half duplex; or nothing left to hear
             int senders = 0, from = -1;
             bool wanted = false;
             for (int o : nb.neighbours(j)) {
@@ -345,21 +389,9 @@ void data_phase(const CommGraph& nb, const CommConfig& cfg, Rng& rng, Channel* c
                 continue;
             }
             if (senders == 0 || x.state_known[cell(N, j, from)]) continue;
-            if (channel && !channel->try_link(from, j, state_bytes)) {
-                ++x.counters.lost_tries;
-                continue;
-            }
-            x.state_known[cell(N, j, from)] = 1;
-            ++x.counters.messages_delivered;
-            --pending[static_cast<std::size_t>(from)];
-            if (--missing[J] == 0) {
-                x.heard_all_slot[J] = slot_no;
-                --open;
-            }
+            dp.deliver(channel, from, j);
         }
-    }
-    x.data_slots = slot_no;
-    x.complete = open == 0;
+    });
 }
 // Up to 64 robots: the same two phases on bit masks (bit s of a mask = robot s), so a
 // slot costs the draws and a mask test per robot instead of a walk over every neighbour
@@ -417,37 +449,18 @@ void data_phase_masks(const std::vector<Mask>& nb, const CommConfig& cfg, Rng& r
                       Channel* channel, AlohaExchange& x) {
     const std::size_t N = nb.size();
     const int n = static_cast<int>(N);
-    const int state_bytes = cfg.header_bytes + cfg.state_bytes;
-    ExchangeScratch& sc = exchange_scratch();
-    std::vector<int>& pending = sc.pending;  // as in data_phase
-    std::vector<int>& missing = sc.missing;
-    pending.resize(N);
-    missing.resize(N);
+    DataPhase dp(cfg, x, N);
     std::array<Mask, kMaskRobots> known{};  // per robot: the states it holds
-    int open = 0;
     for (std::size_t r = 0; r < N; ++r) {
-        const int deg = std::popcount(nb[r]);
-        pending[r] = missing[r] = deg;
-        open += deg > 0;
-        x.counters.messages += static_cast<std::uint64_t>(deg);
+        dp.start(r, std::popcount(nb[r]));
         known[r] = bit(static_cast<int>(r));
     }
-    int slot_no = 0;
-    while (open > 0 && slot_no < cfg.max_slots) {
-        ++slot_no;
+    dp.run([&] {
         Mask tx = 0;
-        std::uint64_t sent = 0;
-        for (int r = 0; r < n; ++r)
-            if (pending[static_cast<std::size_t>(r)] > 0 &&
-                rng.bernoulli(x.p[static_cast<std::size_t>(r)])) {
-                tx |= bit(r);
-                ++sent;
-            }
-        x.counters.transmissions += sent;
-        x.counters.bytes += sent * static_cast<std::uint64_t>(state_bytes);
+        dp.draw(rng, [&](std::size_t r) { tx |= bit(static_cast<int>(r)); });
         for (int j = 0; j < n; ++j) {
             const auto J = static_cast<std::size_t>(j);
-            if ((tx & bit(j)) || missing[J] == 0) continue;  // half duplex; or nothing to hear
+            if ((tx & bit(j)) || dp.missing[J] == 0) continue;  // half duplex; or nothing to hear
             const Mask heard = tx & nb[J];
             if (heard == 0) continue;
             if ((heard & (heard - 1)) != 0) {  // two or more senders: a collision
@@ -456,22 +469,9 @@ void data_phase_masks(const std::vector<Mask>& nb, const CommConfig& cfg, Rng& r
             }
             const int from = std::countr_zero(heard);
             if (known[J] & heard) continue;
-            if (channel && !channel->try_link(from, j, state_bytes)) {
-                ++x.counters.lost_tries;
-                continue;
-            }
-            known[J] |= heard;
-            x.state_known[cell(N, j, from)] = 1;
-            ++x.counters.messages_delivered;
-            --pending[static_cast<std::size_t>(from)];
-            if (--missing[J] == 0) {
-                x.heard_all_slot[J] = slot_no;
-                --open;
-            }
+            if (dp.deliver(channel, from, j)) known[J] |= heard;
         }
-    }
-    x.data_slots = slot_no;
-    x.complete = open == 0;
+    });
 }
 
 }  // namespace
