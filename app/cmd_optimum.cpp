@@ -154,13 +154,9 @@ nlohmann::json summary_json(const ScenarioDef& def, const Options& o, const std:
 
 Options parse_options(const po::variables_map& vm) {
     Options o;
-    o.runs =
-        static_cast<std::size_t>(parse_integer("runs", vm["runs"].as<std::string>(), 1, 1'000'000));
-    o.first = static_cast<std::uint64_t>(
-        parse_integer("first-run", vm["first-run"].as<std::string>(), 0, (1LL << 62)));
-    if (o.first + o.runs - 1 > (std::uint64_t{1} << 62))
-        throw InputError(fmt::format("runs: first-run + runs - 1 = {}: must be at most {}",
-                                     o.first + o.runs - 1, std::uint64_t{1} << 62));
+    const RunRange range = parse_run_range(vm, 1'000'000);
+    o.runs = range.runs;
+    o.first = range.first;
     o.time_limit = parse_time_limit(vm["time-limit"].as<std::string>());
     o.incumbent = vm["incumbent"].as<std::string>();
     o.json = vm.count("json") != 0;
@@ -169,24 +165,17 @@ Options parse_options(const po::variables_map& vm) {
 }
 
 void add_options(po::options_description& desc) {
+    add_run_range_options(desc, "10", "number of runs (pipelines)");
     // clang-format off
     desc.add_options()
-        ("runs", po::value<std::string>()->default_value("10"), "number of runs (pipelines)")
-        ("first-run", po::value<std::string>()->default_value("0"),
-         "number of the first run (runs are first-run, first-run+1, ...)")
         ("time-limit", po::value<std::string>()->default_value("60"),
          "seconds per run, in (0, 86400]; a search stopped there reports proven = 0")
         ("incumbent", po::value<std::string>()->default_value("greedy"),
-         "policy whose run is the first incumbent (a name or a .so); none: the search's own")
-        ("db", po::value<std::string>()->default_value("results/seqalloc.db"),
-         "SQLite results database")
-        ("no-store", "solve only; write nothing")
-        ("json", "print one JSON object instead of the text summary")
-        ("quiet,q", "no progress lines");
+         "policy whose run is the first incumbent (a name or a .so); none: the search's own");
     // clang-format on
-    po::options_description scen("scenario (INI keys; flags override the file)");
-    add_scenario_options(scen);
-    desc.add(scen);
+    add_output_options(desc, "SQLite results database", "solve only; write nothing",
+                       "no progress lines");
+    add_scenario_group(desc, "scenario (INI keys; flags override the file)");
 }
 
 // One run: its field, the incumbent's schedule, the search, the replay. Throws

@@ -92,11 +92,9 @@ struct Tally {
 };
 
 void add_run_options(po::options_description& desc) {
+    add_run_range_options(desc, "20", "number of Monte Carlo runs");
     // clang-format off
     desc.add_options()
-        ("runs", po::value<std::string>()->default_value("20"), "number of Monte Carlo runs")
-        ("first-run", po::value<std::string>()->default_value("0"),
-         "number of the first run (runs are first-run, first-run+1, ...)")
         ("threads", po::value<std::string>()->default_value("1"),
          "worker threads (results do not depend on it)")
         ("again", "store runs that --db holds already again (scalar attempt = 2, 3, ...); "
@@ -342,13 +340,9 @@ int cmd_run(const std::vector<std::string>& args) {
 
     // Everything is checked before anything is opened for writing.
     const ScenarioDef def = scenario_from(vm);
-    const auto runs = static_cast<std::size_t>(
-        parse_integer("runs", vm["runs"].as<std::string>(), 1, 100'000'000));
-    const auto first = static_cast<std::uint64_t>(
-        parse_integer("first-run", vm["first-run"].as<std::string>(), 0, (1LL << 62)));
-    if (first + runs - 1 > (std::uint64_t{1} << 62))
-        throw InputError(fmt::format("runs: first-run + runs - 1 = {}: must be at most {}",
-                                     first + runs - 1, std::uint64_t{1} << 62));
+    const RunRange range = parse_run_range(vm, 100'000'000);
+    const std::size_t runs = range.runs;
+    const std::uint64_t first = range.first;
     const int threads =
         static_cast<int>(parse_integer("threads", vm["threads"].as<std::string>(), 1, 256));
     const bool json = vm.count("json") != 0;

@@ -58,19 +58,50 @@ void set_shorthand(PolicyConfig& c, const std::string& key, const char* flag,
     c.values[key] = value;
 }
 
-void add_common_options(po::options_description& desc, const char* db_help,
-                        const char* no_store_help, const char* scenario_title) {
+void add_output_options(po::options_description& desc, const char* db_help,
+                        const char* no_store_help, const char* quiet_help) {
     // clang-format off
     desc.add_options()
         ("db", po::value<std::string>()->default_value("results/seqalloc.db"), db_help)
         ("no-store", no_store_help)
         ("json", "print one JSON object instead of the text summary")
-        ("quiet,q", "no progress line");
+        ("quiet,q", quiet_help);
     // clang-format on
-    add_policy_options(desc);
-    po::options_description scen(scenario_title);
+}
+
+void add_scenario_group(po::options_description& desc, const char* title) {
+    po::options_description scen(title);
     add_scenario_options(scen);
     desc.add(scen);
+}
+
+void add_common_options(po::options_description& desc, const char* db_help,
+                        const char* no_store_help, const char* scenario_title) {
+    add_output_options(desc, db_help, no_store_help);
+    add_policy_options(desc);
+    add_scenario_group(desc, scenario_title);
+}
+
+void add_run_range_options(po::options_description& desc, const char* runs_default,
+                           const char* runs_help) {
+    // clang-format off
+    desc.add_options()
+        ("runs", po::value<std::string>()->default_value(runs_default), runs_help)
+        ("first-run", po::value<std::string>()->default_value("0"),
+         "number of the first run (runs are first-run, first-run+1, ...)");
+    // clang-format on
+}
+
+RunRange parse_run_range(const po::variables_map& vm, long long max_runs) {
+    RunRange r;
+    r.runs =
+        static_cast<std::size_t>(parse_integer("runs", vm["runs"].as<std::string>(), 1, max_runs));
+    r.first = static_cast<std::uint64_t>(
+        parse_integer("first-run", vm["first-run"].as<std::string>(), 0, (1LL << 62)));
+    if (r.first + r.runs - 1 > (std::uint64_t{1} << 62))
+        throw InputError(fmt::format("runs: first-run + runs - 1 = {}: must be at most {}",
+                                     r.first + r.runs - 1, std::uint64_t{1} << 62));
+    return r;
 }
 
 LoadedPolicy load_policy(const po::variables_map& vm, const ScenarioDef& def, const char* key) {
