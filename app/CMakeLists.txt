@@ -3,7 +3,7 @@
 add_library(seqalloc_app STATIC cli.cpp no_overwrite.cpp policy_options.cpp cmd_run.cpp cmd_optimum.cpp cmd_bounds.cpp
   cmd_policies.cpp cmd_train.cpp cmd_keys.cpp cmd_export.cpp
   campaign_exec.cpp cmd_merge.cpp cmd_report.cpp report.cpp report_failures.cpp report_optimum.cpp
-  report_scaling.cpp
+  report_scaling.cpp run_rows.cpp
   gnuplot.cpp)
 target_link_libraries(seqalloc_app PUBLIC seqalloc_core seqalloc_results nlohmann_json::nlohmann_json
                       fmt::fmt SQLiteCpp)

@@ -83,15 +83,8 @@ int cmd_bounds(const std::vector<std::string>& args) {
         nlohmann::json j = {{"scenario", def.name},
                             {"robots", def.model.robots},
                             {"segments", def.model.segments},
-                            {"reach", def.reach()},
-                            {"high_tasks", b.high_tasks},
-                            {"low_tasks", b.low_tasks},
-                            {"expected_load", b.expected_load},
-                            {"xi_greedy", b.xi_greedy},
-                            {"xi_dqn", b.xi_dqn},
-                            {"ideal", b.ideal},
-                            {"greedy", b.greedy},
-                            {"dqn", b.dqn}};
+                            {"reach", def.reach()}};
+        for_each_bound(b, [&](const char* name, auto value) { j[name] = value; });
         if (failures) {
             // null when not finite, with the reason in failure_note
             j["failure"] = std::isfinite(b.failure) ? nlohmann::json(b.failure) : nlohmann::json();

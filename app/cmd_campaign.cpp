@@ -77,13 +77,7 @@ int print_dry_run(const PreparedCampaign& prep, const std::string& db, Shard sha
     std::size_t stored = 0;
     // Read only: a dry run writes nothing, not even the schema (an empty file holds no runs).
     if (std::filesystem::exists(db) && std::filesystem::file_size(db) > 0) {
-        try {
-            check_result_db(db);
-        } catch (const SQLite::Exception&) {
-            throw;  // damaged or unreadable: a database error
-        } catch (const std::runtime_error& e) {
-            throw InputError(fmt::format("--db {}", e.what()));
-        }
+        check_result_input(db);
         const auto opened = open_read_only(db);
         SQLite::Database& ro = *opened;
         if (has_campaign_links(ro)) {

@@ -28,4 +28,9 @@ bool run_gnuplot(const std::filesystem::path& gnuplot, const std::filesystem::pa
 // characters, backquotes, '@' and bytes outside printable ASCII become '?'.
 std::string gp_string(std::string_view text);
 
+// One figure of a report section: NAME.dat's content and the plot commands reading it.
+struct PlotFile {
+    std::string name, data, gnuplot;
+};
+
 }  // namespace seqalloc::cli

@@ -22,4 +22,17 @@ struct Moments {
     }
 };
 
+// What a row of runs paired with other runs on the same pipelines says (FailureRow, ScalingRow):
+// over `t`, the runs' completion times, mean and sd; over `d`, the differences to the paired
+// runs, how many, their mean and sd; over `base`, the paired runs' mean.
+template <class Row>
+void set_paired(Row& row, const Moments& t, const Moments& d, const Moments& base) {
+    row.mean = t.mean();
+    row.sd = t.sd();
+    row.paired = d.n;
+    row.base_mean = base.mean();
+    row.diff = d.mean();
+    row.diff_sd = d.sd();
+}
+
 }  // namespace seqalloc::cli

@@ -15,7 +15,9 @@
 
 #include "app/gnuplot.hpp"
 #include "app/moments.hpp"
+#include "app/report_text.hpp"
 #include "app/rounding.hpp"
+#include "app/run_rows.hpp"
 #include "core/config/scenario.hpp"
 #include "results/campaign_store.hpp"
 #include "results/merge.hpp"
@@ -67,47 +69,20 @@ const PaperValue* paper_value(const std::string& scenario, int robots) {
     return nullptr;
 }
 
-int policy_rank(const std::string& p) {
-    if (p == "greedy") return 0;
-    if (p == "dqn") return 1;
-    if (p == "rollout") return 2;
-    return 3;
-}
-
 std::string num(double v) {
     return fmt::format("{:.1f}", tenths(v));
 }
 
-// Database text for Markdown tables and data-file comments: one line, no column breaks.
-std::string plain(const std::string& s) {
-    std::string out;
-    for (const char ch : s) {
-        const auto c = static_cast<unsigned char>(ch);
-        out += c < 0x20 || c == 0x7f ? '?' : ch;
-        if (ch == '|') out.back() = '/';
-    }
-    return out;
-}
-
 // ---- Loading ----
-
-// The run columns the report reads, named: every schema version has them, in any order.
-constexpr const char* kRunColumns =
-    "run_id, campaign_id, run_number, seed, scenario, scenario_hash, robots, policy, "
-    "policy_version, policy_sha256, policy_config, status, completion_time, wait_steps, events, "
-    "decisions, invalid_actions, trace_hash, wall_time";
 
 // Copies the runs in scope into an in-memory database with this build's schema, so the
 // report reads the schema's views whatever the file holds and whichever runs are chosen.
 void copy_scope(SQLite::Database& mem, const std::string& db_path, const std::string& campaign) {
     // The tables the summary views read, as version 2 has them (version 3 stores them
-    // normalised behind views of these names), then the views.
+    // normalised behind views of these names), then the views. Every schema version has the
+    // run columns (app/run_rows.hpp), in any order: they are copied by name.
+    mem.exec(run_table_sql("run"));
     mem.exec(
-        "CREATE TABLE run (run_id INTEGER PRIMARY KEY, campaign_id INTEGER, run_number INTEGER, "
-        "seed INTEGER, scenario TEXT, scenario_hash TEXT, robots INTEGER, policy TEXT, "
-        "policy_version TEXT, policy_sha256 TEXT, policy_config TEXT, status TEXT, "
-        "completion_time REAL, wait_steps REAL, events INTEGER, decisions INTEGER, "
-        "invalid_actions INTEGER, trace_hash TEXT, wall_time REAL);"
         "CREATE TABLE run_param (run_id INTEGER NOT NULL, name TEXT NOT NULL, value NOT NULL, "
         "PRIMARY KEY (run_id, name)) WITHOUT ROWID;"
         "CREATE TABLE lower_bound (run_id INTEGER NOT NULL, name TEXT NOT NULL, value REAL NOT "
@@ -121,7 +96,7 @@ void copy_scope(SQLite::Database& mem, const std::string& db_path, const std::st
             SQLite::Statement ins(
                 mem, fmt::format("INSERT INTO main.run ({0}) SELECT {0} FROM src.run WHERE run_id "
                                  "IN (SELECT run_id FROM src.campaign_run WHERE campaign_name = ?)",
-                                 kRunColumns));
+                                 run_column_list()));
             ins.bind(1, campaign);
             ins.exec();
         }
@@ -129,7 +104,8 @@ void copy_scope(SQLite::Database& mem, const std::string& db_path, const std::st
             throw InputError(
                 fmt::format("--campaign {}: no runs of that campaign in {}", campaign, db_path));
     } else {
-        mem.exec(fmt::format("INSERT INTO main.run ({0}) SELECT {0} FROM src.run", kRunColumns));
+        mem.exec(
+            fmt::format("INSERT INTO main.run ({0}) SELECT {0} FROM src.run", run_column_list()));
     }
     mem.exec(
         "INSERT INTO main.lower_bound SELECT * FROM src.lower_bound WHERE run_id IN (SELECT run_id "
@@ -177,14 +153,14 @@ constexpr std::pair<const char*, double ReportGroup::*> kRealColumns[] = {
 // " (base NAME)" for a policy run over a base policy (base=NAME in its options), else "".
 std::string base_of(const std::string& config) {
     const std::string base = policy_option(config, "base");
-    return base.empty() ? "" : " (base " + plain(base) + ")";
+    return base.empty() ? "" : " (base " + report_cell(base) + ")";
 }
 
 // The greedy run of the same pipeline beside every other ok run; a run stored twice (by two
 // campaigns: the same result) counts once.
-constexpr const char* kPairsSql = R"sql(
-SELECT p.scenario, p.scenario_hash, p.policy, p.policy_config, p.robots,
-       MIN(p.completion_time) - g.completion_time AS diff
+std::string pairs_sql(const RunRowReader& rows) {
+    return fmt::format(R"sql(
+SELECT {}
 FROM run p
 JOIN (SELECT scenario_hash, robots, seed, run_number, MIN(completion_time) AS completion_time
         FROM run WHERE status = 'ok' AND policy = 'greedy' AND policy_config = ''
@@ -192,18 +168,24 @@ JOIN (SELECT scenario_hash, robots, seed, run_number, MIN(completion_time) AS co
   ON g.scenario_hash = p.scenario_hash AND g.robots = p.robots AND g.seed = p.seed
      AND g.run_number = p.run_number
 WHERE p.status = 'ok' AND NOT (p.policy = 'greedy' AND p.policy_config = '')
-GROUP BY p.scenario, p.scenario_hash, p.policy, p.policy_config, p.robots, p.seed, p.run_number
+GROUP BY {}, p.seed, p.run_number
 ORDER BY p.seed, p.run_number
-)sql";
+)sql",
+                       rows.select("p"), rows.columns("p"));
+}
 
 void add_pairs(SQLite::Database& mem, std::vector<ReportGroup>& groups) {
     using Key = std::tuple<std::string, std::string, std::string, std::string, int>;
     std::map<Key, std::vector<double>> diffs;
-    SQLite::Statement q(mem, kPairsSql);
-    while (q.executeStep())
-        diffs[Key{q.getColumn(0).getString(), q.getColumn(1).getString(),
-                  q.getColumn(2).getString(), q.getColumn(3).getString(), q.getColumn(4).getInt()}]
-            .push_back(q.getColumn(5).getDouble());
+    const RunRowReader rows({&RunRow::scenario, &RunRow::scenario_hash, &RunRow::policy,
+                             &RunRow::policy_config, &RunRow::robots},
+                            {{"diff", "MIN(p.completion_time) - g.completion_time"}});
+    SQLite::Statement q(mem, pairs_sql(rows));
+    while (q.executeStep()) {
+        const RunRow p = rows.read(q);
+        diffs[Key{p.scenario, p.scenario_hash, p.policy, p.policy_config, p.robots}].push_back(
+            rows.extra(q, "diff").getDouble());
+    }
     for (ReportGroup& g : groups) {
         const auto it =
             diffs.find(Key{g.scenario, g.scenario_hash, g.policy, g.policy_config, g.robots});
@@ -227,8 +209,8 @@ void label_groups(std::vector<ReportGroup>& groups) {
         const auto& v = variants[{g.scenario, g.robots, g.policy}];
         std::set<std::string> configs;
         for (const auto& [config, hash] : v) configs.insert(config);
-        g.label = plain(g.policy) + base_of(g.policy_config);
-        if (v.size() > 1) g.label = plain(config_label(g.policy, g.policy_config));
+        g.label = report_cell(g.policy) + base_of(g.policy_config);
+        if (v.size() > 1) g.label = report_cell(config_label(g.policy, g.policy_config));
         if (v.size() > 1 && configs.size() != v.size())
             g.label += " [scenario " + g.scenario_hash.substr(0, 8) + "]";
     }
@@ -250,13 +232,7 @@ TInterval t_interval(const std::vector<double>& x) {
 
 std::vector<ReportGroup> load_report_groups(const std::string& db_path,
                                             const std::string& campaign) {
-    try {
-        check_result_db(db_path);
-    } catch (const SQLite::Exception&) {
-        throw;  // damaged or unreadable: a database error
-    } catch (const std::runtime_error& e) {
-        throw InputError(fmt::format("--db {}", e.what()));
-    }
+    check_result_input(db_path);
     SQLite::Database mem(":memory:",
                          SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE | SQLite::OPEN_URI);
     copy_scope(mem, db_path, campaign);
@@ -345,17 +321,25 @@ std::string bar_table(const std::vector<const ReportGroup*>& sel) {
     return md;
 }
 
+// A data file's comment per label: "# LABEL = policy NAME OPTIONS", from the label's first
+// group (`all`: every label; else only those whose group has options).
+std::string label_comments(const std::vector<const ReportGroup*>& sel,
+                           const std::vector<std::string>& labels, bool all) {
+    std::string d;
+    for (const auto& l : labels)
+        for (const ReportGroup* g : sel)
+            if (g->label == l && (all || !g->policy_config.empty())) {
+                d += fmt::format("# {} = policy {} {}\n", l, report_cell(g->policy),
+                                 report_cell(g->policy_config));
+                break;
+            }
+    return d;
+}
+
 // One row per robot count; per label a mean and an sd column.
 std::string bar_data(const BarFigure& f, const std::vector<const ReportGroup*>& sel,
                      const std::vector<std::string>& labels) {
-    std::string d = fmt::format("# {}\n", f.title);
-    for (const auto& l : labels)
-        for (const ReportGroup* g : sel)
-            if (g->label == l && !g->policy_config.empty()) {
-                d += fmt::format("# {} = policy {} {}\n", l, plain(g->policy),
-                                 plain(g->policy_config));
-                break;
-            }
+    std::string d = fmt::format("# {}\n", f.title) + label_comments(sel, labels, false);
     d += "# robots";
     for (const auto& l : labels) d += fmt::format(" {0}_mean {0}_sd", l);
     d += "\n";
@@ -432,14 +416,8 @@ std::string paired_data(const std::vector<const ReportGroup*>& sel,
                         const std::vector<std::string>& labels) {
     std::string d =
         "# T - T_greedy on the same pipelines (same scenario hash, seed and run number): mean "
-        "and 95 % t-interval of the mean\n";
-    for (const auto& l : labels)
-        for (const ReportGroup* g : sel)
-            if (g->label == l) {
-                d += fmt::format("# {} = policy {} {}\n", l, plain(g->policy),
-                                 plain(g->policy_config));
-                break;
-            }
+        "and 95 % t-interval of the mean\n" +
+        label_comments(sel, labels, true);
     d += "# configuration";
     for (const auto& l : labels) d += fmt::format(" {0}_mean {0}_lo {0}_hi", l);
     d += "\n";
@@ -449,7 +427,7 @@ std::string paired_data(const std::vector<const ReportGroup*>& sel,
             configs.end())
             configs.emplace_back(g->scenario, g->robots);
     for (const auto& [scenario, robots] : configs) {
-        d += fmt::format("\"{}, {} robots\"", plain(scenario), robots);
+        d += fmt::format("\"{}, {} robots\"", report_cell(scenario), robots);
         for (const auto& l : labels) {
             const ReportGroup* hit = nullptr;
             for (const ReportGroup* g : sel)
@@ -476,7 +454,7 @@ void paired_figure(const std::vector<ReportGroup>& groups, Writer& w, std::strin
     for (const auto& g : groups)
         if (g.pairs > 0)
             md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | [{}, {}] |\n",
-                              plain(g.scenario), g.robots, g.label, g.pairs, num(g.mean),
+                              report_cell(g.scenario), g.robots, g.label, g.pairs, num(g.mean),
                               num(g.diff_mean), num(g.diff_sd), num(g.diff_lo), num(g.diff_hi));
     const std::vector<const ReportGroup*> sel = paired_groups(groups);
     if (sel.empty()) {
@@ -585,9 +563,9 @@ std::string all_groups_table(const std::vector<ReportGroup>& groups) {
         "dqn bound |\n"
         "|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& g : groups)
-        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", plain(g.scenario),
-                          g.robots, g.label, g.n, num(g.mean), num(g.sd), num(g.ideal),
-                          num(g.greedy), num(g.dqn));
+        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                          report_cell(g.scenario), g.robots, g.label, g.n, num(g.mean), num(g.sd),
+                          num(g.ideal), num(g.greedy), num(g.dqn));
     return md;
 }
 }  // namespace
@@ -601,23 +579,20 @@ ReportFiles write_report(const std::vector<ReportGroup>& groups, const fs::path&
     for (const auto& f : kBarFigures) bar_figure(f, groups, w, md);
     paired_figure(groups, w, md);
     bound_figures(groups, w, md);
+    // A section's figures; `shown`: each also as an image in report.md.
+    auto plots = [&](const std::vector<PlotFile>& files, bool shown) {
+        for (const PlotFile& p : files) {
+            if (shown) md += fmt::format("![{0}]({0}.svg)\n\n", p.name);
+            w.text(p.name + ".dat", p.data);
+            w.plot(p.name, p.gnuplot);
+        }
+    };
     md += scaling_markdown(scaling);
-    for (const ScalingPlot& p : scaling_plots(scaling)) {
-        w.text(p.name + ".dat", p.data);
-        w.plot(p.name, p.gnuplot);
-    }
+    plots(scaling_plots(scaling), false);
     md += failure_markdown(failures);
-    for (const FailurePlot& p : failure_plots(failures)) {
-        md += fmt::format("![{0}]({0}.svg)\n\n", p.name);
-        w.text(p.name + ".dat", p.data);
-        w.plot(p.name, p.gnuplot);
-    }
+    plots(failure_plots(failures), true);
     md += optimum_markdown(optimum);
-    for (const OptimumPlot& p : optimum_plots(optimum)) {
-        md += fmt::format("![{0}]({0}.svg)\n\n", p.name);
-        w.text(p.name + ".dat", p.data);
-        w.plot(p.name, p.gnuplot);
-    }
+    plots(optimum_plots(optimum), true);
     md += all_groups_table(groups);
     w.text("report.md", md);
     return w.files;

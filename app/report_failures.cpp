@@ -13,6 +13,8 @@
 
 #include "app/gnuplot.hpp"
 #include "app/report_scaling.hpp"
+#include "app/report_text.hpp"
+#include "app/run_rows.hpp"
 #include "results/campaign_store.hpp"
 
 namespace seqalloc::cli {
@@ -28,13 +30,9 @@ constexpr std::size_t kNumScalars = std::size(kFailureScalars);
 constexpr std::size_t kFailures = 0, kTasksLost = 2, kWorkLost = 4, kSplits = 5, kSplitSteps = 6,
                       kSplitMax = 7;
 
-// One stored run and what the section needs of it.
-struct FailRun {
-    std::string scenario, hash, policy, config, status;
+// One stored run (the run columns load_runs reads) and what the section needs of it.
+struct FailRun : RunRow {
     std::string pipeline;  // every run_param row but the four failure keys, as text
-    int robots = 0;
-    long long number = 0;
-    double completion = 0;
     double mtbf = 0, repair = 0;
     std::string failures = "none", work = "lost";  // a run stored before version 5: none
     double scalars[kNumScalars] = {};
@@ -58,30 +56,21 @@ std::vector<FailRun> load_runs(SQLite::Database& db, const std::string& campaign
     const std::string scope =
         campaign.empty() ? "1"
                          : "r.run_id IN (SELECT run_id FROM campaign_run WHERE campaign_name = ?1)";
-    SQLite::Statement q(
-        db, fmt::format("SELECT r.run_id, r.scenario, r.scenario_hash, r.robots, r.policy, "
-                        "r.policy_config, r.run_number, r.status, r.completion_time, "
-                        "(SELECT group_concat(x.name || '=' || typeof(x.value) || ':' || x.value, "
-                        "';') FROM (SELECT p.name, p.value FROM run_param p WHERE p.run_id = "
-                        "r.run_id AND p.name NOT IN ({}) ORDER BY p.name) x) "
-                        "FROM run r WHERE {} ORDER BY r.run_id",
-                        kFailureKeys, scope));
+    const RunRowReader rows(
+        {&RunRow::run_id, &RunRow::scenario, &RunRow::scenario_hash, &RunRow::robots,
+         &RunRow::policy, &RunRow::policy_config, &RunRow::run_number, &RunRow::status,
+         &RunRow::completion_time},
+        {{"pipeline",
+          fmt::format("(SELECT group_concat(x.name || '=' || typeof(x.value) || ':' || x.value, "
+                      "';') FROM (SELECT p.name, p.value FROM run_param p WHERE p.run_id = "
+                      "r.run_id AND p.name NOT IN ({}) ORDER BY p.name) x)",
+                      kFailureKeys)}});
+    SQLite::Statement q(db, fmt::format("SELECT {} FROM run r WHERE {} ORDER BY r.run_id",
+                                        rows.select("r"), scope));
     if (!campaign.empty()) q.bind(1, campaign);
-    std::vector<FailRun> runs;
-    while (q.executeStep()) {
-        FailRun f;
-        f.scenario = q.getColumn(1).getString();
-        f.hash = q.getColumn(2).getString();
-        f.robots = q.getColumn(3).getInt();
-        f.policy = q.getColumn(4).getString();
-        f.config = q.getColumn(5).getString();
-        f.number = q.getColumn(6).getInt64();
-        f.status = q.getColumn(7).getString();
-        f.completion = q.getColumn(8).getDouble();
-        f.pipeline = q.getColumn(9).getString();
-        index[q.getColumn(0).getInt64()] = runs.size();
-        runs.push_back(std::move(f));
-    }
+    std::vector<FailRun> runs = rows.read_all<FailRun>(
+        q, [&](FailRun& f) { f.pipeline = rows.extra(q, "pipeline").getString(); });
+    for (std::size_t i = 0; i < runs.size(); ++i) index[runs[i].run_id] = i;
     return runs;
 }
 
@@ -119,7 +108,7 @@ void load_details(SQLite::Database& db, std::vector<FailRun>& runs,
 // The no-failure runs by pipeline: (other parameters, policy, options, robots, run number).
 using PipelineKey = std::tuple<std::string, std::string, std::string, int, long long>;
 PipelineKey pipeline_key(const FailRun& r) {
-    return {r.pipeline, r.policy, r.config, r.robots, r.number};
+    return {r.pipeline, r.policy, r.policy_config, r.robots, r.run_number};
 }
 
 // One row from the runs of one failure configuration, paired with the no-failure runs.
@@ -128,10 +117,11 @@ FailureRow make_row(const std::vector<const FailRun*>& runs,
     const FailRun& first = *runs.front();
     FailureRow row;
     row.scenario = first.scenario;
-    row.scenario_hash = first.hash;
+    row.scenario_hash = first.scenario_hash;
     row.policy = first.policy;
-    row.policy_config = first.config;
-    row.label = first.policy + (first.config.empty() ? "" : " [" + first.config + "]");
+    row.policy_config = first.policy_config;
+    row.label =
+        first.policy + (first.policy_config.empty() ? "" : " [" + first.policy_config + "]");
     row.failures = first.failures;
     row.work = first.work;
     row.mtbf = first.mtbf;
@@ -146,21 +136,16 @@ FailureRow make_row(const std::vector<const FailRun*>& runs,
         row.split_max = std::max(row.split_max, r->scalars[kSplitMax]);
         if (std::isfinite(r->bound)) bound.add(r->bound);
         if (!r->ok()) continue;
-        t.add(r->completion);
+        t.add(r->completion_time);
         const auto it = base.find(pipeline_key(*r));
         if (it != base.end() && it->second->ok()) {
-            d.add(r->completion - it->second->completion);
-            b.add(it->second->completion);
+            d.add(r->completion_time - it->second->completion_time);
+            b.add(it->second->completion_time);
         }
     }
     const double n = static_cast<double>(row.runs);
     row.ok = t.n;
-    row.mean = t.mean();
-    row.sd = t.sd();
-    row.paired = d.n;
-    row.base_mean = b.mean();
-    row.diff = d.mean();
-    row.diff_sd = d.sd();
+    set_paired(row, t, d, b);
     row.failures_run = sums[kFailures] / n;
     row.tasks_lost = sums[kTasksLost] / n;
     row.work_lost = sums[kWorkLost] / n;
@@ -170,25 +155,8 @@ FailureRow make_row(const std::vector<const FailRun*>& runs,
     return row;
 }
 
-int policy_rank(const std::string& p) {
-    if (p == "greedy") return 0;
-    if (p == "dqn") return 1;
-    if (p == "rollout") return 2;
-    return 3;
-}
-
 std::string fixed(double v, int digits) {
     return fmt::format("{:.{}f}", v, digits);
-}
-
-// Database text for a Markdown cell: one line, no column breaks.
-std::string cell(const std::string& s) {
-    std::string out;
-    for (const char ch : s) {
-        const auto c = static_cast<unsigned char>(ch);
-        out += c < 0x20 || c == 0x7f ? '?' : ch == '|' ? '/' : ch;
-    }
-    return out;
 }
 
 }  // namespace
@@ -211,7 +179,8 @@ std::vector<FailureRow> load_failure_rows(const std::string& db_path, const std:
         if (!r.on())
             base.emplace(pipeline_key(r), &r);
         else
-            configs[{r.scenario, r.hash, r.policy, r.config, r.robots}].push_back(&r);
+            configs[{r.scenario, r.scenario_hash, r.policy, r.policy_config, r.robots}].push_back(
+                &r);
     }
     std::vector<FailureRow> rows;
     for (const auto& [key, group] : configs) rows.push_back(make_row(group, base));
@@ -248,8 +217,9 @@ std::string failure_markdown(const std::vector<FailureRow>& rows) {
         md += fmt::format(
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} "
             "| {} | {} | {} |\n",
-            cell(r.scenario), r.robots, cell(r.label), r.mtbf, r.repair, cell(r.failures),
-            cell(r.work), r.runs, share, r.ok ? fixed(r.mean, 1) + " ± " + fixed(r.sd, 1) : "",
+            report_cell(r.scenario), r.robots, report_cell(r.label), r.mtbf, r.repair,
+            report_cell(r.failures), report_cell(r.work), r.runs, share,
+            r.ok ? fixed(r.mean, 1) + " ± " + fixed(r.sd, 1) : "",
             r.paired ? fixed(r.base_mean, 1) : "",
             r.paired ? fixed(r.diff, 1) + " ± " + fixed(r.diff_sd, 1) : "", r.paired,
             fixed(r.failures_run, 2), fixed(r.tasks_lost, 2), fixed(r.work_lost, 1),
@@ -273,7 +243,8 @@ std::vector<FailurePlot> failure_plots(const std::vector<FailureRow>& rows) {
     std::vector<FailurePlot> out;
     for (const std::string& policy : policies) {
         const std::string name = fmt::format("failure_mtbf_{}", out.size() + 1);
-        std::string data = "# completion time (ok runs) against mtbf: " + cell(policy) + "\n";
+        std::string data =
+            "# completion time (ok runs) against mtbf: " + report_cell(policy) + "\n";
         std::string plot;
         std::size_t block = 0;
         for (const auto& [key, points] : series[policy]) {
@@ -283,7 +254,7 @@ std::vector<FailurePlot> failure_plots(const std::vector<FailureRow>& rows) {
                 fmt::format("{}, {} robots{}{}", scenario, robots,
                             repair > 0 ? fmt::format(", repair {}", repair) : "",
                             work == "kept" ? ", work kept" : "");
-            data += fmt::format("# {}\n# mtbf mean sd no_failure_mean\n", cell(title));
+            data += fmt::format("# {}\n# mtbf mean sd no_failure_mean\n", report_cell(title));
             for (const FailureRow* p : points)
                 data += fmt::format("{} {} {} {}\n", p->mtbf, fixed(p->mean, 2), fixed(p->sd, 2),
                                     p->paired ? fixed(p->base_mean, 2) : "NaN");

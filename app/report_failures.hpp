@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "app/gnuplot.hpp"
+
 namespace seqalloc::cli {
 
 struct FailureRow {
@@ -38,9 +40,7 @@ std::vector<FailureRow> load_failure_rows(const std::string& db_path, const std:
 
 std::string failure_markdown(const std::vector<FailureRow>& rows);
 
-struct FailurePlot {
-    std::string name, data, gnuplot;  // NAME.dat's content; the plot commands reading it
-};
+using FailurePlot = PlotFile;
 // Completion time against mtbf (drawn failures only, no scripted list), one figure per policy
 // with two or more mtbf values: failure_mtbf_1, failure_mtbf_2, ... in report order.
 std::vector<FailurePlot> failure_plots(const std::vector<FailureRow>& rows);

@@ -13,6 +13,8 @@
 #include "app/gnuplot.hpp"
 #include "app/moments.hpp"
 #include "app/report_scaling.hpp"
+#include "app/report_text.hpp"
+#include "app/run_rows.hpp"
 #include "results/campaign_store.hpp"
 
 namespace seqalloc::cli {
@@ -22,12 +24,9 @@ namespace {
 // A completion time within this of a bound or an optimum is at it.
 constexpr double kTie = 1e-9;
 
-// One ok run and what the section needs of it.
-struct OptRun {
-    std::string scenario, hash, policy, config;
-    long long id = 0, seed = 0, number = 0;
-    int robots = 0, segments = 0;
-    double completion = 0;
+// One ok run (the run columns load_runs reads) and what the section needs of it.
+struct OptRun : RunRow {
+    int segments = 0;
     double instance = NAN;  // lower_bound `instance`, NaN when the run has none
     bool proven = false;    // scalar `proven` = 1 (optimum runs)
 };
@@ -50,6 +49,11 @@ bool any_rows(SQLite::Database& db) {
                .getInt() != 0;
 }
 
+// Both queries' runs (r) with their setup (s) and its n_s (seg.value, NULL: none stored).
+constexpr const char* kRunSetup = "FROM run_data r JOIN setup s ON s.setup_id = r.setup_id ";
+constexpr const char* kSegments =
+    "LEFT JOIN param_set_row seg ON seg.param_set_id = s.param_set_id AND seg.name = 'segments' ";
+
 // The runs in scope: all, or those of one campaign (bound as ?1).
 std::string scope(const std::string& campaign) {
     return campaign.empty()
@@ -60,44 +64,32 @@ std::string scope(const std::string& campaign) {
 // The ok runs of the setups on the pipelines of an optimum run (same scenario hash and seed):
 // table B's runs. Other runs are never read one by one (table A is summed in SQL).
 std::vector<OptRun> load_runs(SQLite::Database& db, const std::string& campaign) {
+    const RunRowReader rows(
+        {&RunRow::run_id, &RunRow::scenario, &RunRow::scenario_hash, &RunRow::seed, &RunRow::robots,
+         &RunRow::policy, &RunRow::policy_config, &RunRow::run_number, &RunRow::completion_time},
+        {{"segments", "seg.value"}, {"instance", "li.value"}, {"proven", "pr.value"}});
     SQLite::Statement q(
         db, fmt::format(
-                "SELECT r.run_id, s.scenario, s.scenario_hash, s.seed, s.robots, s.policy, "
-                "s.policy_config, r.run_number, r.completion_time, seg.value, li.value, pr.value "
-                "FROM run_data r JOIN setup s ON s.setup_id = r.setup_id "
-                "LEFT JOIN param_set_row seg ON seg.param_set_id = s.param_set_id "
-                "AND seg.name = 'segments' "
+                "SELECT {} {}{}"
                 "LEFT JOIN lower_bound_extra li ON li.run_id = r.run_id AND li.name = 'instance' "
                 "LEFT JOIN scalar_extra pr ON pr.run_id = r.run_id AND pr.name = 'proven' "
                 "WHERE r.status = 'ok' AND s.setup_id IN (SELECT x.setup_id FROM setup x JOIN "
                 "setup o ON o.scenario_hash = x.scenario_hash AND o.seed = x.seed "
                 "WHERE o.policy = 'optimum') AND {} ORDER BY r.run_id",
-                scope(campaign)));
+                rows.select("r", "s"), kRunSetup, kSegments, scope(campaign)));
     if (!campaign.empty()) q.bind(1, campaign);
-    std::vector<OptRun> runs;
-    while (q.executeStep()) {
-        OptRun r;
-        r.id = q.getColumn(0).getInt64();
-        r.scenario = q.getColumn(1).getString();
-        r.hash = q.getColumn(2).getString();
-        r.seed = q.getColumn(3).getInt64();
-        r.robots = q.getColumn(4).getInt();
-        r.policy = q.getColumn(5).getString();
-        r.config = q.getColumn(6).getString();
-        r.number = q.getColumn(7).getInt64();
-        r.completion = q.getColumn(8).getDouble();
-        r.segments = q.getColumn(9).getInt();
-        if (!q.getColumn(10).isNull()) r.instance = q.getColumn(10).getDouble();
-        r.proven = q.getColumn(11).getDouble() == 1.0;
-        runs.push_back(std::move(r));
-    }
-    return runs;
+    return rows.read_all<OptRun>(q, [&](OptRun& r) {
+        r.segments = rows.extra(q, "segments").getInt();
+        const SQLite::Column instance = rows.extra(q, "instance");
+        if (!instance.isNull()) r.instance = instance.getDouble();
+        r.proven = rows.extra(q, "proven").getDouble() == 1.0;
+    });
 }
 
 // A pipeline: the same scenario (hash), seed and run number give the same loads.
 using PipelineKey = std::tuple<std::string, long long, long long>;
 PipelineKey pipeline(const OptRun& r) {
-    return {r.hash, r.seed, r.number};
+    return {r.scenario_hash, r.seed, r.run_number};
 }
 
 // The optimum run of each pipeline: a proven one first, then the shortest, then the first.
@@ -106,19 +98,16 @@ std::map<PipelineKey, const OptRun*> best_optima(const std::vector<OptRun>& runs
     for (const OptRun& r : runs) {
         if (r.policy != kOptimumPolicy) continue;
         const OptRun*& b = best[pipeline(r)];
-        if (!b || std::tuple(!r.proven, r.completion, r.id) <
-                      std::tuple(!b->proven, b->completion, b->id))
+        if (!b || std::tuple(!r.proven, r.completion_time, r.run_id) <
+                      std::tuple(!b->proven, b->completion_time, b->run_id))
             b = &r;
     }
     return best;
 }
 
-int policy_rank(const std::string& p) {
-    if (p == "greedy") return 0;
-    if (p == "dqn") return 1;
-    if (p == "rollout") return 2;
-    if (p == kOptimumPolicy) return 4;
-    return 3;
+// The report's order, the optimum last.
+int optimum_rank(const std::string& p) {
+    return p == kOptimumPolicy ? 4 : policy_rank(p);
 }
 
 // What both tables' rows begin with, from the configuration's first run.
@@ -126,10 +115,10 @@ template <class Row>
 Row config_row(const OptRun& first) {
     Row row;
     row.scenario = first.scenario;
-    row.scenario_hash = first.hash;
+    row.scenario_hash = first.scenario_hash;
     row.policy = first.policy;
-    row.policy_config = first.config;
-    row.label = config_label(first.policy, first.config);
+    row.policy_config = first.policy_config;
+    row.label = config_label(first.policy, first.policy_config);
     row.robots = first.robots;
     row.segments = first.segments;
     return row;
@@ -138,7 +127,7 @@ Row config_row(const OptRun& first) {
 template <class Row>
 void sort_rows(std::vector<Row>& rows) {
     auto key = [](const Row& r) {
-        return std::tuple(r.scenario, r.robots, r.segments, policy_rank(r.policy), r.policy,
+        return std::tuple(r.scenario, r.robots, r.segments, optimum_rank(r.policy), r.policy,
                           r.policy_config, r.scenario_hash);
     };
     std::sort(rows.begin(), rows.end(),
@@ -148,19 +137,24 @@ void sort_rows(std::vector<Row>& rows) {
 // Table A, summed per setup in SQL and added up per configuration (a configuration's runs
 // may have several setups: seeds, plugin versions).
 std::vector<InstanceGapRow> load_instance_rows(SQLite::Database& db, const std::string& campaign) {
+    const RunRowReader reader(
+        {&RunRow::scenario, &RunRow::scenario_hash, &RunRow::robots, &RunRow::policy,
+         &RunRow::policy_config},
+        {{"segments", "seg.value"},
+         {"runs", "count(*)"},
+         {"completion_sum", "sum(r.completion_time)"},
+         {"bound_sum", "sum(li.value)"},
+         {"pct_sum",
+          "total(CASE WHEN li.value != 0 THEN 100.0 * (r.completion_time - li.value) / "
+          "li.value END)"},
+         {"pct_n", "count(CASE WHEN li.value != 0 THEN 1 END)"},
+         {"at_bound", fmt::format("sum(r.completion_time <= li.value + {})", kTie)}});
     SQLite::Statement q(
         db,
-        fmt::format("SELECT s.scenario, s.scenario_hash, s.robots, s.policy, s.policy_config, "
-                    "seg.value, count(*), sum(r.completion_time), sum(li.value), "
-                    "total(CASE WHEN li.value != 0 THEN 100.0 * (r.completion_time - li.value) / "
-                    "li.value END), count(CASE WHEN li.value != 0 THEN 1 END), "
-                    "sum(r.completion_time <= li.value + {}) "
-                    "FROM run_data r JOIN setup s ON s.setup_id = r.setup_id "
+        fmt::format("SELECT {} {}"
                     "JOIN lower_bound_extra li ON li.run_id = r.run_id AND li.name = 'instance' "
-                    "LEFT JOIN param_set_row seg ON seg.param_set_id = s.param_set_id "
-                    "AND seg.name = 'segments' "
-                    "WHERE r.status = 'ok' AND {} GROUP BY s.setup_id ORDER BY s.setup_id",
-                    kTie, scope(campaign)));
+                    "{}WHERE r.status = 'ok' AND {} GROUP BY s.setup_id ORDER BY s.setup_id",
+                    reader.select("r", "s"), kRunSetup, kSegments, scope(campaign)));
     if (!campaign.empty()) q.bind(1, campaign);
     struct Sums {
         InstanceGapRow row;
@@ -170,20 +164,17 @@ std::vector<InstanceGapRow> load_instance_rows(SQLite::Database& db, const std::
     std::map<std::tuple<std::string, std::string, std::string, std::string, int>, Sums> configs;
     while (q.executeStep()) {
         OptRun head;
-        head.scenario = q.getColumn(0).getString();
-        head.hash = q.getColumn(1).getString();
-        head.robots = q.getColumn(2).getInt();
-        head.policy = q.getColumn(3).getString();
-        head.config = q.getColumn(4).getString();
-        head.segments = q.getColumn(5).getInt();
-        Sums& c = configs[{head.scenario, head.hash, head.policy, head.config, head.robots}];
+        static_cast<RunRow&>(head) = reader.read(q);
+        head.segments = reader.extra(q, "segments").getInt();
+        Sums& c = configs[{head.scenario, head.scenario_hash, head.policy, head.policy_config,
+                           head.robots}];
         if (c.row.runs == 0) c.row = config_row<InstanceGapRow>(head);
-        c.row.runs += q.getColumn(6).getInt64();
-        c.completion += q.getColumn(7).getDouble();
-        c.bound += q.getColumn(8).getDouble();
-        c.pct += q.getColumn(9).getDouble();
-        c.pct_n += q.getColumn(10).getInt64();
-        c.at += q.getColumn(11).getInt64();
+        c.row.runs += reader.extra(q, "runs").getInt64();
+        c.completion += reader.extra(q, "completion_sum").getDouble();
+        c.bound += reader.extra(q, "bound_sum").getDouble();
+        c.pct += reader.extra(q, "pct_sum").getDouble();
+        c.pct_n += reader.extra(q, "pct_n").getInt64();
+        c.at += reader.extra(q, "at_bound").getInt64();
     }
     std::vector<InstanceGapRow> rows;
     for (auto& [key, c] : configs) {
@@ -208,16 +199,17 @@ OptimumGapRow optimum_row(const std::vector<const OptRun*>& runs,
         const auto it = best.find(pipeline(*r));
         if (it == best.end()) continue;
         const OptRun& o = *it->second;
-        opt.add(o.completion);
-        c.add(r->completion);
+        opt.add(o.completion_time);
+        c.add(r->completion_time);
         if (!std::isnan(r->instance)) {
             inst.add(r->instance);
-            tight.add(o.completion - r->instance);
+            tight.add(o.completion_time - r->instance);
         }
         if (!o.proven) continue;
-        g.add(r->completion - o.completion);
-        if (o.completion != 0) p.add(100.0 * (r->completion - o.completion) / o.completion);
-        optimal += r->completion <= o.completion + kTie;
+        g.add(r->completion_time - o.completion_time);
+        if (o.completion_time != 0)
+            p.add(100.0 * (r->completion_time - o.completion_time) / o.completion_time);
+        optimal += r->completion_time <= o.completion_time + kTie;
     }
     row.pairs = c.n;
     row.proven = g.n;
@@ -249,16 +241,6 @@ std::string percent(double v) {
     return std::isnan(v) ? "" : fixed(v, 1) + "%";
 }
 
-// Database text for a Markdown cell: one line, no column breaks.
-std::string cell(const std::string& s) {
-    std::string out;
-    for (const char ch : s) {
-        const auto c = static_cast<unsigned char>(ch);
-        out += c < 0x20 || c == 0x7f ? '?' : ch == '|' ? '/' : ch;
-    }
-    return out;
-}
-
 std::string instance_table(const std::vector<InstanceGapRow>& rows) {
     std::string md =
         "### Gap to the instance bound\n\n"
@@ -268,10 +250,10 @@ std::string instance_table(const std::vector<InstanceGapRow>& rows) {
     for (const InstanceGapRow& r : rows)
         // completion / instance: the mean of the per-run ratios, 1 + gap % / 100
         md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-                          cell(r.scenario), r.scenario_hash.substr(0, 8), r.robots, r.segments,
-                          cell(r.label), r.runs, fixed(r.mean, 1), fixed(r.bound, 1),
-                          fixed(1 + r.gap_pct / 100, 3), fixed(r.gap, 1), fixed(r.gap_pct, 2),
-                          percent(r.at_bound));
+                          report_cell(r.scenario), r.scenario_hash.substr(0, 8), r.robots,
+                          r.segments, report_cell(r.label), r.runs, fixed(r.mean, 1),
+                          fixed(r.bound, 1), fixed(1 + r.gap_pct / 100, 3), fixed(r.gap, 1),
+                          fixed(r.gap_pct, 2), percent(r.at_bound));
     return md + "\n";
 }
 
@@ -282,11 +264,12 @@ std::string optimum_table(const std::vector<OptimumGapRow>& rows) {
         "completion | gap | gap % | optimal | instance bound | optimum − instance |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const OptimumGapRow& r : rows)
-        md += fmt::format(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-            cell(r.scenario), r.scenario_hash.substr(0, 8), r.robots, r.segments, cell(r.label),
-            r.pairs, r.proven, fixed(r.optimum, 1), fixed(r.mean, 1), fixed(r.gap, 1),
-            fixed(r.gap_pct, 2), percent(r.optimal), fixed(r.instance, 1), fixed(r.tightness, 1));
+        md +=
+            fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                        report_cell(r.scenario), r.scenario_hash.substr(0, 8), r.robots, r.segments,
+                        report_cell(r.label), r.pairs, r.proven, fixed(r.optimum, 1),
+                        fixed(r.mean, 1), fixed(r.gap, 1), fixed(r.gap_pct, 2), percent(r.optimal),
+                        fixed(r.instance, 1), fixed(r.tightness, 1));
     return md + "\n";
 }
 
@@ -305,7 +288,7 @@ OptimumSection load_optimum_section(const std::string& db_path, const std::strin
              std::vector<const OptRun*>>
         configs;
     for (const OptRun& r : runs)
-        configs[{r.scenario, r.hash, r.policy, r.config, r.robots}].push_back(&r);
+        configs[{r.scenario, r.scenario_hash, r.policy, r.policy_config, r.robots}].push_back(&r);
     for (const auto& [key, group] : configs) {
         OptimumGapRow b = optimum_row(group, best);
         if (b.pairs > 0) s.optimum.push_back(std::move(b));
@@ -368,8 +351,8 @@ std::vector<OptimumPlot> optimum_plots(const OptimumSection& s) {
         std::size_t block = 0;
         for (const auto& [title, points] : series) {
             for (const std::string& c : configs[title])
-                data += fmt::format("# {} = policy {}\n", cell(title), cell(c));
-            data += fmt::format("# {}\n# n_s gap_pct gap_steps proven_pairs\n", cell(title));
+                data += fmt::format("# {} = policy {}\n", report_cell(title), report_cell(c));
+            data += fmt::format("# {}\n# n_s gap_pct gap_steps proven_pairs\n", report_cell(title));
             for (const auto& [segments, p] : points)
                 data += fmt::format("{} {} {} {}\n", segments, fixed(p.gap_pct(), 3),
                                     fixed(p.gap(), 2), p.proven);

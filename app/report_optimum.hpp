@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "app/gnuplot.hpp"
+
 namespace seqalloc::cli {
 
 // The policy name of the runs `seqalloc optimum` stores.
@@ -55,9 +57,7 @@ OptimumSection load_optimum_section(const std::string& db_path, const std::strin
 
 std::string optimum_markdown(const OptimumSection& section);
 
-struct OptimumPlot {
-    std::string name, data, gnuplot;  // NAME.dat's content; the plot commands reading it
-};
+using OptimumPlot = PlotFile;
 // Mean gap to the optimum (%, proven pairs) against n_s, one figure per robot count
 // (optimum_gap_rN), one line per scenario name and policy with its options.
 std::vector<OptimumPlot> optimum_plots(const OptimumSection& section);

@@ -13,6 +13,7 @@
 #include <set>
 #include <tuple>
 
+#include "app/run_rows.hpp"
 #include "core/campaign/campaign.hpp"
 #include "results/campaign_store.hpp"
 
@@ -20,13 +21,10 @@ namespace seqalloc::cli {
 
 namespace {
 
-// One stored run and the figures the tables need.
-struct RunFacts {
-    std::string hash, policy, config, comm, model;  // model: the `model` option, "" for none
+// One stored run (the run columns load_runs reads) and the figures the tables need.
+struct RunFacts : RunRow {
+    std::string comm, model;  // model: the `model` option, "" for none
     double loss = 0;
-    int robots = 0;
-    long long seed = 0, number = 0;
-    double completion = 0, wall = 0, invalid = 0, decisions = 0;
     std::map<std::string, double> scalars;
 };
 
@@ -69,35 +67,24 @@ std::vector<RunFacts> load_runs(SQLite::Database& db, const std::string& campaig
         std::string(campaign.empty() ? ""
                                      : " AND r.run_id IN (SELECT run_id FROM campaign_run WHERE "
                                        "campaign_name = ?1)");
+    const RunRowReader rows(
+        {&RunRow::run_id, &RunRow::scenario_hash, &RunRow::robots, &RunRow::run_number,
+         &RunRow::policy, &RunRow::policy_config, &RunRow::completion_time, &RunRow::wall_time,
+         &RunRow::invalid_actions, &RunRow::decisions, &RunRow::seed},
+        {{"comm", "(SELECT value FROM run_param p WHERE p.run_id = r.run_id AND p.name = 'comm')"},
+         {"loss_rate",
+          "(SELECT value FROM run_param p WHERE p.run_id = r.run_id AND p.name = 'loss_rate')"}});
     SQLite::Statement q(
-        db,
-        "SELECT r.run_id, r.scenario_hash, r.robots, r.run_number, r.policy, r.policy_config, "
-        "r.completion_time, r.wall_time, r.invalid_actions, r.decisions, r.seed, "
-        "(SELECT value FROM run_param p WHERE p.run_id = r.run_id AND p.name = 'comm'), "
-        "(SELECT value FROM run_param p WHERE p.run_id = r.run_id AND p.name = 'loss_rate') "
-        "FROM run r WHERE " +
-            scope + " ORDER BY r.run_id");
+        db, "SELECT " + rows.select("r") + " FROM run r WHERE " + scope + " ORDER BY r.run_id");
     if (!campaign.empty()) q.bind(1, campaign);
-    std::vector<RunFacts> runs;
+    std::vector<RunFacts> runs = rows.read_all<RunFacts>(q, [&](RunFacts& f) {
+        const SQLite::Column comm = rows.extra(q, "comm");
+        f.comm = comm.isNull() ? "ideal" : comm.getString();
+        f.loss = rows.extra(q, "loss_rate").getDouble();
+        f.model = policy_option(f.policy_config, "model");
+    });
     std::map<long long, std::size_t> index;
-    while (q.executeStep()) {
-        RunFacts f;
-        f.hash = q.getColumn(1).getString();
-        f.robots = q.getColumn(2).getInt();
-        f.number = q.getColumn(3).getInt64();
-        f.policy = q.getColumn(4).getString();
-        f.config = q.getColumn(5).getString();
-        f.completion = q.getColumn(6).getDouble();
-        f.wall = q.getColumn(7).getDouble();
-        f.invalid = q.getColumn(8).getDouble();
-        f.decisions = q.getColumn(9).getDouble();
-        f.seed = q.getColumn(10).getInt64();
-        f.comm = q.getColumn(11).isNull() ? "ideal" : q.getColumn(11).getString();
-        f.loss = q.getColumn(12).getDouble();
-        f.model = policy_option(f.config, "model");
-        index[q.getColumn(0).getInt64()] = runs.size();
-        runs.push_back(std::move(f));
-    }
+    for (std::size_t i = 0; i < runs.size(); ++i) index[runs[i].run_id] = i;
     SQLite::Statement s(db, fmt::format("SELECT s.run_id, s.name, s.value FROM scalar s JOIN run r "
                                         "ON r.run_id = s.run_id WHERE s.name IN ({}) AND {}",
                                         kScalars, scope));
@@ -118,13 +105,13 @@ using BaseRuns = std::map<BaseKey, const RunFacts*>;
 ScalingRow make_row(const std::vector<const RunFacts*>& runs, const BaseRuns& base) {
     const RunFacts& first = *runs.front();
     ScalingRow row;
-    row.scenario_hash = first.hash;
-    row.base = policy_option(first.config, "base", "greedy");
-    row.options = other_options(first.config);
-    row.p0 = std::stod(policy_option(first.config, "p0", "0.5"));
-    const bool to_end = policy_option(first.config, "score", "") == "completion" ||
-                        policy_option(first.config, "preset", "") == "exact";
-    row.sandbox = policy_option(first.config, "sandbox", to_end ? "full" : "local");
+    row.scenario_hash = first.scenario_hash;
+    row.base = policy_option(first.policy_config, "base", "greedy");
+    row.options = other_options(first.policy_config);
+    row.p0 = std::stod(policy_option(first.policy_config, "p0", "0.5"));
+    const bool to_end = policy_option(first.policy_config, "score", "") == "completion" ||
+                        policy_option(first.policy_config, "preset", "") == "exact";
+    row.sandbox = policy_option(first.policy_config, "sandbox", to_end ? "full" : "local");
     row.comm = first.comm;
     row.loss_rate = first.loss;
     row.robots = first.robots;
@@ -132,18 +119,19 @@ ScalingRow make_row(const std::vector<const RunFacts*>& runs, const BaseRuns& ba
     double rounds = 0, wall = 0, decisions = 0, latency = 0, stale = 0, comm_rounds = 0, msgs = 0,
            bytes = 0;
     for (const RunFacts* r : runs) {
-        t.add(r->completion);
-        const auto it = base.find({r->hash, r->seed, row.base, r->model, r->number});
+        t.add(r->completion_time);
+        const auto it = base.find({r->scenario_hash, r->seed, row.base, r->model, r->run_number});
         if (it != base.end()) {
             const RunFacts& b = *it->second;
-            d.add(r->completion - b.completion);
-            base_t.add(b.completion);
-            refused.add(r->invalid - b.invalid);
+            d.add(r->completion_time - b.completion_time);
+            base_t.add(b.completion_time);
+            refused.add(static_cast<double>(r->invalid_actions) -
+                        static_cast<double>(b.invalid_actions));
             base_latency.add(scalar(b, "round_latency_mean"));
         }
         rounds += scalar(*r, "rounds");
-        wall += r->wall;
-        decisions += r->decisions;
+        wall += r->wall_time;
+        decisions += static_cast<double>(r->decisions);
         latency += scalar(*r, "round_latency_mean");
         stale += scalar(*r, "stale_decisions");
         comm_rounds += scalar(*r, "comm_rounds");
@@ -152,12 +140,7 @@ ScalingRow make_row(const std::vector<const RunFacts*>& runs, const BaseRuns& ba
     }
     const double n = static_cast<double>(runs.size());
     row.n = t.n;
-    row.mean = t.mean();
-    row.sd = t.sd();
-    row.paired = d.n;
-    row.base_mean = base_t.mean();
-    row.diff = d.mean();
-    row.diff_sd = d.sd();
+    set_paired(row, t, d, base_t);
     row.extra_refused = refused.mean();
     row.rounds = rounds / n;
     row.decisions = rounds > 0 ? decisions / rounds : 0.0;
@@ -210,9 +193,9 @@ std::vector<ScalingRow> load_scaling_rows(const std::string& db_path, const std:
         configs;
     for (const RunFacts& r : runs) {
         if (r.policy != "rollout")
-            base.emplace(BaseKey(r.hash, r.seed, r.policy, r.model, r.number), &r);
+            base.emplace(BaseKey(r.scenario_hash, r.seed, r.policy, r.model, r.run_number), &r);
         else
-            configs[{r.hash, r.seed, r.config, r.robots}].push_back(&r);
+            configs[{r.scenario_hash, r.seed, r.policy_config, r.robots}].push_back(&r);
     }
     std::vector<ScalingRow> rows;
     for (const auto& [key, group] : configs) rows.push_back(make_row(group, base));

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "app/gnuplot.hpp"
+
 namespace seqalloc::cli {
 
 struct ScalingRow {
@@ -49,9 +51,7 @@ std::vector<ScalingRow> load_scaling_rows(const std::string& db_path, const std:
 
 std::string scaling_markdown(const std::vector<ScalingRow>& rows);
 
-struct ScalingPlot {
-    std::string name, data, gnuplot;  // NAME.dat's content; the plot commands reading it
-};
+using ScalingPlot = PlotFile;
 std::vector<ScalingPlot> scaling_plots(const std::vector<ScalingRow>& rows);
 
 }  // namespace seqalloc::cli

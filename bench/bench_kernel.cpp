@@ -18,6 +18,24 @@ PolicyLibrary& greedy() {
     static PolicyLibrary lib = PolicyLibrary::open(SEQALLOC_BENCH_PLUGIN_DIR "/seqalloc_greedy.so");
     return lib;
 }
+
+// Greedy runs of `def`, one an iteration of `state` (run numbers 0, 1, ...): the events.
+std::uint64_t greedy_runs(benchmark::State& state, const ScenarioDef& def) {
+    const ScenarioInfo info = def.info();
+    auto policy = greedy().create(PolicyConfig{});
+    Simulation sim(info);
+    TaskField field;
+    std::uint64_t run = 0;
+    std::uint64_t events = 0;
+    for (auto _ : state) {
+        field.generate(info, def.seed, run);
+        const RunContext ctx = sim.start(field, RunSetup{def.seed, run++});
+        const RunResult r = sim.run(*policy, ctx);
+        events += r.events;
+        benchmark::DoNotOptimize(r.completion_steps);
+    }
+    return events;
+}
 }  // namespace
 
 static void BM_TaskField(benchmark::State& state) {
@@ -34,19 +52,7 @@ BENCHMARK(BM_TaskField);
 static void BM_GreedyRun(benchmark::State& state) {
     ScenarioDef def = default_scenario();
     def.model.robots = static_cast<int>(state.range(0));
-    const ScenarioInfo info = def.info();
-    auto policy = greedy().create(PolicyConfig{});
-    Simulation sim(info);
-    TaskField field;
-    std::uint64_t run = 0;
-    std::uint64_t events = 0;
-    for (auto _ : state) {
-        field.generate(info, def.seed, run);
-        const RunContext ctx = sim.start(field, RunSetup{def.seed, run++});
-        const RunResult r = sim.run(*policy, ctx);
-        events += r.events;
-        benchmark::DoNotOptimize(r.completion_steps);
-    }
+    const std::uint64_t events = greedy_runs(state, def);
     state.counters["runs/s"] =
         benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
     state.counters["events/run"] =
@@ -151,19 +157,7 @@ static void BM_GreedyScaling(benchmark::State& state) {
     ScenarioDef def = default_scenario();
     def.model.robots = static_cast<int>(state.range(0));
     def.model.segments = 60 * def.model.robots;
-    const ScenarioInfo info = def.info();
-    auto policy = greedy().create(PolicyConfig{});
-    Simulation sim(info);
-    TaskField field;
-    std::uint64_t run = 0;
-    std::uint64_t events = 0;
-    for (auto _ : state) {
-        field.generate(info, def.seed, run);
-        const RunContext ctx = sim.start(field, RunSetup{def.seed, run++});
-        const RunResult r = sim.run(*policy, ctx);
-        events += r.events;
-        benchmark::DoNotOptimize(r.completion_steps);
-    }
+    const std::uint64_t events = greedy_runs(state, def);
     const auto runs = static_cast<double>(state.iterations());
     state.counters["events/run"] = static_cast<double>(events) / runs;
     // CPU time per event in ns (an inverted rate: Google Benchmark prints it with an "s").

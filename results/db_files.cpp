@@ -117,4 +117,12 @@ void check_sound(SQLite::Database& db, const std::string& path, const std::strin
         SQLITE_CORRUPT);
 }
 
+void rethrow_naming(const SQLite::Exception& e, const std::string& path) {
+    if ((e.getErrorCode() & 0xff) == SQLITE_NOTADB)
+        throw std::runtime_error(fmt::format("{}: {}", path, e.what()));
+    const std::string what = e.what();
+    if (what.rfind(path + ":", 0) == 0) throw;  // named already: e itself, as it is
+    throw SQLite::Exception(fmt::format("{}: {}", path, what), e.getErrorCode());
+}
+
 }  // namespace seqalloc

@@ -11,6 +11,7 @@
 
 namespace SQLite {
 class Database;
+class Exception;
 }  // namespace SQLite
 
 namespace seqalloc {
@@ -34,5 +35,11 @@ std::unique_ptr<SQLite::Database> open_read_only(const std::string& path);
 // "PATH: damaged database (quick_check: FIRST PROBLEM)" when it finds any. Reads every page
 // (about 0.1 s per 100,000 runs; docs/results.md).
 void check_sound(SQLite::Database& db, const std::string& path, const std::string& schema = "main");
+
+// Called in the handler of `e`, met opening `path`: rethrows a file that is not a database
+// (SQLITE_NOTADB) as std::runtime_error "PATH: ..." (the caller's bad input), anything else
+// (damaged, read-only, locked, unreadable) as SQLite::Exception naming the file once (a
+// database error).
+[[noreturn]] void rethrow_naming(const SQLite::Exception& e, const std::string& path);
 
 }  // namespace seqalloc

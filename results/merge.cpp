@@ -6,6 +6,7 @@
 #include <sqlite3.h>
 #include <stdexcept>
 
+#include "events/key_table.hpp"
 #include "results/campaign_store.hpp"
 #include "results/db_files.hpp"
 #include "results/result_store.hpp"
@@ -38,12 +39,17 @@ int check_result_db(const std::string& path) {
         check_sound(db, path);
         return version;
     } catch (const SQLite::Exception& e) {
-        // Not a database at all: bad input. Anything else (damaged, unreadable): exit 3.
-        if ((e.getErrorCode() & 0xff) == SQLITE_NOTADB)
-            throw std::runtime_error(fmt::format("{}: {}", path, e.what()));
-        const std::string what = e.what();
-        if (what.rfind(path + ":", 0) == 0) throw;
-        throw SQLite::Exception(fmt::format("{}: {}", path, what), e.getErrorCode());
+        rethrow_naming(e, path);  // not a database at all: bad input; anything else: exit 3
+    }
+}
+
+int check_result_input(const std::string& path, const char* field) {
+    try {
+        return check_result_db(path);
+    } catch (const SQLite::Exception&) {
+        throw;  // damaged or unreadable: a database error
+    } catch (const std::runtime_error& e) {
+        throw InputError(fmt::format("{} {}", field, e.what()));
     }
 }
 

@@ -27,6 +27,9 @@ struct MergeStats {
 // files are merged and reported as they are, and migrated when opened for writing); throws
 // std::runtime_error naming the file otherwise. Opens it read-only; returns the version.
 int check_result_db(const std::string& path);
+// check_result_db on a command's input `field` (--db): what it refuses is InputError
+// "FIELD PATH: ..." (exit 2); a damaged or unreadable file stays SQLite::Exception (exit 3).
+int check_result_input(const std::string& path, const char* field = "--db");
 
 // Copies every run of `in_path` missing from `out`, in one transaction. The caller checks
 // `in_path` with check_result_db first (seqalloc merge checks every input before writing).

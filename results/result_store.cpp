@@ -508,13 +508,7 @@ ResultStore::ResultStore(const std::string& path) : path_(path) {
         db_->exec("PRAGMA foreign_keys = ON");
         if (version != kSchemaVersion) open_schema();
     } catch (const SQLite::Exception& e) {
-        // Not a database: the caller's bad input; anything else (read-only, damaged, locked)
-        // stays a database error, naming the file.
-        if ((e.getErrorCode() & 0xff) == SQLITE_NOTADB)
-            throw std::runtime_error(fmt::format("{}: {}", path, e.what()));
-        const std::string what = e.what();
-        if (what.rfind(path + ":", 0) == 0) throw;
-        throw SQLite::Exception(fmt::format("{}: {}", path, what), e.getErrorCode());
+        rethrow_naming(e, path);  // not a database: the caller's bad input; else a database error
     }
     prepare();
 }

@@ -183,13 +183,7 @@ void for_each_wide_row(const std::string& path, const WideQuery& query,
         throw InputError(fmt::format("--db {}: no such file", keys::escaped(path)));
     if (!std::filesystem::is_regular_file(path, ec))
         throw InputError(fmt::format("--db {}: not a regular file", keys::escaped(path)));
-    try {
-        check_result_db(path);
-    } catch (const SQLite::Exception&) {
-        throw;  // damaged or unreadable: a database error
-    } catch (const std::runtime_error& e) {
-        throw InputError(fmt::format("--db {}", e.what()));
-    }
+    check_result_input(path);
     const auto opened = open_read_only(path);
     SQLite::Database& db = *opened;
     const auto* stop = &query.interrupted;

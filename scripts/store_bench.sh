@@ -17,6 +17,14 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 median() { sort -g | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR+1)/2] : (a[NR/2] + a[NR/2+1]) / 2}'; }
+# The median over the samples of binary $1 (before | after) of the awk expression $2 ($2: runs/s,
+# $3: file bytes, $4: peak RSS KiB; n: the runs).
+col() { awk -v w="$1" -v n="$runs" "\$1 == w {print $2}" "$tmp/samples" | median; }
+# The small campaign of RUNS = $1 replications, as $tmp/c.ini.
+campaign_ini() {
+  printf '[campaign]\nname = big\nscenario = %s\nsegments = 20\nrobots = 2\npolicy = greedy\nreplications = %s\n' \
+    "$here/scenarios/case1.ini" "$1" > "$tmp/c.ini"
+}
 
 if [ "$mode" = size ]; then
   before=$2 after=$3 runs=${4:-20000} reps=${5:-5}
@@ -34,15 +42,13 @@ if [ "$mode" = size ]; then
   echo "| binary | bytes a run (median) | stored runs/s (median of $reps) |"
   echo "| --- | --- | --- |"
   for which in before after; do
-    r=$(awk -v w=$which '$1 == w {print $2}' "$tmp/samples" | median)
-    b=$(awk -v w=$which -v n="$runs" '$1 == w {print $3 / n}' "$tmp/samples" | median)
-    printf '| %s (%s) | %.1f | %.0f |\n' "$which" "${!which}" "$b" "$r"
+    printf '| %s (%s) | %.1f | %.0f |\n' "$which" "${!which}" "$(col $which '$3 / n')" \
+      "$(col $which '$2')"
   done
 elif [ "$mode" = rss ]; then
   bin=$2 runs=$3 threads=${4:-2} how=${5:-run}
   if [ "$how" = campaign ]; then
-    printf '[campaign]\nname = big\nscenario = %s\nsegments = 20\nrobots = 2\npolicy = greedy\nreplications = %s\n' \
-      "$here/scenarios/case1.ini" "$runs" > "$tmp/c.ini"
+    campaign_ini "$runs"
     set -- campaign "$tmp/c.ini"
   else
     set -- run --scenario "$here/scenarios/case1.ini" --segments 20 --robots 2 --policy greedy \
@@ -57,8 +63,7 @@ elif [ "$mode" = rss ]; then
   echo "$how runs $runs stored $stored peak_rss_kb $rss file_bytes $size bytes_a_run $((size / runs)) wall $wall"
 elif [ "$mode" = campaign ]; then
   before=$2 after=$3 runs=${4:-100000} reps=${5:-5} threads=${6:-2}
-  printf '[campaign]\nname = big\nscenario = %s\nsegments = 20\nrobots = 2\npolicy = greedy\nreplications = %s\n' \
-    "$here/scenarios/case1.ini" "$runs" > "$tmp/c.ini"
+  campaign_ini "$runs"
   for i in $(seq "$reps"); do
     for which in before after; do
       bin=${!which}
@@ -73,10 +78,8 @@ elif [ "$mode" = campaign ]; then
   echo "| binary | bytes a run (median) | campaign runs/s (median of $reps) | peak RSS MiB (median) |"
   echo "| --- | --- | --- | --- |"
   for which in before after; do
-    r=$(awk -v w=$which '$1 == w {print $2}' "$tmp/samples" | median)
-    b=$(awk -v w=$which -v n="$runs" '$1 == w {print $3 / n}' "$tmp/samples" | median)
-    m=$(awk -v w=$which '$1 == w {print $4 / 1024}' "$tmp/samples" | median)
-    printf '| %s (%s) | %.1f | %.0f | %.1f |\n' "$which" "${!which}" "$b" "$r" "$m"
+    printf '| %s (%s) | %.1f | %.0f | %.1f |\n' "$which" "${!which}" "$(col $which '$3 / n')" \
+      "$(col $which '$2')" "$(col $which '$4 / 1024')"
   done
 else
   echo "usage: $0 size BEFORE AFTER [RUNS] [REPS] | rss BIN RUNS [THREADS] [run|campaign] |" \

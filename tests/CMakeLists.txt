@@ -90,6 +90,9 @@ add_dependencies(test_protocol seqalloc_rollout)
 seqalloc_add_test(test_report SOURCES test_report.cpp LIBS seqalloc_results SQLiteCpp)
 target_compile_definitions(test_report PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_report seqalloc)
+# The report's reader of the run columns (app/run_rows), against every schema version.
+seqalloc_add_test(test_run_rows SOURCES test_run_rows.cpp LIBS seqalloc_app SQLiteCpp)
+target_compile_definitions(test_run_rows PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Scenario and communication key tables.
 seqalloc_add_test(test_keys SOURCES test_keys.cpp)
 target_compile_definitions(test_keys PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

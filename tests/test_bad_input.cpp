@@ -1074,6 +1074,10 @@ TEST_CASE("bad input: integers and reals take one syntax, and the message gives 
     } cases[] = {
         // strtoll took leading blanks
         {{"run", "--runs", " 5"}, "runs =  5: must be an integer in [1, 100000000]"},
+        // one declaration and parser of --runs / --first-run (parse_run_range), each command's range
+        {{"optimum", "--runs", "1000001"}, "runs = 1000001: must be an integer in [1, 1000000]"},
+        {{"optimum", "--first-run", "-1"},
+         "first-run = -1: must be an integer in [0, 4611686018427387904]"},
         {{"run", "--threads", "\t2"}, "threads = \\x092: must be an integer in [1, 256]"},
         // reals refused hex, inf and nan, but without naming the range
         {{"bounds", "--alpha", "inf"}, "alpha = inf: must be a number in [0, 100]"},

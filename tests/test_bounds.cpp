@@ -4,6 +4,9 @@
 #include <cmath>
 
 #include <limits>
+#include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "core/config/scenario.hpp"
@@ -60,6 +63,29 @@ TEST_CASE("bounds reproduce the paper's printed values") {
         CHECK(one_decimal(b.greedy) == r.greedy);
         CHECK(one_decimal(b.dqn) == r.dqn);
     }
+}
+
+TEST_CASE("for_each_bound names every number of LowerBounds but failure, with its value") {
+    LowerBounds b;
+    b.ideal = 1.5;
+    b.greedy = 2.5;
+    b.dqn = 3.5;
+    b.expected_load = 4.5;
+    b.xi_greedy = 5.5;
+    b.xi_dqn = 6.5;
+    b.high_tasks = 7;
+    b.low_tasks = 8;
+    std::vector<std::pair<std::string, double>> seen;
+    int ints = 0;
+    for_each_bound(b, [&](const char* name, auto value) {
+        seen.emplace_back(name, static_cast<double>(value));
+        ints += std::is_same_v<decltype(value), int>;
+    });
+    const std::vector<std::pair<std::string, double>> expected = {
+        {"ideal", 1.5},     {"greedy", 2.5}, {"dqn", 3.5},      {"expected_load", 4.5},
+        {"xi_greedy", 5.5}, {"xi_dqn", 6.5}, {"high_tasks", 7}, {"low_tasks", 8}};
+    CHECK(seen == expected);
+    CHECK(ints == 2);  // the task counts stay integers (JSON and Python show them as such)
 }
 
 TEST_CASE("ideal bound is eq. (2) and bounds are ordered") {

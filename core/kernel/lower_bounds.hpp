@@ -29,6 +29,21 @@ struct LowerBounds {
     double failure = std::numeric_limits<double>::quiet_NaN();
 };
 
+// Every number of `b` but `failure`, as f(name, value) with the names of `seqalloc bounds
+// --json` and seqalloc.bounds() (ideal, greedy, dqn, expected_load, xi_greedy, xi_dqn,
+// high_tasks, low_tasks), each of its own type.
+template <class F>
+void for_each_bound(const LowerBounds& b, F&& f) {
+    f("ideal", b.ideal);
+    f("greedy", b.greedy);
+    f("dqn", b.dqn);
+    f("expected_load", b.expected_load);
+    f("xi_greedy", b.xi_greedy);
+    f("xi_dqn", b.xi_dqn);
+    f("high_tasks", b.high_tasks);
+    f("low_tasks", b.low_tasks);
+}
+
 LowerBounds lower_bounds(const ScenarioInfo& info);
 // The same with the failure bound of `plan` (off: exactly as above). The cases (docs/model.md,
 // "A bound with failures"): mtbf alone, with or without repair; scripted failures alone, with

@@ -138,14 +138,7 @@ py::dict bounds_of(const PyScenario& s) {
     const bool failures = s.def.failure.on();
     const LowerBounds b = lower_bounds(s.def.info(), s.def.failure_plan());  // off: no failure
     py::dict d;
-    d["ideal"] = b.ideal;
-    d["greedy"] = b.greedy;
-    d["dqn"] = b.dqn;
-    d["expected_load"] = b.expected_load;
-    d["xi_greedy"] = b.xi_greedy;
-    d["xi_dqn"] = b.xi_dqn;
-    d["high_tasks"] = b.high_tasks;
-    d["low_tasks"] = b.low_tasks;
+    for_each_bound(b, [&](const char* name, auto value) { d[name] = value; });
     if (failures) d["failure"] = b.failure;  // docs/model.md, "A bound with failures"; nan, inf
     return d;
 }
