@@ -21,11 +21,9 @@ namespace seqalloc::cli {
 namespace {
 
 void add_run_options(po::options_description& desc) {
+    add_run_range_options(desc, "20", "number of Monte Carlo runs");
     // clang-format off
     desc.add_options()
-        ("runs", po::value<std::string>()->default_value("20"), "number of Monte Carlo runs")
-        ("first-run", po::value<std::string>()->default_value("0"),
-         "number of the first run (runs are first-run, first-run+1, ...)")
         ("threads", po::value<std::string>()->default_value("1"),
          "worker threads (results do not depend on it)")
         ("again", "store runs that --db holds already again (scalar attempt = 2, 3, ...); "

@@ -6,11 +6,11 @@
 #include <chrono>
 #include <filesystem>
 
+#include "core/base/key_table.hpp"
 #include "core/campaign/campaign.hpp"
 #include "core/config/ini.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/kernel/lower_bounds.hpp"
-#include "core/base/key_table.hpp"
 #include "results/db_files.hpp"
 
 namespace seqalloc {
@@ -123,9 +123,9 @@ std::string BatchTally::not_ok_text() const {
 }
 
 BatchRange parse_batch_range(const std::string& runs, const std::string& first_run,
-                             const std::string& threads) {
+                             const std::string& threads, long long max_runs) {
     BatchRange r;
-    r.runs = static_cast<std::size_t>(parse_integer("runs", runs, 1, 100'000'000));
+    r.runs = static_cast<std::size_t>(parse_integer("runs", runs, 1, max_runs));
     r.first = static_cast<std::uint64_t>(parse_integer("first-run", first_run, 0, (1LL << 62)));
     if (r.first + r.runs - 1 > (std::uint64_t{1} << 62))
         throw InputError(fmt::format("runs: first-run + runs - 1 = {}: must be at most {}",

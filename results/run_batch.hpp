@@ -88,10 +88,10 @@ struct BatchRange {
     std::size_t runs = 1;
     int threads = 1;
 };
-// Parses the text of --runs (1..10^8), --first-run (0..2^62, and the last run at most 2^62)
-// and --threads (1..256); InputError naming the field.
+// Parses the text of --runs (1..max_runs), --first-run (0..2^62, and the last run at most
+// 2^62) and --threads (1..256); InputError naming the field.
 BatchRange parse_batch_range(const std::string& runs, const std::string& first_run,
-                             const std::string& threads);
+                             const std::string& threads, long long max_runs = 100'000'000);
 
 // Where the runs are stored, and the campaign row that names them.
 struct BatchStore {
