@@ -8,6 +8,7 @@
 #include "core/kernel/simulation.hpp"
 #include "core/kernel/task_field.hpp"
 #include "core/runtime/plugin_loader.hpp"
+#include "core/runtime/run_setup.hpp"
 #include "core/runtime/stepper.hpp"
 #include "events/event_queue.hpp"
 
@@ -42,7 +43,7 @@ static void BM_GreedyRun(benchmark::State& state) {
     std::uint64_t events = 0;
     for (auto _ : state) {
         field.generate(info, def.seed, run);
-        const RunContext ctx = sim.start(field, RunSetup{def.seed, run++});
+        const RunContext ctx = sim.start(field, run_setup(def, run++));
         const RunResult r = sim.run(*policy, ctx);
         events += r.events;
         benchmark::DoNotOptimize(r.completion_steps);
@@ -74,7 +75,6 @@ static void BM_GreedyRunFailures(benchmark::State& state) {
     def.failure.mtbf = 1000;
     def.failure.repair = 50;
     const ScenarioInfo info = def.info();
-    const FailurePlan plan = def.failure_plan();
     auto policy = greedy().create(PolicyConfig{});
     Simulation sim(info);
     TaskField field;
@@ -82,8 +82,7 @@ static void BM_GreedyRunFailures(benchmark::State& state) {
     std::uint64_t events = 0, failures = 0;
     for (auto _ : state) {
         field.generate(info, def.seed, run);
-        const RunContext ctx =
-            sim.start(field, RunSetup{def.seed, run++, nullptr, {}, nullptr, &plan});
+        const RunContext ctx = sim.start(field, run_setup(def, run++));
         const RunResult r = sim.run(*policy, ctx);
         events += r.events;
         failures += r.failure.failures;
@@ -104,12 +103,13 @@ BENCHMARK(BM_GreedyRunFailures)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
 // One decision: the greedy plugin ranks its actions on the start state of case 1 (its
 // cheapest path, every task free: a lower bound on a mid-run decision).
 static void BM_GreedyDecision(benchmark::State& state) {
-    const ScenarioInfo info = default_scenario().info();
+    const ScenarioDef def = default_scenario();
+    const ScenarioInfo info = def.info();
     auto policy = greedy().create(PolicyConfig{});
     Simulation sim(info);
     TaskField field;
-    field.generate(info, 1, 0);
-    sim.start(field, RunSetup{1, 0});
+    field.generate(info, def.seed, 0);
+    sim.start(field, run_setup(def, 0));
     Observation obs;
     obs.scenario = &sim.info();
     obs.robots = sim.robots();
@@ -159,7 +159,7 @@ static void BM_GreedyScaling(benchmark::State& state) {
     std::uint64_t events = 0;
     for (auto _ : state) {
         field.generate(info, def.seed, run);
-        const RunContext ctx = sim.start(field, RunSetup{def.seed, run++});
+        const RunContext ctx = sim.start(field, run_setup(def, run++));
         const RunResult r = sim.run(*policy, ctx);
         events += r.events;
         benchmark::DoNotOptimize(r.completion_steps);

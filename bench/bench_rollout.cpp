@@ -28,6 +28,7 @@
 #include "core/kernel/task_field.hpp"
 #include "core/runtime/host_impl.hpp"
 #include "core/runtime/plugin_loader.hpp"
+#include "core/runtime/run_setup.hpp"
 
 using namespace seqalloc;
 
@@ -65,7 +66,7 @@ struct MidRun {
     explicit MidRun(const ScenarioDef& d) : sim(d.info()) {
         TaskField f;
         f.generate(sim.info(), d.seed, 0);
-        sim.start(f, {});
+        sim.start(f, run_setup(d, 0));
         auto g = greedy().create({});
         sim.advance(*g, 400 * kTicksPerStep);
         obs.scenario = &sim.info();
@@ -125,7 +126,7 @@ void run_rollout(benchmark::State& state, const ScenarioDef& def, const PolicyCo
     double completion = 0, cpu_us = 0;
     for (auto _ : state) {
         field.generate(info, def.seed, run);
-        const RunContext ctx = sim.start(field, RunSetup{def.seed, run++, &host});
+        const RunContext ctx = sim.start(field, run_setup(def, run++, {.host = &host}));
         const std::clock_t c0 = std::clock();
         const RunResult r = sim.run(*policy, ctx);
         cpu_us += 1e6 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
@@ -288,7 +289,7 @@ void BM_Setting(benchmark::State& state) {
     const std::uint64_t fwd0 = dqn_forward_passes();
     for (auto _ : state) {
         field.generate(info, def.seed, run);
-        const RunContext ctx = sim.start(field, RunSetup{def.seed, run++, &host});
+        const RunContext ctx = sim.start(field, run_setup(def, run++, {.host = &host}));
         const std::clock_t c0 = std::clock();
         const auto w0 = std::chrono::steady_clock::now();
         decisions += sim.run(*policy, ctx).decisions;

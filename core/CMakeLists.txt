@@ -11,7 +11,7 @@
 # as <seqalloc/...> (include/seqalloc/).
 add_library(seqalloc_kernel STATIC
   kernel/task_field.cpp kernel/lower_bounds.cpp kernel/simulation.cpp kernel/failures.cpp
-  kernel/decision_rounds.cpp
+  kernel/decision_rounds.cpp kernel/next_decision.cpp
   kernel/protocol_layer.cpp kernel/policy_streams.cpp)
 target_include_directories(seqalloc_kernel PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(seqalloc_kernel PUBLIC seqalloc_api seqalloc_comm fmt::fmt PRIVATE OpenSSL::Crypto)
@@ -23,7 +23,7 @@ target_link_libraries(seqalloc_config PUBLIC seqalloc_api seqalloc_comm Boost::p
 
 add_library(seqalloc_runtime STATIC
   runtime/plugin_loader.cpp runtime/host_impl.cpp runtime/batch_runner.cpp runtime/experience.cpp
-  runtime/stepper.cpp)
+  runtime/stepper.cpp runtime/run_setup.cpp)
 target_link_libraries(seqalloc_runtime PUBLIC seqalloc_kernel seqalloc_config
                       PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
 

@@ -17,6 +17,7 @@
 #include "core/runtime/batch_runner.hpp"
 #include "core/runtime/host_impl.hpp"
 #include "core/runtime/plugin_loader.hpp"
+#include "core/runtime/run_setup.hpp"
 
 namespace seqalloc::test {
 
@@ -107,15 +108,21 @@ inline std::vector<double> advance_all(const Host& host,
     return r;
 }
 
-// One run of `policy` on `field` with the context a batch run gets (streams of (seed, run),
-// a host).
-inline RunResult run_with(const ScenarioInfo& info, const TaskField& field, Policy& policy,
-                          std::uint64_t seed, std::uint64_t run, EventObserver* obs) {
-    Simulation sim(info);
+// Run `run` of `def` (streams of (def.seed, run), its communication and failures) on `field`
+// with the context a batch run gets (a host).
+inline RunResult run_with(const ScenarioDef& def, const TaskField& field, Policy& policy,
+                          std::uint64_t run, EventObserver* obs) {
+    Simulation sim(def.info());
     const KernelHost host;
-    const RunContext ctx = sim.start(field, RunSetup{seed, run, &host});
+    const RunContext ctx = sim.start(field, run_setup(def, run, {.host = &host}));
     return sim.run(policy, ctx, obs);
 }
+
+// A setup as `s` without any failure plan (RunSetup::failures null, the kernel's own default):
+// for the tests that a plan that is off runs as no plan at all. No other site makes one.
+struct WithoutPlan final : RunSetup {
+    explicit WithoutPlan(const RunSetup& s) : RunSetup(s) { failures = nullptr; }
+};
 
 // A file `name` in <temp>/seqalloc_test_<suite>_<pid> (the folder made when missing).
 inline std::string temp_file(const std::string& suite, const std::string& name) {

@@ -74,7 +74,7 @@ TEST_CASE(
     auto run = [&](const TaskField& f) {
         PolicyPtr p = dqn_policy(model);
         DecisionLog rec(from);
-        run_with(info, f, *p, def.seed, 3, &rec);
+        run_with(def, f, *p, 3, &rec);
         return rec;
     };
     const DecisionLog ra = run(a), rb = run(b);
@@ -205,7 +205,7 @@ TEST_CASE("the DQN's batch entry (memoised, forward_many) gives the results of r
     Unbatched plain(*single);
     for (Tick at : {Tick{0}, 150 * kTicksPerStep, 400 * kTicksPerStep}) {
         Simulation sim(info);
-        sim.start(field, {});
+        sim.start(field, run_setup(def, 2));
         auto g = greedy_library().create({});
         sim.advance(*g, at);
         for (double steps : {4.0, 32.0, 1e12}) {

@@ -372,7 +372,7 @@ TEST_CASE("mtbf = 0 with comm = chain | aloha: the runs of no failure plan at al
             field.generate(d.info(), d.seed, run);
             const KernelHost host;
             const RunContext ctx =
-                sim.start(field, RunSetup{d.seed, run, &host, d.comm, nullptr, nullptr});
+                sim.start(field, WithoutPlan(run_setup(d, run, {.host = &host})));
             const RunResult b = sim.run(*greedy, ctx, nullptr);
             CHECK(a.trace_hash == b.trace_hash);
             CHECK(a.comm.messages == b.comm.messages);

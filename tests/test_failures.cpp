@@ -33,8 +33,7 @@ RunResult run_one(const ScenarioDef& d, Policy& policy, std::uint64_t run, Event
     TaskField field;
     field.generate(info, d.seed, run);
     const KernelHost host;
-    const FailurePlan plan = make_plan(d.failure, d.model.robots);
-    const RunContext ctx = sim.start(field, RunSetup{d.seed, run, &host, d.comm, nullptr, &plan});
+    const RunContext ctx = sim.start(field, run_setup(d, run, {.host = &host}));
     return sim.run(policy, ctx, obs);
 }
 
@@ -172,7 +171,10 @@ TEST_CASE("with failures off the run is the run it was: same trace as without a 
         const RunResult with_plan = run_one(d, *policy, run, nullptr);
         TaskField field;
         field.generate(d.info(), d.seed, run);
-        const RunResult without = run_with(d.info(), field, *policy, d.seed, run, nullptr);
+        Simulation sim(d.info());
+        const KernelHost host;
+        const RunResult without =
+            sim.run(*policy, sim.start(field, WithoutPlan(run_setup(d, run, {.host = &host}))));
         CHECK(with_plan.trace_hash == without.trace_hash);
         CHECK(with_plan.completion_steps == without.completion_steps);
         CHECK(with_plan.failure.failures == 0);
@@ -352,9 +354,8 @@ TEST_CASE(
     TaskField field;
     field.generate(info, d.seed, 2);
     const KernelHost host;
-    const FailurePlan plan = make_plan(d.failure, d.model.robots);
     Simulation live(info);
-    live.start(field, RunSetup{d.seed, 2, &host, d.comm, nullptr, &plan});
+    live.start(field, run_setup(d, 2, {.host = &host}));
     policy->begin_run(run_context(live, d.seed, 2, &host));
     REQUIRE(live.advance(*policy, 40 * kTicksPerStep));
     int lost = 0;

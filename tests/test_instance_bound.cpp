@@ -95,7 +95,7 @@ Tally check_policy(int runs, std::uint64_t seed, comm::CommMode mode, MakePolicy
         Simulation sim(info);
         const KernelHost host;
         const RunContext ctx =
-            sim.start(field, RunSetup{d.seed, static_cast<std::uint64_t>(i), &host, d.comm});
+            sim.start(field, run_setup(d, static_cast<std::uint64_t>(i), {.host = &host}));
         const RunResult r = sim.run(*policy, ctx);
         const InstanceBound b = instance_bound(info, field.load);
         if (r.status == RunStatus::ok && r.completion_steps < b.value - 1e-9)

@@ -174,7 +174,7 @@ TEST_CASE("Sandbox::value: each robot at its next decision; the sum over robots;
     probe.value = v.get();
     TaskField f;
     f.generate(info, d.seed, 0);
-    REQUIRE(run_with(info, f, probe, d.seed, 0, nullptr).status == RunStatus::ok);
+    REQUIRE(run_with(d, f, probe, 0, nullptr).status == RunStatus::ok);
     CHECK(probe.checked == 20);
 }
 
@@ -219,8 +219,8 @@ TEST_CASE(
             auto pa = rollout_library().create(c);
             auto pb = rollout_library().create(c);
             DecisionLog la(from), lb(from);
-            REQUIRE(run_with(info, a, *pa, d.seed, run, &la).status == RunStatus::ok);
-            REQUIRE(run_with(info, b, *pb, d.seed, run, &lb).status == RunStatus::ok);
+            REQUIRE(run_with(d, a, *pa, run, &la).status == RunStatus::ok);
+            REQUIRE(run_with(d, b, *pb, run, &lb).status == RunStatus::ok);
             const Tick until = std::min(la.first_changed, lb.first_changed);
             REQUIRE(until > 0);
             const auto pre_a = la.before(until), pre_b = lb.before(until);

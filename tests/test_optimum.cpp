@@ -14,6 +14,7 @@
 #include "core/config/scenario.hpp"
 #include "core/kernel/decision_rounds.hpp"
 #include "core/kernel/lower_bounds.hpp"
+#include "core/kernel/next_decision.hpp"
 #include "core/optimum/optimum.hpp"
 #include "core/optimum/scripted_policy.hpp"
 #include "core/runtime/given_policy.hpp"
@@ -51,10 +52,12 @@ TaskField random_field(int segments, int max_load, Rng& rng) {
     return field_of(loads);
 }
 
-void to_decision(Simulation& sim) {
-    GivenPolicy none({0, false});
-    while (!sim.rounds().pending() && !sim.ended())
-        sim.advance(none, std::numeric_limits<Tick>::max(), nullptr);
+// Run 0 of `def` with seed 1 on `f`, stopped at its first decision (the optimum's root).
+void start_stepping(Simulation& sim, const ScenarioDef& def, const TaskField& f) {
+    sim.start(f, run_setup(def, 0, {.seed = 1}));
+    NextDecision next(sim);
+    next.begin();
+    next.reach();
 }
 
 // The plain exhaustive search over the same action tree: every accepted action and the hold,
@@ -88,9 +91,9 @@ struct Brute {
             if (i != 0 && s.check(r, a) != Rejection::none) continue;
             Simulation c = s;
             GivenPolicy g(a);
-            c.rounds().decide_pending(RoundKernel(c), g, nullptr);
-            c.rounds().find_pending(RoundKernel(c));
-            to_decision(c);
+            NextDecision next(c);
+            next.decide(g);
+            next.reach();
             if (c.ended()) {
                 if (c.result().status == RunStatus::ok) best = std::min(best, c.now());
             } else if (!go(c)) {
@@ -133,9 +136,7 @@ namespace {
 std::optional<bool> anything_before(const ScenarioDef& def, const TaskField& f, double c,
                                     long budget) {
     Simulation sim(def.info());
-    sim.start(f, RunSetup{1, 0, nullptr});
-    sim.rounds().set_stepping(true);
-    to_decision(sim);
+    start_stepping(sim, def, f);
     const Tick limit = static_cast<Tick>(std::llround(c * kTicksPerStep));
     Brute b{limit, 0, budget};
     if (!b.go(sim)) return std::nullopt;
@@ -405,9 +406,7 @@ TEST_CASE("optimum: attack on the instance bound and the search (random tiny pip
         CHECK(replay_schedule(def, f, 1, 0, r.schedule).completion_steps == r.completion);
         if (n <= 4) {
             Simulation sim(def.info());
-            sim.start(f, RunSetup{1, 0, nullptr});
-            sim.rounds().set_stepping(true);
-            to_decision(sim);
+            start_stepping(sim, def, f);
             // Everything up to greedy's completion (one step more as the cut).
             Brute b{static_cast<Tick>(std::llround(greedy.completion_steps * kTicksPerStep)) +
                         kTicksPerStep,
@@ -456,9 +455,7 @@ TEST_CASE("optimum: attack, the tiniest pipelines against the exhaustive search"
         const double ib = instance_bound(def.info(), f.load).value;
         const RunResult greedy = greedy_run(def, f);
         Simulation sim(def.info());
-        sim.start(f, RunSetup{1, 0, nullptr});
-        sim.rounds().set_stepping(true);
-        to_decision(sim);
+        start_stepping(sim, def, f);
         // Anything before greedy's completion (none: greedy's is the optimum).
         Brute b{static_cast<Tick>(std::llround(greedy.completion_steps * kTicksPerStep)), 0,
                 500'000};

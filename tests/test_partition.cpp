@@ -77,7 +77,7 @@ TEST_CASE(
         field.generate(info, d.seed, 2);
         Recorder rec(p0);
         DecisionLog applied(std::numeric_limits<int>::max());
-        const RunResult r = run_with(info, field, rec, d.seed, 2, &applied);
+        const RunResult r = run_with(d, field, rec, 2, &applied);
         REQUIRE(r.status == RunStatus::ok);
         REQUIRE(applied.recs.size() == rec.seen.size());
         // Replay the draws: the deciders of one tick form one round, rear first.
@@ -121,7 +121,7 @@ TEST_CASE(
     field.generate(info, d.seed, 0);
     Recorder rec(0.5);
     DecisionLog applied(std::numeric_limits<int>::max());
-    const RunResult r = run_with(info, field, rec, d.seed, 0, &applied);
+    const RunResult r = run_with(d, field, rec, 0, &applied);
     REQUIRE(r.status == RunStatus::ok);
     REQUIRE(applied.recs.size() == rec.seen.size());  // one applied action per decision
     int checked = 0, claims = 0;
@@ -203,7 +203,7 @@ TEST_CASE(
             Simulation sim(info);
             const KernelHost host;
             InvariantChecker inv;
-            const RunContext ctx = sim.start(field, RunSetup{d.seed, 1, &host, d.comm});
+            const RunContext ctx = sim.start(field, run_setup(d, 1, {.host = &host}));
             const RunResult r = sim.run(*p, ctx, &inv);
             INFO(comm << " p0 " << p0);
             REQUIRE(r.status == RunStatus::ok);
@@ -319,7 +319,7 @@ TEST_CASE("partitioned rollout: the same runs whatever the thread count") {
         const KernelHost host(threads);
         auto p = rollout_library().create(spec.config);
         Simulation sim(info);
-        const RunContext ctx = sim.start(field, RunSetup{a.seed, 1, &host});
+        const RunContext ctx = sim.start(field, run_setup(a, 1, {.host = &host}));
         hashes.push_back(sim.run(*p, ctx).trace_hash);
     }
     CHECK(hashes[0] == hashes[1]);

@@ -44,9 +44,8 @@ Score attack(int runs, const std::vector<std::pair<std::string, std::string>>& e
     for (int run = 0; run < runs; ++run) {
         TaskField f;
         f.generate(info, def.seed, static_cast<std::uint64_t>(run));
-        REQUIRE(
-            run_with(info, f, *peek, def.seed, static_cast<std::uint64_t>(run), nullptr).status ==
-            RunStatus::ok);
+        REQUIRE(run_with(def, f, *peek, static_cast<std::uint64_t>(run), nullptr).status ==
+                RunStatus::ok);
         fields.push_back(f);
     }
     std::ifstream in(out);

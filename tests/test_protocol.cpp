@@ -136,7 +136,7 @@ TEST_CASE("a copied simulation goes on with its own copy of the protocol rounds"
     field.generate(info, d.seed, 4);
     const KernelHost host;
     Simulation sim(info);
-    const RunContext ctx = sim.start(field, RunSetup{d.seed, 4, &host, d.comm});
+    const RunContext ctx = sim.start(field, run_setup(d, 4, {.host = &host}));
     greedy->begin_run(ctx);
     REQUIRE(sim.advance(*greedy, 200 * kTicksPerStep + 1));
     Simulation copy = sim;

@@ -96,8 +96,8 @@ TEST_CASE("the rollout never reads hidden loads: choices match until a changed t
             auto pa = rollout_library().create(opts({{"score", score}, {"samples", "2"}}));
             auto pb = rollout_library().create(opts({{"score", score}, {"samples", "2"}}));
             DecisionLog la(from), lb(from);
-            const RunResult ra = run_with(info, a, *pa, d.seed, run, &la);
-            const RunResult rb = run_with(info, b, *pb, d.seed, run, &lb);
+            const RunResult ra = run_with(d, a, *pa, run, &la);
+            const RunResult rb = run_with(d, b, *pb, run, &lb);
             REQUIRE(ra.status == RunStatus::ok);
             REQUIRE(rb.status == RunStatus::ok);
             REQUIRE(la.first_changed > 0);
@@ -147,7 +147,7 @@ TEST_CASE("one run's decisions spread over 1, 2 or 3 threads give the same run")
                 auto p = rollout_library().create(opts(
                     {{"horizon", "32"}, {"samples", "3"}, {"score", score}, {"batch", batch}}));
                 Simulation sim(info);
-                const RunContext ctx = sim.start(field, RunSetup{d.seed, 1, &host});
+                const RunContext ctx = sim.start(field, run_setup(d, 1, {.host = &host}));
                 const RunResult r = sim.run(*p, ctx);
                 REQUIRE(r.status == RunStatus::ok);
                 hashes.push_back(r.trace_hash);

@@ -66,7 +66,7 @@ TEST_CASE("sandbox reward counts segments moved and task units done") {
     Simulation sim(info);
     TaskField field;
     field.generate(info, d.seed, 0);
-    sim.start(field, {});
+    sim.start(field, run_setup(d, 0));
     const KernelHost host;
     Rng rng(1);
     auto box = host.make_sandbox(observe(sim), rng);
@@ -85,8 +85,8 @@ TEST_CASE("a sandbox never reads the hidden loads of unfinished tasks") {
     for (std::size_t s = 1; s < b.load.size(); ++s)
         b.load[s] += 17;  // different truth, nothing done yet
     Simulation sa(info), sb(info);
-    sa.start(a, {});
-    sb.start(b, {});
+    sa.start(a, run_setup(d, 0));
+    sb.start(b, run_setup(d, 0));
     const KernelHost host;
     Rng ra(9), rb(9);
     auto greedy = greedy_library().create({});
@@ -113,7 +113,7 @@ TEST_CASE("advance_all gives the results of advancing each sandbox alone, batche
     Simulation sim(info);
     TaskField field;
     field.generate(info, d.seed, 0);
-    sim.start(field, {});
+    sim.start(field, run_setup(d, 0));
     const KernelHost host;
     for (double steps : {1.0, 4.0, 32.0, 1e12}) {
         INFO("steps " << steps);

@@ -31,7 +31,7 @@ TaskField field_of(std::vector<int> loads) {
 RunResult run_with(const ScenarioInfo& info, const TaskField& f, Policy& p,
                    InvariantChecker* chk = nullptr) {
     Simulation sim(info);
-    const RunContext ctx = sim.start(f, {});
+    const RunContext ctx = sim.start(f, RunSetup::bare());
     RunResult r = sim.run(p, ctx, chk);
     if (chk) chk->finish(sim);
     return r;
@@ -67,7 +67,7 @@ TEST_CASE("a robot's phase times read in time steps") {
     } times;
     auto greedy = greedy_library().create({});
     Simulation sim(tiny(3, 1, 2));
-    const RunContext ctx = sim.start(field_of({9, 1, 1}), {});
+    const RunContext ctx = sim.start(field_of({9, 1, 1}), RunSetup::bare());
     sim.run(*greedy, ctx, &times);
     CHECK(times.work_started == 1.0);
     CHECK(times.paused_since == 3.0);
@@ -131,7 +131,7 @@ TEST_CASE("invariants hold on every event of many random runs") {
 TEST_CASE("the engine refuses invalid proposals and takes the first valid one") {
     const ScenarioInfo info = tiny(10, 2, 2);
     Simulation sim(info);
-    sim.start(field_of({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}), {});
+    sim.start(field_of({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}), RunSetup::bare());
     CHECK(sim.check(0, {3, false}) == Rejection::out_of_range);  // beyond k
     CHECK(sim.check(0, {-1, false}) == Rejection::out_of_range);
     CHECK(sim.check(0, {0, true}) == Rejection::no_task_here);  // segment 0
@@ -161,7 +161,7 @@ TEST_CASE("the engine refuses invalid proposals and takes the first valid one") 
 TEST_CASE("a move that would leave a free task behind every robot is refused") {
     const ScenarioInfo info = tiny(10, 3, 2);
     Simulation sim(info);
-    sim.start(field_of({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}), {});
+    sim.start(field_of({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}), RunSetup::bare());
     // Both robots at 0; if robot 0 moved 3 ahead, robot 1 (at 0) is still behind task 1.
     CHECK(sim.check(0, {3, false}) == Rejection::none);
 }
@@ -172,7 +172,7 @@ TEST_CASE("a policy that only holds ends as timeout, not a hang") {
     } idle;
     ScenarioInfo info = tiny(5, 1, 2);
     Simulation sim(info);
-    const RunContext ctx = sim.start(field_of({1, 1, 1, 1, 1}), {});
+    const RunContext ctx = sim.start(field_of({1, 1, 1, 1, 1}), RunSetup::bare());
     sim.set_time_cap(500 * kTicksPerStep);
     const RunResult r = sim.run(idle, ctx);
     CHECK(r.status == RunStatus::timeout);

@@ -10,7 +10,7 @@
 //                      decide on what has been delivered (docs/protocols.md) —
 //                      core/kernel/protocol_layer.cpp
 //
-//   sim.start(field, RunSetup{seed, run, &host, def.comm});     // picks the rounds of def.comm
+//   sim.start(field, run_setup(def, run, {.host = &host}));      // picks the rounds of def.comm
 //   sandbox.restore(obs, sampled, ideal_rounds());              // a lookahead model: explicit
 #pragma once
 #include <cstdint>
@@ -109,10 +109,9 @@ public:
 
     // Stepping: instead of deciding, a round pauses the Simulation (RoundKernel::pause) before
     // each decision with the decider's Observation ready, and goes on when the caller decides
-    // it (a lookahead sandbox's Host::advance_all, the Python environment):
-    //   rounds.set_stepping(true);
-    //   while (sim.advance(p, until)) while (rounds.pending()) {
-    //       rounds.decide_pending(k, answer, obs);  rounds.find_pending(k);  }
+    // it. Drivers (a lookahead sandbox's Host::advance_all, the Python environment, the exact
+    // optimum) go through NextDecision (core/kernel/next_decision.hpp): set_stepping,
+    // find_pending and decide_pending have no other caller.
     virtual void set_stepping(bool on) noexcept = 0;
     // The next robot of the decisions under way that still decides, its Observation in
     // observation(); false when there is none.

@@ -195,6 +195,29 @@ double Simulation::progress_at(Tick t) const noexcept {
     return static_cast<double>(hops_done_) + to_steps(work);
 }
 
+double Simulation::finish_action(int r, std::span<RobotView> robots,
+                                 std::span<TaskView> tasks) const {
+    const RobotView& was = robots_[static_cast<std::size_t>(r)];
+    if (was.activity == Activity::finished || !was.alive()) return 0;
+    double rest = std::max(0, was.action_target - was.position);
+    if (was.task_segment >= 0) {
+        const auto seg = static_cast<std::size_t>(was.task_segment);
+        const double load = field_.load[seg];
+        const double worked =
+            was.activity == Activity::working ? to_steps(now_ - was.work_started) : 0;
+        rest += std::max(0.0, load - worked);
+        tasks[seg].status = TaskStatus::done;
+        tasks[seg].done_load = static_cast<float>(load);
+    }
+    RobotView& me = robots[static_cast<std::size_t>(r)];
+    me = was;
+    me.position = me.hop_target = std::max(was.position, was.action_target);
+    me.action_target = me.position;
+    me.task_segment = -1;
+    me.activity = Activity::deciding;
+    return rest;
+}
+
 RunResult Simulation::run(Policy& policy, const RunContext& ctx, EventObserver* observer) {
     policy.begin_run(ctx);
     advance(policy, std::numeric_limits<Tick>::max(), observer);

@@ -2,7 +2,7 @@
 //
 //   Simulation sim(def.info());
 //   TaskField field; field.generate(def.info(), seed, run);
-//   const RunContext ctx = sim.start(field, RunSetup{seed, run, &host, def.comm});
+//   const RunContext ctx = sim.start(field, run_setup(def, run, {.host = &host}));
 //   RunResult r = sim.run(policy, ctx);     // events until every task is done and
 //                                           // every robot stands on segment n_s
 //
@@ -103,7 +103,10 @@ public:
     }
 };
 
-// Everything a numbered run needs besides its task field.
+// Everything a numbered run needs besides its task field. A scenario's run gets it from
+// run_setup() (core/runtime/run_setup.hpp), which fills it from the scenario, its
+// communication and failure plan included; no site fills one by hand (the constructors are
+// protected: only run_setup()'s RunStart and bare() make one).
 struct RunSetup {
     std::uint64_t seed = 0;  // the scenario's seed: the run's streams are (seed, run, purpose)
     std::uint64_t run = 0;
@@ -114,8 +117,22 @@ struct RunSetup {
     // action that did not arrive, so the live policy sees only real decisions (null: the live
     // policy estimates). start() begins it with the run's context.
     Policy* estimator = nullptr;
-    // Robot failures (events/failure_config.hpp); null or off: none. Outlives the run.
+    // Robot failures (events/failure_config.hpp); null or off: none. Read (copied) by start().
     const FailurePlan* failures = nullptr;
+
+    // A run of no scenario (kernel tests on a bare ScenarioInfo): ideal decisions, no host,
+    // no estimator, no failures.
+    static RunSetup bare(std::uint64_t seed = 0, std::uint64_t run = 0) noexcept {
+        RunSetup s;
+        s.seed = seed;
+        s.run = run;
+        return s;
+    }
+
+protected:
+    RunSetup() = default;
+    RunSetup(const RunSetup&) = default;
+    RunSetup& operator=(const RunSetup&) = default;
 };
 
 class Simulation : private RoundControl {
@@ -140,6 +157,12 @@ public:
     // Reward progress so far (§IV-C), all robots: segments moved plus task units done,
     // with work under way counted up to time t (>= now()).
     double progress_at(Tick t) const noexcept;
+    // Robot r's current action run to its end as the kernel finishes it: returns what it still
+    // earns (§IV-C units: the segments still to move, the units of its task, by this run's
+    // loads, still to work) and writes into `robots` / `tasks` (views of every robot and task,
+    // e.g. copies of robots() and tasks()) robot r free at the action's end, deciding, and its
+    // task done. A finished or failed robot earns nothing more: 0, nothing written.
+    double finish_action(int r, std::span<RobotView> robots, std::span<TaskView> tasks) const;
 
     // Run to the end (or the time cap). `ctx` is handed to policy.begin_run first.
     RunResult run(Policy& policy, const RunContext& ctx, EventObserver* observer = nullptr);
@@ -150,8 +173,8 @@ public:
     bool ended() const noexcept { return ended_; }
     // The figures so far; final (those of run()) once ended().
     const RunResult& result() const noexcept { return result_; }
-    // The run's decision rounds (set by start() or restore()): a lookahead sandbox that made
-    // its own rounds reaches them through a copy of the Simulation (core/runtime/host_impl.cpp).
+    // The run's decision rounds (set by start() or restore()): a run driven decision by
+    // decision steps them through NextDecision (core/kernel/next_decision.hpp).
     DecisionRounds& rounds() const noexcept { return *rounds_.operator->(); }
 
     // Read access for observers, tests and the result store.

@@ -12,9 +12,11 @@
 
 #include "core/kernel/decision_rounds.hpp"
 #include "core/kernel/lower_bounds.hpp"
+#include "core/kernel/next_decision.hpp"
 #include "core/optimum/scripted_policy.hpp"
 #include "core/runtime/given_policy.hpp"
 #include "core/runtime/host_impl.hpp"
+#include "core/runtime/run_setup.hpp"
 #include "events/key_table.hpp"
 
 namespace seqalloc {
@@ -22,20 +24,6 @@ namespace seqalloc {
 namespace {
 
 constexpr Tick kNever = std::numeric_limits<Tick>::max();
-
-// Stepping rounds never ask a policy; advance() still wants one.
-class NeverAsked final : public Policy {
-public:
-    void rank(const Observation&, ActionList&) override {
-        throw std::logic_error("optimum: a stepping round asked for a decision");
-    }
-};
-
-void to_next_decision(Simulation& sim) {
-    NeverAsked none;
-    while (!sim.rounds().pending() && !sim.ended())
-        sim.advance(none, std::numeric_limits<Tick>::max(), nullptr);
-}
 
 Tick ceil_to_step(Tick t) {
     return (t + kTicksPerStep - 1) / kTicksPerStep * kTicksPerStep;
@@ -247,9 +235,9 @@ void Search::make_children(const Simulation& s, Frame& out) {
         Child& c = out.kids[out.count];
         c.d = Decision{r, a};
         GivenPolicy given(a);
-        c.sim.rounds().decide_pending(RoundKernel(c.sim), given, nullptr);
-        c.sim.rounds().find_pending(RoundKernel(c.sim));
-        to_next_decision(c.sim);
+        NextDecision next(c.sim);
+        next.decide(given);
+        next.reach();
         if (c.sim.ended()) {
             const Tick t = c.sim.now();
             if (c.sim.result().status == RunStatus::ok && t < incumbent_) {
@@ -419,9 +407,10 @@ OptimumResult solve_optimum(const ScenarioDef& def, const TaskField& field, std:
     check_optimum_scenario(def);
     const ScenarioInfo info = def.info();
     Simulation sim(info);
-    sim.start(field, RunSetup{seed, run, nullptr, def.comm});
-    sim.rounds().set_stepping(true);
-    to_next_decision(sim);
+    sim.start(field, run_setup(def, run, {.seed = seed}));
+    NextDecision next(sim);
+    next.begin();
+    next.reach();
     Search search(info, opt);
     return search.run(std::move(sim), instance_bound(info, field.load).value);
 }
@@ -442,7 +431,7 @@ Schedule record_schedule(const ScenarioDef& def, const TaskField& field, std::ui
     check_optimum_scenario(def);
     Simulation sim(def.info());
     const KernelHost host;
-    const RunContext ctx = sim.start(field, RunSetup{seed, run, &host, def.comm});
+    const RunContext ctx = sim.start(field, run_setup(def, run, {.seed = seed, .host = &host}));
     Recorder rec;
     const RunResult r = sim.run(policy, ctx, &rec);
     if (result) *result = r;
@@ -452,7 +441,7 @@ Schedule record_schedule(const ScenarioDef& def, const TaskField& field, std::ui
 RunResult replay_schedule(const ScenarioDef& def, const TaskField& field, std::uint64_t seed,
                           std::uint64_t run, const Schedule& schedule) {
     Simulation sim(def.info());
-    const RunContext ctx = sim.start(field, RunSetup{seed, run, nullptr, def.comm});
+    const RunContext ctx = sim.start(field, run_setup(def, run, {.seed = seed}));
     ScriptedPolicy policy(schedule);
     const RunResult r = sim.run(policy, ctx);
     if (!policy.done())

@@ -15,6 +15,7 @@
 
 #include "core/kernel/lower_bounds.hpp"
 #include "core/runtime/host_impl.hpp"
+#include "core/runtime/run_setup.hpp"
 
 namespace seqalloc {
 
@@ -39,8 +40,6 @@ public:
         if (!sim) {
             infos_.resize(scenarios_.size());
             infos_[static_cast<std::size_t>(job.scenario)] = def.info();
-            plans_.resize(scenarios_.size());
-            plans_[static_cast<std::size_t>(job.scenario)] = def.failure_plan();
             sim = std::make_unique<Simulation>(infos_[static_cast<std::size_t>(job.scenario)]);
         }
         auto& pol = instances_[static_cast<std::size_t>(job.policy)];
@@ -50,9 +49,9 @@ public:
         }
         const auto t0 = std::chrono::steady_clock::now();
         field_.generate(sim->info(), def.seed, job.run_number);
-        const RunContext ctx = sim->start(
-            field_, RunSetup{def.seed, job.run_number, &host_, def.comm, estimator(job.policy, def),
-                             &plans_[static_cast<std::size_t>(job.scenario)]});
+        const RunStart setup = run_setup(def, job.run_number,
+                                         {.host = &host_, .estimator = estimator(job.policy, def)});
+        const RunContext ctx = sim->start(field_, setup);
         JobResult out;
         out.job = job;
         try {
@@ -65,8 +64,7 @@ public:
         }
         out.wall_time_s =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (!plans_[static_cast<std::size_t>(job.scenario)].on())
-            out.instance_bound = instance_bound(sim->info(), field_.load).value;
+        if (!setup.plan().on()) out.instance_bound = instance_bound(sim->info(), field_.load).value;
         return out;
     }
 
@@ -85,7 +83,6 @@ private:
     const std::vector<ScenarioDef>& scenarios_;
     const std::vector<PolicySpec>& policies_;
     std::vector<ScenarioInfo> infos_;
-    std::vector<FailurePlan> plans_;  // per scenario (robot failures; off: none)
     std::vector<std::unique_ptr<Simulation>> sims_;
     std::vector<PolicyPtr> instances_;
     std::vector<PolicyPtr> estimators_;
@@ -216,7 +213,7 @@ void probe_policy(const PolicySpec& spec, const ScenarioDef& def) {
     TaskField field;
     field.generate(info, def.seed, 0);
     const KernelHost host;
-    policy->begin_run(sim.start(field, RunSetup{def.seed, 0, &host, def.comm}));
+    policy->begin_run(sim.start(field, run_setup(def, 0, {.host = &host})));
 }
 
 RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run_number,
@@ -226,9 +223,7 @@ RunResult simulate_one(const ScenarioDef& def, Policy& policy, std::uint64_t run
     TaskField field;
     field.generate(info, def.seed, run_number);
     const KernelHost host;
-    const FailurePlan plan = def.failure_plan();
-    const RunContext ctx =
-        sim.start(field, RunSetup{def.seed, run_number, &host, def.comm, nullptr, &plan});
+    const RunContext ctx = sim.start(field, run_setup(def, run_number, {.host = &host}));
     return sim.run(policy, ctx, observer);
 }
 

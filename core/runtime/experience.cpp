@@ -5,6 +5,7 @@
 #include "core/kernel/simulation.hpp"
 #include "core/kernel/task_field.hpp"
 #include "core/runtime/host_impl.hpp"
+#include "core/runtime/run_setup.hpp"
 
 namespace seqalloc {
 
@@ -131,8 +132,8 @@ RunResult simulate(const ScenarioDef& def, std::uint64_t seed, std::uint64_t run
     Simulation sim(info);
     TaskField field;
     field.generate(info, seed, run);
-    const FailurePlan plan = def.failure_plan();
-    const RunContext ctx = sim.start(field, RunSetup{seed, run, &host, def.comm, estimator, &plan});
+    const RunContext ctx = sim.start(
+        field, run_setup(def, run, {.seed = seed, .host = &host, .estimator = estimator}));
     return sim.run(policy, ctx, observer);
 }
 

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/kernel/decision_rounds.hpp"
+#include "core/kernel/next_decision.hpp"
 #include "core/runtime/plugin_loader.hpp"
 
 namespace seqalloc {
@@ -26,7 +27,6 @@ public:
     KernelSandbox(const KernelSandbox&) = default;
 
     Simulation& sim() { return sim_; }
-    IdealRounds& rounds() { return static_cast<IdealRounds&>(sim_.rounds()); }
 
     std::unique_ptr<Sandbox> clone() const override {
         return std::make_unique<KernelSandbox>(*this);
@@ -61,33 +61,21 @@ public:
             double unused = 0;
             return valuer.value(obs, unused);
         }
-        for (RobotView& me : robots) {
+        for (std::size_t i = 0; i < robots.size(); ++i) {
+            RobotView& me = robots[i];
             // A finished or failed robot has nothing more to gather.
             if (me.activity == Activity::finished || !me.alive() || (robot >= 0 && me.id != robot))
                 continue;
             const RobotView was = me;
-            double rest = std::max(0, was.action_target - was.position);
-            TaskView* task = nullptr;
-            TaskView task_was;
-            if (was.task_segment >= 0) {
-                task = &tasks[static_cast<std::size_t>(was.task_segment)];
-                task_was = *task;
-                const double load = sim_.field().load[static_cast<std::size_t>(was.task_segment)];
-                const double worked =
-                    was.activity == Activity::working ? to_steps(sim_.now() - was.work_started) : 0;
-                rest += std::max(0.0, load - worked);
-                task->status = TaskStatus::done;
-                task->done_load = static_cast<float>(load);
-            }
-            me.position = me.hop_target = std::max(was.position, was.action_target);
-            me.action_target = me.position;
-            me.task_segment = -1;
-            me.activity = Activity::deciding;
+            const int seg = was.task_segment;  // its task's, -1 when none
+            const TaskView task_was = seg >= 0 ? tasks[static_cast<std::size_t>(seg)] : TaskView{};
+            // Its action ends (the kernel says what that still earns); it decides next there.
+            const double rest = sim_.finish_action(static_cast<int>(i), robots, tasks);
             obs.self = me.id;
             double one = 0;
             const bool has = valuer.value(obs, one);
             me = was;
-            if (task) *task = task_was;
+            if (seg >= 0) tasks[static_cast<std::size_t>(seg)] = task_was;
             if (!has) return false;
             v += rest + one;
         }
@@ -123,9 +111,9 @@ void KernelHost::advance_all(std::span<Sandbox* const> boxes, Policy& base, doub
     std::vector<Lane> lanes(boxes.size());
     std::vector<std::size_t> active(boxes.size()), waiting;
     for (std::size_t i = 0; i < boxes.size(); ++i) {
-        auto* box = static_cast<KernelSandbox*>(boxes[i]);
+        auto* box = static_cast<KernelSandbox*>(boxes[i]);  // this host's (make_sandbox)
         lanes[i] = {box, box->until_after(steps), box->sim().progress_at(box->sim().now())};
-        box->rounds().set_stepping(true);
+        NextDecision(box->sim()).begin();
         active[i] = i;
     }
     std::vector<const Observation*> obs;
@@ -134,26 +122,22 @@ void KernelHost::advance_all(std::span<Sandbox* const> boxes, Policy& base, doub
     while (!active.empty()) {
         // Every lane runs to its next decision (paused) or to its end.
         waiting.clear();
-        for (std::size_t i : active) {
-            KernelSandbox& box = *lanes[i].box;
-            if (!box.rounds().pending()) box.sim().advance(base, lanes[i].until);
-            if (box.rounds().pending() && !box.sim().ended()) waiting.push_back(i);
-        }
+        for (std::size_t i : active)
+            if (NextDecision(lanes[i].box->sim()).reach(lanes[i].until)) waiting.push_back(i);
         obs.clear();
-        for (std::size_t i : waiting) obs.push_back(&lanes[i].box->rounds().observation());
+        for (std::size_t i : waiting)
+            obs.push_back(&NextDecision(lanes[i].box->sim()).observation());
         ranked.resize(std::max(ranked.size(), waiting.size()));
         for (std::size_t j = 0; j < waiting.size(); ++j) ranked[j].clear();
         base.rank_batch(obs, std::span<ActionList>(ranked.data(), waiting.size()));
         for (std::size_t j = 0; j < waiting.size(); ++j) {
-            KernelSandbox& box = *lanes[waiting[j]].box;
             answer.list = &ranked[j];
-            box.rounds().decide_pending(RoundKernel(box.sim()), answer, nullptr);
-            box.rounds().find_pending(RoundKernel(box.sim()));  // the next robot of the round
+            NextDecision(lanes[waiting[j]].box->sim()).decide(answer);  // then the round's next
         }
         active.swap(waiting);
     }
     for (std::size_t i = 0; i < boxes.size(); ++i) {
-        lanes[i].box->rounds().set_stepping(false);
+        NextDecision(lanes[i].box->sim()).end();
         rewards[i] = lanes[i].box->reward_since(lanes[i].before, lanes[i].until);
     }
 }

@@ -1,17 +1,16 @@
 #include "core/runtime/stepper.hpp"
 
 #include <algorithm>
-#include <limits>
 #include <stdexcept>
 
-#include "core/kernel/decision_rounds.hpp"
 #include "core/kernel/task_field.hpp"
 #include "core/runtime/given_policy.hpp"
+#include "core/runtime/run_setup.hpp"
 
 namespace seqalloc {
 
 Stepper::Stepper(const ScenarioDef& def, Policy* estimator)
-    : def_(def), plan_(def.failure_plan()), estimator_(estimator), sim_(def.info()) {
+    : def_(def), estimator_(estimator), sim_(def.info()) {
     rewards_.assign(static_cast<std::size_t>(def.model.robots), 0.0);
 }
 
@@ -19,26 +18,21 @@ void Stepper::reset(std::uint64_t seed, std::uint64_t run) {
     const ScenarioInfo info = def_.info();
     TaskField field;
     field.generate(info, seed, run);
-    sim_.start(field, RunSetup{seed, run, &host_, def_.comm, estimator_, &plan_});
-    sim_.rounds().set_stepping(true);
+    sim_.start(field,
+               run_setup(def_, run, {.seed = seed, .host = &host_, .estimator = estimator_}));
+    next_.begin();
     std::fill(rewards_.begin(), rewards_.end(), 0.0);
     started_ = true;
-    to_next_decision();
-}
-
-void Stepper::to_next_decision() {
-    while (!sim_.rounds().pending() && !sim_.ended())
-        sim_.advance(no_guess_, std::numeric_limits<Tick>::max(), this);
+    next_.reach(NextDecision::kForever, this);
 }
 
 int Stepper::agent() const noexcept {
-    if (!started_ || sim_.ended()) return -1;
-    return sim_.rounds().pending_robot();
+    return started_ ? next_.robot() : -1;
 }
 
 const Observation& Stepper::observation() const {
     if (agent() < 0) throw std::logic_error("Stepper: no decision pending (the run ended)");
-    return sim_.rounds().observation();
+    return next_.observation();
 }
 
 Rejection Stepper::check(const Action& a) const {
@@ -60,10 +54,8 @@ Rejection Stepper::step(const Action& a) {
     const Rejection why = sim_.check(r, a);
     std::fill(rewards_.begin(), rewards_.end(), 0.0);
     GivenPolicy given(a);
-    DecisionRounds& rounds = sim_.rounds();
-    rounds.decide_pending(RoundKernel(sim_), given, this);
-    rounds.find_pending(RoundKernel(sim_));  // the next robot of the same round, if any
-    to_next_decision();
+    next_.decide(given, this);  // then the next robot of the same round, if any
+    next_.reach(NextDecision::kForever, this);
     return why;
 }
 

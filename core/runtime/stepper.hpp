@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "core/config/scenario.hpp"
+#include "core/kernel/next_decision.hpp"
 #include "core/kernel/simulation.hpp"
 #include "core/runtime/host_impl.hpp"
 
@@ -64,22 +65,13 @@ public:
     const ScenarioDef& scenario() const noexcept { return def_; }
 
 private:
-    // Advances the run: it never decides (the rounds stop first); under a protocol without an
-    // estimator it is asked for the action of a robot that did not arrive and has no guess.
-    // A member: the rounds keep a pointer to it between advance() and the next find_pending().
-    class NoGuess final : public Policy {
-    public:
-        void rank(const Observation&, ActionList&) override {}
-    };
     void on_event(const Simulation& sim, const Event& e) override;
-    void to_next_decision();
 
     ScenarioDef def_;
-    FailurePlan plan_;  // robot failures of def_ (off: none)
     Policy* estimator_;
-    NoGuess no_guess_;
     KernelHost host_;
     Simulation sim_;
+    NextDecision next_{sim_};  // sim_ decision by decision (core/kernel/next_decision.hpp)
     std::vector<double> rewards_;
     bool started_ = false;
 };
