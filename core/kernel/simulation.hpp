@@ -106,7 +106,7 @@ public:
 // Everything a numbered run needs besides its task field. A scenario's run gets it from
 // run_setup() (core/runtime/run_setup.hpp), which fills it from the scenario, its
 // communication and failure plan included; no site fills one by hand (the constructors are
-// protected: only run_setup()'s RunStart and bare() make one).
+// protected: run_setup()'s RunStart and bare() make one; a test's derived class may on purpose).
 struct RunSetup {
     std::uint64_t seed = 0;  // the scenario's seed: the run's streams are (seed, run, purpose)
     std::uint64_t run = 0;

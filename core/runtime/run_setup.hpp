@@ -23,8 +23,8 @@ namespace seqalloc {
 
 // What a caller sets that `def` does not (C++20 designated initializers name them).
 struct RunOverrides {
-    std::optional<std::uint64_t> seed =
-        std::nullopt;             // the streams' seed (default def.seed): --seed, training
+    // The streams' seed, when not def.seed (Stepper::reset's, a training seed, the optimum's).
+    std::optional<std::uint64_t> seed = std::nullopt;
     const Host* host = nullptr;   // RunContext::host (sandboxes, other policies)
     Policy* estimator = nullptr;  // RunSetup::estimator (comm = chain | aloha)
 };
