@@ -162,6 +162,26 @@ std::string nul(const std::string& before, const std::string& after) {
     return before + std::string(1, '\0') + after;
 }
 
+// A policy's integer and real options in every form a scenario key refuses (kNotNumbers), and
+// an integer option in the forms of a real ("2.0"), for run, campaign and train (the trainer's and
+// the behaviour's): refused with a scenario key's message ("must be an integer in [1, 64]").
+void add_policy_number_cases(std::vector<Case>& out) {
+    const std::string opt = "--policy-opt";
+    for (const char* t : kNotNumbers) {
+        out.push_back(
+            {{"run", "--policy", "rollout", opt, "candidates="s + t}, "rollout.candidates"});
+        out.push_back({{"run", "--policy", "rollout", opt, "gamma="s + t}, "rollout.gamma"});
+    }
+    for (const char* t : {"2.0", "3.", "1e1", "+2.5", ".5"}) {
+        out.push_back({{"run", "--policy", "rollout", opt, "samples="s + t}, "rollout.samples"});
+        out.push_back(campaign_file("[r]\npolicy = rollout\nrollout.candidates = "s + t + "\n",
+                                    "rollout.candidates"));
+        out.push_back({{"train", opt, "batch="s + t}, "dqn.batch"});
+        out.push_back({{"train", "--from-policy", "rollout", "--from-opt", "samples="s + t},
+                       "rollout.samples"});
+    }
+}
+
 // The policies' options (dqn, rollout): each refused by the policy's declaration or constructor.
 std::vector<Case> policy_cases() {
     const std::string opt = "--policy-opt";
@@ -753,6 +773,7 @@ std::vector<Case> all_cases() {
     for (auto* more : {&run_cases, &file_cases, &campaign_cases, &other_cases, &nonsense_cases,
                        &generated_input_cases, &db_cases, &slurm_cases})
         for (Case& c : more()) all.push_back(std::move(c));
+    add_policy_number_cases(all);
     return all;
 }
 
@@ -1094,6 +1115,25 @@ TEST_CASE("bad input: integers and reals take one syntax, and the message gives 
         INFO(alpha << ": " << s.exit.err);
         CHECK(s.exit.code == 0);
     }
+    // A policy's options take the same forms (an integer a sign, a real a fraction and an
+    // exponent), and refuse "2.0" for an integer with the words of a scenario key.
+    const std::string opt = "--policy-opt";
+    const Single run = single({{"run", "--policy", "rollout", opt, "samples=+1", opt,
+                                "candidates=+2", opt, "horizon=+1", opt, "gamma=+.5"},
+                               ""});
+    INFO(run.exit.err);
+    CHECK(run.exit.code == 0);
+    const Single dry = single({{"campaign", "in.ini", "--dry-run"},
+                               "",
+                               {{"in.ini", kCampaign + "[r]\npolicy = rollout\nrollout.samples = "
+                                                       "+2\nrollout.gamma = 5e-1\n"}}});
+    INFO(dry.exit.err);
+    CHECK(dry.exit.code == 0);
+    const Single key = single({{"bounds", "--robots", "2.0"}, ""});
+    const Single option = single({{"run", "--policy", "rollout", opt, "candidates=2.0"}, ""});
+    CHECK(key.exit.err.find("robots = 2.0: must be an integer in [2, 4096]") != std::string::npos);
+    CHECK(option.exit.err.find("rollout.candidates = 2.0: must be an integer in [1, 64]") !=
+          std::string::npos);
 }
 
 TEST_CASE("bad input: outputs in a missing folder are refused, the folder is not created") {

@@ -96,7 +96,7 @@ TEST_CASE("bad input: one line naming the field, exit 2, nothing in the database
         {"--policy dqn --model nosuch.dqn --policy-opt lr=0.1",
          "dqn.lr: unknown"},  // a trainer option
         {"--policy rollout --policy-opt samples=0",
-         "rollout.samples = 0: must be a whole number in [1, 1000]"},
+         "rollout.samples = 0: must be an integer in [1, 1000]"},
         {"--policy rollout --policy-opt samples=2.5", "rollout.samples = 2.5"},
         {"--policy rollout --policy-opt extend=yes",
          "rollout.extend = yes: must be 0, 1, true or false"},

@@ -6,7 +6,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstddef>
 #include <cstdlib>
@@ -18,8 +17,8 @@
 #include <mutex>
 #include <set>
 
-#include "core/config/scenario.hpp"
 #include "core/config/sha256.hpp"
+#include "events/key_table.hpp"
 #include "seqalloc/input_file.hpp"
 
 namespace fs = std::filesystem;
@@ -379,28 +378,29 @@ std::vector<std::string> split_choices(const char* choices) {
     return out;
 }
 
-bool parse_number(const std::string& text, double& v) {
-    const char* end = text.data() + text.size();
-    const auto [ptr, ec] = std::from_chars(text.data(), end, v);  // no hex, no locale, no spaces
-    return !text.empty() && ec == std::errc() && ptr == end && std::isfinite(v);
-}
-
-bool in_range(const Option& o, double v) {
+// Compared as long double: exact for every long long an integer option may take.
+bool in_range(const Option& o, long double v) {
     const bool lo_ok = (o.flags & kOptionLowOpen) ? v > o.lo : v >= o.lo;
     const bool hi_ok = (o.flags & kOptionHighOpen) ? v < o.hi : v <= o.hi;
     return lo_ok && hi_ok;
 }
 
-// Empty when `value` is a valid value of `o`, else what it must be.
-std::string value_problem(const Option& o, const std::string& value) {
-    double v = 0;
+}  // namespace
+
+// Numbers are read by the key tables' parsers (events/key_table.hpp), so an option takes
+// exactly the numbers a scenario key takes ("+3", not "2.0" for an integer, no hex or inf).
+std::string option_value_problem(const Option& o, const std::string& value) {
     switch (o.type) {
-        case OptionType::integer:
-            if (parse_number(value, v) && v == std::floor(v) && in_range(o, v)) return {};
+        case OptionType::integer: {
+            long long v = 0;
+            if (keys::parse_integer_text(value, v) == keys::Parsed::ok && in_range(o, v)) return {};
             return "must be " + option_range(o);
-        case OptionType::real:
-            if (parse_number(value, v) && in_range(o, v)) return {};
+        }
+        case OptionType::real: {
+            double v = 0;
+            if (keys::parse_real_text(value, v) == keys::Parsed::ok && in_range(o, v)) return {};
             return "must be " + option_range(o);
+        }
         case OptionType::boolean:
             if (value == "0" || value == "1" || value == "true" || value == "false") return {};
             return "must be " + option_range(o);
@@ -421,6 +421,8 @@ std::string value_problem(const Option& o, const std::string& value) {
     }
     return {};
 }
+
+namespace {
 
 const Option* find_option(std::span<const Option> decl, const std::string& key, std::uint32_t use) {
     for (const Option& o : decl)
@@ -476,17 +478,17 @@ std::string option_type_name(OptionType t) {
 }
 
 std::string option_range(const Option& o) {
+    // The key tables' wording and number form (keys::requirement, keys::num).
     auto bound = [&o](double v) {
         return o.type == OptionType::integer && std::abs(v) < 1e15
                    ? fmt::format("{}", static_cast<long long>(v))
-                   : fmt::format("{:g}", v);
+                   : keys::num(v);
     };
     const char* open = (o.flags & kOptionLowOpen) ? "(" : "[";
     const char* close = (o.flags & kOptionHighOpen) ? ")" : "]";
     switch (o.type) {
         case OptionType::integer:
-            return fmt::format("a whole number in {}{}, {}{}", open, bound(o.lo), bound(o.hi),
-                               close);
+            return fmt::format("an integer in {}{}, {}{}", open, bound(o.lo), bound(o.hi), close);
         case OptionType::real:
             return fmt::format("a number in {}{}, {}{}", open, bound(o.lo), bound(o.hi), close);
         case OptionType::boolean:
@@ -517,7 +519,7 @@ PolicyConfig PolicyLibrary::checked(const PolicyConfig& config, std::uint32_t us
     std::map<const Option*, PolicyConfig> forwarded;
     for (const auto& [key, value] : config.values) {
         if (const Option* o = find_option(decl, key, use)) {
-            const std::string why = value_problem(*o, value);
+            const std::string why = option_value_problem(*o, value);
             if (!why.empty())
                 throw InputError(
                     fmt::format("policy option {}.{} = {}: {}", name_, key, value, why));

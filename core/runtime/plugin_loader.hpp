@@ -81,8 +81,12 @@ private:
 
 std::string executable_dir();
 
-// For listings and messages: "int", "real", ...; and what a value must be ("a number in [0, 1]").
+// For listings and messages: "int", "real", ...; and what a value must be ("a number in [0, 1]"),
+// worded as the key tables word a scenario key's range.
 std::string option_type_name(OptionType t);
 std::string option_range(const Option& o);
+// Empty when `value` is a valid value of `o`, else what it must be ("must be an integer in
+// [1, 64]"): integers and reals in the key tables' one number syntax (events/key_table.hpp).
+std::string option_value_problem(const Option& o, const std::string& value);
 
 }  // namespace seqalloc

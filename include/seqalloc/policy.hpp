@@ -50,8 +50,8 @@ public:
 // out-of-range values with exit 2, and fills in the defaults, so a policy reads values that
 // are already valid and sees every option that has a default.
 enum class OptionType : std::uint32_t {
-    integer = 0,  // a whole number in [lo, hi]
-    real = 1,     // a finite number in [lo, hi] (open ends by the flags)
+    integer = 0,  // an integer in [lo, hi], as a scenario key takes one ("+3", not "2.0")
+    real = 1,     // a finite number in [lo, hi] (open ends by the flags), as a scenario key
     boolean = 2,  // 0, 1, true or false; read with PolicyConfig::boolean
     text = 3,     // any text
     path = 4,     // a file the policy reads (the host refuses a FIFO, folder, device)
