@@ -93,8 +93,9 @@ add_dependencies(test_report seqalloc)
 # Scenario and communication key tables.
 seqalloc_add_test(test_keys SOURCES test_keys.cpp)
 target_compile_definitions(test_keys PRIVATE SEQALLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# Policy options read numbers as the key tables do.
+# Policy options read numbers as the key tables do; the plugin descriptor's frozen layout.
 seqalloc_add_test(test_policy_options SOURCES test_policy_options.cpp)
+seqalloc_add_test(test_plugin_abi SOURCES test_plugin_abi.cpp)
 # The folders are layers (tests/layers.cmake says which may include which).
 add_test(NAME include_layers COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers.cmake)
 # Every C++ file as .clang-format has it (clang-format 14, Debian 12; scripts/setup.sh installs it).
