@@ -40,7 +40,6 @@ include(cmake/seqalloc_helpers.cmake)
 set(SEQALLOC_PLUGIN_OUTPUT_DIR ${CMAKE_BINARY_DIR}/plugins)
 
 add_subdirectory(core)
-add_subdirectory(world/comm)
 add_subdirectory(results)
 add_subdirectory(plugins/greedy)
 add_subdirectory(plugins/dqn)

@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "core/base/streams.hpp"
-#include "world/comm/aloha.hpp"
-#include "world/comm/chain_protocol.hpp"
+#include "core/world/comm/aloha.hpp"
+#include "core/world/comm/chain_protocol.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;

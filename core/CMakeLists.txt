@@ -2,7 +2,8 @@
 # below it, so a wrong-way include fails to link:
 #
 #   base/      header-only, under everything: the key tables and InputError, the world's
-#              stream keys (the world's models, world/, sit between base/ and kernel/)
+#              stream keys
+#   world/     the world's models: communication (comm/, its own library), robot failures
 #   kernel/    the discrete-event simulation, its event queue, decision rounds, task field,
 #              lower bounds
 #   config/    scenarios (key tables, INI files, validation) and the SHA-256 of identities
@@ -10,8 +11,11 @@
 #   optimum/   the exact optimum of small pipelines: branch and bound over Simulation copies
 #   campaign/  campaign files: read, merge, plan, expand into runs
 #
-# Internal headers are included as "core/<layer>/...", "world/..."; the public plugin API
+# Internal headers are included as "core/<layer>/..."; the public plugin API
 # as <seqalloc/...> (include/seqalloc/).
+# The world's communication models: a library of their own (world/comm/CMakeLists.txt).
+add_subdirectory(world/comm)
+
 add_library(seqalloc_kernel STATIC
   kernel/task_field.cpp kernel/lower_bounds.cpp kernel/simulation.cpp kernel/failures.cpp
   kernel/decision_rounds.cpp kernel/next_decision.cpp

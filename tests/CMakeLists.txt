@@ -112,7 +112,7 @@ add_test(NAME include_layers_planted COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SO
 find_program(SEQALLOC_CLANG_FORMAT NAMES clang-format-14 clang-format)
 if(SEQALLOC_CLANG_FORMAT)
   file(GLOB_RECURSE _formatted CONFIGURE_DEPENDS
-       ${PROJECT_SOURCE_DIR}/core/*.?pp ${PROJECT_SOURCE_DIR}/world/*.?pp ${PROJECT_SOURCE_DIR}/include/*.?pp
+       ${PROJECT_SOURCE_DIR}/core/*.?pp ${PROJECT_SOURCE_DIR}/include/*.?pp
        ${PROJECT_SOURCE_DIR}/plugins/*.?pp ${PROJECT_SOURCE_DIR}/app/*.?pp ${PROJECT_SOURCE_DIR}/results/*.?pp
        ${PROJECT_SOURCE_DIR}/tests/*.?pp ${PROJECT_SOURCE_DIR}/bench/*.?pp ${PROJECT_SOURCE_DIR}/examples/*.?pp
        ${PROJECT_SOURCE_DIR}/python/*.?pp)

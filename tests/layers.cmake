@@ -1,6 +1,6 @@
 # The folders are layers: a file may include (with "...") only from its own layer and the
 # layers below it. Public API < core/base (key tables, InputError, the world's stream keys)
-# < world (the world's models: communication, failures) < core/kernel, core/config
+# < core/world (the world's models: communication, failures) < core/kernel, core/config
 # < core/runtime < core/optimum, core/campaign < results < app, python; bench sits on core (and the DQN's network, nn/, which
 # plugins/dqn builds as a library for the tests and benchmarks). A plugin sees the public API and
 # its own folder only; python/ (the pybind11 module) the layers up to results/ and its own folder,
@@ -10,16 +10,16 @@
 set(rules
   "include/seqalloc|seqalloc/"
   "core/base|seqalloc/ core/base/"
-  "world|seqalloc/ core/base/ world/"
-  "core/kernel|seqalloc/ core/base/ world/ core/kernel/"
-  "core/config|seqalloc/ core/base/ world/ core/config/"
-  "core/runtime|seqalloc/ core/base/ world/ core/kernel/ core/config/ core/runtime/"
-  "core/optimum|seqalloc/ core/base/ world/ core/kernel/ core/config/ core/runtime/ core/optimum/"
-  "core/campaign|seqalloc/ core/base/ world/ core/config/ core/campaign/"
-  "results|seqalloc/ core/ world/ results/"
-  "app|seqalloc/ core/ world/ results/ app/"
-  "python|seqalloc/ core/ world/ results/ LOCAL"
-  "bench|seqalloc/ core/ world/ nn/"
+  "core/world|seqalloc/ core/base/ core/world/"
+  "core/kernel|seqalloc/ core/base/ core/world/ core/kernel/"
+  "core/config|seqalloc/ core/base/ core/world/ core/config/"
+  "core/runtime|seqalloc/ core/base/ core/world/ core/kernel/ core/config/ core/runtime/"
+  "core/optimum|seqalloc/ core/base/ core/world/ core/kernel/ core/config/ core/runtime/ core/optimum/"
+  "core/campaign|seqalloc/ core/base/ core/world/ core/config/ core/campaign/"
+  "results|seqalloc/ core/ results/"
+  "app|seqalloc/ core/ results/ app/"
+  "python|seqalloc/ core/ results/ LOCAL"
+  "bench|seqalloc/ core/ nn/"
   "plugins|seqalloc/ LOCAL")
 set(bad "")
 foreach(rule IN LISTS rules)

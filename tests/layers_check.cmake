@@ -5,7 +5,7 @@
 # Run as: cmake -DSRC=<source tree> -DWORK=<scratch folder> -P layers_check.cmake
 set(tree ${WORK}/layers_tree)
 file(REMOVE_RECURSE ${tree})
-foreach(d include core world results app python bench plugins)
+foreach(d include core results app python bench plugins)
   file(COPY ${SRC}/${d} DESTINATION ${tree})
 endforeach()
 
@@ -33,8 +33,8 @@ set(plants
   "plugins/rollout/rollout.cpp|python/src/py_bindings.hpp"
   "plugins/dqn/model.hpp|neighbourhood.hpp"
   "core/kernel/simulation.hpp|results/result_store.hpp"
-  "world/comm/channel.cpp|core/kernel/simulation.hpp"
-  "core/base/key_table.hpp|world/comm/comm_config.hpp"
+  "core/world/comm/channel.cpp|core/kernel/simulation.hpp"
+  "core/base/key_table.hpp|core/world/comm/comm_config.hpp"
   "core/config/scenario.hpp|core/kernel/simulation.hpp"
   "results/run_batch.cpp|app/cli.hpp"
   "app/cli.cpp|python/src/py_bindings.hpp")

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/base/streams.hpp"
-#include "world/comm/aloha.hpp"
+#include "core/world/comm/aloha.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;

@@ -6,8 +6,8 @@
 #include <numeric>
 #include <vector>
 
-#include "world/comm/aloha.hpp"
-#include "world/comm/chain_protocol.hpp"
+#include "core/world/comm/aloha.hpp"
+#include "core/world/comm/chain_protocol.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;

@@ -4,8 +4,8 @@
 #include <cstdlib>
 #include <vector>
 
+#include "core/world/comm/comm_graph.hpp"
 #include "seqalloc/random.hpp"
-#include "world/comm/comm_graph.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;

@@ -5,8 +5,8 @@
 #include <string>
 #include <utility>
 
-#include "world/comm/channel.hpp"
-#include "world/comm/comm_config.hpp"
+#include "core/world/comm/channel.hpp"
+#include "core/world/comm/comm_config.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;

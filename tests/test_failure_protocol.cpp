@@ -9,10 +9,10 @@
 #include "core/config/scenario.hpp"
 #include "core/config/scenario_io.hpp"
 #include "core/runtime/batch_runner.hpp"
+#include "core/world/comm/aloha.hpp"
+#include "core/world/comm/chain_protocol.hpp"
+#include "core/world/failure_config.hpp"
 #include "sim_helpers.hpp"
-#include "world/comm/aloha.hpp"
-#include "world/comm/chain_protocol.hpp"
-#include "world/failure_config.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::comm;

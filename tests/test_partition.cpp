@@ -10,8 +10,8 @@
 #include "core/base/streams.hpp"
 #include "core/config/scenario.hpp"
 #include "core/kernel/policy_streams.hpp"
+#include "core/world/comm/chain_protocol.hpp"
 #include "sim_helpers.hpp"
-#include "world/comm/chain_protocol.hpp"
 
 using namespace seqalloc;
 using namespace seqalloc::test;

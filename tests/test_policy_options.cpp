@@ -11,7 +11,7 @@
 
 #include "core/config/scenario.hpp"
 #include "core/runtime/plugin_loader.hpp"
-#include "world/comm/comm_config.hpp"
+#include "core/world/comm/comm_config.hpp"
 
 using namespace seqalloc;
 

@@ -5,7 +5,7 @@
 // come the parsers of the CLI, of scenario and campaign files, the range checks and their
 // messages, the stored parameters (run_param) and the help and docs key lists, so a key is
 // written once. Header-only and free of kernel types so that the communication library
-// (world/comm) and the kernel's scenario (core/) share it without a dependency cycle.
+// (core/world/comm) and the kernel's scenario (core/) share it without a dependency cycle.
 //
 //   constexpr keys::Key<Cfg> kRows[] = {
 //       keys::integer<&Cfg::robots>("robots", 2, 4096, "", "n_r, number of robots"),

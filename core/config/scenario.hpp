@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "core/base/key_table.hpp"
+#include "core/world/comm/comm_config.hpp"
+#include "core/world/failure_config.hpp"
 #include "seqalloc/types.hpp"
-#include "world/comm/comm_config.hpp"
-#include "world/failure_config.hpp"
 
 namespace seqalloc {
 

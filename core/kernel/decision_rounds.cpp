@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "world/comm/comm_graph.hpp"
+#include "core/world/comm/comm_graph.hpp"
 
 namespace seqalloc {
 

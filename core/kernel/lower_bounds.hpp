@@ -9,8 +9,8 @@
 #include <limits>
 #include <span>
 
+#include "core/world/failure_config.hpp"
 #include "seqalloc/types.hpp"
-#include "world/failure_config.hpp"
 
 namespace seqalloc {
 

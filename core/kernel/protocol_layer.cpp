@@ -1,6 +1,6 @@
 // core/kernel/protocol_layer.cpp — decision rounds whose information travels as messages
 // (docs/protocols.md). The message schedule of a round comes from the comm library
-// (world/comm/): who sends what to whom, when each hop is delivered or given up, and
+// (core/world/comm/): who sends what to whom, when each hop is delivered or given up, and
 // when each robot decides. Here it becomes events: a message_deliver event hands its
 // message to the receiver, and at its protocol_timer a robot decides on an Observation
 // built from what has been delivered to it.
@@ -17,10 +17,10 @@
 
 #include "core/base/streams.hpp"
 #include "core/kernel/decision_rounds.hpp"
-#include "world/comm/aloha.hpp"
-#include "world/comm/chain_protocol.hpp"
-#include "world/comm/channel.hpp"
-#include "world/comm/comm_graph.hpp"
+#include "core/world/comm/aloha.hpp"
+#include "core/world/comm/chain_protocol.hpp"
+#include "core/world/comm/channel.hpp"
+#include "core/world/comm/comm_graph.hpp"
 
 namespace seqalloc {
 

@@ -29,10 +29,10 @@
 #include "core/kernel/event_queue.hpp"
 #include "core/kernel/policy_streams.hpp"
 #include "core/kernel/task_field.hpp"
+#include "core/world/comm/comm_config.hpp"
+#include "core/world/failure_config.hpp"
 #include "seqalloc/observation.hpp"
 #include "seqalloc/policy.hpp"
-#include "world/comm/comm_config.hpp"
-#include "world/failure_config.hpp"
 
 namespace seqalloc {
 
@@ -117,7 +117,7 @@ struct RunSetup {
     // action that did not arrive, so the live policy sees only real decisions (null: the live
     // policy estimates). start() begins it with the run's context.
     Policy* estimator = nullptr;
-    // Robot failures (world/failure_config.hpp); null or off: none. Read (copied) by start().
+    // Robot failures (core/world/failure_config.hpp); null or off: none. Read (copied) by start().
     const FailurePlan* failures = nullptr;
 
     // A run of no scenario (kernel tests on a bare ScenarioInfo): ideal decisions, no host,

@@ -1,5 +1,5 @@
-// world/comm/chain_protocol.cpp — state aggregation (Fig. 6) and action passing (Fig. 3).
-#include "world/comm/chain_protocol.hpp"
+// core/world/comm/chain_protocol.cpp — state aggregation (Fig. 6) and action passing (Fig. 3).
+#include "core/world/comm/chain_protocol.hpp"
 
 #include <algorithm>
 #include <array>

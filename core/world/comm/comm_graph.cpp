@@ -1,5 +1,5 @@
-// world/comm/comm_graph.cpp — communication graph on Boost.Graph.
-#include "world/comm/comm_graph.hpp"
+// core/world/comm/comm_graph.cpp — communication graph on Boost.Graph.
+#include "core/world/comm/comm_graph.hpp"
 
 #include <algorithm>
 #include <cstdlib>

@@ -1,5 +1,5 @@
-// world/comm/channel.cpp — loss models, delay sampling and stop-and-wait retransmission.
-#include "world/comm/channel.hpp"
+// core/world/comm/channel.cpp — loss models, delay sampling and stop-and-wait retransmission.
+#include "core/world/comm/channel.hpp"
 
 #include <algorithm>
 #include <cmath>

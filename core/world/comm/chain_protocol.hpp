@@ -1,4 +1,4 @@
-// world/comm/chain_protocol.hpp — the chain protocols of Fig. 6 and Fig. 3 as message
+// core/world/comm/chain_protocol.hpp — the chain protocols of Fig. 6 and Fig. 3 as message
 // schedules: state aggregation front → rear, then sequential action passing rear → front.
 //
 // Given positions, the communication graph and a Channel (loss, delay, retries), one call
@@ -43,8 +43,8 @@
 #include <span>
 #include <vector>
 
-#include "world/comm/channel.hpp"
-#include "world/comm/comm_graph.hpp"
+#include "core/world/comm/channel.hpp"
+#include "core/world/comm/comm_graph.hpp"
 
 namespace seqalloc::comm {
 

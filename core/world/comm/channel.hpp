@@ -1,4 +1,4 @@
-// world/comm/channel.hpp — lossy, delayed wireless links: loss models, per-hop delay,
+// core/world/comm/channel.hpp — lossy, delayed wireless links: loss models, per-hop delay,
 // retransmission.
 //
 // A Channel owns the per-link loss state (one Gilbert–Elliott chain per unordered robot
@@ -18,8 +18,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/world/comm/comm_config.hpp"
 #include "seqalloc/random.hpp"
-#include "world/comm/comm_config.hpp"
 
 namespace seqalloc::comm {
 

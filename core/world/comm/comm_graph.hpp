@@ -1,4 +1,4 @@
-// world/comm/comm_graph.hpp — the communication graph: robots are vertices, a link joins
+// core/world/comm/comm_graph.hpp — the communication graph: robots are vertices, a link joins
 // two robots within l_wc (k segments); shortest-hop routes and connected components.
 //
 // Links are kept as a compressed adjacency (every vertex's neighbours ascending, the order

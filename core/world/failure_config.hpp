@@ -1,4 +1,4 @@
-// world/failure_config.hpp — robot failures: the scenario keys and the plan the kernel runs.
+// core/world/failure_config.hpp — robot failures: the scenario keys and the plan the kernel runs.
 //
 // Four scenario keys (rows of scenario_table(), docs/model.md "Robot failures"):
 //   mtbf = 400            each robot's lifetime is exponential with this mean (time steps);

@@ -1,4 +1,4 @@
-// world/comm/aloha.hpp — slotted ALOHA (§V-B): per-slot collisions, beacon-based
+// core/world/comm/aloha.hpp — slotted ALOHA (§V-B): per-slot collisions, beacon-based
 // estimation of the number of contenders, and a local state exchange among neighbours.
 //
 // A slot succeeds for a receiver iff exactly one of the stations it hears transmits
@@ -15,10 +15,10 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/world/comm/chain_protocol.hpp"
+#include "core/world/comm/channel.hpp"
+#include "core/world/comm/comm_graph.hpp"
 #include "seqalloc/random.hpp"
-#include "world/comm/chain_protocol.hpp"
-#include "world/comm/channel.hpp"
-#include "world/comm/comm_graph.hpp"
 
 namespace seqalloc::comm {
 

@@ -1,11 +1,11 @@
-// world/comm/comm_config.cpp — scenario keys of the communication models.
-#include "world/comm/comm_config.hpp"
+// core/world/comm/comm_config.cpp — scenario keys of the communication models.
+#include "core/world/comm/comm_config.hpp"
 
 #include <cmath>
 #include <iterator>
 #include <span>
 
-#include "world/comm/channel.hpp"
+#include "core/world/comm/channel.hpp"
 
 namespace seqalloc::comm {
 

@@ -1,4 +1,4 @@
-// world/comm/comm_config.hpp — every parameter of the communication models, with its default.
+// core/world/comm/comm_config.hpp — every parameter of the communication models, with its default.
 //
 // One plain struct, filled from scenario keys (`comm = chain`, `loss_rate = 0.1`, ...), so
 // the kernel, the CLI and the result store see the same names. The defaults make `comm`

@@ -1,5 +1,5 @@
-// world/comm/aloha.cpp — slotted ALOHA, beacon estimation, local state exchange.
-#include "world/comm/aloha.hpp"
+// core/world/comm/aloha.cpp — slotted ALOHA, beacon estimation, local state exchange.
+#include "core/world/comm/aloha.hpp"
 
 #include <algorithm>
 #include <array>
