@@ -10,7 +10,8 @@
 # Internal headers are included as "core/<layer>/...", "events/..."; the public plugin API
 # as <seqalloc/...> (include/seqalloc/).
 add_library(seqalloc_kernel STATIC
-  kernel/task_field.cpp kernel/lower_bounds.cpp kernel/simulation.cpp kernel/failures.cpp
+  kernel/task_field.cpp kernel/lower_bounds.cpp kernel/simulation.cpp kernel/run_state.cpp
+  kernel/failures.cpp
   kernel/decision_rounds.cpp
   kernel/protocol_layer.cpp kernel/policy_streams.cpp)
 target_include_directories(seqalloc_kernel PUBLIC ${PROJECT_SOURCE_DIR})

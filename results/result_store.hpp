@@ -23,7 +23,7 @@
 
 #include "core/config/scenario.hpp"
 #include "core/kernel/lower_bounds.hpp"
-#include "core/kernel/simulation.hpp"
+#include "core/kernel/run_result.hpp"
 
 namespace SQLite {
 class Database;

@@ -21,6 +21,7 @@ set_target_properties(test_plugin_no_entry test_plugin_bad_version test_plugin_o
 
 seqalloc_add_test(test_bounds SOURCES test_bounds.cpp)
 seqalloc_add_test(test_simulation SOURCES test_simulation.cpp)
+seqalloc_add_test(test_run_state SOURCES test_run_state.cpp)
 seqalloc_add_test(test_observation SOURCES test_observation.cpp)
 seqalloc_add_test(test_determinism SOURCES test_determinism.cpp)
 seqalloc_add_test(test_cli SOURCES test_cli.cpp LIBS SQLiteCpp SQLite::SQLite3 nlohmann_json::nlohmann_json)

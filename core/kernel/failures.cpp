@@ -25,39 +25,41 @@ constexpr std::uint64_t kMaxFailuresPerRun = 1'000'000;
 
 void Simulation::start_failures(const RunSetup& setup) {
     const FailurePlan& plan = *setup.failures;
-    failure_plan_ = plan;
-    const auto n = robots_.size();
-    live_since_.assign(n, 0);
-    if (plan.keep_work) kept_work_.assign(tasks_.size(), 0);
+    failures_.plan = plan;
+    const auto n = robots_.views.size();
+    failures_.live_since.assign(n, 0);
+    if (plan.keep_work) failures_.kept_work.assign(tasks_.views.size(), 0);
     for (const ScriptedFailure& f : plan.scripted)  // list order breaks ties at one tick
-        if (f.at <= time_cap_) queue_.push(f.at, EventType::robot_fail, f.robot, kScripted);
+        if (f.at <= counters_.time_cap)
+            schedule_.queue.push(f.at, EventType::robot_fail, f.robot, kScripted);
     if (plan.mtbf_ticks > 0) {
         // One sub-stream per robot, so one robot's repairs never shift another's lifetimes.
         Rng base = stream(setup.seed, setup.run, Purpose::failure);
-        failure_rng_.clear();
-        for (std::size_t i = 0; i < n; ++i) failure_rng_.emplace_back(base.next_u64());
+        failures_.rng.clear();
+        for (std::size_t i = 0; i < n; ++i) failures_.rng.emplace_back(base.next_u64());
         for (std::size_t i = 0; i < n; ++i) schedule_lifetime(static_cast<int>(i));
     }
 }
 
 void Simulation::assume_failures(double mtbf_ticks, Rng& rng) {
     if (!(mtbf_ticks > 0)) return;
-    failure_plan_ = FailurePlan{};
-    failure_plan_.mtbf_ticks = mtbf_ticks;
-    const auto n = robots_.size();
-    live_since_.assign(n, 0);
-    failure_rng_.clear();
-    for (std::size_t i = 0; i < n; ++i) failure_rng_.emplace_back(rng.next_u64());
+    failures_.plan = FailurePlan{};
+    failures_.plan.mtbf_ticks = mtbf_ticks;
+    const auto n = robots_.views.size();
+    failures_.live_since.assign(n, 0);
+    failures_.rng.clear();
+    for (std::size_t i = 0; i < n; ++i) failures_.rng.emplace_back(rng.next_u64());
     for (std::size_t i = 0; i < n; ++i)
-        if (robots_[i].alive()) schedule_lifetime(static_cast<int>(i));
+        if (robots_.views[i].alive()) schedule_lifetime(static_cast<int>(i));
 }
 
 void Simulation::schedule_lifetime(int r) {
     const double life =
-        failure_rng_[static_cast<std::size_t>(r)].exponential(failure_plan_.mtbf_ticks);  // ticks
+        failures_.rng[static_cast<std::size_t>(r)].exponential(failures_.plan.mtbf_ticks);  // ticks
     // Beyond the time cap it can never happen in this run (and the tick sum cannot overflow).
-    if (life > static_cast<double>(time_cap_ - now_)) return;
-    queue_.push(now_ + static_cast<Tick>(std::llround(life)), EventType::robot_fail, r, kDrawn);
+    if (life > static_cast<double>(counters_.time_cap - schedule_.now)) return;
+    schedule_.queue.push(schedule_.now + static_cast<Tick>(std::llround(life)),
+                         EventType::robot_fail, r, kDrawn);
 }
 
 bool Simulation::stale(const Event& e) const noexcept {
@@ -73,36 +75,38 @@ bool Simulation::stale(const Event& e) const noexcept {
         default:
             return false;
     }
-    return EventQueue::sequence_of(e) < live_since_[static_cast<std::size_t>(e.robot)];
+    return EventQueue::sequence_of(e) < failures_.live_since[static_cast<std::size_t>(e.robot)];
 }
 
 void Simulation::fail(int r) {
     const auto ri = static_cast<std::size_t>(r);
-    RobotView& rv = robots_[ri];
+    RobotView& rv = robots_.views[ri];
     if (!rv.alive()) return;  // a scripted failure of a robot that is down already
-    if (result_.failure.failures == kMaxFailuresPerRun) {  // this one would be one too many
-        ended_ = true;
-        result_.status = RunStatus::timeout;
-        result_.completion_steps = to_steps(now_);
+    if (counters_.result.failure.failures ==
+        kMaxFailuresPerRun) {  // this one would be one too many
+        counters_.ended = true;
+        counters_.result.status = RunStatus::timeout;
+        counters_.result.completion_steps = to_steps(schedule_.now);
         return;
     }
-    ++result_.failure.failures;
-    live_since_[ri] = queue_.next_sequence();  // its pending events are dropped
+    ++counters_.result.failure.failures;
+    failures_.live_since[ri] = schedule_.queue.next_sequence();  // its pending events are dropped
     stop_activity(r);
     release_task(r);
     // Out of the chain: its committed position counts nowhere. Its action target stays where
     // it stopped while a repair is due (it will be back there, so the tasks ahead of it are
     // not lost), else it leaves too.
-    committed_at_.move(committed_[ri], gone());
-    committed_[ri] = gone();
-    const bool back = failure_plan_.repair_ticks > 0;
-    target_at_.move(rv.action_target, back ? rv.position : gone());
+    robots_.committed_at.move(robots_.committed[ri], gone());
+    robots_.committed[ri] = gone();
+    const bool back = failures_.plan.repair_ticks > 0;
+    robots_.target_at.move(rv.action_target, back ? rv.position : gone());
     rv.action_target = rv.hop_target = rv.position;
     rv.activity = Activity::failed;
-    rv.since = now_;
-    --alive_;
+    rv.since = schedule_.now;
+    --robots_.alive;
     if (back) {
-        queue_.push(now_ + failure_plan_.repair_ticks, EventType::robot_repair, r);
+        schedule_.queue.push(schedule_.now + failures_.plan.repair_ticks, EventType::robot_repair,
+                             r);
     }
     lose_unreachable(r);
     wake_all_paused();  // a robot whose only robot behind was r may go on now
@@ -113,29 +117,29 @@ void Simulation::fail(int r) {
 // pause or hold ends, work done on its task is lost or kept.
 void Simulation::stop_activity(int r) {
     const auto ri = static_cast<std::size_t>(r);
-    RobotView& rv = robots_[ri];
-    resume_pending_[ri] = 0;
+    RobotView& rv = robots_.views[ri];
+    schedule_.resume_pending[ri] = 0;
     switch (rv.activity) {
         case Activity::paused:
-            wait_ticks_ += now_ - pause_since_[ri];
-            --paused_count_;
+            counters_.wait_ticks += schedule_.now - schedule_.pause_since[ri];
+            --schedule_.paused_count;
             pause_list_remove(r);
             break;
         case Activity::working: {
-            const Tick done = now_ - rv.work_started;
-            if (!kept_work_.empty()) {
-                kept_work_[static_cast<std::size_t>(rv.task_segment)] += done;
-                work_ticks_done_ += done;
+            const Tick done = schedule_.now - rv.work_started;
+            if (!failures_.kept_work.empty()) {
+                failures_.kept_work[static_cast<std::size_t>(rv.task_segment)] += done;
+                counters_.work_ticks_done += done;
             } else {
-                work_lost_ticks_ += done;
+                failures_.work_lost_ticks += done;
             }
             break;
         }
         case Activity::holding:  // hold() counted the whole step
-            hold_ticks_ -= std::max<Tick>(0, rv.since + kTicksPerStep - now_);
+            counters_.hold_ticks -= std::max<Tick>(0, rv.since + kTicksPerStep - schedule_.now);
             break;
         case Activity::finished:
-            --finished_count_;
+            --robots_.finished;
             break;
         default:
             break;
@@ -144,53 +148,54 @@ void Simulation::stop_activity(int r) {
 
 // The task it held (working on it, or on its way) is free again.
 void Simulation::release_task(int r) {
-    RobotView& rv = robots_[static_cast<std::size_t>(r)];
+    RobotView& rv = robots_.views[static_cast<std::size_t>(r)];
     const int s = rv.task_segment;
     rv.task_segment = -1;
     if (s < 1 || s > info_.segments) return;
-    TaskView& t = tasks_[static_cast<std::size_t>(s)];
+    TaskView& t = tasks_.views[static_cast<std::size_t>(s)];
     if (t.status != TaskStatus::assigned || t.holder != r) return;
     t.status = TaskStatus::free;
     t.holder = -1;
-    ++result_.failure.tasks_released;
-    lowest_free_ = std::min(lowest_free_, s);
+    ++counters_.result.failure.tasks_released;
+    tasks_.lowest_free = std::min(tasks_.lowest_free, s);
 }
 
 // Free tasks behind every robot that can still do them (no action of a live robot, and no
 // failed robot awaiting repair, ends at or behind them) are lost: robots only move forward.
 // Counting robots at or below a segment is monotone, so they are the lowest free ones.
 void Simulation::lose_unreachable(int by) {
-    while (lowest_free_ <= info_.segments && target_at_.count(lowest_free_) == 0) {
-        TaskView& t = tasks_[static_cast<std::size_t>(lowest_free_)];
+    while (tasks_.lowest_free <= info_.segments &&
+           robots_.target_at.count(tasks_.lowest_free) == 0) {
+        TaskView& t = tasks_.views[static_cast<std::size_t>(tasks_.lowest_free)];
         t.status = TaskStatus::lost;
         t.holder = by;
-        ++result_.failure.tasks_lost;
-        skip_to_free();
+        ++counters_.result.failure.tasks_lost;
+        tasks_.skip_to_free();
     }
 }
 
 void Simulation::repair(int r) {
     const auto ri = static_cast<std::size_t>(r);
-    RobotView& rv = robots_[ri];
-    ++result_.failure.repairs;
-    ++alive_;
-    live_since_[ri] = queue_.next_sequence();
-    committed_at_.move(gone(), rv.position);
-    committed_[ri] = rv.hop_target = rv.position;
-    if (!failure_rng_.empty()) schedule_lifetime(r);  // memoryless: a new lifetime
+    RobotView& rv = robots_.views[ri];
+    ++counters_.result.failure.repairs;
+    ++robots_.alive;
+    failures_.live_since[ri] = schedule_.queue.next_sequence();
+    robots_.committed_at.move(gone(), rv.position);
+    robots_.committed[ri] = rv.hop_target = rv.position;
+    if (!failures_.rng.empty()) schedule_lifetime(r);  // memoryless: a new lifetime
     become_free(r);  // decides again where it stopped (its action target stayed there)
     wake_paused(rv.position);
     update_split();
 }
 
 void Simulation::wake_all_paused() {
-    if (paused_count_ == 0) return;
-    for (std::size_t j = 0; j < robots_.size(); ++j) {
-        const RobotView& o = robots_[j];
-        if (o.activity == Activity::paused && !resume_pending_[j] &&
+    if (schedule_.paused_count == 0) return;
+    for (std::size_t j = 0; j < robots_.views.size(); ++j) {
+        const RobotView& o = robots_.views[j];
+        if (o.activity == Activity::paused && !schedule_.resume_pending[j] &&
             can_stand(static_cast<int>(j), o.position + 1)) {
-            resume_pending_[j] = 1;
-            queue_.push(now_, EventType::resume, static_cast<int>(j));
+            schedule_.resume_pending[j] = 1;
+            schedule_.queue.push(schedule_.now, EventType::resume, static_cast<int>(j));
         }
     }
 }
@@ -198,26 +203,27 @@ void Simulation::wake_all_paused() {
 // Is some gap between consecutive live robots (committed positions) wider than k? Runs at
 // failures and repairs, and after every hop while the chain is split: never without failures.
 void Simulation::update_split() {
-    live_scratch_.clear();
-    for (int c : committed_)
-        if (c <= info_.segments) live_scratch_.push_back(c);
-    std::sort(live_scratch_.begin(), live_scratch_.end());
+    failures_.live_scratch.clear();
+    for (int c : robots_.committed)
+        if (c <= info_.segments) failures_.live_scratch.push_back(c);
+    std::sort(failures_.live_scratch.begin(), failures_.live_scratch.end());
     bool split = false;
-    for (std::size_t i = 1; i < live_scratch_.size() && !split; ++i)
-        split = live_scratch_[i] - live_scratch_[i - 1] > info_.reach;
-    if (split && !split_) {
-        split_ = true;
-        split_since_ = now_;
-        ++result_.failure.splits;
-    } else if (!split && split_) {
-        split_ = false;
+    for (std::size_t i = 1; i < failures_.live_scratch.size() && !split; ++i)
+        split = failures_.live_scratch[i] - failures_.live_scratch[i - 1] > info_.reach;
+    if (split && !failures_.split) {
+        failures_.split = true;
+        failures_.split_since = schedule_.now;
+        ++counters_.result.failure.splits;
+    } else if (!split && failures_.split) {
+        failures_.split = false;
         close_split();
     }
 }
 
 void Simulation::close_split() noexcept {
-    split_ticks_ += now_ - split_since_;
-    split_max_ticks_ = std::max(split_max_ticks_, now_ - split_since_);
+    failures_.split_ticks += schedule_.now - failures_.split_since;
+    failures_.split_max_ticks =
+        std::max(failures_.split_max_ticks, schedule_.now - failures_.split_since);
 }
 
 }  // namespace seqalloc

@@ -13,9 +13,11 @@
 // (core/kernel/decision_rounds.hpp): ideal, or a communication protocol; the kernel never
 // asks which.
 //
-// The state is plain values (vectors and PODs) plus the rounds, which copy deeply, so a
-// Simulation copies cheaply: the rollout policy clones one as its lookahead model
-// (docs/rollout.md).
+// The state is plain values (vectors and PODs) in named parts (core/kernel/run_state.hpp:
+// tasks, robots, schedule, counters, failures; each clears itself and keys its share of
+// future_key) plus the rounds, which copy deeply, so a Simulation copies cheaply: the rollout
+// policy clones one as its lookahead model (docs/rollout.md). The rounds see the state
+// through round_kernel() only. RunResult is in core/kernel/run_result.hpp.
 #pragma once
 #include <array>
 #include <cassert>
@@ -26,6 +28,8 @@
 #include <vector>
 
 #include "core/kernel/policy_streams.hpp"
+#include "core/kernel/run_result.hpp"
+#include "core/kernel/run_state.hpp"
 #include "core/kernel/task_field.hpp"
 #include "events/comm/comm_config.hpp"
 #include "events/event_queue.hpp"
@@ -35,59 +39,6 @@
 #include "seqalloc/policy.hpp"
 
 namespace seqalloc {
-
-// failed: the run can never finish every task: some task is lost (behind every robot that
-// could still do it) or every robot failed for good (docs/model.md, robot failures). It ends
-// once the robots still working have done what they can.
-enum class RunStatus : std::uint8_t { ok = 0, timeout = 1, stalled = 2, failed = 3 };
-const char* to_string(RunStatus s) noexcept;
-
-// Communication figures of a run (comm = chain | aloha; all zero in ideal mode).
-struct CommStats {
-    std::uint64_t rounds = 0;    // protocol decision rounds
-    std::uint64_t messages = 0;  // logical messages sent
-    std::uint64_t messages_delivered = 0;
-    std::uint64_t messages_lost = 0;  // a hop gave up, or no route
-    std::uint64_t transmissions = 0;  // every try on every hop
-    std::uint64_t collisions = 0;     // ALOHA receptions destroyed by a collision
-    std::uint64_t bytes = 0;
-    double latency_mean_steps = 0;  // decision round latency
-    double latency_p95_steps = 0;
-    double protocol_wait_steps = 0;     // robot-steps free but waiting for the protocol
-    std::uint64_t stale_decisions = 0;  // decided without some expected state or earlier action
-    std::uint64_t estimated_actions =
-        0;  // earlier robots' actions that did not arrive, estimated by the policy
-};
-
-// Robot-failure figures of a run (all zero without failures, docs/model.md).
-struct FailureStats {
-    std::uint64_t failures = 0;        // robots that failed (a robot failing twice counts twice)
-    std::uint64_t repairs = 0;         // robots that rejoined
-    int tasks_lost = 0;                // tasks nobody could do any more (TaskStatus::lost)
-    std::uint64_t tasks_released = 0;  // tasks a failed robot held (working or on its way)
-    double work_lost_steps = 0;        // task work undone by failures (failure_work = lost)
-    std::uint64_t splits = 0;          // times the chain split: a gap of more than k segments
-    double split_steps = 0;            // time with the chain split (some gap > k)
-    double split_max_steps = 0;        // the longest split
-};
-
-struct RunResult {
-    RunStatus status = RunStatus::ok;
-    double completion_steps =
-        0;                  // time at which the last task was done and every robot reached n_s
-    double wait_steps = 0;  // robot-steps spent paused by the connectivity rule (measured ξ)
-    double hold_steps = 0;  // robot-steps spent holding (η1 = 0, η2 = 0, or no valid action)
-    std::uint64_t events = 0;
-    std::uint64_t decisions = 0;                // actions applied
-    std::uint64_t rounds = 0;                   // decision rounds
-    std::uint64_t invalid_actions = 0;          // proposals the engine refused
-    std::array<std::uint64_t, 5> rejections{};  // by seqalloc::Rejection
-    std::uint64_t trace_hash = 0;               // hash of every event and decision, in order
-    int tasks_done = 0;
-    long long total_load = 0;  // Σ m_i of the realised field
-    CommStats comm;
-    FailureStats failure;
-};
 
 class DecisionRounds;  // core/kernel/decision_rounds.hpp
 class RoundKernel;
@@ -147,19 +98,19 @@ public:
     // Process events until the queue is empty, the run ended, or the next event lies
     // after `until`. Returns true while the run goes on. (Used by lookahead sandboxes.)
     bool advance(Policy& policy, Tick until, EventObserver* observer = nullptr);
-    bool ended() const noexcept { return ended_; }
+    bool ended() const noexcept { return counters_.ended; }
     // The figures so far; final (those of run()) once ended().
-    const RunResult& result() const noexcept { return result_; }
+    const RunResult& result() const noexcept { return counters_.result; }
     // The run's decision rounds (set by start() or restore()): a lookahead sandbox that made
     // its own rounds reaches them through a copy of the Simulation (core/runtime/host_impl.cpp).
     DecisionRounds& rounds() const noexcept { return *rounds_.operator->(); }
 
     // Read access for observers, tests and the result store.
     const ScenarioInfo& info() const noexcept { return info_; }
-    Tick now() const noexcept { return now_; }
-    const std::vector<RobotView>& robots() const noexcept { return robots_; }
-    const std::vector<TaskView>& tasks() const noexcept { return tasks_; }
-    const TaskField& field() const noexcept { return field_; }
+    Tick now() const noexcept { return schedule_.now; }
+    const std::vector<RobotView>& robots() const noexcept { return robots_.views; }
+    const std::vector<TaskView>& tasks() const noexcept { return tasks_.views; }
+    const TaskField& field() const noexcept { return tasks_.field; }
 
     // The connectivity rule: could robot r stand on segment x (its next hop) without
     // opening a gap of more than k segments behind it, given the others' committed
@@ -168,9 +119,23 @@ public:
 
     // Why `a` would be refused for robot r now (Rejection::none when valid).
     Rejection check(int r, const Action& a) const noexcept;
+    // The rules of check() that need only the decider's position and the task status
+    // (also used on what a robot knows, to estimate a missing action).
+    Rejection local_rejection(int position, const Action& a,
+                              std::span<const TaskView> tasks) const noexcept;
+
+    // Robot r (deciding now) ranks with `policy` on `obs`; the first action valid against the
+    // true state is applied (a hold when none is), refusals counted. A decision round's
+    // decision (RoundKernel::decide). Returns the action applied.
+    Action decide(int r, const Observation& obs, Policy& policy, EventObserver* observer);
+
+    // The decision rounds' narrow view of this run (core/kernel/decision_rounds.hpp): the
+    // parts of the state they may read or write, nothing else. It holds references: make one
+    // per call.
+    RoundKernel round_kernel() noexcept;
 
     bool resume_pending(int r) const noexcept {
-        return resume_pending_[static_cast<std::size_t>(r)] != 0;
+        return schedule_.resume_pending[static_cast<std::size_t>(r)] != 0;
     }
 
     // A lookahead model that expects failures (Sandbox::assume_failures): from now on every
@@ -187,12 +152,10 @@ public:
     // left out: no rule reads them. The exact optimum's transposition table (docs/optimum.md).
     void future_key(std::vector<std::int64_t>& out) const;
 
-    Tick time_cap() const noexcept { return time_cap_; }
-    void set_time_cap(Tick cap) noexcept { time_cap_ = cap; }
+    Tick time_cap() const noexcept { return counters_.time_cap; }
+    void set_time_cap(Tick cap) noexcept { counters_.time_cap = cap; }
 
 private:
-    friend class RoundKernel;  // the rounds' view of the kernel (core/kernel/decision_rounds.hpp)
-
     void partition(double p0) override;  // RunContext::rounds (the run's rounds)
 
     // Every robot at segment 0, every task free; `failure_events` pending from the start.
@@ -200,13 +163,8 @@ private:
     // Counters, queue (sized for one event per robot plus `failure_events`), derived state.
     void clear_run(const TaskField& field, Tick start, std::size_t failure_events);
     void handle(const Event& e, Policy& policy, EventObserver* observer);
-    Action decide(int r, const Observation& obs, Policy& policy, EventObserver* observer);
     void commit_decision(int r, const Action& a);  // trace it, count it, apply it
     void apply(int r, const Action& a);
-    // The rules of check() that need only the decider's position and the task status
-    // (also used on what a robot knows, to estimate a missing action).
-    Rejection local_rejection(int position, const Action& a,
-                              std::span<const TaskView> tasks) const noexcept;
     void try_hop(int r);
     void commit_hop(int r);
     void start_task(int r);
@@ -228,88 +186,18 @@ private:
     void lose_unreachable(int by);
     void wake_all_paused();
     void update_split();
-    void close_split() noexcept;   // a split ends now: its time into the figures
-    void skip_to_free() noexcept;  // lowest_free_ on to the next free task (or n_s + 1)
+    void close_split() noexcept;  // a split ends now: its time into the figures
     int gone() const noexcept { return info_.segments + 1; }  // a position counted nowhere
 
+    // The run's state in parts (core/kernel/run_state.hpp): each clears itself in clear_run()
+    // and keys its share in future_key(); all of them are values, so a copy goes on alike.
     ScenarioInfo info_;
-    TaskField field_;
-    std::vector<RobotView> robots_;
-    std::vector<TaskView> tasks_;
-    std::vector<int> committed_;  // hop_target of every robot, packed for can_stand
-    // How many robots have a value at or below a segment, for values that move forward a
-    // few segments at a time: a query is O(1), moving one value by d segments O(d). It
-    // keeps the per-hop connectivity check and the per-decision "someone behind" check
-    // independent of the robot count.
-    class AtOrBelow {
-    public:
-        void build(std::span<const int> values, int segments);
-        int count(int x) const noexcept {  // values <= x
-            if (x < 0) return 0;
-            return le_[static_cast<std::size_t>(x < top_ ? x : top_)];
-        }
-        // One value moves from x to x + 1 (a hop): the common case, one decrement.
-        void step(int x) noexcept {
-            if (x >= 0 && x <= top_) --le_[static_cast<std::size_t>(x)];
-        }
-        // One value moves from `from` to `to` (values above the last segment count nowhere).
-        void move(int from, int to) noexcept {
-            const int cap = top_ + 1;
-            if (from < to) {
-                for (int x = from < 0 ? 0 : from, end = to < cap ? to : cap; x < end; ++x)
-                    --le_[static_cast<std::size_t>(x)];
-            } else {
-                for (int x = to < 0 ? 0 : to, end = from < cap ? from : cap; x < end; ++x)
-                    ++le_[static_cast<std::size_t>(x)];
-            }
-        }
-
-    private:
-        std::vector<int> le_;  // le_[x]: values <= x, x = 0 .. segments
-        int top_ = 0;
-    };
-    AtOrBelow committed_at_;  // of committed_
-    AtOrBelow target_at_;     // of every robot's action_target
-    // Paused robots by segment (a list through pause_next_, -1 ends it), so a hop wakes only
-    // the robots paused within reach ahead of it.
-    std::vector<int> pause_head_;
-    std::vector<int> pause_next_;
-    std::vector<int> wake_;  // scratch of wake_paused
-    // Robots that became free since the last decision round (ideal rounds decide for these).
-    std::vector<int> fresh_deciders_;
-    std::vector<int> round_deciders_;  // the ones of the round under way
-    std::vector<Tick> pause_since_;
-    std::vector<std::uint8_t> resume_pending_;
-    EventQueue queue_;
-    Tick now_ = 0;
-    Tick round_at_ = -1;    // tick of the scheduled decision round, -1 when none
-    Tick round_floor_ = 0;  // no round before this tick (a protocol round under way)
-    Tick time_cap_ = 0;
+    TasksState tasks_;
+    RobotsState robots_;
+    ScheduleState schedule_;
+    Counters counters_;
+    FailureState failures_;
     Rng partition_rng_;  // the run's `partition` stream (RoundControl::partition)
-    Tick wait_ticks_ = 0;
-    Tick hold_ticks_ = 0;
-    int lowest_free_ = 1;  // lowest segment whose task nobody holds; n_s + 1 when none
-    int paused_count_ = 0;
-    long long hops_done_ = 0;
-    Tick work_ticks_done_ = 0;
-    int finished_count_ = 0;
-    bool ended_ = false;
-    bool pause_ = false;  // RoundKernel::pause(): advance() returns after the current event
-    // Robot failures: the run's plan (null: none; sandboxes assume none), a lifetime stream per
-    // robot (mtbf), per robot the first event sequence scheduled since its last failure (its
-    // older events are dropped), the work kept on released tasks (failure_work = kept). A
-    // value, so a copied Simulation (a sandbox's clone) goes on with its own; empty (mtbf 0, no
-    // repair, nothing scripted) when the run has none.
-    FailurePlan failure_plan_;
-    std::vector<Rng> failure_rng_;
-    std::vector<std::uint64_t> live_since_;
-    std::vector<Tick> kept_work_;
-    std::vector<int> live_scratch_;  // update_split()
-    int alive_ = 0;       // robots not failed (the run ends when all of them are finished)
-    bool split_ = false;  // some gap between consecutive live robots exceeds k
-    Tick split_since_ = 0;
-    Tick split_ticks_ = 0, split_max_ticks_ = 0, work_lost_ticks_ = 0;
-    RunResult result_;
     // Set by start() / restore(). Copying a Simulation copies its rounds deeply (clone()),
     // so a copy goes on exactly as the original would.
     class Rounds {
