@@ -257,7 +257,15 @@ TEST_CASE(
     tasks.key(key);
     CHECK(key.size() == 6);
     CHECK(key[2] == static_cast<std::int64_t>(TaskStatus::assigned) * 65536 + 2);
+}
 
+TEST_CASE("the parts: counters, schedule and failures clear; the schedule keys its share") {
+    TasksState tasks;
+    tasks.start(5);
+    tasks.field.load = {0, 1, 2, 3, 4, 5};
+    for (auto& t : tasks.views) t.status = TaskStatus::done;
+    tasks.views[2].status = TaskStatus::assigned;
+    std::vector<std::int64_t> key;
     Counters c;
     c.result.events = 9;
     c.wait_ticks = c.hold_ticks = 5;
