@@ -210,9 +210,7 @@ TEST_CASE("a Simulation copied mid-run goes on exactly as the original") {
     }
 }
 
-TEST_CASE(
-    "the parts: robots derive their counts, tasks their lowest free one, the schedule "
-    "clears and keys its share") {
+TEST_CASE("the parts: robots derive their counts, tasks their lowest free one") {
     RobotsState robots;
     robots.start(4);
     robots.views[0].hop_target = robots.views[0].action_target = 3;
