@@ -245,10 +245,10 @@ TEST_CASE("the parts: robots derive their counts, tasks their lowest free one") 
     TaskField f;
     f.load = {0, 1, 2, 3, 4, 5};
     f.leak = {0, 0, 0, 0, 0, 0};
-    tasks.set_field(f);
+    tasks.set_field(f, 5);
     CHECK(tasks.lowest_free == 3);
     for (auto& t : tasks.views) t.status = TaskStatus::done;
-    tasks.skip_to_free();
+    tasks.skip_to_free(5);
     CHECK(tasks.lowest_free == 6);  // none: n_s + 1
     std::vector<std::int64_t> key;
     tasks.views[2].status = TaskStatus::assigned;

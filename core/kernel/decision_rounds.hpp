@@ -31,16 +31,18 @@ namespace seqalloc {
 class RoundKernel {
 public:
     explicit RoundKernel(Simulation& sim) noexcept : RoundKernel(sim.round_kernel()) {}
+    // Simulation::round_kernel() makes one from its parts.
+    RoundKernel(Simulation& sim, RunState& state) noexcept : sim_(sim), s_(state) {}
 
     const ScenarioInfo& info() const noexcept { return sim_.info(); }
-    Tick now() const noexcept { return schedule_.now; }
-    std::span<const RobotView> robots() const noexcept { return robots_.views; }
-    std::span<const TaskView> tasks() const noexcept { return tasks_.views; }
-    std::span<const int> committed() const noexcept { return robots_.committed; }
+    Tick now() const noexcept { return s_.schedule_.now; }
+    std::span<const RobotView> robots() const noexcept { return s_.robots_.views; }
+    std::span<const TaskView> tasks() const noexcept { return s_.tasks_.views; }
+    std::span<const int> committed() const noexcept { return s_.robots_.committed; }
     // The robots that became free (deciding) between the last decision round and this one,
     // any order, possibly some no longer deciding: every robot deciding now that has not
     // decided since it became free is among them.
-    std::span<const int> fresh_deciders() const noexcept { return schedule_.round_deciders; }
+    std::span<const int> fresh_deciders() const noexcept { return s_.schedule_.round_deciders; }
 
     // Robot r (deciding now) ranks with `policy` on `obs`; the first action valid against
     // the true state is applied (a hold when none is). Returns the action applied.
@@ -54,48 +56,34 @@ public:
     }
 
     void schedule(Tick t, EventType type, int robot = -1, int arg = 0) {
-        schedule_.queue.push(t, type, robot, arg);
+        s_.schedule_.queue.push(t, type, robot, arg);
     }
     // No decision round may start before tick t (0: none held back); rounds must not overlap.
-    void hold_rounds_until(Tick t) noexcept { schedule_.round_floor = t; }
+    void hold_rounds_until(Tick t) noexcept { s_.schedule_.round_floor = t; }
 
     // Simulation::advance() returns (true: the run goes on) right after the current event, so
     // that a decision can be taken outside it (a lookahead sandbox's batched decisions).
-    void pause() noexcept { schedule_.pause = true; }
+    void pause() noexcept { s_.schedule_.pause = true; }
 
     // Robot failures: whether this run has them (RunSetup::failures on; false: no robot ever
     // fails, and the rounds skip every check below). stamp() is a mark of now: robot r has
     // failed or been repaired since it iff changed_since(r, stamp) (event sequence numbers).
-    bool failures_on() const noexcept { return failures_.on(); }
-    std::uint64_t stamp() const noexcept { return schedule_.queue.next_sequence(); }
+    bool failures_on() const noexcept { return s_.failures_.on(); }
+    std::uint64_t stamp() const noexcept { return s_.schedule_.queue.next_sequence(); }
     bool changed_since(int r, std::uint64_t stamp) const noexcept {
-        return failures_on() && failures_.live_since[static_cast<std::size_t>(r)] > stamp;
+        return failures_on() && s_.failures_.live_since[static_cast<std::size_t>(r)] > stamp;
     }
 
-    void count_round() noexcept { ++counters_.result.rounds; }
-    CommStats& comm() noexcept { return counters_.result.comm; }
-
-    // Simulation::round_kernel() makes one from its parts.
-    RoundKernel(Simulation& sim, const RobotsState& robots, const TasksState& tasks,
-                ScheduleState& schedule, Counters& counters, const FailureState& failures) noexcept
-        : sim_(sim),
-          robots_(robots),
-          tasks_(tasks),
-          schedule_(schedule),
-          counters_(counters),
-          failures_(failures) {}
+    void count_round() noexcept { ++s_.counters_.result.rounds; }
+    CommStats& comm() noexcept { return s_.counters_.result.comm; }
 
 private:
     Simulation& sim_;  // its public decide() and local_rejection() only
-    const RobotsState& robots_;
-    const TasksState& tasks_;
-    ScheduleState& schedule_;
-    Counters& counters_;
-    const FailureState& failures_;
+    RunState& s_;      // the parts above only: nothing of the kernel's private state else
 };
 
 inline RoundKernel Simulation::round_kernel() noexcept {
-    return RoundKernel(*this, robots_, tasks_, schedule_, counters_, failures_);
+    return RoundKernel(*this, *this);
 }
 
 // The groups of partitioned rounds (§V-B, Fig. 14; RoundControl::partition). Each decider of

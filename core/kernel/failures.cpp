@@ -170,7 +170,7 @@ void Simulation::lose_unreachable(int by) {
         t.status = TaskStatus::lost;
         t.holder = by;
         ++counters_.result.failure.tasks_lost;
-        tasks_.skip_to_free();
+        tasks_.skip_to_free(info_.segments);
     }
 }
 

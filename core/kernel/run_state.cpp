@@ -12,10 +12,10 @@ void TasksState::start(int segments) {
     views[0].status = TaskStatus::done;  // segment 0 is the start: no task
 }
 
-void TasksState::set_field(const TaskField& f) {
+void TasksState::set_field(const TaskField& f, int segments) {
     field = f;
     lowest_free = 1;
-    skip_to_free();
+    skip_to_free(segments);
 }
 
 void TasksState::key(std::vector<std::int64_t>& out) const {

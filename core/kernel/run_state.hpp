@@ -1,19 +1,20 @@
 // core/kernel/run_state.hpp — the state of one run in named parts (internal to the kernel).
 //
-// Simulation (core/kernel/simulation.hpp) keeps its state in five parts, each a plain value
-// (so a copied Simulation copies them all) that clears itself for a new run and contributes
-// its own share of Simulation::future_key:
-//   TasksState    the field, every task's status, the lowest free task
-//   RobotsState   every robot's view, the committed positions, the counts over them
-//   ScheduleState      the event queue, now, the decision-round timing, the paused robots
-//   Counters      the figures so far (RunResult), the run's end and time cap
-//   FailureState  the failure plan, the lifetime streams, splits (empty without failures)
+// Simulation (core/kernel/simulation.hpp) keeps its state in five parts (RunState, its private
+// base), each a plain value (so a copied Simulation copies them all) that clears itself for a
+// new run and contributes its own share of Simulation::future_key:
+//   TasksState     the field, every task's status, the lowest free task
+//   RobotsState    every robot's view, the committed positions, the counts over them
+//   ScheduleState  the event queue, now, the decision-round timing, the paused robots
+//   Counters       the figures so far (RunResult), the run's end and time cap
+//   FailureState   the failure plan, the lifetime streams, splits (empty without failures)
 // A field added to a part is cleared, copied and keyed where the part's others are; a part
-// added to Simulation is cleared in Simulation::clear_run and keyed in future_key.
+// added to RunState is cleared in Simulation::clear_run and keyed in future_key. The decision
+// rounds reach the parts through RoundKernel (core/kernel/decision_rounds.hpp) only.
 //
-//   tasks_.start(info.segments);  robots_.start(n);       // reset(): the start of a run
-//   tasks_.set_field(field);      robots_.derive(segments); schedule_.clear(...); ...
-//   robots_.key(out, now);  tasks_.key(out);  schedule_.key(out);   // future_key()
+//   tasks_.start(info.segments);  robots_.start(n);          // reset(): the start of a run
+//   tasks_.set_field(field, info.segments);  robots_.derive(info.segments);  ...  // clear_run()
+//   robots_.key(out, now);  tasks_.key(out);  schedule_.key(out);              // future_key()
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -80,10 +81,10 @@ struct TasksState {
 
     void start(int segments);  // every task free
     // The run's field; lowest_free from the status as it is (a restored sandbox's so far).
-    void set_field(const TaskField& f);
-    void skip_to_free() noexcept {  // lowest_free on to the next free task (or n_s + 1)
-        const auto last = static_cast<int>(views.size()) - 1;
-        while (lowest_free <= last &&
+    void set_field(const TaskField& f, int segments);
+    // lowest_free on to the next free task (or n_s + 1 = `segments` + 1).
+    void skip_to_free(int segments) noexcept {
+        while (lowest_free <= segments &&
                views[static_cast<std::size_t>(lowest_free)].status != TaskStatus::free)
             ++lowest_free;
     }
@@ -169,6 +170,17 @@ struct FailureState {
 
     bool on() const noexcept { return !live_since.empty(); }
     void clear();  // no failures (start_failures / assume_failures set them up)
+};
+
+// The five parts together: Simulation's state (its private base, so the kernel names them
+// tasks_, robots_, ...). RoundKernel holds a reference to it, so a RoundKernel is two
+// pointers (passed in registers on every call of the rounds).
+struct RunState {
+    TasksState tasks_;
+    RobotsState robots_;
+    ScheduleState schedule_;
+    Counters counters_;
+    FailureState failures_;
 };
 
 }  // namespace seqalloc

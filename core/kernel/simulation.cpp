@@ -45,7 +45,7 @@ void Simulation::partition(double p0) {
 
 void Simulation::clear_run(const TaskField& field, Tick start, std::size_t failure_events) {
     // Part by part (core/kernel/run_state.hpp); the counters read the tasks' status so far.
-    tasks_.set_field(field);
+    tasks_.set_field(field, info_.segments);
     robots_.derive(info_.segments);
     schedule_.clear(robots_.views.size(), info_.segments, start, failure_events);
     counters_.clear(info_, tasks_, start);
@@ -405,7 +405,7 @@ void Simulation::apply(int r, const Action& a) {
         t.status = TaskStatus::assigned;
         t.holder = r;
         rv.task_segment = target;
-        tasks_.skip_to_free();
+        tasks_.skip_to_free(info_.segments);
     }
     if (a.forward > 0) {
         try_hop(r);

@@ -69,7 +69,7 @@ struct RunSetup {
     const FailurePlan* failures = nullptr;
 };
 
-class Simulation : private RoundControl {
+class Simulation : private RoundControl, private RunState {
 public:
     // Holds no run until start() or restore() sets one up.
     explicit Simulation(const ScenarioInfo& info);
@@ -189,14 +189,10 @@ private:
     void close_split() noexcept;  // a split ends now: its time into the figures
     int gone() const noexcept { return info_.segments + 1; }  // a position counted nowhere
 
-    // The run's state in parts (core/kernel/run_state.hpp): each clears itself in clear_run()
-    // and keys its share in future_key(); all of them are values, so a copy goes on alike.
+    // The run's state is the parts of the RunState base (core/kernel/run_state.hpp: tasks_,
+    // robots_, schedule_, counters_, failures_): each clears itself in clear_run() and keys its
+    // share in future_key(); all of them are values, so a copy goes on alike.
     ScenarioInfo info_;
-    TasksState tasks_;
-    RobotsState robots_;
-    ScheduleState schedule_;
-    Counters counters_;
-    FailureState failures_;
     Rng partition_rng_;  // the run's `partition` stream (RoundControl::partition)
     // Set by start() / restore(). Copying a Simulation copies its rounds deeply (clone()),
     // so a copy goes on exactly as the original would.
