@@ -13,12 +13,12 @@
 #
 # Internal headers are included as "core/<layer>/..."; the public plugin API
 # as <seqalloc/...> (include/seqalloc/).
-# The world's communication models: a library of their own (world/comm/CMakeLists.txt).
-add_subdirectory(world/comm)
+# The world's communication models: a library of their own (core/world/comm/CMakeLists.txt).
+add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/world/comm)
 
 add_library(seqalloc_kernel STATIC
-  kernel/task_field.cpp kernel/lower_bounds.cpp kernel/simulation.cpp kernel/failures.cpp
-  kernel/decision_rounds.cpp kernel/next_decision.cpp
+  kernel/task_field.cpp kernel/lower_bounds.cpp kernel/simulation.cpp kernel/run_state.cpp
+  kernel/failures.cpp kernel/decision_rounds.cpp kernel/next_decision.cpp
   kernel/protocol_layer.cpp kernel/policy_streams.cpp)
 target_include_directories(seqalloc_kernel PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(seqalloc_kernel PUBLIC seqalloc_api seqalloc_comm fmt::fmt PRIVATE OpenSSL::Crypto)
