@@ -1,11 +1,13 @@
-# The folders are layers: a file may include (with "...") only from its own layer and the
-# layers below it. Public API < core/base (key tables, InputError, the world's stream keys)
-# < core/world (the world's models: communication, failures) < core/kernel, core/config
-# < core/runtime < core/optimum, core/campaign < results < app, python; bench sits on core (and the DQN's network, nn/, which
-# plugins/dqn builds as a library for the tests and benchmarks). A plugin sees the public API and
-# its own folder only; python/ (the pybind11 module) the layers up to results/ and its own folder,
-# never app/ or a plugin. LOCAL is a file of the includer's own folder (python/src/, plugins/dqn/
-# ...): found from the including file's folder or one above it, within that folder.
+# The folders are layers: a file may include (with "..." or, naming a folder of this tree,
+# <...>) only from its own layer and the layers below it:
+#   public API < core/base (key tables, InputError, the world's stream keys)
+#   < core/world (the world's models: communication, failures) < core/kernel, core/config
+#   < core/runtime < core/optimum, core/campaign < results < app, python.
+# bench sits on core (and the DQN's network, nn/, which plugins/dqn builds as a library for the
+# tests and benchmarks). A plugin, and the out-of-tree example (examples/), sees the public API
+# and its own folder only; python/ (the pybind11 module) the layers up to results/ and its own
+# folder, never app/ or a plugin. LOCAL is a file of the includer's own folder (python/src/,
+# plugins/dqn/ ...): found from the including file's folder or one above it, within that folder.
 # Run as: cmake -DSRC=<tree> -P layers.cmake (tests/layers_check.cmake plants violations).
 set(rules
   "include/seqalloc|seqalloc/"
@@ -20,7 +22,8 @@ set(rules
   "app|seqalloc/ core/ results/ app/"
   "python|seqalloc/ core/ results/ LOCAL"
   "bench|seqalloc/ core/ nn/"
-  "plugins|seqalloc/ LOCAL")
+  "plugins|seqalloc/ LOCAL"
+  "examples|seqalloc/ LOCAL")
 set(bad "")
 foreach(rule IN LISTS rules)
   string(REPLACE "|" ";" parts "${rule}")
@@ -29,13 +32,15 @@ foreach(rule IN LISTS rules)
   string(REPLACE " " ";" allowed "${allowed}")
   file(GLOB_RECURSE files ${SRC}/${dir}/*.hpp ${SRC}/${dir}/*.cpp ${SRC}/${dir}/*.in)
   foreach(f IN LISTS files)
-    file(STRINGS ${f} includes REGEX "^#include \"")
+    # Quoted includes, and <...> ones that name a folder of this tree (a <core/...> would
+    # otherwise slip past the rules wherever the tree's root is on the include path).
+    file(STRINGS ${f} includes REGEX "^#include (\"|<(core|app|results|python|bench|plugins|examples)/)")
     # The includer's own folder: the first folder below ${dir} (python/src, plugins/dqn).
     file(RELATIVE_PATH rel ${SRC}/${dir} ${f})
     string(REGEX REPLACE "/.*" "" top "${rel}")
     set(own ${SRC}/${dir}/${top})
     foreach(line IN LISTS includes)
-      string(REGEX REPLACE "^#include \"([^\"]+)\".*" "\\1" inc "${line}")
+      string(REGEX REPLACE "^#include [\"<]([^\">]+)[\">].*" "\\1" inc "${line}")
       set(ok FALSE)
       foreach(prefix IN LISTS allowed)
         if(prefix STREQUAL "LOCAL")

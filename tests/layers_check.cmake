@@ -5,7 +5,7 @@
 # Run as: cmake -DSRC=<source tree> -DWORK=<scratch folder> -P layers_check.cmake
 set(tree ${WORK}/layers_tree)
 file(REMOVE_RECURSE ${tree})
-foreach(d include core results app python bench plugins)
+foreach(d include core results app python bench plugins examples)
   file(COPY ${SRC}/${d} DESTINATION ${tree})
 endforeach()
 
@@ -37,14 +37,25 @@ set(plants
   "core/base/key_table.hpp|core/world/comm/comm_config.hpp"
   "core/config/scenario.hpp|core/kernel/simulation.hpp"
   "results/run_batch.cpp|app/cli.hpp"
-  "app/cli.cpp|python/src/py_bindings.hpp")
+  "app/cli.cpp|python/src/py_bindings.hpp"
+  "bench/bench_kernel.cpp|<app/cli.hpp>"
+  "python/src/module.cpp|<plugins/dqn/model.hpp>"
+  "examples/lazy_policy/lazy.cpp|core/kernel/simulation.hpp"
+  "examples/lazy_policy/lazy.cpp|<core/runtime/host_impl.hpp>")
 set(count 0)
 foreach(plant IN LISTS plants)
   string(REPLACE "|" ";" parts "${plant}")
   list(GET parts 0 file)
   list(GET parts 1 inc)
+  # <path> plants the angle-bracket form, anything else the quoted one.
+  if(inc MATCHES "^<(.*)>$")
+    set(line "#include ${inc}\n")
+    set(inc "${CMAKE_MATCH_1}")
+  else()
+    set(line "#include \"${inc}\"\n")
+  endif()
   file(READ ${tree}/${file} original)
-  file(APPEND ${tree}/${file} "#include \"${inc}\"\n")
+  file(APPEND ${tree}/${file} "${line}")
   run_check(rc out)
   file(WRITE ${tree}/${file} "${original}")
   string(FIND "${out}" "  ${file} includes \"${inc}\"" named)
