@@ -3,12 +3,13 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <set>
+#include <string_view>
 
 #include "app/campaign_exec.hpp"
 #include "app/no_overwrite.hpp"
@@ -116,12 +117,42 @@ std::string mpi_script(const SlurmPlan& p) {
                shell_quote(p.db.string()), p.cpus);
 }
 
-std::string checked(const po::variables_map& vm, const char* key, const char* pattern,
+// Text of 1..max characters, each an ASCII letter or digit or one of `extra`.
+bool word_of(std::string_view v, std::string_view extra, std::size_t max) {
+    const auto ok = [extra](char c) {
+        return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
+               extra.find(c) != std::string_view::npos;
+    };
+    return !v.empty() && v.size() <= max && std::all_of(v.begin(), v.end(), ok);
+}
+
+// lo..hi ASCII digits.
+bool digits(std::string_view v, std::size_t lo, std::size_t hi) {
+    return v.size() >= lo && v.size() <= hi &&
+           std::all_of(v.begin(), v.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// A Slurm time limit: ([0-9]{1,4}-)?[0-9]{1,6}(:[0-9]{1,2}){0,2}.
+bool slurm_time(std::string_view v) {
+    if (const auto dash = v.find('-'); dash != std::string_view::npos) {
+        if (!digits(v.substr(0, dash), 1, 4)) return false;
+        v.remove_prefix(dash + 1);
+    }
+    std::size_t part = 0;
+    while (true) {
+        const auto colon = v.find(':');
+        if (!digits(v.substr(0, colon), 1, part == 0 ? 6 : 2)) return false;
+        if (colon == std::string_view::npos) return true;
+        if (++part > 2) return false;
+        v.remove_prefix(colon + 1);
+    }
+}
+
+std::string checked(const po::variables_map& vm, const char* key, bool (*valid)(std::string_view),
                     const char* allowed) {
     if (!vm.count(key)) return "";
     const std::string v = vm[key].as<std::string>();
-    if (!std::regex_match(v, std::regex(pattern)))
-        throw InputError(fmt::format("--{} {}: {}", key, keys::escaped(v), allowed));
+    if (!valid(v)) throw InputError(fmt::format("--{} {}: {}", key, keys::escaped(v), allowed));
     return v;
 }
 
@@ -145,9 +176,10 @@ SlurmPlan plan_of(const po::variables_map& vm, const std::string& file, const st
     p.cpus = vm.count("cpus")
                  ? static_cast<int>(parse_integer("cpus", vm["cpus"].as<std::string>(), 1, 256))
                  : threads_default;
-    p.partition = checked(vm, "partition", "[A-Za-z0-9_.,-]{1,128}",
-                          "a partition name or list: letters, digits and _ . , - only");
-    p.time = checked(vm, "time", "([0-9]{1,4}-)?[0-9]{1,6}(:[0-9]{1,2}){0,2}",
+    p.partition = checked(
+        vm, "partition", [](std::string_view v) { return word_of(v, "_.,-", 128); },
+        "a partition name or list: letters, digits and _ . , - only");
+    p.time = checked(vm, "time", slurm_time,
                      "a Slurm time limit: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS");
     std::error_code ec;
     // The campaign's own database (no --db): its folder is made when the scripts are written.
@@ -191,7 +223,7 @@ SlurmPlan plan_of(const po::variables_map& vm, const std::string& file, const st
         },
         inputs);
     const std::string& name = prep.campaign.name;
-    p.job = std::regex_match(name, std::regex("[A-Za-z0-9_.-]{1,64}")) ? name : "seqalloc";
+    p.job = word_of(name, "_.-", 64) ? name : "seqalloc";
     return p;
 }
 
